@@ -1,0 +1,91 @@
+//! The one error type of the kinematics layer: bad input, with the numbers involved.
+
+use thiserror::Error;
+
+/// Invalid input to the kinematics library. Unreachable poses are *not* errors (they are
+/// answers with a reason); only input that cannot describe a robot, pose or joint vector is.
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum KinematicsError {
+    /// A number that must be finite was NaN or infinite.
+    #[error("{what} must be finite, got {value}")]
+    NotFinite {
+        /// Which quantity.
+        what: String,
+        /// The offending value.
+        value: f64,
+    },
+    /// A link length was zero or negative.
+    #[error("link length {name} must be > 0, got {value}")]
+    NonPositiveLength {
+        /// Which link.
+        name: &'static str,
+        /// Its value in metres.
+        value: f64,
+    },
+    /// A joint's lower limit was not below its upper limit.
+    #[error("joint {joint}: lower limit {lower} must be below upper limit {upper}")]
+    InvertedLimits {
+        /// Joint number, 1..=7.
+        joint: usize,
+        /// Lower limit (rad).
+        lower: f64,
+        /// Upper limit (rad).
+        upper: f64,
+    },
+    /// A joint limit outside [-2 pi, 2 pi]; joints are revolute and reported in (-pi, pi].
+    #[error("joint {joint}: limit {value} is outside [-2 pi, 2 pi]")]
+    LimitOutOfRange {
+        /// Joint number, 1..=7.
+        joint: usize,
+        /// The offending limit (rad).
+        value: f64,
+    },
+    /// A rotation matrix too far from orthonormal to be projected.
+    #[error(
+        "rotation is not a rotation matrix: max|R^T R - I| = {orthogonality_error:.3e}, \
+         det R = {determinant:.6} (tolerance {tolerance:.0e})"
+    )]
+    NotARotation {
+        /// max |R^T R - I| over the entries.
+        orthogonality_error: f64,
+        /// det R.
+        determinant: f64,
+        /// The largest error accepted.
+        tolerance: f64,
+    },
+    /// A quaternion whose norm is too far from 1.
+    #[error("quaternion norm is {norm}, more than {tolerance:.0e} away from 1")]
+    NotAUnitQuaternion {
+        /// Its norm.
+        norm: f64,
+        /// The largest deviation accepted.
+        tolerance: f64,
+    },
+    /// A homogeneous matrix whose last row is not 0 0 0 1.
+    #[error("the last row of a homogeneous matrix must be [0, 0, 0, 1], got {row:?}")]
+    BadHomogeneousRow {
+        /// The row given.
+        row: [f64; 4],
+    },
+    /// A sampling range or count that makes no sense.
+    #[error("{what}: {detail}")]
+    BadRange {
+        /// Which parameter.
+        what: &'static str,
+        /// Why it is refused.
+        detail: String,
+    },
+}
+
+/// Check that `value` is finite, naming it in the error.
+pub(crate) fn finite(what: impl Fn() -> String, value: f64) -> Result<f64, KinematicsError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(KinematicsError::NotFinite {
+            what: what(),
+            value,
+        })
+    }
+}

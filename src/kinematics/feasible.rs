@@ -1,0 +1,533 @@
+//! The feasible arm-angle set (Algorithm 2): for a pose and a configuration, the exact set of
+//! psi at which every joint is within its limits, with each joint's profile and extremes, and
+//! the arm angle of largest limit margin.
+//!
+//! Instead of the thesis' five-case analysis (fragile at limits of +-90 and +-180 deg and at the
+//! atan2 wrap), each joint's boundary arm angles are the exact roots of
+//! `n cos(theta_lim) - d sin(theta_lim) = 0` (tan joints) or `c(psi) = cos(theta_lim)` (cos
+//! joints), see NOTES.md; the arcs between consecutive roots are classified by evaluating the
+//! joint at their midpoints. Spurious roots (theta_lim + pi) only add a break that changes
+//! nothing, so no root needs filtering.
+
+use std::f64::consts::PI;
+
+use super::intervals::{IntervalSet, TrigForm};
+use super::inverse::{ArmAngleIk, JointForm, OutOfReach};
+use super::robot::{Configuration, J4, JointLimits, Joints};
+
+/// How a joint depends on the arm angle.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// theta = atan2(n(psi), d(psi)): joints 1, 3, 5, 7.
+    Tan,
+    /// theta = +-acos(c(psi)): joints 2 and 6.
+    Cos,
+    /// Independent of psi: joint 4.
+    Constant,
+}
+
+/// The shape of a joint's profile over one turn of psi (section 4.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Profile {
+    /// Has a minimum and a maximum per turn (eq. 4.53 holds, and always for cos joints).
+    Cyclic,
+    /// Increases or decreases through a full turn (eq. 4.55).
+    Monotonic,
+    /// Passes through an algorithmic singularity (eq. 4.61; sin theta = 0 for cos joints).
+    Singular,
+    /// Does not depend on psi.
+    Constant,
+}
+
+/// An extreme value of a joint and an arm angle where it occurs (`None` for a constant joint).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extreme {
+    /// Where.
+    pub arm_angle: Option<f64>,
+    /// The joint angle (rad). A joint that wraps through +-pi has +-pi as its extremes.
+    pub value: f64,
+}
+
+/// One joint's analysis for one configuration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointFeasibility {
+    /// Joint number, 1..=7.
+    pub joint: usize,
+    /// tan, cos or constant.
+    pub kind: JointKind,
+    /// Cyclic, monotonic, singular or constant.
+    pub profile: Profile,
+    /// The arm angles at which this joint alone is within its limits.
+    pub intervals: IntervalSet,
+    /// Smallest value over the circle.
+    pub min: Extreme,
+    /// Largest value over the circle.
+    pub max: Extreme,
+    /// Arm angles of algorithmic singularity (eqs. 4.62-4.64).
+    pub singular_arm_angles: Vec<f64>,
+}
+
+/// The feasible arm angles of one configuration at one pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeasibleSet {
+    /// The configuration.
+    pub configuration: Configuration,
+    /// Arm angles at which all seven joints are within limits.
+    pub intervals: IntervalSet,
+    /// Per-joint analysis.
+    pub joints: Vec<JointFeasibility>,
+}
+
+/// Relative size of x^2 + y^2 - z^2 (eq. 4.53) below which a tan joint counts as singular.
+const DISCRIMINANT_ZERO: f64 = 1e-10;
+/// A cos joint whose cosine comes this close to +-1 passes through theta = 0 or pi
+/// (sin theta ~ 1.4e-6, the scale of the kinematic singularity threshold).
+const COS_SINGULAR: f64 = 1e-12;
+
+/// The arm angles at which joint `j` (0-based), given by `form`, is within `limits`.
+pub fn joint_intervals(form: &JointForm, j: usize, limits: &JointLimits) -> IntervalSet {
+    if limits.is_unbounded(j) {
+        return IntervalSet::full();
+    }
+    let (lower, upper) = (limits.lower[j], limits.upper[j]);
+    let mut breaks = [0.0; 10];
+    let mut n = 0;
+    let mut push = |roots: &[f64]| {
+        for &r in roots {
+            breaks[n] = r;
+            n += 1;
+        }
+    };
+    match form {
+        JointForm::Constant(v) => {
+            return if limits.contains(j, *v) {
+                IntervalSet::full()
+            } else {
+                IntervalSet::empty()
+            };
+        }
+        JointForm::Tan { num, den } => {
+            for lim in [lower, upper] {
+                if lim.abs() < PI {
+                    push(num.rotated_against(den, lim).roots().as_slice());
+                }
+            }
+            if lower <= -PI || upper >= PI {
+                // One-sided limits: the atan2 wrap from pi to -pi is itself a boundary.
+                push(num.roots().as_slice());
+            }
+        }
+        JointForm::Cos { cos, .. } => {
+            for lim in [lower, upper] {
+                if lim.abs() < PI {
+                    push(cos.shifted(lim.cos()).roots().as_slice());
+                }
+            }
+        }
+    }
+    breaks[n] = -PI;
+    breaks[n + 1] = PI;
+    let breaks = &mut breaks[..n + 2];
+    breaks.sort_unstable_by(f64::total_cmp);
+    IntervalSet::from_arcs(breaks, |lo, hi| {
+        limits.contains(j, form.value(0.5 * (lo + hi)))
+    })
+}
+
+fn analyse(form: &JointForm, j: usize, limits: &JointLimits) -> JointFeasibility {
+    let intervals = joint_intervals(form, j, limits);
+    let joint = j + 1;
+    match *form {
+        JointForm::Constant(value) => {
+            let e = Extreme {
+                arm_angle: None,
+                value,
+            };
+            JointFeasibility {
+                joint,
+                kind: JointKind::Constant,
+                profile: Profile::Constant,
+                intervals,
+                min: e,
+                max: e,
+                singular_arm_angles: Vec::new(),
+            }
+        }
+        JointForm::Tan { num, den } => {
+            // eqs. (4.48)-(4.50): d theta / d psi has the sign of x sin psi + y cos psi + z.
+            let x = den.b * num.c - num.b * den.c;
+            let y = num.a * den.c - den.a * num.c;
+            let z = num.a * den.b - den.a * num.b;
+            let discriminant = x * x + y * y - z * z;
+            let scale = (x * x + y * y + z * z).max(f64::MIN_POSITIVE);
+            let mut candidates: Vec<(f64, f64)> = Vec::with_capacity(8);
+            let mut singular_arm_angles = Vec::new();
+            let profile = if discriminant.abs() <= DISCRIMINANT_ZERO * scale {
+                // eq. (4.62): the critical angles merge at the arm angle where n = d = 0.
+                let psi_t =
+                    super::intervals::wrap_to_circle(x.atan2(y) + if z > 0.0 { PI } else { 0.0 });
+                singular_arm_angles.push(psi_t);
+                for side in [-1e-7, 1e-7] {
+                    candidates.push((psi_t + side, form.value(psi_t + side)));
+                }
+                Profile::Singular
+            } else if discriminant > 0.0 {
+                Profile::Cyclic
+            } else {
+                Profile::Monotonic
+            };
+            if profile != Profile::Singular {
+                for &psi in TrigForm::new(x, y, z).roots().as_slice() {
+                    candidates.push((psi, form.value(psi)));
+                }
+            }
+            for &psi in num.roots().as_slice() {
+                if den.eval(psi) < 0.0 {
+                    candidates.push((psi, PI));
+                    candidates.push((psi, -PI));
+                }
+            }
+            if candidates.is_empty() {
+                candidates.push((-PI, form.value(-PI)));
+            }
+            let (min, max) = extremes(&candidates);
+            JointFeasibility {
+                joint,
+                kind: JointKind::Tan,
+                profile,
+                intervals,
+                min,
+                max,
+                singular_arm_angles,
+            }
+        }
+        JointForm::Cos { cos, .. } => {
+            let r = cos.amplitude();
+            let phi = cos.a.atan2(cos.b);
+            let opposite = super::intervals::wrap_to_circle(phi + PI);
+            let candidates = [(phi, form.value(phi)), (opposite, form.value(opposite))];
+            let (min, max) = extremes(&candidates);
+            let mut singular_arm_angles = Vec::new();
+            if cos.c + r >= 1.0 - COS_SINGULAR {
+                singular_arm_angles.push(phi);
+            }
+            if cos.c - r <= -1.0 + COS_SINGULAR {
+                singular_arm_angles.push(opposite);
+            }
+            let profile = if !singular_arm_angles.is_empty() {
+                Profile::Singular
+            } else if r <= 1e-14 {
+                Profile::Constant
+            } else {
+                Profile::Cyclic
+            };
+            JointFeasibility {
+                joint,
+                kind: JointKind::Cos,
+                profile,
+                intervals,
+                min,
+                max,
+                singular_arm_angles,
+            }
+        }
+    }
+}
+
+fn extremes(candidates: &[(f64, f64)]) -> (Extreme, Extreme) {
+    let pick = |better: fn(f64, f64) -> bool| {
+        let mut best = candidates[0];
+        for &c in &candidates[1..] {
+            if better(c.1, best.1) {
+                best = c;
+            }
+        }
+        Extreme {
+            arm_angle: Some(best.0),
+            value: best.1,
+        }
+    };
+    (pick(|a, b| a < b), pick(|a, b| a > b))
+}
+
+/// The feasible set of `configuration` for the pose `ik` was built for.
+pub fn feasible_set(
+    ik: &ArmAngleIk,
+    limits: &JointLimits,
+    configuration: Configuration,
+) -> FeasibleSet {
+    let forms = ik.joint_forms(configuration);
+    let joints: Vec<JointFeasibility> = (0..7).map(|j| analyse(&forms[j], j, limits)).collect();
+    let mut intervals = IntervalSet::full();
+    for jf in &joints {
+        if !jf.intervals.is_full() {
+            intervals = intervals.intersect(&jf.intervals);
+        }
+    }
+    FeasibleSet {
+        configuration,
+        intervals,
+        joints,
+    }
+}
+
+/// Only the feasible intervals of `configuration` (no per-joint analysis): the fast path for
+/// planners that ask at every waypoint.
+pub fn feasible_intervals(
+    ik: &ArmAngleIk,
+    limits: &JointLimits,
+    configuration: Configuration,
+) -> IntervalSet {
+    let forms = ik.joint_forms(configuration);
+    let mut intervals = IntervalSet::full();
+    for (j, form) in forms.iter().enumerate() {
+        if limits.is_unbounded(j) {
+            continue;
+        }
+        let own = joint_intervals(form, j, limits);
+        intervals = intervals.intersect(&own);
+        if intervals.is_empty() {
+            break;
+        }
+    }
+    intervals
+}
+
+/// The smallest distance of any joint to its nearer limit at `psi` (rad; negative outside).
+pub fn margin_at(forms: &[JointForm; 7], limits: &JointLimits, psi: f64) -> f64 {
+    let (s, c) = psi.sin_cos();
+    let mut m = f64::INFINITY;
+    for (j, f) in forms.iter().enumerate() {
+        m = m.min(limits.margin(j, f.value_sc(s, c)));
+    }
+    m
+}
+
+/// Samples per full turn when looking for the margin's maximum; finer than any joint's own
+/// features at ordinary poses, then refined by golden section.
+const MARGIN_SAMPLES_PER_TURN: f64 = 96.0;
+/// Golden-section steps: shrink the bracket by 0.618^50 ~ 3e-11 of its width.
+const GOLDEN_STEPS: usize = 50;
+
+/// The arm angle in `intervals` of largest margin, and that margin; `None` for an empty set.
+pub fn best_arm_angle(
+    forms: &[JointForm; 7],
+    limits: &JointLimits,
+    intervals: &IntervalSet,
+) -> Option<(f64, f64)> {
+    let mut best: Option<(f64, f64)> = None;
+    for &(lo, hi) in intervals.intervals() {
+        let (psi, m) = max_margin_in(forms, limits, lo, hi);
+        if best.is_none_or(|(_, bm)| m > bm) {
+            best = Some((psi, m));
+        }
+    }
+    best
+}
+
+/// The arm angle of largest margin in [lo, hi] and its margin.
+pub fn max_margin_in(forms: &[JointForm; 7], limits: &JointLimits, lo: f64, hi: f64) -> (f64, f64) {
+    let margin = |psi: f64| margin_at(forms, limits, psi);
+    let width = hi - lo;
+    if width <= 0.0 {
+        return (lo, margin(lo));
+    }
+    let n = ((width / (2.0 * PI) * MARGIN_SAMPLES_PER_TURN).ceil() as usize).max(8);
+    let step = width / n as f64;
+    let (mut bi, mut bm) = (0, f64::NEG_INFINITY);
+    for i in 0..=n {
+        let m = margin(lo + step * i as f64);
+        if m > bm {
+            (bi, bm) = (i, m);
+        }
+    }
+    let (mut a, mut b) = (
+        (lo + step * (bi as f64 - 1.0)).max(lo),
+        (lo + step * (bi as f64 + 1.0)).min(hi),
+    );
+    let ratio = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut x1, mut x2) = (b - ratio * (b - a), a + ratio * (b - a));
+    let (mut f1, mut f2) = (margin(x1), margin(x2));
+    for _ in 0..GOLDEN_STEPS {
+        if f1 < f2 {
+            a = x1;
+            (x1, f1) = (x2, f2);
+            x2 = a + ratio * (b - a);
+            f2 = margin(x2);
+        } else {
+            b = x2;
+            (x2, f2) = (x1, f1);
+            x1 = b - ratio * (b - a);
+            f1 = margin(x1);
+        }
+    }
+    let sampled = lo + step * bi as f64;
+    [(x1, f1), (x2, f2), (sampled, bm)]
+        .into_iter()
+        .fold((sampled, bm), |acc, c| if c.1 > acc.1 { c } else { acc })
+}
+
+/// Why a pose has no solution within the limits in the configurations asked for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum NoSolution {
+    /// The wrist point is beyond the arm's reach (or inside its inner reach).
+    OutOfReach(OutOfReach),
+    /// q4, fixed by the pose, is outside its limits in every configuration asked for.
+    ElbowLimit {
+        /// |q4| (rad).
+        elbow_angle: f64,
+        /// Joint 4's lower limit.
+        lower: f64,
+        /// Joint 4's upper limit.
+        upper: f64,
+    },
+    /// The elbow is fine but no arm angle keeps all joints within limits.
+    JointLimits,
+}
+
+/// The reason for an empty answer, given that every configuration in `configurations` has an
+/// empty feasible set at a pose whose wrist point is reachable.
+pub fn no_solution_reason(
+    ik: &ArmAngleIk,
+    limits: &JointLimits,
+    configurations: &[Configuration],
+) -> NoSolution {
+    let q4 = ik.reference().elbow_angle;
+    let elbow_blocked = configurations
+        .iter()
+        .all(|c| !limits.contains(J4, c.elbow.value() * q4));
+    if elbow_blocked {
+        NoSolution::ElbowLimit {
+            elbow_angle: q4,
+            lower: limits.lower[J4],
+            upper: limits.upper[J4],
+        }
+    } else {
+        NoSolution::JointLimits
+    }
+}
+
+/// The joint vector of `configuration` at its best arm angle, with that angle and margin.
+pub fn best_solution(
+    ik: &ArmAngleIk,
+    limits: &JointLimits,
+    set: &FeasibleSet,
+) -> Option<(f64, f64, Joints)> {
+    let forms = ik.joint_forms(set.configuration);
+    best_arm_angle(&forms, limits, &set.intervals)
+        .map(|(psi, m)| (psi, m, ik.solve(psi, set.configuration)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::{Pose, SrsRobot};
+    use nalgebra::{Matrix3, Rotation3, Vector3};
+
+    fn dense_check(ik: &ArmAngleIk, limits: &JointLimits, c: Configuration, set: &IntervalSet) {
+        let n = 20000;
+        for i in 0..=n {
+            let psi = -PI + 2.0 * PI * i as f64 / n as f64;
+            let q = ik.solve(psi, c);
+            let ok = (0..7).all(|j| limits.contains(j, q[j]));
+            let near_edge = set
+                .intervals()
+                .iter()
+                .any(|&(lo, hi)| (psi - lo).abs() < 1e-9 || (psi - hi).abs() < 1e-9);
+            if !near_edge {
+                assert_eq!(
+                    ok,
+                    set.contains(psi),
+                    "config {c} psi {psi}: sampled {ok}, set {:?}",
+                    set.intervals()
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn thesis_pose_5_2_sets_agree_with_sampling() {
+        let robot = SrsRobot::LWA;
+        let pose = Pose::new(Matrix3::identity(), Vector3::new(-0.003, 0.3, 0.5));
+        let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+        for limits in [JointLimits::TABLE_5_1, JointLimits::TABLE_5_2] {
+            for c in Configuration::ALL {
+                let set = feasible_set(&ik, &limits, c);
+                dense_check(&ik, &limits, c, &set.intervals);
+                assert_eq!(set.intervals, feasible_intervals(&ik, &limits, c));
+            }
+        }
+    }
+
+    #[test]
+    fn feasible_set_wraps_through_pi() {
+        // Find a pose and configuration whose set contains +-pi but not the whole circle.
+        let robot = SrsRobot::LWA;
+        let limits = JointLimits::TABLE_5_1;
+        let mut found = false;
+        'outer: for k in 0..400 {
+            let t = k as f64 * 0.37;
+            let pose = Pose::new(
+                Rotation3::from_euler_angles(t.sin(), (1.3 * t).cos(), 0.7 * t).into_inner(),
+                Vector3::new(
+                    0.4 * (0.9 * t).cos(),
+                    0.4 * (1.1 * t).sin(),
+                    0.3 + 0.3 * t.cos(),
+                ),
+            );
+            let Ok(ik) = ArmAngleIk::new(&robot, &pose) else {
+                continue;
+            };
+            for c in Configuration::ALL {
+                let set = feasible_set(&ik, &limits, c).intervals;
+                let v = set.intervals();
+                if v.len() >= 2 && v[0].0 == -PI && v[v.len() - 1].1 == PI {
+                    dense_check(&ik, &limits, c, &set);
+                    let arcs = set.arcs();
+                    assert!(arcs.iter().any(|&(_, hi)| hi > PI));
+                    found = true;
+                    break 'outer;
+                }
+            }
+        }
+        assert!(found, "no wrapping set found among the probe poses");
+    }
+
+    #[test]
+    fn best_arm_angle_beats_every_sample() {
+        let robot = SrsRobot::LWA;
+        let pose = Pose::new(Matrix3::identity(), Vector3::new(-0.003, 0.3, 0.5));
+        let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+        let limits = JointLimits::TABLE_5_1;
+        let set = feasible_set(&ik, &limits, Configuration::PPP);
+        let forms = ik.joint_forms(Configuration::PPP);
+        let (psi, m) = best_arm_angle(&forms, &limits, &set.intervals).unwrap();
+        assert!(set.intervals.contains(psi));
+        for i in 0..=5000 {
+            let p = -PI + 2.0 * PI * i as f64 / 5000.0;
+            if set.intervals.contains(p) {
+                assert!(margin_at(&forms, &limits, p) <= m + 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn elbow_limit_is_diagnosed() {
+        // A wrist point so close to the shoulder that |q4| > 125 deg.
+        let robot = SrsRobot::LWA;
+        let pose = Pose::new(Matrix3::identity(), Vector3::new(0.1, 0.0, 0.3 + 0.0824));
+        let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+        assert!(ik.reference().elbow_angle > 125f64.to_radians());
+        for c in Configuration::ALL {
+            assert!(
+                feasible_set(&ik, &JointLimits::TABLE_5_1, c)
+                    .intervals
+                    .is_empty()
+            );
+        }
+        assert!(matches!(
+            no_solution_reason(&ik, &JointLimits::TABLE_5_1, &Configuration::ALL),
+            NoSolution::ElbowLimit { .. }
+        ));
+    }
+}

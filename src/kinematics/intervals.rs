@@ -1,0 +1,318 @@
+//! Sets of arm angles as sorted disjoint closed intervals of [-pi, pi], and the exact roots of
+//! `a sin psi + b cos psi + c = 0` that bound them.
+
+use std::f64::consts::PI;
+
+/// `a sin psi + b cos psi + c`: every joint's numerator, denominator or cosine (section 4.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrigForm {
+    /// Coefficient of sin psi.
+    pub a: f64,
+    /// Coefficient of cos psi.
+    pub b: f64,
+    /// Constant term.
+    pub c: f64,
+}
+
+/// Coefficients below this are rounding of an exact zero: the forms are entries of products
+/// of rotation matrices, so their natural scale is 1.
+const COEFFICIENT_ZERO: f64 = 1e-14;
+/// |cos(psi - phi)| up to 1 + this still counts as a (double) root: the tangent case, where
+/// rounding can push the exact value 1 just past it.
+const TANGENCY_SLACK: f64 = 1e-12;
+
+impl TrigForm {
+    /// The form with these coefficients.
+    pub const fn new(a: f64, b: f64, c: f64) -> Self {
+        TrigForm { a, b, c }
+    }
+
+    /// Its value at psi.
+    pub fn eval(&self, psi: f64) -> f64 {
+        let (s, c) = psi.sin_cos();
+        self.eval_sc(s, c)
+    }
+
+    /// Its value from sin psi and cos psi.
+    #[inline]
+    pub fn eval_sc(&self, s: f64, c: f64) -> f64 {
+        self.a * s + self.b * c + self.c
+    }
+
+    /// Its derivative at psi.
+    pub fn derivative(&self, psi: f64) -> f64 {
+        let (s, c) = psi.sin_cos();
+        self.a * c - self.b * s
+    }
+
+    /// `self - k`.
+    pub fn shifted(&self, k: f64) -> Self {
+        TrigForm::new(self.a, self.b, self.c - k)
+    }
+
+    /// `cos(theta) * self - sin(theta) * other`: zero where atan2(self, other) = theta (or theta + pi).
+    pub fn rotated_against(&self, other: &TrigForm, theta: f64) -> Self {
+        let (s, c) = theta.sin_cos();
+        TrigForm::new(
+            c * self.a - s * other.a,
+            c * self.b - s * other.b,
+            c * self.c - s * other.c,
+        )
+    }
+
+    /// Amplitude sqrt(a^2 + b^2).
+    pub fn amplitude(&self) -> f64 {
+        self.a.hypot(self.b)
+    }
+
+    /// The roots in [-pi, pi) (at most two; a double root once). An identically zero form has
+    /// no isolated roots and gives none.
+    ///
+    /// With a sin psi + b cos psi = r cos(psi - phi), phi = atan2(a, b) (the fixed form of
+    /// eq. 4.59): psi = phi +- acos(-c / r), then one Newton step where it helps.
+    pub fn roots(&self) -> Roots {
+        let r = self.amplitude();
+        if r <= COEFFICIENT_ZERO {
+            return Roots::none();
+        }
+        let k = -self.c / r;
+        if k.abs() > 1.0 + TANGENCY_SLACK {
+            return Roots::none();
+        }
+        let phi = self.a.atan2(self.b);
+        let delta = k.clamp(-1.0, 1.0).acos();
+        if delta == 0.0 || delta == PI {
+            return Roots::one(wrap_to_circle(phi + delta));
+        }
+        let polish = |psi: f64| {
+            let (f, df) = (self.eval(psi), self.derivative(psi));
+            let next = psi - f / df;
+            if df != 0.0 && self.eval(next).abs() < f.abs() {
+                next
+            } else {
+                psi
+            }
+        };
+        Roots::two(
+            wrap_to_circle(polish(phi - delta)),
+            wrap_to_circle(polish(phi + delta)),
+        )
+    }
+}
+
+/// Up to two roots on the circle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Roots {
+    values: [f64; 2],
+    len: usize,
+}
+
+impl Roots {
+    fn none() -> Self {
+        Roots {
+            values: [0.0; 2],
+            len: 0,
+        }
+    }
+    fn one(a: f64) -> Self {
+        Roots {
+            values: [a, 0.0],
+            len: 1,
+        }
+    }
+    fn two(a: f64, b: f64) -> Self {
+        Roots {
+            values: [a, b],
+            len: 2,
+        }
+    }
+
+    /// The roots as a slice.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.values[..self.len]
+    }
+}
+
+/// Wrap an angle into [-pi, pi).
+pub fn wrap_to_circle(a: f64) -> f64 {
+    let r = (a + PI).rem_euclid(2.0 * PI) - PI;
+    if r >= PI { -PI } else { r }
+}
+
+/// A closed interval [lo, hi] of arm angles, lo <= hi, within [-pi, pi].
+pub type Interval = (f64, f64);
+
+/// A set of arm angles: sorted, disjoint, closed intervals within [-pi, pi]. A set that wraps
+/// through +-pi is two pieces, one ending at pi and one starting at -pi; the circle is
+/// `[(-pi, pi)]`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct IntervalSet {
+    intervals: Vec<Interval>,
+}
+
+impl IntervalSet {
+    /// The empty set.
+    pub fn empty() -> Self {
+        IntervalSet {
+            intervals: Vec::new(),
+        }
+    }
+
+    /// The whole circle.
+    pub fn full() -> Self {
+        IntervalSet {
+            intervals: vec![(-PI, PI)],
+        }
+    }
+
+    /// A set from intervals that are already sorted, disjoint and within [-pi, pi].
+    pub fn from_sorted(intervals: Vec<Interval>) -> Self {
+        debug_assert!(intervals.windows(2).all(|w| w[0].1 < w[1].0));
+        debug_assert!(
+            intervals
+                .iter()
+                .all(|&(lo, hi)| lo <= hi && lo >= -PI && hi <= PI)
+        );
+        IntervalSet { intervals }
+    }
+
+    /// The set of arcs between consecutive `breaks` (sorted, within [-pi, pi], starting at -pi
+    /// and ending at pi) for which `keep` holds, adjacent kept arcs merged.
+    pub fn from_arcs(breaks: &[f64], mut keep: impl FnMut(f64, f64) -> bool) -> Self {
+        let mut intervals: Vec<Interval> = Vec::new();
+        for w in breaks.windows(2) {
+            let (lo, hi) = (w[0], w[1]);
+            if hi <= lo || !keep(lo, hi) {
+                continue;
+            }
+            match intervals.last_mut() {
+                Some(last) if last.1 == lo => last.1 = hi,
+                _ => intervals.push((lo, hi)),
+            }
+        }
+        IntervalSet { intervals }
+    }
+
+    /// The intervals.
+    pub fn intervals(&self) -> &[Interval] {
+        &self.intervals
+    }
+
+    /// Whether the set is empty.
+    pub fn is_empty(&self) -> bool {
+        self.intervals.is_empty()
+    }
+
+    /// Whether the set is the whole circle.
+    pub fn is_full(&self) -> bool {
+        self.intervals == [(-PI, PI)]
+    }
+
+    /// Total length (rad).
+    pub fn measure(&self) -> f64 {
+        self.intervals.iter().map(|(lo, hi)| hi - lo).sum()
+    }
+
+    /// Whether `psi` (taken in [-pi, pi]) lies in the set.
+    pub fn contains(&self, psi: f64) -> bool {
+        self.intervals
+            .iter()
+            .any(|&(lo, hi)| psi >= lo && psi <= hi)
+    }
+
+    /// The intersection of two sets.
+    pub fn intersect(&self, other: &IntervalSet) -> IntervalSet {
+        let (a, b) = (&self.intervals, &other.intervals);
+        let (mut i, mut j) = (0, 0);
+        let mut out = Vec::with_capacity(a.len() + b.len());
+        while i < a.len() && j < b.len() {
+            let lo = a[i].0.max(b[j].0);
+            let hi = a[i].1.min(b[j].1);
+            if lo <= hi {
+                out.push((lo, hi));
+            }
+            if a[i].1 < b[j].1 { i += 1 } else { j += 1 }
+        }
+        IntervalSet { intervals: out }
+    }
+
+    /// The interval containing `psi`, if any.
+    pub fn interval_containing(&self, psi: f64) -> Option<Interval> {
+        self.intervals
+            .iter()
+            .copied()
+            .find(|&(lo, hi)| psi >= lo && psi <= hi)
+    }
+
+    /// The pieces as arcs of the circle: a set that wraps through +-pi (one piece ends at pi,
+    /// another starts at -pi) has those two joined into one arc (lo, hi + 2 pi).
+    pub fn arcs(&self) -> Vec<Interval> {
+        let v = &self.intervals;
+        if v.len() >= 2 && v[0].0 == -PI && v[v.len() - 1].1 == PI {
+            let mut arcs: Vec<Interval> = v[1..v.len() - 1].to_vec();
+            arcs.push((v[v.len() - 1].0, v[0].1 + 2.0 * PI));
+            arcs
+        } else {
+            v.clone()
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn roots_solve_the_form() {
+        let f = TrigForm::new(0.3, -0.8, 0.2);
+        let roots = f.roots();
+        assert_eq!(roots.as_slice().len(), 2);
+        for &r in roots.as_slice() {
+            assert!(f.eval(r).abs() < 1e-15, "{}", f.eval(r));
+            assert!((-PI..PI).contains(&r));
+        }
+    }
+
+    #[test]
+    fn no_roots_when_the_constant_dominates() {
+        assert!(TrigForm::new(0.3, 0.4, 0.6).roots().as_slice().is_empty());
+        assert!(TrigForm::new(0.0, 0.0, 0.0).roots().as_slice().is_empty());
+    }
+
+    #[test]
+    fn tangent_form_has_one_root() {
+        let f = TrigForm::new(0.6, 0.8, -1.0);
+        let r = f.roots();
+        assert_eq!(r.as_slice().len(), 1);
+        assert!((r.as_slice()[0] - 0.6f64.atan2(0.8)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn intersection_and_arcs() {
+        let a = IntervalSet::from_sorted(vec![(-PI, -2.0), (-1.0, 1.0), (2.5, PI)]);
+        let b = IntervalSet::from_sorted(vec![(-2.5, 0.0), (3.0, PI)]);
+        assert_eq!(
+            a.intersect(&b).intervals(),
+            &[(-2.5, -2.0), (-1.0, 0.0), (3.0, PI)]
+        );
+        assert_eq!(a.arcs(), vec![(-1.0, 1.0), (2.5, -2.0 + 2.0 * PI)]);
+        assert!((a.measure() - (PI - 2.0 + 2.0 + PI - 2.5)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn arcs_merge_when_adjacent() {
+        let s = IntervalSet::from_arcs(&[-PI, -1.0, 0.0, 1.0, PI], |lo, _| lo != 0.0);
+        assert_eq!(s.intervals(), &[(-PI, 0.0), (1.0, PI)]);
+        assert_eq!(
+            IntervalSet::from_arcs(&[-PI, PI], |_, _| true),
+            IntervalSet::full()
+        );
+    }
+
+    #[test]
+    fn wrap_to_circle_is_half_open() {
+        assert_eq!(wrap_to_circle(PI), -PI);
+        assert!((wrap_to_circle(3.0) - 3.0).abs() < 1e-15);
+        assert!((wrap_to_circle(-4.0) - (2.0 * PI - 4.0)).abs() < 1e-15);
+    }
+}

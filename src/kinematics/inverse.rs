@@ -1,0 +1,554 @@
+//! Closed-form inverse kinematics at an arm angle (Algorithm 1) in all 8 configurations.
+//!
+//! Every joint is a function of psi of one of two forms (section 4.3): `atan2(n(psi), d(psi))`
+//! ("tan" joints 1, 3, 5, 7) or `sign * acos(c(psi))` ("cos" joints 2, 6), where n, d and c
+//! are `a sin psi + b cos psi + c`. [`ArmAngleIk`] precomputes the matrices of eq. (4.18)
+//! once per pose, so a solution at a new psi costs one `sin_cos` and a few dozen flops.
+
+use std::f64::consts::PI;
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::intervals::TrigForm;
+use super::pose::Pose;
+use super::robot::{Configuration, Joints, Sign, SrsRobot};
+
+/// A wrist point farther than the stretched arm's reach by at most this much (m) is taken as
+/// exactly at the reach: it is rounding in the caller's arithmetic, not a request to go farther.
+pub const REACH_TOLERANCE: f64 = 1e-12;
+
+/// The wrist point lies outside the spherical shell the arm can reach.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OutOfReach {
+    /// Distance from the shoulder to the wrist point (m).
+    pub distance: f64,
+    /// Smallest reachable distance |se - ew| (m).
+    pub inner: f64,
+    /// Largest reachable distance se + ew (m).
+    pub outer: f64,
+}
+
+/// The reference arm of a pose (section 4.2.2): the wrist point, the shoulder-wrist axis and
+/// the shoulder rotation R0_3' of the arm with q3 = 0 and q4 >= 0.
+#[derive(Debug, Clone, Copy)]
+pub struct Reference {
+    /// Shoulder point S.
+    pub shoulder: Vector3<f64>,
+    /// Wrist point W = p - wt R e_z.
+    pub wrist: Vector3<f64>,
+    /// Unit vector from S to W.
+    pub axis: Vector3<f64>,
+    /// |W - S|.
+    pub distance: f64,
+    /// q4 of the elbow-up (+) configurations, in [0, pi) (eq. 4.5).
+    pub elbow_angle: f64,
+    /// R0_3' of the reference arm.
+    pub rotation: Matrix3<f64>,
+    /// The reference elbow point E0.
+    pub elbow: Vector3<f64>,
+}
+
+fn rz(q: f64) -> Matrix3<f64> {
+    let (s, c) = q.sin_cos();
+    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+}
+
+fn ry(q: f64) -> Matrix3<f64> {
+    let (s, c) = q.sin_cos();
+    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+}
+
+/// Rx(-pi/2).
+const RX_MINUS: Matrix3<f64> = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0);
+/// Rx(pi/2).
+const RX_PLUS: Matrix3<f64> = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
+
+impl Reference {
+    /// The reference arm for `pose`, or why the wrist point cannot be reached.
+    pub fn new(robot: &SrsRobot, pose: &Pose) -> Result<Self, OutOfReach> {
+        let l = robot.links();
+        let (se, ew) = (l.shoulder_elbow, l.elbow_wrist);
+        let shoulder = Vector3::new(0.0, 0.0, l.base_shoulder);
+        let wrist = pose.position - pose.rotation.column(2) * l.wrist_tool;
+        let sw = wrist - shoulder;
+        let raw = sw.norm();
+        let (inner, outer) = (robot.wrist_inner_reach(), robot.wrist_reach());
+        if !(raw <= outer + REACH_TOLERANCE && raw >= inner - REACH_TOLERANCE) || raw == 0.0 {
+            return Err(OutOfReach {
+                distance: raw,
+                inner,
+                outer,
+            });
+        }
+        let distance = raw.clamp(inner, outer);
+        let axis = sw / raw;
+        let (elbow_angle, beta) = triangle_angles(se, ew, distance);
+        // eqs. (4.11)-(4.13); q1' = 0 on the base z axis (the shoulder singularity, section 4.5.1).
+        let q1 = if wrist.x == 0.0 && wrist.y == 0.0 {
+            0.0
+        } else {
+            wrist.y.atan2(wrist.x)
+        };
+        let alpha = (sw.z / raw).clamp(-1.0, 1.0).asin();
+        let q2 = PI / 2.0 - alpha - beta;
+        // R0_3' = Rz(q1) Rx(-pi/2) Rz(q2) Rx(pi/2) Rz(0) Rx(-pi/2) = Rz(q1) Ry(q2) Rx(-pi/2).
+        let rotation = rz(q1) * ry(q2) * RX_MINUS;
+        // The upper arm points along -y3.
+        let elbow = shoulder - rotation.column(1) * se;
+        Ok(Reference {
+            shoulder,
+            wrist,
+            axis,
+            distance,
+            elbow_angle,
+            rotation,
+            elbow,
+        })
+    }
+
+    /// The arm angle of an elbow point: the right-handed angle about the axis from E0 to it.
+    pub fn arm_angle_of_elbow(&self, elbow: &Vector3<f64>) -> f64 {
+        let u = &self.axis;
+        let project = |v: Vector3<f64>| v - u * u.dot(&v);
+        let v0 = project(self.elbow - self.shoulder);
+        let v = project(elbow - self.shoulder);
+        u.dot(&v0.cross(&v)).atan2(v0.dot(&v))
+    }
+}
+
+/// The elbow angle q4+ = pi - gamma (eq. 4.5) and the shoulder angle beta of the triangle
+/// shoulder-elbow-wrist with sides `se`, `ew` and `l`.
+///
+/// The law of cosines alone puts both through `acos` near +-1 when the arm is nearly stretched,
+/// where a rounding of 1e-16 becomes an angle error of 1e-8; taking both sines from the one
+/// triangle area (Kahan's stable Heron formula) keeps the two angles consistent and exact.
+fn triangle_angles(se: f64, ew: f64, l: f64) -> (f64, f64) {
+    let mut sides = [se, ew, l];
+    sides.sort_unstable_by(|a, b| b.total_cmp(a));
+    let [a, b, c] = sides;
+    let product = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
+    let area = 0.25 * product.max(0.0).sqrt();
+    let cos_gamma = (se * se + ew * ew - l * l) / (2.0 * se * ew);
+    let sin_gamma = 2.0 * area / (se * ew);
+    let elbow_angle = sin_gamma.atan2(-cos_gamma);
+    let cos_beta = (se * se + l * l - ew * ew) / (2.0 * se * l);
+    let sin_beta = 2.0 * area / (se * l);
+    (elbow_angle, sin_beta.atan2(cos_beta))
+}
+
+/// A joint as a function of psi: the two closed forms of section 4.3.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum JointForm {
+    /// theta = atan2(num(psi), den(psi)) (eq. 4.45).
+    Tan {
+        /// Numerator n(psi).
+        num: TrigForm,
+        /// Denominator d(psi).
+        den: TrigForm,
+    },
+    /// theta = sign * acos(cos(psi)) (eq. 4.56).
+    Cos {
+        /// cos(theta) as a function of psi.
+        cos: TrigForm,
+        /// The joint's sign: the configuration's shoulder or wrist sign.
+        sign: f64,
+    },
+    /// theta independent of psi (the elbow, joint 4).
+    Constant(f64),
+}
+
+impl JointForm {
+    /// The joint angle at `psi`, in (-pi, pi].
+    pub fn value(&self, psi: f64) -> f64 {
+        let (s, c) = psi.sin_cos();
+        self.value_sc(s, c)
+    }
+
+    /// The joint angle from sin psi and cos psi.
+    #[inline]
+    pub fn value_sc(&self, s: f64, c: f64) -> f64 {
+        match self {
+            JointForm::Tan { num, den } => half_open(num.eval_sc(s, c).atan2(den.eval_sc(s, c))),
+            JointForm::Cos { cos, sign } => sign * cos.eval_sc(s, c).clamp(-1.0, 1.0).acos(),
+            JointForm::Constant(v) => *v,
+        }
+    }
+}
+
+/// Map -pi (which atan2 returns for a -0.0 numerator) to pi, so every angle is in (-pi, pi].
+#[inline]
+fn half_open(a: f64) -> f64 {
+    if a == -PI { PI } else { a }
+}
+
+/// The matrices A, B, C with M(psi) = A sin psi + B cos psi + C.
+#[derive(Debug, Clone, Copy)]
+struct Trig3 {
+    a: Matrix3<f64>,
+    b: Matrix3<f64>,
+    c: Matrix3<f64>,
+}
+
+impl Trig3 {
+    #[inline]
+    fn eval(&self, s: f64, c: f64) -> Matrix3<f64> {
+        self.a * s + self.b * c + self.c
+    }
+
+    fn entry(&self, i: usize, j: usize, scale: f64) -> TrigForm {
+        TrigForm::new(
+            scale * self.a[(i, j)],
+            scale * self.b[(i, j)],
+            scale * self.c[(i, j)],
+        )
+    }
+}
+
+/// One elbow sign's precomputed matrices.
+#[derive(Debug, Clone, Copy)]
+struct Branch {
+    q4: f64,
+    /// R0_3(psi) (eq. 4.18).
+    shoulder: Trig3,
+    /// R4_7(psi) = R3_4^T R0_3(psi)^T R (eq. 4.33).
+    wrist: Trig3,
+}
+
+/// Closed-form inverse kinematics for one pose at any arm angle, in any configuration.
+#[derive(Debug, Clone, Copy)]
+pub struct ArmAngleIk {
+    reference: Reference,
+    branches: [Branch; 2],
+}
+
+impl ArmAngleIk {
+    /// Precompute the solver for `pose`, or report that its wrist point is out of reach.
+    pub fn new(robot: &SrsRobot, pose: &Pose) -> Result<Self, OutOfReach> {
+        let reference = Reference::new(robot, pose)?;
+        let u = reference.axis;
+        let k = u.cross_matrix();
+        let r0 = reference.rotation;
+        // eq. (4.18): R0_3(psi) = (I + sin psi K + (1 - cos psi) K^2) R0_3'.
+        let up = Trig3 {
+            a: k * r0,
+            b: -(k * k) * r0,
+            c: (u * u.transpose()) * r0,
+        };
+        // Elbow -1: the same elbow point with the joint-4 axis reversed, R0_3 diag(-1, 1, -1).
+        let flip = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, -1.0));
+        let down = Trig3 {
+            a: up.a * flip,
+            b: up.b * flip,
+            c: up.c * flip,
+        };
+        let rotation = pose.rotation;
+        let branch = |shoulder: Trig3, q4: f64| {
+            // R3_4 = Rz(q4) Rx(pi/2).
+            let r34_t = (rz(q4) * RX_PLUS).transpose();
+            Branch {
+                q4,
+                shoulder,
+                wrist: Trig3 {
+                    a: r34_t * shoulder.a.transpose() * rotation,
+                    b: r34_t * shoulder.b.transpose() * rotation,
+                    c: r34_t * shoulder.c.transpose() * rotation,
+                },
+            }
+        };
+        let q4 = reference.elbow_angle;
+        Ok(ArmAngleIk {
+            reference,
+            branches: [branch(up, q4), branch(down, -q4)],
+        })
+    }
+
+    /// The reference arm of this pose.
+    pub fn reference(&self) -> &Reference {
+        &self.reference
+    }
+
+    fn branch(&self, elbow: Sign) -> &Branch {
+        &self.branches[usize::from(elbow == Sign::Negative)]
+    }
+
+    /// The joint vector of `configuration` at arm angle `psi`.
+    pub fn solve(&self, psi: f64, configuration: Configuration) -> Joints {
+        let (s, c) = psi.sin_cos();
+        let b = self.branch(configuration.elbow);
+        let m = b.shoulder.eval(s, c);
+        let w = b.wrist.eval(s, c);
+        joints_from(
+            &m,
+            b.q4,
+            &w,
+            configuration.shoulder.value(),
+            configuration.wrist.value(),
+        )
+    }
+
+    /// All 8 solutions at `psi`, in the order of [`Configuration::ALL`].
+    pub fn solve_all(&self, psi: f64) -> [Joints; 8] {
+        let (s, c) = psi.sin_cos();
+        let mut out = [[0.0; 7]; 8];
+        for (e, b) in self.branches.iter().enumerate() {
+            let m = b.shoulder.eval(s, c);
+            let w = b.wrist.eval(s, c);
+            for (g_index, g) in [1.0, -1.0].into_iter().enumerate() {
+                for (h_index, h) in [1.0, -1.0].into_iter().enumerate() {
+                    out[4 * g_index + 2 * e + h_index] = joints_from(&m, b.q4, &w, g, h);
+                }
+            }
+        }
+        out
+    }
+
+    /// The elbow point at arm angle `psi` (the same for all 8 configurations).
+    pub fn elbow(&self, psi: f64) -> Vector3<f64> {
+        let (s, c) = psi.sin_cos();
+        let m = self.branches[0].shoulder.eval(s, c);
+        self.reference.shoulder
+            - m.column(1) * (self.reference.elbow - self.reference.shoulder).norm()
+    }
+
+    /// Each joint of `configuration` as a closed form in psi (eqs. 4.26-4.44 with atan2).
+    pub fn joint_forms(&self, configuration: Configuration) -> [JointForm; 7] {
+        let b = self.branch(configuration.elbow);
+        let g = configuration.shoulder.value();
+        let h = configuration.wrist.value();
+        let (m, w) = (&b.shoulder, &b.wrist);
+        [
+            JointForm::Tan {
+                num: m.entry(1, 1, -g),
+                den: m.entry(0, 1, -g),
+            },
+            JointForm::Cos {
+                cos: m.entry(2, 1, -1.0),
+                sign: g,
+            },
+            JointForm::Tan {
+                num: m.entry(2, 2, g),
+                den: m.entry(2, 0, -g),
+            },
+            JointForm::Constant(b.q4),
+            JointForm::Tan {
+                num: w.entry(1, 2, h),
+                den: w.entry(0, 2, h),
+            },
+            JointForm::Cos {
+                cos: w.entry(2, 2, 1.0),
+                sign: h,
+            },
+            JointForm::Tan {
+                num: w.entry(2, 1, h),
+                den: w.entry(2, 0, -h),
+            },
+        ]
+    }
+}
+
+/// The first of two joints of a spherical pair from a column (n, d) of the form
+/// (sin a sin b, cos a sin b): (a, sin a, cos a); a = 0 when sin b = 0 and a is free.
+#[inline]
+fn first_angle(n: f64, d: f64) -> (f64, f64, f64) {
+    let r = n.hypot(d);
+    if r == 0.0 {
+        (0.0, 0.0, 1.0)
+    } else {
+        (half_open(n.atan2(d)), n / r, d / r)
+    }
+}
+
+/// Joints from R0_3 (`m`), q4 and R4_7 (`w`) for shoulder sign `g` and wrist sign `h`.
+///
+/// q1, q2, q5, q6 follow the NOTES formulas (eqs. 4.26, 4.27, 4.40, 4.41 with atan2). q3 and q7
+/// are read from the residual rotation Rz(q3) = R0_2(q1, q2)^T R0_3 Rx(pi/2) instead of their
+/// own atan2 (eqs. 4.30, 4.44): the same angle where both are defined, but exact through the
+/// algorithmic singularities sin q2 = 0 and sin q6 = 0, where the atan2 forms are 0/0.
+#[inline]
+fn joints_from(m: &Matrix3<f64>, q4: f64, w: &Matrix3<f64>, g: f64, h: f64) -> Joints {
+    let c2 = (-m[(2, 1)]).clamp(-1.0, 1.0);
+    let s2 = g * (1.0 - c2 * c2).sqrt();
+    let q2 = g * c2.acos();
+    let (q1, s1, c1) = first_angle(-g * m[(1, 1)], -g * m[(0, 1)]);
+    // R0_2 = Rz(q1) Ry(q2): columns (c1 c2, s1 c2, -s2) and (-s1, c1, 0).
+    let cos3 = c1 * c2 * m[(0, 0)] + s1 * c2 * m[(1, 0)] - s2 * m[(2, 0)];
+    let sin3 = -s1 * m[(0, 0)] + c1 * m[(1, 0)];
+    let q3 = half_open(sin3.atan2(cos3));
+
+    let c6 = w[(2, 2)].clamp(-1.0, 1.0);
+    let s6 = h * (1.0 - c6 * c6).sqrt();
+    let q6 = h * c6.acos();
+    let (q5, s5, c5) = first_angle(h * w[(1, 2)], h * w[(0, 2)]);
+    let cos7 = c5 * c6 * w[(0, 0)] + s5 * c6 * w[(1, 0)] - s6 * w[(2, 0)];
+    let sin7 = -s5 * w[(0, 0)] + c5 * w[(1, 0)];
+    let q7 = half_open(sin7.atan2(cos7));
+    [q1, q2, q3, q4, q5, q6, q7]
+}
+
+/// Position (m) and orientation (rad) residual of `q` against `pose`, by forward kinematics.
+pub fn residual(robot: &SrsRobot, pose: &Pose, q: &Joints) -> (f64, f64) {
+    super::forward::flange_pose(robot, q).distance(pose)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::forward::{arm_angle, flange_pose};
+
+    fn deg(d: f64) -> f64 {
+        d.to_radians()
+    }
+
+    fn pose_5_2() -> Pose {
+        Pose::new(Matrix3::identity(), Vector3::new(-0.003, 0.3, 0.5))
+    }
+
+    #[test]
+    fn thesis_pose_5_2_at_zero_arm_angle() {
+        let ik = ArmAngleIk::new(&SrsRobot::LWA, &pose_5_2()).unwrap();
+        let q = ik.solve(0.0, Configuration::PPP);
+        let expected = [90.5729, 9.0346, 0.0, 120.6674, 180.0, 129.7020, 89.4271];
+        for j in 0..7 {
+            let diff = crate::kinematics::wrap_angle(q[j] - deg(expected[j])).abs();
+            assert!(
+                diff < deg(1e-4),
+                "joint {}: {} deg, expected {}",
+                j + 1,
+                q[j].to_degrees(),
+                expected[j]
+            );
+        }
+    }
+
+    #[test]
+    fn reference_arm_reaches_the_wrist() {
+        let robot = SrsRobot::LWA;
+        let pose = pose_5_2();
+        let r = Reference::new(&robot, &pose).unwrap();
+        let l = robot.links();
+        let forearm = r.rotation
+            * Vector3::new(r.elbow_angle.sin(), -r.elbow_angle.cos(), 0.0)
+            * l.elbow_wrist;
+        assert!((r.elbow + forearm - r.wrist).norm() < 1e-14);
+    }
+
+    #[test]
+    fn all_eight_solutions_reach_the_pose_and_share_the_elbow() {
+        let robot = SrsRobot::LWA;
+        let pose = pose_5_2();
+        let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+        for psi in [-3.0, -1.0, 0.0, 0.7, 2.5, PI] {
+            let all = ik.solve_all(psi);
+            for (i, q) in all.iter().enumerate() {
+                let (dp, dr) = residual(&robot, &pose, q);
+                assert!(dp < 1e-12 && dr < 1e-12, "config {i} psi {psi}: {dp} {dr}");
+                assert_eq!(Configuration::of(q), Configuration::ALL[i]);
+                assert_eq!(*q, ik.solve(psi, Configuration::ALL[i]));
+                let elbow = crate::kinematics::Frames::new(&robot, q).points().elbow;
+                assert!((elbow - ik.elbow(psi)).norm() < 1e-12);
+                let back = arm_angle(&robot, q).unwrap();
+                assert!(crate::kinematics::wrap_angle(back - psi).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn joint_forms_agree_with_the_solver() {
+        let robot = SrsRobot::LWA;
+        let pose = Pose::new(
+            nalgebra::Rotation3::from_euler_angles(0.3, -0.5, 1.2).into_inner(),
+            Vector3::new(0.3, -0.2, 0.6),
+        );
+        let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+        for c in Configuration::ALL {
+            let forms = ik.joint_forms(c);
+            for psi in [-2.9, -1.3, 0.1, 1.7, 3.0] {
+                let q = ik.solve(psi, c);
+                for j in 0..7 {
+                    let d = crate::kinematics::wrap_angle(forms[j].value(psi) - q[j]).abs();
+                    assert!(d < 1e-12, "config {c} joint {} psi {psi}", j + 1);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn shoulder_singularity_uses_q1_zero() {
+        // Wrist point on the base z axis: the reference q1' is undefined and taken as 0.
+        let robot = SrsRobot::LWA;
+        let pose = Pose::new(
+            Matrix3::identity(),
+            Vector3::new(0.0, 0.0, 0.3 + 0.5 + 0.0824),
+        );
+        let r = Reference::new(&robot, &pose).unwrap();
+        assert_eq!(r.wrist.xy().norm(), 0.0);
+        let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+        // Straight above the shoulder q2' = -beta < 0, so at psi = 0 the (-, +, +) solution is
+        // the reference arm itself: q1 = q1' = 0 and q3 = 0.
+        let q = ik.solve(
+            0.0,
+            Configuration::new(Sign::Negative, Sign::Positive, Sign::Positive),
+        );
+        assert!(
+            q[0].abs() < 1e-12 && q[2].abs() < 1e-12,
+            "q1 = {}, q3 = {}",
+            q[0],
+            q[2]
+        );
+        for psi in [-2.0, 0.0, 1.0] {
+            for q in ik.solve_all(psi) {
+                let (dp, dr) = residual(&robot, &pose, &q);
+                assert!(dp < 1e-12 && dr < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn algorithmic_singularity_q2_zero_stays_exact() {
+        // q2 = 0 exactly: q1 and q3 are only defined through their sum.
+        let robot = SrsRobot::LWA;
+        let q = [0.4, 0.0, 0.9, 1.2, -0.6, 0.8, 0.3];
+        let pose = flange_pose(&robot, &q);
+        let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+        let psi = arm_angle(&robot, &q).unwrap();
+        let sol = ik.solve(psi, Configuration::PPP);
+        let (dp, dr) = residual(&robot, &pose, &sol);
+        assert!(dp < 1e-12 && dr < 1e-12, "{dp} {dr}");
+        assert!(crate::kinematics::wrap_angle(sol[0] + sol[2] - (q[0] + q[2])).abs() < 1e-9);
+    }
+
+    #[test]
+    fn wrist_beyond_reach_is_out_of_reach() {
+        let robot = SrsRobot::LWA;
+        let pose = Pose::new(Matrix3::identity(), Vector3::new(0.8, 0.0, 0.3));
+        let e = ArmAngleIk::new(&robot, &pose).unwrap_err();
+        assert!(e.distance > e.outer);
+        let near = Pose::new(Matrix3::identity(), Vector3::new(0.0, 0.0, 0.3 + 0.0824));
+        let e = ArmAngleIk::new(&robot, &near).unwrap_err();
+        assert!(e.distance < e.inner);
+    }
+
+    #[test]
+    fn wrist_exactly_at_the_reach_limit_is_stretched() {
+        let robot = SrsRobot::LWA;
+        let reach = robot.wrist_reach();
+        let pose = Pose::new(
+            Matrix3::identity(),
+            Vector3::new(0.0, 0.0, 0.3 + reach + 0.0824),
+        );
+        let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+        assert_eq!(ik.reference().elbow_angle, 0.0);
+        let q = ik.solve(0.3, Configuration::PPP);
+        let (dp, dr) = residual(&robot, &pose, &q);
+        assert!(dp < 1e-12 && dr < 1e-12, "{dp} {dr}");
+        // Inner limit: the arm folded, |W - S| = |se - ew|.
+        let inner = robot.wrist_inner_reach();
+        let pose = Pose::new(Matrix3::identity(), Vector3::new(inner, 0.0, 0.3 + 0.0824));
+        let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+        assert!((ik.reference().elbow_angle - PI).abs() < 1e-6);
+        for q in ik.solve_all(1.0) {
+            let (dp, dr) = residual(&robot, &pose, &q);
+            assert!(dp < 1e-9 && dr < 1e-9, "{dp} {dr}");
+        }
+    }
+}

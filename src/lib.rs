@@ -1,0 +1,13 @@
+//! swivel: closed-form arm-angle kinematics and planning for 7-axis SRS arms, served over HTTP.
+//!
+//! # Layout
+//!
+//! - [`kinematics`]: the maths of the thesis' chapters 3-5 (robot model, poses, forward
+//!   kinematics, arm-angle inverse kinematics in all 8 configurations, feasible arm-angle
+//!   intervals, the Monte Carlo workspace). No web types.
+//! - [`api`]: the HTTP layer: routes, request and response types, problem+json errors and the
+//!   OpenAPI document. It converts JSON to kinematics types and back, nothing more.
+//! - [`config`]: command-line and environment settings of the binary.
+#![warn(missing_docs)]
+
+pub mod kinematics;
