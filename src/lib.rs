@@ -10,4 +10,6 @@
 //! - [`config`]: command-line and environment settings of the binary.
 #![warn(missing_docs)]
 
+pub mod api;
+pub mod config;
 pub mod kinematics;

@@ -260,6 +260,12 @@ impl SrsRobot {
         limits: JointLimits::TABLE_5_1,
     };
 
+    /// The LWA with the stricter limits of table 5.2 (the thesis' section 5.4 example).
+    pub const LWA_TABLE_5_2: SrsRobot = SrsRobot {
+        links: LinkLengths::LWA,
+        limits: JointLimits::TABLE_5_2,
+    };
+
     /// A robot from its link lengths and joint limits, validated: lengths finite and > 0,
     /// limits finite, within [-2 pi, 2 pi], lower < upper.
     pub fn new(links: LinkLengths, limits: JointLimits) -> Result<Self, KinematicsError> {

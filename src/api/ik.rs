@@ -1,0 +1,218 @@
+//! `POST /v1/ik` and `POST /v1/ik/batch`: closed-form inverse kinematics at an arm angle, or
+//! at each configuration's best arm angle.
+
+use axum::Json;
+use axum::Router;
+use axum::routing::post;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::dto::{
+    ConfigurationDto, LimitViolationDto, joints_schema, PoseIn, ReasonDto, RobotDto, check_arm_angle, configurations, violations,
+    warnings,
+};
+use super::error::{ApiError, ApiJson, Problem};
+use super::{AppState, MAX_BATCH};
+use crate::kinematics::{
+    self, ArmAngleIk, Configuration, Joints, NoSolution, Pose, SrsRobot, feasible_set, no_solution_reason, residual,
+};
+
+/// One inverse-kinematics query.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct IkRequest {
+    /// The flange pose.
+    pub pose: PoseIn,
+    /// Arm angle psi in [-pi, pi]. Omitted: each configuration at its best arm angle.
+    #[schema(minimum = -3.141592653589793, maximum = 3.141592653589793)]
+    pub arm_angle: Option<f64>,
+    /// Only this configuration (default: all 8).
+    pub configuration: Option<ConfigurationDto>,
+    /// The robot (default: the LWA).
+    pub robot: Option<RobotDto>,
+}
+
+/// One item of a batch: an [`IkRequest`] without its robot.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct IkItem {
+    /// The flange pose.
+    pub pose: PoseIn,
+    /// Arm angle psi in [-pi, pi].
+    #[schema(minimum = -3.141592653589793, maximum = 3.141592653589793)]
+    pub arm_angle: Option<f64>,
+    /// Only this configuration.
+    pub configuration: Option<ConfigurationDto>,
+}
+
+/// Many inverse-kinematics queries on one robot.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct IkBatchRequest {
+    /// At most 10000 queries.
+    #[schema(max_items = 10000)]
+    pub items: Vec<IkItem>,
+    /// The robot (default: the LWA).
+    pub robot: Option<RobotDto>,
+}
+
+/// Forward-kinematics check of a solution.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, ToSchema)]
+pub struct ResidualDto {
+    /// |fk(q).position - pose.position| (m).
+    pub position: f64,
+    /// Angle of fk(q).rotation^T pose.rotation (rad).
+    pub orientation: f64,
+}
+
+/// One solution.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct IkSolution {
+    /// Its configuration.
+    pub configuration: ConfigurationDto,
+    /// The arm angle it was computed at.
+    pub arm_angle: f64,
+    /// q1..q7 (rad), each in (-pi, pi].
+    #[schema(schema_with = joints_schema)]
+    pub joints: Joints,
+    /// Whether every joint is within its limits.
+    pub within_limits: bool,
+    /// The joints outside their limits.
+    pub limit_violations: Vec<LimitViolationDto>,
+    /// Forward-kinematics residual.
+    pub residual: ResidualDto,
+}
+
+/// The solutions of one query.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct IkResponse {
+    /// The solutions, in configuration order +++, ++-, +-+, +--, -++, -+-, --+, ---.
+    pub solutions: Vec<IkSolution>,
+    /// Why `solutions` is empty.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<ReasonDto>,
+    /// What was changed in the input (a projected rotation, a normalised quaternion).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub warnings: Option<Vec<String>>,
+}
+
+/// The solutions of many queries.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct IkBatchResponse {
+    /// One response per item, in order.
+    pub results: Vec<IkResponse>,
+}
+
+fn solution(robot: &SrsRobot, pose: &Pose, c: Configuration, psi: f64, q: Joints) -> IkSolution {
+    let (position, orientation) = residual(robot, pose, &q);
+    let limit_violations = violations(robot, &q);
+    IkSolution {
+        configuration: c.into(),
+        arm_angle: psi,
+        joints: q,
+        within_limits: limit_violations.is_empty(),
+        limit_violations,
+        residual: ResidualDto { position, orientation },
+    }
+}
+
+fn solve(
+    robot: &SrsRobot,
+    pose: &Pose,
+    arm_angle: Option<f64>,
+    configs: &[Configuration],
+    warning: Option<String>,
+) -> IkResponse {
+    let warnings = warnings(warning.into_iter().collect());
+    let ik = match ArmAngleIk::new(robot, pose) {
+        Ok(ik) => ik,
+        Err(e) => {
+            return IkResponse {
+                solutions: vec![],
+                reason: Some(ReasonDto::out_of_reach(&e)),
+                warnings,
+            };
+        }
+    };
+    let limits = robot.limits();
+    let solutions: Vec<IkSolution> = match arm_angle {
+        Some(psi) => configs
+            .iter()
+            .map(|&c| solution(robot, pose, c, psi, ik.solve(psi, c)))
+            .collect(),
+        None => configs
+            .iter()
+            .filter_map(|&c| {
+                let set = feasible_set(&ik, limits, c);
+                kinematics::best_solution(&ik, limits, &set).map(|(psi, _, q)| solution(robot, pose, c, psi, q))
+            })
+            .collect(),
+    };
+    let reason = solutions.is_empty().then(|| {
+        let why: NoSolution = no_solution_reason(&ik, limits, configs);
+        ReasonDto::from_no_solution(&why)
+    });
+    IkResponse {
+        solutions,
+        reason,
+        warnings,
+    }
+}
+
+fn answer(robot: &SrsRobot, item: &IkItem, at: &str) -> Result<IkResponse, ApiError> {
+    let checked = item.pose.to_pose(&format!("{at}/pose"))?;
+    let psi = item
+        .arm_angle
+        .map(|a| check_arm_angle(a, &format!("{at}/arm_angle")))
+        .transpose()?;
+    let configs = configurations(&item.configuration, &format!("{at}/configuration"))?;
+    Ok(solve(robot, &checked.pose, psi, &configs, checked.warning))
+}
+
+/// Inverse kinematics of one pose.
+#[utoipa::path(post, path = "/v1/ik", tag = "kinematics", request_body = IkRequest,
+    responses(
+        (status = 200, description = "Solutions, or none with a reason (out_of_reach, elbow_limit, joint_limits)", body = IkResponse),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<Json<IkResponse>, ApiError> {
+    let robot = RobotDto::resolve(&req.robot)?;
+    let item = IkItem {
+        pose: req.pose,
+        arm_angle: req.arm_angle,
+        configuration: req.configuration,
+    };
+    answer(&robot, &item, "").map(Json)
+}
+
+/// Inverse kinematics of up to 10000 poses; an invalid item fails the whole request.
+#[utoipa::path(post, path = "/v1/ik/batch", tag = "kinematics", request_body = IkBatchRequest,
+    responses(
+        (status = 200, description = "One response per item", body = IkBatchResponse),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request; the pointer names the item", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn ik_batch(ApiJson(req): ApiJson<IkBatchRequest>) -> Result<Json<IkBatchResponse>, ApiError> {
+    let robot = RobotDto::resolve(&req.robot)?;
+    if req.items.len() > MAX_BATCH {
+        return Err(ApiError::invalid(
+            "/items",
+            format!("at most {MAX_BATCH} items, got {}", req.items.len()),
+        ));
+    }
+    let results = req
+        .items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| answer(&robot, item, &format!("/items/{i}")))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Json(IkBatchResponse { results }))
+}
+
+/// The inverse-kinematics routes.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/v1/ik", post(ik)).route("/v1/ik/batch", post(ik_batch))
+}

@@ -1,0 +1,111 @@
+//! `POST /v1/workspace`: the Monte Carlo workspace, computed off the async executor.
+
+use axum::Json;
+use axum::Router;
+use axum::extract::State;
+use axum::routing::post;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::AppState;
+use super::dto::{RobotDto, vec3};
+use super::error::{ApiError, ApiJson, Problem};
+use crate::kinematics;
+
+/// Largest `samples`.
+pub const MAX_SAMPLES: usize = 1_000_000;
+/// Largest `return_points`.
+pub const MAX_RETURN_POINTS: usize = 50_000;
+
+/// A workspace request.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct WorkspaceRequest {
+    /// Joint vectors to draw, 1..1000000 (default 50000).
+    #[schema(minimum = 1, maximum = 1000000)]
+    pub samples: Option<usize>,
+    /// Seed of the generator (default 0); the same seed gives the same answer.
+    #[schema(minimum = 0)]
+    pub seed: Option<u64>,
+    /// How many flange points to return, 0..50000 (default 2000; at most `samples`).
+    #[schema(minimum = 0, maximum = 50000)]
+    pub return_points: Option<usize>,
+    /// The robot (default: the LWA).
+    pub robot: Option<RobotDto>,
+}
+
+/// Bounds of the sampled flange positions.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct BoundsDto {
+    /// [min, max] of x (m).
+    pub x: [f64; 2],
+    /// [min, max] of y (m).
+    pub y: [f64; 2],
+    /// [min, max] of z (m).
+    pub z: [f64; 2],
+}
+
+/// The sampled workspace.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct WorkspaceResponse {
+    /// Joint vectors drawn.
+    pub samples: usize,
+    /// The seed used.
+    pub seed: u64,
+    /// Flange position bounds.
+    pub bounds: BoundsDto,
+    /// Largest flange distance from the shoulder (m).
+    pub max_reach: f64,
+    /// The first `return_points` flange positions.
+    pub points: Vec<[f64; 3]>,
+}
+
+/// Sample the workspace (section 5.2).
+#[utoipa::path(post, path = "/v1/workspace", tag = "workspace", request_body = WorkspaceRequest,
+    responses(
+        (status = 200, description = "Bounds, reach and sample points", body = WorkspaceResponse),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn workspace(
+    State(state): State<AppState>,
+    ApiJson(req): ApiJson<WorkspaceRequest>,
+) -> Result<Json<WorkspaceResponse>, ApiError> {
+    let robot = RobotDto::resolve(&req.robot)?;
+    let samples = req.samples.unwrap_or(50_000);
+    if !(1..=MAX_SAMPLES).contains(&samples) {
+        return Err(ApiError::invalid(
+            "/samples",
+            format!("must be within [1, {MAX_SAMPLES}], got {samples}"),
+        ));
+    }
+    let return_points = req.return_points.unwrap_or(2000);
+    if return_points > MAX_RETURN_POINTS {
+        return Err(ApiError::invalid(
+            "/return_points",
+            format!("must be within [0, {MAX_RETURN_POINTS}], got {return_points}"),
+        ));
+    }
+    let seed = req.seed.unwrap_or(0);
+    let w = state
+        .blocking(move || kinematics::workspace(&robot, samples, seed, return_points))
+        .await?
+        .map_err(|e| ApiError::invalid("/samples", e.to_string()))?;
+    Ok(Json(WorkspaceResponse {
+        samples: w.samples,
+        seed: w.seed,
+        bounds: BoundsDto {
+            x: [w.min.x, w.max.x],
+            y: [w.min.y, w.max.y],
+            z: [w.min.z, w.max.z],
+        },
+        max_reach: w.max_reach,
+        points: w.points.iter().map(vec3).collect(),
+    }))
+}
+
+/// The workspace route.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/v1/workspace", post(workspace))
+}
