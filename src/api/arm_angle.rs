@@ -10,11 +10,14 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::dto::{ConfigurationDto, PoseIn, ReasonDto, RobotDto, check_range, configurations, joints_list_schema, vec3, warnings};
+use super::dto::{
+    ConfigurationDto, PoseIn, ReasonDto, RobotDto, check_range, configurations, joints_list_schema,
+    vec3, warnings,
+};
 use super::error::{ApiError, ApiJson, Problem};
 use crate::kinematics::{
-    ArmAngleIk, Configuration, Extreme, IntervalSet, JointKind, Joints, Profile, best_arm_angle, feasible_set,
-    no_solution_reason,
+    ArmAngleIk, Configuration, Extreme, IntervalSet, JointKind, Joints, Profile, best_arm_angle,
+    feasible_set, no_solution_reason,
 };
 
 /// Feasible arm angles of a pose.
@@ -132,7 +135,9 @@ fn profile_name(p: Profile) -> &'static str {
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn feasible(ApiJson(req): ApiJson<FeasibleRequest>) -> Result<Json<FeasibleResponse>, ApiError> {
+pub async fn feasible(
+    ApiJson(req): ApiJson<FeasibleRequest>,
+) -> Result<Json<FeasibleResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let checked = req.pose.to_pose("/pose")?;
     let configs = configurations(&req.configuration, "/configuration")?;
@@ -244,7 +249,9 @@ pub struct ProfileResponse {
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn profile(ApiJson(req): ApiJson<ProfileRequest>) -> Result<Json<ProfileResponse>, ApiError> {
+pub async fn profile(
+    ApiJson(req): ApiJson<ProfileRequest>,
+) -> Result<Json<ProfileResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let checked = req.pose.to_pose("/pose")?;
     let c = match &req.configuration {
@@ -261,7 +268,10 @@ pub async fn profile(ApiJson(req): ApiJson<ProfileRequest>) -> Result<Json<Profi
     let from = check_range(req.from.unwrap_or(-PI), -4.0 * PI, 4.0 * PI, "/from")?;
     let to = check_range(req.to.unwrap_or(PI), -4.0 * PI, 4.0 * PI, "/to")?;
     if to <= from {
-        return Err(ApiError::invalid("/to", format!("must be above `from` ({from}), got {to}")));
+        return Err(ApiError::invalid(
+            "/to",
+            format!("must be above `from` ({from}), got {to}"),
+        ));
     }
     let warnings = warnings(checked.warning.into_iter().collect());
     let ik = match ArmAngleIk::new(&robot, &checked.pose) {
@@ -281,13 +291,22 @@ pub async fn profile(ApiJson(req): ApiJson<ProfileRequest>) -> Result<Json<Profi
     };
     let limits = robot.limits();
     let arm_angles: Vec<f64> = (0..n)
-        .map(|i| if i == n - 1 { to } else { from + (to - from) * i as f64 / (n - 1) as f64 })
+        .map(|i| {
+            if i == n - 1 {
+                to
+            } else {
+                from + (to - from) * i as f64 / (n - 1) as f64
+            }
+        })
         .collect();
     let joints: Vec<Joints> = arm_angles.iter().map(|&psi| ik.solve(psi, c)).collect();
     Ok(Json(ProfileResponse {
         configuration: c.into(),
         elbow_positions: arm_angles.iter().map(|&psi| vec3(&ik.elbow(psi))).collect(),
-        within_limits: joints.iter().map(|q| (0..7).all(|j| limits.contains(j, q[j]))).collect(),
+        within_limits: joints
+            .iter()
+            .map(|q| (0..7).all(|j| limits.contains(j, q[j])))
+            .collect(),
         feasible_intervals: pairs(&feasible_set(&ik, limits, c).intervals),
         arm_angles,
         joints,

@@ -9,7 +9,8 @@ use utoipa::ToSchema;
 
 use super::error::{ApiError, FieldError};
 use crate::kinematics::{
-    self, CheckedPose, Configuration, JointLimits, KinematicsError, LimitViolation, Pose, Sign, SrsRobot,
+    self, CheckedPose, Configuration, JointLimits, KinematicsError, LimitViolation, Pose, Sign,
+    SrsRobot,
 };
 use utoipa::openapi::{ArrayBuilder, ObjectBuilder, RefOr, Schema, Type};
 
@@ -20,6 +21,16 @@ pub fn joints_schema() -> utoipa::openapi::Array {
         .min_items(Some(7))
         .max_items(Some(7))
         .description(Some("q1..q7 (rad)"))
+        .build()
+}
+
+/// Schema of an arm angle: a number in [-pi, pi] (rad).
+pub fn arm_angle_schema() -> utoipa::openapi::Object {
+    ObjectBuilder::new()
+        .schema_type(Type::Number)
+        .minimum(Some(-PI))
+        .maximum(Some(PI))
+        .description(Some("arm angle psi (rad), within [-pi, pi]"))
         .build()
 }
 
@@ -76,7 +87,11 @@ pub struct PoseOut {
 impl From<&Pose> for PoseOut {
     fn from(p: &Pose) -> Self {
         let q = p.quaternion();
-        let q = if q.w < 0.0 { -q.into_inner() } else { q.into_inner() };
+        let q = if q.w < 0.0 {
+            -q.into_inner()
+        } else {
+            q.into_inner()
+        };
         PoseOut {
             position: vec3(&p.position),
             rotation: std::array::from_fn(|i| std::array::from_fn(|j| p.rotation[(i, j)])),
@@ -99,9 +114,12 @@ impl PoseIn {
     /// The validated pose; errors point below `at` (e.g. `/pose`).
     pub fn to_pose(&self, at: &str) -> Result<CheckedPose, ApiError> {
         let pointer = |field: &str| format!("{at}/{field}");
-        let map = |e: KinematicsError, field: &str| ApiError::invalid(pointer(field), e.to_string());
+        let map =
+            |e: KinematicsError, field: &str| ApiError::invalid(pointer(field), e.to_string());
         match (self.position, self.rotation, self.quaternion, self.matrix) {
-            (Some(p), Some(r), None, None) => Pose::from_rotation_matrix(p, r).map_err(|e| map(e, "rotation")),
+            (Some(p), Some(r), None, None) => {
+                Pose::from_rotation_matrix(p, r).map_err(|e| map(e, "rotation"))
+            }
             (Some(p), None, Some(q), None) => {
                 Pose::from_quaternion(p, [q.w, q.x, q.y, q.z]).map_err(|e| map(e, "quaternion"))
             }
@@ -180,7 +198,10 @@ impl ConfigurationDto {
 }
 
 /// The requested configurations: the one given, or all 8.
-pub fn configurations(c: &Option<ConfigurationDto>, at: &str) -> Result<Vec<Configuration>, ApiError> {
+pub fn configurations(
+    c: &Option<ConfigurationDto>,
+    at: &str,
+) -> Result<Vec<Configuration>, ApiError> {
     match c {
         Some(c) => Ok(vec![c.to_configuration(at)?]),
         None => Ok(Configuration::ALL.to_vec()),
@@ -274,7 +295,10 @@ impl RobotDto {
             None => SrsRobot::LWA,
             Some(name) => named_robot(name).map(|r| r.robot).ok_or_else(|| {
                 let known: Vec<&str> = ROBOTS.iter().map(|r| r.name).collect();
-                ApiError::invalid(format!("{at}/model"), format!("unknown model {name:?}; known: {known:?}"))
+                ApiError::invalid(
+                    format!("{at}/model"),
+                    format!("unknown model {name:?}; known: {known:?}"),
+                )
             })?,
         };
         let mut links = *base.links();
@@ -293,8 +317,11 @@ impl RobotDto {
         };
         SrsRobot::new(links, limits).map_err(|e| {
             let pointer = match &e {
-                KinematicsError::NonPositiveLength { name, .. } => format!("{at}/link_lengths/{name}"),
-                KinematicsError::InvertedLimits { joint, .. } | KinematicsError::LimitOutOfRange { joint, .. } => {
+                KinematicsError::NonPositiveLength { name, .. } => {
+                    format!("{at}/link_lengths/{name}")
+                }
+                KinematicsError::InvertedLimits { joint, .. }
+                | KinematicsError::LimitOutOfRange { joint, .. } => {
                     format!("{at}/joint_limits/upper/{}", joint - 1)
                 }
                 _ => at.to_string(),
@@ -377,7 +404,12 @@ impl From<&LimitViolation> for LimitViolationDto {
 
 /// Violations as DTOs.
 pub fn violations(robot: &SrsRobot, q: &kinematics::Joints) -> Vec<LimitViolationDto> {
-    robot.limits().violations(q).iter().map(LimitViolationDto::from).collect()
+    robot
+        .limits()
+        .violations(q)
+        .iter()
+        .map(LimitViolationDto::from)
+        .collect()
 }
 
 /// Why there is no solution: `out_of_reach`, `elbow_limit` or `joint_limits`.
@@ -438,7 +470,10 @@ pub fn check_range(value: f64, lo: f64, hi: f64, pointer: &str) -> Result<f64, A
     if value >= lo && value <= hi {
         Ok(value)
     } else {
-        Err(ApiError::invalid(pointer, format!("must be within [{lo}, {hi}], got {value}")))
+        Err(ApiError::invalid(
+            pointer,
+            format!("must be within [{lo}, {hi}], got {value}"),
+        ))
     }
 }
 

@@ -80,7 +80,9 @@ impl ApiError {
     pub fn status(&self) -> StatusCode {
         match self {
             ApiError::MalformedJson(_) => StatusCode::BAD_REQUEST,
-            ApiError::Invalid(_) | ApiError::Unprocessable { .. } => StatusCode::UNPROCESSABLE_ENTITY,
+            ApiError::Invalid(_) | ApiError::Unprocessable { .. } => {
+                StatusCode::UNPROCESSABLE_ENTITY
+            }
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::PayloadTooLarge => StatusCode::PAYLOAD_TOO_LARGE,
@@ -92,21 +94,46 @@ impl ApiError {
     pub fn problem(&self) -> Problem {
         let status = self.status().as_u16();
         let (slug, title, detail, errors, extensions) = match self {
-            ApiError::MalformedJson(d) => ("malformed-json", "Malformed JSON", d.clone(), vec![], Map::new()),
+            ApiError::MalformedJson(d) => (
+                "malformed-json",
+                "Malformed JSON",
+                d.clone(),
+                vec![],
+                Map::new(),
+            ),
             ApiError::Invalid(errors) => {
                 let detail = errors
                     .iter()
-                    .map(|e| format!("{}: {}", if e.pointer.is_empty() { "/" } else { &e.pointer }, e.message))
+                    .map(|e| {
+                        format!(
+                            "{}: {}",
+                            if e.pointer.is_empty() {
+                                "/"
+                            } else {
+                                &e.pointer
+                            },
+                            e.message
+                        )
+                    })
                     .collect::<Vec<_>>()
                     .join("; ");
-                ("invalid-request", "Invalid request", detail, errors.clone(), Map::new())
+                (
+                    "invalid-request",
+                    "Invalid request",
+                    detail,
+                    errors.clone(),
+                    Map::new(),
+                )
             }
             ApiError::Unprocessable {
                 title,
                 detail,
                 extensions,
             } => {
-                let slug = extensions.get("code").and_then(Value::as_str).unwrap_or("unprocessable");
+                let slug = extensions
+                    .get("code")
+                    .and_then(Value::as_str)
+                    .unwrap_or("unprocessable");
                 return Problem {
                     kind: format!("urn:swivel:problem:{}", slug.replace('_', "-")),
                     title: title.clone(),
@@ -185,13 +212,15 @@ where
     type Rejection = ApiError;
 
     async fn from_request(req: Request, state: &S) -> Result<Self, Self::Rejection> {
-        let bytes = axum::body::Bytes::from_request(req, state).await.map_err(|rejection| {
-            if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE {
-                ApiError::PayloadTooLarge
-            } else {
-                ApiError::MalformedJson(rejection.body_text())
-            }
-        })?;
+        let bytes = axum::body::Bytes::from_request(req, state)
+            .await
+            .map_err(|rejection| {
+                if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE {
+                    ApiError::PayloadTooLarge
+                } else {
+                    ApiError::MalformedJson(rejection.body_text())
+                }
+            })?;
         parse_json(&bytes).map(ApiJson)
     }
 }
@@ -203,11 +232,14 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
         let pointer = pointer_of(err.path());
         let inner = err.into_inner();
         match inner.classify() {
-            serde_json::error::Category::Data => ApiError::invalid(pointer, strip_position(&inner.to_string())),
+            serde_json::error::Category::Data => {
+                ApiError::invalid(pointer, strip_position(&inner.to_string()))
+            }
             _ => ApiError::MalformedJson(inner.to_string()),
         }
     })?;
-    de.end().map_err(|e| ApiError::MalformedJson(e.to_string()))?;
+    de.end()
+        .map_err(|e| ApiError::MalformedJson(e.to_string()))?;
     Ok(value)
 }
 
@@ -218,7 +250,9 @@ fn pointer_of(path: &serde_path_to_error::Path) -> String {
     for seg in path.iter() {
         match seg {
             Segment::Seq { index } => out.push_str(&format!("/{index}")),
-            Segment::Map { key } => out.push_str(&format!("/{}", key.replace('~', "~0").replace('/', "~1"))),
+            Segment::Map { key } => {
+                out.push_str(&format!("/{}", key.replace('~', "~0").replace('/', "~1")))
+            }
             Segment::Enum { .. } | Segment::Unknown => {}
         }
     }
@@ -255,22 +289,37 @@ mod tests {
 
     #[test]
     fn syntax_and_overflow_are_400() {
-        assert!(matches!(parse_json::<Body>(b"{"), Err(ApiError::MalformedJson(_))));
-        assert!(matches!(parse_json::<Body>(b"{\"joints\": [1e999,0,0,0,0,0,0]}"), Err(ApiError::MalformedJson(_))));
-        assert!(matches!(parse_json::<Body>(b"{\"joints\": [0,0,0,0,0,0,0]} x"), Err(ApiError::MalformedJson(_))));
+        assert!(matches!(
+            parse_json::<Body>(b"{"),
+            Err(ApiError::MalformedJson(_))
+        ));
+        assert!(matches!(
+            parse_json::<Body>(b"{\"joints\": [1e999,0,0,0,0,0,0]}"),
+            Err(ApiError::MalformedJson(_))
+        ));
+        assert!(matches!(
+            parse_json::<Body>(b"{\"joints\": [0,0,0,0,0,0,0]} x"),
+            Err(ApiError::MalformedJson(_))
+        ));
     }
 
     #[test]
     fn shape_errors_are_422_with_a_pointer() {
-        let Err(ApiError::Invalid(e)) = parse_json::<Body>(b"{\"joints\": [0,0,0]}") else { panic!() };
+        let Err(ApiError::Invalid(e)) = parse_json::<Body>(b"{\"joints\": [0,0,0]}") else {
+            panic!()
+        };
         assert_eq!(e[0].pointer, "/joints");
-        let Err(ApiError::Invalid(e)) = parse_json::<Body>(b"{\"joints\": [0,0,0,0,0,0,0], \"inner\": {\"y\": 1}}")
+        let Err(ApiError::Invalid(e)) =
+            parse_json::<Body>(b"{\"joints\": [0,0,0,0,0,0,0], \"inner\": {\"y\": 1}}")
         else {
             panic!()
         };
         assert_eq!(e[0].pointer, "/inner/y");
         assert!(e[0].message.contains("unknown field"));
-        let Err(ApiError::Invalid(e)) = parse_json::<Body>(b"{\"joints\": [0,0,\"a\",0,0,0,0]}") else { panic!() };
+        let Err(ApiError::Invalid(e)) = parse_json::<Body>(b"{\"joints\": [0,0,\"a\",0,0,0,0]}")
+        else {
+            panic!()
+        };
         assert_eq!(e[0].pointer, "/joints/2");
     }
 }

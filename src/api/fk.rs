@@ -6,7 +6,9 @@ use axum::routing::post;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
-use super::dto::{ConfigurationDto, joints_list_schema, joints_schema, LimitViolationDto, PoseOut, RobotDto, vec3};
+use super::dto::{
+    ConfigurationDto, LimitViolationDto, PoseOut, RobotDto, joints_list_schema, joints_schema, vec3,
+};
 use super::error::{ApiError, ApiJson, Problem};
 use super::{AppState, MAX_BATCH};
 use crate::kinematics::{self, Joints, SrsRobot};
@@ -114,8 +116,14 @@ fn fk_one(robot: &SrsRobot, q: &Joints) -> Result<FkResponse, kinematics::Kinema
             flange: vec3(&fk.points.flange),
         },
         within_limits: fk.limit_violations.is_empty(),
-        limit_violations: fk.limit_violations.iter().map(LimitViolationDto::from).collect(),
-        jacobian: (0..6).map(|r| std::array::from_fn(|c| fk.jacobian[(r, c)])).collect(),
+        limit_violations: fk
+            .limit_violations
+            .iter()
+            .map(LimitViolationDto::from)
+            .collect(),
+        jacobian: (0..6)
+            .map(|r| std::array::from_fn(|c| fk.jacobian[(r, c)]))
+            .collect(),
         manipulability: fk.manipulability,
         singularity: SingularitiesDto {
             elbow: s(&fk.singularity.elbow),
@@ -148,7 +156,9 @@ pub async fn fk(ApiJson(req): ApiJson<FkRequest>) -> Result<Json<FkResponse>, Ap
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request; the pointer names the item", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn fk_batch(ApiJson(req): ApiJson<FkBatchRequest>) -> Result<Json<FkBatchResponse>, ApiError> {
+pub async fn fk_batch(
+    ApiJson(req): ApiJson<FkBatchRequest>,
+) -> Result<Json<FkBatchResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     if req.items.len() > MAX_BATCH {
         return Err(ApiError::invalid(
@@ -160,12 +170,16 @@ pub async fn fk_batch(ApiJson(req): ApiJson<FkBatchRequest>) -> Result<Json<FkBa
         .items
         .iter()
         .enumerate()
-        .map(|(i, q)| fk_one(&robot, q).map_err(|e| ApiError::invalid(format!("/items/{i}"), e.to_string())))
+        .map(|(i, q)| {
+            fk_one(&robot, q).map_err(|e| ApiError::invalid(format!("/items/{i}"), e.to_string()))
+        })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(Json(FkBatchResponse { results }))
 }
 
 /// The forward-kinematics routes.
 pub fn router() -> Router<AppState> {
-    Router::new().route("/v1/fk", post(fk)).route("/v1/fk/batch", post(fk_batch))
+    Router::new()
+        .route("/v1/fk", post(fk))
+        .route("/v1/fk/batch", post(fk_batch))
 }

@@ -8,13 +8,14 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::dto::{
-    ConfigurationDto, LimitViolationDto, joints_schema, PoseIn, ReasonDto, RobotDto, check_arm_angle, configurations, violations,
-    warnings,
+    ConfigurationDto, LimitViolationDto, PoseIn, ReasonDto, RobotDto, arm_angle_schema,
+    check_arm_angle, configurations, joints_schema, violations, warnings,
 };
 use super::error::{ApiError, ApiJson, Problem};
 use super::{AppState, MAX_BATCH};
 use crate::kinematics::{
-    self, ArmAngleIk, Configuration, Joints, NoSolution, Pose, SrsRobot, feasible_set, no_solution_reason, residual,
+    self, ArmAngleIk, Configuration, Joints, NoSolution, Pose, SrsRobot, feasible_set,
+    no_solution_reason, residual,
 };
 
 /// One inverse-kinematics query.
@@ -24,7 +25,7 @@ pub struct IkRequest {
     /// The flange pose.
     pub pose: PoseIn,
     /// Arm angle psi in [-pi, pi]. Omitted: each configuration at its best arm angle.
-    #[schema(minimum = -3.141592653589793, maximum = 3.141592653589793)]
+    #[schema(schema_with = arm_angle_schema)]
     pub arm_angle: Option<f64>,
     /// Only this configuration (default: all 8).
     pub configuration: Option<ConfigurationDto>,
@@ -39,7 +40,7 @@ pub struct IkItem {
     /// The flange pose.
     pub pose: PoseIn,
     /// Arm angle psi in [-pi, pi].
-    #[schema(minimum = -3.141592653589793, maximum = 3.141592653589793)]
+    #[schema(schema_with = arm_angle_schema)]
     pub arm_angle: Option<f64>,
     /// Only this configuration.
     pub configuration: Option<ConfigurationDto>,
@@ -112,7 +113,10 @@ fn solution(robot: &SrsRobot, pose: &Pose, c: Configuration, psi: f64, q: Joints
         joints: q,
         within_limits: limit_violations.is_empty(),
         limit_violations,
-        residual: ResidualDto { position, orientation },
+        residual: ResidualDto {
+            position,
+            orientation,
+        },
     }
 }
 
@@ -144,7 +148,8 @@ fn solve(
             .iter()
             .filter_map(|&c| {
                 let set = feasible_set(&ik, limits, c);
-                kinematics::best_solution(&ik, limits, &set).map(|(psi, _, q)| solution(robot, pose, c, psi, q))
+                kinematics::best_solution(&ik, limits, &set)
+                    .map(|(psi, _, q)| solution(robot, pose, c, psi, q))
             })
             .collect(),
     };
@@ -195,7 +200,9 @@ pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<Json<IkResponse>, Ap
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request; the pointer names the item", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn ik_batch(ApiJson(req): ApiJson<IkBatchRequest>) -> Result<Json<IkBatchResponse>, ApiError> {
+pub async fn ik_batch(
+    ApiJson(req): ApiJson<IkBatchRequest>,
+) -> Result<Json<IkBatchResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     if req.items.len() > MAX_BATCH {
         return Err(ApiError::invalid(
@@ -214,5 +221,7 @@ pub async fn ik_batch(ApiJson(req): ApiJson<IkBatchRequest>) -> Result<Json<IkBa
 
 /// The inverse-kinematics routes.
 pub fn router() -> Router<AppState> {
-    Router::new().route("/v1/ik", post(ik)).route("/v1/ik/batch", post(ik_batch))
+    Router::new()
+        .route("/v1/ik", post(ik))
+        .route("/v1/ik/batch", post(ik_batch))
 }

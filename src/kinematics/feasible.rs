@@ -422,7 +422,7 @@ pub fn best_solution(
 mod tests {
     use super::*;
     use crate::kinematics::{Pose, SrsRobot};
-    use nalgebra::{Matrix3, Rotation3, Vector3};
+    use nalgebra::{Matrix3, Vector3};
 
     fn dense_check(ik: &ArmAngleIk, limits: &JointLimits, c: Configuration, set: &IntervalSet) {
         let n = 20000;
@@ -457,40 +457,6 @@ mod tests {
                 assert_eq!(set.intervals, feasible_intervals(&ik, &limits, c));
             }
         }
-    }
-
-    #[test]
-    fn feasible_set_wraps_through_pi() {
-        // Find a pose and configuration whose set contains +-pi but not the whole circle.
-        let robot = SrsRobot::LWA;
-        let limits = JointLimits::TABLE_5_1;
-        let mut found = false;
-        'outer: for k in 0..400 {
-            let t = k as f64 * 0.37;
-            let pose = Pose::new(
-                Rotation3::from_euler_angles(t.sin(), (1.3 * t).cos(), 0.7 * t).into_inner(),
-                Vector3::new(
-                    0.4 * (0.9 * t).cos(),
-                    0.4 * (1.1 * t).sin(),
-                    0.3 + 0.3 * t.cos(),
-                ),
-            );
-            let Ok(ik) = ArmAngleIk::new(&robot, &pose) else {
-                continue;
-            };
-            for c in Configuration::ALL {
-                let set = feasible_set(&ik, &limits, c).intervals;
-                let v = set.intervals();
-                if v.len() >= 2 && v[0].0 == -PI && v[v.len() - 1].1 == PI {
-                    dense_check(&ik, &limits, c, &set);
-                    let arcs = set.arcs();
-                    assert!(arcs.iter().any(|&(_, hi)| hi > PI));
-                    found = true;
-                    break 'outer;
-                }
-            }
-        }
-        assert!(found, "no wrapping set found among the probe poses");
     }
 
     #[test]

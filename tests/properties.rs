@@ -1,0 +1,115 @@
+//! Seeded property tests of the kinematics: inverse of forward, forward of inverse, and the
+//! feasible sets against dense sampling.
+
+use std::f64::consts::PI;
+
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+mod common;
+
+use common::{agrees_with_sampling, within};
+use swivel::kinematics::{
+    ArmAngleIk, Configuration, JointLimits, Joints, Pose, SrsRobot, arm_angle, feasible_set,
+    flange_pose, residual, wrap_angle,
+};
+
+fn config(cases: u32) -> Config {
+    Config {
+        cases,
+        rng_seed: RngSeed::Fixed(0x5_717E1),
+        failure_persistence: None,
+        ..Config::default()
+    }
+}
+
+fn joints_within(limits: JointLimits) -> impl Strategy<Value = Joints> {
+    let ranges: Vec<_> = (0..7).map(|j| limits.lower[j]..=limits.upper[j]).collect();
+    ranges.prop_map(|v| std::array::from_fn(|j| v[j]))
+}
+
+fn rotation() -> impl Strategy<Value = nalgebra::Matrix3<f64>> {
+    (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64)
+        .prop_filter("non-degenerate quaternion", |(w, x, y, z)| {
+            w * w + x * x + y * y + z * z > 1e-3
+        })
+        .prop_map(|(w, x, y, z)| {
+            *UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
+                .to_rotation_matrix()
+                .matrix()
+        })
+}
+
+/// Poses of random joint vectors (always reachable) and poses drawn in a box around the arm.
+fn pose() -> impl Strategy<Value = Pose> {
+    prop_oneof![
+        joints_within(JointLimits::TABLE_5_1).prop_map(|q| flange_pose(&SrsRobot::LWA, &q)),
+        (rotation(), -0.8..0.8f64, -0.8..0.8f64, -0.5..1.1f64)
+            .prop_map(|(r, x, y, z)| Pose::new(r, Vector3::new(x, y, z))),
+    ]
+}
+
+proptest! {
+    #![proptest_config(config(300))]
+
+    #[test]
+    fn ik_inverts_fk(q in joints_within(JointLimits::TABLE_5_1)) {
+        let robot = SrsRobot::LWA;
+        prop_assume!(q[3].sin().abs() > 1e-6);
+        let pose = flange_pose(&robot, &q);
+        let psi = arm_angle(&robot, &q).expect("bent arm has an arm angle");
+        let ik = ArmAngleIk::new(&robot, &pose).expect("a pose of the arm is reachable");
+        let back = ik.solve(psi, Configuration::of(&q));
+        for j in 0..7 {
+            prop_assert!(wrap_angle(back[j] - q[j]).abs() < 1e-9, "joint {}: {} vs {}", j + 1, back[j], q[j]);
+        }
+    }
+
+    #[test]
+    fn all_eight_solutions_reach_the_pose(pose in pose(), psi in -PI..PI) {
+        let robot = SrsRobot::LWA;
+        if let Ok(ik) = ArmAngleIk::new(&robot, &pose) {
+            for (i, q) in ik.solve_all(psi).iter().enumerate() {
+                let (dp, dr) = residual(&robot, &pose, q);
+                prop_assert!(dp < 1e-10 && dr < 1e-10, "config {}: residual {dp:e} m, {dr:e} rad", Configuration::ALL[i]);
+                prop_assert_eq!(Configuration::of(q), Configuration::ALL[i]);
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(config(40))]
+
+    #[test]
+    fn feasible_sets_agree_with_dense_sampling(pose in pose(), strict in any::<bool>()) {
+        let robot = SrsRobot::LWA;
+        let limits = if strict { JointLimits::TABLE_5_2 } else { JointLimits::TABLE_5_1 };
+        if let Ok(ik) = ArmAngleIk::new(&robot, &pose) {
+            for c in Configuration::ALL {
+                let set = feasible_set(&ik, &limits, c);
+                agrees_with_sampling(&ik, &limits, c, &set.intervals).map_err(TestCaseError::fail)?;
+                for jf in &set.joints {
+                    prop_assert!(jf.min.value <= jf.max.value);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn every_arm_angle_inside_an_interval_is_within_limits(pose in pose(), t in 0.0..1.0f64) {
+        let robot = SrsRobot::LWA;
+        let limits = JointLimits::TABLE_5_1;
+        if let Ok(ik) = ArmAngleIk::new(&robot, &pose) {
+            for c in Configuration::ALL {
+                for &(lo, hi) in feasible_set(&ik, &limits, c).intervals.intervals() {
+                    for k in 1..=50 {
+                        let psi = lo + (hi - lo) * ((k as f64 - 1.0 + t) / 50.0);
+                        let q = ik.solve(psi, c);
+                        prop_assert!(within(&limits, &q), "{c} psi {psi} in [{lo}, {hi}]: {q:?}");
+                    }
+                }
+            }
+        }
+    }
+}
