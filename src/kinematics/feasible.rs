@@ -14,6 +14,7 @@ use std::f64::consts::PI;
 use super::intervals::{IntervalSet, TrigForm};
 use super::inverse::{ArmAngleIk, JointForm, OutOfReach};
 use super::robot::{Configuration, J4, JointLimits, Joints};
+use super::trig;
 
 /// How a joint depends on the arm angle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -75,7 +76,7 @@ pub struct FeasibleSet {
     /// Arm angles at which all seven joints are within limits.
     pub intervals: IntervalSet,
     /// Per-joint analysis.
-    pub joints: Vec<JointFeasibility>,
+    pub joints: [JointFeasibility; 7],
 }
 
 /// Relative size of x^2 + y^2 - z^2 (eq. 4.53) below which a tan joint counts as singular.
@@ -160,12 +161,13 @@ fn analyse(form: &JointForm, j: usize, limits: &JointLimits) -> JointFeasibility
             let z = num.a * den.b - den.a * num.b;
             let discriminant = x * x + y * y - z * z;
             let scale = (x * x + y * y + z * z).max(f64::MIN_POSITIVE);
-            let mut candidates: Vec<(f64, f64)> = Vec::with_capacity(8);
+            let mut candidates: smallvec::SmallVec<[(f64, f64); 8]> = smallvec::SmallVec::new();
             let mut singular_arm_angles = Vec::new();
             let profile = if discriminant.abs() <= DISCRIMINANT_ZERO * scale {
                 // eq. (4.62): the critical angles merge at the arm angle where n = d = 0.
-                let psi_t =
-                    super::intervals::wrap_to_circle(x.atan2(y) + if z > 0.0 { PI } else { 0.0 });
+                let psi_t = super::intervals::wrap_to_circle(
+                    trig::atan2(x, y) + if z > 0.0 { PI } else { 0.0 },
+                );
                 singular_arm_angles.push(psi_t);
                 for side in [-1e-7, 1e-7] {
                     candidates.push((psi_t + side, form.value(psi_t + side)));
@@ -203,7 +205,7 @@ fn analyse(form: &JointForm, j: usize, limits: &JointLimits) -> JointFeasibility
         }
         JointForm::Cos { cos, .. } => {
             let r = cos.amplitude();
-            let phi = cos.a.atan2(cos.b);
+            let phi = trig::atan2(cos.a, cos.b);
             let opposite = super::intervals::wrap_to_circle(phi + PI);
             let candidates = [(phi, form.value(phi)), (opposite, form.value(opposite))];
             let (min, max) = extremes(&candidates);
@@ -257,7 +259,7 @@ pub fn feasible_set(
     configuration: Configuration,
 ) -> FeasibleSet {
     let forms = ik.joint_forms(configuration);
-    let joints: Vec<JointFeasibility> = (0..7).map(|j| analyse(&forms[j], j, limits)).collect();
+    let joints: [JointFeasibility; 7] = std::array::from_fn(|j| analyse(&forms[j], j, limits));
     let mut intervals = IntervalSet::full();
     for jf in &joints {
         if !jf.intervals.is_full() {
@@ -295,7 +297,7 @@ pub fn feasible_intervals(
 
 /// The smallest distance of any joint to its nearer limit at `psi` (rad; negative outside).
 pub fn margin_at(forms: &[JointForm; 7], limits: &JointLimits, psi: f64) -> f64 {
-    let (s, c) = psi.sin_cos();
+    let (s, c) = trig::sin_cos(psi);
     let mut m = f64::INFINITY;
     for (j, f) in forms.iter().enumerate() {
         m = m.min(limits.margin(j, f.value_sc(s, c)));

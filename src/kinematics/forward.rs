@@ -10,6 +10,7 @@ use super::error::{KinematicsError, finite};
 use super::inverse::Reference;
 use super::pose::Pose;
 use super::robot::{Configuration, J4, J6, Joints, LimitViolation, SrsRobot};
+use super::trig;
 
 /// Below this, a singularity measure (|sin q4|, |sin q6|, or the wrist's distance in m from
 /// the base z axis) flags the arm as singular: at 1e-6 the Jacobian's conditioning is already
@@ -24,7 +25,7 @@ const ALPHA_SIGN: [i8; 7] = [-1, 1, -1, 1, -1, 1, 0];
 /// `r * Rz(q) * Rx(alpha)` for alpha in {-pi/2, pi/2, 0}, done on columns (no full product).
 #[inline]
 fn step(r: &Matrix3<f64>, q: f64, alpha_sign: i8) -> Matrix3<f64> {
-    let (s, c) = q.sin_cos();
+    let (s, c) = trig::sin_cos(q);
     let (c0, c1, c2) = (r.column(0), r.column(1), r.column(2));
     let x = c0 * c + c1 * s;
     let y = c1 * c - c0 * s;

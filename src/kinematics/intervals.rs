@@ -3,6 +3,10 @@
 
 use std::f64::consts::PI;
 
+use smallvec::SmallVec;
+
+use super::trig;
+
 /// `a sin psi + b cos psi + c`: every joint's numerator, denominator or cosine (section 4.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrigForm {
@@ -29,7 +33,7 @@ impl TrigForm {
 
     /// Its value at psi.
     pub fn eval(&self, psi: f64) -> f64 {
-        let (s, c) = psi.sin_cos();
+        let (s, c) = trig::sin_cos(psi);
         self.eval_sc(s, c)
     }
 
@@ -41,7 +45,7 @@ impl TrigForm {
 
     /// Its derivative at psi.
     pub fn derivative(&self, psi: f64) -> f64 {
-        let (s, c) = psi.sin_cos();
+        let (s, c) = trig::sin_cos(psi);
         self.a * c - self.b * s
     }
 
@@ -52,7 +56,7 @@ impl TrigForm {
 
     /// `cos(theta) * self - sin(theta) * other`: zero where atan2(self, other) = theta (or theta + pi).
     pub fn rotated_against(&self, other: &TrigForm, theta: f64) -> Self {
-        let (s, c) = theta.sin_cos();
+        let (s, c) = trig::sin_cos(theta);
         TrigForm::new(
             c * self.a - s * other.a,
             c * self.b - s * other.b,
@@ -62,14 +66,17 @@ impl TrigForm {
 
     /// Amplitude sqrt(a^2 + b^2).
     pub fn amplitude(&self) -> f64 {
-        self.a.hypot(self.b)
+        // The coefficients are entries of rotation products (|x| <= 2): no overflow to guard
+        // against, so plain sqrt, a fraction of hypot's cost.
+        (self.a * self.a + self.b * self.b).sqrt()
     }
 
     /// The roots in [-pi, pi) (at most two; a double root once). An identically zero form has
     /// no isolated roots and gives none.
     ///
     /// With a sin psi + b cos psi = r cos(psi - phi), phi = atan2(a, b) (the fixed form of
-    /// eq. 4.59): psi = phi +- acos(-c / r), then one Newton step where it helps.
+    /// eq. 4.59): psi = phi +- acos(-c / r). atan2 and acos are within an ulp, so the roots are
+    /// exact to rounding except near a double root, where no method does better.
     pub fn roots(&self) -> Roots {
         let r = self.amplitude();
         if r <= COEFFICIENT_ZERO {
@@ -79,24 +86,12 @@ impl TrigForm {
         if k.abs() > 1.0 + TANGENCY_SLACK {
             return Roots::none();
         }
-        let phi = self.a.atan2(self.b);
-        let delta = k.clamp(-1.0, 1.0).acos();
+        let phi = trig::atan2(self.a, self.b);
+        let delta = trig::acos(k.clamp(-1.0, 1.0));
         if delta == 0.0 || delta == PI {
             return Roots::one(wrap_to_circle(phi + delta));
         }
-        let polish = |psi: f64| {
-            let (f, df) = (self.eval(psi), self.derivative(psi));
-            let next = psi - f / df;
-            if df != 0.0 && self.eval(next).abs() < f.abs() {
-                next
-            } else {
-                psi
-            }
-        };
-        Roots::two(
-            wrap_to_circle(polish(phi - delta)),
-            wrap_to_circle(polish(phi + delta)),
-        )
+        Roots::two(wrap_to_circle(phi - delta), wrap_to_circle(phi + delta))
     }
 }
 
@@ -135,7 +130,19 @@ impl Roots {
 
 /// Wrap an angle into [-pi, pi).
 pub fn wrap_to_circle(a: f64) -> f64 {
-    let r = (a + PI).rem_euclid(2.0 * PI) - PI;
+    // Inputs here are sums of two angles in [-pi, pi]: one step of 2 pi suffices, and is exact
+    // where fmod would cost more than the rest of a root.
+    let r = if (-3.0 * PI..=3.0 * PI).contains(&a) {
+        if a < -PI {
+            a + 2.0 * PI
+        } else if a >= PI {
+            a - 2.0 * PI
+        } else {
+            a
+        }
+    } else {
+        (a + PI).rem_euclid(2.0 * PI) - PI
+    };
     if r >= PI { -PI } else { r }
 }
 
@@ -147,21 +154,23 @@ pub type Interval = (f64, f64);
 /// `[(-pi, pi)]`.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct IntervalSet {
-    intervals: Vec<Interval>,
+    // Inline up to 4 pieces: sets are built at every waypoint of a plan, and a joint's own set
+    // has at most 3.
+    intervals: SmallVec<[Interval; 4]>,
 }
 
 impl IntervalSet {
     /// The empty set.
     pub fn empty() -> Self {
         IntervalSet {
-            intervals: Vec::new(),
+            intervals: SmallVec::new(),
         }
     }
 
     /// The whole circle.
     pub fn full() -> Self {
         IntervalSet {
-            intervals: vec![(-PI, PI)],
+            intervals: smallvec::smallvec![(-PI, PI)],
         }
     }
 
@@ -173,13 +182,15 @@ impl IntervalSet {
                 .iter()
                 .all(|&(lo, hi)| lo <= hi && lo >= -PI && hi <= PI)
         );
-        IntervalSet { intervals }
+        IntervalSet {
+            intervals: intervals.into(),
+        }
     }
 
     /// The set of arcs between consecutive `breaks` (sorted, within [-pi, pi], starting at -pi
     /// and ending at pi) for which `keep` holds, adjacent kept arcs merged.
     pub fn from_arcs(breaks: &[f64], mut keep: impl FnMut(f64, f64) -> bool) -> Self {
-        let mut intervals: Vec<Interval> = Vec::new();
+        let mut intervals: SmallVec<[Interval; 4]> = SmallVec::new();
         for w in breaks.windows(2) {
             let (lo, hi) = (w[0], w[1]);
             if hi <= lo || !keep(lo, hi) {
@@ -205,7 +216,7 @@ impl IntervalSet {
 
     /// Whether the set is the whole circle.
     pub fn is_full(&self) -> bool {
-        self.intervals == [(-PI, PI)]
+        self.intervals[..] == [(-PI, PI)]
     }
 
     /// Total length (rad).
@@ -224,7 +235,7 @@ impl IntervalSet {
     pub fn intersect(&self, other: &IntervalSet) -> IntervalSet {
         let (a, b) = (&self.intervals, &other.intervals);
         let (mut i, mut j) = (0, 0);
-        let mut out = Vec::with_capacity(a.len() + b.len());
+        let mut out = SmallVec::new();
         while i < a.len() && j < b.len() {
             let lo = a[i].0.max(b[j].0);
             let hi = a[i].1.min(b[j].1);
@@ -253,7 +264,7 @@ impl IntervalSet {
             arcs.push((v[v.len() - 1].0, v[0].1 + 2.0 * PI));
             arcs
         } else {
-            v.clone()
+            v.to_vec()
         }
     }
 }

@@ -12,6 +12,7 @@ use nalgebra::{Matrix3, Vector3};
 use super::intervals::TrigForm;
 use super::pose::Pose;
 use super::robot::{Configuration, Joints, Sign, SrsRobot};
+use super::trig;
 
 /// A wrist point farther than the stretched arm's reach by at most this much (m) is taken as
 /// exactly at the reach: it is rounding in the caller's arithmetic, not a request to go farther.
@@ -40,28 +41,26 @@ pub struct Reference {
     pub axis: Vector3<f64>,
     /// |W - S|.
     pub distance: f64,
-    /// q4 of the elbow-up (+) configurations, in [0, pi) (eq. 4.5).
+    /// q4 of the elbow-up (+) configurations, in [0, pi] (eq. 4.5).
     pub elbow_angle: f64,
+    /// (sin, cos) of `elbow_angle`, exact from the triangle (no trigonometry).
+    pub elbow_sin_cos: (f64, f64),
     /// R0_3' of the reference arm.
     pub rotation: Matrix3<f64>,
     /// The reference elbow point E0.
     pub elbow: Vector3<f64>,
 }
 
-fn rz(q: f64) -> Matrix3<f64> {
-    let (s, c) = q.sin_cos();
-    Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0)
+/// (s, c) scaled to unit length, so that matrices built from it are rotations to rounding.
+fn unit(s: f64, c: f64) -> (f64, f64) {
+    let r = (s * s + c * c).sqrt();
+    (s / r, c / r)
 }
 
-fn ry(q: f64) -> Matrix3<f64> {
-    let (s, c) = q.sin_cos();
-    Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c)
+/// R3_4(q4)^T = (Rz(q4) Rx(pi/2))^T from (sin q4, cos q4).
+fn r34_transposed((s, c): (f64, f64)) -> Matrix3<f64> {
+    Matrix3::new(c, s, 0.0, 0.0, 0.0, 1.0, s, -c, 0.0)
 }
-
-/// Rx(-pi/2).
-const RX_MINUS: Matrix3<f64> = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0);
-/// Rx(pi/2).
-const RX_PLUS: Matrix3<f64> = Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0);
 
 impl Reference {
     /// The reference arm for `pose`, or why the wrist point cannot be reached.
@@ -82,17 +81,34 @@ impl Reference {
         }
         let distance = raw.clamp(inner, outer);
         let axis = sw / raw;
-        let (elbow_angle, beta) = triangle_angles(se, ew, distance);
-        // eqs. (4.11)-(4.13); q1' = 0 on the base z axis (the shoulder singularity, section 4.5.1).
-        let q1 = if wrist.x == 0.0 && wrist.y == 0.0 {
-            0.0
+        let t = Triangle::new(se, ew, distance);
+        let (sin4, cos4) = unit(t.sin_gamma, -t.cos_gamma);
+        let elbow_angle = trig::atan2(sin4, cos4);
+        // eqs. (4.11)-(4.13) as sines and cosines. q1' = atan2(Wy, Wx), taken as 0 on the base z
+        // axis (the shoulder singularity, section 4.5.1).
+        let rxy = wrist.x.hypot(wrist.y);
+        let (s1, c1) = if rxy == 0.0 {
+            (0.0, 1.0)
         } else {
-            wrist.y.atan2(wrist.x)
+            (wrist.y / rxy, wrist.x / rxy)
         };
-        let alpha = (sw.z / raw).clamp(-1.0, 1.0).asin();
-        let q2 = PI / 2.0 - alpha - beta;
-        // R0_3' = Rz(q1) Rx(-pi/2) Rz(q2) Rx(pi/2) Rz(0) Rx(-pi/2) = Rz(q1) Ry(q2) Rx(-pi/2).
-        let rotation = rz(q1) * ry(q2) * RX_MINUS;
+        // alpha = asin((Wz - bs) / |W - S|) with cos alpha = rxy / |W - S| >= 0.
+        let (sa, ca) = unit(sw.z, rxy);
+        let (sb, cb) = unit(t.sin_beta, t.cos_beta);
+        // q2' = pi/2 - alpha - beta: sin q2' = cos(alpha + beta), cos q2' = sin(alpha + beta).
+        let (s2, c2) = unit(ca * cb - sa * sb, sa * cb + ca * sb);
+        // R0_3' = Rz(q1') Rx(-pi/2) Rz(q2') Rx(pi/2) Rz(0) Rx(-pi/2) = Rz(q1') Ry(q2') Rx(-pi/2).
+        let rotation = Matrix3::new(
+            c1 * c2,
+            -c1 * s2,
+            -s1, //
+            s1 * c2,
+            -s1 * s2,
+            c1, //
+            -s2,
+            -c2,
+            0.0,
+        );
         // The upper arm points along -y3.
         let elbow = shoulder - rotation.column(1) * se;
         Ok(Reference {
@@ -101,6 +117,7 @@ impl Reference {
             axis,
             distance,
             elbow_angle,
+            elbow_sin_cos: (sin4, cos4),
             rotation,
             elbow,
         })
@@ -112,28 +129,37 @@ impl Reference {
         let project = |v: Vector3<f64>| v - u * u.dot(&v);
         let v0 = project(self.elbow - self.shoulder);
         let v = project(elbow - self.shoulder);
-        u.dot(&v0.cross(&v)).atan2(v0.dot(&v))
+        trig::atan2(u.dot(&v0.cross(&v)), v0.dot(&v))
     }
 }
 
-/// The elbow angle q4+ = pi - gamma (eq. 4.5) and the shoulder angle beta of the triangle
-/// shoulder-elbow-wrist with sides `se`, `ew` and `l`.
+/// The angles of the triangle shoulder-elbow-wrist with sides `se`, `ew` and `l`: gamma at the
+/// elbow (q4+ = pi - gamma, eq. 4.5) and beta at the shoulder, as sines and cosines.
 ///
 /// The law of cosines alone puts both through `acos` near +-1 when the arm is nearly stretched,
 /// where a rounding of 1e-16 becomes an angle error of 1e-8; taking both sines from the one
 /// triangle area (Kahan's stable Heron formula) keeps the two angles consistent and exact.
-fn triangle_angles(se: f64, ew: f64, l: f64) -> (f64, f64) {
-    let mut sides = [se, ew, l];
-    sides.sort_unstable_by(|a, b| b.total_cmp(a));
-    let [a, b, c] = sides;
-    let product = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
-    let area = 0.25 * product.max(0.0).sqrt();
-    let cos_gamma = (se * se + ew * ew - l * l) / (2.0 * se * ew);
-    let sin_gamma = 2.0 * area / (se * ew);
-    let elbow_angle = sin_gamma.atan2(-cos_gamma);
-    let cos_beta = (se * se + l * l - ew * ew) / (2.0 * se * l);
-    let sin_beta = 2.0 * area / (se * l);
-    (elbow_angle, sin_beta.atan2(cos_beta))
+struct Triangle {
+    sin_gamma: f64,
+    cos_gamma: f64,
+    sin_beta: f64,
+    cos_beta: f64,
+}
+
+impl Triangle {
+    fn new(se: f64, ew: f64, l: f64) -> Self {
+        let mut sides = [se, ew, l];
+        sides.sort_unstable_by(|a, b| b.total_cmp(a));
+        let [a, b, c] = sides;
+        let product = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
+        let area = 0.25 * product.max(0.0).sqrt();
+        Triangle {
+            sin_gamma: 2.0 * area / (se * ew),
+            cos_gamma: (se * se + ew * ew - l * l) / (2.0 * se * ew),
+            sin_beta: 2.0 * area / (se * l),
+            cos_beta: (se * se + l * l - ew * ew) / (2.0 * se * l),
+        }
+    }
 }
 
 /// A joint as a function of psi: the two closed forms of section 4.3.
@@ -160,7 +186,7 @@ pub enum JointForm {
 impl JointForm {
     /// The joint angle at `psi`, in (-pi, pi].
     pub fn value(&self, psi: f64) -> f64 {
-        let (s, c) = psi.sin_cos();
+        let (s, c) = trig::sin_cos(psi);
         self.value_sc(s, c)
     }
 
@@ -168,8 +194,10 @@ impl JointForm {
     #[inline]
     pub fn value_sc(&self, s: f64, c: f64) -> f64 {
         match self {
-            JointForm::Tan { num, den } => half_open(num.eval_sc(s, c).atan2(den.eval_sc(s, c))),
-            JointForm::Cos { cos, sign } => sign * cos.eval_sc(s, c).clamp(-1.0, 1.0).acos(),
+            JointForm::Tan { num, den } => {
+                half_open(trig::atan2(num.eval_sc(s, c), den.eval_sc(s, c)))
+            }
+            JointForm::Cos { cos, sign } => sign * trig::acos(cos.eval_sc(s, c).clamp(-1.0, 1.0)),
             JointForm::Constant(v) => *v,
         }
     }
@@ -228,37 +256,55 @@ impl ArmAngleIk {
         let u = reference.axis;
         let k = u.cross_matrix();
         let r0 = reference.rotation;
-        // eq. (4.18): R0_3(psi) = (I + sin psi K + (1 - cos psi) K^2) R0_3'.
+        // eq. (4.18): R0_3(psi) = (I + sin psi K + (1 - cos psi) K^2) R0_3'
+        //                       = sin psi (K R0_3') - cos psi (K^2 R0_3') + (u u^T) R0_3'.
+        let a = k * r0;
         let up = Trig3 {
-            a: k * r0,
-            b: -(k * k) * r0,
-            c: (u * u.transpose()) * r0,
+            a,
+            b: -(k * a),
+            c: u * (r0.transpose() * u).transpose(),
         };
-        // Elbow -1: the same elbow point with the joint-4 axis reversed, R0_3 diag(-1, 1, -1).
-        let flip = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, -1.0));
-        let down = Trig3 {
-            a: up.a * flip,
-            b: up.b * flip,
-            c: up.c * flip,
-        };
+        // R0_3(psi)^T R, shared by both elbow signs.
         let rotation = pose.rotation;
-        let branch = |shoulder: Trig3, q4: f64| {
-            // R3_4 = Rz(q4) Rx(pi/2).
-            let r34_t = (rz(q4) * RX_PLUS).transpose();
-            Branch {
-                q4,
-                shoulder,
-                wrist: Trig3 {
-                    a: r34_t * shoulder.a.transpose() * rotation,
-                    b: r34_t * shoulder.b.transpose() * rotation,
-                    c: r34_t * shoulder.c.transpose() * rotation,
-                },
+        let shoulder_t_r = [
+            up.a.tr_mul(&rotation),
+            up.b.tr_mul(&rotation),
+            up.c.tr_mul(&rotation),
+        ];
+        let (sin4, cos4) = reference.elbow_sin_cos;
+        let wrist = |r34_t: Matrix3<f64>, flip: bool| {
+            let m = |x: &Matrix3<f64>| {
+                if flip {
+                    r34_t * flip_rows(x)
+                } else {
+                    r34_t * x
+                }
+            };
+            Trig3 {
+                a: m(&shoulder_t_r[0]),
+                b: m(&shoulder_t_r[1]),
+                c: m(&shoulder_t_r[2]),
             }
         };
-        let q4 = reference.elbow_angle;
+        let elbow_up = Branch {
+            q4: reference.elbow_angle,
+            shoulder: up,
+            wrist: wrist(r34_transposed((sin4, cos4)), false),
+        };
+        // Elbow -1: the same elbow point with the joint-4 axis reversed, R0_3 diag(-1, 1, -1),
+        // and q4 = -q4+.
+        let elbow_down = Branch {
+            q4: -reference.elbow_angle,
+            shoulder: Trig3 {
+                a: flip_columns(&up.a),
+                b: flip_columns(&up.b),
+                c: flip_columns(&up.c),
+            },
+            wrist: wrist(r34_transposed((-sin4, cos4)), true),
+        };
         Ok(ArmAngleIk {
             reference,
-            branches: [branch(up, q4), branch(down, -q4)],
+            branches: [elbow_up, elbow_down],
         })
     }
 
@@ -273,38 +319,30 @@ impl ArmAngleIk {
 
     /// The joint vector of `configuration` at arm angle `psi`.
     pub fn solve(&self, psi: f64, configuration: Configuration) -> Joints {
-        let (s, c) = psi.sin_cos();
-        let b = self.branch(configuration.elbow);
-        let m = b.shoulder.eval(s, c);
-        let w = b.wrist.eval(s, c);
-        joints_from(
-            &m,
-            b.q4,
-            &w,
-            configuration.shoulder.value(),
-            configuration.wrist.value(),
-        )
+        let (s, c) = trig::sin_cos(psi);
+        let base = base_solution(self.branch(configuration.elbow), s, c);
+        with_signs(&base, configuration.shoulder, configuration.wrist)
     }
 
     /// All 8 solutions at `psi`, in the order of [`Configuration::ALL`].
     pub fn solve_all(&self, psi: f64) -> [Joints; 8] {
-        let (s, c) = psi.sin_cos();
-        let mut out = [[0.0; 7]; 8];
-        for (e, b) in self.branches.iter().enumerate() {
-            let m = b.shoulder.eval(s, c);
-            let w = b.wrist.eval(s, c);
-            for (g_index, g) in [1.0, -1.0].into_iter().enumerate() {
-                for (h_index, h) in [1.0, -1.0].into_iter().enumerate() {
-                    out[4 * g_index + 2 * e + h_index] = joints_from(&m, b.q4, &w, g, h);
-                }
-            }
-        }
-        out
+        let (s, c) = trig::sin_cos(psi);
+        let bases = [
+            base_solution(&self.branches[0], s, c),
+            base_solution(&self.branches[1], s, c),
+        ];
+        Configuration::ALL.map(|cfg| {
+            with_signs(
+                &bases[usize::from(cfg.elbow == Sign::Negative)],
+                cfg.shoulder,
+                cfg.wrist,
+            )
+        })
     }
 
     /// The elbow point at arm angle `psi` (the same for all 8 configurations).
     pub fn elbow(&self, psi: f64) -> Vector3<f64> {
-        let (s, c) = psi.sin_cos();
+        let (s, c) = trig::sin_cos(psi);
         let m = self.branches[0].shoulder.eval(s, c);
         self.reference.shoulder
             - m.column(1) * (self.reference.elbow - self.reference.shoulder).norm()
@@ -346,42 +384,89 @@ impl ArmAngleIk {
     }
 }
 
+/// `diag(-1, 1, -1) * m`.
+fn flip_rows(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let mut out = *m;
+    out.row_mut(0).neg_mut();
+    out.row_mut(2).neg_mut();
+    out
+}
+
+/// `m * diag(-1, 1, -1)`.
+fn flip_columns(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let mut out = *m;
+    out.column_mut(0).neg_mut();
+    out.column_mut(2).neg_mut();
+    out
+}
+
+/// The solution of one elbow branch with shoulder and wrist signs +1.
+#[inline]
+fn base_solution(b: &Branch, s: f64, c: f64) -> Joints {
+    joints_from(&b.shoulder.eval(s, c), b.q4, &b.wrist.eval(s, c))
+}
+
+/// `q + pi` wrapped into (-pi, pi].
+#[inline]
+fn opposite(q: f64) -> f64 {
+    if q > 0.0 { q - PI } else { q + PI }
+}
+
+/// The solution with the given shoulder and wrist signs, from the (+, +) one of its branch:
+/// flipping the shoulder maps (q1, q2, q3) to (q1 + pi, -q2, q3 + pi), the wrist (q5, q6, q7)
+/// to (q5 + pi, -q6, q7 + pi) (Rz(pi) Ry(-q) Rz(pi) = Ry(q)), so 8 solutions cost two.
+#[inline]
+fn with_signs(base: &Joints, shoulder: Sign, wrist: Sign) -> Joints {
+    let mut q = *base;
+    if shoulder == Sign::Negative {
+        q[0] = opposite(q[0]);
+        q[1] = -q[1];
+        q[2] = opposite(q[2]);
+    }
+    if wrist == Sign::Negative {
+        q[4] = opposite(q[4]);
+        q[5] = -q[5];
+        q[6] = opposite(q[6]);
+    }
+    q
+}
+
 /// The first of two joints of a spherical pair from a column (n, d) of the form
 /// (sin a sin b, cos a sin b): (a, sin a, cos a); a = 0 when sin b = 0 and a is free.
 #[inline]
 fn first_angle(n: f64, d: f64) -> (f64, f64, f64) {
-    let r = n.hypot(d);
+    let r = (n * n + d * d).sqrt();
     if r == 0.0 {
         (0.0, 0.0, 1.0)
     } else {
-        (half_open(n.atan2(d)), n / r, d / r)
+        (half_open(trig::atan2(n, d)), n / r, d / r)
     }
 }
 
-/// Joints from R0_3 (`m`), q4 and R4_7 (`w`) for shoulder sign `g` and wrist sign `h`.
+/// Joints from R0_3 (`m`), q4 and R4_7 (`w`) with shoulder and wrist signs +1.
 ///
 /// q1, q2, q5, q6 follow the NOTES formulas (eqs. 4.26, 4.27, 4.40, 4.41 with atan2). q3 and q7
 /// are read from the residual rotation Rz(q3) = R0_2(q1, q2)^T R0_3 Rx(pi/2) instead of their
 /// own atan2 (eqs. 4.30, 4.44): the same angle where both are defined, but exact through the
 /// algorithmic singularities sin q2 = 0 and sin q6 = 0, where the atan2 forms are 0/0.
 #[inline]
-fn joints_from(m: &Matrix3<f64>, q4: f64, w: &Matrix3<f64>, g: f64, h: f64) -> Joints {
+fn joints_from(m: &Matrix3<f64>, q4: f64, w: &Matrix3<f64>) -> Joints {
     let c2 = (-m[(2, 1)]).clamp(-1.0, 1.0);
-    let s2 = g * (1.0 - c2 * c2).sqrt();
-    let q2 = g * c2.acos();
-    let (q1, s1, c1) = first_angle(-g * m[(1, 1)], -g * m[(0, 1)]);
+    let s2 = (1.0 - c2 * c2).sqrt();
+    let q2 = trig::acos(c2);
+    let (q1, s1, c1) = first_angle(-m[(1, 1)], -m[(0, 1)]);
     // R0_2 = Rz(q1) Ry(q2): columns (c1 c2, s1 c2, -s2) and (-s1, c1, 0).
     let cos3 = c1 * c2 * m[(0, 0)] + s1 * c2 * m[(1, 0)] - s2 * m[(2, 0)];
     let sin3 = -s1 * m[(0, 0)] + c1 * m[(1, 0)];
-    let q3 = half_open(sin3.atan2(cos3));
+    let q3 = half_open(trig::atan2(sin3, cos3));
 
     let c6 = w[(2, 2)].clamp(-1.0, 1.0);
-    let s6 = h * (1.0 - c6 * c6).sqrt();
-    let q6 = h * c6.acos();
-    let (q5, s5, c5) = first_angle(h * w[(1, 2)], h * w[(0, 2)]);
+    let s6 = (1.0 - c6 * c6).sqrt();
+    let q6 = trig::acos(c6);
+    let (q5, s5, c5) = first_angle(w[(1, 2)], w[(0, 2)]);
     let cos7 = c5 * c6 * w[(0, 0)] + s5 * c6 * w[(1, 0)] - s6 * w[(2, 0)];
     let sin7 = -s5 * w[(0, 0)] + c5 * w[(1, 0)];
-    let q7 = half_open(sin7.atan2(cos7));
+    let q7 = half_open(trig::atan2(sin7, cos7));
     [q1, q2, q3, q4, q5, q6, q7]
 }
 

@@ -8,6 +8,7 @@ mod intervals;
 mod inverse;
 mod pose;
 mod robot;
+mod trig;
 mod workspace;
 
 pub use error::KinematicsError;
