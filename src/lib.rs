@@ -7,9 +7,12 @@
 //!   intervals, the Monte Carlo workspace). No web types.
 //! - [`api`]: the HTTP layer: routes, request and response types, problem+json errors and the
 //!   OpenAPI document. It converts JSON to kinematics types and back, nothing more.
+//! - [`planning`]: straight-line trajectories inside the feasible arm-angle band, time laws
+//!   and joint speed limits. Uses `kinematics`; no web types.
 //! - [`config`]: command-line and environment settings of the binary.
 #![warn(missing_docs)]
 
 pub mod api;
 pub mod config;
 pub mod kinematics;
+pub mod planning;

@@ -247,6 +247,7 @@ struct Branch {
 pub struct ArmAngleIk {
     reference: Reference,
     branches: [Branch; 2],
+    upper_arm: f64,
 }
 
 impl ArmAngleIk {
@@ -305,6 +306,7 @@ impl ArmAngleIk {
         Ok(ArmAngleIk {
             reference,
             branches: [elbow_up, elbow_down],
+            upper_arm: robot.links().shoulder_elbow,
         })
     }
 
@@ -327,6 +329,12 @@ impl ArmAngleIk {
     /// All 8 solutions at `psi`, in the order of [`Configuration::ALL`].
     pub fn solve_all(&self, psi: f64) -> [Joints; 8] {
         let (s, c) = trig::sin_cos(psi);
+        self.solve_all_sc(s, c)
+    }
+
+    /// All 8 solutions from sin psi and cos psi (for callers that sweep a fixed grid of arm
+    /// angles and keep its sines and cosines).
+    pub fn solve_all_sc(&self, s: f64, c: f64) -> [Joints; 8] {
         let bases = [
             base_solution(&self.branches[0], s, c),
             base_solution(&self.branches[1], s, c),
@@ -343,9 +351,15 @@ impl ArmAngleIk {
     /// The elbow point at arm angle `psi` (the same for all 8 configurations).
     pub fn elbow(&self, psi: f64) -> Vector3<f64> {
         let (s, c) = trig::sin_cos(psi);
-        let m = self.branches[0].shoulder.eval(s, c);
-        self.reference.shoulder
-            - m.column(1) * (self.reference.elbow - self.reference.shoulder).norm()
+        self.elbow_sc(s, c)
+    }
+
+    /// The elbow point from sin psi and cos psi: the upper arm is -y3 of R0_3(psi).
+    #[inline]
+    pub fn elbow_sc(&self, s: f64, c: f64) -> Vector3<f64> {
+        let b = &self.branches[0].shoulder;
+        let col = b.a.column(1) * s + b.b.column(1) * c + b.c.column(1);
+        self.reference.shoulder - col * self.upper_arm
     }
 
     /// Each joint of `configuration` as a closed form in psi (eqs. 4.26-4.44 with atan2).

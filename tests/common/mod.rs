@@ -73,3 +73,70 @@ pub async fn start_server() -> String {
     ));
     format!("http://{addr}")
 }
+
+/// Independent check of a `band_closed` report: on a dense (s, psi) grid, flood-fill every
+/// configuration's feasible cells (joints within limits, no joint jumping by more than pi
+/// between neighbours) from s = 0, and return whether none reaches s + 1e-5.
+pub fn no_band_crosses(
+    robot: &swivel::kinematics::SrsRobot,
+    req: &swivel::planning::LineRequest,
+    s: f64,
+) -> bool {
+    const PSI: usize = 2000;
+    let end = (s + 1e-5).min(1.0);
+    let rows = ((end / 1e-3).ceil() as usize).max(1);
+    let path = swivel::planning::LinePath::new(req.start, req.goal);
+    let limits = robot.limits();
+    let row = |s: f64| -> Option<Vec<[Joints; 8]>> {
+        let ik = ArmAngleIk::new(robot, &path.pose(s)).ok()?;
+        Some(
+            (0..PSI)
+                .map(|i| ik.solve_all(-PI + 2.0 * PI * (i as f64 + 0.5) / PSI as f64))
+                .collect(),
+        )
+    };
+    let joined = |a: &Joints, b: &Joints| (0..7).all(|j| (a[j] - b[j]).abs() <= PI);
+    for cfg in 0..8 {
+        let Some(first) = row(0.0) else { return true };
+        let mut reach: Vec<bool> = first.iter().map(|q| within(limits, &q[cfg])).collect();
+        let mut previous = first;
+        for r in 1..=rows {
+            let s_r = (r as f64 * end / rows as f64).min(end);
+            let Some(here) = row(s_r) else { break };
+            let ok: Vec<bool> = here.iter().map(|q| within(limits, &q[cfg])).collect();
+            let mut next = vec![false; PSI];
+            for i in 0..PSI {
+                if ok[i]
+                    && [PSI - 1, 0, 1].iter().any(|&d| {
+                        let k = (i + d) % PSI;
+                        reach[k] && joined(&previous[k][cfg], &here[i][cfg])
+                    })
+                {
+                    next[i] = true;
+                }
+            }
+            // Spread along the row through joined feasible neighbours, both ways round.
+            for _ in 0..2 {
+                for i in 0..2 * PSI {
+                    let (a, b) = (i % PSI, (i + 1) % PSI);
+                    if next[a] && ok[b] && !next[b] && joined(&here[a][cfg], &here[b][cfg]) {
+                        next[b] = true;
+                    }
+                    let (a, b) = ((2 * PSI - i) % PSI, (2 * PSI - i - 1) % PSI);
+                    if next[a] && ok[b] && !next[b] && joined(&here[a][cfg], &here[b][cfg]) {
+                        next[b] = true;
+                    }
+                }
+            }
+            reach = next;
+            previous = here;
+            if !reach.iter().any(|&b| b) {
+                break;
+            }
+        }
+        if reach.iter().any(|&b| b) {
+            return false;
+        }
+    }
+    true
+}

@@ -1,0 +1,106 @@
+//! The planning layer's error type: why no plan exists, and where.
+
+use thiserror::Error;
+
+/// Why a line cannot be planned. Each failure says where (waypoint index and path parameter s).
+#[derive(Debug, Clone, PartialEq, Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// The request itself is invalid.
+    #[error("{what}: {detail}")]
+    Invalid {
+        /// Which parameter.
+        what: &'static str,
+        /// Why.
+        detail: String,
+    },
+    /// The wrist point leaves the arm's reach.
+    #[error(
+        "waypoint {waypoint} (s = {s:.6}) is out of reach: the wrist point is {distance:.6} m from the shoulder, \
+         the arm reaches {inner:.6} to {outer:.6} m"
+    )]
+    OutOfReach {
+        /// First waypoint out of reach.
+        waypoint: usize,
+        /// Its path parameter.
+        s: f64,
+        /// Shoulder-wrist distance there (m).
+        distance: f64,
+        /// Smallest reachable distance (m).
+        inner: f64,
+        /// Largest reachable distance (m).
+        outer: f64,
+    },
+    /// The elbow angle the path needs leaves joint 4's limits in every admissible configuration.
+    #[error(
+        "waypoint {waypoint} (s = {s:.6}) needs |q4| = {elbow_angle:.6} rad, outside joint 4's limits [{lower:.6}, {upper:.6}]"
+    )]
+    ElbowLimit {
+        /// First such waypoint.
+        waypoint: usize,
+        /// Its path parameter.
+        s: f64,
+        /// |q4| there (rad).
+        elbow_angle: f64,
+        /// Joint 4's lower limit.
+        lower: f64,
+        /// Joint 4's upper limit.
+        upper: f64,
+    },
+    /// The feasible arm-angle band of every admissible configuration ends before the goal.
+    #[error(
+        "the feasible arm-angle band closes at s = {s:.6} (before waypoint {waypoint}); blocking joints {blocking_joints:?}"
+    )]
+    BandClosed {
+        /// The first waypoint at or after the closure.
+        waypoint: usize,
+        /// Where the band of the configuration that went farthest closes, to 1e-6.
+        s: f64,
+        /// The joints whose limits close it (1-based).
+        blocking_joints: Vec<usize>,
+        /// The configuration that went farthest, as "+-+".
+        configuration: String,
+    },
+    /// A fixed arm angle leaves the joint limits.
+    #[error(
+        "arm angle {arm_angle:.6} rad is infeasible at waypoint {waypoint} (s = {s:.6}): joints {joints:?} leave their limits"
+    )]
+    FixedArmAngleInfeasible {
+        /// First infeasible waypoint.
+        waypoint: usize,
+        /// Its path parameter.
+        s: f64,
+        /// The arm angle.
+        arm_angle: f64,
+        /// The joints out of limits there (1-based).
+        joints: Vec<usize>,
+    },
+    /// Joint speed limits need a longer duration (duration policy `strict`).
+    #[error(
+        "the plan needs at least {minimum_duration:.6} s to respect the joint speed limits, {requested:.6} s was asked for"
+    )]
+    TooFast {
+        /// The shortest admissible duration (s).
+        minimum_duration: f64,
+        /// The duration asked for (s).
+        requested: f64,
+    },
+    /// The caller cancelled the work.
+    #[error("planning was cancelled")]
+    Cancelled,
+}
+
+impl PlanError {
+    /// The machine-readable code of the failure.
+    pub fn code(&self) -> &'static str {
+        match self {
+            PlanError::Invalid { .. } => "invalid",
+            PlanError::OutOfReach { .. } => "out_of_reach",
+            PlanError::ElbowLimit { .. } => "elbow_limit",
+            PlanError::BandClosed { .. } => "band_closed",
+            PlanError::FixedArmAngleInfeasible { .. } => "fixed_arm_angle_infeasible",
+            PlanError::TooFast { .. } => "too_fast",
+            PlanError::Cancelled => "cancelled",
+        }
+    }
+}

@@ -1,0 +1,92 @@
+//! The straight-line path: position linear from start to goal, orientation along the shortest
+//! rotation (slerp), parameter s in [0, 1].
+
+use nalgebra::{Rotation3, Unit, UnitQuaternion, Vector3};
+
+use crate::kinematics::Pose;
+
+/// A straight line between two poses.
+#[derive(Debug, Clone, Copy)]
+pub struct LinePath {
+    start: Pose,
+    goal: Pose,
+    /// Axis of the rotation from the start to the goal orientation (in the start frame).
+    axis: Unit<Vector3<f64>>,
+    /// Its angle, in [0, pi]: the shortest arc.
+    angle: f64,
+}
+
+impl LinePath {
+    /// The line from `start` to `goal`.
+    pub fn new(start: Pose, goal: Pose) -> Self {
+        let relative = start.rotation.transpose() * goal.rotation;
+        let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(relative));
+        let (axis, angle) = q.axis_angle().unwrap_or((Vector3::z_axis(), 0.0));
+        LinePath {
+            start,
+            goal,
+            axis,
+            angle,
+        }
+    }
+
+    /// The pose at s (s = 0 and s = 1 give the start and goal exactly).
+    pub fn pose(&self, s: f64) -> Pose {
+        if s <= 0.0 {
+            return self.start;
+        }
+        if s >= 1.0 {
+            return self.goal;
+        }
+        let position = self.start.position + (self.goal.position - self.start.position) * s;
+        let rotation = self.start.rotation
+            * Rotation3::from_axis_angle(&self.axis, self.angle * s).into_inner();
+        Pose::new(rotation, position)
+    }
+
+    /// Length of the position path (m).
+    pub fn length(&self) -> f64 {
+        (self.goal.position - self.start.position).norm()
+    }
+
+    /// Angle of the orientation change (rad).
+    pub fn rotation_angle(&self) -> f64 {
+        self.angle
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kinematics::rotation_angle;
+    use nalgebra::Matrix3;
+
+    #[test]
+    fn ends_are_exact_and_middle_is_halfway() {
+        let a = Pose::new(Matrix3::identity(), Vector3::new(0.2, -0.6, 0.3));
+        let r = Rotation3::from_axis_angle(&Vector3::x_axis(), 1.0).into_inner();
+        let b = Pose::new(r, Vector3::new(-0.2, -0.6, 0.3));
+        let line = LinePath::new(a, b);
+        assert_eq!(line.pose(0.0), a);
+        assert_eq!(line.pose(1.0), b);
+        let m = line.pose(0.5);
+        assert!((m.position - Vector3::new(0.0, -0.6, 0.3)).norm() < 1e-15);
+        assert!((rotation_angle(&m.rotation) - 0.5).abs() < 1e-12);
+        assert!((line.length() - 0.4).abs() < 1e-15);
+        assert!((line.rotation_angle() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn takes_the_shortest_arc() {
+        let a = Pose::new(Matrix3::identity(), Vector3::zeros());
+        let r = Rotation3::from_axis_angle(&Vector3::z_axis(), 5.0).into_inner();
+        let line = LinePath::new(a, Pose::new(r, Vector3::zeros()));
+        assert!((line.rotation_angle() - (2.0 * std::f64::consts::PI - 5.0)).abs() < 1e-12);
+        // Half a turn is still well defined.
+        let half =
+            Rotation3::from_axis_angle(&Vector3::y_axis(), std::f64::consts::PI).into_inner();
+        let line = LinePath::new(a, Pose::new(half, Vector3::zeros()));
+        let end = line.pose(1.0 - 1e-12);
+        assert!((end.rotation - half).abs().max() < 1e-9);
+    }
+}

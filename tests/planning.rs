@@ -1,0 +1,364 @@
+//! The planner on the thesis' three lines (section 5.5), its time laws and speed limits, and
+//! seeded random lines checked against an independent dense search.
+
+use std::sync::atomic::AtomicBool;
+
+use swivel::kinematics::{Configuration, JointLimits, Pose, SrsRobot, flange_pose};
+use swivel::planning::{
+    ArmAngleStrategy, DurationPolicy, LineRequest, Plan, PlanError, SpeedLimits, TimeLaw, plan_line,
+};
+
+mod common;
+
+fn pose(rows: [[f64; 3]; 3], p: [f64; 3]) -> Pose {
+    Pose::from_rotation_matrix(p, rows)
+        .expect("a rotation to 1e-3")
+        .pose
+}
+
+/// The thesis' lines along X, Y and Z (the Z line with R13 = +0.0052, see NOTES.md).
+fn thesis_lines() -> Vec<(&'static str, Pose, Pose)> {
+    let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let y = [[1.0, 0.0, -0.0052], [0.0, 1.0, 0.0], [0.0052, 0.0, 1.0]];
+    let z = [[1.0, 0.0, 0.0052], [0.0, -1.0, 0.0], [0.0052, 0.0, -1.0]];
+    vec![
+        ("x", pose(i, [0.2, -0.6, 0.3]), pose(i, [-0.2, -0.6, 0.3])),
+        ("y", pose(y, [-0.4, -0.2, 0.5]), pose(y, [-0.4, 0.2, 0.5])),
+        ("z", pose(z, [0.5, 0.1, 0.5]), pose(z, [0.5, 0.1, 0.0])),
+    ]
+}
+
+fn plan(req: &LineRequest) -> Result<Plan, PlanError> {
+    plan_line(&SrsRobot::LWA, req, &AtomicBool::new(false))
+}
+
+fn check_guarantees(name: &str, plan: &Plan, start: &Pose, goal: &Pose) {
+    let robot = SrsRobot::LWA;
+    let limits = robot.limits();
+    let s = &plan.summary;
+    assert!(
+        s.max_position_error < 1e-9 && s.max_orientation_error < 1e-9,
+        "{name}: {s:?}"
+    );
+    let wp = &plan.waypoints;
+    assert_eq!(wp[0].pose, *start);
+    assert_eq!(wp[wp.len() - 1].pose, *goal);
+    for w in wp {
+        for j in 0..7 {
+            assert!(
+                limits.contains(j, w.joints[j]),
+                "{name}: waypoint {} joint {}",
+                w.index,
+                j + 1
+            );
+        }
+        assert_eq!(
+            Configuration::of(&w.joints),
+            plan.configuration,
+            "{name}: one configuration"
+        );
+        // On the line: the position is the linear interpolation at s.
+        let p = flange_pose(&robot, &w.joints).position;
+        let on_line = start.position + (goal.position - start.position) * w.s;
+        assert!(
+            (p - on_line).norm() < 1e-9,
+            "{name}: waypoint {} off the line",
+            w.index
+        );
+    }
+    for pair in wp.windows(2) {
+        for j in 0..7 {
+            assert!(
+                (pair[1].joints[j] - pair[0].joints[j]).abs() < std::f64::consts::PI,
+                "{name}: joint {} wraps",
+                j + 1
+            );
+        }
+    }
+    assert!(s.min_limit_margin >= 0.0);
+}
+
+#[test]
+fn thesis_lines_with_every_strategy() {
+    for (name, start, goal) in thesis_lines() {
+        let strategies = [
+            ArmAngleStrategy::Continuous { start: None },
+            ArmAngleStrategy::Fraction(1.0 / 3.0),
+            ArmAngleStrategy::Fraction(2.0 / 3.0),
+            ArmAngleStrategy::MaxMargin,
+        ];
+        for strategy in strategies {
+            let mut req = LineRequest::new(start, goal);
+            req.strategy = strategy;
+            let plan = plan(&req).unwrap_or_else(|e| panic!("{name} {strategy:?}: {e}"));
+            check_guarantees(name, &plan, &start, &goal);
+            if let ArmAngleStrategy::Continuous { .. } = strategy {
+                assert!(
+                    plan.summary.max_joint_step < 0.05,
+                    "{name}: step {}",
+                    plan.summary.max_joint_step
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn requested_configuration_is_kept_and_intervals_are_included() {
+    let (_, start, goal) = thesis_lines().remove(0);
+    let mut req = LineRequest::new(start, goal);
+    let c = Configuration::ALL[3];
+    req.configuration = Some(c);
+    req.include_intervals = true;
+    let plan = plan(&req).unwrap();
+    assert_eq!(plan.configuration, c);
+    for w in &plan.waypoints {
+        let set = w.feasible_intervals.as_ref().unwrap();
+        assert!(
+            set.contains(w.arm_angle),
+            "waypoint {}: {} not in {:?}",
+            w.index,
+            w.arm_angle,
+            set
+        );
+    }
+}
+
+#[test]
+fn continuous_start_value_is_honoured() {
+    let (_, start, goal) = thesis_lines().remove(0);
+    let mut req = LineRequest::new(start, goal);
+    req.configuration = Some(Configuration::ALL[1]);
+    let free = plan(&req).unwrap();
+    let v = free.waypoints[0].arm_angle + 0.2;
+    req.strategy = ArmAngleStrategy::Continuous { start: Some(v) };
+    let fixed_start = plan(&req).unwrap();
+    assert_eq!(fixed_start.waypoints[0].arm_angle, v);
+    assert!(fixed_start.summary.max_joint_step < 0.05);
+}
+
+#[test]
+fn time_laws_shape_the_waypoints() {
+    let (_, start, goal) = thesis_lines().remove(0);
+    for (law, mid) in [
+        (TimeLaw::Linear, 0.5),
+        (TimeLaw::Quintic, 0.5),
+        (TimeLaw::Trapezoidal, 0.5),
+    ] {
+        let mut req = LineRequest::new(start, goal);
+        req.time_law = law;
+        req.waypoints = 101;
+        req.duration = Some(2.0);
+        let p = plan(&req).unwrap();
+        assert_eq!(p.duration, 2.0);
+        assert_eq!(p.waypoints[100].t, 2.0);
+        assert!((p.waypoints[50].t - 1.0).abs() < 1e-12);
+        assert!((p.waypoints[50].s - mid).abs() < 1e-12);
+        // Near the start the linear law moves fastest, the quintic slowest.
+        let s1 = p.waypoints[10].s;
+        match law {
+            TimeLaw::Linear => assert!((s1 - 0.1).abs() < 1e-12),
+            TimeLaw::Trapezoidal => assert!((s1 - 0.5 * 4.5 * 0.01).abs() < 1e-12),
+            TimeLaw::Quintic => assert!((s1 - (10e-3 - 15e-4 + 6e-5)).abs() < 1e-12),
+        }
+    }
+}
+
+#[test]
+fn speed_limits_stretch_or_refuse() {
+    let (_, start, goal) = thesis_lines().remove(0);
+    let mut req = LineRequest::new(start, goal);
+    req.duration = Some(0.1);
+    req.speed = SpeedLimits {
+        velocity: Some([0.5; 7]),
+        acceleration: Some([2.0; 7]),
+    };
+    let stretched = plan(&req).unwrap();
+    assert!(stretched.duration > 0.1);
+    assert!(stretched.warnings[0].contains("stretched"));
+    for j in 0..7 {
+        assert!(stretched.summary.max_joint_velocity[j] <= 0.5 * (1.0 + 1e-9));
+        assert!(stretched.summary.max_joint_acceleration[j] <= 2.0 * (1.0 + 1e-9));
+    }
+    // It is the smallest such duration: one limit is met with equality.
+    let tight = (0..7).any(|j| {
+        (stretched.summary.max_joint_velocity[j] / 0.5 - 1.0).abs() < 1e-6
+            || (stretched.summary.max_joint_acceleration[j] / 2.0 - 1.0).abs() < 1e-6
+    });
+    assert!(tight);
+    req.duration_policy = DurationPolicy::Strict;
+    match plan(&req) {
+        Err(PlanError::TooFast {
+            minimum_duration,
+            requested,
+        }) => {
+            assert_eq!(requested, 0.1);
+            assert!((minimum_duration - stretched.duration).abs() < 1e-12);
+        }
+        other => panic!("expected too_fast, got {other:?}"),
+    }
+    // Without a duration, the minimum is used; without limits either, 1 s.
+    req.duration = None;
+    assert!((plan(&req).unwrap().duration - stretched.duration).abs() < 1e-12);
+    req.speed = SpeedLimits::default();
+    assert_eq!(plan(&req).unwrap().duration, 1.0);
+}
+
+#[test]
+fn failures_say_where() {
+    let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    // Out of reach at the far end.
+    let req = LineRequest::new(pose(i, [0.2, -0.6, 0.3]), pose(i, [0.2, -1.2, 0.3]));
+    match plan(&req) {
+        Err(PlanError::OutOfReach { waypoint, s, .. }) => {
+            assert!(waypoint > 0 && waypoint < 100);
+            let p = swivel::planning::LinePath::new(req.start, req.goal).pose(s);
+            assert!(swivel::kinematics::ArmAngleIk::new(&SrsRobot::LWA, &p).is_err());
+        }
+        other => panic!("{:?}", other.map(|p| p.summary)),
+    }
+    // A fixed arm angle that cannot hold: one at which no configuration is within limits at
+    // the start.
+    let strict = SrsRobot::LWA_TABLE_5_2;
+    let mut req = LineRequest::new(pose(i, [0.2, -0.6, 0.3]), pose(i, [-0.2, -0.6, 0.3]));
+    let ik = swivel::kinematics::ArmAngleIk::new(&strict, &req.start).unwrap();
+    let limits = *strict.limits();
+    let bad = (0..720)
+        .map(|k| -3.1 + k as f64 * 6.2 / 720.0)
+        .find(|&psi| {
+            ik.solve_all(psi)
+                .iter()
+                .all(|q| !(0..7).all(|j| limits.contains(j, q[j])))
+        })
+        .expect("some arm angle is infeasible in every configuration");
+    req.strategy = ArmAngleStrategy::Fixed(bad);
+    match plan_line(&strict, &req, &AtomicBool::new(false)) {
+        Err(PlanError::FixedArmAngleInfeasible {
+            waypoint,
+            joints,
+            arm_angle,
+            ..
+        }) => {
+            assert_eq!(waypoint, 0);
+            assert_eq!(arm_angle, bad);
+            assert!(!joints.is_empty());
+        }
+        other => panic!("{:?}", other.map(|p| p.summary)),
+    }
+    // Too close to the shoulder: the elbow would have to fold past 125 deg.
+    let req = LineRequest::new(pose(i, [0.45, 0.0, 0.3824]), pose(i, [0.05, 0.0, 0.3824]));
+    match plan(&req) {
+        Err(PlanError::ElbowLimit {
+            waypoint,
+            elbow_angle,
+            upper,
+            ..
+        }) => {
+            assert!(waypoint > 0);
+            assert!(elbow_angle > upper);
+        }
+        other => panic!("{:?}", other.map(|p| p.summary)),
+    }
+}
+
+#[test]
+fn a_closing_band_is_located() {
+    // Table 5.2 (q6 in [50, 100] deg): between these two poses every configuration's band ends.
+    let robot = SrsRobot::LWA_TABLE_5_2;
+    let a = flange_pose(
+        &robot,
+        &[
+            -0.417020, 1.714615, 0.543458, 1.441777, -1.636670, 1.053881, 1.458462,
+        ],
+    );
+    let mut b = flange_pose(
+        &robot,
+        &[
+            -1.131204, -1.674130, 0.921203, 1.275042, -0.647645, 0.911852, -0.107320,
+        ],
+    );
+    b.rotation = a.rotation;
+    let req = LineRequest::new(a, b);
+    match plan_line(&robot, &req, &AtomicBool::new(false)) {
+        Err(PlanError::BandClosed {
+            s,
+            blocking_joints,
+            waypoint,
+            ..
+        }) => {
+            assert!(s > 0.5 && s < 1.0, "{s}");
+            assert_eq!(blocking_joints, vec![6]);
+            assert!(req.time_law.s(waypoint as f64 / 99.0) >= s - 1e-9);
+            assert!(waypoint == 0 || req.time_law.s((waypoint - 1) as f64 / 99.0) < s);
+            assert!(
+                common::no_band_crosses(&robot, &req, s),
+                "a configuration crosses s = {s}"
+            );
+        }
+        other => panic!("{:?}", other.map(|p| p.summary)),
+    }
+}
+
+#[test]
+fn cancellation_stops_the_work() {
+    let (_, start, goal) = thesis_lines().remove(0);
+    let req = LineRequest::new(start, goal);
+    assert_eq!(
+        plan_line(&SrsRobot::LWA, &req, &AtomicBool::new(true)),
+        Err(PlanError::Cancelled)
+    );
+}
+
+mod random_lines {
+    use super::*;
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, RngSeed};
+    use swivel::kinematics::{ArmAngleIk, J4, Joints};
+
+    fn joints(limits: JointLimits) -> impl Strategy<Value = Joints> {
+        let ranges: Vec<_> = (0..7).map(|j| limits.lower[j]..=limits.upper[j]).collect();
+        ranges.prop_map(|v| std::array::from_fn(|j| v[j]))
+    }
+
+    proptest! {
+        #![proptest_config(Config { cases: 24, rng_seed: RngSeed::Fixed(0x11E5), failure_persistence: None, ..Config::default() })]
+
+        #[test]
+        fn random_lines_plan_or_say_where_they_fail(
+            qa in joints(JointLimits::TABLE_5_1),
+            qb in joints(JointLimits::TABLE_5_1),
+            strict in any::<bool>(),
+        ) {
+            let robot = if strict { SrsRobot::LWA_TABLE_5_2 } else { SrsRobot::LWA };
+            let (a, b) = (flange_pose(&robot, &qa), flange_pose(&robot, &qb));
+            let req = LineRequest::new(a, b);
+            let path = swivel::planning::LinePath::new(a, b);
+            match plan_line(&robot, &req, &AtomicBool::new(false)) {
+                Ok(plan) => {
+                    let s = &plan.summary;
+                    prop_assert!(s.max_position_error < 1e-9 && s.max_orientation_error < 1e-9);
+                    for w in &plan.waypoints {
+                        prop_assert!((0..7).all(|j| robot.limits().contains(j, w.joints[j])));
+                        prop_assert_eq!(Configuration::of(&w.joints), plan.configuration);
+                    }
+                    for p in plan.waypoints.windows(2) {
+                        prop_assert!((0..7).all(|j| (p[1].joints[j] - p[0].joints[j]).abs() < std::f64::consts::PI));
+                    }
+                }
+                Err(PlanError::OutOfReach { waypoint, s, .. }) => {
+                    prop_assert!(ArmAngleIk::new(&robot, &path.pose(s)).is_err());
+                    let s_before = req.time_law.s((waypoint.max(1) - 1) as f64 / 99.0);
+                    prop_assert!(waypoint == 0 || ArmAngleIk::new(&robot, &path.pose(s_before)).is_ok());
+                }
+                Err(PlanError::ElbowLimit { s, .. }) => {
+                    let q4 = ArmAngleIk::new(&robot, &path.pose(s)).unwrap().reference().elbow_angle;
+                    prop_assert!(!robot.limits().contains(J4, q4) && !robot.limits().contains(J4, -q4));
+                }
+                Err(PlanError::BandClosed { s, .. }) => {
+                    prop_assert!(common::no_band_crosses(&robot, &req, s), "a configuration crosses s = {}", s);
+                }
+                Err(e) => prop_assert!(false, "unexpected failure {}", e),
+            }
+        }
+    }
+}
