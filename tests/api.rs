@@ -514,6 +514,8 @@ async fn openapi_document_is_served_and_committed() {
         "/v1/arm-angle/profile",
         "/v1/workspace",
         "/openapi.json",
+        "/v1/trajectories/line",
+        "/v1/trajectories/stream",
     ] {
         assert!(
             doc["paths"][path].is_object(),
@@ -523,5 +525,128 @@ async fn openapi_document_is_served_and_committed() {
     assert_eq!(
         doc["components"]["schemas"]["FkRequest"]["properties"]["joints"]["minItems"],
         7
+    );
+}
+
+fn line_body(start: [f64; 3], goal: [f64; 3], rotation: Value) -> Value {
+    json!({"start": {"position": start, "rotation": rotation}, "goal": {"position": goal, "rotation": rotation}})
+}
+
+#[tokio::test]
+async fn trajectories_plan_the_thesis_lines() {
+    let base = start_server().await;
+    let printed_y = json!([[1, 0, -0.0052], [0, 1, 0], [0.0052, 0, 1]]);
+    let mut body = line_body([-0.4, -0.2, 0.5], [-0.4, 0.2, 0.5], printed_y);
+    body["include"] = json!(["feasible_intervals"]);
+    body["arm_angle"] = json!({"strategy": "fraction", "fraction": 0.6666666666666666});
+    let (s, plan) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 200, "{plan}");
+    assert!(
+        plan["warnings"][0]
+            .as_str()
+            .unwrap()
+            .starts_with("start: rotation projected")
+    );
+    let wps = plan["waypoints"].as_array().unwrap();
+    assert_eq!(wps.len(), 100);
+    assert_eq!(wps[0]["t"], 0.0);
+    assert_eq!(wps[99]["t"], plan["duration"]);
+    assert_eq!(wps[99]["s"], 1.0);
+    for w in wps {
+        let psi = f(&w["arm_angle"]);
+        let inside = w["feasible_intervals"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|i| f(&i[0]) <= psi && psi <= f(&i[1]));
+        assert!(inside, "waypoint {} outside its band", w["index"]);
+        assert_eq!(w["joints"].as_array().unwrap().len(), 7);
+    }
+    assert!(f(&plan["summary"]["max_position_error"]) < 1e-9);
+    assert!(f(&plan["summary"]["max_orientation_error"]) < 1e-9);
+    assert_eq!(
+        plan["summary"]["max_joint_velocity"]
+            .as_array()
+            .unwrap()
+            .len(),
+        7
+    );
+}
+
+#[tokio::test]
+async fn trajectory_failures_are_located_problems() {
+    let base = start_server().await;
+    // Speed limits with the strict policy.
+    let mut body = line_body([0.2, -0.6, 0.3], [-0.2, -0.6, 0.3], json!(IDENTITY));
+    body["duration"] = json!(0.05);
+    body["duration_policy"] = json!("strict");
+    body["robot"] = json!({"joint_velocity_limits": [1, 1, 1, 1, 1, 1, 1]});
+    let (s, p) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 422);
+    assert_eq!(p["code"], "too_fast");
+    let minimum = f(&p["minimum_duration"]);
+    body["duration_policy"] = json!("stretch");
+    let (s, plan) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 200);
+    assert!((f(&plan["duration"]) - minimum).abs() < 1e-12);
+    assert!(plan["warnings"][0].as_str().unwrap().contains("stretched"));
+    // The band closes (table 5.2 limits between two poses of the arm).
+    let robot = swivel::kinematics::SrsRobot::LWA_TABLE_5_2;
+    let a = swivel::kinematics::flange_pose(
+        &robot,
+        &[
+            -0.417020, 1.714615, 0.543458, 1.441777, -1.636670, 1.053881, 1.458462,
+        ],
+    );
+    let b = swivel::kinematics::flange_pose(
+        &robot,
+        &[
+            -1.131204, -1.674130, 0.921203, 1.275042, -0.647645, 0.911852, -0.107320,
+        ],
+    );
+    let rot: Vec<Vec<f64>> = (0..3)
+        .map(|i| (0..3).map(|j| a.rotation[(i, j)]).collect())
+        .collect();
+    let mut body = line_body(
+        [a.position.x, a.position.y, a.position.z],
+        [b.position.x, b.position.y, b.position.z],
+        json!(rot),
+    );
+    body["robot"] = json!({"model": "lwa-strict"});
+    let (s, p) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 422, "{p}");
+    assert_eq!(p["code"], "band_closed");
+    assert_eq!(p["blocking_joints"], json!([6]));
+    assert!(f(&p["s"]) > 0.5 && p["waypoint"].as_u64().is_some());
+    // Invalid requests point at the member.
+    let mut body = line_body([0.2, -0.6, 0.3], [-0.2, -0.6, 0.3], json!(IDENTITY));
+    body["waypoints"] = json!(1);
+    let (s, e) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(
+        (s, e["errors"][0]["pointer"].as_str()),
+        (422, Some("/waypoints"))
+    );
+    body["waypoints"] = json!(10);
+    body["arm_angle"] = json!({"strategy": "fixed"});
+    let (s, e) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(
+        (s, e["errors"][0]["pointer"].as_str()),
+        (422, Some("/arm_angle/value"))
+    );
+    body["arm_angle"] = json!({"strategy": "fraction", "fraction": 1.5});
+    let (s, e) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(
+        (s, e["errors"][0]["pointer"].as_str()),
+        (422, Some("/arm_angle/fraction"))
+    );
+    body["arm_angle"] = json!({"strategy": "sideways"});
+    let (s, _) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 422);
+    body["arm_angle"] = json!({"strategy": "continuous"});
+    body["robot"] = json!({"joint_velocity_limits": [1, 1, 1, 0, 1, 1, 1]});
+    let (s, e) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(
+        (s, e["errors"][0]["pointer"].as_str()),
+        (422, Some("/robot/joint_velocity_limits/3"))
     );
 }

@@ -14,6 +14,8 @@ use crate::kinematics::{
 };
 use utoipa::openapi::{ArrayBuilder, ObjectBuilder, RefOr, Schema, Type};
 
+use crate::planning::SpeedLimits;
+
 /// Schema of a joint vector: exactly seven numbers (rad).
 pub fn joints_schema() -> utoipa::openapi::Array {
     ArrayBuilder::new()
@@ -248,6 +250,12 @@ pub struct RobotDto {
     pub link_lengths: Option<LinkLengthsDto>,
     /// Joint limits replacing the model's.
     pub joint_limits: Option<JointLimitsDto>,
+    /// Largest joint speeds (rad/s, each > 0), used by the trajectory planner.
+    #[schema(schema_with = joints_schema)]
+    pub joint_velocity_limits: Option<[f64; 7]>,
+    /// Largest joint accelerations (rad/s^2, each > 0), used by the trajectory planner.
+    #[schema(schema_with = joints_schema)]
+    pub joint_acceleration_limits: Option<[f64; 7]>,
 }
 
 /// A named robot model.
@@ -289,8 +297,31 @@ impl RobotDto {
         }
     }
 
+    /// The joint speed limits of an optional `robot` member, validated.
+    pub fn speed_limits(dto: &Option<RobotDto>) -> Result<SpeedLimits, ApiError> {
+        let Some(d) = dto else {
+            return Ok(SpeedLimits::default());
+        };
+        let check = |v: Option<[f64; 7]>, field: &str| -> Result<Option<[f64; 7]>, ApiError> {
+            if let Some(values) = v {
+                if let Some(j) = values.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+                    return Err(ApiError::invalid(
+                        format!("/robot/{field}/{j}"),
+                        format!("must be > 0, got {}", values[j]),
+                    ));
+                }
+            }
+            Ok(v)
+        };
+        Ok(SpeedLimits {
+            velocity: check(d.joint_velocity_limits, "joint_velocity_limits")?,
+            acceleration: check(d.joint_acceleration_limits, "joint_acceleration_limits")?,
+        })
+    }
+
     /// The validated robot; errors point below `at`.
     pub fn to_robot(&self, at: &str) -> Result<SrsRobot, ApiError> {
+        RobotDto::speed_limits(&Some(self.clone()))?;
         let base = match &self.model {
             None => SrsRobot::LWA,
             Some(name) => named_robot(name).map(|r| r.robot).ok_or_else(|| {

@@ -63,6 +63,8 @@ pub enum ApiError {
     MethodNotAllowed,
     /// Body larger than the limit (413).
     PayloadTooLarge,
+    /// A WebSocket endpoint asked for without an upgrade (426).
+    UpgradeRequired(String),
     /// A failure of ours (500); the detail is logged, never sent.
     Internal(String),
 }
@@ -86,6 +88,7 @@ impl ApiError {
             ApiError::NotFound(_) => StatusCode::NOT_FOUND,
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::PayloadTooLarge => StatusCode::PAYLOAD_TOO_LARGE,
+            ApiError::UpgradeRequired(_) => StatusCode::UPGRADE_REQUIRED,
             ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
     }
@@ -155,6 +158,13 @@ impl ApiError {
                 "payload-too-large",
                 "Payload too large",
                 format!("request bodies are limited to {} bytes", super::BODY_LIMIT),
+                vec![],
+                Map::new(),
+            ),
+            ApiError::UpgradeRequired(d) => (
+                "upgrade-required",
+                "WebSocket upgrade required",
+                format!("this endpoint speaks WebSocket only: {d}"),
                 vec![],
                 Map::new(),
             ),

@@ -4,7 +4,8 @@
 //!
 //! - `dto`: shared request/response types (poses, configurations, robots).
 //! - `error`: [`ApiError`], problem+json, and the [`ApiJson`] extractor.
-//! - `fk`, `ik`, `arm_angle`, `workspace`, `robots`: one endpoint group each, with its `router()`.
+//! - `fk`, `ik`, `arm_angle`, `workspace`, `robots`, `trajectories`: one endpoint group each,
+//!   with its `router()`; `stream`: the trajectory WebSocket.
 //! - `openapi`: the generated document.
 
 use std::future::Future;
@@ -23,6 +24,8 @@ pub mod fk;
 pub mod ik;
 pub mod openapi;
 pub mod robots;
+pub mod stream;
+pub mod trajectories;
 pub mod workspace;
 
 pub use error::{ApiError, ApiJson, FieldError, Problem};
@@ -36,6 +39,7 @@ pub const MAX_BATCH: usize = 10_000;
 #[derive(Debug, Clone)]
 pub struct AppState {
     blocking: Arc<Semaphore>,
+    stream: stream::StreamSettings,
 }
 
 impl AppState {
@@ -43,7 +47,19 @@ impl AppState {
     pub fn new(blocking_limit: usize) -> Self {
         AppState {
             blocking: Arc::new(Semaphore::new(blocking_limit.max(1))),
+            stream: stream::StreamSettings::default(),
         }
+    }
+
+    /// This state with other WebSocket timings.
+    pub fn with_stream_settings(mut self, settings: stream::StreamSettings) -> Self {
+        self.stream = settings;
+        self
+    }
+
+    /// The WebSocket timings.
+    pub fn stream_settings(&self) -> stream::StreamSettings {
+        self.stream
     }
 
     /// Run CPU-heavy `work` on the blocking pool, at most `blocking_limit` at a time.
@@ -77,6 +93,8 @@ pub fn app(state: AppState) -> Router {
         .merge(ik::router())
         .merge(arm_angle::router())
         .merge(workspace::router())
+        .merge(trajectories::router())
+        .merge(stream::router())
         .merge(openapi::router())
         .fallback(|| async { ApiError::NotFound("no such path".into()) })
         .method_not_allowed_fallback(|| async { ApiError::MethodNotAllowed })

@@ -30,15 +30,23 @@ use super::AppState;
         super::arm_angle::feasible,
         super::arm_angle::profile,
         super::workspace::workspace,
+        super::trajectories::line,
+        super::stream::stream,
         openapi_json,
     ),
-    components(schemas(super::error::Problem, super::error::FieldError)),
+    components(schemas(
+        super::error::Problem,
+        super::error::FieldError,
+        super::stream::ClientMessage,
+        super::stream::ServerMessage,
+    )),
     tags(
         (name = "service", description = "Health and the API description"),
         (name = "robots", description = "Robot models"),
         (name = "kinematics", description = "Forward and inverse kinematics"),
         (name = "arm angle", description = "Feasible arm-angle sets and self-motion"),
         (name = "workspace", description = "Monte Carlo workspace"),
+        (name = "trajectories", description = "Straight-line plans inside the feasible arm-angle band, over REST and WebSocket"),
     )
 )]
 pub struct ApiDoc;

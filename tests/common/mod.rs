@@ -62,15 +62,16 @@ pub fn agrees_with_sampling(
 
 /// Start the real server on 127.0.0.1:0 in this test's runtime; returns its base URL.
 pub async fn start_server() -> String {
+    start_server_with(swivel::api::AppState::new(2)).await
+}
+
+/// Start the real server with this state.
+pub async fn start_server_with(state: swivel::api::AppState) -> String {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
         .await
         .expect("bind 127.0.0.1:0");
     let addr = listener.local_addr().expect("local address");
-    tokio::spawn(swivel::api::serve(
-        listener,
-        swivel::api::AppState::new(2),
-        std::future::pending(),
-    ));
+    tokio::spawn(swivel::api::serve(listener, state, std::future::pending()));
     format!("http://{addr}")
 }
 

@@ -1,0 +1,465 @@
+//! `POST /v1/trajectories/line`: a straight-line plan inside the feasible arm-angle band. The
+//! request, waypoint and summary types here are shared with the WebSocket stream.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use axum::Json;
+use axum::Router;
+use axum::extract::State;
+use axum::routing::post;
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value, json};
+use utoipa::ToSchema;
+
+use super::AppState;
+use super::arm_angle::pairs;
+use super::dto::{
+    ConfigurationDto, PoseIn, QuaternionDto, RobotDto, joints_schema, vec3, warnings,
+};
+use super::error::{ApiError, ApiJson, Problem};
+use crate::kinematics::SrsRobot;
+use crate::planning::{
+    ArmAngleStrategy, DurationPolicy, LineRequest, MAX_WAYPOINTS, Plan, PlanError, Summary,
+    TimeLaw, Waypoint, plan_line,
+};
+
+/// s(t): `trapezoidal` (default; cruise at 1.5 times the average speed), `quintic` or `linear`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum TimeScaling {
+    /// Constant-acceleration blends of a third of the duration each.
+    Trapezoidal,
+    /// 10 tau^3 - 15 tau^4 + 6 tau^5.
+    Quintic,
+    /// s = t / duration.
+    Linear,
+}
+
+/// What to do when joint speed limits need more time: `stretch` (default) or `strict`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DurationPolicyDto {
+    /// Lengthen the duration, with a warning.
+    Stretch,
+    /// Refuse with `too_fast` and `minimum_duration`.
+    Strict,
+}
+
+/// How the arm angle is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum StrategyName {
+    /// Smooth, away from the limits (default); `value` fixes the start.
+    Continuous,
+    /// psi = lo + fraction (hi - lo) of the band interval followed.
+    Fraction,
+    /// The arm angle of largest margin at each waypoint.
+    MaxMargin,
+    /// A constant arm angle `value`.
+    Fixed,
+}
+
+/// The arm-angle strategy and its parameters.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ArmAngleDto {
+    /// The strategy.
+    pub strategy: StrategyName,
+    /// For `fraction`: f in [0, 1] (default 1/3).
+    #[schema(minimum = 0.0, maximum = 1.0)]
+    pub fraction: Option<f64>,
+    /// For `fixed` (required) and `continuous` (the start): an arm angle in [-pi, pi].
+    #[schema(schema_with = super::dto::arm_angle_schema)]
+    pub value: Option<f64>,
+}
+
+/// What else each waypoint carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Include {
+    /// The feasible arm-angle intervals of the plan's configuration at the waypoint.
+    FeasibleIntervals,
+}
+
+/// A straight-line planning request.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LineRequestDto {
+    /// Start pose.
+    pub start: PoseIn,
+    /// Goal pose.
+    pub goal: PoseIn,
+    /// Number of waypoints, 2..100000 (default 100).
+    #[schema(minimum = 2, maximum = 100000)]
+    pub waypoints: Option<usize>,
+    /// The time law (default trapezoidal).
+    pub time_scaling: Option<TimeScaling>,
+    /// Duration in seconds (> 0). Default: the shortest that respects the robot's joint speed
+    /// limits, or 1 s without limits.
+    #[schema(exclusive_minimum = 0.0)]
+    pub duration: Option<f64>,
+    /// `stretch` (default) or `strict`.
+    pub duration_policy: Option<DurationPolicyDto>,
+    /// The one configuration of the path (default: the best).
+    pub configuration: Option<ConfigurationDto>,
+    /// The arm-angle strategy (default continuous).
+    pub arm_angle: Option<ArmAngleDto>,
+    /// The robot, with optional `joint_velocity_limits` and `joint_acceleration_limits`.
+    pub robot: Option<RobotDto>,
+    /// Extra per-waypoint members.
+    pub include: Option<Vec<Include>>,
+}
+
+/// A pose in a plan: position and quaternion.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct PlanPose {
+    /// [x, y, z] (m).
+    pub position: [f64; 3],
+    /// Orientation (w >= 0).
+    pub quaternion: QuaternionDto,
+}
+
+/// One waypoint.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct WaypointDto {
+    /// 0-based index.
+    pub index: usize,
+    /// Time from the start (s).
+    pub t: f64,
+    /// Path parameter in [0, 1].
+    pub s: f64,
+    /// The planned flange pose.
+    pub pose: PlanPose,
+    /// The arm angle (rad).
+    pub arm_angle: f64,
+    /// q1..q7 (rad).
+    #[schema(schema_with = joints_schema)]
+    pub joints: [f64; 7],
+    /// The elbow point (m).
+    pub elbow: [f64; 3],
+    /// The feasible arm angles here (with `include: ["feasible_intervals"]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub feasible_intervals: Option<Vec<[f64; 2]>>,
+}
+
+/// Figures of merit of a plan.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct SummaryDto {
+    /// Length of the position path (m).
+    pub path_length: f64,
+    /// Orientation change (rad).
+    pub rotation_angle: f64,
+    /// Largest |fk(joints) - planned position| (m).
+    pub max_position_error: f64,
+    /// Largest angle between fk(joints) and the planned orientation (rad).
+    pub max_orientation_error: f64,
+    /// Largest joint step between waypoints (rad).
+    pub max_joint_step: f64,
+    /// Largest arm-angle step between waypoints (rad).
+    pub max_arm_angle_step: f64,
+    /// Smallest distance of any joint to its nearer limit (rad).
+    pub min_limit_margin: f64,
+    /// Largest |dq/dt| per joint (rad/s).
+    #[schema(schema_with = joints_schema)]
+    pub max_joint_velocity: [f64; 7],
+    /// Largest |d2q/dt2| per joint (rad/s^2).
+    #[schema(schema_with = joints_schema)]
+    pub max_joint_acceleration: [f64; 7],
+}
+
+/// A plan.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct PlanResponse {
+    /// The one configuration of the whole path.
+    pub configuration: ConfigurationDto,
+    /// Duration (s).
+    pub duration: f64,
+    /// What was changed (a projected rotation, a stretched duration).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub warnings: Option<Vec<String>>,
+    /// The waypoints.
+    pub waypoints: Vec<WaypointDto>,
+    /// Figures of merit.
+    pub summary: SummaryDto,
+}
+
+impl From<&Waypoint> for WaypointDto {
+    fn from(w: &Waypoint) -> Self {
+        let out = super::dto::PoseOut::from(&w.pose);
+        WaypointDto {
+            index: w.index,
+            t: w.t,
+            s: w.s,
+            pose: PlanPose {
+                position: out.position,
+                quaternion: out.quaternion,
+            },
+            arm_angle: w.arm_angle,
+            joints: w.joints,
+            elbow: vec3(&w.elbow),
+            feasible_intervals: w.feasible_intervals.as_ref().map(pairs),
+        }
+    }
+}
+
+impl From<&Summary> for SummaryDto {
+    fn from(s: &Summary) -> Self {
+        SummaryDto {
+            path_length: s.path_length,
+            rotation_angle: s.rotation_angle,
+            max_position_error: s.max_position_error,
+            max_orientation_error: s.max_orientation_error,
+            max_joint_step: s.max_joint_step,
+            max_arm_angle_step: s.max_arm_angle_step,
+            min_limit_margin: s.min_limit_margin,
+            max_joint_velocity: s.max_joint_velocity,
+            max_joint_acceleration: s.max_joint_acceleration,
+        }
+    }
+}
+
+/// A validated request: the robot, the planner's request, and the warnings of its input.
+pub struct Prepared {
+    /// The robot.
+    pub robot: SrsRobot,
+    /// The planner's request.
+    pub request: LineRequest,
+    /// What the input conversion changed.
+    pub warnings: Vec<String>,
+}
+
+impl LineRequestDto {
+    /// Validate and convert; errors point into the request (below `at`).
+    pub fn prepare(&self, at: &str) -> Result<Prepared, ApiError> {
+        let robot = match &self.robot {
+            None => SrsRobot::LWA,
+            Some(r) => r.to_robot(&format!("{at}/robot"))?,
+        };
+        let speed = RobotDto::speed_limits(&self.robot)?;
+        let start = self.start.to_pose(&format!("{at}/start"))?;
+        let goal = self.goal.to_pose(&format!("{at}/goal"))?;
+        let mut warnings = Vec::new();
+        warnings.extend(start.warning.map(|w| format!("start: {w}")));
+        warnings.extend(goal.warning.map(|w| format!("goal: {w}")));
+        let waypoints = self.waypoints.unwrap_or(100);
+        if !(2..=MAX_WAYPOINTS).contains(&waypoints) {
+            return Err(ApiError::invalid(
+                format!("{at}/waypoints"),
+                format!("must be within [2, {MAX_WAYPOINTS}], got {waypoints}"),
+            ));
+        }
+        if let Some(d) = self.duration {
+            if d <= 0.0 {
+                return Err(ApiError::invalid(
+                    format!("{at}/duration"),
+                    format!("must be > 0 s, got {d}"),
+                ));
+            }
+        }
+        let strategy = match self.arm_angle {
+            None => ArmAngleStrategy::Continuous { start: None },
+            Some(a) => strategy(&a, &format!("{at}/arm_angle"))?,
+        };
+        let mut request = LineRequest::new(start.pose, goal.pose);
+        request.waypoints = waypoints;
+        request.time_law = match self.time_scaling.unwrap_or(TimeScaling::Trapezoidal) {
+            TimeScaling::Trapezoidal => TimeLaw::Trapezoidal,
+            TimeScaling::Quintic => TimeLaw::Quintic,
+            TimeScaling::Linear => TimeLaw::Linear,
+        };
+        request.duration = self.duration;
+        request.duration_policy = match self.duration_policy.unwrap_or(DurationPolicyDto::Stretch) {
+            DurationPolicyDto::Stretch => DurationPolicy::Stretch,
+            DurationPolicyDto::Strict => DurationPolicy::Strict,
+        };
+        request.configuration = self
+            .configuration
+            .map(|c| c.to_configuration(&format!("{at}/configuration")))
+            .transpose()?;
+        request.strategy = strategy;
+        request.speed = speed;
+        request.include_intervals = self
+            .include
+            .as_ref()
+            .is_some_and(|v| v.contains(&Include::FeasibleIntervals));
+        Ok(Prepared {
+            robot,
+            request,
+            warnings,
+        })
+    }
+}
+
+fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, ApiError> {
+    let value = a
+        .value
+        .map(|v| super::dto::check_arm_angle(v, &format!("{at}/value")))
+        .transpose()?;
+    let no = |field: &str, what: &str| {
+        ApiError::invalid(format!("{at}/{field}"), format!("does not apply to {what}"))
+    };
+    match a.strategy {
+        StrategyName::Continuous => {
+            if a.fraction.is_some() {
+                return Err(no("fraction", "strategy continuous"));
+            }
+            Ok(ArmAngleStrategy::Continuous { start: value })
+        }
+        StrategyName::Fraction => {
+            if value.is_some() {
+                return Err(no("value", "strategy fraction"));
+            }
+            let f = a.fraction.unwrap_or(1.0 / 3.0);
+            if !(0.0..=1.0).contains(&f) {
+                return Err(ApiError::invalid(
+                    format!("{at}/fraction"),
+                    format!("must be within [0, 1], got {f}"),
+                ));
+            }
+            Ok(ArmAngleStrategy::Fraction(f))
+        }
+        StrategyName::MaxMargin => {
+            if value.is_some() || a.fraction.is_some() {
+                return Err(no(
+                    if value.is_some() { "value" } else { "fraction" },
+                    "strategy max_margin",
+                ));
+            }
+            Ok(ArmAngleStrategy::MaxMargin)
+        }
+        StrategyName::Fixed => {
+            if a.fraction.is_some() {
+                return Err(no("fraction", "strategy fixed"));
+            }
+            let v = value.ok_or_else(|| {
+                ApiError::invalid(format!("{at}/value"), "strategy fixed needs a value")
+            })?;
+            Ok(ArmAngleStrategy::Fixed(v))
+        }
+    }
+}
+
+/// A planning failure as a 422 problem whose extension members say where and why.
+pub fn plan_error(e: &PlanError) -> ApiError {
+    let mut ext = Map::new();
+    ext.insert("code".into(), json!(e.code()));
+    let title = match e {
+        PlanError::Invalid { what, detail } => {
+            return ApiError::invalid(format!("/{what}"), detail.clone());
+        }
+        PlanError::OutOfReach { waypoint, s, .. } => {
+            ext.insert("waypoint".into(), json!(waypoint));
+            ext.insert("s".into(), json!(s));
+            "Waypoint out of reach"
+        }
+        PlanError::ElbowLimit { waypoint, s, .. } => {
+            ext.insert("waypoint".into(), json!(waypoint));
+            ext.insert("s".into(), json!(s));
+            "Elbow joint out of its limits"
+        }
+        PlanError::BandClosed {
+            waypoint,
+            s,
+            blocking_joints,
+            configuration,
+        } => {
+            ext.insert("waypoint".into(), json!(waypoint));
+            ext.insert("s".into(), json!(s));
+            ext.insert("blocking_joints".into(), json!(blocking_joints));
+            ext.insert("configuration".into(), json!(configuration));
+            "The feasible arm-angle band closes"
+        }
+        PlanError::FixedArmAngleInfeasible {
+            waypoint,
+            s,
+            joints,
+            ..
+        } => {
+            ext.insert("waypoint".into(), json!(waypoint));
+            ext.insert("s".into(), json!(s));
+            ext.insert("joints".into(), json!(joints));
+            "The fixed arm angle leaves the joint limits"
+        }
+        PlanError::TooFast {
+            minimum_duration, ..
+        } => {
+            ext.insert("minimum_duration".into(), json!(minimum_duration));
+            "Too fast for the joint speed limits"
+        }
+        PlanError::Cancelled => return ApiError::Internal("planning cancelled".into()),
+    };
+    ApiError::Unprocessable {
+        title: title.into(),
+        detail: e.to_string(),
+        extensions: ext,
+    }
+}
+
+/// The plan as the API's response.
+pub fn response(plan: &Plan, mut warnings_in: Vec<String>) -> PlanResponse {
+    warnings_in.extend(plan.warnings.iter().cloned());
+    PlanResponse {
+        configuration: plan.configuration.into(),
+        duration: plan.duration,
+        warnings: warnings(warnings_in),
+        waypoints: plan.waypoints.iter().map(WaypointDto::from).collect(),
+        summary: SummaryDto::from(&plan.summary),
+    }
+}
+
+/// Sets its flag when dropped: a request future dropped because the client went away stops
+/// the planning it started.
+pub struct CancelOnDrop(pub Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+/// Plan on the blocking pool, cancelled if the caller's future is dropped.
+pub async fn plan_blocking(
+    state: &AppState,
+    prepared: Prepared,
+) -> Result<(Plan, Vec<String>), ApiError> {
+    let cancel = Arc::new(AtomicBool::new(false));
+    let guard = CancelOnDrop(cancel.clone());
+    let Prepared {
+        robot,
+        request,
+        warnings,
+    } = prepared;
+    let result = state
+        .blocking(move || plan_line(&robot, &request, &cancel))
+        .await?;
+    drop(guard);
+    result.map(|p| (p, warnings)).map_err(|e| plan_error(&e))
+}
+
+/// Plan a straight line from `start` to `goal`.
+#[utoipa::path(post, path = "/v1/trajectories/line", tag = "trajectories", request_body = LineRequestDto,
+    responses(
+        (status = 200, description = "The plan: one configuration, every waypoint within limits, no joint jumps", body = PlanResponse),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request, or no plan: `code` (out_of_reach, elbow_limit, band_closed, fixed_arm_angle_infeasible, too_fast) with `waypoint`, `s`, `blocking_joints`, `minimum_duration`", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn line(
+    State(state): State<AppState>,
+    ApiJson(req): ApiJson<LineRequestDto>,
+) -> Result<Json<PlanResponse>, ApiError> {
+    let prepared = req.prepare("")?;
+    let (plan, warnings) = plan_blocking(&state, prepared).await?;
+    Ok(Json(response(&plan, warnings)))
+}
+
+/// The trajectory routes (the REST one; the stream is in `stream`).
+pub fn router() -> Router<AppState> {
+    Router::new().route("/v1/trajectories/line", post(line))
+}
+
+/// A JSON value of a plan error's problem document.
+pub fn problem_value(e: &ApiError) -> Value {
+    serde_json::to_value(e.problem()).unwrap_or(Value::Null)
+}
