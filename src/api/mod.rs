@@ -5,7 +5,7 @@
 //! - `dto`: shared request/response types (poses, configurations, robots).
 //! - `error`: [`ApiError`], problem+json, and the [`ApiJson`] extractor.
 //! - `fk`, `ik`, `arm_angle`, `workspace`, `robots`, `trajectories`: one endpoint group each,
-//!   with its `router()`; `stream`: the trajectory WebSocket.
+//!   with its `router()`; `stream`: the trajectory WebSocket; `web`: the dashboard's files.
 //! - `openapi`: the generated document.
 
 use std::future::Future;
@@ -26,6 +26,7 @@ pub mod openapi;
 pub mod robots;
 pub mod stream;
 pub mod trajectories;
+pub mod web;
 pub mod workspace;
 
 pub use error::{ApiError, ApiJson, FieldError, Problem};
@@ -95,6 +96,7 @@ pub fn app(state: AppState) -> Router {
         .merge(workspace::router())
         .merge(trajectories::router())
         .merge(stream::router())
+        .merge(web::router())
         .merge(openapi::router())
         .fallback(|| async { ApiError::NotFound("no such path".into()) })
         .method_not_allowed_fallback(|| async { ApiError::MethodNotAllowed })
