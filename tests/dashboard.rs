@@ -6,6 +6,7 @@
 //! installs both and runs it with `--include-ignored`. It fails, never skips, when they are
 //! missing.
 
+use std::os::unix::process::CommandExt;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
@@ -18,7 +19,13 @@ use common::start_server;
 struct Driver(Child);
 
 impl Drop for Driver {
+    // chromedriver runs in a process group of its own, so the browsers it started go with it,
+    // even when the test fails half-way.
     fn drop(&mut self) {
+        let _ = Command::new("kill")
+            .arg("-KILL")
+            .arg(format!("-{}", self.0.id()))
+            .status();
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
@@ -46,6 +53,7 @@ async fn browser() -> (Driver, Client) {
     );
     let port = free_port();
     let child = Command::new(&chromedriver)
+        .process_group(0)
         .arg(format!("--port={port}"))
         .stdout(Stdio::null())
         .stderr(Stdio::null())

@@ -311,6 +311,8 @@ async fn deliver(tx: &mut SplitSink<WebSocket, Message>, timeout: Duration, msg:
 }
 
 async fn session(socket: WebSocket, state: AppState) {
+    let _counted = state.session();
+    let mut shutdown = state.shutdown_signal();
     let settings = state.stream_settings();
     let (mut tx, mut rx) = socket.split();
     let (in_tx, mut in_rx) = mpsc::channel::<Inbound>(8);
@@ -455,6 +457,10 @@ async fn session(socket: WebSocket, state: AppState) {
                         warnings: full.warnings,
                     }));
                 }
+            },
+            _ = shutdown.wait_for(|&going| going) => {
+                close = Some((1001, "server shutting down"));
+                break;
             },
             _ = ping.tick() => {
                 if last_seen.elapsed() > settings.idle_timeout {
