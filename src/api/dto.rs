@@ -513,6 +513,25 @@ pub fn check_arm_angle(value: f64, pointer: &str) -> Result<f64, ApiError> {
     check_range(value, -PI, PI, pointer)
 }
 
+/// Answer every item of a batch (at most `MAX_BATCH`) with `answer(index, item)`; the first
+/// invalid item fails the whole request.
+pub fn batch<T, R>(
+    items: &[T],
+    answer: impl Fn(usize, &T) -> Result<R, ApiError>,
+) -> Result<Vec<R>, ApiError> {
+    if items.len() > super::MAX_BATCH {
+        return Err(ApiError::invalid(
+            "/items",
+            format!("at most {} items, got {}", super::MAX_BATCH, items.len()),
+        ));
+    }
+    items
+        .iter()
+        .enumerate()
+        .map(|(i, item)| answer(i, item))
+        .collect()
+}
+
 /// Optional warnings: `None` when there are none, so the member is left out.
 pub fn warnings(list: Vec<String>) -> Option<Vec<String>> {
     (!list.is_empty()).then_some(list)

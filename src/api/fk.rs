@@ -6,11 +6,12 @@ use axum::routing::post;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use super::AppState;
 use super::dto::{
-    ConfigurationDto, LimitViolationDto, PoseOut, RobotDto, joints_list_schema, joints_schema, vec3,
+    ConfigurationDto, LimitViolationDto, PoseOut, RobotDto, batch, joints_list_schema,
+    joints_schema, vec3,
 };
 use super::error::{ApiError, ApiJson, Problem};
-use super::{AppState, MAX_BATCH};
 use crate::kinematics::{self, Joints, SrsRobot};
 
 /// Forward kinematics of one joint vector.
@@ -160,20 +161,9 @@ pub async fn fk_batch(
     ApiJson(req): ApiJson<FkBatchRequest>,
 ) -> Result<Json<FkBatchResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
-    if req.items.len() > MAX_BATCH {
-        return Err(ApiError::invalid(
-            "/items",
-            format!("at most {MAX_BATCH} items, got {}", req.items.len()),
-        ));
-    }
-    let results = req
-        .items
-        .iter()
-        .enumerate()
-        .map(|(i, q)| {
-            fk_one(&robot, q).map_err(|e| ApiError::invalid(format!("/items/{i}"), e.to_string()))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
+    let results = batch(&req.items, |i, q| {
+        fk_one(&robot, q).map_err(|e| ApiError::invalid(format!("/items/{i}"), e.to_string()))
+    })?;
     Ok(Json(FkBatchResponse { results }))
 }
 

@@ -7,12 +7,12 @@ use axum::routing::post;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use super::AppState;
 use super::dto::{
-    ConfigurationDto, LimitViolationDto, PoseIn, ReasonDto, RobotDto, arm_angle_schema,
+    ConfigurationDto, LimitViolationDto, PoseIn, ReasonDto, RobotDto, arm_angle_schema, batch,
     check_arm_angle, configurations, joints_schema, violations, warnings,
 };
 use super::error::{ApiError, ApiJson, Problem};
-use super::{AppState, MAX_BATCH};
 use crate::kinematics::{
     self, ArmAngleIk, Configuration, Joints, NoSolution, Pose, SrsRobot, feasible_set,
     no_solution_reason, residual,
@@ -204,18 +204,9 @@ pub async fn ik_batch(
     ApiJson(req): ApiJson<IkBatchRequest>,
 ) -> Result<Json<IkBatchResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
-    if req.items.len() > MAX_BATCH {
-        return Err(ApiError::invalid(
-            "/items",
-            format!("at most {MAX_BATCH} items, got {}", req.items.len()),
-        ));
-    }
-    let results = req
-        .items
-        .iter()
-        .enumerate()
-        .map(|(i, item)| answer(&robot, item, &format!("/items/{i}")))
-        .collect::<Result<Vec<_>, _>>()?;
+    let results = batch(&req.items, |i, item| {
+        answer(&robot, item, &format!("/items/{i}"))
+    })?;
     Ok(Json(IkBatchResponse { results }))
 }
 
