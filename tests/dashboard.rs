@@ -6,7 +6,6 @@
 //! installs both and runs it with `--include-ignored`. It fails, never skips, when they are
 //! missing.
 
-use std::os::unix::process::CommandExt;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
@@ -16,15 +15,17 @@ use serde_json::{Value, json};
 mod common;
 use common::start_server;
 
-struct Driver(Child);
+/// chromedriver and the profile directory its browser uses.
+struct Driver(Child, String);
 
 impl Drop for Driver {
-    // chromedriver runs in a process group of its own, so the browsers it started go with it,
-    // even when the test fails half-way.
+    // The browsers chromedriver started go with it, even when the test fails half-way: they are
+    // found by their profile directory, which is this test's alone.
     fn drop(&mut self) {
-        let _ = Command::new("kill")
+        let _ = Command::new("pkill")
             .arg("-KILL")
-            .arg(format!("-{}", self.0.id()))
+            .arg("-f")
+            .arg(&self.1)
             .status();
         let _ = self.0.kill();
         let _ = self.0.wait();
@@ -53,14 +54,13 @@ async fn browser() -> (Driver, Client) {
     );
     let port = free_port();
     let child = Command::new(&chromedriver)
-        .process_group(0)
         .arg(format!("--port={port}"))
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .expect("chromedriver starts");
-    let driver = Driver(child);
     let profile = std::env::temp_dir().join(format!("swivel-chrome-{port}"));
+    let driver = Driver(child, profile.display().to_string());
     let caps = json!({
         "goog:chromeOptions": {
             "binary": chrome,
@@ -197,6 +197,24 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     );
     screenshot(&c, "plan").await;
 
+    // The same line with both orientations given as quaternions.
+    c.execute(
+        "for (const p of ['start', 'goal']) { const s = document.getElementById(p + '-orientation'); \
+         s.value = 'quaternion'; s.dispatchEvent(new Event('change')); }",
+        vec![],
+    )
+    .await
+    .unwrap();
+    by_test_id(&c, "plan").await.click().await.unwrap();
+    wait_until(
+        &c,
+        "return document.getElementById('status').textContent.startsWith('planned');",
+        "the quaternion plan",
+    )
+    .await;
+    assert_eq!(points(&series(&c, "joint-plot").await, "q1"), Some(100));
+    by_test_id(&c, "preset-x-line").await.click().await.unwrap();
+
     // An unreachable goal shows the planner's message where the person is looking.
     let x = by_test_id(&c, "goal-position-x").await;
     x.clear().await.unwrap();
@@ -253,6 +271,23 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
         "{self_motion:?}"
     );
     screenshot(&c, "self-motion").await;
+
+    // Readable on a phone-width screen: nothing wider than the window.
+    c.set_window_size(390, 844).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let fits = c
+        .execute(
+            "return document.documentElement.scrollWidth <= window.innerWidth + 1;",
+            vec![],
+        )
+        .await
+        .unwrap();
+    screenshot(&c, "phone").await;
+    assert_eq!(
+        fits,
+        json!(true),
+        "the page scrolls sideways at phone width"
+    );
 
     let errors = c
         .execute("return window.swivelErrors;", vec![])

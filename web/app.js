@@ -37,15 +37,26 @@ const PRESETS = {
 };
 
 function setPose(prefix, position, rpy) {
+  byId(`${prefix}-orientation`).value = 'rpy';
+  orientationKind(prefix);
   ['x', 'y', 'z'].forEach((a, i) => { byId(`${prefix}-position-${a}`).value = position[i]; });
   ['roll', 'pitch', 'yaw'].forEach((a, i) => { byId(`${prefix}-${a}`).value = +rpy[i].toFixed(4); });
 }
 
 function pose(prefix) {
-  return {
-    position: ['x', 'y', 'z'].map((a) => num(`${prefix}-position-${a}`)),
-    rotation: rpyMatrix(num(`${prefix}-roll`), num(`${prefix}-pitch`), num(`${prefix}-yaw`)),
-  };
+  const position = ['x', 'y', 'z'].map((a) => num(`${prefix}-position-${a}`));
+  if (byId(`${prefix}-orientation`).value === 'quaternion') {
+    const [w, x, y, z] = ['qw', 'qx', 'qy', 'qz'].map((a) => num(`${prefix}-${a}`));
+    return { position, quaternion: { w, x, y, z } };
+  }
+  return { position, rotation: rpyMatrix(num(`${prefix}-roll`), num(`${prefix}-pitch`), num(`${prefix}-yaw`)) };
+}
+
+// Show the orientation inputs of the chosen kind only.
+function orientationKind(prefix) {
+  const quaternion = byId(`${prefix}-orientation`).value === 'quaternion';
+  for (const a of ['roll', 'pitch', 'yaw']) byId(`${prefix}-${a}`).parentElement.hidden = quaternion;
+  for (const a of ['qw', 'qx', 'qy', 'qz']) byId(`${prefix}-${a}`).parentElement.hidden = !quaternion;
 }
 
 function configuration() {
@@ -418,6 +429,10 @@ byId('slider').addEventListener('input', (e) => { stopPlaying(); setCursor(parse
 byId('play').addEventListener('click', play);
 byId('plan-tab').addEventListener('click', () => showTab(false));
 byId('self-motion-tab').addEventListener('click', () => showTab(true));
+for (const prefix of ['start', 'goal']) {
+  byId(`${prefix}-orientation`).addEventListener('change', () => orientationKind(prefix));
+  orientationKind(prefix);
+}
 byId('robot').addEventListener('change', () => { if (!byId('self-motion-view').hidden) selfMotion(); });
 
 fetch('/v1/robots')
