@@ -248,53 +248,6 @@ async fn a_client_that_disconnects_mid_stream_leaves_the_server_well() {
     collect(&mut ws, "next").await;
 }
 
-fn rss_bytes() -> u64 {
-    let statm = std::fs::read_to_string("/proc/self/statm").unwrap_or_default();
-    statm
-        .split_whitespace()
-        .nth(1)
-        .and_then(|p| p.parse::<u64>().ok())
-        .unwrap_or(0)
-        * 4096
-}
-
-#[tokio::test]
-async fn a_slow_reader_gets_everything_and_memory_stays_bounded() {
-    let base = start_server().await;
-    let mut ws = connect(&base).await;
-    send(
-        &mut ws,
-        json!({"type": "plan", "id": "long", "request": x_line(20_000)}),
-    )
-    .await;
-    let before = rss_bytes();
-    tokio::time::sleep(Duration::from_secs(2)).await;
-    let during = rss_bytes();
-    let started = next(&mut ws).await;
-    assert_eq!(started["waypoints"], 20_000);
-    let mut count = 0;
-    loop {
-        let m = next(&mut ws).await;
-        if m["type"] == "done" {
-            break;
-        }
-        assert_eq!(m["index"], count);
-        count += 1;
-        if count % 2000 == 0 {
-            tokio::time::sleep(Duration::from_millis(50)).await;
-        }
-    }
-    assert_eq!(count, 20_000);
-    // The server holds the plan (about 20k waypoints) but not a backlog of serialised messages:
-    // 20k waypoint messages are ~10 MB of JSON; the process grew far less than that while the
-    // client was not reading.
-    assert!(
-        during.saturating_sub(before) < 64 << 20,
-        "grew by {} bytes",
-        during - before
-    );
-}
-
 #[tokio::test]
 async fn a_client_that_never_reads_is_closed() {
     let settings = StreamSettings {

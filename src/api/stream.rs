@@ -31,6 +31,8 @@ use crate::planning::Plan;
 
 /// Largest inbound message (bytes).
 pub const MAX_MESSAGE: usize = 1 << 20;
+/// Waypoint messages sent per turn of a session's loop at immediate pace.
+const STREAM_BATCH: usize = 64;
 
 /// Timing of the stream's keep-alive and flow control.
 #[derive(Debug, Clone, Copy)]
@@ -303,11 +305,23 @@ fn parse(raw: &str) -> Result<ClientMessage, (Option<String>, ApiError)> {
 }
 
 /// Send one message, giving up after `timeout`; whether it went.
+/// Send messages and flush once, giving up after `timeout`; whether they went.
+async fn deliver_all(
+    tx: &mut SplitSink<WebSocket, Message>,
+    timeout: Duration,
+    msgs: Vec<Message>,
+) -> bool {
+    let all = async {
+        for m in msgs {
+            tx.feed(m).await?;
+        }
+        tx.flush().await
+    };
+    matches!(tokio::time::timeout(timeout, all).await, Ok(Ok(())))
+}
+
 async fn deliver(tx: &mut SplitSink<WebSocket, Message>, timeout: Duration, msg: Message) -> bool {
-    matches!(
-        tokio::time::timeout(timeout, tx.send(msg)).await,
-        Ok(Ok(()))
-    )
+    deliver_all(tx, timeout, vec![msg]).await
 }
 
 async fn session(socket: WebSocket, state: AppState) {
@@ -438,15 +452,26 @@ async fn session(socket: WebSocket, state: AppState) {
                     Err(e) => outgoing.push(error_message(Some(id), &e)),
                 }
             },
-            _ = tokio::time::sleep_until(deadline.unwrap_or_else(Instant::now)), if deadline.is_some() => {
+            _ = shutdown.wait_for(|&going| going) => {
+                close = Some((1001, "server shutting down"));
+                break;
+            },
+            // Due now: no timer (a timer's millisecond tick would cap the stream near 1000
+            // messages a second).
+            _ = async { if let Some(d) = deadline.filter(|&d| d > Instant::now()) { tokio::time::sleep_until(d).await } }, if deadline.is_some() => {
                 let s = current.as_mut().expect("a deadline means a plan is streaming");
-                if let Some(w) = s.plan.waypoints.get(s.next) {
-                    outgoing.push(text(&WaypointMessage {
-                        kind: ServerTag::Waypoint,
-                        id: s.id.clone(),
-                        waypoint: WaypointDto::from(w),
-                    }));
-                    s.next += 1;
+                if s.next < s.plan.waypoints.len() {
+                    // Immediate pace sends a batch per turn of the loop; between batches the
+                    // loop looks at the client's messages (a cancel takes effect at once).
+                    let batch = if s.pace == Pace::Immediate { STREAM_BATCH } else { 1 };
+                    for w in s.plan.waypoints.iter().skip(s.next).take(batch) {
+                        outgoing.push(text(&WaypointMessage {
+                            kind: ServerTag::Waypoint,
+                            id: s.id.clone(),
+                            waypoint: WaypointDto::from(w),
+                        }));
+                    }
+                    s.next = (s.next + batch).min(s.plan.waypoints.len());
                 } else {
                     let s = current.take().expect("streaming");
                     let full = response(&s.plan, s.warnings);
@@ -458,10 +483,6 @@ async fn session(socket: WebSocket, state: AppState) {
                     }));
                 }
             },
-            _ = shutdown.wait_for(|&going| going) => {
-                close = Some((1001, "server shutting down"));
-                break;
-            },
             _ = ping.tick() => {
                 if last_seen.elapsed() > settings.idle_timeout {
                     close = Some((1000, "idle timeout"));
@@ -470,15 +491,15 @@ async fn session(socket: WebSocket, state: AppState) {
                 outgoing.push(Message::Ping(Vec::new().into()));
             },
         }
-        let mut failed = false;
-        for msg in outgoing {
-            if !deliver(&mut tx, settings.send_timeout, msg).await {
-                failed = true;
+        if !outgoing.is_empty() {
+            // A client that takes the plan it asked for is not idle (a ping proves nothing).
+            let data = outgoing.iter().any(|m| !matches!(m, Message::Ping(_)));
+            if !deliver_all(&mut tx, settings.send_timeout, outgoing).await {
                 break;
             }
-        }
-        if failed {
-            break;
+            if data {
+                last_seen = Instant::now();
+            }
         }
     }
     if let Some((code, reason)) = close {

@@ -43,12 +43,6 @@ impl TrigForm {
         self.a * s + self.b * c + self.c
     }
 
-    /// Its derivative at psi.
-    pub fn derivative(&self, psi: f64) -> f64 {
-        let (s, c) = trig::sin_cos(psi);
-        self.a * c - self.b * s
-    }
-
     /// `self - k`.
     pub fn shifted(&self, k: f64) -> Self {
         TrigForm::new(self.a, self.b, self.c - k)
@@ -245,14 +239,6 @@ impl IntervalSet {
             if a[i].1 < b[j].1 { i += 1 } else { j += 1 }
         }
         IntervalSet { intervals: out }
-    }
-
-    /// The interval containing `psi`, if any.
-    pub fn interval_containing(&self, psi: f64) -> Option<Interval> {
-        self.intervals
-            .iter()
-            .copied()
-            .find(|&(lo, hi)| psi >= lo && psi <= hi)
     }
 
     /// The pieces as arcs of the circle: a set that wraps through +-pi (one piece ends at pi,
