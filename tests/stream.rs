@@ -10,47 +10,7 @@ use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::tungstenite::protocol::frame::coding::CloseCode;
 
 mod common;
-use common::{start_server, start_server_with};
-
-type Socket =
-    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
-
-const I: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-
-fn x_line(waypoints: usize) -> Value {
-    json!({"start": {"position": [0.2, -0.6, 0.3], "rotation": I},
-           "goal": {"position": [-0.2, -0.6, 0.3], "rotation": I},
-           "waypoints": waypoints})
-}
-
-async fn connect(base: &str) -> Socket {
-    let url = format!(
-        "{}/v1/trajectories/stream",
-        base.replace("http://", "ws://")
-    );
-    tokio_tungstenite::connect_async(url)
-        .await
-        .expect("the WebSocket opens")
-        .0
-}
-
-async fn send(ws: &mut Socket, v: Value) {
-    ws.send(Message::Text(v.to_string().into())).await.unwrap();
-}
-
-/// The next JSON text message (pings are answered by the client library).
-async fn next(ws: &mut Socket) -> Value {
-    loop {
-        let msg = tokio::time::timeout(Duration::from_secs(20), ws.next())
-            .await
-            .expect("a message within 20 s")
-            .expect("the socket is open")
-            .expect("a frame");
-        if let Message::Text(t) = msg {
-            return serde_json::from_str(&t).unwrap();
-        }
-    }
-}
+use common::{Socket, connect, next, send, start_server, start_server_with, x_line};
 
 /// started, N waypoints, done: the waypoints and the final message.
 async fn collect(ws: &mut Socket, id: &str) -> (Value, Vec<Value>, Value) {

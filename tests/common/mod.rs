@@ -3,6 +3,11 @@
 #![allow(dead_code)]
 
 use std::f64::consts::PI;
+use std::time::Duration;
+
+use futures_util::{SinkExt, StreamExt};
+use serde_json::{Value, json};
+use tokio_tungstenite::tungstenite::Message;
 
 use swivel::kinematics::{ArmAngleIk, Configuration, IntervalSet, JointLimits, Joints};
 
@@ -140,4 +145,51 @@ pub fn no_band_crosses(
         }
     }
     true
+}
+
+// The trajectory stream, from a real client.
+
+/// A WebSocket client connection.
+pub type Socket =
+    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
+
+/// The identity rotation.
+pub const I: [[f64; 3]; 3] = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+
+/// The thesis' X line (section 5.5) as a request body.
+pub fn x_line(waypoints: usize) -> Value {
+    json!({"start": {"position": [0.2, -0.6, 0.3], "rotation": I},
+           "goal": {"position": [-0.2, -0.6, 0.3], "rotation": I},
+           "waypoints": waypoints})
+}
+
+/// Open the trajectory stream of the server at `base`.
+pub async fn connect(base: &str) -> Socket {
+    let url = format!(
+        "{}/v1/trajectories/stream",
+        base.replace("http://", "ws://")
+    );
+    tokio_tungstenite::connect_async(url)
+        .await
+        .expect("the WebSocket opens")
+        .0
+}
+
+/// Send a JSON text message.
+pub async fn send(ws: &mut Socket, v: Value) {
+    ws.send(Message::Text(v.to_string().into())).await.unwrap();
+}
+
+/// The next JSON text message (pings are answered by the client library).
+pub async fn next(ws: &mut Socket) -> Value {
+    loop {
+        let msg = tokio::time::timeout(Duration::from_secs(20), ws.next())
+            .await
+            .expect("a message within 20 s")
+            .expect("the socket is open")
+            .expect("a frame");
+        if let Message::Text(t) = msg {
+            return serde_json::from_str(&t).unwrap();
+        }
+    }
 }
