@@ -9,7 +9,7 @@ use axum::Router;
 use axum::extract::State;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
-use serde_json::{Map, Value, json};
+use serde_json::{Map, json};
 use utoipa::ToSchema;
 
 use super::AppState;
@@ -457,9 +457,4 @@ pub async fn line(
 /// The trajectory routes (the REST one; the stream is in `stream`).
 pub fn router() -> Router<AppState> {
     Router::new().route("/v1/trajectories/line", post(line))
-}
-
-/// A JSON value of a plan error's problem document.
-pub fn problem_value(e: &ApiError) -> Value {
-    serde_json::to_value(e.problem()).unwrap_or(Value::Null)
 }
