@@ -1,8 +1,11 @@
 //! Command-line and environment settings of the `swivel` binary.
 
 use std::net::SocketAddr;
+use std::time::Duration;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use crate::api::Settings;
 
 /// swivel: arm-angle kinematics for 7-axis SRS arms, over HTTP.
 #[derive(Debug, Parser)]
@@ -22,15 +25,89 @@ pub enum Command {
     Openapi,
 }
 
-/// Settings of `swivel serve`.
+/// Settings of `swivel serve`. Each flag can also be set by the environment variable named
+/// after it (`--request-timeout` is `SWIVEL_REQUEST_TIMEOUT`); a flag wins over its variable.
 #[derive(Debug, Clone, Args)]
 pub struct ServeArgs {
     /// Address to listen on; a port of 0 picks a free one.
     #[arg(long, env = "SWIVEL_ADDR", default_value = "127.0.0.1:8080")]
     pub addr: SocketAddr,
-    /// CPU-heavy jobs (workspace sampling) at once; default: the number of cores.
-    #[arg(long, env = "SWIVEL_BLOCKING_LIMIT")]
-    pub blocking_limit: Option<usize>,
+    /// Seconds a request may take; later it gets 503 and its CPU work is stopped.
+    #[arg(long, env = "SWIVEL_REQUEST_TIMEOUT", default_value = "30", value_parser = seconds)]
+    pub request_timeout: Duration,
+    /// Seconds a connection gets to send a whole request head before it is closed.
+    #[arg(long, env = "SWIVEL_HEADER_TIMEOUT", default_value = "10", value_parser = seconds)]
+    pub header_timeout: Duration,
+    /// Requests in flight at once; more get 503 with Retry-After.
+    #[arg(long, env = "SWIVEL_CONCURRENCY_LIMIT", default_value_t = 256,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub concurrency_limit: u32,
+    /// CPU-heavy jobs (workspace sampling, trajectory planning) at once [default: the number
+    /// of cores].
+    #[arg(long, env = "SWIVEL_BLOCKING_LIMIT", value_parser = clap::value_parser!(u32).range(1..))]
+    pub blocking_limit: Option<u32>,
+    /// CPU-heavy jobs that may wait for a slot; more get 503 [default: 8 x the blocking limit].
+    #[arg(long, env = "SWIVEL_BLOCKING_QUEUE")]
+    pub blocking_queue: Option<u32>,
+    /// Seconds that requests in flight and WebSockets get to finish after SIGTERM or Ctrl+C.
+    #[arg(long, env = "SWIVEL_SHUTDOWN_GRACE", default_value = "30", value_parser = seconds)]
+    pub shutdown_grace: Duration,
+    /// Log lines as human-readable text or as one JSON object each (filter with RUST_LOG).
+    #[arg(long, env = "SWIVEL_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
+    pub log_format: LogFormat,
+    /// Comma-separated origins (scheme://host[:port]) allowed to open the WebSocket besides the
+    /// server's own, or * for any. Clients that send no Origin (curl, services) are allowed.
+    #[arg(long, env = "SWIVEL_ALLOWED_ORIGINS", value_delimiter = ',')]
+    pub allowed_origins: Vec<String>,
+}
+
+/// How log lines are written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LogFormat {
+    /// Human-readable text.
+    Text,
+    /// One JSON object per line.
+    Json,
+}
+
+/// A positive, finite number of seconds.
+fn seconds(raw: &str) -> Result<Duration, String> {
+    let s: f64 = raw
+        .trim()
+        .parse()
+        .map_err(|e| format!("not a number of seconds: {e}"))?;
+    if s.is_finite() && s > 0.0 && s <= 86_400.0 {
+        Ok(Duration::from_secs_f64(s))
+    } else {
+        Err(format!("must be within (0, 86400] seconds, got {raw}"))
+    }
+}
+
+impl ServeArgs {
+    /// The server settings these arguments describe.
+    pub fn settings(&self) -> Settings {
+        let defaults = Settings::default();
+        let blocking_limit = self
+            .blocking_limit
+            .map_or(defaults.blocking_limit, |n| n as usize);
+        Settings {
+            request_timeout: self.request_timeout,
+            header_timeout: self.header_timeout,
+            concurrency_limit: self.concurrency_limit as usize,
+            blocking_limit,
+            blocking_queue: self
+                .blocking_queue
+                .map_or(8 * blocking_limit, |n| n as usize),
+            shutdown_grace: self.shutdown_grace,
+            allowed_origins: self
+                .allowed_origins
+                .iter()
+                .map(|o| o.trim().trim_end_matches('/').to_string())
+                .filter(|o| !o.is_empty())
+                .collect(),
+            stream: defaults.stream,
+        }
+    }
 }
 
 impl Default for ServeArgs {
@@ -48,5 +125,71 @@ impl ServeArgs {
             args: ServeArgs,
         }
         Only::parse_from(["swivel"]).args
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<ServeArgs, clap::Error> {
+        Cli::try_parse_from(args).map(|cli| match cli.command {
+            Some(Command::Serve(a)) => a,
+            other => panic!("not serve: {other:?}"),
+        })
+    }
+
+    #[test]
+    fn defaults_are_the_documented_ones() {
+        let s = parse(&["swivel", "serve"]).unwrap().settings();
+        assert_eq!(s.request_timeout, Duration::from_secs(30));
+        assert_eq!(s.header_timeout, Duration::from_secs(10));
+        assert_eq!(s.concurrency_limit, 256);
+        assert_eq!(s.shutdown_grace, Duration::from_secs(30));
+        assert_eq!(s.blocking_queue, 8 * s.blocking_limit);
+        assert!(s.allowed_origins.is_empty());
+    }
+
+    #[test]
+    fn flags_set_everything() {
+        let a = parse(&[
+            "swivel",
+            "serve",
+            "--request-timeout",
+            "2.5",
+            "--concurrency-limit",
+            "3",
+            "--blocking-limit",
+            "1",
+            "--log-format",
+            "json",
+            "--allowed-origins",
+            "http://a.example, https://b.example:8443/",
+        ])
+        .unwrap();
+        assert_eq!(a.log_format, LogFormat::Json);
+        let s = a.settings();
+        assert_eq!(s.request_timeout, Duration::from_millis(2500));
+        assert_eq!((s.concurrency_limit, s.blocking_limit), (3, 1));
+        assert_eq!(s.blocking_queue, 8);
+        assert_eq!(
+            s.allowed_origins,
+            ["http://a.example", "https://b.example:8443"]
+        );
+    }
+
+    #[test]
+    fn nonsense_is_refused_with_the_reason() {
+        for bad in [
+            &["swivel", "serve", "--request-timeout", "0"][..],
+            &["swivel", "serve", "--request-timeout", "nan"],
+            &["swivel", "serve", "--header-timeout=-1"],
+            &["swivel", "serve", "--concurrency-limit", "0"],
+            &["swivel", "serve", "--blocking-limit", "0"],
+            &["swivel", "serve", "--log-format", "xml"],
+        ] {
+            let e = parse(bad).unwrap_err().to_string();
+            assert!(e.contains("invalid value"), "{bad:?}: {e}");
+        }
     }
 }

@@ -4,7 +4,7 @@ use std::io::Write;
 
 use clap::Parser;
 use swivel::api::{self, AppState};
-use swivel::config::{Cli, Command, ServeArgs};
+use swivel::config::{Cli, Command, LogFormat, ServeArgs};
 use tokio::net::TcpListener;
 
 #[tokio::main]
@@ -18,20 +18,20 @@ async fn main() -> std::io::Result<()> {
         Some(Command::Serve(args)) => args,
         None => ServeArgs::default(),
     };
-    tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into()),
-        )
-        .with_writer(std::io::stderr)
-        .init();
+    let filter =
+        tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into());
+    let logs = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr);
+    match args.log_format {
+        LogFormat::Text => logs.init(),
+        LogFormat::Json => logs.json().init(),
+    }
     let listener = TcpListener::bind(args.addr).await?;
     let mut out = std::io::stdout();
     writeln!(out, "listening on http://{}", listener.local_addr()?)?;
     out.flush()?;
-    let state = match args.blocking_limit {
-        Some(n) => AppState::new(n),
-        None => AppState::default(),
-    };
+    let state = AppState::with_settings(args.settings());
     api::serve(listener, state, shutdown_signal()).await
 }
 

@@ -206,6 +206,7 @@ pub struct ProfileRequest {
     pub configuration: Option<ConfigurationDto>,
     /// Number of arm angles, 2..100000 (default 361).
     #[schema(minimum = 2, maximum = 100000)]
+    #[serde(default, deserialize_with = "super::integers::optional")]
     pub samples: Option<usize>,
     /// First arm angle (default -pi), within [-4 pi, 4 pi].
     #[schema(minimum = -12.566370614359172, maximum = 12.566370614359172)]

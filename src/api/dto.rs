@@ -59,20 +59,104 @@ pub struct QuaternionDto {
 /// give `matrix` alone (row-major homogeneous 4x4, last row 0 0 0 1). A rotation off by more
 /// than 1e-3 (max|R^T R - I| or |det R - 1|) is refused; between 1e-9 and 1e-3 it is projected
 /// to the nearest rotation with a warning. A quaternion's norm may be off 1 by at most 1e-3.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
+/// (`null` counts as absent.) Its schema, by hand below, is the `oneOf` of the three forms.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseIn {
     /// Flange position [x, y, z] (m).
-    #[schema(min_items = 3, max_items = 3)]
     pub position: Option<[f64; 3]>,
     /// Rotation matrix, row-major.
-    #[schema(min_items = 3, max_items = 3)]
     pub rotation: Option<[[f64; 3]; 3]>,
     /// Orientation as a unit quaternion.
     pub quaternion: Option<QuaternionDto>,
     /// Homogeneous transform, row-major.
-    #[schema(min_items = 4, max_items = 4)]
     pub matrix: Option<[[f64; 4]; 4]>,
+}
+
+/// Schema of `n` numbers exactly.
+pub fn numbers_schema(n: usize, description: &str) -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .items(ObjectBuilder::new().schema_type(Type::Number))
+        .min_items(Some(n))
+        .max_items(Some(n))
+        .description(Some(description))
+        .build()
+}
+
+/// Schema of a row-major `n` x `n` matrix.
+pub fn matrix_schema(n: usize, description: &str) -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .items(RefOr::T(Schema::Array(numbers_schema(n, "a row"))))
+        .min_items(Some(n))
+        .max_items(Some(n))
+        .description(Some(description))
+        .build()
+}
+
+impl utoipa::PartialSchema for PoseIn {
+    fn schema() -> RefOr<Schema> {
+        let position = || numbers_schema(3, "Flange position [x, y, z] (m).");
+        let rotation = || matrix_schema(3, "Rotation matrix, row-major (orthonormal, det 1).");
+        let matrix = || {
+            matrix_schema(
+                4,
+                "Homogeneous transform, row-major: rotation, position, last row 0 0 0 1.",
+            )
+        };
+        let quaternion = || RefOr::Ref(utoipa::openapi::Ref::from_schema_name("QuaternionDto"));
+        let form = |title: &str, given: Vec<(&str, RefOr<Schema>)>, absent: &[&str]| {
+            let mut o = ObjectBuilder::new()
+                .title(Some(title))
+                .additional_properties(Some(
+                    utoipa::openapi::schema::AdditionalProperties::FreeForm(false),
+                ));
+            for (name, schema) in given {
+                o = o.property(name, schema).required(name);
+            }
+            for name in absent {
+                o = o.property(
+                    *name,
+                    ObjectBuilder::new()
+                        .schema_type(Type::Null)
+                        .description(Some("absent or null in this form")),
+                );
+            }
+            o
+        };
+        let array = |a: utoipa::openapi::Array| RefOr::T(Schema::Array(a));
+        utoipa::openapi::OneOfBuilder::new()
+            .description(Some(
+                "A flange pose: `position` with `rotation` or with `quaternion`, or `matrix` alone. \
+                 A rotation off by more than 1e-3 (max|R^T R - I| or |det R - 1|) is refused; \
+                 between 1e-9 and 1e-3 it is projected to the nearest rotation with a warning. \
+                 A quaternion's norm may be off 1 by at most 1e-3.",
+            ))
+            .item(form(
+                "position and rotation",
+                vec![("position", array(position())), ("rotation", array(rotation()))],
+                &["quaternion", "matrix"],
+            ))
+            .item(form(
+                "position and quaternion",
+                vec![("position", array(position())), ("quaternion", quaternion())],
+                &["rotation", "matrix"],
+            ))
+            .item(form(
+                "homogeneous matrix",
+                vec![("matrix", array(matrix()))],
+                &["position", "rotation", "quaternion"],
+            ))
+            .into()
+    }
+}
+
+impl ToSchema for PoseIn {
+    fn schemas(schemas: &mut Vec<(String, RefOr<Schema>)>) {
+        schemas.push((
+            QuaternionDto::name().into(),
+            <QuaternionDto as utoipa::PartialSchema>::schema(),
+        ));
+    }
 }
 
 /// A pose in a response: position, rotation matrix (row-major) and quaternion.
@@ -154,12 +238,15 @@ impl PoseIn {
 pub struct ConfigurationDto {
     /// Sign of q2.
     #[schema(minimum = -1, maximum = 1)]
+    #[serde(deserialize_with = "super::integers::exact")]
     pub shoulder: i8,
     /// Sign of q4.
     #[schema(minimum = -1, maximum = 1)]
+    #[serde(deserialize_with = "super::integers::exact")]
     pub elbow: i8,
     /// Sign of q6.
     #[schema(minimum = -1, maximum = 1)]
+    #[serde(deserialize_with = "super::integers::exact")]
     pub wrist: i8,
 }
 

@@ -10,6 +10,9 @@ use serde::de::DeserializeOwned;
 use serde_json::{Map, Value};
 use utoipa::ToSchema;
 
+/// The `Retry-After` of an overloaded answer (seconds).
+pub const RETRY_AFTER_SECONDS: u32 = 1;
+
 /// One problem with one part of the request.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
 pub struct FieldError {
@@ -65,6 +68,15 @@ pub enum ApiError {
     PayloadTooLarge,
     /// A WebSocket endpoint asked for without an upgrade (426).
     UpgradeRequired(String),
+    /// A WebSocket upgrade from an origin not allowed (403).
+    Forbidden(String),
+    /// The server is at its concurrency limit (503, with `Retry-After`).
+    Overloaded {
+        /// What is full.
+        detail: String,
+    },
+    /// The request ran past the request timeout, in seconds (503); its work was cancelled.
+    Timeout(f64),
     /// A failure of ours (500); the detail is logged, never sent.
     Internal(String),
 }
@@ -89,6 +101,8 @@ impl ApiError {
             ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
             ApiError::PayloadTooLarge => StatusCode::PAYLOAD_TOO_LARGE,
             ApiError::UpgradeRequired(_) => StatusCode::UPGRADE_REQUIRED,
+            ApiError::Forbidden(_) => StatusCode::FORBIDDEN,
+            ApiError::Overloaded { .. } | ApiError::Timeout(_) => StatusCode::SERVICE_UNAVAILABLE,
             ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
         }
     }
@@ -168,6 +182,23 @@ impl ApiError {
                 vec![],
                 Map::new(),
             ),
+            ApiError::Forbidden(d) => ("forbidden", "Forbidden", d.clone(), vec![], Map::new()),
+            ApiError::Overloaded { detail } => (
+                "overloaded",
+                "Server overloaded",
+                format!("{detail}; retry after {RETRY_AFTER_SECONDS} s"),
+                vec![],
+                Map::new(),
+            ),
+            ApiError::Timeout(seconds) => (
+                "timeout",
+                "Request timed out",
+                format!(
+                    "the request was not answered within the {seconds} s request timeout; its work was stopped"
+                ),
+                vec![],
+                Map::new(),
+            ),
             ApiError::Internal(_) => (
                 "internal",
                 "Internal server error",
@@ -192,7 +223,13 @@ impl IntoResponse for ApiError {
         if let ApiError::Internal(detail) = &self {
             tracing::error!(%detail, "internal error");
         }
-        problem_response(self.status(), &self.problem())
+        let mut response = problem_response(self.status(), &self.problem());
+        if let ApiError::Overloaded { .. } = self {
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(RETRY_AFTER_SECONDS));
+        }
+        response
     }
 }
 

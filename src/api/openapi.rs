@@ -6,7 +6,9 @@ use axum::Router;
 use axum::http::header;
 use axum::response::IntoResponse;
 use axum::routing::get;
-use utoipa::OpenApi;
+use utoipa::openapi::header::HeaderBuilder;
+use utoipa::openapi::{ContentBuilder, ObjectBuilder, Ref, RefOr, ResponseBuilder, Type};
+use utoipa::{Modify, OpenApi};
 
 use super::AppState;
 
@@ -32,8 +34,10 @@ use super::AppState;
         super::workspace::workspace,
         super::trajectories::line,
         super::stream::stream,
+        super::metrics::metrics,
         openapi_json,
     ),
+    modifiers(&CommonResponses),
     components(schemas(
         super::error::Problem,
         super::error::FieldError,
@@ -50,6 +54,53 @@ use super::AppState;
     )
 )]
 pub struct ApiDoc;
+
+/// The answers any operation can give, whatever its handler: 500 (a panic, as a problem
+/// without internal text) and 503 (over the concurrency limit, with `Retry-After`, or past
+/// the request timeout); and for those with a body 400, 413 and 422.
+struct CommonResponses;
+
+impl Modify for CommonResponses {
+    fn modify(&self, doc: &mut utoipa::openapi::OpenApi) {
+        let problem = |description: &str| {
+            ResponseBuilder::new().description(description).content(
+                "application/problem+json",
+                ContentBuilder::new()
+                    .schema(Some(Ref::from_schema_name("Problem")))
+                    .build(),
+            )
+        };
+        let overloaded = problem(
+            "Overloaded (`urn:swivel:problem:overloaded`, with `Retry-After`) or past the request \
+             timeout (`urn:swivel:problem:timeout`)",
+        )
+        .header(
+            "Retry-After",
+            HeaderBuilder::new()
+                .schema(
+                    ObjectBuilder::new()
+                        .schema_type(Type::Integer)
+                        .minimum(Some(0)),
+                )
+                .description(Some("Seconds to wait before retrying (overload only)"))
+                .build(),
+        )
+        .build();
+        let internal =
+            problem("A failure of the server's; the detail is logged, never sent").build();
+        for item in doc.paths.paths.values_mut() {
+            for op in [&mut item.get, &mut item.post].into_iter().flatten() {
+                let responses = &mut op.responses.responses;
+                responses
+                    .entry("500".into())
+                    .or_insert_with(|| RefOr::T(internal.clone()));
+                responses
+                    .entry("503".into())
+                    .or_insert_with(|| RefOr::T(overloaded.clone()));
+            }
+        }
+    }
+}
 
 /// The document as pretty JSON with a trailing newline, as committed in `openapi/openapi.json`.
 pub fn document() -> String {

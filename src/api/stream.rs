@@ -13,6 +13,7 @@ use axum::Router;
 use axum::extract::State;
 use axum::extract::ws::rejection::WebSocketUpgradeRejection;
 use axum::extract::ws::{CloseFrame, Message, WebSocket, WebSocketUpgrade};
+use axum::http::{HeaderMap, header};
 use axum::response::Response;
 use axum::routing::get;
 use futures_util::stream::SplitSink;
@@ -243,17 +244,53 @@ struct Streaming {
                    socket run in order. Inbound messages are limited to 1 MiB (close 1009).",
     responses(
         (status = 101, description = "Switching to the WebSocket protocol"),
+        (status = 403, description = "The `Origin` is neither the server's own nor in `--allowed-origins`", body = Problem, content_type = "application/problem+json"),
         (status = 426, description = "Not a WebSocket upgrade request", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn stream(
     State(state): State<AppState>,
+    headers: HeaderMap,
     upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
 ) -> Result<Response, ApiError> {
     let upgrade = upgrade.map_err(|e| ApiError::UpgradeRequired(e.body_text()))?;
+    check_origin(&headers, &state.settings().allowed_origins)?;
     Ok(upgrade
         .max_message_size(MAX_MESSAGE)
         .max_frame_size(MAX_MESSAGE)
         .on_upgrade(move |socket| session(socket, state)))
+}
+
+/// Browsers send `Origin` with a WebSocket handshake; a page from another site must not drive
+/// the planner (cross-site WebSocket hijacking). Allowed: no `Origin` (curl, services), the
+/// server's own origin (same authority as `Host`), and the operator's list (`*`: any).
+fn check_origin(headers: &HeaderMap, allowed: &[String]) -> Result<(), ApiError> {
+    let Some(origin) = headers.get(header::ORIGIN) else {
+        return Ok(());
+    };
+    let origin = origin
+        .to_str()
+        .unwrap_or("")
+        .trim_end_matches('/')
+        .to_ascii_lowercase();
+    let host = headers
+        .get(header::HOST)
+        .and_then(|h| h.to_str().ok())
+        .unwrap_or("");
+    let authority = origin
+        .strip_prefix("http://")
+        .or_else(|| origin.strip_prefix("https://"));
+    let same = authority.is_some_and(|a| !a.is_empty() && a.eq_ignore_ascii_case(host));
+    let listed = allowed
+        .iter()
+        .any(|a| a == "*" || a.eq_ignore_ascii_case(&origin));
+    if same || listed {
+        Ok(())
+    } else {
+        Err(ApiError::Forbidden(format!(
+            "WebSocket connections from origin {origin:?} are not allowed (host {host:?}); \
+             the operator can allow it with --allowed-origins"
+        )))
+    }
 }
 
 fn text(msg: &impl Serialize) -> Message {
@@ -396,6 +433,7 @@ async fn session(socket: WebSocket, state: AppState) {
             }
         });
         let mut outgoing: Vec<Message> = Vec::new();
+        let mut waypoints_out = 0;
         tokio::select! {
             biased;
             inbound = in_rx.recv() => match inbound {
@@ -471,7 +509,9 @@ async fn session(socket: WebSocket, state: AppState) {
                             waypoint: WaypointDto::from(w),
                         }));
                     }
-                    s.next = (s.next + batch).min(s.plan.waypoints.len());
+                    let next = (s.next + batch).min(s.plan.waypoints.len());
+                    waypoints_out = next - s.next;
+                    s.next = next;
                 } else {
                     let s = current.take().expect("streaming");
                     let full = response(&s.plan, s.warnings);
@@ -497,6 +537,7 @@ async fn session(socket: WebSocket, state: AppState) {
             if !deliver_all(&mut tx, settings.send_timeout, outgoing).await {
                 break;
             }
+            state.metrics().count_waypoints(waypoints_out);
             if data {
                 last_seen = Instant::now();
             }
@@ -516,4 +557,53 @@ async fn session(socket: WebSocket, state: AppState) {
 /// The stream's route.
 pub fn router() -> Router<AppState> {
     Router::new().route("/v1/trajectories/stream", get(stream))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use axum::http::HeaderValue;
+
+    fn headers(origin: Option<&str>, host: &str) -> HeaderMap {
+        let mut h = HeaderMap::new();
+        h.insert(header::HOST, HeaderValue::from_str(host).unwrap());
+        if let Some(o) = origin {
+            h.insert(header::ORIGIN, HeaderValue::from_str(o).unwrap());
+        }
+        h
+    }
+
+    #[test]
+    fn origins() {
+        let none: &[String] = &[];
+        let listed = ["https://dash.example".to_string()];
+        let any = ["*".to_string()];
+        assert!(check_origin(&headers(None, "127.0.0.1:8080"), none).is_ok());
+        assert!(
+            check_origin(
+                &headers(Some("http://127.0.0.1:8080"), "127.0.0.1:8080"),
+                none
+            )
+            .is_ok()
+        );
+        assert!(
+            check_origin(
+                &headers(Some("HTTPS://Swivel.example"), "swivel.example"),
+                none
+            )
+            .is_ok()
+        );
+        for foreign in [
+            "http://evil.example",
+            "http://127.0.0.1:8081",
+            "null",
+            "http://",
+        ] {
+            let e = check_origin(&headers(Some(foreign), "127.0.0.1:8080"), none).unwrap_err();
+            assert_eq!(e.status(), 403, "{foreign}");
+        }
+        assert!(check_origin(&headers(Some("https://dash.example/"), "h:1"), &listed).is_ok());
+        assert!(check_origin(&headers(Some("https://other.example"), "h:1"), &listed).is_err());
+        assert!(check_origin(&headers(Some("null"), "h:1"), &any).is_ok());
+    }
 }

@@ -1,9 +1,6 @@
 //! `POST /v1/trajectories/line`: a straight-line plan inside the feasible arm-angle band. The
 //! request, waypoint and summary types here are shared with the WebSocket stream.
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-
 use axum::Json;
 use axum::Router;
 use axum::extract::State;
@@ -92,6 +89,7 @@ pub struct LineRequestDto {
     pub goal: PoseIn,
     /// Number of waypoints, 2..100000 (default 100).
     #[schema(minimum = 2, maximum = 100000)]
+    #[serde(default, deserialize_with = "super::integers::optional")]
     pub waypoints: Option<usize>,
     /// The time law (default trapezoidal).
     pub time_scaling: Option<TimeScaling>,
@@ -408,32 +406,19 @@ pub fn response(plan: &Plan, mut warnings_in: Vec<String>) -> PlanResponse {
     }
 }
 
-/// Sets its flag when dropped: a request future dropped because the client went away stops
-/// the planning it started.
-pub struct CancelOnDrop(pub Arc<AtomicBool>);
-
-impl Drop for CancelOnDrop {
-    fn drop(&mut self) {
-        self.0.store(true, Ordering::Relaxed);
-    }
-}
-
 /// Plan on the blocking pool, cancelled if the caller's future is dropped.
 pub async fn plan_blocking(
     state: &AppState,
     prepared: Prepared,
 ) -> Result<(Plan, Vec<String>), ApiError> {
-    let cancel = Arc::new(AtomicBool::new(false));
-    let guard = CancelOnDrop(cancel.clone());
     let Prepared {
         robot,
         request,
         warnings,
     } = prepared;
     let result = state
-        .blocking(move || plan_line(&robot, &request, &cancel))
+        .blocking(move |cancel| plan_line(&robot, &request, cancel))
         .await?;
-    drop(guard);
     result.map(|p| (p, warnings)).map_err(|e| plan_error(&e))
 }
 

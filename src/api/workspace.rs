@@ -14,6 +14,8 @@ use crate::kinematics;
 
 /// Largest `samples`.
 pub const MAX_SAMPLES: usize = 1_000_000;
+/// Largest `seed`: 2^53 - 1, the largest integer every JSON client holds exactly.
+pub const MAX_SEED: u64 = (1 << 53) - 1;
 /// Largest `return_points`.
 pub const MAX_RETURN_POINTS: usize = 50_000;
 
@@ -23,12 +25,16 @@ pub const MAX_RETURN_POINTS: usize = 50_000;
 pub struct WorkspaceRequest {
     /// Joint vectors to draw, 1..1000000 (default 50000).
     #[schema(minimum = 1, maximum = 1000000)]
+    #[serde(default, deserialize_with = "super::integers::optional")]
     pub samples: Option<usize>,
-    /// Seed of the generator (default 0); the same seed gives the same answer.
-    #[schema(minimum = 0)]
+    /// Seed of the generator, 0..2^53-1 (default 0; exact in any JSON client); the same seed
+    /// gives the same answer.
+    #[schema(minimum = 0, maximum = 9007199254740991_u64)]
+    #[serde(default, deserialize_with = "super::integers::optional")]
     pub seed: Option<u64>,
     /// How many flange points to return, 0..50000 (default 2000; at most `samples`).
     #[schema(minimum = 0, maximum = 50000)]
+    #[serde(default, deserialize_with = "super::integers::optional")]
     pub return_points: Option<usize>,
     /// The robot (default: the LWA).
     pub robot: Option<RobotDto>,
@@ -88,10 +94,20 @@ pub async fn workspace(
         ));
     }
     let seed = req.seed.unwrap_or(0);
+    if seed > MAX_SEED {
+        return Err(ApiError::invalid(
+            "/seed",
+            format!("must be within [0, 2^53 - 1 = {MAX_SEED}], got {seed}"),
+        ));
+    }
     let w = state
-        .blocking(move || kinematics::workspace(&robot, samples, seed, return_points))
+        .blocking(move |cancel| {
+            kinematics::workspace_until(&robot, samples, seed, return_points, cancel)
+        })
         .await?
-        .map_err(|e| ApiError::invalid("/samples", e.to_string()))?;
+        .map_err(|e| ApiError::invalid("/samples", e.to_string()))?
+        // Only a dropped request sets the flag, and then nobody reads this.
+        .ok_or_else(|| ApiError::Internal("workspace sampling cancelled".into()))?;
     Ok(Json(WorkspaceResponse {
         samples: w.samples,
         seed: w.seed,

@@ -31,4 +31,4 @@ pub use robot::{
     Configuration, J1, J2, J3, J4, J5, J6, J7, JointLimits, Joints, LIMIT_TOLERANCE,
     LimitViolation, LinkLengths, Sign, SrsRobot, wrap_angle,
 };
-pub use workspace::{Workspace, workspace};
+pub use workspace::{Workspace, workspace, workspace_until};

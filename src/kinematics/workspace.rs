@@ -1,6 +1,8 @@
 //! The Monte Carlo workspace of section 5.2: joint vectors drawn uniformly within the limits
 //! (eq. 5.1) from a seeded generator, and where they put the flange.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -42,6 +44,23 @@ pub fn workspace(
     seed: u64,
     return_points: usize,
 ) -> Result<Workspace, KinematicsError> {
+    let never = AtomicBool::new(false);
+    workspace_until(robot, samples, seed, return_points, &never)
+        .map(|w| w.expect("a flag nobody sets does not cancel"))
+}
+
+/// Joint vectors checked between two looks at the cancel flag.
+const CANCEL_CHECK_EVERY: usize = 4096;
+
+/// [`workspace`], stopping early with `Ok(None)` once `cancel` is set (checked every 4096
+/// samples, about 0.1 ms of work).
+pub fn workspace_until(
+    robot: &SrsRobot,
+    samples: usize,
+    seed: u64,
+    return_points: usize,
+    cancel: &AtomicBool,
+) -> Result<Option<Workspace>, KinematicsError> {
     if samples == 0 {
         return Err(KinematicsError::BadRange {
             what: "samples",
@@ -57,6 +76,9 @@ pub fn workspace(
     let keep = return_points.min(samples);
     let mut points = Vec::with_capacity(keep);
     for i in 0..samples {
+        if i % CANCEL_CHECK_EVERY == 0 && cancel.load(Ordering::Relaxed) {
+            return Ok(None);
+        }
         let q: [f64; 7] = std::array::from_fn(|j| {
             // eq. (5.1): theta = theta_L + (theta_U - theta_L) rand.
             limits.lower[j] + (limits.upper[j] - limits.lower[j]) * rng.random::<f64>()
@@ -69,14 +91,14 @@ pub fn workspace(
             points.push(p);
         }
     }
-    Ok(Workspace {
+    Ok(Some(Workspace {
         samples,
         seed,
         min,
         max,
         max_reach,
         points,
-    })
+    }))
 }
 
 #[cfg(test)]
@@ -107,5 +129,14 @@ mod tests {
         assert_ne!(a.points, b.points);
         assert_eq!(a, workspace(&SrsRobot::LWA, 100, 1, 5).unwrap());
         assert!(workspace(&SrsRobot::LWA, 0, 1, 5).is_err());
+    }
+
+    #[test]
+    fn a_set_flag_stops_the_sampling() {
+        let stop = AtomicBool::new(true);
+        assert_eq!(
+            workspace_until(&SrsRobot::LWA, 1_000_000, 0, 0, &stop),
+            Ok(None)
+        );
     }
 }
