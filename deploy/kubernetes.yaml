@@ -13,7 +13,12 @@ spec:
   template:
     metadata:
       labels: { app: swivel }
+      annotations:
+        prometheus.io/scrape: "true"
+        prometheus.io/port: "8080"
+        prometheus.io/path: /metrics
     spec:
+      # More than SWIVEL_SHUTDOWN_GRACE, so requests in flight finish before SIGKILL.
       terminationGracePeriodSeconds: 40
       securityContext:
         runAsNonRoot: true
@@ -25,6 +30,9 @@ spec:
           env:
             - { name: SWIVEL_ADDR, value: "0.0.0.0:8080" }
             - { name: SWIVEL_BLOCKING_LIMIT, value: "1" }
+            - { name: SWIVEL_SHUTDOWN_GRACE, value: "30" }
+            - { name: SWIVEL_REQUEST_TIMEOUT, value: "30" }
+            - { name: SWIVEL_LOG_FORMAT, value: json }
           ports:
             - { name: http, containerPort: 8080 }
           resources:

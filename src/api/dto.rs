@@ -26,10 +26,43 @@ pub fn joints_schema() -> utoipa::openapi::Array {
         .build()
 }
 
-/// Schema of an arm angle: a number in [-pi, pi] (rad).
+/// Longest link accepted (m): beyond it squared distances lose their digits.
+pub const MAX_LINK: f64 = 100.0;
+/// Largest flange coordinate accepted in a pose (m).
+pub const MAX_COORDINATE: f64 = 1e6;
+/// Smallest joint velocity or acceleration limit accepted.
+pub const MIN_RATE: f64 = 1e-6;
+/// Largest joint velocity or acceleration limit accepted.
+pub const MAX_RATE: f64 = 1e6;
+
+/// Schema of optional per-joint rate limits: null, or seven numbers in [1e-6, 1e6].
+pub fn rates_schema() -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
+            Type::Array,
+            Type::Null,
+        ]))
+        .items(
+            ObjectBuilder::new()
+                .schema_type(Type::Number)
+                .minimum(Some(MIN_RATE))
+                .maximum(Some(MAX_RATE)),
+        )
+        .min_items(Some(7))
+        .max_items(Some(7))
+        .description(Some(
+            "joints 1..7, each within [1e-6, 1e6] (rad/s or rad/s^2)",
+        ))
+        .build()
+}
+
+/// Schema of an optional arm angle: null, or a number in [-pi, pi] (rad).
 pub fn arm_angle_schema() -> utoipa::openapi::Object {
     ObjectBuilder::new()
-        .schema_type(Type::Number)
+        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
+            Type::Number,
+            Type::Null,
+        ]))
         .minimum(Some(-PI))
         .maximum(Some(PI))
         .description(Some("arm angle psi (rad), within [-pi, pi]"))
@@ -73,10 +106,15 @@ pub struct PoseIn {
     pub matrix: Option<[[f64; 4]; 4]>,
 }
 
-/// Schema of `n` numbers exactly.
-pub fn numbers_schema(n: usize, description: &str) -> utoipa::openapi::Array {
+/// Schema of `n` numbers exactly, each within [-bound, bound].
+pub fn numbers_schema(n: usize, bound: f64, description: &str) -> utoipa::openapi::Array {
     ArrayBuilder::new()
-        .items(ObjectBuilder::new().schema_type(Type::Number))
+        .items(
+            ObjectBuilder::new()
+                .schema_type(Type::Number)
+                .minimum(Some(-bound))
+                .maximum(Some(bound)),
+        )
         .min_items(Some(n))
         .max_items(Some(n))
         .description(Some(description))
@@ -84,9 +122,9 @@ pub fn numbers_schema(n: usize, description: &str) -> utoipa::openapi::Array {
 }
 
 /// Schema of a row-major `n` x `n` matrix.
-pub fn matrix_schema(n: usize, description: &str) -> utoipa::openapi::Array {
+pub fn matrix_schema(n: usize, bound: f64, description: &str) -> utoipa::openapi::Array {
     ArrayBuilder::new()
-        .items(RefOr::T(Schema::Array(numbers_schema(n, "a row"))))
+        .items(RefOr::T(Schema::Array(numbers_schema(n, bound, "a row"))))
         .min_items(Some(n))
         .max_items(Some(n))
         .description(Some(description))
@@ -95,11 +133,18 @@ pub fn matrix_schema(n: usize, description: &str) -> utoipa::openapi::Array {
 
 impl utoipa::PartialSchema for PoseIn {
     fn schema() -> RefOr<Schema> {
-        let position = || numbers_schema(3, "Flange position [x, y, z] (m).");
-        let rotation = || matrix_schema(3, "Rotation matrix, row-major (orthonormal, det 1).");
+        let position = || numbers_schema(3, MAX_COORDINATE, "Flange position [x, y, z] (m).");
+        let rotation = || {
+            matrix_schema(
+                3,
+                1.0 + 1e-3,
+                "Rotation matrix, row-major (orthonormal, det 1).",
+            )
+        };
         let matrix = || {
             matrix_schema(
                 4,
+                MAX_COORDINATE,
                 "Homogeneous transform, row-major: rotation, position, last row 0 0 0 1.",
             )
         };
@@ -200,6 +245,32 @@ impl PoseIn {
     /// The validated pose; errors point below `at` (e.g. `/pose`).
     pub fn to_pose(&self, at: &str) -> Result<CheckedPose, ApiError> {
         let pointer = |field: &str| format!("{at}/{field}");
+        let far = |p: [f64; 3], field: &str| {
+            p.iter().position(|x| x.abs() > MAX_COORDINATE).map(|i| {
+                ApiError::invalid(
+                    format!("{}/{}", pointer(field), i),
+                    format!(
+                        "must be within [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}] m, got {}",
+                        p[i]
+                    ),
+                )
+            })
+        };
+        if let Some(e) = self.position.and_then(|p| far(p, "position")) {
+            return Err(e);
+        }
+        if let Some(m) = self.matrix {
+            let t = [m[0][3], m[1][3], m[2][3]];
+            if let Some(i) = t.iter().position(|x| x.abs() > MAX_COORDINATE) {
+                return Err(ApiError::invalid(
+                    format!("{}/{}/3", pointer("matrix"), i),
+                    format!(
+                        "must be within [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}] m, got {}",
+                        t[i]
+                    ),
+                ));
+            }
+        }
         let map =
             |e: KinematicsError, field: &str| ApiError::invalid(pointer(field), e.to_string());
         match (self.position, self.rotation, self.quaternion, self.matrix) {
@@ -302,16 +373,16 @@ pub fn configurations(
 #[serde(deny_unknown_fields)]
 pub struct LinkLengthsDto {
     /// Base to shoulder (d1).
-    #[schema(exclusive_minimum = 0.0)]
+    #[schema(exclusive_minimum = 0.0, maximum = 100.0)]
     pub base_shoulder: Option<f64>,
     /// Shoulder to elbow (d3).
-    #[schema(exclusive_minimum = 0.0)]
+    #[schema(exclusive_minimum = 0.0, maximum = 100.0)]
     pub shoulder_elbow: Option<f64>,
     /// Elbow to wrist (d5).
-    #[schema(exclusive_minimum = 0.0)]
+    #[schema(exclusive_minimum = 0.0, maximum = 100.0)]
     pub elbow_wrist: Option<f64>,
     /// Wrist to flange (d7).
-    #[schema(exclusive_minimum = 0.0)]
+    #[schema(exclusive_minimum = 0.0, maximum = 100.0)]
     pub wrist_tool: Option<f64>,
 }
 
@@ -338,10 +409,10 @@ pub struct RobotDto {
     /// Joint limits replacing the model's.
     pub joint_limits: Option<JointLimitsDto>,
     /// Largest joint speeds (rad/s, each > 0), used by the trajectory planner.
-    #[schema(schema_with = joints_schema)]
+    #[schema(schema_with = rates_schema)]
     pub joint_velocity_limits: Option<[f64; 7]>,
     /// Largest joint accelerations (rad/s^2, each > 0), used by the trajectory planner.
-    #[schema(schema_with = joints_schema)]
+    #[schema(schema_with = rates_schema)]
     pub joint_acceleration_limits: Option<[f64; 7]>,
 }
 
@@ -391,10 +462,16 @@ impl RobotDto {
         };
         let check = |v: Option<[f64; 7]>, field: &str| -> Result<Option<[f64; 7]>, ApiError> {
             if let Some(values) = v {
-                if let Some(j) = values.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+                if let Some(j) = values
+                    .iter()
+                    .position(|x| !(MIN_RATE..=MAX_RATE).contains(x))
+                {
                     return Err(ApiError::invalid(
                         format!("/robot/{field}/{j}"),
-                        format!("must be > 0, got {}", values[j]),
+                        format!(
+                            "must be within [{MIN_RATE:e}, {MAX_RATE:e}], got {}",
+                            values[j]
+                        ),
                     ));
                 }
             }
@@ -425,6 +502,19 @@ impl RobotDto {
             links.shoulder_elbow = l.shoulder_elbow.unwrap_or(links.shoulder_elbow);
             links.elbow_wrist = l.elbow_wrist.unwrap_or(links.elbow_wrist);
             links.wrist_tool = l.wrist_tool.unwrap_or(links.wrist_tool);
+            for (name, value) in [
+                ("base_shoulder", l.base_shoulder),
+                ("shoulder_elbow", l.shoulder_elbow),
+                ("elbow_wrist", l.elbow_wrist),
+                ("wrist_tool", l.wrist_tool),
+            ] {
+                if let Some(v) = value.filter(|v| *v > MAX_LINK) {
+                    return Err(ApiError::invalid(
+                        format!("{at}/link_lengths/{name}"),
+                        format!("must be at most {MAX_LINK} m, got {v}"),
+                    ));
+                }
+            }
         }
         let limits = match &self.joint_limits {
             Some(l) => JointLimits {

@@ -93,9 +93,9 @@ pub struct LineRequestDto {
     pub waypoints: Option<usize>,
     /// The time law (default trapezoidal).
     pub time_scaling: Option<TimeScaling>,
-    /// Duration in seconds (> 0). Default: the shortest that respects the robot's joint speed
-    /// limits, or 1 s without limits.
-    #[schema(exclusive_minimum = 0.0)]
+    /// Duration in seconds, within [0.001, 1000000]. Default: the shortest that respects the
+    /// robot's joint speed limits, or 1 s without limits.
+    #[schema(minimum = 0.001, maximum = 1000000.0)]
     pub duration: Option<f64>,
     /// `stretch` (default) or `strict`.
     pub duration_policy: Option<DurationPolicyDto>,
@@ -248,10 +248,10 @@ impl LineRequestDto {
             ));
         }
         if let Some(d) = self.duration {
-            if d <= 0.0 {
+            if !(MIN_DURATION..=MAX_DURATION).contains(&d) {
                 return Err(ApiError::invalid(
                     format!("{at}/duration"),
-                    format!("must be > 0 s, got {d}"),
+                    format!("must be within [{MIN_DURATION}, {MAX_DURATION}] s, got {d}"),
                 ));
             }
         }
@@ -405,6 +405,11 @@ pub fn response(plan: &Plan, mut warnings_in: Vec<String>) -> PlanResponse {
         summary: SummaryDto::from(&plan.summary),
     }
 }
+
+/// Shortest `duration` accepted (s): shorter ones put accelerations past any float.
+pub const MIN_DURATION: f64 = 1e-3;
+/// Longest `duration` accepted (s): eleven and a half days.
+pub const MAX_DURATION: f64 = 1e6;
 
 /// Plan on the blocking pool, cancelled if the caller's future is dropped.
 pub async fn plan_blocking(

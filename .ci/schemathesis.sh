@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Schemathesis (v4) against the release server, from the committed OpenAPI document:
+# every check, positive and negative data, a fixed seed, bounded examples and time.
+# Settings that JSON Schema cannot carry are in .ci/schemathesis.toml, with the reasons.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+SEED=${SCHEMATHESIS_SEED:-20261213}
+EXAMPLES=${SCHEMATHESIS_EXAMPLES:-40}
+MAX_TIME=${SCHEMATHESIS_MAX_TIME:-240}
+
+st=$(command -v schemathesis || true)
+if [ -z "$st" ]; then
+    venv="${XDG_CACHE_HOME:-$HOME/.cache}/swivel-ci/schemathesis"
+    if [ ! -x "$venv/bin/schemathesis" ]; then
+        python3 -m venv "$venv"
+        "$venv/bin/pip" install --quiet 'schemathesis==4.32.5'
+    fi
+    st="$venv/bin/schemathesis"
+fi
+
+cargo build --release --quiet
+log=$(mktemp)
+target/release/swivel serve --addr 127.0.0.1:0 >"$log" 2>/dev/null &
+server=$!
+trap 'kill "$server" 2>/dev/null || true; rm -f "$log"' EXIT
+for _ in $(seq 100); do
+    grep -q '^listening on ' "$log" && break
+    sleep 0.1
+done
+url=$(sed -n 's/^listening on //p' "$log")
+[ -n "$url" ] || { echo "the server did not start"; exit 1; }
+
+# The WebSocket endpoint is documented in the spec but is not HTTP request/response;
+# tests/stream.rs and tests/faults.rs test it on a real socket.
+"$st" --config-file .ci/schemathesis.toml run openapi/openapi.json --url "$url" \
+    --checks all --mode all --seed "$SEED" --max-examples "$EXAMPLES" --max-time "$MAX_TIME" \
+    --exclude-path /v1/trajectories/stream --generation-database none --no-color
