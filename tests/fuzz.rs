@@ -279,7 +279,7 @@ proptest! {
         post_json("/v1/arm-angle/feasible", &json!({"pose": pose, "robot": robot}))?;
         post_json(
             "/v1/arm-angle/profile",
-            &json!({"pose": pose, "samples": 16, "from": psi.min(0.0).max(-12.0), "to": 1.0}),
+            &json!({"pose": pose, "samples": 16, "from": psi.clamp(-12.0, 0.0), "to": 1.0}),
         )?;
     }
 

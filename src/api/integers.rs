@@ -36,9 +36,9 @@ impl<T: TryFrom<u64> + TryFrom<i64>> Visitor<'_> for IntegerVisitor<T> {
         if v.fract() != 0.0 || !v.is_finite() {
             return Err(E::invalid_type(Unexpected::Float(v), &self));
         }
-        if v >= 0.0 && v < 2.0 * TWO_63 {
+        if (0.0..2.0 * TWO_63).contains(&v) {
             self.visit_u64(v as u64)
-        } else if v < 0.0 && v >= -TWO_63 {
+        } else if (-TWO_63..0.0).contains(&v) {
             self.visit_i64(v as i64)
         } else {
             Err(E::invalid_value(Unexpected::Float(v), &self))
