@@ -27,7 +27,7 @@ use utoipa::ToSchema;
 use super::AppState;
 use super::dto::ConfigurationDto;
 use super::error::{ApiError, Problem, parse_json};
-use super::trajectories::{LineRequestDto, SummaryDto, WaypointDto, plan_blocking, response};
+use super::trajectories::{LineRequestDto, SummaryDto, WaypointDto, plan_blocking, summary};
 use crate::planning::Plan;
 
 /// Largest inbound message (bytes).
@@ -514,12 +514,12 @@ async fn session(socket: WebSocket, state: AppState) {
                     s.next = next;
                 } else {
                     let s = current.take().expect("streaming");
-                    let full = response(&s.plan, s.warnings);
+                    let (summary, warnings) = summary(&s.plan, s.warnings);
                     outgoing.push(text(&DoneMessage {
                         kind: ServerTag::Done,
                         id: s.id,
-                        summary: full.summary,
-                        warnings: full.warnings,
+                        summary,
+                        warnings,
                     }));
                 }
             },

@@ -1,9 +1,10 @@
 //! `POST /v1/trajectories/line`: a straight-line plan inside the feasible arm-angle band. The
 //! request, waypoint and summary types here are shared with the WebSocket stream.
 
-use axum::Json;
 use axum::Router;
 use axum::extract::State;
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, json};
@@ -167,7 +168,7 @@ pub struct SummaryDto {
 }
 
 /// A plan.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+#[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct PlanResponse {
     /// The one configuration of the whole path.
     pub configuration: ConfigurationDto,
@@ -177,9 +178,21 @@ pub struct PlanResponse {
     #[serde(skip_serializing_if = "Option::is_none")]
     pub warnings: Option<Vec<String>>,
     /// The waypoints.
-    pub waypoints: Vec<WaypointDto>,
+    #[schema(value_type = Vec<WaypointDto>)]
+    pub waypoints: Waypoints,
     /// Figures of merit.
     pub summary: SummaryDto,
+}
+
+/// A plan's waypoints, written out one [`WaypointDto`] at a time: a 100000-waypoint plan is
+/// never held twice.
+#[derive(Debug, Clone)]
+pub struct Waypoints(pub Vec<Waypoint>);
+
+impl Serialize for Waypoints {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.0.iter().map(WaypointDto::from))
+    }
 }
 
 impl From<&Waypoint> for WaypointDto {
@@ -395,16 +408,25 @@ pub fn plan_error(e: &PlanError) -> ApiError {
 }
 
 /// The plan as the API's response.
-pub fn response(plan: &Plan, mut warnings_in: Vec<String>) -> PlanResponse {
-    warnings_in.extend(plan.warnings.iter().cloned());
+pub fn response(plan: Plan, warnings_in: Vec<String>) -> PlanResponse {
+    let (summary, warnings) = summary(&plan, warnings_in);
     PlanResponse {
         configuration: plan.configuration.into(),
         duration: plan.duration,
-        warnings: warnings(warnings_in),
-        waypoints: plan.waypoints.iter().map(WaypointDto::from).collect(),
-        summary: SummaryDto::from(&plan.summary),
+        warnings,
+        waypoints: Waypoints(plan.waypoints),
+        summary,
     }
 }
+
+/// The plan's summary and all its warnings (the request's first).
+pub fn summary(plan: &Plan, mut warnings_in: Vec<String>) -> (SummaryDto, Option<Vec<String>>) {
+    warnings_in.extend(plan.warnings.iter().cloned());
+    (SummaryDto::from(&plan.summary), warnings(warnings_in))
+}
+
+/// Bytes of JSON per waypoint, about: to size the answer's buffer once.
+const JSON_BYTES_PER_WAYPOINT: usize = 450;
 
 /// Shortest `duration` accepted (s): shorter ones put accelerations past any float.
 pub const MIN_DURATION: f64 = 1e-3;
@@ -438,10 +460,13 @@ pub async fn plan_blocking(
 pub async fn line(
     State(state): State<AppState>,
     ApiJson(req): ApiJson<LineRequestDto>,
-) -> Result<Json<PlanResponse>, ApiError> {
+) -> Result<Response, ApiError> {
     let prepared = req.prepare("")?;
     let (plan, warnings) = plan_blocking(&state, prepared).await?;
-    Ok(Json(response(&plan, warnings)))
+    let mut body = Vec::with_capacity(1024 + plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT);
+    serde_json::to_writer(&mut body, &response(plan, warnings))
+        .map_err(|e| ApiError::Internal(format!("serialising a plan: {e}")))?;
+    Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
 }
 
 /// The trajectory routes (the REST one; the stream is in `stream`).
