@@ -56,7 +56,7 @@ print("%.0f %.3f %.3f %.3f %d" % (s["requestsPerSec"], ms("p50"), ms("p99"), ms(
 # run NAME PATH BODY [RATE]
 run() {
     local name=$1 path=$2 body=$3 rate=${4:-}
-    local args=(-z "${SECONDS_PER_RUN}s" -c "$CONCURRENCY" --no-tui --output-format json)
+    local args=(-z "${SECONDS_PER_RUN}s" -w -c "$CONCURRENCY" --no-tui --output-format json)
     if [ -n "$rate" ]; then
         args+=(-q "$rate" --latency-correction)
     fi
@@ -87,8 +87,20 @@ for spec in "healthz|/healthz|" "fk|/v1/fk|$FK" "ik|/v1/ik|$IK" \
         }
     fi
 done
-ratio=$(python3 -c "print('%.2f' % (${max[ik]} / ${max[healthz]}))")
-echo "ik / healthz throughput at c=$CONCURRENCY: $ratio (target >= 0.70)"
+# The throughput ratio, from interleaved runs (this machine's speed drifts between runs):
+# the median of three of each.
+h=(); k=()
+for _ in 1 2 3; do
+    read -r rps _ < <(run healthz /healthz "")
+    h+=("$rps")
+    read -r rps _ < <(run ik /v1/ik "$IK")
+    k+=("$rps")
+done
+ratio=$(python3 -c "
+import statistics as s
+h, k = s.median([$(IFS=,; echo "${h[*]}")]), s.median([$(IFS=,; echo "${k[*]}")])
+print('%.2f' % (k / h))")
+echo "ik / healthz throughput at c=$CONCURRENCY, interleaved: healthz ${h[*]}, ik ${k[*]} req/s: $ratio (target >= 0.70)"
 python3 -c "import sys; sys.exit(0 if $ratio >= 0.70 else 1)" || failed=1
 
 target/release/examples/ws_load "${base/http/ws}" "$WS_SESSIONS" "$SECONDS_PER_RUN" "$WS_SLOW" 1000 \

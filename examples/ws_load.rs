@@ -75,8 +75,11 @@ async fn client(url: String, until: Instant, waypoints: usize) -> Tally {
     tally
 }
 
-/// Ask for a long plan and read nothing; true once the server has closed the connection.
-async fn slow_reader(url: String, give_up: Instant) -> bool {
+/// Ask for a long plan and read nothing until `wake` (later than the server's send timeout
+/// after the kernel buffers fill); then read. True if the server had cut the connection: the
+/// stream ends before the plan's `done`. A server that waited for the reader would send the
+/// rest and `done` once reading resumes.
+async fn slow_reader(url: String, wake: Instant) -> bool {
     let Ok((ws, _)) =
         tokio_tungstenite::connect_async(format!("{url}/v1/trajectories/stream")).await
     else {
@@ -86,18 +89,19 @@ async fn slow_reader(url: String, give_up: Instant) -> bool {
     if tx.send(plan("slow", 100_000)).await.is_err() {
         return false;
     }
-    // Not reading lets the kernel buffers fill; then the server's send times out. Only after
-    // the deadline is the socket drained, to see whether it ended.
-    tokio::time::sleep_until(give_up.into()).await;
-    let drained = tokio::time::timeout(Duration::from_secs(10), async {
+    tokio::time::sleep_until(wake.into()).await;
+    let cut = tokio::time::timeout(Duration::from_secs(60), async {
         while let Some(m) = rx.next().await {
-            if m.is_err() {
-                break;
+            match m {
+                Ok(Message::Text(t)) if t.contains("\"type\":\"done\"") => return false,
+                Ok(_) => {}
+                Err(_) => return true,
             }
         }
+        true
     })
     .await;
-    drained.is_ok()
+    cut.unwrap_or(false)
 }
 
 fn percentile(sorted: &[Duration], p: f64) -> f64 {
@@ -118,8 +122,10 @@ async fn main() {
     let waypoints: usize = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let start = Instant::now();
     let until = start + Duration::from_secs(seconds);
+    // The server's send timeout is 10 s; planning 100000 waypoints takes about a second.
+    let wake = start + Duration::from_secs(seconds.max(20));
     let slow_tasks: Vec<_> = (0..slow)
-        .map(|_| tokio::spawn(slow_reader(url.clone(), until)))
+        .map(|_| tokio::spawn(slow_reader(url.clone(), wake)))
         .collect();
     let tasks: Vec<_> = (0..sessions)
         .map(|_| tokio::spawn(client(url.clone(), until, waypoints)))

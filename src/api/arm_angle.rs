@@ -3,7 +3,6 @@
 
 use std::f64::consts::PI;
 
-use axum::Json;
 use axum::Router;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
@@ -137,7 +136,7 @@ fn profile_name(p: Profile) -> &'static str {
     ))]
 pub async fn feasible(
     ApiJson(req): ApiJson<FeasibleRequest>,
-) -> Result<Json<FeasibleResponse>, ApiError> {
+) -> Result<ApiJson<FeasibleResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let checked = req.pose.to_pose("/pose")?;
     let configs = configurations(&req.configuration, "/configuration")?;
@@ -145,7 +144,7 @@ pub async fn feasible(
     let ik = match ArmAngleIk::new(&robot, &checked.pose) {
         Ok(ik) => ik,
         Err(e) => {
-            return Ok(Json(FeasibleResponse {
+            return Ok(ApiJson(FeasibleResponse {
                 elbow_joint: None,
                 configurations: vec![],
                 reason: Some(ReasonDto::out_of_reach(&e)),
@@ -185,7 +184,7 @@ pub async fn feasible(
         .iter()
         .all(|c| c.intervals.is_empty())
         .then(|| ReasonDto::from_no_solution(&no_solution_reason(&ik, limits, &configs)));
-    Ok(Json(FeasibleResponse {
+    Ok(ApiJson(FeasibleResponse {
         elbow_joint: Some(ik.reference().elbow_angle),
         configurations: out,
         reason,
@@ -252,7 +251,7 @@ pub struct ProfileResponse {
     ))]
 pub async fn profile(
     ApiJson(req): ApiJson<ProfileRequest>,
-) -> Result<Json<ProfileResponse>, ApiError> {
+) -> Result<ApiJson<ProfileResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let checked = req.pose.to_pose("/pose")?;
     let c = match &req.configuration {
@@ -278,7 +277,7 @@ pub async fn profile(
     let ik = match ArmAngleIk::new(&robot, &checked.pose) {
         Ok(ik) => ik,
         Err(e) => {
-            return Ok(Json(ProfileResponse {
+            return Ok(ApiJson(ProfileResponse {
                 configuration: c.into(),
                 arm_angles: vec![],
                 joints: vec![],
@@ -301,7 +300,7 @@ pub async fn profile(
         })
         .collect();
     let joints: Vec<Joints> = arm_angles.iter().map(|&psi| ik.solve(psi, c)).collect();
-    Ok(Json(ProfileResponse {
+    Ok(ApiJson(ProfileResponse {
         configuration: c.into(),
         elbow_positions: arm_angles.iter().map(|&psi| vec3(&ik.elbow(psi))).collect(),
         within_limits: joints

@@ -244,7 +244,7 @@ pub fn problem_response(status: StatusCode, problem: &Problem) -> Response {
     response
 }
 
-/// A JSON body extractor whose every rejection is problem+json: syntax errors and numbers an
+/// JSON in and out. As an extractor every rejection is problem+json: syntax errors and numbers an
 /// f64 cannot hold are 400, type and shape errors 422 with a pointer to the offending member,
 /// bodies over the limit 413. Content types are not policed: curl's default form type is
 /// accepted as JSON.
@@ -272,8 +272,26 @@ where
     }
 }
 
+/// Bytes reserved for a JSON answer up front: most fit, so the buffer is not regrown.
+const ANSWER_CAPACITY: usize = 4096;
+
+/// As a response: the value as `application/json`, serialised into a buffer sized once.
+impl<T: Serialize> IntoResponse for ApiJson<T> {
+    fn into_response(self) -> Response {
+        let mut body = Vec::with_capacity(ANSWER_CAPACITY);
+        match serde_json::to_writer(&mut body, &self.0) {
+            Ok(()) => ([(header::CONTENT_TYPE, "application/json")], body).into_response(),
+            Err(e) => ApiError::Internal(format!("serialising an answer: {e}")).into_response(),
+        }
+    }
+}
+
 /// Parse a JSON document into `T`, classifying failures as [`ApiJson`] does.
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    // The fast path; only a failure pays for tracking the path to the offending member.
+    if let Ok(value) = serde_json::from_slice(bytes) {
+        return Ok(value);
+    }
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(|err| {
         let pointer = pointer_of(err.path());

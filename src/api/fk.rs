@@ -1,6 +1,5 @@
 //! `POST /v1/fk` and `POST /v1/fk/batch`: forward kinematics.
 
-use axum::Json;
 use axum::Router;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
@@ -142,10 +141,10 @@ fn fk_one(robot: &SrsRobot, q: &Joints) -> Result<FkResponse, kinematics::Kinema
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn fk(ApiJson(req): ApiJson<FkRequest>) -> Result<Json<FkResponse>, ApiError> {
+pub async fn fk(ApiJson(req): ApiJson<FkRequest>) -> Result<ApiJson<FkResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     fk_one(&robot, &req.joints)
-        .map(Json)
+        .map(ApiJson)
         .map_err(|e| ApiError::invalid("/joints", e.to_string()))
 }
 
@@ -159,12 +158,12 @@ pub async fn fk(ApiJson(req): ApiJson<FkRequest>) -> Result<Json<FkResponse>, Ap
     ))]
 pub async fn fk_batch(
     ApiJson(req): ApiJson<FkBatchRequest>,
-) -> Result<Json<FkBatchResponse>, ApiError> {
+) -> Result<ApiJson<FkBatchResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let results = batch(&req.items, |i, q| {
         fk_one(&robot, q).map_err(|e| ApiError::invalid(format!("/items/{i}"), e.to_string()))
     })?;
-    Ok(Json(FkBatchResponse { results }))
+    Ok(ApiJson(FkBatchResponse { results }))
 }
 
 /// The forward-kinematics routes.

@@ -1,7 +1,6 @@
 //! `POST /v1/ik` and `POST /v1/ik/batch`: closed-form inverse kinematics at an arm angle, or
 //! at each configuration's best arm angle.
 
-use axum::Json;
 use axum::Router;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
@@ -182,14 +181,14 @@ fn answer(robot: &SrsRobot, item: &IkItem, at: &str) -> Result<IkResponse, ApiEr
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<Json<IkResponse>, ApiError> {
+pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<ApiJson<IkResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let item = IkItem {
         pose: req.pose,
         arm_angle: req.arm_angle,
         configuration: req.configuration,
     };
-    answer(&robot, &item, "").map(Json)
+    answer(&robot, &item, "").map(ApiJson)
 }
 
 /// Inverse kinematics of up to 10000 poses; an invalid item fails the whole request.
@@ -202,12 +201,12 @@ pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<Json<IkResponse>, Ap
     ))]
 pub async fn ik_batch(
     ApiJson(req): ApiJson<IkBatchRequest>,
-) -> Result<Json<IkBatchResponse>, ApiError> {
+) -> Result<ApiJson<IkBatchResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let results = batch(&req.items, |i, item| {
         answer(&robot, item, &format!("/items/{i}"))
     })?;
-    Ok(Json(IkBatchResponse { results }))
+    Ok(ApiJson(IkBatchResponse { results }))
 }
 
 /// The inverse-kinematics routes.

@@ -1,12 +1,12 @@
 //! `GET /healthz`, `GET /v1/robots` and `GET /v1/robots/{name}`.
 
-use axum::Json;
 use axum::Router;
 use axum::extract::Path;
 use axum::routing::get;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use super::ApiJson;
 use super::AppState;
 use super::dto::{ROBOTS, RobotOut, named_robot};
 use super::error::{ApiError, Problem};
@@ -31,8 +31,8 @@ pub struct RobotList {
 /// Liveness check.
 #[utoipa::path(get, path = "/healthz", tag = "service",
     responses((status = 200, description = "The server is up", body = Health)))]
-pub async fn healthz() -> Json<Health> {
-    Json(Health {
+pub async fn healthz() -> ApiJson<Health> {
+    ApiJson(Health {
         status: "ok".into(),
         version: env!("CARGO_PKG_VERSION").into(),
     })
@@ -41,8 +41,8 @@ pub async fn healthz() -> Json<Health> {
 /// The robot models usable as `robot.model`.
 #[utoipa::path(get, path = "/v1/robots", tag = "robots",
     responses((status = 200, description = "All models", body = RobotList)))]
-pub async fn list() -> Json<RobotList> {
-    Json(RobotList {
+pub async fn list() -> ApiJson<RobotList> {
+    ApiJson(RobotList {
         robots: ROBOTS.iter().map(RobotOut::from).collect(),
     })
 }
@@ -54,9 +54,9 @@ pub async fn list() -> Json<RobotList> {
         (status = 200, description = "The model", body = RobotOut),
         (status = 404, description = "No such model", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn one(Path(name): Path<String>) -> Result<Json<RobotOut>, ApiError> {
+pub async fn one(Path(name): Path<String>) -> Result<ApiJson<RobotOut>, ApiError> {
     named_robot(&name)
-        .map(|r| Json(RobotOut::from(r)))
+        .map(|r| ApiJson(RobotOut::from(r)))
         .ok_or_else(|| ApiError::NotFound(format!("no robot model named {name:?}")))
 }
 

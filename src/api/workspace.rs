@@ -1,6 +1,5 @@
 //! `POST /v1/workspace`: the Monte Carlo workspace, computed off the async executor.
 
-use axum::Json;
 use axum::Router;
 use axum::extract::State;
 use axum::routing::post;
@@ -77,7 +76,7 @@ pub struct WorkspaceResponse {
 pub async fn workspace(
     State(state): State<AppState>,
     ApiJson(req): ApiJson<WorkspaceRequest>,
-) -> Result<Json<WorkspaceResponse>, ApiError> {
+) -> Result<ApiJson<WorkspaceResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let samples = req.samples.unwrap_or(50_000);
     if !(1..=MAX_SAMPLES).contains(&samples) {
@@ -108,7 +107,7 @@ pub async fn workspace(
         .map_err(|e| ApiError::invalid("/samples", e.to_string()))?
         // Only a dropped request sets the flag, and then nobody reads this.
         .ok_or_else(|| ApiError::Internal("workspace sampling cancelled".into()))?;
-    Ok(Json(WorkspaceResponse {
+    Ok(ApiJson(WorkspaceResponse {
         samples: w.samples,
         seed: w.seed,
         bounds: BoundsDto {
