@@ -52,6 +52,10 @@ pub struct ServeArgs {
     /// Seconds that requests in flight and WebSockets get to finish after SIGTERM or Ctrl+C.
     #[arg(long, env = "SWIVEL_SHUTDOWN_GRACE", default_value = "30", value_parser = seconds)]
     pub shutdown_grace: Duration,
+    /// WebSocket sessions open at once; more get 503 before the upgrade.
+    #[arg(long, env = "SWIVEL_MAX_SESSIONS", default_value_t = 1024,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_sessions: u32,
     /// Log lines as human-readable text or as one JSON object each (filter with RUST_LOG).
     #[arg(long, env = "SWIVEL_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -99,6 +103,7 @@ impl ServeArgs {
                 .blocking_queue
                 .map_or(8 * blocking_limit, |n| n as usize),
             shutdown_grace: self.shutdown_grace,
+            max_sessions: self.max_sessions as usize,
             allowed_origins: self
                 .allowed_origins
                 .iter()

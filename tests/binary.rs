@@ -25,6 +25,7 @@ fn help_documents_every_setting_with_its_variable() {
         ("--blocking-limit", "SWIVEL_BLOCKING_LIMIT"),
         ("--blocking-queue", "SWIVEL_BLOCKING_QUEUE"),
         ("--shutdown-grace", "SWIVEL_SHUTDOWN_GRACE"),
+        ("--max-sessions", "SWIVEL_MAX_SESSIONS"),
         ("--log-format", "SWIVEL_LOG_FORMAT"),
         ("--allowed-origins", "SWIVEL_ALLOWED_ORIGINS"),
     ] {

@@ -330,6 +330,39 @@ async fn websockets_from_foreign_origins_are_403_before_the_upgrade() {
 }
 
 #[tokio::test]
+async fn websocket_sessions_beyond_the_limit_are_503_and_the_slot_comes_back() {
+    let base = start_server_with(AppState::with_settings(Settings {
+        max_sessions: 1,
+        ..Settings::default()
+    }))
+    .await;
+    let url = format!("{}/v1/trajectories/stream", base.replace("http", "ws"));
+    let (first, _) = tokio_tungstenite::connect_async(url.as_str())
+        .await
+        .unwrap();
+    match tokio_tungstenite::connect_async(url.as_str()).await {
+        Err(tokio_tungstenite::tungstenite::Error::Http(r)) => {
+            assert_eq!(r.status(), 503);
+            assert_eq!(r.headers()["retry-after"], "1");
+        }
+        other => panic!("a second session was not refused: {other:?}"),
+    }
+    drop(first);
+    // The server notices the closed socket and frees the slot.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    loop {
+        match tokio_tungstenite::connect_async(url.as_str()).await {
+            Ok(_) => break,
+            Err(_) if Instant::now() < deadline => {
+                tokio::time::sleep(Duration::from_millis(50)).await
+            }
+            Err(e) => panic!("the slot did not come back: {e}"),
+        }
+    }
+    assert_eq!(metric(&base, "swivel_websocket_sessions_total").await, 2.0);
+}
+
+#[tokio::test]
 async fn metrics_count_requests_by_route_and_status() {
     let base = start_server_with(AppState::new(1)).await;
     let client = reqwest::Client::new();

@@ -176,11 +176,6 @@ impl Metrics {
         GaugeGuard::new(&self.blocking_running)
     }
 
-    /// WebSocket sessions open now.
-    pub fn sessions_open(&self) -> i64 {
-        self.sessions_open.get()
-    }
-
     /// Blocking jobs running now.
     pub fn blocking_jobs_running(&self) -> i64 {
         self.blocking_running.get()

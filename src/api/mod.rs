@@ -69,6 +69,8 @@ pub struct Settings {
     pub blocking_queue: usize,
     /// After shutdown begins, how long requests in flight and WebSockets get to finish.
     pub shutdown_grace: Duration,
+    /// WebSocket sessions open at once; more are refused with 503 before the upgrade.
+    pub max_sessions: usize,
     /// Origins (`scheme://host[:port]`) allowed to open the WebSocket besides the server's own;
     /// `*` allows any.
     pub allowed_origins: Vec<String>,
@@ -86,6 +88,7 @@ impl Default for Settings {
             blocking_limit: cores,
             blocking_queue: 8 * cores,
             shutdown_grace: Duration::from_secs(30),
+            max_sessions: 1024,
             allowed_origins: Vec::new(),
             stream: stream::StreamSettings::default(),
         }
@@ -98,6 +101,7 @@ pub struct AppState {
     settings: Arc<Settings>,
     blocking: Arc<Semaphore>,
     waiting: Arc<AtomicUsize>,
+    sessions: Arc<AtomicUsize>,
     shutdown: Arc<watch::Sender<bool>>,
     metrics: Arc<metrics::Metrics>,
 }
@@ -122,6 +126,7 @@ impl AppState {
         AppState {
             blocking: Arc::new(Semaphore::new(settings.blocking_limit)),
             waiting: Arc::new(AtomicUsize::new(0)),
+            sessions: Arc::new(AtomicUsize::new(0)),
             settings: Arc::new(settings),
             shutdown: Arc::new(watch::channel(false).0),
             metrics: Arc::new(metrics::Metrics::default()),
@@ -148,14 +153,25 @@ impl AppState {
         self.shutdown.subscribe()
     }
 
-    /// Count a WebSocket session for as long as the guard lives.
-    pub fn session(&self) -> metrics::GaugeGuard {
-        self.metrics.session()
+    /// Count a WebSocket session for as long as the guard lives, or refuse it (503) when
+    /// `max_sessions` are open.
+    pub fn session(&self) -> Result<SessionGuard, ApiError> {
+        let max = self.settings.max_sessions;
+        let Some(slot) = WaitGuard::enter(&self.sessions, max) else {
+            self.metrics.count_shed();
+            return Err(ApiError::Overloaded {
+                detail: format!("{max} WebSocket sessions are open, the most this server takes"),
+            });
+        };
+        Ok(SessionGuard {
+            _slot: slot,
+            _gauge: self.metrics.session(),
+        })
     }
 
     /// WebSocket sessions open now.
     pub fn open_sessions(&self) -> usize {
-        usize::try_from(self.metrics.sessions_open()).unwrap_or(0)
+        self.sessions.load(Ordering::SeqCst)
     }
 
     /// This state with other WebSocket timings.
@@ -233,7 +249,15 @@ impl Drop for CancelOnDrop {
     }
 }
 
-/// One of at most `limit` waiters.
+/// One open WebSocket session, counted for the limit and in the metrics while it lives.
+#[derive(Debug)]
+pub struct SessionGuard {
+    _slot: WaitGuard,
+    _gauge: metrics::GaugeGuard,
+}
+
+/// One of at most `limit` holders of a count (waiters, sessions).
+#[derive(Debug)]
 struct WaitGuard(Arc<AtomicUsize>);
 
 impl WaitGuard {

@@ -24,10 +24,10 @@ use tokio::sync::mpsc;
 use tokio::time::Instant;
 use utoipa::ToSchema;
 
-use super::AppState;
 use super::dto::ConfigurationDto;
 use super::error::{ApiError, Problem, parse_json};
 use super::trajectories::{LineRequestDto, SummaryDto, WaypointDto, plan_blocking, summary};
+use super::{AppState, SessionGuard};
 use crate::planning::Plan;
 
 /// Largest inbound message (bytes).
@@ -245,6 +245,7 @@ struct Streaming {
     responses(
         (status = 101, description = "Switching to the WebSocket protocol"),
         (status = 403, description = "The `Origin` is neither the server's own nor in `--allowed-origins`", body = Problem, content_type = "application/problem+json"),
+        (status = 503, description = "`--max-sessions` sessions are open (with `Retry-After`)", body = Problem, content_type = "application/problem+json"),
         (status = 426, description = "Not a WebSocket upgrade request", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn stream(
@@ -254,10 +255,12 @@ pub async fn stream(
 ) -> Result<Response, ApiError> {
     let upgrade = upgrade.map_err(|e| ApiError::UpgradeRequired(e.body_text()))?;
     check_origin(&headers, &state.settings().allowed_origins)?;
+    // Counted from here, so a burst of upgrades cannot overshoot the limit.
+    let counted = state.session()?;
     Ok(upgrade
         .max_message_size(MAX_MESSAGE)
         .max_frame_size(MAX_MESSAGE)
-        .on_upgrade(move |socket| session(socket, state)))
+        .on_upgrade(move |socket| session(socket, state, counted)))
 }
 
 /// Browsers send `Origin` with a WebSocket handshake; a page from another site must not drive
@@ -361,8 +364,7 @@ async fn deliver(tx: &mut SplitSink<WebSocket, Message>, timeout: Duration, msg:
     deliver_all(tx, timeout, vec![msg]).await
 }
 
-async fn session(socket: WebSocket, state: AppState) {
-    let _counted = state.session();
+async fn session(socket: WebSocket, state: AppState, _counted: SessionGuard) {
     let mut shutdown = state.shutdown_signal();
     let settings = state.stream_settings();
     let (mut tx, mut rx) = socket.split();
