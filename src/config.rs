@@ -101,7 +101,7 @@ impl ServeArgs {
             blocking_limit,
             blocking_queue: self
                 .blocking_queue
-                .map_or(8 * blocking_limit, |n| n as usize),
+                .map_or(Settings::queue_for(blocking_limit), |n| n as usize),
             shutdown_grace: self.shutdown_grace,
             max_sessions: self.max_sessions as usize,
             allowed_origins: self

@@ -25,6 +25,9 @@ static RUNTIME: LazyLock<tokio::runtime::Runtime> = LazyLock::new(|| {
         .expect("a runtime")
 });
 
+/// One application for every case: a router is cheap to clone, not to build.
+static APP: LazyLock<axum::Router> = LazyLock::new(|| app(AppState::new(2)));
+
 /// Members whose schema allows `null` in a 200 answer (from `openapi/openapi.json`).
 const NULLABLE: [&str; 7] = [
     "best_arm_angle",
@@ -49,7 +52,8 @@ fn nulls(v: &Value, key: &str, out: &mut Vec<String>) {
 /// must pass.
 fn post(path: &str, body: Vec<u8>) -> Result<(u16, Value), TestCaseError> {
     let (status, content_type, bytes) = RUNTIME.block_on(async {
-        let response = app(AppState::new(2))
+        let response = APP
+            .clone()
             .oneshot(
                 Request::post(path)
                     .header("content-type", "application/json")
@@ -96,16 +100,23 @@ fn post_json(path: &str, body: &Value) -> Result<(u16, Value), TestCaseError> {
     post(path, serde_json::to_vec(body).expect("serialisable"))
 }
 
-const POSTS: [&str; 8] = [
-    "/v1/fk",
-    "/v1/fk/batch",
-    "/v1/ik",
-    "/v1/ik/batch",
-    "/v1/arm-angle/feasible",
-    "/v1/arm-angle/profile",
-    "/v1/trajectories/line",
-    "/v1/workspace",
-];
+/// Every POST operation of the committed OpenAPI document, so a new endpoint is fuzzed too.
+static POSTS: LazyLock<Vec<String>> = LazyLock::new(|| {
+    let doc: Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/openapi/openapi.json"))
+            .expect("openapi/openapi.json"),
+    )
+    .expect("the document is JSON");
+    let posts: Vec<String> = doc["paths"]
+        .as_object()
+        .expect("paths")
+        .iter()
+        .filter(|(_, ops)| ops.get("post").is_some())
+        .map(|(path, _)| path.clone())
+        .collect();
+    assert!(posts.len() >= 8, "POST operations: {posts:?}");
+    posts
+});
 
 /// Floats a careless parser or formula trips on, and any finite float (JSON has no others).
 fn hostile() -> impl Strategy<Value = f64> {
@@ -254,12 +265,12 @@ proptest! {
 
     #[test]
     fn any_json_to_any_endpoint(body in any_json(), which in 0..POSTS.len()) {
-        post_json(POSTS[which], &body)?;
+        post_json(&POSTS[which], &body)?;
     }
 
     #[test]
     fn any_bytes_to_any_endpoint(body in prop::collection::vec(any::<u8>(), 0..256), which in 0..POSTS.len()) {
-        post(POSTS[which], body)?;
+        post(&POSTS[which], body)?;
     }
 
     #[test]

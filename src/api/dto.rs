@@ -245,10 +245,11 @@ impl PoseIn {
     /// The validated pose; errors point below `at` (e.g. `/pose`).
     pub fn to_pose(&self, at: &str) -> Result<CheckedPose, ApiError> {
         let pointer = |field: &str| format!("{at}/{field}");
-        let far = |p: [f64; 3], field: &str| {
+        // A coordinate past the bound, as an error at `pointer_at(i)`.
+        let far = |p: [f64; 3], pointer_at: &dyn Fn(usize) -> String| {
             p.iter().position(|x| x.abs() > MAX_COORDINATE).map(|i| {
                 ApiError::invalid(
-                    format!("{}/{}", pointer(field), i),
+                    pointer_at(i),
                     format!(
                         "must be within [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}] m, got {}",
                         p[i]
@@ -256,20 +257,16 @@ impl PoseIn {
                 )
             })
         };
-        if let Some(e) = self.position.and_then(|p| far(p, "position")) {
+        let position_far = self
+            .position
+            .and_then(|p| far(p, &|i| format!("{}/{i}", pointer("position"))));
+        let translation_far = self.matrix.and_then(|m| {
+            far([m[0][3], m[1][3], m[2][3]], &|i| {
+                format!("{}/{i}/3", pointer("matrix"))
+            })
+        });
+        if let Some(e) = position_far.or(translation_far) {
             return Err(e);
-        }
-        if let Some(m) = self.matrix {
-            let t = [m[0][3], m[1][3], m[2][3]];
-            if let Some(i) = t.iter().position(|x| x.abs() > MAX_COORDINATE) {
-                return Err(ApiError::invalid(
-                    format!("{}/{}/3", pointer("matrix"), i),
-                    format!(
-                        "must be within [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}] m, got {}",
-                        t[i]
-                    ),
-                ));
-            }
         }
         let map =
             |e: KinematicsError, field: &str| ApiError::invalid(pointer(field), e.to_string());

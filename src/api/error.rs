@@ -278,11 +278,17 @@ const ANSWER_CAPACITY: usize = 4096;
 /// As a response: the value as `application/json`, serialised into a buffer sized once.
 impl<T: Serialize> IntoResponse for ApiJson<T> {
     fn into_response(self) -> Response {
-        let mut body = Vec::with_capacity(ANSWER_CAPACITY);
-        match serde_json::to_writer(&mut body, &self.0) {
-            Ok(()) => ([(header::CONTENT_TYPE, "application/json")], body).into_response(),
-            Err(e) => ApiError::Internal(format!("serialising an answer: {e}")).into_response(),
-        }
+        json_response(&self.0, ANSWER_CAPACITY)
+    }
+}
+
+/// `value` as an `application/json` response, serialised into a buffer of `capacity` bytes
+/// (grown only if the answer is larger).
+pub fn json_response(value: &impl Serialize, capacity: usize) -> Response {
+    let mut body = Vec::with_capacity(capacity);
+    match serde_json::to_writer(&mut body, value) {
+        Ok(()) => ([(header::CONTENT_TYPE, "application/json")], body).into_response(),
+        Err(e) => ApiError::Internal(format!("serialising an answer: {e}")).into_response(),
     }
 }
 

@@ -30,9 +30,9 @@ pub struct RequestLabels {
     /// The matched route, e.g. `/v1/ik`, or `unmatched`.
     pub route: String,
     /// GET, POST, ... or `other`.
-    pub method: String,
+    pub method: &'static str,
     /// The response status.
-    pub status: String,
+    pub status: u16,
 }
 
 /// Every metric the service exports.
@@ -199,16 +199,16 @@ impl Drop for GaugeGuard {
     }
 }
 
-fn method_label(method: &Method) -> String {
+fn method_label(method: &Method) -> &'static str {
     match *method {
-        Method::GET
-        | Method::POST
-        | Method::PUT
-        | Method::DELETE
-        | Method::HEAD
-        | Method::OPTIONS
-        | Method::PATCH => method.as_str().to_string(),
-        _ => "other".to_string(),
+        Method::GET => "GET",
+        Method::POST => "POST",
+        Method::PUT => "PUT",
+        Method::DELETE => "DELETE",
+        Method::HEAD => "HEAD",
+        Method::OPTIONS => "OPTIONS",
+        Method::PATCH => "PATCH",
+        _ => "other",
     }
 }
 
@@ -228,7 +228,7 @@ pub async fn record(State(metrics): State<Arc<Metrics>>, req: Request, next: Nex
         RequestLabels {
             route,
             method,
-            status: response.status().as_u16().to_string(),
+            status: response.status().as_u16(),
         },
         start.elapsed().as_secs_f64(),
     );

@@ -78,6 +78,13 @@ pub struct Settings {
     pub stream: stream::StreamSettings,
 }
 
+impl Settings {
+    /// The default `blocking_queue` for a blocking limit: 8 waiting per slot.
+    pub fn queue_for(blocking_limit: usize) -> usize {
+        8 * blocking_limit.max(1)
+    }
+}
+
 impl Default for Settings {
     fn default() -> Self {
         let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -86,7 +93,7 @@ impl Default for Settings {
             header_timeout: Duration::from_secs(10),
             concurrency_limit: 256,
             blocking_limit: cores,
-            blocking_queue: 8 * cores,
+            blocking_queue: Settings::queue_for(cores),
             shutdown_grace: Duration::from_secs(30),
             max_sessions: 1024,
             allowed_origins: Vec::new(),
@@ -111,7 +118,7 @@ impl AppState {
     pub fn new(blocking_limit: usize) -> Self {
         AppState::with_settings(Settings {
             blocking_limit,
-            blocking_queue: 8 * blocking_limit.max(1),
+            blocking_queue: Settings::queue_for(blocking_limit),
             ..Settings::default()
         })
     }
@@ -157,7 +164,7 @@ impl AppState {
     /// `max_sessions` are open.
     pub fn session(&self) -> Result<SessionGuard, ApiError> {
         let max = self.settings.max_sessions;
-        let Some(slot) = WaitGuard::enter(&self.sessions, max) else {
+        let Some(slot) = CountGuard::enter(&self.sessions, max) else {
             self.metrics.count_shed();
             return Err(ApiError::Overloaded {
                 detail: format!("{max} WebSocket sessions are open, the most this server takes"),
@@ -197,7 +204,7 @@ impl AppState {
         let permit = match self.blocking.clone().try_acquire_owned() {
             Ok(permit) => permit,
             Err(_) => {
-                let Some(_waiting) = WaitGuard::enter(&self.waiting, self.settings.blocking_queue)
+                let Some(_waiting) = CountGuard::enter(&self.waiting, self.settings.blocking_queue)
                 else {
                     self.metrics.count_shed();
                     return Err(ApiError::Overloaded {
@@ -252,26 +259,26 @@ impl Drop for CancelOnDrop {
 /// One open WebSocket session, counted for the limit and in the metrics while it lives.
 #[derive(Debug)]
 pub struct SessionGuard {
-    _slot: WaitGuard,
+    _slot: CountGuard,
     _gauge: metrics::GaugeGuard,
 }
 
 /// One of at most `limit` holders of a count (waiters, sessions).
 #[derive(Debug)]
-struct WaitGuard(Arc<AtomicUsize>);
+struct CountGuard(Arc<AtomicUsize>);
 
-impl WaitGuard {
+impl CountGuard {
     fn enter(count: &Arc<AtomicUsize>, limit: usize) -> Option<Self> {
         count
             .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| {
                 (n < limit).then_some(n + 1)
             })
             .ok()
-            .map(|_| WaitGuard(count.clone()))
+            .map(|_| CountGuard(count.clone()))
     }
 }
 
-impl Drop for WaitGuard {
+impl Drop for CountGuard {
     fn drop(&mut self) {
         self.0.fetch_sub(1, Ordering::SeqCst);
     }
@@ -304,11 +311,11 @@ pub fn routes() -> Router<AppState> {
 /// their text, load shedding at the concurrency limit (503 with `Retry-After`), the request
 /// timeout (503), and the 4 MiB body limit (413, whether or not the body declares its length).
 pub fn layered(routes: Router<AppState>, state: AppState) -> Router {
-    let settings = state.settings().clone();
+    let timeout = state.settings().request_timeout;
+    let concurrency_limit = state.settings().concurrency_limit;
     let metrics = state.metrics().clone();
     let on_error = {
         let metrics = metrics.clone();
-        let timeout = settings.request_timeout;
         move |err: BoxError| {
             let metrics = metrics.clone();
             async move { tower_error(&metrics, timeout, err) }
@@ -332,8 +339,8 @@ pub fn layered(routes: Router<AppState>, state: AppState) -> Router {
                 .layer(CatchPanicLayer::custom(panic_response))
                 .layer(HandleErrorLayer::new(on_error))
                 .layer(LoadShedLayer::new())
-                .layer(GlobalConcurrencyLimitLayer::new(settings.concurrency_limit))
-                .layer(tower::timeout::TimeoutLayer::new(settings.request_timeout))
+                .layer(GlobalConcurrencyLimitLayer::new(concurrency_limit))
+                .layer(tower::timeout::TimeoutLayer::new(timeout))
                 .layer(axum::middleware::map_response(body_limit_problem))
                 .layer(RequestBodyLimitLayer::new(BODY_LIMIT)),
         )
@@ -412,7 +419,8 @@ pub async fn serve_router(
     app: Router,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
-    let settings = state.settings().clone();
+    let header_timeout = state.settings().header_timeout;
+    let shutdown_grace = state.settings().shutdown_grace;
     let (closing_tx, closing_rx) = watch::channel(false);
     let (open_tx, open_rx) = watch::channel(());
     let mut shutdown = std::pin::pin!(shutdown);
@@ -434,7 +442,7 @@ pub async fn serve_router(
         let mut builder = hyper::server::conn::http1::Builder::new();
         builder
             .timer(TokioTimer::new())
-            .header_read_timeout(settings.header_timeout);
+            .header_read_timeout(header_timeout);
         let mut closing = closing_rx.clone();
         let open = open_rx.clone();
         tokio::spawn(async move {
@@ -462,7 +470,7 @@ pub async fn serve_router(
     state.begin_shutdown();
     closing_tx.send_replace(true);
     drop(open_rx);
-    let deadline = tokio::time::Instant::now() + settings.shutdown_grace;
+    let deadline = tokio::time::Instant::now() + shutdown_grace;
     if tokio::time::timeout_at(deadline, open_tx.closed())
         .await
         .is_err()

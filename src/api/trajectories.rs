@@ -3,8 +3,7 @@
 
 use axum::Router;
 use axum::extract::State;
-use axum::http::header;
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, json};
@@ -15,7 +14,7 @@ use super::arm_angle::pairs;
 use super::dto::{
     ConfigurationDto, PoseIn, QuaternionDto, RobotDto, joints_schema, vec3, warnings,
 };
-use super::error::{ApiError, ApiJson, Problem};
+use super::error::{ApiError, ApiJson, Problem, json_response};
 use crate::kinematics::SrsRobot;
 use crate::planning::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_WAYPOINTS, Plan, PlanError, Summary,
@@ -463,10 +462,8 @@ pub async fn line(
 ) -> Result<Response, ApiError> {
     let prepared = req.prepare("")?;
     let (plan, warnings) = plan_blocking(&state, prepared).await?;
-    let mut body = Vec::with_capacity(1024 + plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT);
-    serde_json::to_writer(&mut body, &response(plan, warnings))
-        .map_err(|e| ApiError::Internal(format!("serialising a plan: {e}")))?;
-    Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
+    let capacity = 1024 + plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
+    Ok(json_response(&response(plan, warnings), capacity))
 }
 
 /// The trajectory routes (the REST one; the stream is in `stream`).
