@@ -20,16 +20,9 @@ if [ -z "$st" ]; then
 fi
 
 cargo build --release --quiet
-log=$(mktemp)
-target/release/swivel serve --addr 127.0.0.1:0 >"$log" 2>/dev/null &
-server=$!
-trap 'kill "$server" 2>/dev/null || true; rm -f "$log"' EXIT
-for _ in $(seq 100); do
-    grep -q '^listening on ' "$log" && break
-    sleep 0.1
-done
-url=$(sed -n 's/^listening on //p' "$log")
-[ -n "$url" ] || { echo "the server did not start"; exit 1; }
+. .ci/release-server.sh
+start_release_server
+url=$SWIVEL_URL
 
 # The WebSocket endpoint is documented in the spec but is not HTTP request/response;
 # tests/stream.rs and tests/faults.rs test it on a real socket.

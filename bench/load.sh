@@ -22,16 +22,9 @@ if [ -z "$OHA" ]; then
 fi
 
 cargo build --release --quiet --bin swivel --example ws_load
-log=$(mktemp)
-RUST_LOG=${RUST_LOG:-info} target/release/swivel serve --addr 127.0.0.1:0 >"$log" 2>/dev/null &
-server=$!
-trap 'kill "$server" 2>/dev/null || true; rm -f "$log"' EXIT
-for _ in $(seq 100); do
-    grep -q '^listening on ' "$log" && break
-    sleep 0.1
-done
-base=$(sed -n 's/^listening on //p' "$log")
-[ -n "$base" ] || { echo "the server did not start" >&2; exit 1; }
+. .ci/release-server.sh
+RUST_LOG=${RUST_LOG:-info} start_release_server
+base=$SWIVEL_URL
 
 I='[[1,0,0],[0,1,0],[0,0,1]]'
 P='{"position": [-0.003, 0.3, 0.5], "rotation": '"$I"'}'
