@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
 # Schemathesis (v4) against the release server, from the committed OpenAPI document:
-# every check, positive and negative data, a fixed seed, bounded examples and time.
+# every check, positive and negative data, a fixed seed and a fixed number of examples per
+# operation. No clock cuts the run, so every machine runs the same cases and decides the same.
 # Settings that JSON Schema cannot carry are in .ci/schemathesis.toml, with the reasons.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 SEED=${SCHEMATHESIS_SEED:-20261213}
 EXAMPLES=${SCHEMATHESIS_EXAMPLES:-40}
-MAX_TIME=${SCHEMATHESIS_MAX_TIME:-240}
 
 st=$(command -v schemathesis || true)
 if [ -z "$st" ]; then
@@ -27,5 +27,5 @@ url=$SWIVEL_URL
 # The WebSocket endpoint is documented in the spec but is not HTTP request/response;
 # tests/stream.rs and tests/faults.rs test it on a real socket.
 "$st" --config-file .ci/schemathesis.toml run openapi/openapi.json --url "$url" \
-    --checks all --mode all --seed "$SEED" --max-examples "$EXAMPLES" --max-time "$MAX_TIME" \
+    --checks all --mode all --seed "$SEED" --max-examples "$EXAMPLES" \
     --exclude-path /v1/trajectories/stream --generation-database none --no-color

@@ -282,7 +282,7 @@ fn a_closing_band_is_located() {
     match plan_line(&robot, &req, &AtomicBool::new(false)) {
         Err(PlanError::BandClosed {
             s,
-            blocking_joints,
+            joints: blocking_joints,
             waypoint,
             ..
         }) => {

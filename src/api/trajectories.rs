@@ -158,6 +158,9 @@ pub struct SummaryDto {
     pub max_arm_angle_step: f64,
     /// Smallest distance of any joint to its nearer limit (rad).
     pub min_limit_margin: f64,
+    /// Smallest singularity measure min(|sin q2|, |sin q4|, |sin q6|) along the plan: 0 at a
+    /// shoulder, elbow (stretched arm) or wrist singularity.
+    pub min_singularity_measure: f64,
     /// Largest |dq/dt| per joint (rad/s).
     #[schema(schema_with = joints_schema)]
     pub max_joint_velocity: [f64; 7],
@@ -223,6 +226,7 @@ impl From<&Summary> for SummaryDto {
             max_joint_step: s.max_joint_step,
             max_arm_angle_step: s.max_arm_angle_step,
             min_limit_margin: s.min_limit_margin,
+            min_singularity_measure: s.min_singularity_measure,
             max_joint_velocity: s.max_joint_velocity,
             max_joint_acceleration: s.max_joint_acceleration,
         }
@@ -371,14 +375,32 @@ pub fn plan_error(e: &PlanError) -> ApiError {
         PlanError::BandClosed {
             waypoint,
             s,
-            blocking_joints,
+            joints,
             configuration,
         } => {
             ext.insert("waypoint".into(), json!(waypoint));
             ext.insert("s".into(), json!(s));
-            ext.insert("blocking_joints".into(), json!(blocking_joints));
-            ext.insert("configuration".into(), json!(configuration));
+            ext.insert("blocking_joints".into(), json!(joints));
+            ext.insert(
+                "configuration".into(),
+                json!(ConfigurationDto::from(*configuration)),
+            );
             "The feasible arm-angle band closes"
+        }
+        PlanError::Discontinuous {
+            waypoint,
+            s,
+            joints,
+            configuration,
+        } => {
+            ext.insert("waypoint".into(), json!(waypoint));
+            ext.insert("s".into(), json!(s));
+            ext.insert("joints".into(), json!(joints));
+            ext.insert(
+                "configuration".into(),
+                json!(ConfigurationDto::from(*configuration)),
+            );
+            "The joints would jump"
         }
         PlanError::FixedArmAngleInfeasible {
             waypoint,
@@ -451,10 +473,10 @@ pub async fn plan_blocking(
 /// Plan a straight line from `start` to `goal`.
 #[utoipa::path(post, path = "/v1/trajectories/line", tag = "trajectories", request_body = LineRequestDto,
     responses(
-        (status = 200, description = "The plan: one configuration, every waypoint within limits, no joint jumps", body = PlanResponse),
+        (status = 200, description = "The plan: one configuration, every waypoint within limits, joints that never jump", body = PlanResponse),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid request, or no plan: `code` (out_of_reach, elbow_limit, band_closed, fixed_arm_angle_infeasible, too_fast) with `waypoint`, `s`, `blocking_joints`, `minimum_duration`", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request, or no plan: `code` (out_of_reach, elbow_limit, band_closed, discontinuous, fixed_arm_angle_infeasible, too_fast) with `waypoint`, `s`, `blocking_joints` or `joints`, `configuration`, `minimum_duration`", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn line(
     State(state): State<AppState>,

@@ -311,7 +311,24 @@ const MARGIN_SAMPLES_PER_TURN: f64 = 96.0;
 /// Golden-section steps: shrink the bracket by 0.618^50 ~ 3e-11 of its width.
 const GOLDEN_STEPS: usize = 50;
 
+/// A joint whose form's amplitude in psi is below this is taken as independent of psi (rad of
+/// its cosine or tangent terms): joint 4 always, others at degenerate poses.
+const CONSTANT_AMPLITUDE: f64 = 1e-12;
+
+/// Whether a joint's form does not depend on psi.
+fn is_constant(form: &JointForm) -> bool {
+    match form {
+        JointForm::Constant(_) => true,
+        JointForm::Cos { cos, .. } => cos.amplitude() < CONSTANT_AMPLITUDE,
+        JointForm::Tan { num, den } => {
+            num.amplitude() < CONSTANT_AMPLITUDE && den.amplitude() < CONSTANT_AMPLITUDE
+        }
+    }
+}
+
 /// The arm angle in `intervals` of largest margin, and that margin; `None` for an empty set.
+/// Where a joint that does not depend on psi caps the margin (so that every psi ties), the tie
+/// is broken by the margin of the joints that do.
 pub fn best_arm_angle(
     forms: &[JointForm; 7],
     limits: &JointLimits,
@@ -327,8 +344,29 @@ pub fn best_arm_angle(
     best
 }
 
-/// The arm angle of largest margin in [lo, hi] and its margin.
+/// The arm angle of largest margin in [lo, hi] and its margin. The search maximises the margin
+/// of the joints that depend on psi; the margin returned is the smaller of that and the margin
+/// of the joints that do not (which every psi shares), so ties are broken by the former.
 pub fn max_margin_in(forms: &[JointForm; 7], limits: &JointLimits, lo: f64, hi: f64) -> (f64, f64) {
+    let mut varying = *forms;
+    let mut fixed_margin = f64::INFINITY;
+    for (j, f) in forms.iter().enumerate() {
+        if is_constant(f) {
+            fixed_margin = fixed_margin.min(limits.margin(j, f.value(lo)));
+            // Out of the search: a constant joint at its own middle never binds.
+            varying[j] = JointForm::Constant(0.5 * (limits.lower[j] + limits.upper[j]));
+        }
+    }
+    let (psi, m) = max_varying_margin_in(&varying, limits, lo, hi);
+    (psi, m.min(fixed_margin))
+}
+
+fn max_varying_margin_in(
+    forms: &[JointForm; 7],
+    limits: &JointLimits,
+    lo: f64,
+    hi: f64,
+) -> (f64, f64) {
     let margin = |psi: f64| margin_at(forms, limits, psi);
     let width = hi - lo;
     if width <= 0.0 {

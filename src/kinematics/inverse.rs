@@ -131,6 +131,24 @@ impl Reference {
         let v = project(elbow - self.shoulder);
         trig::atan2(u.dot(&v0.cross(&v)), v0.dot(&v))
     }
+
+    /// The normal of the reference arm's plane (S, E0, W): the joint-4 axis z3 of R0_3', at
+    /// right angles to the shoulder-wrist axis. At arm angle psi the arm plane's normal is this
+    /// turned by psi about the axis, so it names the arm plane even where the arm is stretched
+    /// and the elbow point cannot.
+    pub fn plane_normal(&self) -> Vector3<f64> {
+        self.rotation.column(2).into_owned()
+    }
+
+    /// The arm angle whose arm plane is nearest to the plane of normal `normal` (a plane
+    /// through the shoulder): the right-handed angle about the axis from this pose's reference
+    /// normal to `normal` projected normal to the axis.
+    pub fn arm_angle_of_plane(&self, normal: &Vector3<f64>) -> f64 {
+        let u = &self.axis;
+        let n0 = self.plane_normal();
+        let v = normal - u * u.dot(normal);
+        trig::atan2(u.dot(&n0.cross(&v)), n0.dot(&v))
+    }
 }
 
 /// The angles of the triangle shoulder-elbow-wrist with sides `se`, `ew` and `l`: gamma at the
@@ -420,10 +438,11 @@ fn base_solution(b: &Branch, s: f64, c: f64) -> Joints {
     joints_from(&b.shoulder.eval(s, c), b.q4, &b.wrist.eval(s, c))
 }
 
-/// `q + pi` wrapped into (-pi, pi].
+/// `q + pi` wrapped into (-pi, pi]. A tiny positive `q` minus pi rounds to -pi, which is
+/// the same angle as pi: it comes out as pi.
 #[inline]
 fn opposite(q: f64) -> f64 {
-    if q > 0.0 { q - PI } else { q + PI }
+    half_open(if q > 0.0 { q - PI } else { q + PI })
 }
 
 /// The solution with the given shoulder and wrist signs, from the (+, +) one of its branch:

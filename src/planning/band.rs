@@ -1,34 +1,106 @@
-//! The feasible arm-angle band along a path: the planner's joint limits (no passing through
-//! +-pi), arcs of the circle, the grid the continuous strategy searches, and where a band closes.
+//! The feasible arm-angle band along a path: the planner's guarded joint limits, arcs of the
+//! circle, how a band continues from one sample to the next (through the arm plane, see
+//! [`super::sample`]), and where a band closes.
 
 use std::f64::consts::PI;
 
+use super::sample::Sample;
 use crate::kinematics::{
     ArmAngleIk, Configuration, IntervalSet, JointLimits, feasible_intervals, joint_intervals,
+    wrap_to_circle,
 };
 
 /// A joint whose limits reach +-pi would pass through its stop to cross the atan2 wrap, so the
 /// planner keeps every joint this far (rad) inside +-pi: the wrap becomes a band edge.
 pub const WRAP_GUARD: f64 = 1e-6;
+/// How finely (in s) a band's closure is located.
+pub const LOCATE_S: f64 = 1e-6;
+/// How near (rad) a joint's own interval end must be to an end of the band to count as
+/// blocking it.
+const BLOCKING_TOLERANCE: f64 = 1e-6;
 
-/// `limits` with every bound pulled inside (-pi + WRAP_GUARD, pi - WRAP_GUARD).
-pub fn guarded(limits: &JointLimits) -> JointLimits {
-    let mut g = *limits;
-    for j in 0..7 {
-        g.lower[j] = g.lower[j].max(-PI + WRAP_GUARD);
-        g.upper[j] = g.upper[j].min(PI - WRAP_GUARD);
+/// The robot's joint limits with every bound pulled inside (-pi + WRAP_GUARD, pi - WRAP_GUARD):
+/// the limits the planner's own choices keep, so that no joint is taken through +-pi.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct GuardedLimits(JointLimits);
+
+impl GuardedLimits {
+    /// `limits`, guarded.
+    pub fn new(limits: &JointLimits) -> Self {
+        let mut g = *limits;
+        for j in 0..7 {
+            g.lower[j] = g.lower[j].max(-PI + WRAP_GUARD);
+            g.upper[j] = g.upper[j].min(PI - WRAP_GUARD);
+        }
+        GuardedLimits(g)
     }
-    g
+
+    /// The guarded limits as plain limits.
+    pub fn get(&self) -> &JointLimits {
+        &self.0
+    }
 }
 
-/// An arc of the circle as [lo, hi] with lo in [-pi, pi] and hi - lo <= 2 pi (hi may pass pi).
-pub type Arc = (f64, f64);
+/// An arc of the circle [lo, hi]: lo in [-pi, pi], hi - lo in [0, 2 pi] (hi may pass pi). Unlike
+/// an [`crate::kinematics::Interval`] it may wrap through +-pi.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Arc {
+    /// Where it starts.
+    pub lo: f64,
+    /// Where it ends, lo <= hi <= lo + 2 pi.
+    pub hi: f64,
+}
 
-/// The arcs of a set (a piece ending at pi joined to one starting at -pi), sorted by start.
-pub fn arcs(set: &IntervalSet) -> Vec<Arc> {
-    let mut a = set.arcs();
-    a.sort_by(|x, y| x.0.total_cmp(&y.0));
-    a
+impl Arc {
+    /// Its length (rad).
+    pub fn width(self) -> f64 {
+        self.hi - self.lo
+    }
+
+    /// The arm angle a fraction `f` of the way from `lo` to `hi`, in [-pi, pi).
+    pub fn at(self, f: f64) -> f64 {
+        wrap_to_circle(self.lo + f * (self.hi - self.lo))
+    }
+
+    /// Whether it contains `psi` (taken modulo 2 pi).
+    pub fn contains(self, psi: f64) -> bool {
+        lift(psi, self.lo) <= self.hi
+    }
+
+    /// The same arc turned by `delta`.
+    pub fn turned(self, delta: f64) -> Arc {
+        let lo = wrap_to_circle(self.lo + delta);
+        Arc {
+            lo,
+            hi: lo + self.width(),
+        }
+    }
+
+    /// Length of its overlap with `other` (negative when they do not meet: minus the gap).
+    pub fn overlap(self, other: Arc) -> f64 {
+        [-2.0 * PI, 0.0, 2.0 * PI]
+            .iter()
+            .map(|k| self.hi.min(other.hi + k) - self.lo.max(other.lo + k))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Distance (rad) from `psi` to the arc on the circle; 0 inside.
+    pub fn distance(self, psi: f64) -> f64 {
+        if self.contains(psi) {
+            return 0.0;
+        }
+        let to_lo = wrap_to_circle(self.lo - psi).abs();
+        let to_hi = wrap_to_circle(psi - self.hi).abs();
+        to_lo.min(to_hi)
+    }
+
+    /// `psi` moved onto the arc, at least `inset` inside its ends (or to its middle if it is
+    /// narrower than twice that).
+    pub fn clamp(self, psi: f64, inset: f64) -> f64 {
+        let inset = inset.min(0.5 * self.width());
+        let lifted = lift(psi, self.lo - (PI - 0.5 * self.width()));
+        wrap_to_circle(lifted.clamp(self.lo + inset, self.hi - inset))
+    }
 }
 
 /// `psi` moved by a multiple of 2 pi into [lo, lo + 2 pi).
@@ -36,111 +108,161 @@ pub fn lift(psi: f64, lo: f64) -> f64 {
     lo + (psi - lo).rem_euclid(2.0 * PI)
 }
 
-/// Whether `arc` contains `psi` (taken modulo 2 pi).
-pub fn arc_contains(arc: Arc, psi: f64) -> bool {
-    lift(psi, arc.0) <= arc.1
+/// The arcs of a set (a piece ending at pi joined to one starting at -pi), sorted by start.
+pub(crate) fn arcs(set: &IntervalSet) -> Vec<Arc> {
+    let mut a: Vec<Arc> = set
+        .arcs()
+        .into_iter()
+        .map(|(lo, hi)| Arc { lo, hi })
+        .collect();
+    a.sort_by(|x, y| x.lo.total_cmp(&y.lo));
+    a
 }
 
-/// Length of the overlap of two arcs on the circle (0 when they do not meet).
-pub fn overlap(a: Arc, b: Arc) -> f64 {
-    let mut best: f64 = -1.0;
-    for k in [-2.0 * PI, 0.0, 2.0 * PI] {
-        let (lo, hi) = (b.0 + k, b.1 + k);
-        let o = a.1.min(hi) - a.0.max(lo);
-        best = best.max(o);
-    }
-    best
+/// The band of `configuration` at a sample under `limits`, as arcs.
+pub(crate) fn band(
+    sample: &Sample,
+    limits: &JointLimits,
+    configuration: Configuration,
+) -> Vec<Arc> {
+    arcs(&feasible_intervals(&sample.ik, limits, configuration))
 }
 
-/// The arc of `arcs` that continues `previous`: the one overlapping it most.
-pub fn continuation(arcs: &[Arc], previous: Arc) -> Option<Arc> {
+/// The arc of `arcs` that continues `previous` (already turned into this sample's arm angles):
+/// the one overlapping it most, preferring one that holds `psi` if given.
+pub(crate) fn continuation(arcs: &[Arc], previous: Arc, psi: Option<f64>) -> Option<Arc> {
     arcs.iter()
         .copied()
-        .map(|a| (a, overlap(a, previous)))
-        .filter(|&(_, o)| o >= 0.0)
-        .max_by(|x, y| x.1.total_cmp(&y.1))
-        .map(|(a, _)| a)
+        .filter(|a| a.overlap(previous) >= 0.0)
+        .max_by(|x, y| {
+            let key = |a: &Arc| (psi.is_some_and(|p| a.contains(p)), a.overlap(previous));
+            let (kx, ky) = (key(x), key(y));
+            kx.0.cmp(&ky.0).then(kx.1.total_cmp(&ky.1))
+        })
 }
 
-/// Follow the band arc `alive` at `s_alive` to `s_dead`, subdividing where it moves faster than
-/// its own width between the two: the arc it has become at `s_dead`, or, if it ends first,
-/// where (to 1e-6 in s) as (last s alive, its arc there, first s gone).
-pub fn track(
-    ik_at: &dyn Fn(f64) -> Option<ArmAngleIk>,
-    limits: &JointLimits,
-    configuration: Configuration,
-    s_alive: f64,
-    alive: Arc,
-    s_next: f64,
-) -> Result<Arc, (f64, Arc, f64)> {
-    let arcs_at = |s: f64| ik_at(s).map(|ik| arcs(&feasible_intervals(&ik, limits, configuration)));
-    if let Some(arc) = arcs_at(s_next).and_then(|a| continuation(&a, alive)) {
-        return Ok(arc);
-    }
-    if s_next - s_alive <= 1e-6 {
-        return Err((s_alive, alive, s_next));
-    }
-    let mid = 0.5 * (s_alive + s_next);
-    let arc = track(ik_at, limits, configuration, s_alive, alive, mid)?;
-    track(ik_at, limits, configuration, mid, arc, s_next)
+/// Where a band ended: alive as `arc` at `s_alive`, gone by `s_dead`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Closure {
+    /// The last path parameter at which the band was alive.
+    pub s_alive: f64,
+    /// The band's arc there.
+    pub arc: Arc,
+    /// The first path parameter at which it is gone.
+    pub s_dead: f64,
 }
 
-/// Where the band that is `alive` (an arc of it at `s_alive`) has ended by `s_dead`, found by
-/// bisection to 1e-6 in s: returns (s of closure, joints blocking just before it).
-pub fn locate_closure(
-    ik_at: &dyn Fn(f64) -> Option<ArmAngleIk>,
+/// Follow the band arc `arc` at sample `from` to sample `to`, subdividing where it moves faster
+/// than its own width between the two: the arc it has become at `to`, or where it ended.
+pub(crate) fn track(
+    sample_at: &dyn Fn(f64) -> Option<Sample>,
     limits: &JointLimits,
     configuration: Configuration,
-    mut s_alive: f64,
-    mut alive: Arc,
-    mut s_dead: f64,
+    from: &Sample,
+    arc: Arc,
+    to: &Sample,
+) -> Result<Arc, Closure> {
+    let turned = arc.turned(to.transport(from));
+    if let Some(next) = continuation(&band(to, limits, configuration), turned, None) {
+        return Ok(next);
+    }
+    let closure = Closure {
+        s_alive: from.s,
+        arc,
+        s_dead: to.s,
+    };
+    if to.s - from.s <= LOCATE_S {
+        return Err(closure);
+    }
+    let Some(mid) = sample_at(0.5 * (from.s + to.s)) else {
+        return Err(closure);
+    };
+    let arc = track(sample_at, limits, configuration, from, arc, &mid)?;
+    track(sample_at, limits, configuration, &mid, arc, to)
+}
+
+/// Where the band that is alive as `closure.arc` at `closure.s_alive` ends before
+/// `closure.s_dead`, by bisection to LOCATE_S in s: (s of the closure, the joints blocking it
+/// just before).
+pub(crate) fn locate_closure(
+    sample_at: &dyn Fn(f64) -> Option<Sample>,
+    limits: &JointLimits,
+    configuration: Configuration,
+    closure: Closure,
 ) -> (f64, Vec<usize>) {
-    while s_dead - s_alive > 1e-6 {
-        let m = 0.5 * (s_alive + s_dead);
-        let next = ik_at(m).and_then(|ik| {
-            continuation(
-                &arcs(&feasible_intervals(&ik, limits, configuration)),
-                alive,
-            )
-        });
-        match next {
-            Some(arc) => {
-                s_alive = m;
-                alive = arc;
+    let Closure {
+        s_alive,
+        mut arc,
+        mut s_dead,
+    } = closure;
+    let Some(mut alive) = sample_at(s_alive) else {
+        return (s_dead, Vec::new());
+    };
+    while s_dead - alive.s > LOCATE_S {
+        let Some(mid) = sample_at(0.5 * (alive.s + s_dead)) else {
+            s_dead = 0.5 * (alive.s + s_dead);
+            continue;
+        };
+        let turned = arc.turned(mid.transport(&alive));
+        match continuation(&band(&mid, limits, configuration), turned, None) {
+            Some(next) => {
+                alive = mid;
+                arc = next;
             }
-            None => s_dead = m,
+            None => s_dead = mid.s,
         }
     }
-    let blocking = ik_at(s_alive)
-        .map(|ik| blocking_joints(&ik, limits, configuration, alive))
-        .unwrap_or_default();
-    (s_dead, blocking)
+    (
+        s_dead,
+        blocking_joints(&alive.ik, limits, configuration, Some(arc)),
+    )
 }
 
-/// The joints whose own feasible sets end at an end of `arc` (within 1e-6 rad): the joints whose
-/// limits bound the band there.
-pub fn blocking_joints(
+/// The joints whose own feasible sets end at an end of `arc` (within BLOCKING_TOLERANCE), or,
+/// with no arc (an empty band), whose own sets are empty or do not meet the others': the joints
+/// whose limits bound the band there.
+pub(crate) fn blocking_joints(
     ik: &ArmAngleIk,
     limits: &JointLimits,
     configuration: Configuration,
-    arc: Arc,
+    arc: Option<Arc>,
 ) -> Vec<usize> {
     let forms = ik.joint_forms(configuration);
-    let ends = [arc.0, arc.1];
+    let own: Vec<IntervalSet> = forms
+        .iter()
+        .enumerate()
+        .map(|(j, form)| joint_intervals(form, j, limits))
+        .collect();
     let mut out = Vec::new();
-    for (j, form) in forms.iter().enumerate() {
-        let own = joint_intervals(form, j, limits);
-        if own.is_full() {
+    for (j, set) in own.iter().enumerate() {
+        if set.is_full() {
             continue;
         }
-        let touches = own.is_empty()
-            || own.intervals().iter().any(|&(lo, hi)| {
-                [lo, hi]
-                    .iter()
-                    .filter(|e| e.abs() < PI)
-                    .any(|&e| ends.iter().any(|&x| (lift(e, x - PI) - x).abs() < 1e-6))
-            });
-        if touches {
+        let blocks = match arc {
+            Some(arc) => {
+                set.is_empty()
+                    || set.intervals().iter().any(|&(lo, hi)| {
+                        [lo, hi].iter().filter(|e| e.abs() < PI).any(|&e| {
+                            [arc.lo, arc.hi]
+                                .iter()
+                                .any(|&x| (lift(e, x - PI) - x).abs() < BLOCKING_TOLERANCE)
+                        })
+                    })
+            }
+            // Empty where it starts: a joint blocks if its own set is empty, or if without it
+            // the others' sets would meet.
+            None => {
+                set.is_empty() || {
+                    let rest = own
+                        .iter()
+                        .enumerate()
+                        .filter(|&(i, _)| i != j)
+                        .fold(IntervalSet::full(), |acc, (_, s)| acc.intersect(s));
+                    !rest.is_empty()
+                }
+            }
+        };
+        if blocks {
             out.push(j + 1);
         }
     }
@@ -153,21 +275,27 @@ mod tests {
 
     #[test]
     fn guard_pulls_pi_limits_inside() {
-        let g = guarded(&JointLimits::TABLE_5_1);
-        assert!(g.upper[0] < PI && g.lower[0] > -PI);
-        assert_eq!(g.upper[1], JointLimits::TABLE_5_1.upper[1]);
-        assert!(!g.is_unbounded(0));
+        let g = GuardedLimits::new(&JointLimits::TABLE_5_1);
+        assert!(g.get().upper[0] < PI && g.get().lower[0] > -PI);
+        assert_eq!(g.get().upper[1], JointLimits::TABLE_5_1.upper[1]);
+        assert!(!g.get().is_unbounded(0));
     }
 
     #[test]
     fn arcs_overlap_across_pi() {
-        assert!(overlap((3.0, 3.5), (-3.0, -2.5)) > 0.0);
-        assert!(overlap((0.0, 1.0), (2.0, 3.0)) < 0.0);
+        let arc = |lo, hi| Arc { lo, hi };
+        assert!(arc(3.0, 3.5).overlap(arc(-3.0, -2.5)) > 0.0);
+        assert!(arc(0.0, 1.0).overlap(arc(2.0, 3.0)) < 0.0);
         assert_eq!(
-            continuation(&[(0.0, 1.0), (2.0, 3.0)], (2.5, 2.8)),
-            Some((2.0, 3.0))
+            continuation(&[arc(0.0, 1.0), arc(2.0, 3.0)], arc(2.5, 2.8), None),
+            Some(arc(2.0, 3.0))
         );
-        assert!(arc_contains((3.0, 3.5), -3.0));
-        assert!(!arc_contains((0.0, 1.0), 1.5));
+        assert!(arc(3.0, 3.5).contains(-3.0));
+        assert!(!arc(0.0, 1.0).contains(1.5));
+        assert!((arc(3.0, 3.5).turned(0.5).lo - (3.5 - 2.0 * PI)).abs() < 1e-15);
+        assert!((arc(0.0, 1.0).distance(-0.25) - 0.25).abs() < 1e-15);
+        assert!((arc(0.0, 1.0).clamp(2.0, 0.1) - 0.9).abs() < 1e-15);
+        assert!((arc(0.0, 1.0).clamp(-0.5, 0.1) - 0.1).abs() < 1e-15);
+        assert!((arc(0.0, 1.0).clamp(-3.0, 0.1) - 0.9).abs() < 1e-15);
     }
 }

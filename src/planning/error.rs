@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use crate::kinematics::Configuration;
+
 /// Why a line cannot be planned. Each failure says where (waypoint index and path parameter s).
 #[derive(Debug, Clone, PartialEq, Error)]
 #[non_exhaustive]
@@ -49,7 +51,7 @@ pub enum PlanError {
     },
     /// The feasible arm-angle band of every admissible configuration ends before the goal.
     #[error(
-        "the feasible arm-angle band closes at s = {s:.6} (before waypoint {waypoint}); blocking joints {blocking_joints:?}"
+        "the feasible arm-angle band of configuration {configuration} closes at s = {s:.6} (before waypoint {waypoint}); joints {joints:?} close it"
     )]
     BandClosed {
         /// The first waypoint at or after the closure.
@@ -57,9 +59,25 @@ pub enum PlanError {
         /// Where the band of the configuration that went farthest closes, to 1e-6.
         s: f64,
         /// The joints whose limits close it (1-based).
-        blocking_joints: Vec<usize>,
-        /// The configuration that went farthest, as "+-+".
-        configuration: String,
+        joints: Vec<usize>,
+        /// The configuration that went farthest.
+        configuration: Configuration,
+    },
+    /// The strategy's arm angles would make joints jump: through a +-180 deg stop, through a
+    /// shoulder or wrist singularity, or with the arm angle leaping where the wrist passes over
+    /// the base axis.
+    #[error(
+        "the joints of configuration {configuration} would jump at s = {s:.6} (before waypoint {waypoint}): joints {joints:?}"
+    )]
+    Discontinuous {
+        /// The first waypoint after the jump.
+        waypoint: usize,
+        /// Where the jump is, to 1e-6.
+        s: f64,
+        /// The joints that jump (1-based).
+        joints: Vec<usize>,
+        /// The configuration that went farthest.
+        configuration: Configuration,
     },
     /// A fixed arm angle leaves the joint limits.
     #[error(
@@ -98,6 +116,7 @@ impl PlanError {
             PlanError::OutOfReach { .. } => "out_of_reach",
             PlanError::ElbowLimit { .. } => "elbow_limit",
             PlanError::BandClosed { .. } => "band_closed",
+            PlanError::Discontinuous { .. } => "discontinuous",
             PlanError::FixedArmAngleInfeasible { .. } => "fixed_arm_angle_infeasible",
             PlanError::TooFast { .. } => "too_fast",
             PlanError::Cancelled => "cancelled",

@@ -1,25 +1,39 @@
 //! Straight-line Cartesian plans for SRS arms (the thesis' section 5.5): one configuration for
-//! the whole path, an arm angle inside the feasible band at every waypoint, no joint jumps, and
-//! a time law that slows down to respect joint speed limits. Uses [`crate::kinematics`]; no web.
+//! the whole path, an arm angle inside the feasible band at every waypoint, joints that never
+//! jump, and a time law that slows down to respect joint speed limits. Uses
+//! [`crate::kinematics`]; no web.
 //!
+//! - `request`: what a plan is asked for ([`LineRequest`], strategies, policies) and its checks.
 //! - `path`: the line (linear position, slerp orientation).
 //! - `time_law`: s(t).
-//! - `band`: the planner's limits, arcs of the band, and where a band closes.
+//! - `sample`: the path sampled, and the arm-plane transport that joins samples across the
+//!   arm angle's own singularity.
+//! - `band`: the planner's guarded limits, arcs of the band, and where a band closes.
 //! - `search`: the continuous strategy's grid search over all 8 configurations.
-//! - `line`: the planner and its result types.
+//! - `strategies`: continuous, fraction, max-margin and fixed arm angles.
+//! - `continuity`: the one check every plan passes: no joint jumps.
+//! - `explain`: why no plan exists.
+//! - `plan`: the plan's types, its timing and figures of merit.
+//! - `line`: the planner.
 //! - `error`: [`PlanError`].
 
 mod band;
+mod continuity;
 mod error;
+mod explain;
 mod line;
 mod path;
+mod plan;
+mod request;
+mod sample;
 mod search;
+mod strategies;
 mod time_law;
 
+pub use continuity::JUMP_TOLERANCE;
 pub use error::PlanError;
-pub use line::{
-    ArmAngleStrategy, DurationPolicy, LineRequest, MAX_WAYPOINTS, Plan, SpeedLimits, Summary,
-    Waypoint, plan_line,
-};
+pub use line::plan_line;
 pub use path::LinePath;
+pub use plan::{Plan, Summary, Waypoint};
+pub use request::{ArmAngleStrategy, DurationPolicy, LineRequest, MAX_WAYPOINTS, SpeedLimits};
 pub use time_law::TimeLaw;

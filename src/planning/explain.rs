@@ -1,0 +1,69 @@
+//! Why no plan exists: the failures of every configuration tried, turned into the error of the
+//! one that went farthest.
+
+use super::band::{blocking_joints, locate_closure};
+use super::error::PlanError;
+use super::request::ArmAngleStrategy;
+use super::sample::Sample;
+use super::strategies::Failure;
+use crate::kinematics::{Configuration, JointLimits};
+
+/// Slack (in s) when looking for the first waypoint at or after a located failure.
+const WAYPOINT_SLACK: f64 = 1e-12;
+
+/// The error of the failure that reached farthest along the path.
+pub(crate) fn explain(
+    failures: &[(Configuration, Failure)],
+    sample_at: &dyn Fn(f64) -> Option<Sample>,
+    limits: &JointLimits,
+    ss: &[f64],
+    strategy: ArmAngleStrategy,
+) -> PlanError {
+    let first_waypoint = |s: f64| {
+        ss.iter()
+            .position(|&x| x >= s - WAYPOINT_SLACK)
+            .unwrap_or(ss.len() - 1)
+    };
+    let (configuration, failure) = failures
+        .iter()
+        .max_by(|a, b| a.1.reach(ss).total_cmp(&b.1.reach(ss)))
+        .cloned()
+        .expect("at least one configuration was tried");
+    match failure {
+        Failure::Fixed { waypoint, joints } => {
+            let arm_angle = match strategy {
+                ArmAngleStrategy::Fixed(v) | ArmAngleStrategy::Continuous { start: Some(v) } => v,
+                _ => f64::NAN,
+            };
+            PlanError::FixedArmAngleInfeasible {
+                waypoint,
+                s: ss[waypoint],
+                arm_angle,
+                joints,
+            }
+        }
+        Failure::Jump(jump) => PlanError::Discontinuous {
+            waypoint: jump.waypoint,
+            s: jump.s,
+            joints: jump.joints,
+            configuration,
+        },
+        Failure::Closed(closure, s_empty) => {
+            let (s, blocking) = match closure {
+                Some(closure) => locate_closure(sample_at, limits, configuration, closure),
+                None => {
+                    let blocking = sample_at(s_empty)
+                        .map(|sample| blocking_joints(&sample.ik, limits, configuration, None))
+                        .unwrap_or_default();
+                    (s_empty, blocking)
+                }
+            };
+            PlanError::BandClosed {
+                waypoint: first_waypoint(s),
+                s,
+                joints: blocking,
+                configuration,
+            }
+        }
+    }
+}

@@ -1,0 +1,214 @@
+//! What a line plan is: its waypoints, its figures of merit, and the timing that builds them
+//! from a joint path.
+
+use nalgebra::Vector3;
+
+use super::error::PlanError;
+use super::path::LinePath;
+use super::request::{DurationPolicy, LineRequest};
+use super::sample::Sample;
+use super::search::singularity_measure;
+use super::strategies::JointPath;
+use crate::kinematics::{
+    Configuration, IntervalSet, JointLimits, Joints, Pose, SrsRobot, feasible_intervals,
+    flange_pose, wrap_to_circle,
+};
+
+/// Relative slack on the stretched duration, so the speeds at it are within the limits after
+/// rounding.
+const DURATION_SLACK: f64 = 1e-12;
+
+/// One waypoint of a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoint {
+    /// 0-based index.
+    pub index: usize,
+    /// Time from the start (s).
+    pub t: f64,
+    /// Path parameter.
+    pub s: f64,
+    /// The planned flange pose.
+    pub pose: Pose,
+    /// The arm angle (rad, in [-pi, pi]). It is the thesis' arm angle, measured from a
+    /// reference that turns with the wrist point's azimuth: where the wrist passes over the
+    /// base axis it may leap while the arm itself moves continuously.
+    pub arm_angle: f64,
+    /// The joints.
+    pub joints: Joints,
+    /// The elbow point (m).
+    pub elbow: Vector3<f64>,
+    /// The feasible arm angles of the plan's configuration here, if asked for: the band the
+    /// strategy used (the joint limits for `fraction`, the guarded ones otherwise).
+    pub feasible_intervals: Option<IntervalSet>,
+}
+
+/// Figures of merit of a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Length of the position path (m).
+    pub path_length: f64,
+    /// Orientation change (rad).
+    pub rotation_angle: f64,
+    /// Largest |fk(joints) - planned position| (m).
+    pub max_position_error: f64,
+    /// Largest angle between fk(joints) and the planned orientation (rad).
+    pub max_orientation_error: f64,
+    /// Largest |q_j(k+1) - q_j(k)| (rad).
+    pub max_joint_step: f64,
+    /// Largest arm-angle step between waypoints (rad).
+    pub max_arm_angle_step: f64,
+    /// Smallest distance of any joint to its nearer limit (rad).
+    pub min_limit_margin: f64,
+    /// Smallest singularity measure min(|sin q2|, |sin q4|, |sin q6|) along the plan: 0 at a
+    /// shoulder, elbow (stretched) or wrist singularity.
+    pub min_singularity_measure: f64,
+    /// Largest |dq/dt| per joint (finite differences, rad/s).
+    pub max_joint_velocity: Joints,
+    /// Largest |d2q/dt2| per joint (finite differences, rad/s^2).
+    pub max_joint_acceleration: Joints,
+}
+
+/// A feasible plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// The one configuration of the whole path.
+    pub configuration: Configuration,
+    /// Duration (s).
+    pub duration: f64,
+    /// What was changed (a stretched duration).
+    pub warnings: Vec<String>,
+    /// The waypoints.
+    pub waypoints: Vec<Waypoint>,
+    /// Figures of merit.
+    pub summary: Summary,
+}
+
+/// Where the plan's figures and timing come from.
+pub(crate) struct Finished<'a> {
+    pub req: &'a LineRequest,
+    pub path: &'a LinePath,
+    pub robot: &'a SrsRobot,
+    pub configuration: Configuration,
+    pub samples: Vec<Sample>,
+    pub joints: JointPath,
+    /// The limits whose band `include_intervals` reports.
+    pub band_limits: JointLimits,
+}
+
+/// The shortest duration (s) at which the joint path's finite-difference speeds, with
+/// waypoints evenly spaced in time, stay within the request's limits; 0 without limits.
+fn minimum_duration(req: &LineRequest, step: &Joints, second: &Joints, intervals: f64) -> f64 {
+    // With t_k = k T / (n - 1), velocities scale as 1/T and accelerations as 1/T^2.
+    let mut minimum: f64 = 0.0;
+    if let Some(v) = req.speed.velocity {
+        for j in 0..7 {
+            minimum = minimum.max(step[j] * intervals / v[j]);
+        }
+    }
+    if let Some(a) = req.speed.acceleration {
+        for j in 0..7 {
+            minimum = minimum.max((second[j] * intervals * intervals / a[j]).sqrt());
+        }
+    }
+    minimum * (1.0 + DURATION_SLACK)
+}
+
+impl Finished<'_> {
+    /// Time the joint path, check its speeds and build the plan.
+    pub fn plan(self) -> Result<Plan, PlanError> {
+        let Finished {
+            req,
+            path,
+            robot,
+            configuration,
+            samples,
+            joints,
+            band_limits,
+        } = self;
+        let q = &joints.q;
+        let n = q.len();
+        let intervals = (n - 1) as f64;
+        let mut step = [0.0f64; 7];
+        let mut second = [0.0f64; 7];
+        for k in 1..n {
+            for j in 0..7 {
+                step[j] = step[j].max((q[k][j] - q[k - 1][j]).abs());
+                if k + 1 < n {
+                    let d2 = q[k + 1][j] - 2.0 * q[k][j] + q[k - 1][j];
+                    second[j] = second[j].max(d2.abs());
+                }
+            }
+        }
+        let minimum = minimum_duration(req, &step, &second, intervals);
+        let limited = req.speed.velocity.is_some() || req.speed.acceleration.is_some();
+        let mut warnings = Vec::new();
+        let duration = match req.duration {
+            Some(d) if limited && d < minimum => match req.duration_policy {
+                DurationPolicy::Strict => {
+                    return Err(PlanError::TooFast {
+                        minimum_duration: minimum,
+                        requested: d,
+                    });
+                }
+                DurationPolicy::Stretch => {
+                    warnings.push(format!(
+                        "duration stretched from {d:.6} s to {minimum:.6} s to respect the joint speed limits"
+                    ));
+                    minimum
+                }
+            },
+            Some(d) => d,
+            None if limited && minimum > 0.0 => minimum,
+            None => 1.0,
+        };
+        let dt = duration / intervals;
+        let limits = robot.limits();
+        let mut summary = Summary {
+            path_length: path.length(),
+            rotation_angle: path.rotation_angle(),
+            max_position_error: 0.0,
+            max_orientation_error: 0.0,
+            max_joint_step: step.iter().copied().fold(0.0, f64::max),
+            max_arm_angle_step: 0.0,
+            min_limit_margin: f64::INFINITY,
+            min_singularity_measure: f64::INFINITY,
+            max_joint_velocity: step.map(|x| x / dt),
+            max_joint_acceleration: second.map(|x| x / (dt * dt)),
+        };
+        let mut waypoints = Vec::with_capacity(n);
+        for (k, sample) in samples.into_iter().enumerate() {
+            let (qk, psi) = (q[k], joints.psi[k]);
+            let (dp, dr) = flange_pose(robot, &qk).distance(&sample.pose);
+            summary.max_position_error = summary.max_position_error.max(dp);
+            summary.max_orientation_error = summary.max_orientation_error.max(dr);
+            summary.min_limit_margin = summary.min_limit_margin.min(limits.min_margin(&qk));
+            summary.min_singularity_measure = summary
+                .min_singularity_measure
+                .min(singularity_measure(&qk).min(qk[3].sin().abs()));
+            if k > 0 {
+                summary.max_arm_angle_step = summary
+                    .max_arm_angle_step
+                    .max(wrap_to_circle(psi - joints.psi[k - 1]).abs());
+            }
+            waypoints.push(Waypoint {
+                index: k,
+                t: if k == n - 1 { duration } else { k as f64 * dt },
+                s: sample.s,
+                pose: sample.pose,
+                arm_angle: psi,
+                joints: qk,
+                elbow: sample.ik.elbow(psi),
+                feasible_intervals: req
+                    .include_intervals
+                    .then(|| feasible_intervals(&sample.ik, &band_limits, configuration)),
+            });
+        }
+        Ok(Plan {
+            configuration,
+            duration,
+            warnings,
+            waypoints,
+            summary,
+        })
+    }
+}

@@ -1,0 +1,417 @@
+//! The arm-angle strategies: each turns the sampled path into an arm angle and a joint vector
+//! per waypoint for one configuration, or says why it cannot. None of them judges continuity:
+//! [`super::continuity`] does that once, for every strategy.
+
+use super::band::{Arc, Closure, GuardedLimits, band, continuation, track};
+use super::continuity::Rule;
+use super::error::PlanError;
+use super::sample::{Sample, offsets};
+use super::search::{KNOTS, KnotEval, Knots, cell_angle, search};
+use crate::kinematics::{
+    Configuration, J2, J6, JointForm, JointLimits, Joints, Sign, max_margin_in, wrap_to_circle,
+};
+
+/// Knots of the exact fallback of the continuous strategy.
+const FALLBACK_KNOTS: usize = 401;
+/// Farthest (rad) a waypoint's interpolated arm angle may be moved into the band.
+const MAX_NUDGE: f64 = 0.05;
+/// How far inside the band (rad) a moved arm angle lands.
+const NUDGE_INSET: f64 = 1e-9;
+
+/// An arm angle and a joint vector per waypoint.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct JointPath {
+    /// The arm angle of each waypoint (rad, in [-pi, pi]).
+    pub psi: Vec<f64>,
+    /// The joints of each waypoint.
+    pub q: Vec<Joints>,
+}
+
+impl JointPath {
+    fn with_capacity(n: usize) -> Self {
+        JointPath {
+            psi: Vec::with_capacity(n),
+            q: Vec::with_capacity(n),
+        }
+    }
+
+    fn push(&mut self, psi: f64, q: Joints) {
+        self.psi.push(psi);
+        self.q.push(q);
+    }
+
+    /// The smallest limit margin along the path.
+    pub fn margin(&self, limits: &JointLimits) -> f64 {
+        self.q
+            .iter()
+            .map(|q| limits.min_margin(q))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// Why one configuration has no path.
+#[derive(Debug, Clone)]
+pub(crate) enum Failure {
+    /// The band followed ended (`None`: it was empty at `s`, the start of the path or of the
+    /// strategy's search).
+    Closed(Option<Closure>, f64),
+    /// A fixed arm angle leaves the limits at `waypoint`.
+    Fixed { waypoint: usize, joints: Vec<usize> },
+    /// The path would jump (see [`super::continuity`]).
+    Jump(super::continuity::Jump),
+}
+
+impl Failure {
+    /// How far along the path (s) it got.
+    pub fn reach(&self, ss: &[f64]) -> f64 {
+        match self {
+            Failure::Closed(Some(c), _) => c.s_dead,
+            Failure::Closed(None, s) => *s,
+            Failure::Fixed { waypoint, .. } => ss[*waypoint],
+            Failure::Jump(j) => j.s,
+        }
+    }
+}
+
+/// What every strategy works from.
+pub(crate) struct Context<'a> {
+    /// The sample at any s of the path (None where out of reach).
+    pub sample_at: &'a dyn Fn(f64) -> Option<Sample>,
+    /// The waypoints.
+    pub samples: &'a [Sample],
+    /// The robot's limits.
+    pub limits: &'a JointLimits,
+    /// The planner's guarded limits.
+    pub guard: &'a GuardedLimits,
+}
+
+/// The joints of `configuration` at `psi` that leave `limits` (1-based).
+pub(crate) fn outside(limits: &JointLimits, q: &Joints) -> Vec<usize> {
+    (0..7)
+        .filter(|&j| !limits.contains(j, q[j]))
+        .map(|j| j + 1)
+        .collect()
+}
+
+/// A strategy's joint path and the rule it follows between waypoints.
+pub(crate) type Attempt<'a> = Result<(JointPath, Box<Rule<'a>>), Failure>;
+
+/// A constant arm angle: refused at the first waypoint where a joint leaves its limits.
+pub(crate) fn fixed<'a>(cx: &Context<'_>, c: Configuration, value: f64) -> Attempt<'a> {
+    let mut path = JointPath::with_capacity(cx.samples.len());
+    for (k, sample) in cx.samples.iter().enumerate() {
+        let q = sample.ik.solve(value, c);
+        let bad = outside(cx.limits, &q);
+        if !bad.is_empty() {
+            return Err(Failure::Fixed {
+                waypoint: k,
+                joints: bad,
+            });
+        }
+        path.push(value, q);
+    }
+    Ok((path, Box::new(move |_, _, _| value)))
+}
+
+/// Which arc of the band at the start a followed path begins in.
+pub(crate) enum Start {
+    /// The arc holding this arm angle, which is also the first one taken.
+    At(f64),
+    /// The arc holding this arm angle (or the nearest), from which `pick` chooses.
+    Near(f64),
+    /// The one with the lowest start (the thesis' choice for eqs. 5.4 and 5.5).
+    Lowest,
+    /// The arc holding the arm angle of largest margin.
+    BestMargin,
+}
+
+/// The limits the max-margin strategy measures its margin against: the guarded limits, with
+/// q2 and q6 also kept from 0 on the side the configuration's sign leaves open, so that the
+/// distance to the shoulder and wrist singularities (axes 1 and 3, or 5 and 7, aligned) counts
+/// as a margin beside the distance to a stop. A continuous function of psi, so its maximum
+/// moves continuously wherever it is unique.
+fn margin_limits(guard: &JointLimits, c: Configuration) -> JointLimits {
+    let mut m = *guard;
+    for (j, sign) in [(J2, c.shoulder), (J6, c.wrist)] {
+        if sign == Sign::Positive {
+            m.lower[j] = m.lower[j].max(0.0);
+        } else {
+            m.upper[j] = m.upper[j].min(0.0);
+        }
+    }
+    m
+}
+
+/// The arm angle of largest margin in `arc` and that margin.
+fn best_in(forms: &[JointForm; 7], margins: &JointLimits, arc: Arc) -> (f64, f64) {
+    let (psi, m) = max_margin_in(forms, margins, arc.lo, arc.hi);
+    (wrap_to_circle(psi), m)
+}
+
+/// Follow one band component waypoint by waypoint under `limits`, choosing psi in it with
+/// `pick(k, arc)`; the first waypoint takes the arc `start` says, each later one the arc that
+/// continues the previous one through the arm plane (tracked in between where the band moved
+/// past its own width).
+pub(crate) fn follow(
+    cx: &Context<'_>,
+    samples: &[Sample],
+    limits: &JointLimits,
+    c: Configuration,
+    start: Start,
+    pick: &dyn Fn(&Sample, Arc) -> f64,
+) -> Result<JointPath, Failure> {
+    let mut path = JointPath::with_capacity(samples.len());
+    let mut previous: Option<(Arc, f64)> = None;
+    for (k, sample) in samples.iter().enumerate() {
+        let here = band(sample, limits, c);
+        let arc = match previous {
+            None => match start {
+                Start::Lowest => here.first().copied(),
+                Start::At(v) => here.iter().copied().find(|a| a.contains(v)),
+                Start::Near(v) => here
+                    .iter()
+                    .copied()
+                    .min_by(|a, b| a.distance(v).total_cmp(&b.distance(v))),
+                Start::BestMargin => {
+                    let forms = sample.ik.joint_forms(c);
+                    let margins = margin_limits(limits, c);
+                    here.iter()
+                        .copied()
+                        .map(|a| (a, best_in(&forms, &margins, a).1))
+                        .max_by(|x, y| x.1.total_cmp(&y.1))
+                        .map(|(a, _)| a)
+                }
+            },
+            Some((arc, psi)) => {
+                let before = &samples[k - 1];
+                let delta = sample.transport(before);
+                let turned = arc.turned(delta);
+                match continuation(&here, turned, Some(wrap_to_circle(psi + delta))) {
+                    Some(a) => Some(a),
+                    None => match track(cx.sample_at, limits, c, before, arc, sample) {
+                        Ok(a) => Some(a),
+                        Err(closure) => return Err(Failure::Closed(Some(closure), sample.s)),
+                    },
+                }
+            }
+        };
+        let Some(arc) = arc else {
+            return Err(Failure::Closed(None, sample.s));
+        };
+        let psi = match (&start, previous) {
+            (Start::At(v), None) => *v,
+            _ => wrap_to_circle(pick(sample, arc)),
+        };
+        path.push(psi, sample.ik.solve(psi, c));
+        previous = Some((arc, psi));
+    }
+    Ok(path)
+}
+
+/// The arm angle `follow` takes at `to` after `psi` at `from`: `pick` in the arc continuing the
+/// one that holds `psi` (the continued arm angle itself if the band has no such arc there).
+fn follow_step(
+    limits: &JointLimits,
+    c: Configuration,
+    pick: &dyn Fn(&Sample, Arc) -> f64,
+    from: &Sample,
+    psi: f64,
+    to: &Sample,
+) -> f64 {
+    let delta = to.transport(from);
+    let held = band(from, limits, c)
+        .into_iter()
+        .min_by(|a, b| a.distance(psi).total_cmp(&b.distance(psi)));
+    let continued = wrap_to_circle(psi + delta);
+    held.and_then(|arc| continuation(&band(to, limits, c), arc.turned(delta), Some(continued)))
+        .map_or(continued, |arc| wrap_to_circle(pick(to, arc)))
+}
+
+/// The thesis' eqs. (5.4) and (5.5): psi = psi_L + f (psi_U - psi_L) of the band under the
+/// joint limits alone, the lowest interval at the start and then the one continuing it.
+pub(crate) fn fraction<'a>(cx: &Context<'a>, c: Configuration, f: f64) -> Attempt<'a> {
+    let pick = move |_: &Sample, arc: Arc| arc.at(f);
+    let limits = cx.limits;
+    let path = follow(cx, cx.samples, limits, c, Start::Lowest, &pick)?;
+    Ok((
+        path,
+        Box::new(move |from, psi, to| follow_step(limits, c, &pick, from, psi, to)),
+    ))
+}
+
+/// At each waypoint the arm angle of largest margin (limits and singularity) in the band
+/// interval followed.
+pub(crate) fn max_margin<'a>(cx: &Context<'a>, c: Configuration) -> Attempt<'a> {
+    let limits = cx.guard.get();
+    let margins = margin_limits(limits, c);
+    let pick = move |sample: &Sample, arc: Arc| best_in(&sample.ik.joint_forms(c), &margins, arc).0;
+    let path = follow(cx, cx.samples, limits, c, Start::BestMargin, &pick)?;
+    Ok((
+        path,
+        Box::new(move |from, psi, to| follow_step(limits, c, &pick, from, psi, to)),
+    ))
+}
+
+/// The continuous strategy's grid: the knots, their offsets and all 8 configurations on the
+/// grid at each.
+pub(crate) struct Grid {
+    samples: Vec<Sample>,
+    offsets: Vec<f64>,
+    evals: Vec<KnotEval>,
+}
+
+impl Grid {
+    /// The grid on KNOTS knots evenly spaced in s.
+    pub fn new(
+        sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
+        guard: &GuardedLimits,
+        cancelled: &dyn Fn() -> Result<(), PlanError>,
+    ) -> Result<Self, PlanError> {
+        let samples = knot_samples(sample_at, KNOTS)?;
+        let mut evals = Vec::with_capacity(samples.len());
+        for sample in &samples {
+            cancelled()?;
+            evals.push(KnotEval::new(&sample.ik, guard.get()));
+        }
+        Ok(Grid {
+            offsets: offsets(&samples),
+            samples,
+            evals,
+        })
+    }
+
+    /// The best margin of configuration `cfg` along the grid: no path of it does better.
+    pub fn bound(&self, cfg: usize) -> f64 {
+        self.evals
+            .iter()
+            .map(|e| e.best_margin(cfg))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// `count` samples evenly spaced in s.
+fn knot_samples(
+    sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
+    count: usize,
+) -> Result<Vec<Sample>, PlanError> {
+    (0..count)
+        .map(|i| sample_at(i as f64 / (count - 1) as f64))
+        .collect()
+}
+
+/// The continuous strategy's path: the arm plane at knots in the continuous coordinate phi,
+/// linear in s between them.
+struct Corridor {
+    knots: Vec<Sample>,
+    offsets: Vec<f64>,
+    phi: Vec<f64>,
+    guard: JointLimits,
+    configuration: Configuration,
+}
+
+impl Corridor {
+    /// The arm angle at `sample`: phi interpolated and turned into this sample's arm angles,
+    /// moved inside the band where the band between two knots is narrower than the
+    /// interpolated path (None where it is farther than MAX_NUDGE).
+    fn psi_at(&self, sample: &Sample) -> Option<f64> {
+        let k_count = self.phi.len();
+        let x = sample.s * (k_count - 1) as f64;
+        let i0 = (x.floor() as usize).min(k_count - 2);
+        let f = x - i0 as f64;
+        let knot = &self.knots[i0];
+        // The offset here continues the knot's: D = D_knot - transport(knot -> here).
+        let offset = self.offsets[i0] - sample.transport(knot);
+        let p = wrap_to_circle(self.phi[i0] + f * (self.phi[i0 + 1] - self.phi[i0]) - offset);
+        let c = self.configuration;
+        if outside(&self.guard, &sample.ik.solve(p, c)).is_empty() {
+            return Some(p);
+        }
+        band(sample, &self.guard, c)
+            .into_iter()
+            .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
+            .filter(|a| a.distance(p) <= MAX_NUDGE)
+            .map(|arc| arc.clamp(p, NUDGE_INSET))
+    }
+}
+
+/// The continuous strategy for configuration `c`: the grid search at the knots, interpolated
+/// to the waypoints in the continuous coordinate, each checked exactly (and moved inside the
+/// band where the band between two knots is narrower than the interpolated path). Where the
+/// grid cannot pass (a band narrower than a cell, or moving faster than the window), the band
+/// is followed exactly instead, at its middle, on FALLBACK_KNOTS knots.
+pub(crate) fn continuous<'a>(
+    cx: &Context<'_>,
+    grid: &Grid,
+    sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
+    c: Configuration,
+    start: Option<f64>,
+) -> Result<Attempt<'a>, PlanError> {
+    let guard = cx.guard.get();
+    if let Some(v) = start {
+        let bad = outside(cx.limits, &cx.samples[0].ik.solve(v, c));
+        if !bad.is_empty() {
+            return Ok(Err(Failure::Fixed {
+                waypoint: 0,
+                joints: bad,
+            }));
+        }
+    }
+    let knots = Knots {
+        evals: &grid.evals,
+        offsets: &grid.offsets,
+    };
+    let corridor = match search(&knots, c.index(), start) {
+        Ok(phi) => Corridor {
+            knots: grid.samples.clone(),
+            offsets: grid.offsets.clone(),
+            phi,
+            guard: *guard,
+            configuration: c,
+        },
+        Err(failure) => {
+            let dense = knot_samples(sample_at, FALLBACK_KNOTS)?;
+            // Start where the search's farthest path started.
+            let begin = match (start, failure.first) {
+                (Some(v), _) => Start::At(v),
+                (None, Some(cell)) => Start::Near(cell_angle(cell)),
+                (None, None) => Start::BestMargin,
+            };
+            match follow(cx, &dense, guard, c, begin, &|_, arc| arc.at(0.5)) {
+                Ok(path) => {
+                    let offsets = offsets(&dense);
+                    let mut phi: Vec<f64> = Vec::with_capacity(dense.len());
+                    for (k, psi) in path.psi.iter().enumerate() {
+                        let here = psi + offsets[k];
+                        phi.push(match phi.last() {
+                            None => here,
+                            Some(&p) => p + wrap_to_circle(here - p),
+                        });
+                    }
+                    Corridor {
+                        knots: dense,
+                        offsets,
+                        phi,
+                        guard: *guard,
+                        configuration: c,
+                    }
+                }
+                Err(f) => return Ok(Err(f)),
+            }
+        }
+    };
+    let mut path = JointPath::with_capacity(cx.samples.len());
+    for (k, sample) in cx.samples.iter().enumerate() {
+        let p = match (k, start) {
+            (0, Some(v)) => v,
+            _ => match corridor.psi_at(sample) {
+                Some(p) => p,
+                None => return Ok(Err(Failure::Closed(None, sample.s))),
+            },
+        };
+        path.push(p, sample.ik.solve(p, c));
+    }
+    Ok(Ok((
+        path,
+        Box::new(move |_, psi, to| corridor.psi_at(to).unwrap_or(psi)),
+    )))
+}
