@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Schemathesis (v4) against the release server, from the committed OpenAPI document:
 # every check, positive and negative data, a fixed seed and a fixed number of examples per
-# operation. No clock cuts the run, so every machine runs the same cases and decides the same.
+# operation, one worker. No clock cuts the run and the one time-based health check (too_slow) is
+# off, so every machine runs the same cases and decides the same.
 # Settings that JSON Schema cannot carry are in .ci/schemathesis.toml, with the reasons.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -28,4 +29,5 @@ url=$SWIVEL_URL
 # tests/stream.rs and tests/faults.rs test it on a real socket.
 "$st" --config-file .ci/schemathesis.toml run openapi/openapi.json --url "$url" \
     --checks all --mode all --seed "$SEED" --max-examples "$EXAMPLES" \
+    --workers 1 --suppress-health-check too_slow \
     --exclude-path /v1/trajectories/stream --generation-database none --no-color

@@ -70,7 +70,7 @@ fn the_line_over_the_base_plans_without_a_jump() {
     assert!(a < 0.1, "largest step {a}");
     // The reference search agrees that a path exists (so it can tell one from none).
     let c = plan(&req).unwrap().configuration;
-    assert!(reference_path_exists(&req, c, 201, 720));
+    assert!(reference_path_exists(&req, c, 201, 720, 0.2));
     let mut more = req.clone();
     more.waypoints = 101;
     assert_continuous("over the base, 101", &more);
@@ -108,7 +108,13 @@ fn lines_over_the_shoulder(seed: u64, count: usize, miss: f64) -> Vec<LineReques
 /// the next sample around the one whose elbow point is nearest (found from the elbow point, not
 /// from the arm angle), when no joint steps by more than `max_step` and both are within the
 /// limits. Returns whether some path reaches the end in the one configuration.
-fn reference_path_exists(req: &LineRequest, c: Configuration, n: usize, cells: usize) -> bool {
+fn reference_path_exists(
+    req: &LineRequest,
+    c: Configuration,
+    n: usize,
+    cells: usize,
+    max_step: f64,
+) -> bool {
     let robot = SrsRobot::LWA;
     let limits: &JointLimits = robot.limits();
     let pose_at = |s: f64| {
@@ -117,7 +123,6 @@ fn reference_path_exists(req: &LineRequest, c: Configuration, n: usize, cells: u
     };
     let cell = 2.0 * PI / cells as f64;
     let angle = |i: usize| -PI + (i as f64 + 0.5) * cell;
-    let max_step = 0.2;
     let ok = |q: &Joints| (0..7).all(|j| limits.contains(j, q[j]) && q[j].abs() < PI - 1e-6);
     let step = |a: &Joints, b: &Joints| (0..7).map(|j| (a[j] - b[j]).abs()).fold(0.0, f64::max);
     let mut prev: Option<(ArmAngleIk, Vec<Option<Joints>>)> = None;
@@ -204,7 +209,7 @@ fn over_the_shoulder(seed: u64, miss: f64) {
                     assert_continuous(&name, &req);
                     if matches!(strategy, ArmAngleStrategy::Continuous { .. }) {
                         assert!(
-                            reference_path_exists(&req, p.configuration, 201, 720),
+                            reference_path_exists(&req, p.configuration, 201, 720, 0.2),
                             "{name}: the reference search finds no path in {}",
                             p.configuration
                         );
@@ -227,7 +232,7 @@ fn over_the_shoulder(seed: u64, miss: f64) {
                     {
                         for c in Configuration::ALL {
                             assert!(
-                                !reference_path_exists(&req, c, 201, 720),
+                                !reference_path_exists(&req, c, 201, 720, 0.2),
                                 "{name}: refused ({e}) but the reference search joins {c}"
                             );
                         }
@@ -247,4 +252,30 @@ fn lines_exactly_over_the_shoulder_never_jump() {
 #[test]
 fn lines_within_millimetres_of_the_shoulder_never_jump() {
     over_the_shoulder(10, 0.003);
+}
+
+#[test]
+fn over_the_shoulder_the_default_plan_keeps_its_steps_small() {
+    // With 400 waypoints no joint moves more than 0.1 rad between two, wherever a path with
+    // steps under 0.15 rad at 200 waypoints exists (the reference search says where).
+    let mut checked = 0;
+    for (i, line) in lines_over_the_shoulder(11, 12, 0.003)
+        .into_iter()
+        .enumerate()
+    {
+        let mut req = line.clone();
+        req.waypoints = 400;
+        let Ok(p) = plan(&req) else {
+            continue;
+        };
+        let exists = Configuration::ALL
+            .into_iter()
+            .any(|c| reference_path_exists(&line, c, 200, 720, 0.15));
+        if exists {
+            checked += 1;
+            assert!(max_step(&p) <= 0.1, "line {i}: step {}", max_step(&p));
+        }
+        assert!(p.summary.min_singularity_measure > 0.0, "line {i}");
+    }
+    assert!(checked >= 6, "only {checked} lines checked");
 }

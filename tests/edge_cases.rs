@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use swivel::kinematics::{
     ArmAngleIk, Configuration, JointLimits, LinkLengths, NoSolution, Pose, Sign, SrsRobot,
-    arm_angle, feasible_set, flange_pose, no_solution_reason, residual,
+    arm_angle, best_arm_angle, feasible_set, flange_pose, no_solution_reason, residual,
 };
 
 mod common;
@@ -175,4 +175,139 @@ fn feasible_set_wraps_through_pi() {
     agrees_with_sampling(&ik, robot.limits(), Configuration::PPP, &set.intervals).unwrap();
     let arcs = set.intervals.arcs();
     assert!(arcs.iter().any(|&(lo, hi)| lo < PI && hi > PI));
+}
+
+/// The feasible set, `best_arm_angle` and the solver agree at one pose: every psi inside a
+/// returned interval gives joints within the limits, every psi outside does not (dense
+/// sampling away from the ends), and the best arm angle's joints are within them.
+fn feasible_set_and_solver_agree(name: &str, robot: &SrsRobot, pose: &Pose) {
+    let ik = ArmAngleIk::new(robot, pose).expect("reachable");
+    let limits = robot.limits();
+    for c in Configuration::ALL {
+        let set = feasible_set(&ik, limits, c);
+        agrees_with_sampling(&ik, limits, c, &set.intervals)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let forms = ik.joint_forms(c);
+        if let Some((psi, margin)) = best_arm_angle(&forms, limits, &set.intervals) {
+            let q = ik.solve(psi, c);
+            assert!(
+                (0..7).all(|j| limits.contains(j, q[j])),
+                "{name} {c}: best arm angle {psi} gives {q:?} outside the limits"
+            );
+            assert!((limits.min_margin(&q) - margin).abs() < 1e-9, "{name} {c}");
+        }
+        for psi in [-PI, -1.0, 0.0, 1.0, PI] {
+            let q = ik.solve(psi, c);
+            assert!(
+                q.iter().all(|x| *x > -PI && *x <= PI),
+                "{name} {c} psi {psi}: {q:?}"
+            );
+            let within = (0..7).all(|j| limits.contains(j, q[j]));
+            let near_edge = set
+                .intervals
+                .intervals()
+                .iter()
+                .any(|&(lo, hi)| (psi - lo).abs() < 1e-9 || (psi - hi).abs() < 1e-9);
+            if !near_edge {
+                assert_eq!(
+                    within,
+                    set.intervals.contains(psi),
+                    "{name} {c} psi {psi}: {q:?}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn stretched_folded_and_over_the_shoulder_poses_agree_with_the_solver() {
+    let robot = SrsRobot::LWA;
+    // Fully stretched along x with the tool along the arm: the wrist is singular at every psi.
+    let along = Matrix3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0);
+    let stretched = Pose::new(along, Vector3::new(0.7334, 0.0, 0.3));
+    feasible_set_and_solver_agree("stretched", &robot, &stretched);
+    // Stretched straight up over the base: the shoulder is singular at every psi too.
+    let up = Pose::new(Matrix3::identity(), Vector3::new(0.0, 0.0, 0.3 + 0.7334));
+    feasible_set_and_solver_agree("stretched up", &robot, &up);
+    // Folded as far as joint 4 allows (|q4| = 125 deg).
+    let folded = flange_pose(
+        &robot,
+        &[0.3, 0.8, -0.4, 125f64.to_radians(), 0.5, 1.1, 0.2],
+    );
+    feasible_set_and_solver_agree("folded", &robot, &folded);
+    // The wrist point on the base axis, and 1 mm off it.
+    for off in [0.0, 1e-3] {
+        let over = Pose::new(Matrix3::identity(), Vector3::new(off, 0.0, 0.8824));
+        feasible_set_and_solver_agree("over the shoulder", &robot, &over);
+    }
+    // The README's pose P.
+    let p = Pose::new(Matrix3::identity(), Vector3::new(-0.003, 0.3, 0.5));
+    feasible_set_and_solver_agree("pose P", &robot, &p);
+}
+
+#[test]
+fn the_stretched_arm_feasible_set_matches_ik() {
+    // The pose: +++ at psi = 1.0 and +-- at its best psi must say the same in both.
+    let robot = SrsRobot::LWA;
+    let along = Matrix3::new(0.0, 0.0, 1.0, 0.0, 1.0, 0.0, -1.0, 0.0, 0.0);
+    let pose = Pose::new(along, Vector3::new(0.7334, 0.0, 0.3));
+    let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+    let limits = robot.limits();
+    let within = |q: &[f64; 7]| (0..7).all(|j| limits.contains(j, q[j]));
+    let ppp = feasible_set(&ik, limits, Configuration::PPP);
+    assert_eq!(
+        ppp.intervals.contains(1.0),
+        within(&ik.solve(1.0, Configuration::PPP))
+    );
+    let pmm = Configuration::new(Sign::Positive, Sign::Negative, Sign::Negative);
+    let set = feasible_set(&ik, limits, pmm);
+    if let Some((psi, _)) = best_arm_angle(&ik.joint_forms(pmm), limits, &set.intervals) {
+        assert!(within(&ik.solve(psi, pmm)), "best {psi}");
+    }
+}
+
+#[test]
+fn best_arm_angle_ties_are_broken_by_the_joints_that_depend_on_psi() {
+    // README pose P, +++: q4 (which no psi changes) caps the margin, so every psi ties on it;
+    // the best arm angle is the one that keeps the psi-dependent joints farthest from theirs.
+    let robot = SrsRobot::LWA;
+    let limits = robot.limits();
+    let pose = Pose::new(Matrix3::identity(), Vector3::new(-0.003, 0.3, 0.5));
+    let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+    let c = Configuration::PPP;
+    let set = feasible_set(&ik, limits, c);
+    let forms = ik.joint_forms(c);
+    let (best, margin) = best_arm_angle(&forms, limits, &set.intervals).unwrap();
+    let dependent = |psi: f64| {
+        let q = ik.solve(psi, c);
+        (0..7)
+            .filter(|&j| j != 3)
+            .map(|j| limits.margin(j, q[j]))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let q4_margin = limits.margin(3, ik.solve(0.0, c)[3]);
+    assert!((margin - q4_margin.min(dependent(best))).abs() < 1e-9);
+    for i in 0..=3600 {
+        let psi = -PI + 2.0 * PI * i as f64 / 3600.0;
+        if set.intervals.contains(psi) {
+            assert!(
+                dependent(psi) <= dependent(best) + 1e-7,
+                "psi {psi} beats {best}"
+            );
+        }
+    }
+    assert!(dependent(best) > 0.9, "{}", dependent(best));
+}
+
+#[test]
+fn joints_come_out_in_the_half_open_interval() {
+    // README pose P at psi 0 in +--: q5 is pi, not -pi.
+    let robot = SrsRobot::LWA;
+    let pose = Pose::new(Matrix3::identity(), Vector3::new(-0.003, 0.3, 0.5));
+    let ik = ArmAngleIk::new(&robot, &pose).unwrap();
+    for psi in [0.0, -PI, PI, 1e-17, -1e-17] {
+        for q in ik.solve_all(psi) {
+            assert!(q.iter().all(|x| *x > -PI && *x <= PI), "psi {psi}: {q:?}");
+        }
+    }
 }

@@ -362,3 +362,134 @@ mod random_lines {
         }
     }
 }
+
+fn degrees(plan: &Plan, j: usize) -> Vec<f64> {
+    plan.waypoints
+        .iter()
+        .map(|w| w.joints[j].to_degrees())
+        .collect()
+}
+
+/// The thesis' eqs. (5.4) and (5.5) in its configuration (+, +, +) under table 5.1, as its
+/// section 5.5 describes figures 5-7 to 5-14.
+fn thesis_fraction(line: usize, f: f64) -> Result<Plan, PlanError> {
+    let (_, start, goal) = thesis_lines().remove(line);
+    let mut req = LineRequest::new(start, goal);
+    req.strategy = ArmAngleStrategy::Fraction(f);
+    req.configuration = Some(Configuration::PPP);
+    req.include_intervals = true;
+    plan(&req)
+}
+
+/// Every waypoint's arm angle is psi_L + f (psi_U - psi_L) of the reported interval holding it
+/// (the arc through +-pi where the set wraps), and the reported intervals are those of the
+/// joint limits alone.
+fn assert_fraction_of_reported_intervals(plan: &Plan, f: f64) {
+    use swivel::kinematics::{ArmAngleIk, feasible_intervals, wrap_to_circle};
+    let robot = SrsRobot::LWA;
+    for w in &plan.waypoints {
+        let set = w
+            .feasible_intervals
+            .as_ref()
+            .expect("intervals were asked for");
+        let ik = ArmAngleIk::new(&robot, &w.pose).unwrap();
+        assert_eq!(
+            *set,
+            feasible_intervals(&ik, robot.limits(), plan.configuration)
+        );
+        let (lo, hi) = set
+            .arcs()
+            .into_iter()
+            .find(|&(lo, hi)| {
+                let lifted = lo + (w.arm_angle - lo).rem_euclid(2.0 * std::f64::consts::PI);
+                lifted <= hi
+            })
+            .expect("the arm angle is in the band");
+        let expected = wrap_to_circle(lo + f * (hi - lo));
+        assert!(
+            wrap_to_circle(w.arm_angle - expected).abs() < 1e-9,
+            "waypoint {}: {} is not {f} of [{lo}, {hi}]",
+            w.index,
+            w.arm_angle
+        );
+    }
+}
+
+#[test]
+fn thesis_figures_5_7_to_5_14() {
+    let range = |v: &[f64]| {
+        (
+            v.iter().copied().fold(f64::INFINITY, f64::min),
+            v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        )
+    };
+    // Figures 5-7 and 5-8: the X line, every arm angle feasible, so psi = -60 and 60 deg.
+    for (f, psi) in [(1.0 / 3.0, -60.0), (2.0 / 3.0, 60.0)] {
+        let plan = thesis_fraction(0, f).unwrap();
+        let (_, start, goal) = thesis_lines().remove(0);
+        check_guarantees("x", &plan, &start, &goal);
+        assert_fraction_of_reported_intervals(&plan, f);
+        for w in &plan.waypoints {
+            assert!(
+                (w.arm_angle.to_degrees() - psi).abs() < 1e-9,
+                "{}",
+                w.arm_angle
+            );
+        }
+    }
+    // Figures 5-10 and 5-11: the Y line. q1 from about -100 to -160 deg (f = 1/3) and from 160
+    // to 100 deg (f = 2/3); q3 near -80 and 80 deg; q5 between -120 and -140 deg, and between
+    // 140 and 120 deg; q2 and q4 the same in both.
+    let third = thesis_fraction(1, 1.0 / 3.0).unwrap();
+    let two_thirds = thesis_fraction(1, 2.0 / 3.0).unwrap();
+    let (_, start, goal) = thesis_lines().remove(1);
+    for (plan, f) in [(&third, 1.0 / 3.0), (&two_thirds, 2.0 / 3.0)] {
+        check_guarantees("y", plan, &start, &goal);
+        assert_fraction_of_reported_intervals(plan, f);
+    }
+    let q1 = degrees(&third, 0);
+    assert!(
+        (q1[0] + 100.0).abs() < 10.0 && (q1[q1.len() - 1] + 160.0).abs() < 10.0,
+        "{q1:?}"
+    );
+    let q1 = degrees(&two_thirds, 0);
+    assert!(
+        (q1[0] - 160.0).abs() < 10.0 && (q1[q1.len() - 1] - 100.0).abs() < 10.0,
+        "{q1:?}"
+    );
+    let (lo, hi) = range(&degrees(&third, 2));
+    assert!(lo > -85.0 && hi < -75.0, "q3 {lo}..{hi}");
+    let (lo, hi) = range(&degrees(&two_thirds, 2));
+    assert!(lo > 75.0 && hi < 85.0, "q3 {lo}..{hi}");
+    let (lo, hi) = range(&degrees(&third, 4));
+    assert!(lo > -142.0 && hi < -118.0, "q5 {lo}..{hi}");
+    let (lo, hi) = range(&degrees(&two_thirds, 4));
+    assert!(lo > 118.0 && hi < 142.0, "q5 {lo}..{hi}");
+    for j in [1, 3] {
+        let (a, b) = (degrees(&third, j), degrees(&two_thirds, j));
+        assert!(
+            a.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-6),
+            "q{}",
+            j + 1
+        );
+    }
+    // Figure 5-13: the Z line at psi = psi_U takes q3 to its 180 deg stop. Going on would take
+    // it through the stop, so the plan is refused where, and says which joints would jump.
+    // Figure 5-14 (f = 1/3) follows the same band, the arc through +-180 deg, which splits where
+    // its part beyond 180 deg comes loose (s = 0.478): the thesis' arm angle leaps there.
+    for f in [1.0, 1.0 / 3.0] {
+        match thesis_fraction(2, f) {
+            Err(PlanError::Discontinuous {
+                s,
+                joints,
+                configuration,
+                ..
+            }) => {
+                assert_eq!(configuration, Configuration::PPP);
+                assert!((s - 0.478).abs() < 0.01, "f {f}: s {s}");
+                assert!(joints.contains(&3), "f {f}: {joints:?}");
+            }
+            other => panic!("f {f}: {:?}", other.map(|p| p.summary)),
+        }
+    }
+}

@@ -381,39 +381,81 @@ impl ArmAngleIk {
     }
 
     /// Each joint of `configuration` as a closed form in psi (eqs. 4.26-4.44 with atan2).
+    ///
+    /// Where the shoulder (or wrist) is singular at every arm angle (q2 = 0, or q6 = 0, for all
+    /// psi: a stretched arm along the base axis, or along the tool axis), q1 and q3 (q5 and q7)
+    /// are not separately defined and their atan2 forms are rounding over rounding. The solver
+    /// then takes q1 = 0 (q5 = 0) and the rest in q3 (q7), and so do these forms, so that the
+    /// feasible set describes the joints the solver returns.
     pub fn joint_forms(&self, configuration: Configuration) -> [JointForm; 7] {
         let b = self.branch(configuration.elbow);
         let g = configuration.shoulder.value();
         let h = configuration.wrist.value();
         let (m, w) = (&b.shoulder, &b.wrist);
+        let cos2 = m.entry(2, 1, -1.0);
+        let cos6 = w.entry(2, 2, 1.0);
+        let (q1, q3) = match singular_everywhere(&m.entry(1, 1, 1.0), &m.entry(0, 1, 1.0), &cos2) {
+            Some(c) => (
+                JointForm::Constant(if g > 0.0 { 0.0 } else { PI }),
+                JointForm::Tan {
+                    num: m.entry(1, 0, g),
+                    den: m.entry(0, 0, g * c),
+                },
+            ),
+            None => (
+                JointForm::Tan {
+                    num: m.entry(1, 1, -g),
+                    den: m.entry(0, 1, -g),
+                },
+                JointForm::Tan {
+                    num: m.entry(2, 2, g),
+                    den: m.entry(2, 0, -g),
+                },
+            ),
+        };
+        let (q5, q7) = match singular_everywhere(&w.entry(1, 2, 1.0), &w.entry(0, 2, 1.0), &cos6) {
+            Some(c) => (
+                JointForm::Constant(if h > 0.0 { 0.0 } else { PI }),
+                JointForm::Tan {
+                    num: w.entry(1, 0, h),
+                    den: w.entry(0, 0, h * c),
+                },
+            ),
+            None => (
+                JointForm::Tan {
+                    num: w.entry(1, 2, h),
+                    den: w.entry(0, 2, h),
+                },
+                JointForm::Tan {
+                    num: w.entry(2, 1, h),
+                    den: w.entry(2, 0, -h),
+                },
+            ),
+        };
         [
-            JointForm::Tan {
-                num: m.entry(1, 1, -g),
-                den: m.entry(0, 1, -g),
-            },
-            JointForm::Cos {
-                cos: m.entry(2, 1, -1.0),
-                sign: g,
-            },
-            JointForm::Tan {
-                num: m.entry(2, 2, g),
-                den: m.entry(2, 0, -g),
-            },
+            q1,
+            JointForm::Cos { cos: cos2, sign: g },
+            q3,
             JointForm::Constant(b.q4),
-            JointForm::Tan {
-                num: w.entry(1, 2, h),
-                den: w.entry(0, 2, h),
-            },
-            JointForm::Cos {
-                cos: w.entry(2, 2, 1.0),
-                sign: h,
-            },
-            JointForm::Tan {
-                num: w.entry(2, 1, h),
-                den: w.entry(2, 0, -h),
-            },
+            q5,
+            JointForm::Cos { cos: cos6, sign: h },
+            q7,
         ]
     }
+}
+
+/// Below this, sin of a spherical pair's middle joint counts as exactly 0: the pair's first
+/// joint is then free, and the solver sets it to 0 (~1e-12 is rounding of an exact zero in
+/// entries of rotation products).
+const PAIR_SINGULAR: f64 = 1e-12;
+
+/// The sign of the middle joint's cosine (+1 at 0, -1 at pi) if the pair is singular at every
+/// arm angle: the first joint's atan2 arguments `num` and `den` (the middle joint's sine times
+/// a sine and a cosine) stay below PAIR_SINGULAR in norm for every psi, so the solver takes its
+/// convention everywhere.
+fn singular_everywhere(num: &TrigForm, den: &TrigForm, cos: &TrigForm) -> Option<f64> {
+    let bound = |f: &TrigForm| f.c.abs() + f.amplitude();
+    (bound(num).hypot(bound(den)) < PAIR_SINGULAR).then(|| cos.c.signum())
 }
 
 /// `diag(-1, 1, -1) * m`.
@@ -465,11 +507,12 @@ fn with_signs(base: &Joints, shoulder: Sign, wrist: Sign) -> Joints {
 }
 
 /// The first of two joints of a spherical pair from a column (n, d) of the form
-/// (sin a sin b, cos a sin b): (a, sin a, cos a); a = 0 when sin b = 0 and a is free.
+/// (sin a sin b, cos a sin b): (a, sin a, cos a); a = 0 when sin b is 0 (below PAIR_SINGULAR)
+/// and a is free.
 #[inline]
 fn first_angle(n: f64, d: f64) -> (f64, f64, f64) {
     let r = (n * n + d * d).sqrt();
-    if r == 0.0 {
+    if r < PAIR_SINGULAR {
         (0.0, 0.0, 1.0)
     } else {
         (half_open(trig::atan2(n, d)), n / r, d / r)

@@ -119,13 +119,24 @@ pub(crate) fn arcs(set: &IntervalSet) -> Vec<Arc> {
     a
 }
 
-/// The band of `configuration` at a sample under `limits`, as arcs.
-pub(crate) fn band(
-    sample: &Sample,
-    limits: &JointLimits,
-    configuration: Configuration,
-) -> Vec<Arc> {
-    arcs(&feasible_intervals(&sample.ik, limits, configuration))
+/// The feasible arm angles of one configuration under some limits.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Band<'a> {
+    /// The limits.
+    pub limits: &'a JointLimits,
+    /// The configuration.
+    pub configuration: Configuration,
+}
+
+impl Band<'_> {
+    /// Its arcs at `sample`, sorted by start.
+    pub fn at(&self, sample: &Sample) -> Vec<Arc> {
+        arcs(&feasible_intervals(
+            &sample.ik,
+            self.limits,
+            self.configuration,
+        ))
+    }
 }
 
 /// The arc of `arcs` that continues `previous` (already turned into this sample's arm angles):
@@ -156,14 +167,13 @@ pub(crate) struct Closure {
 /// than its own width between the two: the arc it has become at `to`, or where it ended.
 pub(crate) fn track(
     sample_at: &dyn Fn(f64) -> Option<Sample>,
-    limits: &JointLimits,
-    configuration: Configuration,
+    band: &Band<'_>,
     from: &Sample,
     arc: Arc,
     to: &Sample,
 ) -> Result<Arc, Closure> {
     let turned = arc.turned(to.transport(from));
-    if let Some(next) = continuation(&band(to, limits, configuration), turned, None) {
+    if let Some(next) = continuation(&band.at(to), turned, None) {
         return Ok(next);
     }
     let closure = Closure {
@@ -177,8 +187,8 @@ pub(crate) fn track(
     let Some(mid) = sample_at(0.5 * (from.s + to.s)) else {
         return Err(closure);
     };
-    let arc = track(sample_at, limits, configuration, from, arc, &mid)?;
-    track(sample_at, limits, configuration, &mid, arc, to)
+    let arc = track(sample_at, band, from, arc, &mid)?;
+    track(sample_at, band, &mid, arc, to)
 }
 
 /// Where the band that is alive as `closure.arc` at `closure.s_alive` ends before
@@ -186,8 +196,7 @@ pub(crate) fn track(
 /// just before).
 pub(crate) fn locate_closure(
     sample_at: &dyn Fn(f64) -> Option<Sample>,
-    limits: &JointLimits,
-    configuration: Configuration,
+    band: &Band<'_>,
     closure: Closure,
 ) -> (f64, Vec<usize>) {
     let Closure {
@@ -204,7 +213,7 @@ pub(crate) fn locate_closure(
             continue;
         };
         let turned = arc.turned(mid.transport(&alive));
-        match continuation(&band(&mid, limits, configuration), turned, None) {
+        match continuation(&band.at(&mid), turned, None) {
             Some(next) => {
                 alive = mid;
                 arc = next;
@@ -214,7 +223,7 @@ pub(crate) fn locate_closure(
     }
     (
         s_dead,
-        blocking_joints(&alive.ik, limits, configuration, Some(arc)),
+        blocking_joints(&alive.ik, band.limits, band.configuration, Some(arc)),
     )
 }
 

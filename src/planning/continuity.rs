@@ -21,7 +21,7 @@ use crate::kinematics::{Configuration, Joints};
 /// A joint step (rad) that is never taken for a jump.
 pub const JUMP_TOLERANCE: f64 = 1e-3;
 /// A half-segment's joint step may be at most this fraction of the plan's largest step.
-const RESOLVED: f64 = 0.55;
+const RESOLVED: f64 = 0.75;
 
 /// A strategy's arm angle at a sample `to` between two waypoints, from the arm angle `psi` at
 /// the sample `from` before it: the rule the strategy applies at every waypoint, so that

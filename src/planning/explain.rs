@@ -1,7 +1,7 @@
 //! Why no plan exists: the failures of every configuration tried, turned into the error of the
 //! one that went farthest.
 
-use super::band::{blocking_joints, locate_closure};
+use super::band::{Band, blocking_joints, locate_closure};
 use super::error::PlanError;
 use super::request::ArmAngleStrategy;
 use super::sample::Sample;
@@ -50,7 +50,13 @@ pub(crate) fn explain(
         },
         Failure::Closed(closure, s_empty) => {
             let (s, blocking) = match closure {
-                Some(closure) => locate_closure(sample_at, limits, configuration, closure),
+                Some(closure) => {
+                    let band = Band {
+                        limits,
+                        configuration,
+                    };
+                    locate_closure(sample_at, &band, closure)
+                }
                 None => {
                     let blocking = sample_at(s_empty)
                         .map(|sample| blocking_joints(&sample.ik, limits, configuration, None))

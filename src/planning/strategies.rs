@@ -2,7 +2,9 @@
 //! per waypoint for one configuration, or says why it cannot. None of them judges continuity:
 //! [`super::continuity`] does that once, for every strategy.
 
-use super::band::{Arc, Closure, GuardedLimits, band, continuation, track};
+use std::f64::consts::PI;
+
+use super::band::{Arc, Band, Closure, GuardedLimits, continuation, track};
 use super::continuity::Rule;
 use super::error::PlanError;
 use super::sample::{Sample, offsets};
@@ -119,7 +121,8 @@ pub(crate) enum Start {
     At(f64),
     /// The arc holding this arm angle (or the nearest), from which `pick` chooses.
     Near(f64),
-    /// The one with the lowest start (the thesis' choice for eqs. 5.4 and 5.5).
+    /// The one holding the lowest feasible arm angle (the thesis' "first single interval" of
+    /// eqs. 5.4 and 5.5, joined through +-pi where it reaches -pi).
     Lowest,
     /// The arc holding the arm angle of largest margin.
     BestMargin,
@@ -155,18 +158,23 @@ fn best_in(forms: &[JointForm; 7], margins: &JointLimits, arc: Arc) -> (f64, f64
 pub(crate) fn follow(
     cx: &Context<'_>,
     samples: &[Sample],
-    limits: &JointLimits,
-    c: Configuration,
+    band: &Band<'_>,
     start: Start,
     pick: &dyn Fn(&Sample, Arc) -> f64,
 ) -> Result<JointPath, Failure> {
     let mut path = JointPath::with_capacity(samples.len());
     let mut previous: Option<(Arc, f64)> = None;
     for (k, sample) in samples.iter().enumerate() {
-        let here = band(sample, limits, c);
+        let (limits, c) = (band.limits, band.configuration);
+        let here = band.at(sample);
         let arc = match previous {
             None => match start {
-                Start::Lowest => here.first().copied(),
+                // The arc holding the lowest feasible arm angle: the one through -pi if any.
+                Start::Lowest => here
+                    .iter()
+                    .copied()
+                    .find(|a| a.contains(-PI))
+                    .or(here.first().copied()),
                 Start::At(v) => here.iter().copied().find(|a| a.contains(v)),
                 Start::Near(v) => here
                     .iter()
@@ -188,7 +196,7 @@ pub(crate) fn follow(
                 let turned = arc.turned(delta);
                 match continuation(&here, turned, Some(wrap_to_circle(psi + delta))) {
                     Some(a) => Some(a),
-                    None => match track(cx.sample_at, limits, c, before, arc, sample) {
+                    None => match track(cx.sample_at, band, before, arc, sample) {
                         Ok(a) => Some(a),
                         Err(closure) => return Err(Failure::Closed(Some(closure), sample.s)),
                     },
@@ -211,19 +219,19 @@ pub(crate) fn follow(
 /// The arm angle `follow` takes at `to` after `psi` at `from`: `pick` in the arc continuing the
 /// one that holds `psi` (the continued arm angle itself if the band has no such arc there).
 fn follow_step(
-    limits: &JointLimits,
-    c: Configuration,
+    band: &Band<'_>,
     pick: &dyn Fn(&Sample, Arc) -> f64,
     from: &Sample,
     psi: f64,
     to: &Sample,
 ) -> f64 {
     let delta = to.transport(from);
-    let held = band(from, limits, c)
+    let held = band
+        .at(from)
         .into_iter()
         .min_by(|a, b| a.distance(psi).total_cmp(&b.distance(psi)));
     let continued = wrap_to_circle(psi + delta);
-    held.and_then(|arc| continuation(&band(to, limits, c), arc.turned(delta), Some(continued)))
+    held.and_then(|arc| continuation(&band.at(to), arc.turned(delta), Some(continued)))
         .map_or(continued, |arc| wrap_to_circle(pick(to, arc)))
 }
 
@@ -231,11 +239,14 @@ fn follow_step(
 /// joint limits alone, the lowest interval at the start and then the one continuing it.
 pub(crate) fn fraction<'a>(cx: &Context<'a>, c: Configuration, f: f64) -> Attempt<'a> {
     let pick = move |_: &Sample, arc: Arc| arc.at(f);
-    let limits = cx.limits;
-    let path = follow(cx, cx.samples, limits, c, Start::Lowest, &pick)?;
+    let band = Band {
+        limits: cx.limits,
+        configuration: c,
+    };
+    let path = follow(cx, cx.samples, &band, Start::Lowest, &pick)?;
     Ok((
         path,
-        Box::new(move |from, psi, to| follow_step(limits, c, &pick, from, psi, to)),
+        Box::new(move |from, psi, to| follow_step(&band, &pick, from, psi, to)),
     ))
 }
 
@@ -245,10 +256,14 @@ pub(crate) fn max_margin<'a>(cx: &Context<'a>, c: Configuration) -> Attempt<'a> 
     let limits = cx.guard.get();
     let margins = margin_limits(limits, c);
     let pick = move |sample: &Sample, arc: Arc| best_in(&sample.ik.joint_forms(c), &margins, arc).0;
-    let path = follow(cx, cx.samples, limits, c, Start::BestMargin, &pick)?;
+    let band = Band {
+        limits,
+        configuration: c,
+    };
+    let path = follow(cx, cx.samples, &band, Start::BestMargin, &pick)?;
     Ok((
         path,
-        Box::new(move |from, psi, to| follow_step(limits, c, &pick, from, psi, to)),
+        Box::new(move |from, psi, to| follow_step(&band, &pick, from, psi, to)),
     ))
 }
 
@@ -326,7 +341,11 @@ impl Corridor {
         if outside(&self.guard, &sample.ik.solve(p, c)).is_empty() {
             return Some(p);
         }
-        band(sample, &self.guard, c)
+        let band = Band {
+            limits: &self.guard,
+            configuration: c,
+        };
+        band.at(sample)
             .into_iter()
             .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
             .filter(|a| a.distance(p) <= MAX_NUDGE)
@@ -376,7 +395,11 @@ pub(crate) fn continuous<'a>(
                 (None, Some(cell)) => Start::Near(cell_angle(cell)),
                 (None, None) => Start::BestMargin,
             };
-            match follow(cx, &dense, guard, c, begin, &|_, arc| arc.at(0.5)) {
+            let band = Band {
+                limits: guard,
+                configuration: c,
+            };
+            match follow(cx, &dense, &band, begin, &|_, arc| arc.at(0.5)) {
                 Ok(path) => {
                     let offsets = offsets(&dense);
                     let mut phi: Vec<f64> = Vec::with_capacity(dense.len());
