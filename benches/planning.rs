@@ -1,5 +1,6 @@
 //! Planning benchmarks: `cargo bench --bench planning`. The thesis' X line (section 5.5) with the
-//! continuous strategy and automatic configuration, and the kinematics peer it is built from.
+//! continuous strategy and automatic configuration, the line over the base (the arm angle's
+//! singularity), and the kinematics floor they are built from.
 
 use std::hint::black_box;
 use std::sync::atomic::AtomicBool;
@@ -26,6 +27,15 @@ fn lines(c: &mut Criterion) {
             b.iter(|| plan_line(&robot, black_box(&req), &cancel).unwrap())
         });
     }
+    // The line: the wrist point through the base z axis, 200 waypoints.
+    let mut req = LineRequest::new(
+        Pose::new(Matrix3::identity(), Vector3::new(-0.1, 0.0, 0.8824)),
+        Pose::new(Matrix3::identity(), Vector3::new(0.1, 0.0, 0.8824)),
+    );
+    req.waypoints = 200;
+    c.bench_function("line_overhead_200", |b| {
+        b.iter(|| plan_line(&robot, black_box(&req), &cancel).unwrap())
+    });
     let mut req = x_line(100);
     req.strategy = ArmAngleStrategy::Fraction(1.0 / 3.0);
     c.bench_function("line_100_fraction", |b| {

@@ -12,6 +12,8 @@
 //! arm angle within millimetres of the base axis, where the arm angle's reference turns by pi):
 //! doubling the waypoints would not halve its steps either.
 
+use std::rc::Rc;
+
 use super::band::LOCATE_S;
 use super::error::PlanError;
 use super::sample::Sample;
@@ -43,10 +45,28 @@ fn largest_step(a: &Joints, b: &Joints) -> f64 {
     (0..7).map(|j| (a[j] - b[j]).abs()).fold(0.0, f64::max)
 }
 
+/// A sample: a waypoint's, borrowed, or one made between waypoints, shared by the two pieces
+/// it ends (a sample is over a kilobyte: pieces must not copy it).
+#[derive(Clone)]
+enum At<'a> {
+    Waypoint(&'a Sample),
+    Between(Rc<Sample>),
+}
+
+impl std::ops::Deref for At<'_> {
+    type Target = Sample;
+    fn deref(&self) -> &Sample {
+        match self {
+            At::Waypoint(s) => s,
+            At::Between(s) => s,
+        }
+    }
+}
+
 /// One end of a piece: its sample, arm angle and joints.
-#[derive(Clone, Copy)]
-struct End {
-    sample: Sample,
+#[derive(Clone)]
+struct End<'a> {
+    sample: At<'a>,
     psi: f64,
     q: Joints,
 }
@@ -63,12 +83,12 @@ pub(crate) fn find_jump(
     rule: &Rule<'_>,
 ) -> Result<Option<Jump>, PlanError> {
     let end = |k: usize| End {
-        sample: samples[k],
+        sample: At::Waypoint(&samples[k]),
         psi: path.psi[k],
         q: path.q[k],
     };
     // (waypoint after, start, end) of each piece still above the tolerance.
-    let mut pieces: Vec<(usize, End, End)> = (1..samples.len())
+    let mut pieces: Vec<(usize, End<'_>, End<'_>)> = (1..samples.len())
         .map(|k| (k, end(k - 1), end(k)))
         .collect();
     let mut largest = pieces
@@ -78,7 +98,7 @@ pub(crate) fn find_jump(
     let mut first = true;
     while largest > JUMP_TOLERANCE {
         let mut next = Vec::with_capacity(2 * pieces.len());
-        for &(k, a, b) in &pieces {
+        for (k, a, b) in pieces {
             // A piece LOCATE_S long whose step stays above the tolerance without failing the
             // bound is a jump of at most about 2 JUMP_TOLERANCE: let it be.
             if largest_step(&a.q, &b.q) <= JUMP_TOLERANCE || b.sample.s - a.sample.s <= LOCATE_S {
@@ -90,7 +110,7 @@ pub(crate) fn find_jump(
                 0.5 * (a.sample.s + b.sample.s)
             };
             let mid = middle(sample_at, rule, configuration, &a, s)?;
-            next.push((k, a, mid));
+            next.push((k, a, mid.clone()));
             next.push((k, mid, b));
         }
         first = false;
@@ -98,7 +118,7 @@ pub(crate) fn find_jump(
         let worst = next
             .iter()
             .max_by(|x, y| largest_step(&x.1.q, &x.2.q).total_cmp(&largest_step(&y.1.q, &y.2.q)));
-        let Some(&(k, a, b)) = worst else {
+        let Some((k, a, b)) = worst.cloned() else {
             break;
         };
         let new_largest = largest_step(&a.q, &b.q);
@@ -126,8 +146,8 @@ fn locate(
     sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
     rule: &Rule<'_>,
     c: Configuration,
-    mut a: End,
-    mut b: End,
+    mut a: End<'_>,
+    mut b: End<'_>,
 ) -> Result<f64, PlanError> {
     while b.sample.s - a.sample.s > LOCATE_S && largest_step(&a.q, &b.q) > JUMP_TOLERANCE {
         let mid = middle(sample_at, rule, c, &a, 0.5 * (a.sample.s + b.sample.s))?;
@@ -141,18 +161,19 @@ fn locate(
 }
 
 /// The end at `s` after `a`, by the strategy's rule.
-fn middle(
+fn middle<'a>(
     sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
     rule: &Rule<'_>,
     c: Configuration,
-    a: &End,
+    a: &End<'_>,
     s: f64,
-) -> Result<End, PlanError> {
-    let sample = sample_at(s)?;
+) -> Result<End<'a>, PlanError> {
+    let sample = Rc::new(sample_at(s)?);
     let psi = rule(&a.sample, a.psi, &sample);
+    let q = sample.ik.solve(psi, c);
     Ok(End {
-        sample,
+        sample: At::Between(sample),
         psi,
-        q: sample.ik.solve(psi, c),
+        q,
     })
 }

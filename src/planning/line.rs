@@ -12,6 +12,7 @@ use super::path::LinePath;
 use super::plan::{Finished, Plan};
 use super::request::{ArmAngleStrategy, LineRequest};
 use super::sample::Sample;
+use super::search::{Found, SearchFailure};
 use super::strategies::{
     Context, Failure, Grid, JointPath, continuous, fixed, fraction, max_margin,
 };
@@ -105,28 +106,41 @@ pub fn plan_line(
         }
         _ => None,
     };
-    // For the continuous search, the best margin at each knot bounds what any path of a
-    // configuration can achieve: try the most promising first and skip those that cannot win.
-    let bound = |c: &Configuration| grid.as_ref().map_or(f64::INFINITY, |g| g.bound(c.index()));
-    let mut configs = configs;
-    configs.sort_by(|a, b| bound(b).total_cmp(&bound(a)));
+    // The continuous strategy ranks the configurations by what their coarse paths cost and
+    // takes the first that passes; the others take the one of largest smallest margin.
+    let mut coarse: Vec<Option<Result<Found, SearchFailure>>> = match (&grid, req.strategy) {
+        (Some(grid), ArmAngleStrategy::Continuous { start }) => configs
+            .iter()
+            .map(|&c| Some(grid.coarse(c.index(), start)))
+            .collect(),
+        _ => vec![None; configs.len()],
+    };
+    let rank = |r: &Option<Result<Found, SearchFailure>>| match r {
+        Some(Ok(found)) => found.cost,
+        Some(Err(_)) => f64::INFINITY,
+        None => 0.0,
+    };
+    let mut order: Vec<usize> = (0..configs.len()).collect();
+    order.sort_by(|&a, &b| rank(&coarse[a]).total_cmp(&rank(&coarse[b])));
+    let first_wins = grid.is_some();
     let mut best: Option<Candidate> = None;
     let mut failures: Vec<(Configuration, Failure)> = Vec::new();
-    for &c in &configs {
+    for i in order {
+        let c = configs[i];
         check(cancel)?;
-        if best.as_ref().is_some_and(|b| bound(&c) <= b.margin) {
-            continue;
+        if first_wins && best.is_some() {
+            break;
         }
-        let attempt = match req.strategy {
-            ArmAngleStrategy::Continuous { start } => {
-                let grid = grid
-                    .as_ref()
-                    .expect("the grid exists for the continuous strategy");
-                continuous(&cx, grid, &sample_between, c, start)?
+        let attempt = match (req.strategy, &grid, coarse[i].take()) {
+            (ArmAngleStrategy::Continuous { start }, Some(grid), Some(found)) => {
+                continuous(&cx, grid, &sample_between, c, start, found)?
             }
-            ArmAngleStrategy::Fraction(f) => fraction(&cx, c, f),
-            ArmAngleStrategy::MaxMargin => max_margin(&cx, c),
-            ArmAngleStrategy::Fixed(value) => fixed(&cx, c, value),
+            (ArmAngleStrategy::Continuous { .. }, ..) => {
+                unreachable!("the continuous strategy has its grid and coarse paths")
+            }
+            (ArmAngleStrategy::Fraction(f), ..) => fraction(&cx, c, f),
+            (ArmAngleStrategy::MaxMargin, ..) => max_margin(&cx, c),
+            (ArmAngleStrategy::Fixed(value), ..) => fixed(&cx, c, value),
         };
         let (path, rule) = match attempt {
             Ok(found) => found,

@@ -1,25 +1,29 @@
-//! The continuous strategy's search: all 8 configurations evaluated on a fixed grid of arm
-//! angles at knots along the path, then a dynamic programme per configuration that trades joint
-//! steps against nearness to the joint limits and to the shoulder and wrist singularities.
+//! The continuous strategy's search: configurations evaluated on a grid of arm angles at knots
+//! along the path, then a dynamic programme per configuration that trades joint steps against
+//! nearness to the joint limits and to the shoulder and wrist singularities.
 //!
 //! Knots are joined through the arm plane ([`super::sample`]): cell i at one knot continues
 //! into the cells around i + shift at the next, where shift is the turn of the arm angle's
 //! reference between the two, so the search passes the wrist over the base axis.
+//!
+//! It runs coarse to fine: all 8 configurations on a 3-deg grid at every other knot choose the
+//! configuration and its corridor, then one configuration on a 1-deg grid within CORRIDOR cells
+//! of the coarse path at every knot.
 
 use std::f64::consts::PI;
 use std::sync::LazyLock;
 
 use crate::kinematics::{ArmAngleIk, J2, J6, JointLimits, Joints, wrap_to_circle};
 
-/// Grid cells over the circle: 1 deg each. The search's answer is refined afterwards
-/// (smoothed inside the band, checked exactly at every waypoint).
-pub const CELLS: usize = 360;
-/// Cell width (rad).
-pub const CELL: f64 = 2.0 * PI / CELLS as f64;
 /// Knots along the path, evenly spaced in s whatever the number of waypoints.
 pub const KNOTS: usize = 51;
-/// Largest move of the arm plane between knots, in cells (3 deg per 1/50 of the path).
+/// The coarse pass uses every COARSE_STEP-th knot.
+pub const COARSE_STEP: usize = 2;
+/// Largest move of the arm plane between knots, in cells of the fine grid (3 deg per 1/50 of
+/// the path); the coarse grid's window covers the same angle over its longer knot spacing.
 const WINDOW: usize = 3;
+/// Half-width (fine cells) of the corridor around the coarse path that the fine pass searches.
+pub const CORRIDOR: usize = 9;
 /// Joint step (rad) between knots that costs one unit (summed over the joints, squared).
 const JOINT_SCALE: f64 = 0.05;
 /// Largest step (rad) of any joint between two joined cells: more is taken for a jump (a pass
@@ -35,23 +39,58 @@ const SMOOTHING_REACH: usize = 2;
 /// Smoothing passes.
 const SMOOTHING_PASSES: usize = 30;
 
-/// The arm angle of cell `i`: -pi + (i + 1/2) CELL.
-pub fn cell_angle(i: usize) -> f64 {
-    -PI + (i as f64 + 0.5) * CELL
+/// A grid of arm angles over the circle: `cells` cells of equal width.
+#[derive(Debug)]
+pub struct Resolution {
+    cells: usize,
+    sin_cos: Vec<(f64, f64)>,
 }
 
-/// The cell nearest to `psi`.
-pub fn nearest_cell(psi: f64) -> usize {
-    (((psi + PI) / CELL - 0.5).round().rem_euclid(CELLS as f64)) as usize % CELLS
+impl Resolution {
+    fn new(cells: usize) -> Self {
+        let mut r = Resolution {
+            cells,
+            sin_cos: Vec::new(),
+        };
+        r.sin_cos = (0..cells).map(|i| r.angle(i).sin_cos()).collect();
+        r
+    }
+
+    /// The number of cells.
+    pub fn cells(&self) -> usize {
+        self.cells
+    }
+
+    /// Cell width (rad).
+    pub fn width(&self) -> f64 {
+        2.0 * PI / self.cells as f64
+    }
+
+    /// The arm angle of cell `i`: -pi + (i + 1/2) width.
+    pub fn angle(&self, i: usize) -> f64 {
+        -PI + (i as f64 + 0.5) * self.width()
+    }
+
+    /// The cell nearest to `psi`.
+    pub fn nearest(&self, psi: f64) -> usize {
+        let n = self.cells;
+        (((psi + PI) / self.width() - 0.5)
+            .round()
+            .rem_euclid(n as f64)) as usize
+            % n
+    }
+
+    /// Index `i + d` on the circle of cells.
+    pub fn add(&self, i: usize, d: isize) -> usize {
+        (i as isize + d).rem_euclid(self.cells as isize) as usize
+    }
 }
 
-/// Index `i + d` on the circle of cells.
-fn cell_add(i: usize, d: isize) -> usize {
-    (i as isize + d).rem_euclid(CELLS as isize) as usize
-}
-
-static GRID: LazyLock<Vec<(f64, f64)>> =
-    LazyLock::new(|| (0..CELLS).map(|i| cell_angle(i).sin_cos()).collect());
+/// The fine grid: 1 deg. The search's answer is refined afterwards (smoothed inside the band,
+/// checked exactly at every waypoint).
+pub static FINE: LazyLock<Resolution> = LazyLock::new(|| Resolution::new(360));
+/// The coarse grid: 3 deg.
+pub static COARSE: LazyLock<Resolution> = LazyLock::new(|| Resolution::new(120));
 
 /// The measure of the shoulder and wrist singularities: min(|sin q2|, |sin q6|), 0 where axes
 /// 1 and 3 (or 5 and 7) line up.
@@ -66,17 +105,20 @@ fn node_cost(m: f64, sing: f64) -> f64 {
     short * short + near * near
 }
 
-/// All 8 configurations on the grid at one knot.
+/// Some configurations on a grid at one knot.
 pub struct KnotEval {
-    /// `margin[c * CELLS + i]`: smallest distance of configuration c's joints at cell i to the
-    /// planner's limits (negative outside them).
+    res: &'static Resolution,
+    /// The configurations evaluated (indices of `Configuration::ALL`), in slot order.
+    configs: Vec<usize>,
+    /// `margin[slot * cells + i]`: smallest distance of the slot's joints at cell i to the
+    /// planner's limits (negative outside them, -inf where not evaluated).
     margin: Vec<f64>,
-    /// `cost[c * CELLS + i]`: the node cost there.
+    /// `cost[slot * cells + i]`: the node cost there.
     cost: Vec<f64>,
-    /// `link[c * CELLS + i]`: cells i and i + 1 (mod CELLS) are both inside and no joint of
-    /// configuration c steps by more than MAX_CELL_STEP between them.
+    /// `link[slot * cells + i]`: cells i and i + 1 (mod cells) are both inside and no joint
+    /// steps by more than MAX_CELL_STEP between them.
     link: Vec<bool>,
-    /// `joints[c * CELLS + i]`: the joints there (single precision: they only price steps).
+    /// `joints[slot * cells + i]`: the joints there (single precision: they only price steps).
     joints: Vec<[f32; 7]>,
 }
 
@@ -89,51 +131,97 @@ fn largest_step(a: &[f32; 7], b: &[f32; 7]) -> f32 {
 }
 
 impl KnotEval {
-    /// Evaluate every cell of the grid for the pose `ik` solves, under the planner's `limits`.
-    pub fn new(ik: &ArmAngleIk, limits: &JointLimits) -> Self {
-        let mut margin = vec![0.0; 8 * CELLS];
-        let mut cost = vec![0.0; 8 * CELLS];
-        let mut joints = vec![[0.0f32; 7]; 8 * CELLS];
-        for (i, &(s, c)) in GRID.iter().enumerate() {
-            for (cfg, q) in ik.solve_all_sc(s, c).iter().enumerate() {
-                let m = limits.min_margin(q);
-                margin[cfg * CELLS + i] = m;
-                cost[cfg * CELLS + i] = node_cost(m, singularity_measure(q));
-                joints[cfg * CELLS + i] = narrow(q);
+    /// All 8 configurations at every cell of `res` for the pose `ik` solves, under the
+    /// planner's `limits`.
+    pub fn all(ik: &ArmAngleIk, limits: &JointLimits, res: &'static Resolution) -> Self {
+        let n = res.cells;
+        let mut e = KnotEval::empty(res, (0..8).collect());
+        for (i, &(s, c)) in res.sin_cos.iter().enumerate() {
+            let all = ik.solve_all_sc(s, c);
+            // |sin q2| is the same in all 8 (the elbow branches share R0_3's middle column, the
+            // signs only negate q2), |sin q6| the same within an elbow branch: three sines, not
+            // sixteen.
+            let s2 = all[0][J2].sin().abs();
+            let sing = [
+                s2.min(all[0][J6].sin().abs()),
+                s2.min(all[2][J6].sin().abs()),
+            ];
+            for (cfg, q) in all.iter().enumerate() {
+                e.set(cfg * n + i, limits, q, sing[(cfg >> 1) & 1]);
             }
         }
-        let mut link = vec![false; 8 * CELLS];
-        for cfg in 0..8 {
-            for i in 0..CELLS {
-                let (a, b) = (cfg * CELLS + i, cfg * CELLS + (i + 1) % CELLS);
-                link[a] = margin[a] > 0.0
-                    && margin[b] > 0.0
-                    && largest_step(&joints[a], &joints[b]) <= MAX_CELL_STEP as f32;
-            }
+        e.link_cells();
+        e
+    }
+
+    /// Configuration `cfg` only, at the cells of `res` within `reach` of `centre`.
+    pub fn corridor(
+        ik: &ArmAngleIk,
+        limits: &JointLimits,
+        res: &'static Resolution,
+        cfg: usize,
+        centre: usize,
+        reach: usize,
+    ) -> Self {
+        let configuration = crate::kinematics::Configuration::ALL[cfg];
+        let mut e = KnotEval::empty(res, vec![cfg]);
+        for d in -(reach as isize)..=reach as isize {
+            let i = res.add(centre, d);
+            let q = ik.solve(res.angle(i), configuration);
+            e.set(i, limits, &q, singularity_measure(&q));
         }
+        e.link_cells();
+        e
+    }
+
+    fn empty(res: &'static Resolution, configs: Vec<usize>) -> Self {
+        let size = configs.len() * res.cells;
         KnotEval {
-            margin,
-            cost,
-            link,
-            joints,
+            res,
+            configs,
+            margin: vec![f64::NEG_INFINITY; size],
+            cost: vec![0.0; size],
+            link: vec![false; size],
+            joints: vec![[0.0f32; 7]; size],
         }
     }
 
-    /// The largest margin of configuration `cfg` at this knot: no path of it does better here.
-    pub fn best_margin(&self, cfg: usize) -> f64 {
-        self.margin[cfg * CELLS..(cfg + 1) * CELLS]
+    fn set(&mut self, at: usize, limits: &JointLimits, q: &Joints, sing: f64) {
+        let m = limits.min_margin(q);
+        self.margin[at] = m;
+        self.cost[at] = node_cost(m, sing);
+        self.joints[at] = narrow(q);
+    }
+
+    fn link_cells(&mut self) {
+        let n = self.res.cells;
+        for slot in 0..self.configs.len() {
+            for i in 0..n {
+                let (a, b) = (slot * n + i, slot * n + (i + 1) % n);
+                self.link[a] = self.margin[a] > 0.0
+                    && self.margin[b] > 0.0
+                    && largest_step(&self.joints[a], &self.joints[b]) <= MAX_CELL_STEP as f32;
+            }
+        }
+    }
+
+    /// The slot of configuration `cfg`.
+    fn slot(&self, cfg: usize) -> usize {
+        self.configs
             .iter()
-            .copied()
-            .fold(f64::NEG_INFINITY, f64::max)
+            .position(|&c| c == cfg)
+            .expect("the configuration was evaluated")
     }
 }
 
 /// The knots of a search: the grid at each, and the arm-angle offsets that join them.
 pub struct Knots<'a> {
-    /// The grid at each knot.
+    /// The grid at each knot (all of one resolution).
     pub evals: &'a [KnotEval],
     /// The offsets of [`super::sample::offsets`] at the knots.
     pub offsets: &'a [f64],
+    /// Their spacing in s.
+    pub spacing: f64,
 }
 
 /// Why a search found no path.
@@ -141,25 +229,38 @@ pub struct Knots<'a> {
 pub struct SearchFailure {
     /// First knot no path reaches.
     pub knot: usize,
-    /// The cell at knot 0 of the cheapest path to the knot before (None when none starts).
-    pub first: Option<usize>,
+    /// The arm angle at knot 0 of the cheapest path to the knot before (None when none
+    /// starts).
+    pub first: Option<f64>,
+}
+
+/// A searched path.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Found {
+    /// The arm plane at each knot in the continuous coordinate, smoothed.
+    pub phi: Vec<f64>,
+    /// What the unsmoothed path costs (joint steps, nearness to limits and singularities).
+    pub cost: f64,
 }
 
 /// The searched and smoothed path in the continuous coordinate phi = psi + offset at each knot
 /// (consecutive knots differ by less than pi, so linear interpolation between them is the path).
-pub fn search(
-    knots: &Knots<'_>,
-    cfg: usize,
-    start: Option<f64>,
-) -> Result<Vec<f64>, SearchFailure> {
+pub fn search(knots: &Knots<'_>, cfg: usize, start: Option<f64>) -> Result<Found, SearchFailure> {
     let evals = knots.evals;
     let k_count = evals.len();
-    let at = |i: usize| cfg * CELLS + i;
-    let mut cost = vec![f64::INFINITY; CELLS];
+    let res = evals[0].res;
+    let (cells, cell) = (res.cells, res.width());
+    let slot = evals[0].slot(cfg);
+    let at = |i: usize| slot * cells + i;
+    // The window in this grid's cells: WINDOW fine cells per fine knot spacing.
+    let window = (WINDOW as f64 * FINE.width() * (KNOTS - 1) as f64 * knots.spacing / cell)
+        .round()
+        .max(1.0) as usize;
+    let mut cost = vec![f64::INFINITY; cells];
     let e0 = &evals[0];
     match start {
         Some(v) => {
-            let i = nearest_cell(v);
+            let i = res.nearest(v);
             if e0.margin[at(i)] > 0.0 {
                 cost[i] = 0.0;
             }
@@ -192,24 +293,24 @@ pub fn search(
                 0
             } else {
                 let delta = knots.offsets[k - 1] - knots.offsets[k];
-                (wrap_to_circle(delta) / CELL).round() as isize
+                (wrap_to_circle(delta) / cell).round() as isize
             }
         })
         .collect();
     let scale = 1.0 / (JOINT_SCALE * JOINT_SCALE);
-    let mut pred = vec![u16::MAX; k_count * CELLS];
-    let mut next = vec![f64::INFINITY; CELLS];
-    let mut both = vec![false; CELLS];
+    let mut pred = vec![u16::MAX; k_count * cells];
+    let mut next = vec![f64::INFINITY; cells];
+    let mut both = vec![false; cells];
     for k in 1..k_count {
         let (prev, here) = (&evals[k - 1], &evals[k]);
         let shift = shifts[k];
         // both[j]: cell j here and its plane's cell at the knot before are both linked to
         // their next cell.
         for (j, b) in both.iter_mut().enumerate() {
-            *b = here.link[at(j)] && prev.link[at(cell_add(j, -shift))];
+            *b = here.link[at(j)] && prev.link[at(res.add(j, -shift))];
         }
         next.fill(f64::INFINITY);
-        for j in 0..CELLS {
+        for j in 0..cells {
             if here.margin[at(j)] <= 0.0 {
                 continue;
             }
@@ -217,21 +318,22 @@ pub fn search(
             let mut best = f64::INFINITY;
             let mut arg = u16::MAX;
             let mut consider = |jj: usize| {
-                let i = cell_add(jj, -shift);
+                let i = res.add(jj, -shift);
                 if !cost[i].is_finite() {
                     return;
                 }
                 let qi = &prev.joints[at(i)];
-                if largest_step(qi, qj) > MAX_CELL_STEP as f32 {
+                // The largest step and the sum of squares in one pass.
+                let (mut largest, mut squares) = (0.0f32, 0.0f32);
+                for n in 0..7 {
+                    let d = qj[n] - qi[n];
+                    largest = largest.max(d.abs());
+                    squares += d * d;
+                }
+                if largest > MAX_CELL_STEP as f32 {
                     return;
                 }
-                let step: f64 = (0..7)
-                    .map(|n| {
-                        let d = f64::from(qj[n] - qi[n]);
-                        d * d
-                    })
-                    .sum();
-                let total = cost[i] + step * scale;
+                let total = cost[i] + f64::from(squares) * scale;
                 if total < best {
                     best = total;
                     arg = i as u16;
@@ -240,8 +342,8 @@ pub fn search(
             consider(j);
             // Walk out from j while the cells stay joined at both knots.
             let mut jj = j;
-            for _ in 1..=WINDOW {
-                let left = cell_add(jj, -1);
+            for _ in 1..=window {
+                let left = res.add(jj, -1);
                 if !both[left] {
                     break;
                 }
@@ -249,57 +351,59 @@ pub fn search(
                 consider(jj);
             }
             let mut jj = j;
-            for _ in 1..=WINDOW {
+            for _ in 1..=window {
                 if !both[jj] {
                     break;
                 }
-                jj = cell_add(jj, 1);
+                jj = res.add(jj, 1);
                 consider(jj);
             }
             if arg != u16::MAX {
                 next[j] = best + here.cost[at(j)];
-                pred[k * CELLS + j] = arg;
+                pred[k * cells + j] = arg;
             }
         }
         if next.iter().all(|c| !c.is_finite()) {
             let mut cell = argmin(&cost);
             for back in (1..k).rev() {
-                cell = pred[back * CELLS + cell] as usize;
+                cell = pred[back * cells + cell] as usize;
             }
             return Err(SearchFailure {
                 knot: k,
-                first: Some(cell),
+                first: Some(res.angle(cell)),
             });
         }
         std::mem::swap(&mut cost, &mut next);
     }
 
-    let mut cells = vec![argmin(&cost); k_count];
+    let end = argmin(&cost);
+    let total = cost[end];
+    let mut path = vec![end; k_count];
     for k in (1..k_count).rev() {
-        cells[k - 1] = pred[k * CELLS + cells[k]] as usize;
+        path[k - 1] = pred[k * cells + path[k]] as usize;
     }
-    let mut phi = vec![cell_angle(cells[0]) + knots.offsets[0]; k_count];
+    let mut phi = vec![res.angle(path[0]) + knots.offsets[0]; k_count];
     for k in 1..k_count {
-        let here = cell_angle(cells[k]) + knots.offsets[k];
+        let here = res.angle(path[k]) + knots.offsets[k];
         phi[k] = phi[k - 1] + wrap_to_circle(here - phi[k - 1]);
     }
     // Smoothing takes out the grid's staircase, moving each knot by at most SMOOTHING_REACH
     // cells and only across cells joined to its own.
     let bounds: Vec<(f64, f64)> = (0..k_count)
         .map(|k| {
-            let link = &evals[k].link[cfg * CELLS..(cfg + 1) * CELLS];
+            let link = &evals[k].link[slot * cells..(slot + 1) * cells];
             let (mut left, mut right) = (0, 0);
-            let mut i = cells[k];
-            while left < SMOOTHING_REACH && link[cell_add(i, -1)] {
+            let mut i = path[k];
+            while left < SMOOTHING_REACH && link[res.add(i, -1)] {
                 left += 1;
-                i = cell_add(i, -1);
+                i = res.add(i, -1);
             }
-            let mut i = cells[k];
+            let mut i = path[k];
             while right < SMOOTHING_REACH && link[i] {
                 right += 1;
-                i = cell_add(i, 1);
+                i = res.add(i, 1);
             }
-            (phi[k] - left as f64 * CELL, phi[k] + right as f64 * CELL)
+            (phi[k] - left as f64 * cell, phi[k] + right as f64 * cell)
         })
         .collect();
     if let Some(v) = start {
@@ -315,7 +419,7 @@ pub fn search(
         }
         phi[last] = (0.5 * (phi[last] + phi[last - 1])).clamp(bounds[last].0, bounds[last].1);
     }
-    Ok(phi)
+    Ok(Found { phi, cost: total })
 }
 
 #[cfg(test)]
@@ -324,13 +428,15 @@ mod tests {
 
     #[test]
     fn cells_cover_the_circle() {
-        assert!((cell_angle(0) + PI - 0.5 * CELL).abs() < 1e-15);
-        assert_eq!(nearest_cell(cell_angle(17)), 17);
-        assert_eq!(nearest_cell(PI), 0);
-        assert_eq!(nearest_cell(-PI + 1e-9), 0);
-        assert_eq!(nearest_cell(PI - 1e-9), CELLS - 1);
-        assert_eq!(cell_add(0, -1), CELLS - 1);
-        assert_eq!(cell_add(CELLS - 1, 2), 1);
+        let res = &*FINE;
+        assert!((res.angle(0) + PI - 0.5 * res.width()).abs() < 1e-15);
+        assert_eq!(res.nearest(res.angle(17)), 17);
+        assert_eq!(res.nearest(PI), 0);
+        assert_eq!(res.nearest(-PI + 1e-9), 0);
+        assert_eq!(res.nearest(PI - 1e-9), 359);
+        assert_eq!(res.add(0, -1), 359);
+        assert_eq!(res.add(359, 2), 1);
+        assert_eq!(COARSE.nearest(FINE.angle(4)), 1);
     }
 
     #[test]

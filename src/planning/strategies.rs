@@ -8,7 +8,11 @@ use super::band::{Arc, Band, Closure, GuardedLimits, continuation, track};
 use super::continuity::Rule;
 use super::error::PlanError;
 use super::sample::{Sample, offsets};
-use super::search::{KNOTS, KnotEval, Knots, cell_angle, search};
+use std::borrow::Cow;
+
+use super::search::{
+    COARSE, COARSE_STEP, CORRIDOR, FINE, Found, KNOTS, KnotEval, Knots, SearchFailure, search,
+};
 use crate::kinematics::{
     Configuration, J2, J6, JointForm, JointLimits, Joints, Sign, max_margin_in, wrap_to_circle,
 };
@@ -268,11 +272,12 @@ pub(crate) fn max_margin<'a>(cx: &Context<'a>, c: Configuration) -> Attempt<'a> 
 }
 
 /// The continuous strategy's grid: the knots, their offsets and all 8 configurations on the
-/// grid at each.
+/// coarse grid at every COARSE_STEP-th knot.
 pub(crate) struct Grid {
     samples: Vec<Sample>,
     offsets: Vec<f64>,
-    evals: Vec<KnotEval>,
+    coarse: Vec<KnotEval>,
+    coarse_offsets: Vec<f64>,
 }
 
 impl Grid {
@@ -283,24 +288,48 @@ impl Grid {
         cancelled: &dyn Fn() -> Result<(), PlanError>,
     ) -> Result<Self, PlanError> {
         let samples = knot_samples(sample_at, KNOTS)?;
-        let mut evals = Vec::with_capacity(samples.len());
-        for sample in &samples {
+        let offsets = offsets(&samples);
+        let mut coarse = Vec::with_capacity(KNOTS / COARSE_STEP + 1);
+        for sample in samples.iter().step_by(COARSE_STEP) {
             cancelled()?;
-            evals.push(KnotEval::new(&sample.ik, guard.get()));
+            coarse.push(KnotEval::all(&sample.ik, guard.get(), &COARSE));
         }
         Ok(Grid {
-            offsets: offsets(&samples),
+            coarse_offsets: offsets.iter().copied().step_by(COARSE_STEP).collect(),
+            offsets,
             samples,
-            evals,
+            coarse,
         })
     }
 
-    /// The best margin of configuration `cfg` along the grid: no path of it does better.
-    pub fn bound(&self, cfg: usize) -> f64 {
-        self.evals
+    /// The coarse search of configuration `cfg` from `start`.
+    pub fn coarse(&self, cfg: usize, start: Option<f64>) -> Result<Found, SearchFailure> {
+        let knots = Knots {
+            evals: &self.coarse,
+            offsets: &self.coarse_offsets,
+            spacing: COARSE_STEP as f64 / (KNOTS - 1) as f64,
+        };
+        search(&knots, cfg, start)
+    }
+
+    /// The fine grid of configuration `cfg` at every knot, within `reach` fine cells of the
+    /// path `phi` (at the coarse knots, in the continuous coordinate).
+    fn fine(&self, guard: &JointLimits, cfg: usize, phi: &[f64], reach: usize) -> Vec<KnotEval> {
+        self.samples
             .iter()
-            .map(|e| e.best_margin(cfg))
-            .fold(f64::INFINITY, f64::min)
+            .enumerate()
+            .map(|(k, sample)| {
+                let (i, rest) = (k / COARSE_STEP, k % COARSE_STEP);
+                let f = rest as f64 / COARSE_STEP as f64;
+                let centre = if rest == 0 {
+                    phi[i]
+                } else {
+                    phi[i] + f * (phi[i + 1] - phi[i])
+                };
+                let cell = FINE.nearest(centre - self.offsets[k]);
+                KnotEval::corridor(&sample.ik, guard, &FINE, cfg, cell, reach)
+            })
+            .collect()
     }
 }
 
@@ -316,15 +345,15 @@ fn knot_samples(
 
 /// The continuous strategy's path: the arm plane at knots in the continuous coordinate phi,
 /// linear in s between them.
-struct Corridor {
-    knots: Vec<Sample>,
-    offsets: Vec<f64>,
+struct Corridor<'g> {
+    knots: Cow<'g, [Sample]>,
+    offsets: Cow<'g, [f64]>,
     phi: Vec<f64>,
     guard: JointLimits,
     configuration: Configuration,
 }
 
-impl Corridor {
+impl Corridor<'_> {
     /// The arm angle at `sample`: phi interpolated and turned into this sample's arm angles,
     /// moved inside the band where the band between two knots is narrower than the
     /// interpolated path (None where it is farther than MAX_NUDGE).
@@ -360,10 +389,11 @@ impl Corridor {
 /// is followed exactly instead, at its middle, on FALLBACK_KNOTS knots.
 pub(crate) fn continuous<'a>(
     cx: &Context<'_>,
-    grid: &Grid,
+    grid: &'a Grid,
     sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
     c: Configuration,
     start: Option<f64>,
+    coarse: Result<Found, SearchFailure>,
 ) -> Result<Attempt<'a>, PlanError> {
     let guard = cx.guard.get();
     if let Some(v) = start {
@@ -375,14 +405,24 @@ pub(crate) fn continuous<'a>(
             }));
         }
     }
-    let knots = Knots {
-        evals: &grid.evals,
-        offsets: &grid.offsets,
+    let fine_search = |phi: &[f64], reach: usize| {
+        let evals = grid.fine(guard, c.index(), phi, reach);
+        let knots = Knots {
+            evals: &evals,
+            offsets: &grid.offsets,
+            spacing: 1.0 / (KNOTS - 1) as f64,
+        };
+        search(&knots, c.index(), start)
     };
-    let corridor = match search(&knots, c.index(), start) {
-        Ok(phi) => Corridor {
-            knots: grid.samples.clone(),
-            offsets: grid.offsets.clone(),
+    // Fine in the coarse path's corridor; where the corridor is too narrow, fine on the whole
+    // circle.
+    let found = coarse.and_then(|c| {
+        fine_search(&c.phi, CORRIDOR).or_else(|_| fine_search(&c.phi, FINE.cells() / 2 - 1))
+    });
+    let corridor = match found {
+        Ok(Found { phi, .. }) => Corridor {
+            knots: Cow::Borrowed(&grid.samples),
+            offsets: Cow::Borrowed(&grid.offsets),
             phi,
             guard: *guard,
             configuration: c,
@@ -392,7 +432,7 @@ pub(crate) fn continuous<'a>(
             // Start where the search's farthest path started.
             let begin = match (start, failure.first) {
                 (Some(v), _) => Start::At(v),
-                (None, Some(cell)) => Start::Near(cell_angle(cell)),
+                (None, Some(psi)) => Start::Near(psi),
                 (None, None) => Start::BestMargin,
             };
             let band = Band {
@@ -411,8 +451,8 @@ pub(crate) fn continuous<'a>(
                         });
                     }
                     Corridor {
-                        knots: dense,
-                        offsets,
+                        knots: Cow::Owned(dense),
+                        offsets: Cow::Owned(offsets),
                         phi,
                         guard: *guard,
                         configuration: c,
