@@ -5,7 +5,7 @@
 //! Instead of the thesis' five-case analysis (fragile at limits of +-90 and +-180 deg and at the
 //! atan2 wrap), each joint's boundary arm angles are the exact roots of
 //! `n cos(theta_lim) - d sin(theta_lim) = 0` (tan joints) or `c(psi) = cos(theta_lim)` (cos
-//! joints), see NOTES.md; the arcs between consecutive roots are classified by evaluating the
+//! joints), see docs/conventions.md; the arcs between consecutive roots are classified by evaluating the
 //! joint at their midpoints. Spurious roots (theta_lim + pi) only add a break that changes
 //! nothing, so no root needs filtering.
 

@@ -521,7 +521,7 @@ fn first_angle(n: f64, d: f64) -> (f64, f64, f64) {
 
 /// Joints from R0_3 (`m`), q4 and R4_7 (`w`) with shoulder and wrist signs +1.
 ///
-/// q1, q2, q5, q6 follow the NOTES formulas (eqs. 4.26, 4.27, 4.40, 4.41 with atan2). q3 and q7
+/// q1, q2, q5, q6 follow the formulas of docs/conventions.md (eqs. 4.26, 4.27, 4.40, 4.41 with atan2). q3 and q7
 /// are read from the residual rotation Rz(q3) = R0_2(q1, q2)^T R0_3 Rx(pi/2) instead of their
 /// own atan2 (eqs. 4.30, 4.44): the same angle where both are defined, but exact through the
 /// algorithmic singularities sin q2 = 0 and sin q6 = 0, where the atan2 forms are 0/0.

@@ -4,9 +4,11 @@
 //!
 //! The check is the doubling test itself, carried on until the steps are negligible: the
 //! segments between waypoints are halved, level by level, and at each level the largest joint
-//! step must be at most RESOLVED times the level before's plus JUMP_TOLERANCE. A continuous
+//! step must be at most DOUBLED times the level before's plus JUMP_TOLERANCE (at the first
+//! level, where the waypoints resolve the motion: steps up to RESOLVED_STEP) or
+//! DEEPER_TOLERANCE (deeper). A continuous
 //! path passes, since its steps halve with the pieces, until every piece's step is below
-//! JUMP_TOLERANCE. A jump (a joint through its +-pi stop, a pass through a shoulder or wrist
+//! JUMP_TOLERANCE or the piece is small (SMOOTH_STEP) and halves as a smooth one does. A jump (a joint through its +-pi stop, a pass through a shoulder or wrist
 //! singularity, an arm angle that leaps) keeps its size however small the piece, and is located
 //! to LOCATE_S in s. So does a sweep of the joints that the waypoints do not resolve (a fixed
 //! arm angle within millimetres of the base axis, where the arm angle's reference turns by pi):
@@ -22,8 +24,27 @@ use crate::kinematics::{Configuration, Joints};
 
 /// A joint step (rad) that is never taken for a jump.
 pub const JUMP_TOLERANCE: f64 = 1e-3;
-/// A half-segment's joint step may be at most this fraction of the plan's largest step.
-const RESOLVED: f64 = 0.75;
+/// At the first level (twice the waypoints) the largest step must be at most this fraction of
+/// the waypoints' largest step (plus JUMP_TOLERANCE): the doubling test itself, so that a plan
+/// that passes halves its steps when asked for twice the waypoints.
+const DOUBLED: f64 = 0.55;
+/// Waypoints whose mean step is over this (rad) are coarse by choice (2 or 3 waypoints for a
+/// large motion): the joints need not move uniformly, or even monotonically, between them, so
+/// the first COARSE_LEVELS levels (pieces down to 1/16 of a segment) do not judge them; a jump
+/// still fails the deeper levels.
+const RESOLVED_STEP: f64 = 0.2;
+/// See RESOLVED_STEP.
+const COARSE_LEVELS: usize = 4;
+/// At each deeper level the largest step may be at most DOUBLED times the level before's plus
+/// this (rad): a continuous path whose rate is unbounded at a point (a band that opens from
+/// nothing, where the arm angle grows as a square root) halves its steps there by 0.71 only,
+/// which over the few milliradians such a point moves the joints is this much.
+const DEEPER_TOLERANCE: f64 = 5e-3;
+/// A piece whose halves' steps are at most this fraction of its own (plus half the tolerance)
+/// halves as a continuous path does...
+const HALVING: f64 = 0.55;
+/// ...and, if its step is at most this (rad), is taken as smooth and not halved further.
+const SMOOTH_STEP: f64 = 0.05;
 
 /// A strategy's arm angle at a sample `to` between two waypoints, from the arm angle `psi` at
 /// the sample `from` before it: the rule the strategy applies at every waypoint, so that
@@ -95,9 +116,22 @@ pub(crate) fn find_jump(
         .iter()
         .map(|(_, a, b)| largest_step(&a.q, &b.q))
         .fold(0.0, f64::max);
+    // Coarse by choice: the waypoints' steps are large on average, not only somewhere (a sweep
+    // within a few segments of an otherwise resolved plan is judged at every level).
+    let mean = pieces
+        .iter()
+        .map(|(_, a, b)| largest_step(&a.q, &b.q))
+        .sum::<f64>()
+        / pieces.len().max(1) as f64;
+    let coarse = mean > RESOLVED_STEP;
     let mut first = true;
+    let mut level = 0;
+    // The largest step the pieces taken as smooth would have at this level, had they been
+    // halved on (as their own halving says, by half a level).
+    let mut smooth: f64 = 0.0;
     while largest > JUMP_TOLERANCE {
         let mut next = Vec::with_capacity(2 * pieces.len());
+        smooth *= 0.5;
         for (k, a, b) in pieces {
             // A piece LOCATE_S long whose step stays above the tolerance without failing the
             // bound is a jump of at most about 2 JUMP_TOLERANCE: let it be.
@@ -110,19 +144,32 @@ pub(crate) fn find_jump(
                 0.5 * (a.sample.s + b.sample.s)
             };
             let mid = middle(sample_at, rule, configuration, &a, s)?;
+            let step = largest_step(&a.q, &b.q);
+            let halves = largest_step(&a.q, &mid.q).max(largest_step(&mid.q, &b.q));
+            if step <= SMOOTH_STEP && halves <= HALVING * step + 0.5 * JUMP_TOLERANCE {
+                // Smooth: it halves as a continuous path does, and a jump hidden in it would
+                // be under (HALVING - 1/2) / (1 - HALVING) of its step, about 6 mrad.
+                smooth = smooth.max(halves);
+                continue;
+            }
             next.push((k, a, mid.clone()));
             next.push((k, mid, b));
         }
+        level += 1;
+        let bound = match (first, coarse) {
+            (_, true) if level <= COARSE_LEVELS => f64::INFINITY,
+            (true, false) => DOUBLED * largest + JUMP_TOLERANCE,
+            _ => DOUBLED * largest + DEEPER_TOLERANCE,
+        };
         first = false;
-        let bound = RESOLVED * largest + JUMP_TOLERANCE;
         let worst = next
             .iter()
             .max_by(|x, y| largest_step(&x.1.q, &x.2.q).total_cmp(&largest_step(&y.1.q, &y.2.q)));
         let Some((k, a, b)) = worst.cloned() else {
             break;
         };
-        let new_largest = largest_step(&a.q, &b.q);
-        if new_largest > bound {
+        let new_largest = largest_step(&a.q, &b.q).max(smooth);
+        if largest_step(&a.q, &b.q) > bound {
             let joints = (0..7)
                 .filter(|&j| (a.q[j] - b.q[j]).abs() > bound)
                 .map(|j| j + 1)

@@ -63,11 +63,12 @@ pub enum PlanError {
         /// The configuration that went farthest.
         configuration: Configuration,
     },
-    /// The strategy's arm angles would make joints jump: through a +-180 deg stop, through a
-    /// shoulder or wrist singularity, or with the arm angle leaping where the wrist passes over
-    /// the base axis.
+    /// The strategy's arm angles would make joints jump (through a +-180 deg stop, through a
+    /// shoulder or wrist singularity, or with the arm angle held in the thesis' reference where
+    /// the wrist passes over the base axis and the reference turns), or sweep them faster than
+    /// the waypoints resolve: twice the waypoints would not halve the steps.
     #[error(
-        "the joints of configuration {configuration} would jump at s = {s:.6} (before waypoint {waypoint}): joints {joints:?}"
+        "the joints {joints:?} of configuration {configuration} would jump, or move faster than the waypoints resolve, at s = {s:.6} (before waypoint {waypoint}); the continuous strategy joins the arm plane instead of the arm angle, and more waypoints resolve a fast but continuous motion"
     )]
     Discontinuous {
         /// The first waypoint after the jump.

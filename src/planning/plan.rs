@@ -10,8 +10,8 @@ use super::sample::Sample;
 use super::search::singularity_measure;
 use super::strategies::JointPath;
 use crate::kinematics::{
-    Configuration, IntervalSet, JointLimits, Joints, Pose, SrsRobot, feasible_intervals,
-    flange_pose, wrap_to_circle,
+    Configuration, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose, SrsRobot,
+    feasible_intervals, flange_pose, wrap_to_circle,
 };
 
 /// Relative slack on the stretched duration, so the speeds at it are within the limits after
@@ -202,6 +202,11 @@ impl Finished<'_> {
                     .include_intervals
                     .then(|| feasible_intervals(&sample.ik, &band_limits, configuration)),
             });
+        }
+        // A joint at its limit to rounding (a fraction of 0 or 1 puts the arm angle on the band's
+        // edge) is within the limits: its margin is 0, not -1e-16.
+        if summary.min_limit_margin > -LIMIT_TOLERANCE {
+            summary.min_limit_margin = summary.min_limit_margin.max(0.0);
         }
         Ok(Plan {
             configuration,

@@ -6,7 +6,7 @@
 //! into the cells around i + shift at the next, where shift is the turn of the arm angle's
 //! reference between the two, so the search passes the wrist over the base axis.
 //!
-//! It runs coarse to fine: all 8 configurations on a 3-deg grid at every other knot choose the
+//! It runs coarse to fine: all 8 configurations on a 5-deg grid at every third knot choose the
 //! configuration and its corridor, then one configuration on a 1-deg grid within CORRIDOR cells
 //! of the coarse path at every knot.
 
@@ -15,11 +15,12 @@ use std::sync::LazyLock;
 
 use crate::kinematics::{ArmAngleIk, J2, J6, JointLimits, Joints, wrap_to_circle};
 
-/// Knots along the path, evenly spaced in s whatever the number of waypoints.
-pub const KNOTS: usize = 51;
+/// Knots along the path, evenly spaced in s whatever the number of waypoints; KNOTS - 1 is a
+/// multiple of COARSE_STEP, so the coarse knots end at the goal.
+pub const KNOTS: usize = 49;
 /// The coarse pass uses every COARSE_STEP-th knot.
-pub const COARSE_STEP: usize = 2;
-/// Largest move of the arm plane between knots, in cells of the fine grid (3 deg per 1/50 of
+pub const COARSE_STEP: usize = 3;
+/// Largest move of the arm plane between knots, in cells of the fine grid (3 deg per 1/48 of
 /// the path); the coarse grid's window covers the same angle over its longer knot spacing.
 const WINDOW: usize = 3;
 /// Half-width (fine cells) of the corridor around the coarse path that the fine pass searches.
@@ -89,8 +90,8 @@ impl Resolution {
 /// The fine grid: 1 deg. The search's answer is refined afterwards (smoothed inside the band,
 /// checked exactly at every waypoint).
 pub static FINE: LazyLock<Resolution> = LazyLock::new(|| Resolution::new(360));
-/// The coarse grid: 3 deg.
-pub static COARSE: LazyLock<Resolution> = LazyLock::new(|| Resolution::new(120));
+/// The coarse grid: 5 deg.
+pub static COARSE: LazyLock<Resolution> = LazyLock::new(|| Resolution::new(72));
 
 /// The measure of the shoulder and wrist singularities: min(|sin q2|, |sin q6|), 0 where axes
 /// 1 and 3 (or 5 and 7) line up.
@@ -436,7 +437,7 @@ mod tests {
         assert_eq!(res.nearest(PI - 1e-9), 359);
         assert_eq!(res.add(0, -1), 359);
         assert_eq!(res.add(359, 2), 1);
-        assert_eq!(COARSE.nearest(FINE.angle(4)), 1);
+        assert_eq!(COARSE.nearest(FINE.angle(7)), 1);
     }
 
     #[test]
