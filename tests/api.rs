@@ -443,6 +443,22 @@ async fn error_classes_are_problem_json() {
     assert_eq!(p["errors"][0]["pointer"], "/joints");
     let (s, _, _) = post_raw(&base, "/v1/fk", "[]").await;
     assert_eq!(s, 422);
+    // A top-level array is not an FK request, even one that lists the members in order.
+    let (s, _, p) = post_raw(&base, "/v1/fk", "[[0, 0, 0, 0, 0, 0, 0], null]").await;
+    assert_eq!(s, 422);
+    assert_eq!(p["errors"][0]["pointer"], "");
+    assert!(
+        p["errors"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("JSON object"),
+        "{p}"
+    );
+    // A homogeneous matrix's last row must be 0 0 0 1.
+    let m =
+        json!({"pose": {"matrix": [[1,0,0,0.3],[0,1,0,0],[0,0,1,0.5],[0,0,0,2]]}, "arm_angle": 0});
+    let (s, _) = post(&base, "/v1/ik", &m).await;
+    assert_eq!(s, 422);
 
     let r = reqwest::get(format!("{base}/v1/nothing")).await.unwrap();
     assert_eq!(r.status(), 404);

@@ -35,8 +35,18 @@ pub const MIN_RATE: f64 = 1e-6;
 /// Largest joint velocity or acceleration limit accepted.
 pub const MAX_RATE: f64 = 1e6;
 
-/// Schema of optional per-joint rate limits: null, or seven numbers in [1e-6, 1e6].
-pub fn rates_schema() -> utoipa::openapi::Array {
+/// Schema of optional joint velocity limits: null, or seven numbers in [1e-6, 1e6] rad/s.
+pub fn velocity_limits_schema() -> utoipa::openapi::Array {
+    rates_schema("rad/s")
+}
+
+/// Schema of optional joint acceleration limits: null, or seven numbers in [1e-6, 1e6] rad/s^2.
+pub fn acceleration_limits_schema() -> utoipa::openapi::Array {
+    rates_schema("rad/s^2")
+}
+
+/// Schema of optional per-joint rate limits in `unit`: null, or seven numbers in [1e-6, 1e6].
+fn rates_schema(unit: &str) -> utoipa::openapi::Array {
     ArrayBuilder::new()
         .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
             Type::Array,
@@ -50,8 +60,25 @@ pub fn rates_schema() -> utoipa::openapi::Array {
         )
         .min_items(Some(7))
         .max_items(Some(7))
+        .description(Some(format!("joints 1..7, each within [1e-6, 1e6] {unit}")))
+        .build()
+}
+
+/// Schema of an optional model name: null, or one of [`ROBOTS`].
+pub fn model_schema() -> utoipa::openapi::Object {
+    ObjectBuilder::new()
+        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
+            Type::String,
+            Type::Null,
+        ]))
+        .enum_values(Some(
+            ROBOTS
+                .iter()
+                .map(|r| serde_json::Value::from(r.name))
+                .chain([serde_json::Value::Null]),
+        ))
         .description(Some(
-            "joints 1..7, each within [1e-6, 1e6] (rad/s or rad/s^2)",
+            "A named model from `GET /v1/robots` to start from (default `lwa`).",
         ))
         .build()
 }
@@ -142,11 +169,20 @@ impl utoipa::PartialSchema for PoseIn {
             )
         };
         let matrix = || {
-            matrix_schema(
-                4,
-                MAX_COORDINATE,
-                "Homogeneous transform, row-major: rotation, position, last row 0 0 0 1.",
-            )
+            let row = || Schema::Array(numbers_schema(4, MAX_COORDINATE, "a row"));
+            let last = ObjectBuilder::new()
+                .schema_type(Type::Array)
+                .enum_values(Some([serde_json::json!([0, 0, 0, 1])]))
+                .description(Some("the last row, 0 0 0 1"));
+            ArrayBuilder::new()
+                .prefix_items([row(), row(), row(), Schema::Object(last.build())])
+                .items(utoipa::openapi::schema::ArrayItems::False)
+                .min_items(Some(4))
+                .max_items(Some(4))
+                .description(Some(
+                    "Homogeneous transform, row-major: rotation, position, last row 0 0 0 1.",
+                ))
+                .build()
         };
         let quaternion = || RefOr::Ref(utoipa::openapi::Ref::from_schema_name("QuaternionDto"));
         let form = |title: &str, given: Vec<(&str, RefOr<Schema>)>, absent: &[&str]| {
@@ -400,16 +436,17 @@ pub struct JointLimitsDto {
 #[serde(deny_unknown_fields)]
 pub struct RobotDto {
     /// A named model from `GET /v1/robots` to start from (default `lwa`).
+    #[schema(schema_with = model_schema)]
     pub model: Option<String>,
     /// Link lengths replacing the model's.
     pub link_lengths: Option<LinkLengthsDto>,
     /// Joint limits replacing the model's.
     pub joint_limits: Option<JointLimitsDto>,
     /// Largest joint speeds (rad/s, each > 0), used by the trajectory planner.
-    #[schema(schema_with = rates_schema)]
+    #[schema(schema_with = velocity_limits_schema)]
     pub joint_velocity_limits: Option<[f64; 7]>,
     /// Largest joint accelerations (rad/s^2, each > 0), used by the trajectory planner.
-    #[schema(schema_with = rates_schema)]
+    #[schema(schema_with = acceleration_limits_schema)]
     pub joint_acceleration_limits: Option<[f64; 7]>,
 }
 

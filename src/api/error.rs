@@ -268,6 +268,25 @@ where
                     ApiError::MalformedJson(rejection.body_text())
                 }
             })?;
+        // Every request body is an object: serde would also take a struct from a JSON array of
+        // its members in order, which no schema of ours allows.
+        let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
+        if first.is_some_and(|&b| b != b'{') {
+            if let Ok(value) = serde_json::from_slice::<serde_json::Value>(&bytes) {
+                let kind = match value {
+                    serde_json::Value::Array(_) => "an array",
+                    serde_json::Value::String(_) => "a string",
+                    serde_json::Value::Number(_) => "a number",
+                    serde_json::Value::Bool(_) => "a boolean",
+                    serde_json::Value::Null => "null",
+                    serde_json::Value::Object(_) => "an object",
+                };
+                return Err(ApiError::invalid(
+                    "",
+                    format!("the request body must be a JSON object, got {kind}"),
+                ));
+            }
+        }
         parse_json(&bytes).map(ApiJson)
     }
 }

@@ -428,6 +428,12 @@ pub fn plan_error(e: &PlanError) -> ApiError {
     }
 }
 
+impl From<PlanError> for ApiError {
+    fn from(e: PlanError) -> Self {
+        plan_error(&e)
+    }
+}
+
 /// The plan as the API's response.
 pub fn response(plan: Plan, warnings_in: Vec<String>) -> PlanResponse {
     let (summary, warnings) = summary(&plan, warnings_in);
@@ -467,7 +473,7 @@ pub async fn plan_blocking(
     let result = state
         .blocking(move |cancel| plan_line(&robot, &request, cancel))
         .await?;
-    result.map(|p| (p, warnings)).map_err(|e| plan_error(&e))
+    Ok((result?, warnings))
 }
 
 /// Plan a straight line from `start` to `goal`.
