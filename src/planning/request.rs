@@ -12,8 +12,8 @@ pub const MAX_WAYPOINTS: usize = 100_000;
 /// How the arm angle is chosen along the path.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ArmAngleStrategy {
-    /// Smooth: a dynamic programme over a grid of arm planes at 49 knots along the path (5 deg
-    /// at every third knot for all 8 configurations, then 1 deg around that path)
+    /// Smooth: a dynamic programme over a grid of arm planes at 49 knots along the path (6 deg
+    /// at every fourth knot for all 8 configurations, then 1 deg around that path)
     /// (joined through the arm plane, not the arm angle's reference, so it passes the wrist over
     /// the base axis), minimising joint steps while paying for limit margins below 0.5 rad and
     /// for nearness to the shoulder and wrist singularities, then smoothed inside the band and

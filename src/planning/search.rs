@@ -6,7 +6,7 @@
 //! into the cells around i + shift at the next, where shift is the turn of the arm angle's
 //! reference between the two, so the search passes the wrist over the base axis.
 //!
-//! It runs coarse to fine: all 8 configurations on a 5-deg grid at every third knot choose the
+//! It runs coarse to fine: all 8 configurations on a 6-deg grid at every fourth knot choose the
 //! configuration and its corridor, then one configuration on a 1-deg grid within CORRIDOR cells
 //! of the coarse path at every knot.
 
@@ -19,12 +19,12 @@ use crate::kinematics::{ArmAngleIk, J2, J6, JointLimits, Joints, wrap_to_circle}
 /// multiple of COARSE_STEP, so the coarse knots end at the goal.
 pub const KNOTS: usize = 49;
 /// The coarse pass uses every COARSE_STEP-th knot.
-pub const COARSE_STEP: usize = 3;
+pub const COARSE_STEP: usize = 4;
 /// Largest move of the arm plane between knots, in cells of the fine grid (3 deg per 1/48 of
 /// the path); the coarse grid's window covers the same angle over its longer knot spacing.
 const WINDOW: usize = 3;
 /// Half-width (fine cells) of the corridor around the coarse path that the fine pass searches.
-pub const CORRIDOR: usize = 9;
+pub const CORRIDOR: usize = 7;
 /// Joint step (rad) between knots that costs one unit (summed over the joints, squared).
 const JOINT_SCALE: f64 = 0.05;
 /// Largest step (rad) of any joint between two joined cells: more is taken for a jump (a pass
@@ -90,8 +90,8 @@ impl Resolution {
 /// The fine grid: 1 deg. The search's answer is refined afterwards (smoothed inside the band,
 /// checked exactly at every waypoint).
 pub static FINE: LazyLock<Resolution> = LazyLock::new(|| Resolution::new(360));
-/// The coarse grid: 5 deg.
-pub static COARSE: LazyLock<Resolution> = LazyLock::new(|| Resolution::new(72));
+/// The coarse grid: 6 deg.
+pub static COARSE: LazyLock<Resolution> = LazyLock::new(|| Resolution::new(60));
 
 /// The measure of the shoulder and wrist singularities: min(|sin q2|, |sin q6|), 0 where axes
 /// 1 and 3 (or 5 and 7) line up.
@@ -437,7 +437,7 @@ mod tests {
         assert_eq!(res.nearest(PI - 1e-9), 359);
         assert_eq!(res.add(0, -1), 359);
         assert_eq!(res.add(359, 2), 1);
-        assert_eq!(COARSE.nearest(FINE.angle(7)), 1);
+        assert_eq!(COARSE.nearest(FINE.angle(8)), 1);
     }
 
     #[test]
