@@ -271,16 +271,17 @@ where
         // Every request body is an object: serde would also take a struct from a JSON array of
         // its members in order, which no schema of ours allows.
         let first = bytes.iter().find(|b| !b.is_ascii_whitespace());
-        if first.is_some_and(|&b| b != b'{') {
-            if let Ok(value) = serde_json::from_slice::<serde_json::Value>(&bytes) {
-                let kind = match value {
-                    serde_json::Value::Array(_) => "an array",
-                    serde_json::Value::String(_) => "a string",
-                    serde_json::Value::Number(_) => "a number",
-                    serde_json::Value::Bool(_) => "a boolean",
-                    serde_json::Value::Null => "null",
-                    serde_json::Value::Object(_) => "an object",
-                };
+        let kind = match first {
+            Some(b'[') => Some("an array"),
+            Some(b'"') => Some("a string"),
+            Some(b'-' | b'0'..=b'9') => Some("a number"),
+            Some(b't' | b'f') => Some("a boolean"),
+            Some(b'n') => Some("null"),
+            _ => None,
+        };
+        // Only well-formed JSON is a 422; anything else stays the parser's 400.
+        if let Some(kind) = kind {
+            if serde_json::from_slice::<serde::de::IgnoredAny>(&bytes).is_ok() {
                 return Err(ApiError::invalid(
                     "",
                     format!("the request body must be a JSON object, got {kind}"),

@@ -355,7 +355,7 @@ fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, ApiError> {
 }
 
 /// A planning failure as a 422 problem whose extension members say where and why.
-pub fn plan_error(e: &PlanError) -> ApiError {
+fn plan_error(e: &PlanError) -> ApiError {
     let mut ext = Map::new();
     ext.insert("code".into(), json!(e.code()));
     let title = match e {
@@ -406,18 +406,23 @@ pub fn plan_error(e: &PlanError) -> ApiError {
             waypoint,
             s,
             joints,
+            configuration,
             ..
         } => {
             ext.insert("waypoint".into(), json!(waypoint));
             ext.insert("s".into(), json!(s));
             ext.insert("joints".into(), json!(joints));
+            ext.insert(
+                "configuration".into(),
+                json!(ConfigurationDto::from(*configuration)),
+            );
             "The fixed arm angle leaves the joint limits"
         }
         PlanError::TooFast {
             minimum_duration, ..
         } => {
             ext.insert("minimum_duration".into(), json!(minimum_duration));
-            "Too fast for the joint speed limits"
+            "Too fast for the joint velocity and acceleration limits"
         }
         PlanError::Cancelled => return ApiError::Internal("planning cancelled".into()),
     };

@@ -311,8 +311,9 @@ const MARGIN_SAMPLES_PER_TURN: f64 = 96.0;
 /// Golden-section steps: shrink the bracket by 0.618^50 ~ 3e-11 of its width.
 const GOLDEN_STEPS: usize = 50;
 
-/// A joint whose form's amplitude in psi is below this is taken as independent of psi (rad of
-/// its cosine or tangent terms): joint 4 always, others at degenerate poses.
+/// A joint whose form's amplitude in psi is below this is taken as independent of psi (the
+/// forms' coefficients are entries of rotation products, of scale 1): joint 4 always, others at
+/// degenerate poses.
 const CONSTANT_AMPLITUDE: f64 = 1e-12;
 
 /// Whether a joint's form does not depend on psi.
@@ -348,16 +349,17 @@ pub fn best_arm_angle(
 /// of the joints that depend on psi; the margin returned is the smaller of that and the margin
 /// of the joints that do not (which every psi shares), so ties are broken by the former.
 pub fn max_margin_in(forms: &[JointForm; 7], limits: &JointLimits, lo: f64, hi: f64) -> (f64, f64) {
-    let mut varying = *forms;
+    // The search's limits: a constant joint's are opened to +-infinity, so it never binds.
+    let mut searched = *limits;
     let mut fixed_margin = f64::INFINITY;
     for (j, f) in forms.iter().enumerate() {
         if is_constant(f) {
             fixed_margin = fixed_margin.min(limits.margin(j, f.value(lo)));
-            // Out of the search: a constant joint at its own middle never binds.
-            varying[j] = JointForm::Constant(0.5 * (limits.lower[j] + limits.upper[j]));
+            searched.lower[j] = f64::NEG_INFINITY;
+            searched.upper[j] = f64::INFINITY;
         }
     }
-    let (psi, m) = max_varying_margin_in(&varying, limits, lo, hi);
+    let (psi, m) = max_varying_margin_in(forms, &searched, lo, hi);
     (psi, m.min(fixed_margin))
 }
 

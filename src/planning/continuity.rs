@@ -94,7 +94,8 @@ struct End<'a> {
 
 /// The first jump of `path` (for `configuration`, at the waypoints `samples`), if any.
 /// `middles[k - 1]` is the path parameter halfway in time between waypoints k - 1 and k;
-/// `sample_at` gives the samples between waypoints (one out of reach is an error).
+/// `sample_at` gives the samples between waypoints (one out of reach is an error); `cancelled`
+/// is asked once per level.
 pub(crate) fn find_jump(
     sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
     samples: &[Sample],
@@ -102,6 +103,7 @@ pub(crate) fn find_jump(
     path: &JointPath,
     configuration: Configuration,
     rule: &Rule<'_>,
+    cancelled: &dyn Fn() -> Result<(), PlanError>,
 ) -> Result<Option<Jump>, PlanError> {
     let end = |k: usize| End {
         sample: At::Waypoint(&samples[k]),
@@ -130,6 +132,7 @@ pub(crate) fn find_jump(
     // halved on (as their own halving says, by half a level).
     let mut smooth: f64 = 0.0;
     while largest > JUMP_TOLERANCE {
+        cancelled()?;
         let mut next = Vec::with_capacity(2 * pieces.len());
         smooth *= 0.5;
         for (k, a, b) in pieces {

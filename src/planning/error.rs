@@ -93,10 +93,12 @@ pub enum PlanError {
         arm_angle: f64,
         /// The joints out of limits there (1-based).
         joints: Vec<usize>,
+        /// The configuration that went farthest.
+        configuration: Configuration,
     },
     /// Joint speed limits need a longer duration (duration policy `strict`).
     #[error(
-        "the plan needs at least {minimum_duration:.6} s to respect the joint speed limits, {requested:.6} s was asked for"
+        "the plan needs at least {minimum_duration:.6} s to respect the joint velocity and acceleration limits, {requested:.6} s was asked for"
     )]
     TooFast {
         /// The shortest admissible duration (s).

@@ -40,6 +40,7 @@ pub(crate) fn explain(
                 s: ss[waypoint],
                 arm_angle,
                 joints,
+                configuration,
             }
         }
         Failure::Jump(jump) => PlanError::Discontinuous {

@@ -154,7 +154,15 @@ pub fn plan_line(
             continue;
         }
         check(cancel)?;
-        match find_jump(&sample_between, &samples, &middles, &path, c, rule.as_ref())? {
+        match find_jump(
+            &sample_between,
+            &samples,
+            &middles,
+            &path,
+            c,
+            rule.as_ref(),
+            &|| check(cancel),
+        )? {
             Some(jump) => failures.push((c, Failure::Jump(jump))),
             None => {
                 best = Some(Candidate {

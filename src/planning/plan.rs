@@ -152,7 +152,7 @@ impl Finished<'_> {
                 }
                 DurationPolicy::Stretch => {
                     warnings.push(format!(
-                        "duration stretched from {d:.6} s to {minimum:.6} s to respect the joint speed limits"
+                        "duration stretched from {d:.6} s to {minimum:.6} s to respect the joint velocity and acceleration limits"
                     ));
                     minimum
                 }

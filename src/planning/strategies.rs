@@ -417,7 +417,7 @@ pub(crate) fn continuous<'a>(
     // Fine in the coarse path's corridor; where the corridor is too narrow, fine on the whole
     // circle.
     let found = coarse.and_then(|c| {
-        fine_search(&c.phi, CORRIDOR).or_else(|_| fine_search(&c.phi, FINE.cells() / 2 - 1))
+        fine_search(&c.phi, CORRIDOR).or_else(|_| fine_search(&c.phi, FINE.cells() / 2))
     });
     let corridor = match found {
         Ok(Found { phi, .. }) => Corridor {
