@@ -40,10 +40,9 @@ const COARSE_LEVELS: usize = 4;
 /// nothing, where the arm angle grows as a square root) halves its steps there by 0.71 only,
 /// which over the few milliradians such a point moves the joints is this much.
 const DEEPER_TOLERANCE: f64 = 5e-3;
-/// A piece whose halves' steps are at most this fraction of its own (plus half the tolerance)
-/// halves as a continuous path does...
-const HALVING: f64 = 0.55;
-/// ...and, if its step is at most this (rad), is taken as smooth and not halved further.
+/// A piece whose halves' steps are at most DOUBLED times its own (plus half the tolerance)
+/// halves as a continuous path does, and, if its step is at most this (rad), is taken as smooth
+/// and not halved further.
 const SMOOTH_STEP: f64 = 0.05;
 
 /// A strategy's arm angle at a sample `to` between two waypoints, from the arm angle `psi` at
@@ -149,9 +148,9 @@ pub(crate) fn find_jump(
             let mid = middle(sample_at, rule, configuration, &a, s)?;
             let step = largest_step(&a.q, &b.q);
             let halves = largest_step(&a.q, &mid.q).max(largest_step(&mid.q, &b.q));
-            if step <= SMOOTH_STEP && halves <= HALVING * step + 0.5 * JUMP_TOLERANCE {
+            if step <= SMOOTH_STEP && halves <= DOUBLED * step + 0.5 * JUMP_TOLERANCE {
                 // Smooth: it halves as a continuous path does, and a jump hidden in it would
-                // be under (HALVING - 1/2) / (1 - HALVING) of its step, about 6 mrad.
+                // be under (DOUBLED - 1/2) / (1 - DOUBLED) of its step, about 6 mrad.
                 smooth = smooth.max(halves);
                 continue;
             }

@@ -173,11 +173,12 @@ pub fn plan_line(
             }
         }
     }
+    // The band the strategy used: the joint limits alone for the thesis' fractions.
+    let band_limits = match req.strategy {
+        ArmAngleStrategy::Fraction(_) => limits,
+        _ => guard.get(),
+    };
     let Some(best) = best else {
-        let band_limits = match req.strategy {
-            ArmAngleStrategy::Fraction(_) => limits,
-            _ => guard.get(),
-        };
         return Err(explain(
             &failures,
             &sample_near,
@@ -193,10 +194,7 @@ pub fn plan_line(
         configuration: best.configuration,
         samples,
         joints: best.path,
-        band_limits: match req.strategy {
-            ArmAngleStrategy::Fraction(_) => *limits,
-            _ => *guard.get(),
-        },
+        band_limits: *band_limits,
     }
     .plan()
 }
