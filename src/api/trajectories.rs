@@ -6,7 +6,7 @@ use axum::extract::State;
 use axum::response::Response;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
-use serde_json::{Map, json};
+use serde_json::{Map, Value, json};
 use utoipa::ToSchema;
 
 use super::AppState;
@@ -15,7 +15,7 @@ use super::dto::{
     ConfigurationDto, PoseIn, QuaternionDto, RobotDto, joints_schema, vec3, warnings,
 };
 use super::error::{ApiError, ApiJson, Problem, json_response};
-use crate::kinematics::SrsRobot;
+use crate::kinematics::{Configuration, SrsRobot};
 use crate::planning::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_WAYPOINTS, Plan, PlanError, Summary,
     TimeLaw, Waypoint, plan_line,
@@ -354,6 +354,25 @@ fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, ApiError> {
     }
 }
 
+/// The members of a failure located at a waypoint in one configuration, with the joints it
+/// names under `name`.
+fn located(
+    ext: &mut Map<String, Value>,
+    waypoint: usize,
+    s: f64,
+    name: &str,
+    joints: &[usize],
+    configuration: Configuration,
+) {
+    ext.insert("waypoint".into(), json!(waypoint));
+    ext.insert("s".into(), json!(s));
+    ext.insert(name.into(), json!(joints));
+    ext.insert(
+        "configuration".into(),
+        json!(ConfigurationDto::from(configuration)),
+    );
+}
+
 /// A planning failure as a 422 problem whose extension members say where and why.
 fn plan_error(e: &PlanError) -> ApiError {
     let mut ext = Map::new();
@@ -378,12 +397,13 @@ fn plan_error(e: &PlanError) -> ApiError {
             joints,
             configuration,
         } => {
-            ext.insert("waypoint".into(), json!(waypoint));
-            ext.insert("s".into(), json!(s));
-            ext.insert("blocking_joints".into(), json!(joints));
-            ext.insert(
-                "configuration".into(),
-                json!(ConfigurationDto::from(*configuration)),
+            located(
+                &mut ext,
+                *waypoint,
+                *s,
+                "blocking_joints",
+                joints,
+                *configuration,
             );
             "The feasible arm-angle band closes"
         }
@@ -393,13 +413,7 @@ fn plan_error(e: &PlanError) -> ApiError {
             joints,
             configuration,
         } => {
-            ext.insert("waypoint".into(), json!(waypoint));
-            ext.insert("s".into(), json!(s));
-            ext.insert("joints".into(), json!(joints));
-            ext.insert(
-                "configuration".into(),
-                json!(ConfigurationDto::from(*configuration)),
-            );
+            located(&mut ext, *waypoint, *s, "joints", joints, *configuration);
             "The joints would jump"
         }
         PlanError::FixedArmAngleInfeasible {
@@ -409,13 +423,7 @@ fn plan_error(e: &PlanError) -> ApiError {
             configuration,
             ..
         } => {
-            ext.insert("waypoint".into(), json!(waypoint));
-            ext.insert("s".into(), json!(s));
-            ext.insert("joints".into(), json!(joints));
-            ext.insert(
-                "configuration".into(),
-                json!(ConfigurationDto::from(*configuration)),
-            );
+            located(&mut ext, *waypoint, *s, "joints", joints, *configuration);
             "The fixed arm angle leaves the joint limits"
         }
         PlanError::TooFast {

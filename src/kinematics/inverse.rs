@@ -125,10 +125,15 @@ impl Reference {
 
     /// The arm angle of an elbow point: the right-handed angle about the axis from E0 to it.
     pub fn arm_angle_of_elbow(&self, elbow: &Vector3<f64>) -> f64 {
+        self.angle_about_axis(&(self.elbow - self.shoulder), &(elbow - self.shoulder))
+    }
+
+    /// The right-handed angle about the shoulder-wrist axis from `from` to `to`, both projected
+    /// onto the plane normal to it.
+    fn angle_about_axis(&self, from: &Vector3<f64>, to: &Vector3<f64>) -> f64 {
         let u = &self.axis;
-        let project = |v: Vector3<f64>| v - u * u.dot(&v);
-        let v0 = project(self.elbow - self.shoulder);
-        let v = project(elbow - self.shoulder);
+        let project = |v: &Vector3<f64>| v - u * u.dot(v);
+        let (v0, v) = (project(from), project(to));
         trig::atan2(u.dot(&v0.cross(&v)), v0.dot(&v))
     }
 
@@ -144,10 +149,7 @@ impl Reference {
     /// through the shoulder): the right-handed angle about the axis from this pose's reference
     /// normal to `normal` projected normal to the axis.
     pub fn arm_angle_of_plane(&self, normal: &Vector3<f64>) -> f64 {
-        let u = &self.axis;
-        let n0 = self.plane_normal();
-        let v = normal - u * u.dot(normal);
-        trig::atan2(u.dot(&n0.cross(&v)), n0.dot(&v))
+        self.angle_about_axis(&self.plane_normal(), normal)
     }
 }
 
@@ -395,13 +397,7 @@ impl ArmAngleIk {
         let cos2 = m.entry(2, 1, -1.0);
         let cos6 = w.entry(2, 2, 1.0);
         let (q1, q3) = match singular_everywhere(&m.entry(1, 1, 1.0), &m.entry(0, 1, 1.0), &cos2) {
-            Some(c) => (
-                JointForm::Constant(if g > 0.0 { 0.0 } else { PI }),
-                JointForm::Tan {
-                    num: m.entry(1, 0, g),
-                    den: m.entry(0, 0, g * c),
-                },
-            ),
+            Some(c) => singular_pair(m, g, c),
             None => (
                 JointForm::Tan {
                     num: m.entry(1, 1, -g),
@@ -414,13 +410,7 @@ impl ArmAngleIk {
             ),
         };
         let (q5, q7) = match singular_everywhere(&w.entry(1, 2, 1.0), &w.entry(0, 2, 1.0), &cos6) {
-            Some(c) => (
-                JointForm::Constant(if h > 0.0 { 0.0 } else { PI }),
-                JointForm::Tan {
-                    num: w.entry(1, 0, h),
-                    den: w.entry(0, 0, h * c),
-                },
-            ),
+            Some(c) => singular_pair(w, h, c),
             None => (
                 JointForm::Tan {
                     num: w.entry(1, 2, h),
@@ -448,6 +438,19 @@ impl ArmAngleIk {
 /// joint is then free, and the solver sets it to 0 (~1e-12 is rounding of an exact zero in
 /// entries of rotation products).
 const PAIR_SINGULAR: f64 = 1e-12;
+
+/// The first and last joints of a spherical pair singular at every arm angle, with the pair's
+/// `sign` and the sign `c` of its middle joint's cosine: the solver's convention, first = 0 (pi
+/// when flipped) and last the sum or difference of the two, read from the top-left block of `t`.
+fn singular_pair(t: &Trig3, sign: f64, c: f64) -> (JointForm, JointForm) {
+    (
+        JointForm::Constant(if sign > 0.0 { 0.0 } else { PI }),
+        JointForm::Tan {
+            num: t.entry(1, 0, sign),
+            den: t.entry(0, 0, sign * c),
+        },
+    )
+}
 
 /// The sign of the middle joint's cosine (+1 at 0, -1 at pi) if the pair is singular at every
 /// arm angle: the first joint's atan2 arguments `num` and `den` (the middle joint's sine times

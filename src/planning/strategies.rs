@@ -93,10 +93,7 @@ pub(crate) struct Context<'a> {
 
 /// The joints of `configuration` at `psi` that leave `limits` (1-based).
 pub(crate) fn outside(limits: &JointLimits, q: &Joints) -> Vec<usize> {
-    (0..7)
-        .filter(|&j| !limits.contains(j, q[j]))
-        .map(|j| j + 1)
-        .collect()
+    limits.violations(q).iter().map(|v| v.joint).collect()
 }
 
 /// A strategy's joint path and the rule it follows between waypoints.
