@@ -81,9 +81,20 @@ impl Resolution {
             % n
     }
 
-    /// Index `i + d` on the circle of cells.
+    /// Index `i + d` on the circle of cells, for `i` a cell and |d| at most one turn (a
+    /// compare, not a division: this is the search's inner loop).
+    #[inline]
     pub fn add(&self, i: usize, d: isize) -> usize {
-        (i as isize + d).rem_euclid(self.cells as isize) as usize
+        let n = self.cells as isize;
+        debug_assert!(i < self.cells && d.abs() <= n);
+        let x = i as isize + d;
+        (if x < 0 {
+            x + n
+        } else if x >= n {
+            x - n
+        } else {
+            x
+        }) as usize
     }
 }
 
@@ -111,6 +122,9 @@ pub struct KnotEval {
     res: &'static Resolution,
     /// The configurations evaluated (indices of `Configuration::ALL`), in slot order.
     configs: Vec<usize>,
+    /// The cells evaluated: `reach` either side of `centre` (half the circle: all of them).
+    centre: usize,
+    reach: usize,
     /// `margin[slot * cells + i]`: smallest distance of the slot's joints at cell i to the
     /// planner's limits (negative outside them, -inf where not evaluated).
     margin: Vec<f64>,
@@ -120,15 +134,31 @@ pub struct KnotEval {
     /// steps by more than MAX_CELL_STEP between them.
     link: Vec<bool>,
     /// `joints[slot * cells + i]`: the joints there (single precision: they only price steps).
-    joints: Vec<[f32; 7]>,
+    joints: Vec<Lanes>,
 }
 
-fn narrow(q: &Joints) -> [f32; 7] {
-    q.map(|x| x as f32)
+/// Seven joints in single precision and a zero, eight lanes: a step between two is one vector
+/// operation.
+type Lanes = [f32; 8];
+
+fn narrow(q: &Joints) -> Lanes {
+    let mut l = [0.0; 8];
+    for (x, &q) in l.iter_mut().zip(q) {
+        *x = q as f32;
+    }
+    l
 }
 
-fn largest_step(a: &[f32; 7], b: &[f32; 7]) -> f32 {
-    (0..7).map(|j| (a[j] - b[j]).abs()).fold(0.0, f32::max)
+/// The largest joint step between `a` and `b` and the sum of their squares.
+#[inline]
+fn step(a: &Lanes, b: &Lanes) -> (f32, f32) {
+    let (mut largest, mut squares) = (0.0f32, 0.0f32);
+    for n in 0..8 {
+        let d = a[n] - b[n];
+        largest = largest.max(d.abs());
+        squares += d * d;
+    }
+    (largest, squares)
 }
 
 impl KnotEval {
@@ -136,7 +166,7 @@ impl KnotEval {
     /// planner's `limits`.
     pub fn all(ik: &ArmAngleIk, limits: &JointLimits, res: &'static Resolution) -> Self {
         let n = res.cells;
-        let mut e = KnotEval::empty(res, (0..8).collect());
+        let mut e = KnotEval::empty(res, (0..8).collect(), 0, res.cells / 2);
         for (i, &(s, c)) in res.sin_cos.iter().enumerate() {
             let all = ik.solve_all_sc(s, c);
             // |sin q2| is the same in all 8 (the elbow branches share R0_3's middle column, the
@@ -165,9 +195,8 @@ impl KnotEval {
         reach: usize,
     ) -> Self {
         let configuration = crate::kinematics::Configuration::ALL[cfg];
-        let mut e = KnotEval::empty(res, vec![cfg]);
-        for d in -(reach as isize)..=reach as isize {
-            let i = res.add(centre, d);
+        let mut e = KnotEval::empty(res, vec![cfg], centre, reach);
+        for i in e.evaluated() {
             let q = ik.solve(res.angle(i), configuration);
             e.set(i, limits, &q, singularity_measure(&q));
         }
@@ -175,15 +204,17 @@ impl KnotEval {
         e
     }
 
-    fn empty(res: &'static Resolution, configs: Vec<usize>) -> Self {
+    fn empty(res: &'static Resolution, configs: Vec<usize>, centre: usize, reach: usize) -> Self {
         let size = configs.len() * res.cells;
         KnotEval {
             res,
             configs,
+            centre,
+            reach: reach.min(res.cells / 2),
             margin: vec![f64::NEG_INFINITY; size],
             cost: vec![0.0; size],
             link: vec![false; size],
-            joints: vec![[0.0f32; 7]; size],
+            joints: vec![[0.0; 8]; size],
         }
     }
 
@@ -197,13 +228,26 @@ impl KnotEval {
     fn link_cells(&mut self) {
         let n = self.res.cells;
         for slot in 0..self.configs.len() {
-            for i in 0..n {
-                let (a, b) = (slot * n + i, slot * n + (i + 1) % n);
+            for i in self.evaluated() {
+                let (a, b) = (slot * n + i, slot * n + self.res.add(i, 1));
                 self.link[a] = self.margin[a] > 0.0
                     && self.margin[b] > 0.0
-                    && largest_step(&self.joints[a], &self.joints[b]) <= MAX_CELL_STEP as f32;
+                    && step(&self.joints[a], &self.joints[b]).0 <= MAX_CELL_STEP as f32;
             }
         }
+    }
+
+    /// The cells evaluated, each once.
+    fn evaluated(&self) -> impl Iterator<Item = usize> + use<> {
+        let res = self.res;
+        let (centre, reach) = (self.centre, self.reach);
+        // Half the circle either side covers it, with the opposite cell counted once.
+        let right = if 2 * reach >= res.cells {
+            res.cells - 1 - reach
+        } else {
+            reach
+        };
+        (-(reach as isize)..=right as isize).map(move |d| res.add(centre, d))
     }
 
     /// The slot of configuration `cfg`.
@@ -307,11 +351,12 @@ pub fn search(knots: &Knots<'_>, cfg: usize, start: Option<f64>) -> Result<Found
         let shift = shifts[k];
         // both[j]: cell j here and its plane's cell at the knot before are both linked to
         // their next cell.
-        for (j, b) in both.iter_mut().enumerate() {
-            *b = here.link[at(j)] && prev.link[at(res.add(j, -shift))];
+        // Cells not evaluated here are not linked: `both` is false there (and reset below).
+        for j in here.evaluated() {
+            both[j] = here.link[at(j)] && prev.link[at(res.add(j, -shift))];
         }
         next.fill(f64::INFINITY);
-        for j in 0..cells {
+        for j in here.evaluated() {
             if here.margin[at(j)] <= 0.0 {
                 continue;
             }
@@ -323,14 +368,7 @@ pub fn search(knots: &Knots<'_>, cfg: usize, start: Option<f64>) -> Result<Found
                 if !cost[i].is_finite() {
                     return;
                 }
-                let qi = &prev.joints[at(i)];
-                // The largest step and the sum of squares in one pass.
-                let (mut largest, mut squares) = (0.0f32, 0.0f32);
-                for n in 0..7 {
-                    let d = qj[n] - qi[n];
-                    largest = largest.max(d.abs());
-                    squares += d * d;
-                }
+                let (largest, squares) = step(qj, &prev.joints[at(i)]);
                 if largest > MAX_CELL_STEP as f32 {
                     return;
                 }
@@ -363,6 +401,9 @@ pub fn search(knots: &Knots<'_>, cfg: usize, start: Option<f64>) -> Result<Found
                 next[j] = best + here.cost[at(j)];
                 pred[k * cells + j] = arg;
             }
+        }
+        for j in here.evaluated() {
+            both[j] = false;
         }
         if next.iter().all(|c| !c.is_finite()) {
             let mut cell = argmin(&cost);
