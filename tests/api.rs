@@ -634,6 +634,51 @@ async fn trajectory_failures_are_located_problems() {
     assert_eq!(p["code"], "band_closed");
     assert_eq!(p["blocking_joints"], json!([6]));
     assert!(f(&p["s"]) > 0.5 && p["waypoint"].as_u64().is_some());
+    // A fixed arm angle that leaves the limits names the joints the same way (one name, one
+    // meaning: `joints` is only for joints that would jump), with where and in which
+    // configuration.
+    body["arm_angle"] = json!({"strategy": "fixed", "value": 3.0});
+    body["configuration"] = json!({"shoulder": 1, "elbow": 1, "wrist": 1});
+    let (s, p) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 422, "{p}");
+    assert_eq!(p["code"], "fixed_arm_angle_infeasible", "{p}");
+    assert_eq!(p["type"], "urn:swivel:problem:fixed-arm-angle-infeasible");
+    let blocking = p["blocking_joints"].as_array().expect("blocking_joints");
+    assert!(!blocking.is_empty(), "{p}");
+    assert!(p.get("joints").is_none(), "{p}");
+    assert_eq!(
+        p["configuration"],
+        json!({"shoulder": 1, "elbow": 1, "wrist": 1})
+    );
+    // Messages in the client's terms: a count's range as numbers, not a Rust type; a huge
+    // number as the client wrote it.
+    let mut body = line_body([0.2, -0.6, 0.3], [-0.2, -0.6, 0.3], json!(IDENTITY));
+    body["waypoints"] = json!(-3);
+    let (s, e) = post(&base, "/v1/trajectories/line", &body).await;
+    let message = e["errors"][0]["message"].as_str().unwrap().to_string();
+    assert_eq!(
+        (s, e["errors"][0]["pointer"].as_str()),
+        (422, Some("/waypoints"))
+    );
+    assert!(
+        !message.contains("usize") && message.contains("integer from 0"),
+        "{message}"
+    );
+    body["waypoints"] = json!(1e300);
+    let (_, e) = post(&base, "/v1/trajectories/line", &body).await;
+    let message = e["errors"][0]["message"].as_str().unwrap().to_string();
+    assert!(
+        message.contains("1e300") && message.len() < 200,
+        "{message}"
+    );
+    body["waypoints"] = json!(10);
+    body["duration"] = json!(1e300);
+    let (_, e) = post(&base, "/v1/trajectories/line", &body).await;
+    let message = e["errors"][0]["message"].as_str().unwrap().to_string();
+    assert!(
+        message.contains("got 1e300") && message.len() < 200,
+        "{message}"
+    );
     // Invalid requests point at the member.
     let mut body = line_body([0.2, -0.6, 0.3], [-0.2, -0.6, 0.3], json!(IDENTITY));
     body["waypoints"] = json!(1);

@@ -297,7 +297,7 @@ function handle(m) {
       if (p.waypoint !== undefined) where.push(`waypoint ${p.waypoint}`);
       if (p.s !== undefined) where.push(`s = ${p.s.toFixed(6)}`);
       if (p.blocking_joints) where.push(`blocking joints: ${p.blocking_joints.map((j) => `q${j}`).join(', ')}`);
-      if (p.joints) where.push(`joints: ${p.joints.map((j) => `q${j}`).join(', ')}`);
+      if (p.joints) where.push(`jumping joints: ${p.joints.map((j) => `q${j}`).join(', ')}`);
       if (p.configuration) where.push(`configuration ${configText(p.configuration)}`);
       if (p.minimum_duration !== undefined) where.push(`minimum duration: ${p.minimum_duration.toFixed(3)} s`);
       const fields = (p.errors || []).map((e) => `${e.pointer}: ${e.message}`);

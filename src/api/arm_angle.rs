@@ -270,7 +270,7 @@ pub async fn profile(
     if to <= from {
         return Err(ApiError::invalid(
             "/to",
-            format!("must be above `from` ({from}), got {to}"),
+            format!("must be above `from` ({from:?}), got {to:?}"),
         ));
     }
     let warnings = warnings(checked.warning.into_iter().collect());

@@ -287,7 +287,7 @@ impl PoseIn {
                 ApiError::invalid(
                     pointer_at(i),
                     format!(
-                        "must be within [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}] m, got {}",
+                        "must be within [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}] m, got {:?}",
                         p[i]
                     ),
                 )
@@ -304,8 +304,7 @@ impl PoseIn {
         if let Some(e) = position_far.or(translation_far) {
             return Err(e);
         }
-        let map =
-            |e: KinematicsError, field: &str| ApiError::invalid(pointer(field), e.to_string());
+        let map = |e: KinematicsError, field: &str| ApiError::from(e).under(&pointer(field));
         match (self.position, self.rotation, self.quaternion, self.matrix) {
             (Some(p), Some(r), None, None) => {
                 Pose::from_rotation_matrix(p, r).map_err(|e| map(e, "rotation"))
@@ -503,7 +502,7 @@ impl RobotDto {
                     return Err(ApiError::invalid(
                         format!("/robot/{field}/{j}"),
                         format!(
-                            "must be within [{MIN_RATE:e}, {MAX_RATE:e}], got {}",
+                            "must be within [{MIN_RATE:e}, {MAX_RATE:e}], got {:?}",
                             values[j]
                         ),
                     ));
@@ -545,7 +544,7 @@ impl RobotDto {
                 if let Some(v) = value.filter(|v| *v > MAX_LINK) {
                     return Err(ApiError::invalid(
                         format!("{at}/link_lengths/{name}"),
-                        format!("must be at most {MAX_LINK} m, got {v}"),
+                        format!("must be at most {MAX_LINK} m, got {v:?}"),
                     ));
                 }
             }
@@ -557,19 +556,7 @@ impl RobotDto {
             },
             None => *base.limits(),
         };
-        SrsRobot::new(links, limits).map_err(|e| {
-            let pointer = match &e {
-                KinematicsError::NonPositiveLength { name, .. } => {
-                    format!("{at}/link_lengths/{name}")
-                }
-                KinematicsError::InvertedLimits { joint, .. }
-                | KinematicsError::LimitOutOfRange { joint, .. } => {
-                    format!("{at}/joint_limits/upper/{}", joint - 1)
-                }
-                _ => at.to_string(),
-            };
-            ApiError::invalid(pointer, e.to_string())
-        })
+        SrsRobot::new(links, limits).map_err(|e| ApiError::from(e).under(at))
     }
 }
 
@@ -714,7 +701,7 @@ pub fn check_range(value: f64, lo: f64, hi: f64, pointer: &str) -> Result<f64, A
     } else {
         Err(ApiError::invalid(
             pointer,
-            format!("must be within [{lo}, {hi}], got {value}"),
+            format!("must be within [{lo}, {hi}], got {value:?}"),
         ))
     }
 }

@@ -10,6 +10,8 @@ use serde::de::DeserializeOwned;
 use serde_json::{Map, Value};
 use utoipa::ToSchema;
 
+use crate::kinematics::KinematicsError;
+
 /// The `Retry-After` of an overloaded answer (seconds).
 pub const RETRY_AFTER_SECONDS: u32 = 1;
 
@@ -53,11 +55,13 @@ pub enum ApiError {
     Invalid(Vec<FieldError>),
     /// A valid request that cannot be carried out, with a machine-readable code (422).
     Unprocessable {
+        /// The `code` member, snake_case (its problem type is the same in kebab-case).
+        code: &'static str,
         /// Summary.
-        title: String,
+        title: &'static str,
         /// Detail.
         detail: String,
-        /// Extension members (`code`, ...).
+        /// Extension members besides `code` (`waypoint`, `s`, ...).
         extensions: Map<String, Value>,
     },
     /// No such resource (404).
@@ -81,6 +85,70 @@ pub enum ApiError {
     Internal(String),
 }
 
+/// What a kind of problem is: its type URN's last part, its title and its status.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ProblemType {
+    /// `urn:swivel:problem:<slug>`.
+    pub slug: &'static str,
+    /// The problem document's `title`.
+    pub title: &'static str,
+    /// The HTTP status.
+    pub status: StatusCode,
+}
+
+const fn kind(slug: &'static str, title: &'static str, status: StatusCode) -> ProblemType {
+    ProblemType {
+        slug,
+        title,
+        status,
+    }
+}
+
+const MALFORMED_JSON: ProblemType =
+    kind("malformed-json", "Malformed JSON", StatusCode::BAD_REQUEST);
+const INVALID: ProblemType = kind(
+    "invalid-request",
+    "Invalid request",
+    StatusCode::UNPROCESSABLE_ENTITY,
+);
+const NOT_FOUND: ProblemType = kind("not-found", "Not found", StatusCode::NOT_FOUND);
+const METHOD_NOT_ALLOWED: ProblemType = kind(
+    "method-not-allowed",
+    "Method not allowed",
+    StatusCode::METHOD_NOT_ALLOWED,
+);
+const PAYLOAD_TOO_LARGE: ProblemType = kind(
+    "payload-too-large",
+    "Payload too large",
+    StatusCode::PAYLOAD_TOO_LARGE,
+);
+const UPGRADE_REQUIRED: ProblemType = kind(
+    "upgrade-required",
+    "WebSocket upgrade required",
+    StatusCode::UPGRADE_REQUIRED,
+);
+const FORBIDDEN: ProblemType = kind("forbidden", "Forbidden", StatusCode::FORBIDDEN);
+const OVERLOADED: ProblemType = kind(
+    "overloaded",
+    "Server overloaded",
+    StatusCode::SERVICE_UNAVAILABLE,
+);
+const TIMEOUT: ProblemType = kind(
+    "timeout",
+    "Request timed out",
+    StatusCode::SERVICE_UNAVAILABLE,
+);
+const INTERNAL: ProblemType = kind(
+    "internal",
+    "Internal server error",
+    StatusCode::INTERNAL_SERVER_ERROR,
+);
+
+/// The detail of a 500 as the response carries it to the logging middleware (never to the
+/// client).
+#[derive(Debug, Clone)]
+pub struct InternalDetail(pub String);
+
 impl ApiError {
     /// A 422 with one field error.
     pub fn invalid(pointer: impl Into<String>, message: impl Into<String>) -> Self {
@@ -90,128 +158,103 @@ impl ApiError {
         }])
     }
 
+    /// The same error found in the member at `pointer`: its field errors' pointers (relative
+    /// to that member) are prefixed with it.
+    pub fn under(self, pointer: &str) -> Self {
+        match self {
+            ApiError::Invalid(errors) => ApiError::Invalid(
+                errors
+                    .into_iter()
+                    .map(|e| FieldError {
+                        pointer: format!("{pointer}{}", e.pointer),
+                        message: e.message,
+                    })
+                    .collect(),
+            ),
+            other => other,
+        }
+    }
+
+    /// The kind of problem of each variant (an unprocessable request's is named by its code).
+    pub fn problem_type(&self) -> ProblemType {
+        match self {
+            ApiError::MalformedJson(_) => MALFORMED_JSON,
+            ApiError::Invalid(_) => INVALID,
+            ApiError::Unprocessable { title, .. } => {
+                kind("", title, StatusCode::UNPROCESSABLE_ENTITY)
+            }
+            ApiError::NotFound(_) => NOT_FOUND,
+            ApiError::MethodNotAllowed => METHOD_NOT_ALLOWED,
+            ApiError::PayloadTooLarge => PAYLOAD_TOO_LARGE,
+            ApiError::UpgradeRequired(_) => UPGRADE_REQUIRED,
+            ApiError::Forbidden(_) => FORBIDDEN,
+            ApiError::Overloaded { .. } => OVERLOADED,
+            ApiError::Timeout(_) => TIMEOUT,
+            ApiError::Internal(_) => INTERNAL,
+        }
+    }
+
     /// The status of each variant.
     pub fn status(&self) -> StatusCode {
+        self.problem_type().status
+    }
+
+    /// What went wrong in this request, as the client is told.
+    fn detail(&self) -> String {
         match self {
-            ApiError::MalformedJson(_) => StatusCode::BAD_REQUEST,
-            ApiError::Invalid(_) | ApiError::Unprocessable { .. } => {
-                StatusCode::UNPROCESSABLE_ENTITY
+            ApiError::MalformedJson(d)
+            | ApiError::NotFound(d)
+            | ApiError::Forbidden(d)
+            | ApiError::Unprocessable { detail: d, .. } => d.clone(),
+            ApiError::Invalid(errors) => errors
+                .iter()
+                .map(|e| {
+                    let at = if e.pointer.is_empty() {
+                        "/"
+                    } else {
+                        &e.pointer
+                    };
+                    format!("{at}: {}", e.message)
+                })
+                .collect::<Vec<_>>()
+                .join("; "),
+            ApiError::MethodNotAllowed => "this path does not accept this method".into(),
+            ApiError::PayloadTooLarge => {
+                format!("request bodies are limited to {} bytes", super::BODY_LIMIT)
             }
-            ApiError::NotFound(_) => StatusCode::NOT_FOUND,
-            ApiError::MethodNotAllowed => StatusCode::METHOD_NOT_ALLOWED,
-            ApiError::PayloadTooLarge => StatusCode::PAYLOAD_TOO_LARGE,
-            ApiError::UpgradeRequired(_) => StatusCode::UPGRADE_REQUIRED,
-            ApiError::Forbidden(_) => StatusCode::FORBIDDEN,
-            ApiError::Overloaded { .. } | ApiError::Timeout(_) => StatusCode::SERVICE_UNAVAILABLE,
-            ApiError::Internal(_) => StatusCode::INTERNAL_SERVER_ERROR,
+            ApiError::UpgradeRequired(d) => format!("this endpoint speaks WebSocket only: {d}"),
+            ApiError::Overloaded { detail } => {
+                format!("{detail}; retry after {RETRY_AFTER_SECONDS} s")
+            }
+            ApiError::Timeout(seconds) => format!(
+                "the request was not answered within the {seconds} s request timeout; its work was stopped"
+            ),
+            ApiError::Internal(_) => {
+                "the server failed to answer this request; it has been logged".into()
+            }
         }
     }
 
     /// The problem document of this error.
     pub fn problem(&self) -> Problem {
-        let status = self.status().as_u16();
-        let (slug, title, detail, errors, extensions) = match self {
-            ApiError::MalformedJson(d) => (
-                "malformed-json",
-                "Malformed JSON",
-                d.clone(),
-                vec![],
-                Map::new(),
-            ),
-            ApiError::Invalid(errors) => {
-                let detail = errors
-                    .iter()
-                    .map(|e| {
-                        format!(
-                            "{}: {}",
-                            if e.pointer.is_empty() {
-                                "/"
-                            } else {
-                                &e.pointer
-                            },
-                            e.message
-                        )
-                    })
-                    .collect::<Vec<_>>()
-                    .join("; ");
-                (
-                    "invalid-request",
-                    "Invalid request",
-                    detail,
-                    errors.clone(),
-                    Map::new(),
-                )
-            }
+        let kind = self.problem_type();
+        let (slug, errors, extensions) = match self {
+            ApiError::Invalid(errors) => (kind.slug.to_string(), errors.clone(), Map::new()),
             ApiError::Unprocessable {
-                title,
-                detail,
-                extensions,
+                code, extensions, ..
             } => {
-                let slug = extensions
-                    .get("code")
-                    .and_then(Value::as_str)
-                    .unwrap_or("unprocessable");
-                return Problem {
-                    kind: format!("urn:swivel:problem:{}", slug.replace('_', "-")),
-                    title: title.clone(),
-                    status,
-                    detail: detail.clone(),
-                    errors: vec![],
-                    extensions: extensions.clone(),
-                };
+                let mut members = Map::with_capacity(extensions.len() + 1);
+                members.insert("code".into(), Value::from(*code));
+                members.extend(extensions.clone());
+                (code.replace('_', "-"), vec![], members)
             }
-            ApiError::NotFound(d) => ("not-found", "Not found", d.clone(), vec![], Map::new()),
-            ApiError::MethodNotAllowed => (
-                "method-not-allowed",
-                "Method not allowed",
-                "this path does not accept this method".to_string(),
-                vec![],
-                Map::new(),
-            ),
-            ApiError::PayloadTooLarge => (
-                "payload-too-large",
-                "Payload too large",
-                format!("request bodies are limited to {} bytes", super::BODY_LIMIT),
-                vec![],
-                Map::new(),
-            ),
-            ApiError::UpgradeRequired(d) => (
-                "upgrade-required",
-                "WebSocket upgrade required",
-                format!("this endpoint speaks WebSocket only: {d}"),
-                vec![],
-                Map::new(),
-            ),
-            ApiError::Forbidden(d) => ("forbidden", "Forbidden", d.clone(), vec![], Map::new()),
-            ApiError::Overloaded { detail } => (
-                "overloaded",
-                "Server overloaded",
-                format!("{detail}; retry after {RETRY_AFTER_SECONDS} s"),
-                vec![],
-                Map::new(),
-            ),
-            ApiError::Timeout(seconds) => (
-                "timeout",
-                "Request timed out",
-                format!(
-                    "the request was not answered within the {seconds} s request timeout; its work was stopped"
-                ),
-                vec![],
-                Map::new(),
-            ),
-            ApiError::Internal(_) => (
-                "internal",
-                "Internal server error",
-                "the server failed to answer this request; it has been logged".to_string(),
-                vec![],
-                Map::new(),
-            ),
+            _ => (kind.slug.to_string(), vec![], Map::new()),
         };
         Problem {
             kind: format!("urn:swivel:problem:{slug}"),
-            title: title.to_string(),
-            status,
-            detail,
+            title: kind.title.to_string(),
+            status: kind.status.as_u16(),
+            detail: self.detail(),
             errors,
             extensions,
         }
@@ -220,16 +263,36 @@ impl ApiError {
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        if let ApiError::Internal(detail) = &self {
-            tracing::error!(%detail, "internal error");
-        }
         let mut response = problem_response(self.status(), &self.problem());
-        if let ApiError::Overloaded { .. } = self {
-            response
-                .headers_mut()
-                .insert(header::RETRY_AFTER, HeaderValue::from(RETRY_AFTER_SECONDS));
+        match self {
+            ApiError::Overloaded { .. } => {
+                response
+                    .headers_mut()
+                    .insert(header::RETRY_AFTER, HeaderValue::from(RETRY_AFTER_SECONDS));
+            }
+            ApiError::Internal(detail) => {
+                response.extensions_mut().insert(InternalDetail(detail));
+            }
+            _ => {}
         }
         response
+    }
+}
+
+/// Bad kinematics input as a 422 at the member it names, relative to the object that was
+/// checked (a robot description's `/link_lengths/...`, or the object itself): prefix it with
+/// [`ApiError::under`].
+impl From<KinematicsError> for ApiError {
+    fn from(e: KinematicsError) -> Self {
+        let pointer = match &e {
+            KinematicsError::NonPositiveLength { name, .. } => format!("/link_lengths/{name}"),
+            KinematicsError::InvertedLimits { joint, .. }
+            | KinematicsError::LimitOutOfRange { joint, .. } => {
+                format!("/joint_limits/upper/{}", joint - 1)
+            }
+            _ => String::new(),
+        };
+        ApiError::invalid(pointer, e.to_string())
     }
 }
 
@@ -376,6 +439,56 @@ mod tests {
     #[allow(dead_code)]
     struct Inner {
         x: f64,
+    }
+
+    #[test]
+    fn an_internal_detail_goes_to_the_log_not_the_client() {
+        let response = ApiError::Internal("the pool is gone".into()).into_response();
+        assert_eq!(response.status(), StatusCode::INTERNAL_SERVER_ERROR);
+        let detail = response
+            .extensions()
+            .get::<InternalDetail>()
+            .map(|d| d.0.clone());
+        assert_eq!(detail.as_deref(), Some("the pool is gone"));
+        let problem = ApiError::Internal("the pool is gone".into()).problem();
+        assert!(!problem.detail.contains("pool"));
+    }
+
+    #[test]
+    fn each_variant_has_its_type_and_an_unprocessable_one_its_code() {
+        let e = ApiError::Unprocessable {
+            code: "band_closed",
+            title: "The feasible arm-angle band closes",
+            detail: "closes at s = 0.5".into(),
+            extensions: Map::new(),
+        };
+        let p = e.problem();
+        assert_eq!(
+            (p.kind.as_str(), p.status, p.extensions["code"].as_str()),
+            ("urn:swivel:problem:band-closed", 422, Some("band_closed"))
+        );
+        assert_eq!(
+            ApiError::Timeout(2.0).problem().kind,
+            "urn:swivel:problem:timeout"
+        );
+        assert_eq!(
+            ApiError::MethodNotAllowed.status(),
+            StatusCode::METHOD_NOT_ALLOWED
+        );
+        let nested = ApiError::from(KinematicsError::NonPositiveLength {
+            name: "elbow_wrist",
+            value: -1.0,
+        })
+        .under("/robot");
+        let ApiError::Invalid(errors) = nested else {
+            panic!("a field error")
+        };
+        assert_eq!(errors[0].pointer, "/robot/link_lengths/elbow_wrist");
+        assert!(
+            errors[0].message.contains("got -1.0"),
+            "{}",
+            errors[0].message
+        );
     }
 
     #[test]

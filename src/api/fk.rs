@@ -145,7 +145,7 @@ pub async fn fk(ApiJson(req): ApiJson<FkRequest>) -> Result<ApiJson<FkResponse>,
     let robot = RobotDto::resolve(&req.robot)?;
     fk_one(&robot, &req.joints)
         .map(ApiJson)
-        .map_err(|e| ApiError::invalid("/joints", e.to_string()))
+        .map_err(|e| ApiError::from(e).under("/joints"))
 }
 
 /// Forward kinematics of up to 10000 joint vectors; an invalid item fails the whole request.
@@ -161,7 +161,7 @@ pub async fn fk_batch(
 ) -> Result<ApiJson<FkBatchResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let results = batch(&req.items, |i, q| {
-        fk_one(&robot, q).map_err(|e| ApiError::invalid(format!("/items/{i}"), e.to_string()))
+        fk_one(&robot, q).map_err(|e| ApiError::from(e).under(&format!("/items/{i}")))
     })?;
     Ok(ApiJson(FkBatchResponse { results }))
 }

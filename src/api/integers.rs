@@ -17,11 +17,34 @@ struct IntegerVisitor<T>(PhantomData<T>);
 /// 2^63: every float below it in magnitude with no fraction fits an i64 or a u64.
 const TWO_63: f64 = 9_223_372_036_854_775_808.0;
 
-impl<T: TryFrom<u64> + TryFrom<i64>> Visitor<'_> for IntegerVisitor<T> {
+/// An integer type with its range, as a client reads it (not a Rust type's name).
+pub trait Whole: TryFrom<u64> + TryFrom<i64> {
+    /// The smallest value.
+    const LOWEST: i128;
+    /// The largest value.
+    const HIGHEST: i128;
+}
+
+macro_rules! whole {
+    ($($t:ty),*) => {$(
+        impl Whole for $t {
+            const LOWEST: i128 = <$t>::MIN as i128;
+            const HIGHEST: i128 = <$t>::MAX as i128;
+        }
+    )*};
+}
+whole!(i8, u8, i16, u16, i32, u32, i64, u64, usize);
+
+/// A number as the client wrote it, about: 1e300 as `1e300`, not as its 301 digits.
+fn number(v: f64) -> String {
+    format!("the number {v:?}")
+}
+
+impl<T: Whole> Visitor<'_> for IntegerVisitor<T> {
     type Value = T;
 
     fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        write!(f, "an integer in range for {}", std::any::type_name::<T>())
+        write!(f, "an integer from {} to {}", T::LOWEST, T::HIGHEST)
     }
 
     fn visit_u64<E: de::Error>(self, v: u64) -> Result<T, E> {
@@ -34,19 +57,19 @@ impl<T: TryFrom<u64> + TryFrom<i64>> Visitor<'_> for IntegerVisitor<T> {
 
     fn visit_f64<E: de::Error>(self, v: f64) -> Result<T, E> {
         if v.fract() != 0.0 || !v.is_finite() {
-            return Err(E::invalid_type(Unexpected::Float(v), &self));
+            return Err(E::invalid_type(Unexpected::Other(&number(v)), &self));
         }
         if (0.0..2.0 * TWO_63).contains(&v) {
             self.visit_u64(v as u64)
         } else if (-TWO_63..0.0).contains(&v) {
             self.visit_i64(v as i64)
         } else {
-            Err(E::invalid_value(Unexpected::Float(v), &self))
+            Err(E::invalid_value(Unexpected::Other(&number(v)), &self))
         }
     }
 }
 
-impl<'de, T: TryFrom<u64> + TryFrom<i64>> Deserialize<'de> for Integer<T> {
+impl<'de, T: Whole> Deserialize<'de> for Integer<T> {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         d.deserialize_any(IntegerVisitor(PhantomData)).map(Integer)
     }
@@ -56,7 +79,7 @@ impl<'de, T: TryFrom<u64> + TryFrom<i64>> Deserialize<'de> for Integer<T> {
 pub fn exact<'de, D, T>(d: D) -> Result<T, D::Error>
 where
     D: Deserializer<'de>,
-    T: TryFrom<u64> + TryFrom<i64>,
+    T: Whole,
 {
     Integer::deserialize(d).map(|i| i.0)
 }
@@ -65,7 +88,7 @@ where
 pub fn optional<'de, D, T>(d: D) -> Result<Option<T>, D::Error>
 where
     D: Deserializer<'de>,
-    T: TryFrom<u64> + TryFrom<i64>,
+    T: Whole,
 {
     Option::<Integer<T>>::deserialize(d).map(|o| o.map(|i| i.0))
 }
@@ -114,5 +137,24 @@ mod tests {
         ] {
             assert!(parse(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn refusals_speak_the_clients_terms() {
+        let e = parse(r#"{"small": 1, "count": -1}"#).unwrap_err();
+        assert!(
+            e.starts_with(
+                "invalid value: integer `-1`, expected an integer from 0 to 18446744073709551615"
+            ),
+            "{e}"
+        );
+        let e = parse(r#"{"small": 1, "count": 1e300}"#).unwrap_err();
+        assert!(e.contains("the number 1e300,"), "{e}");
+        assert!(!e.contains("usize"), "{e}");
+        let e = parse(r#"{"small": 0.5}"#).unwrap_err();
+        assert!(
+            e.contains("the number 0.5, expected an integer from -128 to 127"),
+            "{e}"
+        );
     }
 }

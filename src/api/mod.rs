@@ -332,6 +332,7 @@ pub fn layered(routes: Router<AppState>, state: AppState) -> Router {
                         .on_response(DefaultOnResponse::new().level(tracing::Level::INFO)),
                 )
                 .layer(PropagateRequestIdLayer::x_request_id())
+                .layer(axum::middleware::map_response(log_server_error))
                 .layer(axum::middleware::from_fn_with_state(
                     metrics.clone(),
                     metrics::record,
@@ -370,6 +371,21 @@ fn tower_error(metrics: &metrics::Metrics, timeout: Duration, err: BoxError) -> 
     } else {
         ApiError::Internal(format!("middleware: {err}")).into_response()
     }
+}
+
+/// Every 5xx answer is logged once, here, in the request's span: a 500 with the detail its
+/// error carried (which the client is not told), a 503 as a warning.
+async fn log_server_error<B>(response: axum::http::Response<B>) -> axum::http::Response<B> {
+    let status = response.status();
+    if status.is_server_error() {
+        match response.extensions().get::<error::InternalDetail>() {
+            Some(error::InternalDetail(detail)) => {
+                tracing::error!(status = status.as_u16(), %detail, "internal error")
+            }
+            None => tracing::warn!(status = status.as_u16(), "server error"),
+        }
+    }
+    response
 }
 
 /// `RequestBodyLimitLayer` refuses a declared length over the limit with a plain-text 413; say

@@ -267,7 +267,7 @@ impl LineRequestDto {
             if !(MIN_DURATION..=MAX_DURATION).contains(&d) {
                 return Err(ApiError::invalid(
                     format!("{at}/duration"),
-                    format!("must be within [{MIN_DURATION}, {MAX_DURATION}] s, got {d}"),
+                    format!("must be within [{MIN_DURATION}, {MAX_DURATION}] s, got {d:?}"),
                 ));
             }
         }
@@ -328,7 +328,7 @@ fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, ApiError> {
             if !(0.0..=1.0).contains(&f) {
                 return Err(ApiError::invalid(
                     format!("{at}/fraction"),
-                    format!("must be within [0, 1], got {f}"),
+                    format!("must be within [0, 1], got {f:?}"),
                 ));
             }
             Ok(ArmAngleStrategy::Fraction(f))
@@ -376,7 +376,6 @@ fn located(
 /// A planning failure as a 422 problem whose extension members say where and why.
 fn plan_error(e: &PlanError) -> ApiError {
     let mut ext = Map::new();
-    ext.insert("code".into(), json!(e.code()));
     let title = match e {
         PlanError::Invalid { what, detail } => {
             return ApiError::invalid(format!("/{what}"), detail.clone());
@@ -423,7 +422,14 @@ fn plan_error(e: &PlanError) -> ApiError {
             configuration,
             ..
         } => {
-            located(&mut ext, *waypoint, *s, "joints", joints, *configuration);
+            located(
+                &mut ext,
+                *waypoint,
+                *s,
+                "blocking_joints",
+                joints,
+                *configuration,
+            );
             "The fixed arm angle leaves the joint limits"
         }
         PlanError::TooFast {
@@ -435,7 +441,8 @@ fn plan_error(e: &PlanError) -> ApiError {
         PlanError::Cancelled => return ApiError::Internal("planning cancelled".into()),
     };
     ApiError::Unprocessable {
-        title: title.into(),
+        code: e.code(),
+        title,
         detail: e.to_string(),
         extensions: ext,
     }
@@ -495,7 +502,7 @@ pub async fn plan_blocking(
         (status = 200, description = "The plan: one configuration, every waypoint within limits, joints that never jump", body = PlanResponse),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid request, or no plan: `code` (out_of_reach, elbow_limit, band_closed, discontinuous, fixed_arm_angle_infeasible, too_fast) with `waypoint`, `s`, `blocking_joints` or `joints`, `configuration`, `minimum_duration`", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request, or no plan: `code` (out_of_reach, elbow_limit, band_closed, discontinuous, fixed_arm_angle_infeasible, too_fast) with `waypoint`, `s`, `blocking_joints` (band_closed, fixed_arm_angle_infeasible: the joints whose limits stop it) or `joints` (discontinuous: the joints that would jump), `configuration`, `minimum_duration`", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn line(
     State(state): State<AppState>,

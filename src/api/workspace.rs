@@ -104,7 +104,7 @@ pub async fn workspace(
             kinematics::workspace_until(&robot, samples, seed, return_points, cancel)
         })
         .await?
-        .map_err(|e| ApiError::invalid("/samples", e.to_string()))?
+        .map_err(|e| ApiError::from(e).under("/samples"))?
         // Only a dropped request sets the flag, and then nobody reads this.
         .ok_or_else(|| ApiError::Internal("workspace sampling cancelled".into()))?;
     Ok(ApiJson(WorkspaceResponse {

@@ -8,7 +8,7 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum KinematicsError {
     /// A number that must be finite was NaN or infinite.
-    #[error("{what} must be finite, got {value}")]
+    #[error("{what} must be finite, got {value:?}")]
     NotFinite {
         /// Which quantity.
         what: String,
@@ -16,7 +16,7 @@ pub enum KinematicsError {
         value: f64,
     },
     /// A link length was zero or negative.
-    #[error("link length {name} must be > 0, got {value}")]
+    #[error("link length {name} must be > 0, got {value:?}")]
     NonPositiveLength {
         /// Which link.
         name: &'static str,
@@ -24,7 +24,7 @@ pub enum KinematicsError {
         value: f64,
     },
     /// A joint's lower limit was not below its upper limit.
-    #[error("joint {joint}: lower limit {lower} must be below upper limit {upper}")]
+    #[error("joint {joint}: lower limit {lower:?} must be below upper limit {upper:?}")]
     InvertedLimits {
         /// Joint number, 1..=7.
         joint: usize,
@@ -34,7 +34,7 @@ pub enum KinematicsError {
         upper: f64,
     },
     /// A joint limit outside [-2 pi, 2 pi]; joints are revolute and reported in (-pi, pi].
-    #[error("joint {joint}: limit {value} is outside [-2 pi, 2 pi]")]
+    #[error("joint {joint}: limit {value:?} is outside [-2 pi, 2 pi]")]
     LimitOutOfRange {
         /// Joint number, 1..=7.
         joint: usize,

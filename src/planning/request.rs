@@ -133,7 +133,7 @@ impl LineRequest {
             if !(d.is_finite() && d > 0.0) {
                 return invalid(
                     "duration",
-                    format!("must be a finite number of seconds > 0, got {d}"),
+                    format!("must be a finite number of seconds > 0, got {d:?}"),
                 );
             }
         }
@@ -141,7 +141,7 @@ impl LineRequest {
             ArmAngleStrategy::Fraction(f) if !(0.0..=1.0).contains(&f) => {
                 return invalid(
                     "arm_angle/fraction",
-                    format!("must be within [0, 1], got {f}"),
+                    format!("must be within [0, 1], got {f:?}"),
                 );
             }
             ArmAngleStrategy::Fixed(v) | ArmAngleStrategy::Continuous { start: Some(v) }
@@ -149,7 +149,7 @@ impl LineRequest {
             {
                 return invalid(
                     "arm_angle/value",
-                    format!("must be within [-pi, pi], got {v}"),
+                    format!("must be within [-pi, pi], got {v:?}"),
                 );
             }
             _ => {}
@@ -162,7 +162,7 @@ impl LineRequest {
                 if let Some(j) = l.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
                     return invalid(
                         what,
-                        format!("joint {}: must be finite and > 0, got {}", j + 1, l[j]),
+                        format!("joint {}: must be finite and > 0, got {:?}", j + 1, l[j]),
                     );
                 }
             }
