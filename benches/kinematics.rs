@@ -96,13 +96,8 @@ fn ours(c: &mut Criterion) {
     c.bench_function("best_arm_angle_all8", |b| {
         b.iter(|| {
             ArmAngleIk::new(&robot, black_box(&inp.poses[next()])).map(|ik| {
-                Configuration::ALL.map(|c| {
-                    best_arm_angle(
-                        &ik.joint_forms(c),
-                        &limits,
-                        &feasible_intervals(&ik, &limits, c),
-                    )
-                })
+                Configuration::ALL
+                    .map(|c| best_arm_angle(&ik, c, &limits, &feasible_intervals(&ik, &limits, c)))
             })
         })
     });

@@ -146,7 +146,7 @@ fn reference_path_exists(
                     let (true, Some(qa)) = (alive[i], pq[i]) else {
                         continue;
                     };
-                    let psi = ik.reference().arm_angle_of_elbow(&pik.elbow(angle(i)));
+                    let psi = ik.arm_angle_of_elbow(&pik.elbow(angle(i)));
                     let centre = ((psi + PI) / cell - 0.5).round() as isize;
                     for d in -6..=6 {
                         let j = (centre + d).rem_euclid(cells as isize) as usize;

@@ -34,7 +34,7 @@ fn wrist_on_the_base_axis_is_the_shoulder_singularity() {
         * Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, -1.0));
     let pose = Pose::new(down, Vector3::new(0.0, 0.0, 0.3 + 0.45 - 0.0824));
     let ik = ArmAngleIk::new(&robot, &pose).unwrap();
-    assert_eq!(ik.reference().wrist.xy().norm(), 0.0);
+    assert_eq!(ik.wrist().xy().norm(), 0.0);
     check_all(&robot, &pose);
     // On the axis q1 follows the arm angle one for one (section 4.5.1).
     let c = Configuration::PPP;
@@ -52,11 +52,7 @@ fn stretched_arm_at_the_reach_boundary() {
     let pose = flange_pose(&robot, &q);
     assert_eq!(arm_angle(&robot, &q), None);
     let ik = ArmAngleIk::new(&robot, &pose).unwrap();
-    assert!(
-        ik.reference().elbow_angle.abs() < 1e-7,
-        "{}",
-        ik.reference().elbow_angle
-    );
+    assert!(ik.elbow_angle().abs() < 1e-7, "{}", ik.elbow_angle());
     check_all(&robot, &pose);
     // Every arm angle puts the elbow at the same point on the shoulder-wrist line.
     assert!((ik.elbow(0.0) - ik.elbow(2.0)).norm() < 1e-7);
@@ -73,7 +69,7 @@ fn wrist_exactly_at_the_outer_and_inner_reach() {
     check_all(&robot, &outer);
     let inner = Pose::new(up, Vector3::new(0.0, 0.005, 0.3 + 0.0824));
     let ik = ArmAngleIk::new(&robot, &inner).unwrap();
-    assert!((ik.reference().elbow_angle - PI).abs() < 1e-6);
+    assert!((ik.elbow_angle() - PI).abs() < 1e-6);
     // Folded beyond joint 4's limits: no feasible arm angle, and the reason says so.
     for c in Configuration::ALL {
         assert!(feasible_set(&ik, robot.limits(), c).intervals.is_empty());
@@ -187,8 +183,7 @@ fn feasible_set_and_solver_agree(name: &str, robot: &SrsRobot, pose: &Pose) {
         let set = feasible_set(&ik, limits, c);
         agrees_with_sampling(&ik, limits, c, &set.intervals)
             .unwrap_or_else(|e| panic!("{name}: {e}"));
-        let forms = ik.joint_forms(c);
-        if let Some((psi, margin)) = best_arm_angle(&forms, limits, &set.intervals) {
+        if let Some((psi, margin)) = best_arm_angle(&ik, c, limits, &set.intervals) {
             let q = ik.solve(psi, c);
             assert!(
                 (0..7).all(|j| limits.contains(j, q[j])),
@@ -261,7 +256,7 @@ fn the_stretched_arm_feasible_set_matches_ik() {
     );
     let pmm = Configuration::new(Sign::Positive, Sign::Negative, Sign::Negative);
     let set = feasible_set(&ik, limits, pmm);
-    if let Some((psi, _)) = best_arm_angle(&ik.joint_forms(pmm), limits, &set.intervals) {
+    if let Some((psi, _)) = best_arm_angle(&ik, pmm, limits, &set.intervals) {
         assert!(within(&ik.solve(psi, pmm)), "best {psi}");
     }
 }
@@ -276,8 +271,7 @@ fn best_arm_angle_ties_are_broken_by_the_joints_that_depend_on_psi() {
     let ik = ArmAngleIk::new(&robot, &pose).unwrap();
     let c = Configuration::PPP;
     let set = feasible_set(&ik, limits, c);
-    let forms = ik.joint_forms(c);
-    let (best, margin) = best_arm_angle(&forms, limits, &set.intervals).unwrap();
+    let (best, margin) = best_arm_angle(&ik, c, limits, &set.intervals).unwrap();
     let dependent = |psi: f64| {
         let q = ik.solve(psi, c);
         (0..7)

@@ -361,7 +361,7 @@ mod random_lines {
                     prop_assert!(waypoint == 0 || ArmAngleIk::new(&robot, &path.pose(s_before)).is_ok());
                 }
                 Err(PlanError::ElbowLimit { s, .. }) => {
-                    let q4 = ArmAngleIk::new(&robot, &path.pose(s)).unwrap().reference().elbow_angle;
+                    let q4 = ArmAngleIk::new(&robot, &path.pose(s)).unwrap().elbow_angle();
                     prop_assert!(!robot.limits().contains(J4, q4) && !robot.limits().contains(J4, -q4));
                 }
                 Err(PlanError::BandClosed { s, .. }) => {

@@ -157,7 +157,7 @@ pub async fn feasible(
         .iter()
         .map(|&c| {
             let set = feasible_set(&ik, limits, c);
-            let best = best_arm_angle(&ik.joint_forms(c), limits, &set.intervals);
+            let best = best_arm_angle(&ik, c, limits, &set.intervals);
             ConfigurationFeasibility {
                 configuration: c.into(),
                 intervals: pairs(&set.intervals),

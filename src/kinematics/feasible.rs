@@ -12,7 +12,8 @@
 use std::f64::consts::PI;
 
 use super::intervals::{IntervalSet, TrigForm};
-use super::inverse::{ArmAngleIk, JointForm, OutOfReach};
+use super::inverse::{ArmAngleIk, JointForm};
+use super::reference::OutOfReach;
 use super::robot::{Configuration, J4, JointLimits, Joints};
 use super::trig;
 
@@ -86,7 +87,7 @@ const DISCRIMINANT_ZERO: f64 = 1e-10;
 const COS_SINGULAR: f64 = 1e-12;
 
 /// The arm angles at which joint `j` (0-based), given by `form`, is within `limits`.
-pub fn joint_intervals(form: &JointForm, j: usize, limits: &JointLimits) -> IntervalSet {
+pub(crate) fn joint_intervals(form: &JointForm, j: usize, limits: &JointLimits) -> IntervalSet {
     if limits.is_unbounded(j) {
         return IntervalSet::full();
     }
@@ -165,7 +166,7 @@ fn analyse(form: &JointForm, j: usize, limits: &JointLimits) -> JointFeasibility
             let mut singular_arm_angles = Vec::new();
             let profile = if discriminant.abs() <= DISCRIMINANT_ZERO * scale {
                 // eq. (4.62): the critical angles merge at the arm angle where n = d = 0.
-                let psi_t = super::intervals::wrap_to_circle(
+                let psi_t = super::angle::wrap_to_circle(
                     trig::atan2(x, y) + if z > 0.0 { PI } else { 0.0 },
                 );
                 singular_arm_angles.push(psi_t);
@@ -206,7 +207,7 @@ fn analyse(form: &JointForm, j: usize, limits: &JointLimits) -> JointFeasibility
         JointForm::Cos { cos, .. } => {
             let r = cos.amplitude();
             let phi = trig::atan2(cos.a, cos.b);
-            let opposite = super::intervals::wrap_to_circle(phi + PI);
+            let opposite = super::angle::wrap_to_circle(phi + PI);
             let candidates = [(phi, form.value(phi)), (opposite, form.value(opposite))];
             let (min, max) = extremes(&candidates);
             let mut singular_arm_angles = Vec::new();
@@ -296,7 +297,7 @@ pub fn feasible_intervals(
 }
 
 /// The smallest distance of any joint to its nearer limit at `psi` (rad; negative outside).
-pub fn margin_at(forms: &[JointForm; 7], limits: &JointLimits, psi: f64) -> f64 {
+pub(crate) fn margin_at(forms: &[JointForm; 7], limits: &JointLimits, psi: f64) -> f64 {
     let (s, c) = trig::sin_cos(psi);
     let mut m = f64::INFINITY;
     for (j, f) in forms.iter().enumerate() {
@@ -331,10 +332,12 @@ fn is_constant(form: &JointForm) -> bool {
 /// Where a joint that does not depend on psi caps the margin (so that every psi ties), the tie
 /// is broken by the margin of the joints that do.
 pub fn best_arm_angle(
-    forms: &[JointForm; 7],
+    ik: &ArmAngleIk,
+    configuration: Configuration,
     limits: &JointLimits,
     intervals: &IntervalSet,
 ) -> Option<(f64, f64)> {
+    let forms = &ik.joint_forms(configuration);
     let mut best: Option<(f64, f64)> = None;
     for &(lo, hi) in intervals.intervals() {
         let (psi, m) = max_margin_in(forms, limits, lo, hi);
@@ -348,7 +351,12 @@ pub fn best_arm_angle(
 /// The arm angle of largest margin in [lo, hi] and its margin. The search maximises the margin
 /// of the joints that depend on psi; the margin returned is the smaller of that and the margin
 /// of the joints that do not (which every psi shares), so ties are broken by the former.
-pub fn max_margin_in(forms: &[JointForm; 7], limits: &JointLimits, lo: f64, hi: f64) -> (f64, f64) {
+pub(crate) fn max_margin_in(
+    forms: &[JointForm; 7],
+    limits: &JointLimits,
+    lo: f64,
+    hi: f64,
+) -> (f64, f64) {
     // The search's limits: a constant joint's are opened to +-infinity, so it never binds.
     let mut searched = *limits;
     let mut fixed_margin = f64::INFINITY;
@@ -455,8 +463,7 @@ pub fn best_solution(
     limits: &JointLimits,
     set: &FeasibleSet,
 ) -> Option<(f64, f64, Joints)> {
-    let forms = ik.joint_forms(set.configuration);
-    best_arm_angle(&forms, limits, &set.intervals)
+    best_arm_angle(ik, set.configuration, limits, &set.intervals)
         .map(|(psi, m)| (psi, m, ik.solve(psi, set.configuration)))
 }
 
@@ -508,13 +515,12 @@ mod tests {
         let ik = ArmAngleIk::new(&robot, &pose).unwrap();
         let limits = JointLimits::TABLE_5_1;
         let set = feasible_set(&ik, &limits, Configuration::PPP);
-        let forms = ik.joint_forms(Configuration::PPP);
-        let (psi, m) = best_arm_angle(&forms, &limits, &set.intervals).unwrap();
+        let (psi, m) = best_arm_angle(&ik, Configuration::PPP, &limits, &set.intervals).unwrap();
         assert!(set.intervals.contains(psi));
         for i in 0..=5000 {
             let p = -PI + 2.0 * PI * i as f64 / 5000.0;
             if set.intervals.contains(p) {
-                assert!(margin_at(&forms, &limits, p) <= m + 1e-9);
+                assert!(limits.min_margin(&ik.solve(p, Configuration::PPP)) <= m + 1e-9);
             }
         }
     }

@@ -7,8 +7,8 @@ use nalgebra::{Matrix3, Matrix6, SMatrix, Vector3};
 pub type Matrix6x7 = SMatrix<f64, 6, 7>;
 
 use super::error::{KinematicsError, finite};
-use super::inverse::Reference;
 use super::pose::Pose;
+use super::reference::Reference;
 use super::robot::{Configuration, J4, J6, Joints, LimitViolation, SrsRobot};
 use super::trig;
 
@@ -40,7 +40,7 @@ fn step(r: &Matrix3<f64>, q: f64, alpha_sign: i8) -> Matrix3<f64> {
 /// The frames of the chain: `rotations[i]` is R0_i (i = 0..=7) and `origins[i]` the origin of
 /// frame i in the base frame.
 #[derive(Debug, Clone)]
-pub struct Frames {
+pub(crate) struct Frames {
     /// R0_0 = I up to R0_7 (the flange).
     pub rotations: [Matrix3<f64>; 8],
     /// Origins of frames 0..=7.
@@ -227,6 +227,11 @@ fn arm_angle_of_points(
     }
     let reference = Reference::new(robot, pose).ok()?;
     Some(reference.arm_angle_of_elbow(&points.elbow))
+}
+
+/// Position (m) and orientation (rad) residual of `q` against `pose`, by forward kinematics.
+pub fn residual(robot: &SrsRobot, pose: &Pose, q: &Joints) -> (f64, f64) {
+    flange_pose(robot, q).distance(pose)
 }
 
 #[cfg(test)]

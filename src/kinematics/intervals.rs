@@ -5,11 +5,12 @@ use std::f64::consts::PI;
 
 use smallvec::SmallVec;
 
+use super::angle::wrap_to_circle;
 use super::trig;
 
 /// `a sin psi + b cos psi + c`: every joint's numerator, denominator or cosine (section 4.3).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrigForm {
+pub(crate) struct TrigForm {
     /// Coefficient of sin psi.
     pub a: f64,
     /// Coefficient of cos psi.
@@ -91,7 +92,7 @@ impl TrigForm {
 
 /// Up to two roots on the circle.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Roots {
+pub(crate) struct Roots {
     values: [f64; 2],
     len: usize,
 }
@@ -120,24 +121,6 @@ impl Roots {
     pub fn as_slice(&self) -> &[f64] {
         &self.values[..self.len]
     }
-}
-
-/// Wrap an angle into [-pi, pi).
-pub fn wrap_to_circle(a: f64) -> f64 {
-    // Inputs here are sums of two angles in [-pi, pi]: one step of 2 pi suffices, and is exact
-    // where fmod would cost more than the rest of a root.
-    let r = if (-3.0 * PI..=3.0 * PI).contains(&a) {
-        if a < -PI {
-            a + 2.0 * PI
-        } else if a >= PI {
-            a - 2.0 * PI
-        } else {
-            a
-        }
-    } else {
-        (a + PI).rem_euclid(2.0 * PI) - PI
-    };
-    if r >= PI { -PI } else { r }
 }
 
 /// A closed interval [lo, hi] of arm angles, lo <= hi, within [-pi, pi].
@@ -304,12 +287,5 @@ mod tests {
             IntervalSet::from_arcs(&[-PI, PI], |_, _| true),
             IntervalSet::full()
         );
-    }
-
-    #[test]
-    fn wrap_to_circle_is_half_open() {
-        assert_eq!(wrap_to_circle(PI), -PI);
-        assert!((wrap_to_circle(3.0) - 3.0).abs() < 1e-15);
-        assert!((wrap_to_circle(-4.0) - (2.0 * PI - 4.0)).abs() < 1e-15);
     }
 }

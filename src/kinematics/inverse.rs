@@ -9,182 +9,21 @@ use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, Vector3};
 
+use super::angle::half_open;
 use super::intervals::TrigForm;
 use super::pose::Pose;
+use super::reference::{OutOfReach, Reference};
 use super::robot::{Configuration, Joints, Sign, SrsRobot};
 use super::trig;
-
-/// A wrist point farther than the stretched arm's reach by at most this much (m) is taken as
-/// exactly at the reach: it is rounding in the caller's arithmetic, not a request to go farther.
-pub const REACH_TOLERANCE: f64 = 1e-12;
-
-/// The wrist point lies outside the spherical shell the arm can reach.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct OutOfReach {
-    /// Distance from the shoulder to the wrist point (m).
-    pub distance: f64,
-    /// Smallest reachable distance |se - ew| (m).
-    pub inner: f64,
-    /// Largest reachable distance se + ew (m).
-    pub outer: f64,
-}
-
-/// The reference arm of a pose (section 4.2.2): the wrist point, the shoulder-wrist axis and
-/// the shoulder rotation R0_3' of the arm with q3 = 0 and q4 >= 0.
-#[derive(Debug, Clone, Copy)]
-pub struct Reference {
-    /// Shoulder point S.
-    pub shoulder: Vector3<f64>,
-    /// Wrist point W = p - wt R e_z.
-    pub wrist: Vector3<f64>,
-    /// Unit vector from S to W.
-    pub axis: Vector3<f64>,
-    /// |W - S|.
-    pub distance: f64,
-    /// q4 of the elbow-up (+) configurations, in [0, pi] (eq. 4.5).
-    pub elbow_angle: f64,
-    /// (sin, cos) of `elbow_angle`, exact from the triangle (no trigonometry).
-    pub elbow_sin_cos: (f64, f64),
-    /// R0_3' of the reference arm.
-    pub rotation: Matrix3<f64>,
-    /// The reference elbow point E0.
-    pub elbow: Vector3<f64>,
-}
-
-/// (s, c) scaled to unit length, so that matrices built from it are rotations to rounding.
-fn unit(s: f64, c: f64) -> (f64, f64) {
-    let r = (s * s + c * c).sqrt();
-    (s / r, c / r)
-}
 
 /// R3_4(q4)^T = (Rz(q4) Rx(pi/2))^T from (sin q4, cos q4).
 fn r34_transposed((s, c): (f64, f64)) -> Matrix3<f64> {
     Matrix3::new(c, s, 0.0, 0.0, 0.0, 1.0, s, -c, 0.0)
 }
 
-impl Reference {
-    /// The reference arm for `pose`, or why the wrist point cannot be reached.
-    pub fn new(robot: &SrsRobot, pose: &Pose) -> Result<Self, OutOfReach> {
-        let l = robot.links();
-        let (se, ew) = (l.shoulder_elbow, l.elbow_wrist);
-        let shoulder = Vector3::new(0.0, 0.0, l.base_shoulder);
-        let wrist = pose.position - pose.rotation.column(2) * l.wrist_tool;
-        let sw = wrist - shoulder;
-        let raw = sw.norm();
-        let (inner, outer) = (robot.wrist_inner_reach(), robot.wrist_reach());
-        if !(raw <= outer + REACH_TOLERANCE && raw >= inner - REACH_TOLERANCE) || raw == 0.0 {
-            return Err(OutOfReach {
-                distance: raw,
-                inner,
-                outer,
-            });
-        }
-        let distance = raw.clamp(inner, outer);
-        let axis = sw / raw;
-        let t = Triangle::new(se, ew, distance);
-        let (sin4, cos4) = unit(t.sin_gamma, -t.cos_gamma);
-        let elbow_angle = trig::atan2(sin4, cos4);
-        // eqs. (4.11)-(4.13) as sines and cosines. q1' = atan2(Wy, Wx), taken as 0 on the base z
-        // axis (the shoulder singularity, section 4.5.1).
-        let rxy = wrist.x.hypot(wrist.y);
-        let (s1, c1) = if rxy == 0.0 {
-            (0.0, 1.0)
-        } else {
-            (wrist.y / rxy, wrist.x / rxy)
-        };
-        // alpha = asin((Wz - bs) / |W - S|) with cos alpha = rxy / |W - S| >= 0.
-        let (sa, ca) = unit(sw.z, rxy);
-        let (sb, cb) = unit(t.sin_beta, t.cos_beta);
-        // q2' = pi/2 - alpha - beta: sin q2' = cos(alpha + beta), cos q2' = sin(alpha + beta).
-        let (s2, c2) = unit(ca * cb - sa * sb, sa * cb + ca * sb);
-        // R0_3' = Rz(q1') Rx(-pi/2) Rz(q2') Rx(pi/2) Rz(0) Rx(-pi/2) = Rz(q1') Ry(q2') Rx(-pi/2).
-        let rotation = Matrix3::new(
-            c1 * c2,
-            -c1 * s2,
-            -s1, //
-            s1 * c2,
-            -s1 * s2,
-            c1, //
-            -s2,
-            -c2,
-            0.0,
-        );
-        // The upper arm points along -y3.
-        let elbow = shoulder - rotation.column(1) * se;
-        Ok(Reference {
-            shoulder,
-            wrist,
-            axis,
-            distance,
-            elbow_angle,
-            elbow_sin_cos: (sin4, cos4),
-            rotation,
-            elbow,
-        })
-    }
-
-    /// The arm angle of an elbow point: the right-handed angle about the axis from E0 to it.
-    pub fn arm_angle_of_elbow(&self, elbow: &Vector3<f64>) -> f64 {
-        self.angle_about_axis(&(self.elbow - self.shoulder), &(elbow - self.shoulder))
-    }
-
-    /// The right-handed angle about the shoulder-wrist axis from `from` to `to`, both projected
-    /// onto the plane normal to it.
-    fn angle_about_axis(&self, from: &Vector3<f64>, to: &Vector3<f64>) -> f64 {
-        let u = &self.axis;
-        let project = |v: &Vector3<f64>| v - u * u.dot(v);
-        let (v0, v) = (project(from), project(to));
-        trig::atan2(u.dot(&v0.cross(&v)), v0.dot(&v))
-    }
-
-    /// The normal of the reference arm's plane (S, E0, W): the joint-4 axis z3 of R0_3', at
-    /// right angles to the shoulder-wrist axis. At arm angle psi the arm plane's normal is this
-    /// turned by psi about the axis, so it names the arm plane even where the arm is stretched
-    /// and the elbow point cannot.
-    pub fn plane_normal(&self) -> Vector3<f64> {
-        self.rotation.column(2).into_owned()
-    }
-
-    /// The arm angle whose arm plane is nearest to the plane of normal `normal` (a plane
-    /// through the shoulder): the right-handed angle about the axis from this pose's reference
-    /// normal to `normal` projected normal to the axis.
-    pub fn arm_angle_of_plane(&self, normal: &Vector3<f64>) -> f64 {
-        self.angle_about_axis(&self.plane_normal(), normal)
-    }
-}
-
-/// The angles of the triangle shoulder-elbow-wrist with sides `se`, `ew` and `l`: gamma at the
-/// elbow (q4+ = pi - gamma, eq. 4.5) and beta at the shoulder, as sines and cosines.
-///
-/// The law of cosines alone puts both through `acos` near +-1 when the arm is nearly stretched,
-/// where a rounding of 1e-16 becomes an angle error of 1e-8; taking both sines from the one
-/// triangle area (Kahan's stable Heron formula) keeps the two angles consistent and exact.
-struct Triangle {
-    sin_gamma: f64,
-    cos_gamma: f64,
-    sin_beta: f64,
-    cos_beta: f64,
-}
-
-impl Triangle {
-    fn new(se: f64, ew: f64, l: f64) -> Self {
-        let mut sides = [se, ew, l];
-        sides.sort_unstable_by(|a, b| b.total_cmp(a));
-        let [a, b, c] = sides;
-        let product = (a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c));
-        let area = 0.25 * product.max(0.0).sqrt();
-        Triangle {
-            sin_gamma: 2.0 * area / (se * ew),
-            cos_gamma: (se * se + ew * ew - l * l) / (2.0 * se * ew),
-            sin_beta: 2.0 * area / (se * l),
-            cos_beta: (se * se + l * l - ew * ew) / (2.0 * se * l),
-        }
-    }
-}
-
 /// A joint as a function of psi: the two closed forms of section 4.3.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum JointForm {
+pub(crate) enum JointForm {
     /// theta = atan2(num(psi), den(psi)) (eq. 4.45).
     Tan {
         /// Numerator n(psi).
@@ -197,7 +36,7 @@ pub enum JointForm {
         /// cos(theta) as a function of psi.
         cos: TrigForm,
         /// The joint's sign: the configuration's shoulder or wrist sign.
-        sign: f64,
+        sign: Sign,
     },
     /// theta independent of psi (the elbow, joint 4).
     Constant(f64),
@@ -217,16 +56,12 @@ impl JointForm {
             JointForm::Tan { num, den } => {
                 half_open(trig::atan2(num.eval_sc(s, c), den.eval_sc(s, c)))
             }
-            JointForm::Cos { cos, sign } => sign * trig::acos(cos.eval_sc(s, c).clamp(-1.0, 1.0)),
+            JointForm::Cos { cos, sign } => {
+                sign.value() * trig::acos(cos.eval_sc(s, c).clamp(-1.0, 1.0))
+            }
             JointForm::Constant(v) => *v,
         }
     }
-}
-
-/// Map -pi (which atan2 returns for a -0.0 numerator) to pi, so every angle is in (-pi, pi].
-#[inline]
-fn half_open(a: f64) -> f64 {
-    if a == -PI { PI } else { a }
 }
 
 /// The matrices A, B, C with M(psi) = A sin psi + B cos psi + C.
@@ -331,8 +166,25 @@ impl ArmAngleIk {
     }
 
     /// The reference arm of this pose.
-    pub fn reference(&self) -> &Reference {
+    pub(crate) fn reference(&self) -> &Reference {
         &self.reference
+    }
+
+    /// The wrist point W of this pose (the flange point moved back along the tool axis).
+    pub fn wrist(&self) -> Vector3<f64> {
+        self.reference.wrist
+    }
+
+    /// q4 of the elbow-up (+) configurations, in [0, pi] (eq. 4.5): the same at every arm
+    /// angle.
+    pub fn elbow_angle(&self) -> f64 {
+        self.reference.elbow_angle
+    }
+
+    /// The arm angle of an elbow point of this pose: the right-handed angle about the
+    /// shoulder-wrist axis from the reference elbow E0 to it.
+    pub fn arm_angle_of_elbow(&self, elbow: &Vector3<f64>) -> f64 {
+        self.reference.arm_angle_of_elbow(elbow)
     }
 
     fn branch(&self, elbow: Sign) -> &Branch {
@@ -389,7 +241,7 @@ impl ArmAngleIk {
     /// are not separately defined and their atan2 forms are rounding over rounding. The solver
     /// then takes q1 = 0 (q5 = 0) and the rest in q3 (q7), and so do these forms, so that the
     /// feasible set describes the joints the solver returns.
-    pub fn joint_forms(&self, configuration: Configuration) -> [JointForm; 7] {
+    pub(crate) fn joint_forms(&self, configuration: Configuration) -> [JointForm; 7] {
         let b = self.branch(configuration.elbow);
         let g = configuration.shoulder.value();
         let h = configuration.wrist.value();
@@ -424,11 +276,17 @@ impl ArmAngleIk {
         };
         [
             q1,
-            JointForm::Cos { cos: cos2, sign: g },
+            JointForm::Cos {
+                cos: cos2,
+                sign: configuration.shoulder,
+            },
             q3,
             JointForm::Constant(b.q4),
             q5,
-            JointForm::Cos { cos: cos6, sign: h },
+            JointForm::Cos {
+                cos: cos6,
+                sign: configuration.wrist,
+            },
             q7,
         ]
     }
@@ -549,15 +407,10 @@ fn joints_from(m: &Matrix3<f64>, q4: f64, w: &Matrix3<f64>) -> Joints {
     [q1, q2, q3, q4, q5, q6, q7]
 }
 
-/// Position (m) and orientation (rad) residual of `q` against `pose`, by forward kinematics.
-pub fn residual(robot: &SrsRobot, pose: &Pose, q: &Joints) -> (f64, f64) {
-    super::forward::flange_pose(robot, q).distance(pose)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::kinematics::forward::{arm_angle, flange_pose};
+    use crate::kinematics::forward::{arm_angle, flange_pose, residual};
 
     fn deg(d: f64) -> f64 {
         d.to_radians()
@@ -593,7 +446,8 @@ mod tests {
         let forearm = r.rotation
             * Vector3::new(r.elbow_angle.sin(), -r.elbow_angle.cos(), 0.0)
             * l.elbow_wrist;
-        assert!((r.elbow + forearm - r.wrist).norm() < 1e-14);
+        let wrist = pose.position - pose.rotation.column(2) * l.wrist_tool;
+        assert!((r.elbow + forearm - wrist).norm() < 1e-14);
     }
 
     #[test]
@@ -608,7 +462,9 @@ mod tests {
                 assert!(dp < 1e-12 && dr < 1e-12, "config {i} psi {psi}: {dp} {dr}");
                 assert_eq!(Configuration::of(q), Configuration::ALL[i]);
                 assert_eq!(*q, ik.solve(psi, Configuration::ALL[i]));
-                let elbow = crate::kinematics::Frames::new(&robot, q).points().elbow;
+                let elbow = crate::kinematics::forward::Frames::new(&robot, q)
+                    .points()
+                    .elbow;
                 assert!((elbow - ik.elbow(psi)).norm() < 1e-12);
                 let back = arm_angle(&robot, q).unwrap();
                 assert!(crate::kinematics::wrap_angle(back - psi).abs() < 1e-12);
@@ -645,7 +501,7 @@ mod tests {
             Vector3::new(0.0, 0.0, 0.3 + 0.5 + 0.0824),
         );
         let r = Reference::new(&robot, &pose).unwrap();
-        assert_eq!(r.wrist.xy().norm(), 0.0);
+        assert_eq!(r.axis.xy().norm(), 0.0);
         let ik = ArmAngleIk::new(&robot, &pose).unwrap();
         // Straight above the shoulder q2' = -beta < 0, so at psi = 0 the (-, +, +) solution is
         // the reference arm itself: q1 = q1' = 0 and q3 = 0.

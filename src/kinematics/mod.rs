@@ -1,34 +1,40 @@
 //! The kinematics of a 7-axis SRS arm, after the thesis' chapters 3-5: plain types, `f64` and
 //! nalgebra, no web.
 
+mod angle;
 mod error;
 mod feasible;
 mod forward;
 mod intervals;
 mod inverse;
 mod pose;
+mod reference;
 mod robot;
 mod trig;
 mod workspace;
 
+pub(crate) use angle::lift;
+pub use angle::{wrap_angle, wrap_to_circle};
 pub use error::KinematicsError;
 pub use feasible::{
     Extreme, FeasibleSet, JointFeasibility, JointKind, NoSolution, Profile, best_arm_angle,
-    best_solution, feasible_intervals, feasible_set, joint_intervals, margin_at, max_margin_in,
-    no_solution_reason,
+    best_solution, feasible_intervals, feasible_set, no_solution_reason,
 };
+pub(crate) use feasible::{joint_intervals, max_margin_in};
 pub use forward::{
-    ArmPoints, ForwardSolution, Frames, Matrix6x7, SINGULARITY_THRESHOLD, STRETCHED_THRESHOLD,
-    Singularities, SingularityMeasure, arm_angle, flange_pose, forward,
+    ArmPoints, ForwardSolution, Matrix6x7, SINGULARITY_THRESHOLD, STRETCHED_THRESHOLD,
+    Singularities, SingularityMeasure, arm_angle, flange_pose, forward, residual,
 };
-pub use intervals::{Interval, IntervalSet, Roots, TrigForm, wrap_to_circle};
-pub use inverse::{ArmAngleIk, JointForm, OutOfReach, REACH_TOLERANCE, Reference, residual};
+pub use intervals::{Interval, IntervalSet};
+pub use inverse::ArmAngleIk;
+pub(crate) use inverse::JointForm;
 pub use pose::{
     CheckedPose, Pose, QUATERNION_NORM_TOLERANCE, ROTATION_PROJECT_TOLERANCE,
     ROTATION_REFUSE_TOLERANCE, rotation_angle,
 };
+pub use reference::{OutOfReach, REACH_TOLERANCE};
 pub use robot::{
     Configuration, J1, J2, J3, J4, J5, J6, J7, JointLimits, Joints, LIMIT_TOLERANCE,
-    LimitViolation, LinkLengths, Sign, SrsRobot, wrap_angle,
+    LimitViolation, LinkLengths, Sign, SrsRobot,
 };
 pub use workspace::{Workspace, workspace, workspace_until};

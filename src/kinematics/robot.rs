@@ -335,12 +335,6 @@ impl Default for SrsRobot {
     }
 }
 
-/// Wrap an angle into (-pi, pi].
-pub fn wrap_angle(a: f64) -> f64 {
-    let r = a.rem_euclid(2.0 * PI);
-    if r > PI { r - 2.0 * PI } else { r }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -387,12 +381,5 @@ mod tests {
             SrsRobot::new(LinkLengths::LWA, JointLimits::TABLE_5_1),
             Ok(SrsRobot::LWA)
         );
-    }
-
-    #[test]
-    fn wrap_angle_lands_in_half_open_interval() {
-        assert_eq!(wrap_angle(PI), PI);
-        assert_eq!(wrap_angle(-PI), PI);
-        assert!((wrap_angle(3.0 * PI / 2.0) + PI / 2.0).abs() < 1e-15);
     }
 }

@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 
 use super::sample::Sample;
 use crate::kinematics::{
-    ArmAngleIk, Configuration, IntervalSet, JointLimits, feasible_intervals, joint_intervals,
+    ArmAngleIk, Configuration, IntervalSet, JointLimits, feasible_intervals, joint_intervals, lift,
     wrap_to_circle,
 };
 
@@ -101,11 +101,6 @@ impl Arc {
         let lifted = lift(psi, self.lo - (PI - 0.5 * self.width()));
         wrap_to_circle(lifted.clamp(self.lo + inset, self.hi - inset))
     }
-}
-
-/// `psi` moved by a multiple of 2 pi into [lo, lo + 2 pi).
-pub fn lift(psi: f64, lo: f64) -> f64 {
-    lo + (psi - lo).rem_euclid(2.0 * PI)
 }
 
 /// The arcs of a set (a piece ending at pi joined to one starting at -pi), sorted by start.
