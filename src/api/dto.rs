@@ -9,8 +9,8 @@ use utoipa::ToSchema;
 
 use super::error::{ApiError, FieldError};
 use crate::kinematics::{
-    self, CheckedPose, Configuration, JointLimits, KinematicsError, LimitViolation, Pose, Sign,
-    SrsRobot,
+    self, CheckedPose, Configuration, JointLimits, KinematicsError, LimitViolation, MODELS, Model,
+    Pose, Sign, SrsRobot, model,
 };
 use utoipa::openapi::{ArrayBuilder, ObjectBuilder, RefOr, Schema, Type};
 
@@ -64,7 +64,7 @@ fn rates_schema(unit: &str) -> utoipa::openapi::Array {
         .build()
 }
 
-/// Schema of an optional model name: null, or one of [`ROBOTS`].
+/// Schema of an optional model name: null, or one of [`MODELS`].
 pub fn model_schema() -> utoipa::openapi::Object {
     ObjectBuilder::new()
         .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
@@ -72,7 +72,7 @@ pub fn model_schema() -> utoipa::openapi::Object {
             Type::Null,
         ]))
         .enum_values(Some(
-            ROBOTS
+            MODELS
                 .iter()
                 .map(|r| serde_json::Value::from(r.name))
                 .chain([serde_json::Value::Null]),
@@ -449,36 +449,6 @@ pub struct RobotDto {
     pub joint_acceleration_limits: Option<[f64; 7]>,
 }
 
-/// A named robot model.
-#[derive(Debug, Clone, Copy)]
-pub struct NamedRobot {
-    /// Its name in the API.
-    pub name: &'static str,
-    /// What it is.
-    pub description: &'static str,
-    /// The model.
-    pub robot: SrsRobot,
-}
-
-/// The models the service knows.
-pub const ROBOTS: [NamedRobot; 2] = [
-    NamedRobot {
-        name: "lwa",
-        description: "Schunk LWA: link lengths of table 3.1, joint limits of table 5.1",
-        robot: SrsRobot::LWA,
-    },
-    NamedRobot {
-        name: "lwa-strict",
-        description: "Schunk LWA with the stricter joint limits of table 5.2 (q6 in [50, 100] deg)",
-        robot: SrsRobot::LWA_TABLE_5_2,
-    },
-];
-
-/// Look a model up by name.
-pub fn named_robot(name: &str) -> Option<&'static NamedRobot> {
-    ROBOTS.iter().find(|r| r.name == name)
-}
-
 impl RobotDto {
     /// The robot of an optional `robot` member.
     pub fn resolve(dto: &Option<RobotDto>) -> Result<SrsRobot, ApiError> {
@@ -521,8 +491,8 @@ impl RobotDto {
         RobotDto::speed_limits(&Some(self.clone()))?;
         let base = match &self.model {
             None => SrsRobot::LWA,
-            Some(name) => named_robot(name).map(|r| r.robot).ok_or_else(|| {
-                let known: Vec<&str> = ROBOTS.iter().map(|r| r.name).collect();
+            Some(name) => model(name).map(|r| r.robot).ok_or_else(|| {
+                let known: Vec<&str> = MODELS.iter().map(|r| r.name).collect();
                 ApiError::invalid(
                     format!("{at}/model"),
                     format!("unknown model {name:?}; known: {known:?}"),
@@ -586,8 +556,8 @@ pub struct LinkLengthsOut {
     pub wrist_tool: f64,
 }
 
-impl From<&NamedRobot> for RobotOut {
-    fn from(r: &NamedRobot) -> Self {
+impl From<&Model> for RobotOut {
+    fn from(r: &Model) -> Self {
         let l = r.robot.links();
         RobotOut {
             name: r.name.into(),

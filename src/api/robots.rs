@@ -8,8 +8,9 @@ use utoipa::ToSchema;
 
 use super::ApiJson;
 use super::AppState;
-use super::dto::{ROBOTS, RobotOut, named_robot};
+use super::dto::RobotOut;
 use super::error::{ApiError, Problem};
+use crate::kinematics::{MODELS, model};
 
 /// Liveness.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
@@ -43,7 +44,7 @@ pub async fn healthz() -> ApiJson<Health> {
     responses((status = 200, description = "All models", body = RobotList)))]
 pub async fn list() -> ApiJson<RobotList> {
     ApiJson(RobotList {
-        robots: ROBOTS.iter().map(RobotOut::from).collect(),
+        robots: MODELS.iter().map(RobotOut::from).collect(),
     })
 }
 
@@ -55,7 +56,7 @@ pub async fn list() -> ApiJson<RobotList> {
         (status = 404, description = "No such model", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn one(Path(name): Path<String>) -> Result<ApiJson<RobotOut>, ApiError> {
-    named_robot(&name)
+    model(&name)
         .map(|r| ApiJson(RobotOut::from(r)))
         .ok_or_else(|| ApiError::NotFound(format!("no robot model named {name:?}")))
 }

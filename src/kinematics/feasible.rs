@@ -85,6 +85,9 @@ const DISCRIMINANT_ZERO: f64 = 1e-10;
 /// A cos joint whose cosine comes this close to +-1 passes through theta = 0 or pi
 /// (sin theta ~ 1.4e-6, the scale of the kinematic singularity threshold).
 const COS_SINGULAR: f64 = 1e-12;
+/// How far (rad) either side of a tan joint's singular arm angle its values are taken for its
+/// extremes: the joint flips by up to pi across that angle, and is not defined on it.
+const SINGULAR_SIDE: f64 = 1e-7;
 
 /// The arm angles at which joint `j` (0-based), given by `form`, is within `limits`.
 pub(crate) fn joint_intervals(form: &JointForm, j: usize, limits: &JointLimits) -> IntervalSet {
@@ -170,7 +173,7 @@ fn analyse(form: &JointForm, j: usize, limits: &JointLimits) -> JointFeasibility
                     trig::atan2(x, y) + if z > 0.0 { PI } else { 0.0 },
                 );
                 singular_arm_angles.push(psi_t);
-                for side in [-1e-7, 1e-7] {
+                for side in [-SINGULAR_SIDE, SINGULAR_SIDE] {
                     candidates.push((psi_t + side, form.value(psi_t + side)));
                 }
                 Profile::Singular
@@ -219,7 +222,7 @@ fn analyse(form: &JointForm, j: usize, limits: &JointLimits) -> JointFeasibility
             }
             let profile = if !singular_arm_angles.is_empty() {
                 Profile::Singular
-            } else if r <= 1e-14 {
+            } else if r < CONSTANT_AMPLITUDE {
                 Profile::Constant
             } else {
                 Profile::Cyclic
@@ -442,19 +445,25 @@ pub fn no_solution_reason(
     limits: &JointLimits,
     configurations: &[Configuration],
 ) -> NoSolution {
-    let q4 = ik.reference().elbow_angle;
-    let elbow_blocked = configurations
+    elbow_limit(ik, limits, configurations).unwrap_or(NoSolution::JointLimits)
+}
+
+/// [`NoSolution::ElbowLimit`] when q4, which the pose fixes (no arm angle changes it), is
+/// outside its limits in every one of `configurations`; `None` when one of them keeps it in.
+pub fn elbow_limit(
+    ik: &ArmAngleIk,
+    limits: &JointLimits,
+    configurations: &[Configuration],
+) -> Option<NoSolution> {
+    let q4 = ik.elbow_angle();
+    configurations
         .iter()
-        .all(|c| !limits.contains(J4, c.elbow.value() * q4));
-    if elbow_blocked {
-        NoSolution::ElbowLimit {
+        .all(|c| !limits.contains(J4, c.elbow.value() * q4))
+        .then(|| NoSolution::ElbowLimit {
             elbow_angle: q4,
             lower: limits.lower[J4],
             upper: limits.upper[J4],
-        }
-    } else {
-        NoSolution::JointLimits
-    }
+        })
 }
 
 /// The joint vector of `configuration` at its best arm angle, with that angle and margin.

@@ -7,6 +7,7 @@ mod feasible;
 mod forward;
 mod intervals;
 mod inverse;
+mod models;
 mod pose;
 mod reference;
 mod robot;
@@ -18,7 +19,7 @@ pub use angle::{wrap_angle, wrap_to_circle};
 pub use error::KinematicsError;
 pub use feasible::{
     Extreme, FeasibleSet, JointFeasibility, JointKind, NoSolution, Profile, best_arm_angle,
-    best_solution, feasible_intervals, feasible_set, no_solution_reason,
+    best_solution, elbow_limit, feasible_intervals, feasible_set, no_solution_reason,
 };
 pub(crate) use feasible::{joint_intervals, max_margin_in};
 pub use forward::{
@@ -28,6 +29,7 @@ pub use forward::{
 pub use intervals::{Interval, IntervalSet};
 pub use inverse::ArmAngleIk;
 pub(crate) use inverse::JointForm;
+pub use models::{MODELS, Model, model};
 pub use pose::{
     CheckedPose, Pose, QUATERNION_NORM_TOLERANCE, ROTATION_PROJECT_TOLERANCE,
     ROTATION_REFUSE_TOLERANCE, rotation_angle,

@@ -16,7 +16,7 @@ use super::search::{Found, SearchFailure};
 use super::strategies::{
     Context, Failure, Grid, JointPath, continuous, fixed, fraction, max_margin,
 };
-use crate::kinematics::{Configuration, J4, SrsRobot};
+use crate::kinematics::{Configuration, NoSolution, SrsRobot, elbow_limit};
 
 /// How often (in samples) the planner looks at its cancel flag.
 const CANCEL_EVERY: usize = 256;
@@ -72,17 +72,18 @@ pub fn plan_line(
         None => Configuration::ALL.to_vec(),
     };
     for (k, sample) in samples.iter().enumerate() {
-        let q4 = sample.ik.reference().elbow_angle;
-        if configs
-            .iter()
-            .all(|c| !limits.contains(J4, c.elbow.value() * q4))
+        if let Some(NoSolution::ElbowLimit {
+            elbow_angle,
+            lower,
+            upper,
+        }) = elbow_limit(&sample.ik, limits, &configs)
         {
             return Err(PlanError::ElbowLimit {
                 waypoint: k,
                 s: ss[k],
-                elbow_angle: q4,
-                lower: limits.lower[J4],
-                upper: limits.upper[J4],
+                elbow_angle,
+                lower,
+                upper,
             });
         }
     }
