@@ -117,6 +117,65 @@ async fn cancel_stops_a_plan() {
 }
 
 #[tokio::test]
+async fn a_duplicate_plan_id_is_refused_until_its_plan_ends() {
+    let base = start_server().await;
+    let mut ws = connect(&base).await;
+    let mut slow = x_line(100);
+    slow["duration"] = json!(5.0);
+    send(
+        &mut ws,
+        json!({"type": "plan", "id": "d", "request": slow, "pace": "realtime"}),
+    )
+    .await;
+    assert_eq!(next(&mut ws).await["type"], "started");
+    // While "d" streams, a second "d" is refused, with no id (the first "d" goes on) and not
+    // queued: the cancel below names one plan, and nothing of a second "d" follows it.
+    send(
+        &mut ws,
+        json!({"type": "plan", "id": "d", "request": x_line(3)}),
+    )
+    .await;
+    let refused = loop {
+        let m = next(&mut ws).await;
+        if m["type"] != "waypoint" {
+            break m;
+        }
+        assert_eq!(m["id"], "d");
+    };
+    assert_eq!(refused["type"], "error", "{refused}");
+    assert_eq!(refused["id"], Value::Null);
+    assert_eq!(refused["problem"]["code"], "duplicate_id");
+    assert_eq!(refused["problem"]["status"], 422);
+    assert_eq!(refused["problem"]["id"], "d");
+    let detail = refused["problem"]["detail"].as_str().unwrap();
+    assert!(detail.contains("\"d\""), "{detail}");
+    send(&mut ws, json!({"type": "cancel", "id": "d"})).await;
+    loop {
+        let m = next(&mut ws).await;
+        if m["type"] == "cancelled" {
+            assert_eq!(m["id"], "d");
+            break;
+        }
+        assert_eq!(m["type"], "waypoint");
+    }
+    // Cancelled, the id is free: a new "d" runs, and then a cancel of "d" names nothing.
+    send(
+        &mut ws,
+        json!({"type": "plan", "id": "d", "request": x_line(4)}),
+    )
+    .await;
+    let (_, w, _) = collect(&mut ws, "d").await;
+    assert_eq!(w.len(), 4);
+    send(&mut ws, json!({"type": "cancel", "id": "d"})).await;
+    let e = next(&mut ws).await;
+    assert_eq!(
+        (e["type"].as_str(), e["id"].as_str()),
+        (Some("error"), Some("d"))
+    );
+    assert_eq!(e["problem"]["status"], 404);
+}
+
+#[tokio::test]
 async fn bad_messages_get_errors_and_the_socket_stays_open() {
     let base = start_server().await;
     let mut ws = connect(&base).await;

@@ -1,0 +1,361 @@
+//! The stream's messages: what a client sends and what the server answers, each an internally
+//! tagged enum (`"type"` names the variant), with their OpenAPI schemas.
+
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use utoipa::openapi::RefOr;
+use utoipa::openapi::schema::{ObjectBuilder, OneOfBuilder, Schema, Type};
+use utoipa::{PartialSchema, ToSchema};
+
+use super::super::dto::ConfigurationDto;
+use super::super::error::{ApiError, Problem, parse_json};
+use super::super::trajectories::{LineRequestDto, SummaryDto, WaypointDto};
+
+/// How fast waypoints are sent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Pace {
+    /// As fast as the client reads (default).
+    #[default]
+    Immediate,
+    /// Each waypoint at its time t after `started`.
+    Realtime,
+}
+
+/// Any message a client sends (JSON text).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ClientMessage {
+    /// `plan`: plan a line.
+    Plan(Box<PlanMessage>),
+    /// `cancel`: cancel a plan.
+    Cancel(CancelMessage),
+}
+
+/// The `type` of a [`ClientMessage::Plan`], as serde's `rename_all` spells it.
+const PLAN: &str = "plan";
+/// The `type` of a [`ClientMessage::Cancel`].
+const CANCEL: &str = "cancel";
+
+/// Client `plan`: plan a line. (`type` is [`ClientMessage`]'s tag.)
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct PlanMessage {
+    /// Any string; every answer about this plan carries it. Unique among the socket's plans
+    /// still queued, planning or streaming.
+    pub id: String,
+    /// The same body as `POST /v1/trajectories/line`.
+    pub request: LineRequestDto,
+    /// `immediate` (default) or `realtime`.
+    pub pace: Option<Pace>,
+}
+
+/// Client `cancel`: cancel a plan (queued, being planned or streaming).
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CancelMessage {
+    /// The plan's id.
+    pub id: String,
+}
+
+/// A client message the server does not take: the problem, and the plan id it named, if any.
+#[derive(Debug, Clone)]
+pub struct Refusal {
+    /// The message's `id`, when it was a `plan` or `cancel` with a string `id`.
+    pub id: Option<String>,
+    /// What is wrong with it.
+    pub error: ApiError,
+}
+
+impl ClientMessage {
+    /// Parse one message. A message that is taken is parsed once; one that is refused is looked
+    /// at again, to say which member is wrong: serde loses the path into an internally tagged
+    /// enum's fields, so the JSON pointer comes from parsing its variant's members alone.
+    pub fn parse(raw: &str) -> Result<Self, Refusal> {
+        // serde would also take an internally tagged enum from a JSON array whose first element
+        // is the tag; a message is an object.
+        let object = raw.trim_start().starts_with('{');
+        let parsed = if object {
+            parse_json(raw.as_bytes())
+        } else {
+            Err(needs_type())
+        };
+        parsed.map_err(|tagged| refusal(raw, tagged))
+    }
+}
+
+fn needs_type() -> ApiError {
+    ApiError::invalid("/type", "a message needs a `type`: plan or cancel")
+}
+
+/// Why `raw` was refused; `tagged` is the error of parsing it as a [`ClientMessage`], the
+/// answer when a variant's members alone parse (a key given twice, which a JSON value keeps
+/// once).
+fn refusal(raw: &str, tagged: ApiError) -> Refusal {
+    let value: Value = match parse_json(raw.as_bytes()) {
+        Ok(value) => value,
+        Err(error) => return Refusal { id: None, error },
+    };
+    let id = value.get("id").and_then(Value::as_str).map(str::to_owned);
+    let members = match value.get("type").and_then(Value::as_str) {
+        Some(PLAN) => members_error::<PlanMessage>(value),
+        Some(CANCEL) => members_error::<CancelMessage>(value),
+        Some(other) => {
+            let error = ApiError::invalid(
+                "/type",
+                format!("unknown message type {other:?}; expected plan or cancel"),
+            );
+            return Refusal { id: None, error };
+        }
+        None => {
+            return Refusal {
+                id: None,
+                error: needs_type(),
+            };
+        }
+    };
+    Refusal {
+        id,
+        error: members.unwrap_or(tagged),
+    }
+}
+
+/// The error of parsing a message's members, without its `type`, as `T`, if they do not parse.
+fn members_error<T: DeserializeOwned>(mut value: Value) -> Option<ApiError> {
+    if let Some(members) = value.as_object_mut() {
+        members.remove("type");
+    }
+    let bytes = serde_json::to_vec(&value).ok()?;
+    parse_json::<T>(&bytes).err()
+}
+
+/// `schema` (an object's) with a required `type` member whose one value is `tag`: the shape of
+/// an internally tagged variant. utoipa derives it as `allOf` of the members' schema and the
+/// tag's, which cannot both hold when the members deny unknown fields (as the server does).
+fn tagged(tag: &str, schema: RefOr<Schema>) -> RefOr<Schema> {
+    let mut schema = schema;
+    if let RefOr::T(Schema::Object(object)) = &mut schema {
+        let kind = ObjectBuilder::new()
+            .schema_type(Type::String)
+            .enum_values(Some([tag]))
+            .description(Some(format!("`{tag}`.")));
+        object.properties.insert("type".into(), kind.into());
+        object.required.insert(0, "type".into());
+    }
+    schema
+}
+
+impl PartialSchema for ClientMessage {
+    fn schema() -> RefOr<Schema> {
+        OneOfBuilder::new()
+            .item(tagged(PLAN, PlanMessage::schema()))
+            .item(tagged(CANCEL, CancelMessage::schema()))
+            .description(Some(
+                "Any message a client sends (JSON text), by its `type`.",
+            ))
+            .into()
+    }
+}
+
+impl ToSchema for ClientMessage {
+    fn schemas(schemas: &mut Vec<(String, RefOr<Schema>)>) {
+        PlanMessage::schemas(schemas);
+        CancelMessage::schemas(schemas);
+    }
+}
+
+/// Any message the server sends (JSON text).
+#[derive(Debug, Clone, Serialize, ToSchema)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ServerMessage {
+    /// The plan exists and streaming begins.
+    Started {
+        /// The plan's id.
+        id: String,
+        /// Its configuration.
+        configuration: ConfigurationDto,
+        /// Its duration (s).
+        duration: f64,
+        /// How many waypoint messages follow.
+        waypoints: usize,
+    },
+    /// One waypoint (the members of a REST waypoint, with `type` and `id`).
+    Waypoint {
+        /// The plan's id.
+        id: String,
+        /// The waypoint.
+        #[serde(flatten)]
+        waypoint: WaypointDto,
+    },
+    /// Every waypoint was sent.
+    Done {
+        /// The plan's id.
+        id: String,
+        /// Figures of merit.
+        summary: SummaryDto,
+        /// What was changed.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        warnings: Option<Vec<String>>,
+    },
+    /// A plan failed (nothing more comes for it), or a message was refused (`id` null).
+    Error {
+        /// The failed plan's id; null when a message was refused (not understood, or a `plan`
+        /// with the id of one still open).
+        id: Option<String>,
+        /// The problem document, as REST would answer.
+        problem: Problem,
+    },
+    /// A plan was cancelled; nothing more comes for it.
+    Cancelled {
+        /// The plan's id.
+        id: String,
+    },
+}
+
+impl ServerMessage {
+    /// The answer to a refused message.
+    pub fn refused(refusal: Refusal) -> Self {
+        ServerMessage::Error {
+            id: refusal.id,
+            problem: refusal.error.problem(),
+        }
+    }
+
+    /// The message as JSON text.
+    pub fn to_json(&self) -> String {
+        // Nothing in a server message fails to serialise (serde_json writes a non-finite
+        // number as null); an empty object is what a client would see if it ever did.
+        serde_json::to_string(self).unwrap_or_else(|_| "{}".into())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn x_line() -> Value {
+        let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        json!({"start": {"position": [0.2, -0.6, 0.3], "rotation": i},
+               "goal": {"position": [-0.2, -0.6, 0.3], "rotation": i}, "waypoints": 3})
+    }
+
+    fn refusal_of(message: Value) -> Refusal {
+        ClientMessage::parse(&message.to_string()).expect_err("refused")
+    }
+
+    fn pointer(refusal: &Refusal) -> String {
+        refusal.error.problem().errors[0].pointer.clone()
+    }
+
+    #[test]
+    fn messages_parse_by_their_type() {
+        let plan = json!({"type": "plan", "id": "a", "request": x_line(), "pace": "realtime"});
+        let Ok(ClientMessage::Plan(p)) = ClientMessage::parse(&plan.to_string()) else {
+            panic!("a plan")
+        };
+        assert_eq!((p.id.as_str(), p.pace), ("a", Some(Pace::Realtime)));
+        let cancel = ClientMessage::parse(r#"{"id": "a", "type": "cancel"}"#);
+        assert!(matches!(cancel, Ok(ClientMessage::Cancel(c)) if c.id == "a"));
+    }
+
+    #[test]
+    fn the_schema_tags_are_the_ones_serde_writes() {
+        let plan = ClientMessage::Plan(Box::new(PlanMessage {
+            id: "a".into(),
+            request: serde_json::from_value(x_line()).unwrap(),
+            pace: None,
+        }));
+        let cancel = ClientMessage::Cancel(CancelMessage { id: "a".into() });
+        let schema = serde_json::to_value(ClientMessage::schema()).unwrap();
+        for (i, message) in [plan, cancel].iter().enumerate() {
+            let written = serde_json::to_value(message).unwrap();
+            let variant = &schema["oneOf"][i];
+            assert_eq!(
+                variant["properties"]["type"]["enum"],
+                json!([written["type"]])
+            );
+            assert_eq!(variant["required"][0], "type");
+            assert_eq!(variant["additionalProperties"], false);
+        }
+    }
+
+    #[test]
+    fn a_refused_plan_names_its_id_and_the_member_at_fault() {
+        let mut bad = json!({"type": "plan", "id": "s", "request": x_line()});
+        bad["request"]["start"] = json!(1);
+        let r = refusal_of(bad);
+        assert_eq!(r.id.as_deref(), Some("s"));
+        assert_eq!(pointer(&r), "/request/start");
+        let r = refusal_of(json!({"type": "plan", "id": "p", "request": x_line(), "pace": "slow"}));
+        assert_eq!(
+            (r.id.as_deref(), pointer(&r).as_str()),
+            (Some("p"), "/pace")
+        );
+        let r = refusal_of(json!({"type": "plan", "id": "u", "request": x_line(), "extra": 1}));
+        assert_eq!(
+            (r.id.as_deref(), pointer(&r).as_str()),
+            (Some("u"), "/extra")
+        );
+        let r = refusal_of(json!({"type": "cancel", "id": 5}));
+        assert_eq!((r.id.as_deref(), pointer(&r).as_str()), (None, "/id"));
+        assert_eq!(r.error.status(), 422);
+    }
+
+    #[test]
+    fn a_message_without_a_known_type_is_refused_without_an_id() {
+        for raw in [
+            r#"{"type": "dance", "id": "x"}"#,
+            r#"{"id": "x"}"#,
+            r#"{"type": 3, "id": "x"}"#,
+            // serde would read these as a cancel of "x": the tag, then the members in order.
+            r#"["cancel", "x"]"#,
+            r#"  ["cancel", "x"]"#,
+        ] {
+            let r = ClientMessage::parse(raw).expect_err(raw);
+            assert_eq!(
+                (r.id.as_deref(), pointer(&r).as_str()),
+                (None, "/type"),
+                "{raw}"
+            );
+        }
+        let r = ClientMessage::parse("{not json").expect_err("malformed");
+        assert_eq!((r.id, r.error.status().as_u16()), (None, 400));
+    }
+
+    #[test]
+    fn a_key_given_twice_is_refused() {
+        let r = ClientMessage::parse(r#"{"type": "cancel", "id": "a", "id": "b"}"#)
+            .expect_err("a duplicate key");
+        assert!(r.error.problem().detail.contains("duplicate field `id`"));
+    }
+
+    #[test]
+    fn server_messages_are_written_as_the_protocol_says() {
+        let cancelled = ServerMessage::Cancelled { id: "a".into() };
+        assert_eq!(cancelled.to_json(), r#"{"type":"cancelled","id":"a"}"#);
+        let refused = ServerMessage::refused(Refusal {
+            id: None,
+            error: ApiError::NotFound("nothing".into()),
+        });
+        assert_eq!(
+            refused.to_json(),
+            r#"{"type":"error","id":null,"problem":{"type":"urn:swivel:problem:not-found","title":"Not found","status":404,"detail":"nothing"}}"#
+        );
+        let started = ServerMessage::Started {
+            id: "a".into(),
+            configuration: ConfigurationDto {
+                shoulder: 1,
+                elbow: -1,
+                wrist: 1,
+            },
+            duration: 1.0,
+            waypoints: 3,
+        };
+        assert_eq!(
+            started.to_json(),
+            r#"{"type":"started","id":"a","configuration":{"shoulder":1,"elbow":-1,"wrist":1},"duration":1.0,"waypoints":3}"#
+        );
+    }
+}
