@@ -216,9 +216,18 @@ pub enum ServerMessage {
 impl ServerMessage {
     /// The answer to a refused message.
     pub fn refused(refusal: Refusal) -> Self {
+        ServerMessage::error(refusal.id, &refusal.error)
+    }
+
+    /// An `error` about plan `id` (None: about no plan). A failure of ours is logged here with
+    /// its detail, as the HTTP middleware logs a 500: the client is not told the detail.
+    pub fn error(id: Option<String>, e: &ApiError) -> Self {
+        if let ApiError::Internal(detail) = e {
+            tracing::error!(id = id.as_deref().unwrap_or("-"), %detail, "internal error in a stream");
+        }
         ServerMessage::Error {
-            id: refusal.id,
-            problem: refusal.error.problem(),
+            id,
+            problem: e.problem(),
         }
     }
 

@@ -5,7 +5,7 @@
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
-use serde_json::{Map, Value, json};
+use serde_json::{Map, Value};
 
 use super::super::error::ApiError;
 use super::super::trajectories::{Prepared, WaypointDto, summary};
@@ -157,10 +157,7 @@ impl Session {
                 });
             }
             Err(e) => {
-                turn.send.push(ServerMessage::Error {
-                    id: Some(id),
-                    problem: e.problem(),
-                });
+                turn.send.push(ServerMessage::error(Some(id), &e));
                 self.advance(&mut turn);
             }
         }
@@ -241,10 +238,7 @@ impl Session {
             None => {
                 let e =
                     ApiError::NotFound(format!("no plan {id:?} is queued, planning or streaming"));
-                turn.send.push(ServerMessage::Error {
-                    id: Some(id),
-                    problem: e.problem(),
-                });
+                turn.send.push(ServerMessage::error(Some(id), &e));
                 return turn;
             }
         }
@@ -282,10 +276,7 @@ impl Session {
                     turn.planner = Planner::Start(Box::new(prepared));
                     return;
                 }
-                Err(e) => turn.send.push(ServerMessage::Error {
-                    id: Some(id),
-                    problem: e.problem(),
-                }),
+                Err(e) => turn.send.push(ServerMessage::error(Some(id), &e)),
             }
         }
     }
@@ -301,12 +292,12 @@ fn refused(refusal: Refusal) -> Turn {
 /// `id` is null: the plan that has it goes on, and an error with its id would say it ended.
 fn duplicate(id: &str, stage: Stage) -> Refusal {
     let mut extensions = Map::new();
-    extensions.insert("code".into(), json!("duplicate_id"));
     extensions.insert("id".into(), Value::String(id.to_owned()));
     Refusal {
         id: None,
         error: ApiError::Unprocessable {
-            title: "Duplicate plan id".into(),
+            code: "duplicate_id",
+            title: "Duplicate plan id",
             detail: format!(
                 "a plan with id {id:?} is already {} on this socket; an id is free again once its \
                  plan is done, cancelled or failed",
@@ -322,7 +313,7 @@ mod tests {
     use super::*;
     use std::sync::atomic::AtomicBool;
 
-    use serde_json::Value;
+    use serde_json::{Value, json};
 
     use crate::planning::plan_line;
 
