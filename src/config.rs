@@ -115,15 +115,11 @@ impl ServeArgs {
     }
 }
 
-impl Default for ServeArgs {
-    fn default() -> Self {
-        ServeArgs::parse_from_env()
-    }
-}
-
 impl ServeArgs {
-    /// The settings from the environment alone (for `swivel` without a subcommand).
-    fn parse_from_env() -> Self {
+    /// The arguments from the `SWIVEL_*` environment variables alone, each unset one at its
+    /// default (for `swivel` without a subcommand). Not a `Default`: it reads the process's
+    /// environment, and exits with clap's message if a variable is invalid.
+    pub fn from_env() -> Self {
         #[derive(Parser)]
         struct Only {
             #[command(flatten)]

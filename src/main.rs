@@ -16,7 +16,7 @@ async fn main() -> std::io::Result<()> {
             return Ok(());
         }
         Some(Command::Serve(args)) => args,
-        None => ServeArgs::default(),
+        None => ServeArgs::from_env(),
     };
     let filter =
         tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into());
@@ -33,7 +33,7 @@ async fn main() -> std::io::Result<()> {
     let mut out = std::io::stdout();
     writeln!(out, "listening on http://{}", listener.local_addr()?)?;
     out.flush()?;
-    let state = AppState::with_settings(args.settings());
+    let state = AppState::new(args.settings());
     api::serve(listener, state, shutdown_signal()).await
 }
 

@@ -31,7 +31,7 @@ async fn spin(State(state): State<AppState>) -> Result<&'static str, swivel::api
 
 /// Serve the real middleware and routes plus `/spin` with these settings.
 async fn start_spinning(settings: Settings) -> String {
-    let state = AppState::with_settings(settings);
+    let state = AppState::new(settings);
     let app = layered(routes().route("/spin", get(spin)), state.clone());
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
@@ -81,7 +81,7 @@ async fn assert_problem(r: reqwest::Response, status: u16) -> Value {
 
 #[tokio::test]
 async fn bodies_over_4_mib_are_413_with_or_without_a_length() {
-    let base = start_server_with(AppState::new(1)).await;
+    let base = start_server_with(AppState::new(Settings::with_blocking_limit(1))).await;
     let big = vec![b' '; 4 * 1024 * 1024 + 1];
     let client = reqwest::Client::new();
     let r = client
@@ -207,7 +207,7 @@ async fn a_client_that_leaves_mid_request_stops_its_work() {
 
 #[tokio::test]
 async fn overload_is_shed_with_503_and_retry_after_and_the_server_recovers() {
-    let base = start_server_with(AppState::with_settings(Settings {
+    let base = start_server_with(AppState::new(Settings {
         concurrency_limit: 2,
         blocking_limit: 1,
         blocking_queue: 1,
@@ -260,7 +260,7 @@ async fn overload_is_shed_with_503_and_retry_after_and_the_server_recovers() {
 
 #[tokio::test]
 async fn a_half_sent_header_is_dropped_after_the_header_timeout() {
-    let base = start_server_with(AppState::with_settings(Settings {
+    let base = start_server_with(AppState::new(Settings {
         header_timeout: Duration::from_millis(500),
         ..Settings::default()
     }))
@@ -299,7 +299,7 @@ async fn a_half_sent_header_is_dropped_after_the_header_timeout() {
 #[tokio::test]
 async fn websockets_from_foreign_origins_are_403_before_the_upgrade() {
     use tokio_tungstenite::tungstenite::client::IntoClientRequest;
-    let base = start_server_with(AppState::with_settings(Settings {
+    let base = start_server_with(AppState::new(Settings {
         allowed_origins: vec!["https://dash.example".into()],
         ..Settings::default()
     }))
@@ -331,7 +331,7 @@ async fn websockets_from_foreign_origins_are_403_before_the_upgrade() {
 
 #[tokio::test]
 async fn websocket_sessions_beyond_the_limit_are_503_and_the_slot_comes_back() {
-    let base = start_server_with(AppState::with_settings(Settings {
+    let base = start_server_with(AppState::new(Settings {
         max_sessions: 1,
         ..Settings::default()
     }))
@@ -364,7 +364,7 @@ async fn websocket_sessions_beyond_the_limit_are_503_and_the_slot_comes_back() {
 
 #[tokio::test]
 async fn metrics_count_requests_by_route_and_status() {
-    let base = start_server_with(AppState::new(1)).await;
+    let base = start_server_with(AppState::new(Settings::with_blocking_limit(1))).await;
     let client = reqwest::Client::new();
     for _ in 0..3 {
         client

@@ -11,7 +11,7 @@ use axum::body::Body;
 use axum::http::Request;
 use proptest::prelude::*;
 use serde_json::{Value, json};
-use swivel::api::{AppState, app};
+use swivel::api::{AppState, Settings, app};
 use swivel::kinematics::{
     ArmAngleIk, Configuration, Pose, SrsRobot, feasible_set, forward, residual,
 };
@@ -26,7 +26,8 @@ static RUNTIME: LazyLock<tokio::runtime::Runtime> = LazyLock::new(|| {
 });
 
 /// One application for every case: a router is cheap to clone, not to build.
-static APP: LazyLock<axum::Router> = LazyLock::new(|| app(AppState::new(2)));
+static APP: LazyLock<axum::Router> =
+    LazyLock::new(|| app(AppState::new(Settings::with_blocking_limit(2))));
 
 /// Members whose schema allows `null` in a 200 answer (from `openapi/openapi.json`).
 const NULLABLE: [&str; 7] = [

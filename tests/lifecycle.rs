@@ -5,7 +5,7 @@ use std::time::Duration;
 
 use axum::routing::get;
 use futures_util::StreamExt;
-use swivel::api::{AppState, layered, routes};
+use swivel::api::{AppState, Settings, layered, routes};
 use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::tungstenite::protocol::frame::coding::CloseCode;
 
@@ -34,7 +34,10 @@ async fn boom() -> &'static str {
 
 #[tokio::test]
 async fn a_panic_is_a_500_problem_without_its_text() {
-    let app = layered(routes().route("/boom", get(boom)), AppState::new(1));
+    let app = layered(
+        routes().route("/boom", get(boom)),
+        AppState::new(Settings::with_blocking_limit(1)),
+    );
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
     tokio::spawn(async move { axum::serve(listener, app).await });
@@ -58,9 +61,13 @@ async fn shutdown_finishes_requests_and_closes_websockets_with_1001() {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
     let addr = listener.local_addr().unwrap();
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-    let server = tokio::spawn(swivel::api::serve(listener, AppState::new(2), async {
-        let _ = stopped.await;
-    }));
+    let server = tokio::spawn(swivel::api::serve(
+        listener,
+        AppState::new(Settings::with_blocking_limit(2)),
+        async {
+            let _ = stopped.await;
+        },
+    ));
     let (mut ws, _) =
         tokio_tungstenite::connect_async(format!("ws://{addr}/v1/trajectories/stream"))
             .await

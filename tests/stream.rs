@@ -4,8 +4,8 @@ use std::time::Duration;
 
 use futures_util::{SinkExt, StreamExt};
 use serde_json::{Value, json};
-use swivel::api::AppState;
 use swivel::api::stream::StreamSettings;
+use swivel::api::{AppState, Settings};
 use tokio_tungstenite::tungstenite::Message;
 use tokio_tungstenite::tungstenite::protocol::frame::coding::CloseCode;
 
@@ -274,7 +274,11 @@ async fn a_client_that_never_reads_is_closed() {
         idle_timeout: Duration::from_millis(400),
         send_timeout: Duration::from_millis(300),
     };
-    let base = start_server_with(AppState::new(2).with_stream_settings(settings)).await;
+    let base = start_server_with(AppState::new(Settings {
+        stream: settings,
+        ..Settings::with_blocking_limit(2)
+    }))
+    .await;
     let mut ws = connect(&base).await;
     // Not reading: pings go unanswered and, with a long plan, sends back up.
     send(
@@ -305,7 +309,11 @@ async fn an_idle_client_is_closed() {
         idle_timeout: Duration::from_millis(300),
         send_timeout: Duration::from_secs(5),
     };
-    let base = start_server_with(AppState::new(2).with_stream_settings(settings)).await;
+    let base = start_server_with(AppState::new(Settings {
+        stream: settings,
+        ..Settings::with_blocking_limit(2)
+    }))
+    .await;
     let mut ws = connect(&base).await;
     // Not reading means not answering pings: after the idle timeout the server closes. Reading
     // then meets the server's close frame (code 1000), or, when the client first tries to answer

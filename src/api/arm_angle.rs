@@ -9,11 +9,11 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::dto::{
-    ConfigurationDto, PoseIn, ReasonDto, RobotDto, check_range, configurations, joints_list_schema,
-    vec3, warnings,
-};
+use super::dto::{ConfigurationDto, ReasonDto, check_range, configurations, warnings};
 use super::error::{ApiError, ApiJson, Problem};
+use super::pose::{PoseIn, vec3};
+use super::robot::RobotDto;
+use super::schemas::joints_list_schema;
 use crate::kinematics::{
     ArmAngleIk, Configuration, Extreme, IntervalSet, JointKind, Joints, Profile, best_arm_angle,
     feasible_set, no_solution_reason,

@@ -6,11 +6,11 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::dto::{
-    ConfigurationDto, LimitViolationDto, PoseOut, RobotDto, batch, joints_list_schema,
-    joints_schema, vec3,
-};
+use super::dto::{ConfigurationDto, LimitViolationDto, batch};
 use super::error::{ApiError, ApiJson, Problem};
+use super::pose::{PoseOut, vec3};
+use super::robot::RobotDto;
+use super::schemas::{joints_list_schema, joints_schema};
 use crate::kinematics::{self, Joints, SrsRobot};
 
 /// Forward kinematics of one joint vector.

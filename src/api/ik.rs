@@ -8,10 +8,13 @@ use utoipa::ToSchema;
 
 use super::AppState;
 use super::dto::{
-    ConfigurationDto, LimitViolationDto, PoseIn, ReasonDto, RobotDto, arm_angle_schema, batch,
-    check_arm_angle, configurations, joints_schema, violations, warnings,
+    ConfigurationDto, LimitViolationDto, ReasonDto, batch, check_arm_angle, configurations,
+    violations, warnings,
 };
 use super::error::{ApiError, ApiJson, Problem};
+use super::pose::PoseIn;
+use super::robot::RobotDto;
+use super::schemas::{arm_angle_schema, joints_schema};
 use crate::kinematics::{
     self, ArmAngleIk, Configuration, Joints, NoSolution, Pose, SrsRobot, feasible_set,
     no_solution_reason, residual,

@@ -8,8 +8,8 @@ use utoipa::ToSchema;
 
 use super::ApiJson;
 use super::AppState;
-use super::dto::RobotOut;
 use super::error::{ApiError, Problem};
+use super::robot::RobotOut;
 use crate::kinematics::{MODELS, model};
 
 /// Liveness.

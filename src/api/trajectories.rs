@@ -11,10 +11,11 @@ use utoipa::ToSchema;
 
 use super::AppState;
 use super::arm_angle::pairs;
-use super::dto::{
-    ConfigurationDto, PoseIn, QuaternionDto, RobotDto, joints_schema, vec3, warnings,
-};
+use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
+use super::pose::{PoseIn, QuaternionDto, vec3};
+use super::robot::RobotDto;
+use super::schemas::joints_schema;
 use crate::kinematics::{Configuration, SrsRobot};
 use crate::planning::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_WAYPOINTS, Plan, PlanError, Summary,
@@ -67,7 +68,7 @@ pub struct ArmAngleDto {
     #[schema(minimum = 0.0, maximum = 1.0)]
     pub fraction: Option<f64>,
     /// For `fixed` (required) and `continuous` (the start): an arm angle in [-pi, pi].
-    #[schema(schema_with = super::dto::arm_angle_schema)]
+    #[schema(schema_with = super::schemas::arm_angle_schema)]
     pub value: Option<f64>,
 }
 
@@ -199,7 +200,7 @@ impl Serialize for Waypoints {
 
 impl From<&Waypoint> for WaypointDto {
     fn from(w: &Waypoint) -> Self {
-        let out = super::dto::PoseOut::from(&w.pose);
+        let out = super::pose::PoseOut::from(&w.pose);
         WaypointDto {
             index: w.index,
             t: w.t,

@@ -7,8 +7,9 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::dto::{RobotDto, vec3};
 use super::error::{ApiError, ApiJson, Problem};
+use super::pose::vec3;
+use super::robot::RobotDto;
 use crate::kinematics;
 
 /// Largest `samples`.

@@ -67,7 +67,10 @@ pub fn agrees_with_sampling(
 
 /// Start the real server on 127.0.0.1:0 in this test's runtime; returns its base URL.
 pub async fn start_server() -> String {
-    start_server_with(swivel::api::AppState::new(2)).await
+    start_server_with(swivel::api::AppState::new(
+        swivel::api::Settings::with_blocking_limit(2),
+    ))
+    .await
 }
 
 /// Start the real server with this state.

@@ -1,0 +1,110 @@
+//! The schemas written by hand: where a derive cannot say what the code checks (exact
+//! lengths, bounds, the built-in model names, a homogeneous matrix's last row).
+
+use std::f64::consts::PI;
+
+use utoipa::openapi::{ArrayBuilder, ObjectBuilder, RefOr, Schema, Type};
+
+use super::robot::{MAX_RATE, MIN_RATE};
+use crate::kinematics::MODELS;
+
+/// Schema of a joint vector: exactly seven numbers (rad).
+pub fn joints_schema() -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .items(ObjectBuilder::new().schema_type(Type::Number))
+        .min_items(Some(7))
+        .max_items(Some(7))
+        .description(Some("q1..q7 (rad)"))
+        .build()
+}
+
+/// Schema of optional joint velocity limits: null, or seven numbers in [1e-6, 1e6] rad/s.
+pub fn velocity_limits_schema() -> utoipa::openapi::Array {
+    rates_schema("rad/s")
+}
+
+/// Schema of optional joint acceleration limits: null, or seven numbers in [1e-6, 1e6] rad/s^2.
+pub fn acceleration_limits_schema() -> utoipa::openapi::Array {
+    rates_schema("rad/s^2")
+}
+
+/// Schema of optional per-joint rate limits in `unit`: null, or seven numbers in [1e-6, 1e6].
+fn rates_schema(unit: &str) -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
+            Type::Array,
+            Type::Null,
+        ]))
+        .items(
+            ObjectBuilder::new()
+                .schema_type(Type::Number)
+                .minimum(Some(MIN_RATE))
+                .maximum(Some(MAX_RATE)),
+        )
+        .min_items(Some(7))
+        .max_items(Some(7))
+        .description(Some(format!("joints 1..7, each within [1e-6, 1e6] {unit}")))
+        .build()
+}
+
+/// Schema of an optional model name: null, or one of [`MODELS`].
+pub fn model_schema() -> utoipa::openapi::Object {
+    ObjectBuilder::new()
+        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
+            Type::String,
+            Type::Null,
+        ]))
+        .enum_values(Some(
+            MODELS
+                .iter()
+                .map(|r| serde_json::Value::from(r.name))
+                .chain([serde_json::Value::Null]),
+        ))
+        .description(Some(
+            "A named model from `GET /v1/robots` to start from (default `lwa`).",
+        ))
+        .build()
+}
+
+/// Schema of an optional arm angle: null, or a number in [-pi, pi] (rad).
+pub fn arm_angle_schema() -> utoipa::openapi::Object {
+    ObjectBuilder::new()
+        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
+            Type::Number,
+            Type::Null,
+        ]))
+        .minimum(Some(-PI))
+        .maximum(Some(PI))
+        .description(Some("arm angle psi (rad), within [-pi, pi]"))
+        .build()
+}
+
+/// Schema of a list of joint vectors.
+pub fn joints_list_schema() -> impl Into<RefOr<Schema>> {
+    ArrayBuilder::new().items(RefOr::T(Schema::Array(joints_schema())))
+}
+
+/// Schema of `n` numbers exactly, each within [-bound, bound].
+pub fn numbers_schema(n: usize, bound: f64, description: &str) -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .items(
+            ObjectBuilder::new()
+                .schema_type(Type::Number)
+                .minimum(Some(-bound))
+                .maximum(Some(bound)),
+        )
+        .min_items(Some(n))
+        .max_items(Some(n))
+        .description(Some(description))
+        .build()
+}
+
+/// Schema of a row-major `n` x `n` matrix.
+pub fn matrix_schema(n: usize, bound: f64, description: &str) -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .items(RefOr::T(Schema::Array(numbers_schema(n, bound, "a row"))))
+        .min_items(Some(n))
+        .max_items(Some(n))
+        .description(Some(description))
+        .build()
+}

@@ -1,0 +1,236 @@
+//! What the handlers share: the operator's settings and the bounds on work (the blocking pool,
+//! its queue, the WebSocket sessions), built once from [`Settings`].
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+
+use tokio::sync::{Semaphore, watch};
+
+use super::error::ApiError;
+use super::metrics;
+use super::stream;
+
+/// How the server bounds its work: the operator's settings (see `swivel serve --help`).
+#[derive(Debug, Clone)]
+pub struct Settings {
+    /// A request not answered within this long gets 503; its CPU work is cancelled.
+    pub request_timeout: Duration,
+    /// A connection that has not sent a whole request head within this long is closed.
+    pub header_timeout: Duration,
+    /// Requests in flight at once; more are refused with 503 and `Retry-After`.
+    pub concurrency_limit: usize,
+    /// CPU-heavy jobs (workspace sampling, trajectory planning) at once.
+    pub blocking_limit: usize,
+    /// Jobs that may wait for a blocking slot; more are refused with 503.
+    pub blocking_queue: usize,
+    /// After shutdown begins, how long requests in flight and WebSockets get to finish.
+    pub shutdown_grace: Duration,
+    /// WebSocket sessions open at once; more are refused with 503 before the upgrade.
+    pub max_sessions: usize,
+    /// Origins (`scheme://host[:port]`) allowed to open the WebSocket besides the server's own;
+    /// `*` allows any.
+    pub allowed_origins: Vec<String>,
+    /// WebSocket keep-alive and flow control.
+    pub stream: stream::StreamSettings,
+}
+
+impl Settings {
+    /// The default `blocking_queue` for a blocking limit: 8 waiting per slot.
+    pub fn queue_for(blocking_limit: usize) -> usize {
+        8 * blocking_limit.max(1)
+    }
+
+    /// The default settings with `blocking_limit` CPU-heavy jobs at once (and its default
+    /// queue).
+    pub fn with_blocking_limit(blocking_limit: usize) -> Self {
+        Settings {
+            blocking_limit,
+            blocking_queue: Settings::queue_for(blocking_limit),
+            ..Settings::default()
+        }
+    }
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        Settings {
+            request_timeout: Duration::from_secs(30),
+            header_timeout: Duration::from_secs(10),
+            concurrency_limit: 256,
+            blocking_limit: cores,
+            blocking_queue: Settings::queue_for(cores),
+            shutdown_grace: Duration::from_secs(30),
+            max_sessions: 1024,
+            allowed_origins: Vec::new(),
+            stream: stream::StreamSettings::default(),
+        }
+    }
+}
+
+/// What the handlers share: the settings and bounds on work, since the service is stateless.
+#[derive(Debug, Clone)]
+pub struct AppState {
+    settings: Arc<Settings>,
+    blocking: Arc<Semaphore>,
+    waiting: Arc<AtomicUsize>,
+    sessions: Arc<AtomicUsize>,
+    shutdown: Arc<watch::Sender<bool>>,
+    metrics: Arc<metrics::Metrics>,
+}
+
+impl AppState {
+    /// The state of a server with these settings: the one place its bounds on work are made,
+    /// so everything built from it shares them.
+    pub fn new(settings: Settings) -> Self {
+        let settings = Settings {
+            blocking_limit: settings.blocking_limit.max(1),
+            concurrency_limit: settings.concurrency_limit.max(1),
+            ..settings
+        };
+        AppState {
+            blocking: Arc::new(Semaphore::new(settings.blocking_limit)),
+            waiting: Arc::new(AtomicUsize::new(0)),
+            sessions: Arc::new(AtomicUsize::new(0)),
+            settings: Arc::new(settings),
+            shutdown: Arc::new(watch::channel(false).0),
+            metrics: Arc::new(metrics::Metrics::default()),
+        }
+    }
+
+    /// The settings.
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    /// The service's metrics.
+    pub fn metrics(&self) -> &Arc<metrics::Metrics> {
+        &self.metrics
+    }
+
+    /// Tell every WebSocket session that the server is going away (they close with 1001).
+    pub fn begin_shutdown(&self) {
+        self.shutdown.send_replace(true);
+    }
+
+    /// A receiver that changes when shutdown begins.
+    pub fn shutdown_signal(&self) -> watch::Receiver<bool> {
+        self.shutdown.subscribe()
+    }
+
+    /// Count a WebSocket session for as long as the guard lives, or refuse it (503) when
+    /// `max_sessions` are open.
+    pub fn session(&self) -> Result<SessionGuard, ApiError> {
+        let max = self.settings.max_sessions;
+        let Some(slot) = CountGuard::enter(&self.sessions, max) else {
+            self.metrics.count_shed();
+            return Err(ApiError::Overloaded {
+                detail: format!("{max} WebSocket sessions are open, the most this server takes"),
+            });
+        };
+        Ok(SessionGuard {
+            _slot: slot,
+            _gauge: self.metrics.session(),
+        })
+    }
+
+    /// WebSocket sessions open now.
+    pub fn open_sessions(&self) -> usize {
+        self.sessions.load(Ordering::SeqCst)
+    }
+
+    /// The WebSocket timings.
+    pub fn stream_settings(&self) -> stream::StreamSettings {
+        self.settings.stream
+    }
+
+    /// Run CPU-heavy `work` on the blocking pool, at most `blocking_limit` at a time, with at
+    /// most `blocking_queue` waiting (beyond that: 503). `work` gets a flag that is set when
+    /// the caller goes away (client gone, request timed out); it should stop early then.
+    pub async fn blocking<T: Send + 'static>(
+        &self,
+        work: impl FnOnce(&AtomicBool) -> T + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let permit = match self.blocking.clone().try_acquire_owned() {
+            Ok(permit) => permit,
+            Err(_) => {
+                let Some(_waiting) = CountGuard::enter(&self.waiting, self.settings.blocking_queue)
+                else {
+                    self.metrics.count_shed();
+                    return Err(ApiError::Overloaded {
+                        detail: format!(
+                            "all {} slots for CPU-heavy work are busy and {} requests are waiting",
+                            self.settings.blocking_limit, self.settings.blocking_queue
+                        ),
+                    });
+                };
+                self.blocking
+                    .clone()
+                    .acquire_owned()
+                    .await
+                    .map_err(|e| ApiError::Internal(format!("blocking pool closed: {e}")))?
+            }
+        };
+        let cancel = Arc::new(AtomicBool::new(false));
+        let _cancel_on_drop = CancelOnDrop(cancel.clone());
+        let metrics = self.metrics.clone();
+        tokio::task::spawn_blocking(move || {
+            // The slot is the job's until it stops, even if its caller has gone.
+            let _permit = permit;
+            let _running = metrics.blocking_job();
+            let out = work(&cancel);
+            if cancel.load(Ordering::Relaxed) {
+                metrics.count_cancelled();
+            }
+            out
+        })
+        .await
+        .map_err(|e| ApiError::Internal(format!("blocking task failed: {e}")))
+    }
+}
+
+impl Default for AppState {
+    fn default() -> Self {
+        AppState::new(Settings::default())
+    }
+}
+
+/// Sets its flag when dropped: a handler future dropped by a timeout or a client that left
+/// cancels the blocking work it started.
+#[derive(Debug)]
+struct CancelOnDrop(Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}
+
+/// One open WebSocket session, counted for the limit and in the metrics while it lives.
+#[derive(Debug)]
+pub struct SessionGuard {
+    _slot: CountGuard,
+    _gauge: metrics::GaugeGuard,
+}
+
+/// One of at most `limit` holders of a count (waiters, sessions).
+#[derive(Debug)]
+struct CountGuard(Arc<AtomicUsize>);
+
+impl CountGuard {
+    fn enter(count: &Arc<AtomicUsize>, limit: usize) -> Option<Self> {
+        count
+            .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| {
+                (n < limit).then_some(n + 1)
+            })
+            .ok()
+            .map(|_| CountGuard(count.clone()))
+    }
+}
+
+impl Drop for CountGuard {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
