@@ -408,6 +408,33 @@ async fn robot_overrides_are_validated() {
     .await;
     assert_eq!(s, 422);
     assert_eq!(e["errors"][0]["pointer"], "/robot/joint_limits/upper/3");
+    // Speed limits are checked by one rule wherever a robot appears, used or not: the same
+    // answer from FK (which does not use them), a batch, and a plan (which does).
+    let fast = json!({"joint_acceleration_limits": [1, 1, 1, 1, 1, 1, 1000000.0000000001]});
+    let mut answers = Vec::new();
+    for (path, body) in [
+        (
+            "/v1/fk",
+            json!({"joints": [0, 0, 0, 1, 0, 0, 0], "robot": fast}),
+        ),
+        (
+            "/v1/fk/batch",
+            json!({"items": [[0, 0, 0, 1, 0, 0, 0]], "robot": fast}),
+        ),
+        (
+            "/v1/trajectories/line",
+            json!({"start": pose_5_2(), "goal": pose_5_2(), "robot": fast}),
+        ),
+    ] {
+        let (s, e) = post(&base, path, &body).await;
+        answers.push((s, e["errors"][0].clone()));
+    }
+    assert_eq!(answers[0].0, 422);
+    assert_eq!(
+        answers[0].1["pointer"],
+        "/robot/joint_acceleration_limits/6"
+    );
+    assert!(answers.iter().all(|a| *a == answers[0]), "{answers:?}");
     let body =
         json!({"joints": [0, 0, 0, 1, 0, 0, 0], "robot": {"link_lengths": {"elbow_wrist": 0.4}}});
     let (s, r) = post(&base, "/v1/fk", &body).await;

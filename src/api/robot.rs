@@ -13,10 +13,6 @@ use crate::planning::SpeedLimits;
 
 /// Longest link accepted (m): beyond it squared distances lose their digits.
 pub const MAX_LINK: f64 = 100.0;
-/// Smallest joint velocity or acceleration limit accepted.
-pub const MIN_RATE: f64 = 1e-6;
-/// Largest joint velocity or acceleration limit accepted.
-pub const MAX_RATE: f64 = 1e6;
 
 /// Link lengths (m); each part optional in a request (defaults from `model`).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize, ToSchema)]
@@ -76,32 +72,20 @@ impl RobotDto {
         }
     }
 
-    /// The joint speed limits of an optional `robot` member, validated.
+    /// The joint speed limits of an optional `robot` member, checked by the planner's rule
+    /// (errors point below `/robot`).
     pub fn speed_limits(dto: &Option<RobotDto>) -> Result<SpeedLimits, ApiError> {
         let Some(d) = dto else {
             return Ok(SpeedLimits::default());
         };
-        let check = |v: Option<[f64; 7]>, field: &str| -> Result<Option<[f64; 7]>, ApiError> {
-            if let Some(values) = v {
-                if let Some(j) = values
-                    .iter()
-                    .position(|x| !(MIN_RATE..=MAX_RATE).contains(x))
-                {
-                    return Err(ApiError::invalid(
-                        format!("/robot/{field}/{j}"),
-                        format!(
-                            "must be within [{MIN_RATE:e}, {MAX_RATE:e}], got {:?}",
-                            values[j]
-                        ),
-                    ));
-                }
-            }
-            Ok(v)
+        let limits = SpeedLimits {
+            velocity: d.joint_velocity_limits,
+            acceleration: d.joint_acceleration_limits,
         };
-        Ok(SpeedLimits {
-            velocity: check(d.joint_velocity_limits, "joint_velocity_limits")?,
-            acceleration: check(d.joint_acceleration_limits, "joint_acceleration_limits")?,
-        })
+        limits
+            .validate()
+            .map_err(|e| ApiError::from(e).under("/robot"))?;
+        Ok(limits)
     }
 
     /// The validated robot; errors point below `at`.

@@ -5,8 +5,8 @@ use std::f64::consts::PI;
 
 use utoipa::openapi::{ArrayBuilder, ObjectBuilder, RefOr, Schema, Type};
 
-use super::robot::{MAX_RATE, MIN_RATE};
 use crate::kinematics::MODELS;
+use crate::planning::{MAX_RATE, MIN_RATE};
 
 /// Schema of a joint vector: exactly seven numbers (rad).
 pub fn joints_schema() -> utoipa::openapi::Array {

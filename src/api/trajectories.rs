@@ -18,8 +18,8 @@ use super::robot::RobotDto;
 use super::schemas::joints_schema;
 use crate::kinematics::{Configuration, SrsRobot};
 use crate::planning::{
-    ArmAngleStrategy, DurationPolicy, LineRequest, MAX_WAYPOINTS, Plan, PlanError, Summary,
-    TimeLaw, Waypoint, plan_line,
+    ArmAngleStrategy, DurationPolicy, LineRequest, Plan, PlanError, Summary, TimeLaw, Waypoint,
+    plan_line,
 };
 
 /// s(t): `trapezoidal` (default; cruise at 1.5 times the average speed), `quintic` or `linear`.
@@ -258,20 +258,6 @@ impl LineRequestDto {
         warnings.extend(start.warning.map(|w| format!("start: {w}")));
         warnings.extend(goal.warning.map(|w| format!("goal: {w}")));
         let waypoints = self.waypoints.unwrap_or(100);
-        if !(2..=MAX_WAYPOINTS).contains(&waypoints) {
-            return Err(ApiError::invalid(
-                format!("{at}/waypoints"),
-                format!("must be within [2, {MAX_WAYPOINTS}], got {waypoints}"),
-            ));
-        }
-        if let Some(d) = self.duration {
-            if !(MIN_DURATION..=MAX_DURATION).contains(&d) {
-                return Err(ApiError::invalid(
-                    format!("{at}/duration"),
-                    format!("must be within [{MIN_DURATION}, {MAX_DURATION}] s, got {d:?}"),
-                ));
-            }
-        }
         let strategy = match self.arm_angle {
             None => ArmAngleStrategy::Continuous { start: None },
             Some(a) => strategy(&a, &format!("{at}/arm_angle"))?,
@@ -298,6 +284,10 @@ impl LineRequestDto {
             .include
             .as_ref()
             .is_some_and(|v| v.contains(&Include::FeasibleIntervals));
+        // The planner's own checks, once, here: a plan never starts on a request it refuses.
+        request
+            .validate()
+            .map_err(|e| ApiError::from(e).under(at))?;
         Ok(Prepared {
             robot,
             request,
@@ -307,10 +297,7 @@ impl LineRequestDto {
 }
 
 fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, ApiError> {
-    let value = a
-        .value
-        .map(|v| super::dto::check_arm_angle(v, &format!("{at}/value")))
-        .transpose()?;
+    let value = a.value;
     let no = |field: &str, what: &str| {
         ApiError::invalid(format!("{at}/{field}"), format!("does not apply to {what}"))
     };
@@ -325,14 +312,7 @@ fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, ApiError> {
             if value.is_some() {
                 return Err(no("value", "strategy fraction"));
             }
-            let f = a.fraction.unwrap_or(1.0 / 3.0);
-            if !(0.0..=1.0).contains(&f) {
-                return Err(ApiError::invalid(
-                    format!("{at}/fraction"),
-                    format!("must be within [0, 1], got {f:?}"),
-                ));
-            }
-            Ok(ArmAngleStrategy::Fraction(f))
+            Ok(ArmAngleStrategy::Fraction(a.fraction.unwrap_or(1.0 / 3.0)))
         }
         StrategyName::MaxMargin => {
             if value.is_some() || a.fraction.is_some() {
@@ -475,11 +455,6 @@ pub fn summary(plan: &Plan, mut warnings_in: Vec<String>) -> (SummaryDto, Option
 
 /// Bytes of JSON per waypoint, about: to size the answer's buffer once.
 const JSON_BYTES_PER_WAYPOINT: usize = 450;
-
-/// Shortest `duration` accepted (s): shorter ones put accelerations past any float.
-pub const MIN_DURATION: f64 = 1e-3;
-/// Longest `duration` accepted (s): eleven and a half days.
-pub const MAX_DURATION: f64 = 1e6;
 
 /// Plan on the blocking pool, cancelled if the caller's future is dropped.
 pub async fn plan_blocking(

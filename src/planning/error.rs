@@ -11,8 +11,8 @@ pub enum PlanError {
     /// The request itself is invalid.
     #[error("{what}: {detail}")]
     Invalid {
-        /// Which parameter.
-        what: &'static str,
+        /// Which member, as a path in the request (`arm_angle/value`).
+        what: String,
         /// Why.
         detail: String,
     },

@@ -35,5 +35,8 @@ pub use error::PlanError;
 pub use line::plan_line;
 pub use path::LinePath;
 pub use plan::{Plan, Summary, Waypoint};
-pub use request::{ArmAngleStrategy, DurationPolicy, LineRequest, MAX_WAYPOINTS, SpeedLimits};
+pub use request::{
+    ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_RATE, MAX_WAYPOINTS,
+    MIN_DURATION, MIN_RATE, SpeedLimits,
+};
 pub use time_law::TimeLaw;

@@ -8,6 +8,14 @@ use crate::kinematics::{Configuration, Joints, Pose};
 
 /// Largest number of waypoints of one plan.
 pub const MAX_WAYPOINTS: usize = 100_000;
+/// Shortest duration accepted (s): shorter ones put accelerations past any float.
+pub const MIN_DURATION: f64 = 1e-3;
+/// Longest duration accepted (s): eleven and a half days.
+pub const MAX_DURATION: f64 = 1e6;
+/// Smallest joint velocity (rad/s) or acceleration (rad/s^2) limit accepted.
+pub const MIN_RATE: f64 = 1e-6;
+/// Largest joint velocity or acceleration limit accepted.
+pub const MAX_RATE: f64 = 1e6;
 
 /// How the arm angle is chosen along the path.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -50,6 +58,30 @@ pub struct SpeedLimits {
     pub velocity: Option<Joints>,
     /// Largest |d2q/dt2| per joint (rad/s^2).
     pub acceleration: Option<Joints>,
+}
+
+impl SpeedLimits {
+    /// Check every limit is within [MIN_RATE, MAX_RATE]; the error names the member
+    /// (`joint_velocity_limits/3`: the fourth joint's).
+    pub fn validate(&self) -> Result<(), PlanError> {
+        for (what, limits) in [
+            ("joint_velocity_limits", self.velocity),
+            ("joint_acceleration_limits", self.acceleration),
+        ] {
+            if let Some(l) = limits {
+                if let Some(j) = l.iter().position(|v| !(MIN_RATE..=MAX_RATE).contains(v)) {
+                    return Err(PlanError::Invalid {
+                        what: format!("{what}/{j}"),
+                        detail: format!(
+                            "must be within [{MIN_RATE:e}, {MAX_RATE:e}], got {:?}",
+                            l[j]
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A straight-line planning request.
@@ -117,9 +149,15 @@ impl LineRequest {
             .collect()
     }
 
-    /// Check what the planner needs of the request; the error names the member.
-    pub(crate) fn validate(&self) -> Result<(), PlanError> {
-        let invalid = |what: &'static str, detail: String| Err(PlanError::Invalid { what, detail });
+    /// Check what the planner needs of the request; the error names the member (a path in
+    /// the request: `arm_angle/value`, `robot/joint_velocity_limits/3`).
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let invalid = |what: &str, detail: String| {
+            Err(PlanError::Invalid {
+                what: what.to_string(),
+                detail,
+            })
+        };
         if !(2..=MAX_WAYPOINTS).contains(&self.waypoints) {
             return invalid(
                 "waypoints",
@@ -130,10 +168,10 @@ impl LineRequest {
             );
         }
         if let Some(d) = self.duration {
-            if !(d.is_finite() && d > 0.0) {
+            if !(MIN_DURATION..=MAX_DURATION).contains(&d) {
                 return invalid(
                     "duration",
-                    format!("must be a finite number of seconds > 0, got {d:?}"),
+                    format!("must be within [{MIN_DURATION}, {MAX_DURATION}] s, got {d:?}"),
                 );
             }
         }
@@ -154,19 +192,12 @@ impl LineRequest {
             }
             _ => {}
         }
-        for (what, limits) in [
-            ("robot/joint_velocity_limits", self.speed.velocity),
-            ("robot/joint_acceleration_limits", self.speed.acceleration),
-        ] {
-            if let Some(l) = limits {
-                if let Some(j) = l.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
-                    return invalid(
-                        what,
-                        format!("joint {}: must be finite and > 0, got {:?}", j + 1, l[j]),
-                    );
-                }
-            }
-        }
-        Ok(())
+        self.speed.validate().map_err(|e| match e {
+            PlanError::Invalid { what, detail } => PlanError::Invalid {
+                what: format!("robot/{what}"),
+                detail,
+            },
+            other => other,
+        })
     }
 }
