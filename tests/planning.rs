@@ -119,11 +119,10 @@ fn requested_configuration_is_kept_and_intervals_are_included() {
     let mut req = LineRequest::new(start, goal);
     let c = Configuration::ALL[3];
     req.configuration = Some(c);
-    req.include_intervals = true;
     let plan = plan(&req).unwrap();
     assert_eq!(plan.configuration, c);
     for w in &plan.waypoints {
-        let set = w.feasible_intervals.as_ref().unwrap();
+        let set = &plan.band_at(&SrsRobot::LWA, w);
         assert!(
             set.contains(w.arm_angle),
             "waypoint {}: {} not in {:?}",
@@ -394,7 +393,6 @@ fn thesis_fraction(line: usize, f: f64) -> Result<Plan, PlanError> {
     let mut req = LineRequest::new(start, goal);
     req.strategy = ArmAngleStrategy::Fraction(f);
     req.configuration = Some(Configuration::PPP);
-    req.include_intervals = true;
     plan(&req)
 }
 
@@ -405,10 +403,7 @@ fn assert_fraction_of_reported_intervals(plan: &Plan, f: f64) {
     use swivel::kinematics::{ArmAngleIk, feasible_intervals, wrap_to_circle};
     let robot = SrsRobot::LWA;
     for w in &plan.waypoints {
-        let set = w
-            .feasible_intervals
-            .as_ref()
-            .expect("intervals were asked for");
+        let set = &plan.band_at(&robot, w);
         let ik = ArmAngleIk::new(&robot, &w.pose).unwrap();
         assert_eq!(
             *set,

@@ -1,6 +1,8 @@
 //! `POST /v1/trajectories/line`: a straight-line plan inside the feasible arm-angle band. The
 //! request, waypoint and summary types here are shared with the WebSocket stream.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use axum::Router;
 use axum::extract::State;
 use axum::response::Response;
@@ -16,7 +18,7 @@ use super::error::{ApiError, ApiJson, Problem, json_response};
 use super::pose::{PoseIn, QuaternionDto, vec3};
 use super::robot::RobotDto;
 use super::schemas::joints_schema;
-use crate::kinematics::{Configuration, SrsRobot};
+use crate::kinematics::{Configuration, IntervalSet, SrsRobot};
 use crate::planning::{
     ArmAngleStrategy, DurationPolicy, LineRequest, Plan, PlanError, Summary, TimeLaw, Waypoint,
     plan_line,
@@ -187,19 +189,30 @@ pub struct PlanResponse {
     pub summary: SummaryDto,
 }
 
-/// A plan's waypoints, written out one [`WaypointDto`] at a time: a 100000-waypoint plan is
-/// never held twice.
+/// A plan's waypoints with their bands if asked for, written out one [`WaypointDto`] at a
+/// time: a 100000-waypoint plan is never held twice.
 #[derive(Debug, Clone)]
-pub struct Waypoints(pub Vec<Waypoint>);
+pub struct Waypoints {
+    /// The plan's waypoints.
+    pub waypoints: Vec<Waypoint>,
+    /// The band at each, if asked for.
+    pub bands: Option<Vec<IntervalSet>>,
+}
 
 impl Serialize for Waypoints {
     fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        serializer.collect_seq(self.0.iter().map(WaypointDto::from))
+        serializer.collect_seq(
+            self.waypoints
+                .iter()
+                .enumerate()
+                .map(|(k, w)| WaypointDto::new(w, self.bands.as_ref().map(|b| &b[k]))),
+        )
     }
 }
 
-impl From<&Waypoint> for WaypointDto {
-    fn from(w: &Waypoint) -> Self {
+impl WaypointDto {
+    /// Waypoint `w` with its band if asked for.
+    pub fn new(w: &Waypoint, band: Option<&IntervalSet>) -> Self {
         let out = super::pose::PoseOut::from(&w.pose);
         WaypointDto {
             index: w.index,
@@ -212,7 +225,7 @@ impl From<&Waypoint> for WaypointDto {
             arm_angle: w.arm_angle,
             joints: w.joints,
             elbow: vec3(&w.elbow),
-            feasible_intervals: w.feasible_intervals.as_ref().map(pairs),
+            feasible_intervals: band.map(pairs),
         }
     }
 }
@@ -234,12 +247,28 @@ impl From<&Summary> for SummaryDto {
     }
 }
 
-/// A validated request: the robot, the planner's request, and the warnings of its input.
+/// A validated request: the robot, the planner's request, what the answer includes, and the
+/// warnings of its input.
 pub struct Prepared {
     /// The robot.
     pub robot: SrsRobot,
     /// The planner's request.
     pub request: LineRequest,
+    /// Whether each waypoint carries the band the strategy followed (a format flag of the
+    /// answer, not the planner's business).
+    pub include_bands: bool,
+    /// What the input conversion changed.
+    pub warnings: Vec<String>,
+}
+
+/// A plan as the API answers it: the planner's plan, the band at each waypoint if asked for,
+/// and the warnings of the request's input.
+#[derive(Debug, Clone)]
+pub struct Answer {
+    /// The plan.
+    pub plan: Plan,
+    /// The band at each waypoint (`include: ["feasible_intervals"]`).
+    pub bands: Option<Vec<IntervalSet>>,
     /// What the input conversion changed.
     pub warnings: Vec<String>,
 }
@@ -280,7 +309,7 @@ impl LineRequestDto {
             .transpose()?;
         request.strategy = strategy;
         request.speed = speed;
-        request.include_intervals = self
+        let include_bands = self
             .include
             .as_ref()
             .is_some_and(|v| v.contains(&Include::FeasibleIntervals));
@@ -291,6 +320,7 @@ impl LineRequestDto {
         Ok(Prepared {
             robot,
             request,
+            include_bands,
             warnings,
         })
     }
@@ -436,13 +466,21 @@ impl From<PlanError> for ApiError {
 }
 
 /// The plan as the API's response.
-pub fn response(plan: Plan, warnings_in: Vec<String>) -> PlanResponse {
-    let (summary, warnings) = summary(&plan, warnings_in);
+pub fn response(answer: Answer) -> PlanResponse {
+    let Answer {
+        plan,
+        bands,
+        warnings,
+    } = answer;
+    let (summary, warnings) = summary(&plan, warnings);
     PlanResponse {
         configuration: plan.configuration.into(),
         duration: plan.duration,
         warnings,
-        waypoints: Waypoints(plan.waypoints),
+        waypoints: Waypoints {
+            waypoints: plan.waypoints,
+            bands,
+        },
         summary,
     }
 }
@@ -456,20 +494,42 @@ pub fn summary(plan: &Plan, mut warnings_in: Vec<String>) -> (SummaryDto, Option
 /// Bytes of JSON per waypoint, about: to size the answer's buffer once.
 const JSON_BYTES_PER_WAYPOINT: usize = 450;
 
-/// Plan on the blocking pool, cancelled if the caller's future is dropped.
-pub async fn plan_blocking(
-    state: &AppState,
-    prepared: Prepared,
-) -> Result<(Plan, Vec<String>), ApiError> {
+/// Waypoints between two looks at the cancel flag while the bands are computed.
+const CANCEL_EVERY: usize = 256;
+
+/// Plan, and compute the bands if asked for; `cancel` stops either early.
+pub fn plan(prepared: Prepared, cancel: &AtomicBool) -> Result<Answer, PlanError> {
     let Prepared {
         robot,
         request,
+        include_bands,
         warnings,
     } = prepared;
-    let result = state
-        .blocking(move |cancel| plan_line(&robot, &request, cancel))
-        .await?;
-    Ok((result?, warnings))
+    let plan = plan_line(&robot, &request, cancel)?;
+    let bands = if include_bands {
+        let mut bands = Vec::with_capacity(plan.waypoints.len());
+        for (k, w) in plan.waypoints.iter().enumerate() {
+            if k % CANCEL_EVERY == 0 && cancel.load(Ordering::Relaxed) {
+                return Err(PlanError::Cancelled);
+            }
+            bands.push(plan.band_at(&robot, w));
+        }
+        Some(bands)
+    } else {
+        None
+    };
+    Ok(Answer {
+        plan,
+        bands,
+        warnings,
+    })
+}
+
+/// [`plan`] on the blocking pool, cancelled if the caller's future is dropped.
+pub async fn plan_blocking(state: &AppState, prepared: Prepared) -> Result<Answer, ApiError> {
+    Ok(state
+        .blocking(move |cancel| plan(prepared, cancel))
+        .await??)
 }
 
 /// Plan a straight line from `start` to `goal`.
@@ -485,9 +545,9 @@ pub async fn line(
     ApiJson(req): ApiJson<LineRequestDto>,
 ) -> Result<Response, ApiError> {
     let prepared = req.prepare("")?;
-    let (plan, warnings) = plan_blocking(&state, prepared).await?;
-    let capacity = 1024 + plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
-    Ok(json_response(&response(plan, warnings), capacity))
+    let answer = plan_blocking(&state, prepared).await?;
+    let capacity = 1024 + answer.plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
+    Ok(json_response(&response(answer), capacity))
 }
 
 /// The trajectory routes (the REST one; the stream is in `stream`).

@@ -10,7 +10,7 @@ use super::sample::Sample;
 use super::search::singularity_measure;
 use super::strategies::JointPath;
 use crate::kinematics::{
-    Configuration, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose, SrsRobot,
+    ArmAngleIk, Configuration, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose, SrsRobot,
     feasible_intervals, flange_pose, wrap_to_circle,
 };
 
@@ -37,9 +37,6 @@ pub struct Waypoint {
     pub joints: Joints,
     /// The elbow point (m).
     pub elbow: Vector3<f64>,
-    /// The feasible arm angles of the plan's configuration here, if asked for: the band the
-    /// strategy used (the joint limits for `fraction`, the guarded ones otherwise).
-    pub feasible_intervals: Option<IntervalSet>,
 }
 
 /// Figures of merit of a plan.
@@ -81,6 +78,21 @@ pub struct Plan {
     pub waypoints: Vec<Waypoint>,
     /// Figures of merit.
     pub summary: Summary,
+    /// The limits of the band the strategy followed: the joint limits for `fraction`, the
+    /// planner's guarded ones otherwise.
+    pub band_limits: JointLimits,
+}
+
+impl Plan {
+    /// The feasible arm angles of the plan's configuration at `waypoint`: the band the strategy
+    /// followed there. `robot` is the one planned for (an empty set for a pose it cannot
+    /// reach, which a plan for it never holds).
+    pub fn band_at(&self, robot: &SrsRobot, waypoint: &Waypoint) -> IntervalSet {
+        ArmAngleIk::new(robot, &waypoint.pose).map_or_else(
+            |_| IntervalSet::empty(),
+            |ik| feasible_intervals(&ik, &self.band_limits, self.configuration),
+        )
+    }
 }
 
 /// Where the plan's figures and timing come from.
@@ -91,7 +103,7 @@ pub(crate) struct Finished<'a> {
     pub configuration: Configuration,
     pub samples: Vec<Sample>,
     pub joints: JointPath,
-    /// The limits whose band `include_intervals` reports.
+    /// The limits of the band the strategy followed.
     pub band_limits: JointLimits,
 }
 
@@ -198,9 +210,6 @@ impl Finished<'_> {
                 arm_angle: psi,
                 joints: qk,
                 elbow: sample.ik.elbow(psi),
-                feasible_intervals: req
-                    .include_intervals
-                    .then(|| feasible_intervals(&sample.ik, &band_limits, configuration)),
             });
         }
         // A joint at its limit to rounding (a fraction of 0 or 1 puts the arm angle on the band's
@@ -214,6 +223,7 @@ impl Finished<'_> {
             warnings,
             waypoints,
             summary,
+            band_limits,
         })
     }
 }

@@ -105,8 +105,6 @@ pub struct LineRequest {
     pub strategy: ArmAngleStrategy,
     /// Joint speed limits.
     pub speed: SpeedLimits,
-    /// Whether each waypoint carries its feasible intervals.
-    pub include_intervals: bool,
 }
 
 impl LineRequest {
@@ -122,7 +120,6 @@ impl LineRequest {
             configuration: None,
             strategy: ArmAngleStrategy::Continuous { start: None },
             speed: SpeedLimits::default(),
-            include_intervals: false,
         }
     }
 

@@ -8,16 +8,15 @@ use std::time::{Duration, Instant};
 use serde_json::{Map, Value};
 
 use super::super::error::ApiError;
-use super::super::trajectories::{Prepared, WaypointDto, summary};
+use super::super::trajectories::{Answer, Prepared, WaypointDto, summary};
 use super::messages::{CancelMessage, ClientMessage, Pace, PlanMessage, Refusal, ServerMessage};
-use crate::planning::Plan;
 
 /// Waypoint messages sent per turn at immediate pace: between batches the loop looks at the
 /// client's messages, so a cancel takes effect at once.
 const STREAM_BATCH: usize = 64;
 
-/// What planning a line ends with: the plan and its request's warnings, or the problem.
-pub type Planned = Result<(Plan, Vec<String>), ApiError>;
+/// What planning a line ends with: the answer, or the problem.
+pub type Planned = Result<Answer, ApiError>;
 
 /// What to do with the planner after an event.
 pub enum Planner {
@@ -72,8 +71,7 @@ struct Planning {
 /// A plan being sent.
 struct Streaming {
     id: String,
-    plan: Plan,
-    warnings: Vec<String>,
+    answer: Answer,
     /// The index of the next waypoint to send.
     next: usize,
     started: Instant,
@@ -140,7 +138,8 @@ impl Session {
             return turn;
         };
         match planned {
-            Ok((plan, warnings)) => {
+            Ok(answer) => {
+                let plan = &answer.plan;
                 turn.send.push(ServerMessage::Started {
                     id: id.clone(),
                     configuration: plan.configuration.into(),
@@ -149,8 +148,7 @@ impl Session {
                 });
                 self.streaming = Some(Streaming {
                     id,
-                    plan,
-                    warnings,
+                    answer,
                     next: 0,
                     started: now,
                     pace,
@@ -170,11 +168,8 @@ impl Session {
         Some(match s.pace {
             Pace::Immediate => Due::Now,
             Pace::Realtime => {
-                let t = s
-                    .plan
-                    .waypoints
-                    .get(s.next)
-                    .map_or(s.plan.duration, |w| w.t);
+                let plan = &s.answer.plan;
+                let t = plan.waypoints.get(s.next).map_or(plan.duration, |w| w.t);
                 Due::At(s.started + Duration::from_secs_f64(t))
             }
         })
@@ -187,25 +182,22 @@ impl Session {
         let Some(s) = self.streaming.as_mut() else {
             return turn;
         };
-        let total = s.plan.waypoints.len();
+        let total = s.answer.plan.waypoints.len();
         if s.next < total {
             let batch = match s.pace {
                 Pace::Immediate => STREAM_BATCH,
                 Pace::Realtime => 1,
             };
             let end = (s.next + batch).min(total);
+            let bands = s.answer.bands.as_ref();
             turn.send
-                .extend(
-                    s.plan.waypoints[s.next..end]
-                        .iter()
-                        .map(|w| ServerMessage::Waypoint {
-                            id: s.id.clone(),
-                            waypoint: WaypointDto::from(w),
-                        }),
-                );
+                .extend((s.next..end).map(|k| ServerMessage::Waypoint {
+                    id: s.id.clone(),
+                    waypoint: WaypointDto::new(&s.answer.plan.waypoints[k], bands.map(|b| &b[k])),
+                }));
             s.next = end;
         } else if let Some(s) = self.streaming.take() {
-            let (summary, warnings) = summary(&s.plan, s.warnings);
+            let (summary, warnings) = summary(&s.answer.plan, s.answer.warnings);
             turn.send.push(ServerMessage::Done {
                 id: s.id,
                 summary,
@@ -315,7 +307,7 @@ mod tests {
 
     use serde_json::{Value, json};
 
-    use crate::planning::plan_line;
+    use crate::api::trajectories;
 
     fn x_line(waypoints: usize) -> Value {
         let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
@@ -333,9 +325,7 @@ mod tests {
 
     /// What the planner answers for a started plan, planned here on this thread.
     fn run(prepared: Box<Prepared>) -> Planned {
-        let cancel = AtomicBool::new(false);
-        let plan = plan_line(&prepared.robot, &prepared.request, &cancel)?;
-        Ok((plan, prepared.warnings))
+        Ok(trajectories::plan(*prepared, &AtomicBool::new(false))?)
     }
 
     /// The messages as (type, id) pairs, waypoints as ("waypoint", index).
@@ -608,12 +598,12 @@ mod tests {
             panic!("r starts")
         };
         let t0 = Instant::now();
-        let Ok((plan, warnings)) = run(prepared) else {
+        let Ok(answer) = run(prepared) else {
             panic!("planned")
         };
-        let times: Vec<f64> = plan.waypoints.iter().map(|w| w.t).collect();
-        let duration = plan.duration;
-        s.on_planned(Ok((plan, warnings)), t0);
+        let times: Vec<f64> = answer.plan.waypoints.iter().map(|w| w.t).collect();
+        let duration = answer.plan.duration;
+        s.on_planned(Ok(answer), t0);
         for t in times {
             assert_eq!(s.due(), Some(Due::At(t0 + Duration::from_secs_f64(t))));
             assert_eq!(s.on_send_slot().waypoints(), 1);
