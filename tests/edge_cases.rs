@@ -170,7 +170,7 @@ fn feasible_set_wraps_through_pi() {
     assert_eq!(v[v.len() - 1].1, PI);
     agrees_with_sampling(&ik, robot.limits(), Configuration::PPP, &set.intervals).unwrap();
     let arcs = set.intervals.arcs();
-    assert!(arcs.iter().any(|&(lo, hi)| lo < PI && hi > PI));
+    assert!(arcs.iter().any(|a| a.lo < PI && a.hi > PI));
 }
 
 /// The feasible set, `best_arm_angle` and the solver agree at one pose: every psi inside a

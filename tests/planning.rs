@@ -409,14 +409,15 @@ fn assert_fraction_of_reported_intervals(plan: &Plan, f: f64) {
             *set,
             feasible_intervals(&ik, robot.limits(), plan.configuration)
         );
-        let (lo, hi) = set
+        let arc = set
             .arcs()
             .into_iter()
-            .find(|&(lo, hi)| {
-                let lifted = lo + (w.arm_angle - lo).rem_euclid(2.0 * std::f64::consts::PI);
-                lifted <= hi
+            .find(|a| {
+                let lifted = a.lo + (w.arm_angle - a.lo).rem_euclid(2.0 * std::f64::consts::PI);
+                lifted <= a.hi
             })
             .expect("the arm angle is in the band");
+        let (lo, hi) = (arc.lo, arc.hi);
         let expected = wrap_to_circle(lo + f * (hi - lo));
         assert!(
             wrap_to_circle(w.arm_angle - expected).abs() < 1e-9,

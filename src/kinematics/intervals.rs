@@ -5,7 +5,7 @@ use std::f64::consts::PI;
 
 use smallvec::SmallVec;
 
-use super::angle::wrap_to_circle;
+use super::angle::{lift, wrap_to_circle};
 use super::trig;
 
 /// `a sin psi + b cos psi + c`: every joint's numerator, denominator or cosine (section 4.3).
@@ -226,15 +226,82 @@ impl IntervalSet {
 
     /// The pieces as arcs of the circle: a set that wraps through +-pi (one piece ends at pi,
     /// another starts at -pi) has those two joined into one arc (lo, hi + 2 pi).
-    pub fn arcs(&self) -> Vec<Interval> {
+    pub fn arcs(&self) -> Vec<Arc> {
         let v = &self.intervals;
+        let arc = |&(lo, hi): &Interval| Arc { lo, hi };
         if v.len() >= 2 && v[0].0 == -PI && v[v.len() - 1].1 == PI {
-            let mut arcs: Vec<Interval> = v[1..v.len() - 1].to_vec();
-            arcs.push((v[v.len() - 1].0, v[0].1 + 2.0 * PI));
+            let mut arcs: Vec<Arc> = v[1..v.len() - 1].iter().map(arc).collect();
+            arcs.push(Arc {
+                lo: v[v.len() - 1].0,
+                hi: v[0].1 + 2.0 * PI,
+            });
             arcs
         } else {
-            v.to_vec()
+            v.iter().map(arc).collect()
         }
+    }
+}
+
+/// An arc of the circle [lo, hi]: lo in [-pi, pi], hi - lo in [0, 2 pi] (hi may pass pi). Unlike
+/// an [`Interval`] (a piece of [-pi, pi]) it may wrap through +-pi: a distinct type, so the
+/// two are never mixed up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Arc {
+    /// Where it starts.
+    pub lo: f64,
+    /// Where it ends, lo <= hi <= lo + 2 pi.
+    pub hi: f64,
+}
+
+impl Arc {
+    /// Its length (rad).
+    pub fn width(self) -> f64 {
+        self.hi - self.lo
+    }
+
+    /// The arm angle a fraction `f` of the way from `lo` to `hi`, in [-pi, pi).
+    pub fn at(self, f: f64) -> f64 {
+        wrap_to_circle(self.lo + f * (self.hi - self.lo))
+    }
+
+    /// Whether it contains `psi` (taken modulo 2 pi).
+    pub fn contains(self, psi: f64) -> bool {
+        lift(psi, self.lo) <= self.hi
+    }
+
+    /// The same arc turned by `delta`.
+    pub fn turned(self, delta: f64) -> Arc {
+        let lo = wrap_to_circle(self.lo + delta);
+        Arc {
+            lo,
+            hi: lo + self.width(),
+        }
+    }
+
+    /// Length of its overlap with `other` (negative when they do not meet: minus the gap).
+    pub fn overlap(self, other: Arc) -> f64 {
+        [-2.0 * PI, 0.0, 2.0 * PI]
+            .iter()
+            .map(|k| self.hi.min(other.hi + k) - self.lo.max(other.lo + k))
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// Distance (rad) from `psi` to the arc on the circle; 0 inside.
+    pub fn distance(self, psi: f64) -> f64 {
+        if self.contains(psi) {
+            return 0.0;
+        }
+        let to_lo = wrap_to_circle(self.lo - psi).abs();
+        let to_hi = wrap_to_circle(psi - self.hi).abs();
+        to_lo.min(to_hi)
+    }
+
+    /// `psi` moved onto the arc, at least `inset` inside its ends (or to its middle if it is
+    /// narrower than twice that).
+    pub fn clamp(self, psi: f64, inset: f64) -> f64 {
+        let inset = inset.min(0.5 * self.width());
+        let lifted = lift(psi, self.lo - (PI - 0.5 * self.width()));
+        wrap_to_circle(lifted.clamp(self.lo + inset, self.hi - inset))
     }
 }
 
@@ -275,7 +342,16 @@ mod tests {
             a.intersect(&b).intervals(),
             &[(-2.5, -2.0), (-1.0, 0.0), (3.0, PI)]
         );
-        assert_eq!(a.arcs(), vec![(-1.0, 1.0), (2.5, -2.0 + 2.0 * PI)]);
+        assert_eq!(
+            a.arcs(),
+            vec![
+                Arc { lo: -1.0, hi: 1.0 },
+                Arc {
+                    lo: 2.5,
+                    hi: -2.0 + 2.0 * PI
+                }
+            ]
+        );
         assert!((a.measure() - (PI - 2.0 + 2.0 + PI - 2.5)).abs() < 1e-15);
     }
 

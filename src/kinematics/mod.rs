@@ -26,7 +26,7 @@ pub use forward::{
     ArmPoints, ForwardSolution, Matrix6x7, SINGULARITY_THRESHOLD, STRETCHED_THRESHOLD,
     Singularities, SingularityMeasure, arm_angle, flange_pose, forward, residual,
 };
-pub use intervals::{Interval, IntervalSet};
+pub use intervals::{Arc, Interval, IntervalSet};
 pub use inverse::ArmAngleIk;
 pub(crate) use inverse::JointForm;
 pub use models::{MODELS, Model, model};

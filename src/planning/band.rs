@@ -6,8 +6,8 @@ use std::f64::consts::PI;
 
 use super::sample::Sample;
 use crate::kinematics::{
-    ArmAngleIk, Configuration, IntervalSet, JointLimits, feasible_intervals, joint_intervals, lift,
-    wrap_to_circle,
+    Arc, ArmAngleIk, Configuration, IntervalSet, JointLimits, feasible_intervals, joint_intervals,
+    lift,
 };
 
 /// A joint whose limits reach +-pi would pass through its stop to cross the atan2 wrap, so the
@@ -41,75 +41,9 @@ impl GuardedLimits {
     }
 }
 
-/// An arc of the circle [lo, hi]: lo in [-pi, pi], hi - lo in [0, 2 pi] (hi may pass pi). Unlike
-/// an [`crate::kinematics::Interval`] it may wrap through +-pi.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Arc {
-    /// Where it starts.
-    pub lo: f64,
-    /// Where it ends, lo <= hi <= lo + 2 pi.
-    pub hi: f64,
-}
-
-impl Arc {
-    /// Its length (rad).
-    pub fn width(self) -> f64 {
-        self.hi - self.lo
-    }
-
-    /// The arm angle a fraction `f` of the way from `lo` to `hi`, in [-pi, pi).
-    pub fn at(self, f: f64) -> f64 {
-        wrap_to_circle(self.lo + f * (self.hi - self.lo))
-    }
-
-    /// Whether it contains `psi` (taken modulo 2 pi).
-    pub fn contains(self, psi: f64) -> bool {
-        lift(psi, self.lo) <= self.hi
-    }
-
-    /// The same arc turned by `delta`.
-    pub fn turned(self, delta: f64) -> Arc {
-        let lo = wrap_to_circle(self.lo + delta);
-        Arc {
-            lo,
-            hi: lo + self.width(),
-        }
-    }
-
-    /// Length of its overlap with `other` (negative when they do not meet: minus the gap).
-    pub fn overlap(self, other: Arc) -> f64 {
-        [-2.0 * PI, 0.0, 2.0 * PI]
-            .iter()
-            .map(|k| self.hi.min(other.hi + k) - self.lo.max(other.lo + k))
-            .fold(f64::NEG_INFINITY, f64::max)
-    }
-
-    /// Distance (rad) from `psi` to the arc on the circle; 0 inside.
-    pub fn distance(self, psi: f64) -> f64 {
-        if self.contains(psi) {
-            return 0.0;
-        }
-        let to_lo = wrap_to_circle(self.lo - psi).abs();
-        let to_hi = wrap_to_circle(psi - self.hi).abs();
-        to_lo.min(to_hi)
-    }
-
-    /// `psi` moved onto the arc, at least `inset` inside its ends (or to its middle if it is
-    /// narrower than twice that).
-    pub fn clamp(self, psi: f64, inset: f64) -> f64 {
-        let inset = inset.min(0.5 * self.width());
-        let lifted = lift(psi, self.lo - (PI - 0.5 * self.width()));
-        wrap_to_circle(lifted.clamp(self.lo + inset, self.hi - inset))
-    }
-}
-
 /// The arcs of a set (a piece ending at pi joined to one starting at -pi), sorted by start.
 pub(crate) fn arcs(set: &IntervalSet) -> Vec<Arc> {
-    let mut a: Vec<Arc> = set
-        .arcs()
-        .into_iter()
-        .map(|(lo, hi)| Arc { lo, hi })
-        .collect();
+    let mut a = set.arcs();
     a.sort_by(|x, y| x.lo.total_cmp(&y.lo));
     a
 }

@@ -4,7 +4,7 @@
 
 use std::f64::consts::PI;
 
-use super::band::{Arc, Band, Closure, GuardedLimits, continuation, track};
+use super::band::{Band, Closure, GuardedLimits, continuation, track};
 use super::continuity::Rule;
 use super::error::PlanError;
 use super::sample::{Sample, offsets};
@@ -14,7 +14,7 @@ use super::search::{
     COARSE, COARSE_STEP, CORRIDOR, FINE, Found, KNOTS, KnotEval, Knots, SearchFailure, search,
 };
 use crate::kinematics::{
-    Configuration, J2, J6, JointForm, JointLimits, Joints, Sign, max_margin_in, wrap_to_circle,
+    Arc, Configuration, J2, J6, JointForm, JointLimits, Joints, Sign, max_margin_in, wrap_to_circle,
 };
 
 /// Knots of the exact fallback of the continuous strategy.
