@@ -27,6 +27,7 @@ mod plan;
 mod request;
 mod sample;
 mod search;
+mod spline;
 mod strategies;
 mod time_law;
 

@@ -8,6 +8,7 @@ use super::band::{Band, Closure, GuardedLimits, continuation, track};
 use super::continuity::Rule;
 use super::error::PlanError;
 use super::sample::{Sample, offsets};
+use super::spline::Spline;
 use std::borrow::Cow;
 
 use super::search::{
@@ -341,11 +342,11 @@ fn knot_samples(
 }
 
 /// The continuous strategy's path: the arm plane at knots in the continuous coordinate phi,
-/// linear in s between them.
+/// a natural cubic spline in s between them (so the joint path is twice differentiable).
 struct Corridor<'g> {
     knots: Cow<'g, [Sample]>,
     offsets: Cow<'g, [f64]>,
-    phi: Vec<f64>,
+    phi: Spline,
     guard: JointLimits,
     configuration: Configuration,
 }
@@ -355,14 +356,19 @@ impl Corridor<'_> {
     /// moved inside the band where the band between two knots is narrower than the
     /// interpolated path (None where it is farther than MAX_NUDGE).
     fn psi_at(&self, sample: &Sample) -> Option<f64> {
-        let k_count = self.phi.len();
+        let k_count = self.phi.knots().len();
         let x = sample.s * (k_count - 1) as f64;
         let i0 = (x.floor() as usize).min(k_count - 2);
         let f = x - i0 as f64;
-        let knot = &self.knots[i0];
-        // The offset here continues the knot's: D = D_knot - transport(knot -> here).
-        let offset = self.offsets[i0] - sample.transport(knot);
-        let p = wrap_to_circle(self.phi[i0] + f * (self.phi[i0 + 1] - self.phi[i0]) - offset);
+        // The offset here continues each neighbouring knot's (D = D_knot - transport(knot ->
+        // here)); the two differ at second order, so they are blended by a step whose first
+        // and second derivatives vanish at the knots: the offset, like phi, is twice
+        // differentiable across them.
+        let from = |i: usize| self.offsets[i] - sample.transport(&self.knots[i]);
+        let (left, right) = (from(i0), from(i0 + 1));
+        let w = f * f * f * (10.0 + f * (-15.0 + 6.0 * f));
+        let offset = left + w * wrap_to_circle(right - left);
+        let p = wrap_to_circle(self.phi.at(sample.s) - offset);
         let c = self.configuration;
         if outside(&self.guard, &sample.ik.solve(p, c)).is_empty() {
             return Some(p);
@@ -420,7 +426,7 @@ pub(crate) fn continuous<'a>(
         Ok(Found { phi, .. }) => Corridor {
             knots: Cow::Borrowed(&grid.samples),
             offsets: Cow::Borrowed(&grid.offsets),
-            phi,
+            phi: Spline::natural(phi),
             guard: *guard,
             configuration: c,
         },
@@ -450,7 +456,7 @@ pub(crate) fn continuous<'a>(
                     Corridor {
                         knots: Cow::Owned(dense),
                         offsets: Cow::Owned(offsets),
-                        phi,
+                        phi: Spline::natural(phi),
                         guard: *guard,
                         configuration: c,
                     }
