@@ -185,14 +185,19 @@ fn speed_limits_stretch_or_refuse() {
     let stretched = plan(&req).unwrap();
     assert!(stretched.duration > 0.1);
     assert!(stretched.warnings[0].contains("stretched"));
-    for j in 0..7 {
-        assert!(stretched.summary.max_joint_velocity[j] <= 0.5 * (1.0 + 1e-9));
-        assert!(stretched.summary.max_joint_acceleration[j] <= 2.0 * (1.0 + 1e-9));
+    let accelerations = stretched.summary.max_joint_acceleration.unwrap();
+    for (v, a) in stretched
+        .summary
+        .max_joint_velocity
+        .iter()
+        .zip(accelerations)
+    {
+        assert!(*v <= 0.5 * (1.0 + 1e-9) && a <= 2.0 * (1.0 + 1e-9));
     }
     // It is the smallest such duration: one limit is met with equality.
     let tight = (0..7).any(|j| {
         (stretched.summary.max_joint_velocity[j] / 0.5 - 1.0).abs() < 1e-6
-            || (stretched.summary.max_joint_acceleration[j] / 2.0 - 1.0).abs() < 1e-6
+            || (accelerations[j] / 2.0 - 1.0).abs() < 1e-6
     });
     assert!(tight);
     req.duration_policy = DurationPolicy::Strict;

@@ -18,6 +18,41 @@ pub fn joints_schema() -> utoipa::openapi::Array {
         .build()
 }
 
+/// Seven numbers, one per joint, described by `description` (which names the unit).
+fn seven(description: &str, nullable: bool) -> utoipa::openapi::Array {
+    let mut b = ArrayBuilder::new();
+    if nullable {
+        b = b.schema_type(utoipa::openapi::schema::SchemaType::from_iter([
+            Type::Array,
+            Type::Null,
+        ]));
+    }
+    b.items(ObjectBuilder::new().schema_type(Type::Number))
+        .min_items(Some(7))
+        .max_items(Some(7))
+        .description(Some(description))
+        .build()
+}
+
+/// Schema of joint velocities: seven numbers (rad/s).
+pub fn velocities_schema() -> utoipa::openapi::Array {
+    seven("dq1/dt..dq7/dt (rad/s)", false)
+}
+
+/// Schema of joint accelerations: seven numbers (rad/s^2).
+pub fn accelerations_schema() -> utoipa::openapi::Array {
+    seven("d2q1/dt2..d2q7/dt2 (rad/s^2)", false)
+}
+
+/// Schema of the largest joint accelerations: seven numbers (rad/s^2), or null where they are
+/// unbounded (the linear time law).
+pub fn max_accelerations_schema() -> utoipa::openapi::Array {
+    seven(
+        "largest |d2q/dt2| per joint (rad/s^2); null for the linear time law, whose velocity steps at the ends are unbounded accelerations",
+        true,
+    )
+}
+
 /// Schema of optional joint velocity limits: null, or seven numbers in [1e-6, 1e6] rad/s.
 pub fn velocity_limits_schema() -> utoipa::openapi::Array {
     rates_schema("rad/s")

@@ -17,7 +17,9 @@ use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
 use super::pose::{PoseIn, QuaternionDto, vec3};
 use super::robot::RobotDto;
-use super::schemas::joints_schema;
+use super::schemas::{
+    accelerations_schema, joints_schema, max_accelerations_schema, velocities_schema,
+};
 use crate::kinematics::{Configuration, IntervalSet, SrsRobot};
 use crate::planning::{
     ArmAngleStrategy, DurationPolicy, LineRequest, Plan, PlanError, Summary, TimeLaw, Waypoint,
@@ -139,6 +141,14 @@ pub struct WaypointDto {
     pub joints: [f64; 7],
     /// The elbow point (m).
     pub elbow: [f64; 3],
+    /// dq/dt (rad/s): exact derivatives of the joint path under the time law (0 at both ends
+    /// for `trapezoidal` and `quintic`).
+    #[schema(schema_with = velocities_schema)]
+    pub velocities: [f64; 7],
+    /// d2q/dt2 (rad/s^2). Under `linear` the ends' values are those just after the start and
+    /// just before the stop (its velocity steps are not in them).
+    #[schema(schema_with = accelerations_schema)]
+    pub accelerations: [f64; 7],
     /// The feasible arm angles here (with `include: ["feasible_intervals"]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub feasible_intervals: Option<Vec<[f64; 2]>>,
@@ -164,12 +174,12 @@ pub struct SummaryDto {
     /// Smallest singularity measure min(|sin q2|, |sin q4|, |sin q6|) along the plan: 0 at a
     /// shoulder, elbow (stretched arm) or wrist singularity.
     pub min_singularity_measure: f64,
-    /// Largest |dq/dt| per joint (rad/s).
-    #[schema(schema_with = joints_schema)]
+    /// Largest |dq/dt| per joint over the waypoints (rad/s).
+    #[schema(schema_with = velocities_schema)]
     pub max_joint_velocity: [f64; 7],
-    /// Largest |d2q/dt2| per joint (rad/s^2).
-    #[schema(schema_with = joints_schema)]
-    pub max_joint_acceleration: [f64; 7],
+    /// Largest |d2q/dt2| per joint over the waypoints (rad/s^2); null for `linear`.
+    #[schema(schema_with = max_accelerations_schema)]
+    pub max_joint_acceleration: Option<[f64; 7]>,
 }
 
 /// A plan.
@@ -225,6 +235,8 @@ impl WaypointDto {
             arm_angle: w.arm_angle,
             joints: w.joints,
             elbow: vec3(&w.elbow),
+            velocities: w.velocities,
+            accelerations: w.accelerations,
             feasible_intervals: band.map(pairs),
         }
     }

@@ -20,7 +20,7 @@ use super::band::LOCATE_S;
 use super::error::PlanError;
 use super::sample::Sample;
 use super::strategies::JointPath;
-use crate::kinematics::{Configuration, Joints};
+use crate::kinematics::Joints;
 
 /// A joint step (rad) that is never taken for a jump.
 pub const JUMP_TOLERANCE: f64 = 1e-3;
@@ -45,10 +45,11 @@ const DEEPER_TOLERANCE: f64 = 5e-3;
 /// and not halved further.
 const SMOOTH_STEP: f64 = 0.05;
 
-/// A strategy's arm angle at a sample `to` between two waypoints, from the arm angle `psi` at
-/// the sample `from` before it: the rule the strategy applies at every waypoint, so that
-/// checking it between waypoints checks what doubling the waypoints would give.
-pub(crate) type Rule<'a> = dyn Fn(&Sample, f64, &Sample) -> f64 + 'a;
+/// A strategy's arm angle, and the joints there, at a sample `to` between two waypoints, from
+/// the arm angle `psi` at the sample `from` before it: the rule the strategy applies at every
+/// waypoint, so that checking it between waypoints checks what doubling the waypoints would
+/// give.
+pub(crate) type Rule<'a> = dyn Fn(&Sample, f64, &Sample) -> (f64, Joints) + 'a;
 
 /// Where a joint path jumps.
 #[derive(Debug, Clone, PartialEq)]
@@ -91,7 +92,7 @@ struct End<'a> {
     q: Joints,
 }
 
-/// The first jump of `path` (for `configuration`, at the waypoints `samples`), if any.
+/// The first jump of `path` (at the waypoints `samples`), if any.
 /// `middles[k - 1]` is the path parameter halfway in time between waypoints k - 1 and k;
 /// `sample_at` gives the samples between waypoints (one out of reach is an error); `cancelled`
 /// is asked once per level.
@@ -100,7 +101,6 @@ pub(crate) fn find_jump(
     samples: &[Sample],
     middles: &[f64],
     path: &JointPath,
-    configuration: Configuration,
     rule: &Rule<'_>,
     cancelled: &dyn Fn() -> Result<(), PlanError>,
 ) -> Result<Option<Jump>, PlanError> {
@@ -145,7 +145,7 @@ pub(crate) fn find_jump(
             } else {
                 0.5 * (a.sample.s + b.sample.s)
             };
-            let mid = middle(sample_at, rule, configuration, &a, s)?;
+            let mid = middle(sample_at, rule, &a, s)?;
             let step = largest_step(&a.q, &b.q);
             let halves = largest_step(&a.q, &mid.q).max(largest_step(&mid.q, &b.q));
             if step <= SMOOTH_STEP && halves <= DOUBLED * step + 0.5 * JUMP_TOLERANCE {
@@ -176,7 +176,7 @@ pub(crate) fn find_jump(
                 .filter(|&j| (a.q[j] - b.q[j]).abs() > bound)
                 .map(|j| j + 1)
                 .collect();
-            let s = locate(sample_at, rule, configuration, a, b)?;
+            let s = locate(sample_at, rule, a, b)?;
             return Ok(Some(Jump {
                 waypoint: k,
                 s,
@@ -194,12 +194,11 @@ pub(crate) fn find_jump(
 fn locate(
     sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
     rule: &Rule<'_>,
-    c: Configuration,
     mut a: End<'_>,
     mut b: End<'_>,
 ) -> Result<f64, PlanError> {
     while b.sample.s - a.sample.s > LOCATE_S && largest_step(&a.q, &b.q) > JUMP_TOLERANCE {
-        let mid = middle(sample_at, rule, c, &a, 0.5 * (a.sample.s + b.sample.s))?;
+        let mid = middle(sample_at, rule, &a, 0.5 * (a.sample.s + b.sample.s))?;
         if largest_step(&a.q, &mid.q) >= largest_step(&mid.q, &b.q) {
             b = mid;
         } else {
@@ -213,13 +212,11 @@ fn locate(
 fn middle<'a>(
     sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
     rule: &Rule<'_>,
-    c: Configuration,
     a: &End<'_>,
     s: f64,
 ) -> Result<End<'a>, PlanError> {
     let sample = Rc::new(sample_at(s)?);
-    let psi = rule(&a.sample, a.psi, &sample);
-    let q = sample.ik.solve(psi, c);
+    let (psi, q) = rule(&a.sample, a.psi, &sample);
     Ok(End {
         sample: At::Between(sample),
         psi,

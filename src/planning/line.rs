@@ -5,11 +5,12 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::band::GuardedLimits;
-use super::continuity::find_jump;
+use super::continuity::{Rule, find_jump};
 use super::error::PlanError;
 use super::explain::explain;
 use super::path::LinePath;
 use super::plan::{Finished, Plan};
+use super::rates::rates;
 use super::request::{ArmAngleStrategy, LineRequest};
 use super::sample::Sample;
 use super::search::{Found, SearchFailure};
@@ -21,10 +22,12 @@ use crate::kinematics::{Configuration, NoSolution, SrsRobot, elbow_limit};
 /// How often (in samples) the planner looks at its cancel flag.
 const CANCEL_EVERY: usize = 256;
 
-/// A configuration's plan: its joint path and the smallest limit margin along it.
-struct Candidate {
+/// A configuration's plan: its joint path, the rule it follows between waypoints, and the
+/// smallest limit margin along it.
+struct Candidate<'a> {
     configuration: Configuration,
     path: JointPath,
+    rule: Box<Rule<'a>>,
     margin: f64,
 }
 
@@ -160,7 +163,6 @@ pub fn plan_line(
             &samples,
             &middles,
             &path,
-            c,
             rule.as_ref(),
             &|| check(cancel),
         )? {
@@ -169,6 +171,7 @@ pub fn plan_line(
                 best = Some(Candidate {
                     configuration: c,
                     path,
+                    rule,
                     margin,
                 })
             }
@@ -188,13 +191,22 @@ pub fn plan_line(
             req.strategy,
         ));
     };
+    check(cancel)?;
+    let Candidate {
+        configuration,
+        path: joints,
+        rule,
+        ..
+    } = best;
+    let rates = rates(&sample_near, &samples, &joints, rule.as_ref());
     Finished {
         req,
         path: &path,
         robot,
-        configuration: best.configuration,
-        samples,
-        joints: best.path,
+        configuration,
+        samples: &samples,
+        joints,
+        rates,
         band_limits: *band_limits,
     }
     .plan()

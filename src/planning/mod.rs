@@ -24,6 +24,7 @@ mod explain;
 mod line;
 mod path;
 mod plan;
+mod rates;
 mod request;
 mod sample;
 mod search;

@@ -5,10 +5,12 @@ use nalgebra::Vector3;
 
 use super::error::PlanError;
 use super::path::LinePath;
+use super::rates::Rates;
 use super::request::{DurationPolicy, LineRequest};
 use super::sample::Sample;
 use super::search::singularity_measure;
 use super::strategies::JointPath;
+use super::time_law::TimeLaw;
 use crate::kinematics::{
     ArmAngleIk, Configuration, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose, SrsRobot,
     feasible_intervals, flange_pose, wrap_to_circle,
@@ -37,6 +39,12 @@ pub struct Waypoint {
     pub joints: Joints,
     /// The elbow point (m).
     pub elbow: Vector3<f64>,
+    /// dq/dt (rad/s): the joint path's derivative in s (from the closed forms) times ds/dt.
+    pub velocities: Joints,
+    /// d2q/dt2 (rad/s^2): d2q/ds2 (ds/dt)^2 + dq/ds d2s/dt2. Under the linear time law the
+    /// ends' values are those just after the start and just before the stop: the velocity
+    /// steps there are not in them.
+    pub accelerations: Joints,
 }
 
 /// Figures of merit of a plan.
@@ -59,10 +67,11 @@ pub struct Summary {
     /// Smallest singularity measure min(|sin q2|, |sin q4|, |sin q6|) along the plan: 0 at a
     /// shoulder, elbow (stretched) or wrist singularity.
     pub min_singularity_measure: f64,
-    /// Largest |dq/dt| per joint (finite differences, rad/s).
+    /// Largest |dq/dt| per joint over the waypoints' velocities (rad/s).
     pub max_joint_velocity: Joints,
-    /// Largest |d2q/dt2| per joint (finite differences, rad/s^2).
-    pub max_joint_acceleration: Joints,
+    /// Largest |d2q/dt2| per joint over the waypoints' accelerations (rad/s^2); None under the
+    /// linear time law, whose velocity steps at the ends are unbounded accelerations.
+    pub max_joint_acceleration: Option<Joints>,
 }
 
 /// A feasible plan.
@@ -101,25 +110,43 @@ pub(crate) struct Finished<'a> {
     pub path: &'a LinePath,
     pub robot: &'a SrsRobot,
     pub configuration: Configuration,
-    pub samples: Vec<Sample>,
+    pub samples: &'a [Sample],
     pub joints: JointPath,
+    /// dq/ds and d2q/ds2 at each waypoint.
+    pub rates: Vec<Rates>,
     /// The limits of the band the strategy followed.
     pub band_limits: JointLimits,
 }
 
-/// The shortest duration (s) at which the joint path's finite-difference speeds, with
-/// waypoints evenly spaced in time, stay within the request's limits; 0 without limits.
-fn minimum_duration(req: &LineRequest, step: &Joints, second: &Joints, intervals: f64) -> f64 {
-    // With t_k = k T / (n - 1), velocities scale as 1/T and accelerations as 1/T^2.
-    let mut minimum: f64 = 0.0;
-    if let Some(v) = req.speed.velocity {
-        for j in 0..7 {
-            minimum = minimum.max(step[j] * intervals / v[j]);
-        }
+/// The joints' rates in normalised time tau = t / T at one waypoint: velocities are these over
+/// T, accelerations `second` over T^2.
+struct TauRates {
+    first: Joints,
+    second: Joints,
+}
+
+fn tau_rates(law: TimeLaw, tau: f64, r: &Rates) -> TauRates {
+    let (rate, accel) = (law.rate(tau), law.acceleration(tau));
+    TauRates {
+        first: r.first.map(|d| d * rate),
+        second: std::array::from_fn(|j| r.second[j] * rate * rate + r.first[j] * accel),
     }
-    if let Some(a) = req.speed.acceleration {
-        for j in 0..7 {
-            minimum = minimum.max((second[j] * intervals * intervals / a[j]).sqrt());
+}
+
+/// The shortest duration (s) at which the velocities and accelerations at the waypoints stay
+/// within the request's limits; 0 without limits.
+fn minimum_duration(req: &LineRequest, tau: &[TauRates]) -> f64 {
+    let mut minimum: f64 = 0.0;
+    for r in tau {
+        if let Some(v) = req.speed.velocity {
+            for (rate, limit) in r.first.iter().zip(v) {
+                minimum = minimum.max(rate.abs() / limit);
+            }
+        }
+        if let Some(a) = req.speed.acceleration {
+            for (rate, limit) in r.second.iter().zip(a) {
+                minimum = minimum.max((rate.abs() / limit).sqrt());
+            }
         }
     }
     minimum * (1.0 + DURATION_SLACK)
@@ -135,23 +162,24 @@ impl Finished<'_> {
             configuration,
             samples,
             joints,
+            rates,
             band_limits,
         } = self;
         let q = &joints.q;
         let n = q.len();
         let intervals = (n - 1) as f64;
         let mut step = [0.0f64; 7];
-        let mut second = [0.0f64; 7];
         for k in 1..n {
             for j in 0..7 {
                 step[j] = step[j].max((q[k][j] - q[k - 1][j]).abs());
-                if k + 1 < n {
-                    let d2 = q[k + 1][j] - 2.0 * q[k][j] + q[k - 1][j];
-                    second[j] = second[j].max(d2.abs());
-                }
             }
         }
-        let minimum = minimum_duration(req, &step, &second, intervals);
+        let tau: Vec<TauRates> = rates
+            .iter()
+            .enumerate()
+            .map(|(k, r)| tau_rates(req.time_law, k as f64 / intervals, r))
+            .collect();
+        let minimum = minimum_duration(req, &tau);
         let limited = req.speed.velocity.is_some() || req.speed.acceleration.is_some();
         let mut warnings = Vec::new();
         let duration = match req.duration {
@@ -184,12 +212,29 @@ impl Finished<'_> {
             max_arm_angle_step: 0.0,
             min_limit_margin: f64::INFINITY,
             min_singularity_measure: f64::INFINITY,
-            max_joint_velocity: step.map(|x| x / dt),
-            max_joint_acceleration: second.map(|x| x / (dt * dt)),
+            max_joint_velocity: [0.0; 7],
+            max_joint_acceleration: req.time_law.starts_at_rest().then_some([0.0; 7]),
         };
         let mut waypoints = Vec::with_capacity(n);
-        for (k, sample) in samples.into_iter().enumerate() {
+        if !req.time_law.starts_at_rest() {
+            warnings.push(
+                "the linear time law starts and stops with a velocity step, an unbounded \
+                 acceleration: max_joint_acceleration is not reported (use trapezoidal or \
+                 quintic to start and stop at rest)"
+                    .to_string(),
+            );
+        }
+        for (k, sample) in samples.iter().enumerate() {
             let (qk, psi) = (q[k], joints.psi[k]);
+            let velocity = tau[k].first.map(|x| x / duration);
+            let acceleration = tau[k].second.map(|x| x / (duration * duration));
+            for j in 0..7 {
+                let v = &mut summary.max_joint_velocity[j];
+                *v = v.max(velocity[j].abs());
+                if let Some(a) = summary.max_joint_acceleration.as_mut() {
+                    a[j] = a[j].max(acceleration[j].abs());
+                }
+            }
             let (dp, dr) = flange_pose(robot, &qk).distance(&sample.pose);
             summary.max_position_error = summary.max_position_error.max(dp);
             summary.max_orientation_error = summary.max_orientation_error.max(dr);
@@ -210,6 +255,8 @@ impl Finished<'_> {
                 arm_angle: psi,
                 joints: qk,
                 elbow: sample.ik.elbow(psi),
+                velocities: velocity,
+                accelerations: acceleration,
             });
         }
         // A joint at its limit to rounding (a fraction of 0 or 1 puts the arm angle on the band's

@@ -172,6 +172,15 @@ impl LineRequest {
                 );
             }
         }
+        if !self.time_law.starts_at_rest() && self.speed.acceleration.is_some() {
+            return invalid(
+                "time_scaling",
+                "the linear time law starts and stops with a velocity step, an unbounded \
+                 acceleration: it cannot respect joint_acceleration_limits (use trapezoidal or \
+                 quintic)"
+                    .to_string(),
+            );
+        }
         match self.strategy {
             ArmAngleStrategy::Fraction(f) if !(0.0..=1.0).contains(&f) => {
                 return invalid(

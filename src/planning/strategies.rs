@@ -114,7 +114,10 @@ pub(crate) fn fixed<'a>(cx: &Context<'_>, c: Configuration, value: f64) -> Attem
         }
         path.push(value, q);
     }
-    Ok((path, Box::new(move |_, _, _| value)))
+    Ok((
+        path,
+        Box::new(move |_, _, to| (value, to.ik.solve(value, c))),
+    ))
 }
 
 /// Which arc of the band at the start a followed path begins in.
@@ -248,7 +251,10 @@ pub(crate) fn fraction<'a>(cx: &Context<'a>, c: Configuration, f: f64) -> Attemp
     let path = follow(cx, cx.samples, &band, Start::Lowest, &pick)?;
     Ok((
         path,
-        Box::new(move |from, psi, to| follow_step(&band, &pick, from, psi, to)),
+        Box::new(move |from, psi, to| {
+            let p = follow_step(&band, &pick, from, psi, to);
+            (p, to.ik.solve(p, c))
+        }),
     ))
 }
 
@@ -265,7 +271,10 @@ pub(crate) fn max_margin<'a>(cx: &Context<'a>, c: Configuration) -> Attempt<'a> 
     let path = follow(cx, cx.samples, &band, Start::BestMargin, &pick)?;
     Ok((
         path,
-        Box::new(move |from, psi, to| follow_step(&band, &pick, from, psi, to)),
+        Box::new(move |from, psi, to| {
+            let p = follow_step(&band, &pick, from, psi, to);
+            (p, to.ik.solve(p, c))
+        }),
     ))
 }
 
@@ -352,10 +361,10 @@ struct Corridor<'g> {
 }
 
 impl Corridor<'_> {
-    /// The arm angle at `sample`: phi interpolated and turned into this sample's arm angles,
-    /// moved inside the band where the band between two knots is narrower than the
-    /// interpolated path (None where it is farther than MAX_NUDGE).
-    fn psi_at(&self, sample: &Sample) -> Option<f64> {
+    /// The arm angle at `sample` and the joints there: phi interpolated and turned into this
+    /// sample's arm angles, moved inside the band where the band between two knots is narrower
+    /// than the interpolated path (None where it is farther than MAX_NUDGE).
+    fn psi_at(&self, sample: &Sample) -> Option<(f64, Joints)> {
         let k_count = self.phi.knots().len();
         let x = sample.s * (k_count - 1) as f64;
         let i0 = (x.floor() as usize).min(k_count - 2);
@@ -370,8 +379,9 @@ impl Corridor<'_> {
         let offset = left + w * wrap_to_circle(right - left);
         let p = wrap_to_circle(self.phi.at(sample.s) - offset);
         let c = self.configuration;
-        if outside(&self.guard, &sample.ik.solve(p, c)).is_empty() {
-            return Some(p);
+        let q = sample.ik.solve(p, c);
+        if outside(&self.guard, &q).is_empty() {
+            return Some((p, q));
         }
         let band = Band {
             limits: &self.guard,
@@ -381,7 +391,10 @@ impl Corridor<'_> {
             .into_iter()
             .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
             .filter(|a| a.distance(p) <= MAX_NUDGE)
-            .map(|arc| arc.clamp(p, NUDGE_INSET))
+            .map(|arc| {
+                let p = arc.clamp(p, NUDGE_INSET);
+                (p, sample.ik.solve(p, c))
+            })
     }
 }
 
@@ -467,17 +480,21 @@ pub(crate) fn continuous<'a>(
     };
     let mut path = JointPath::with_capacity(cx.samples.len());
     for (k, sample) in cx.samples.iter().enumerate() {
-        let p = match (k, start) {
-            (0, Some(v)) => v,
+        let (p, q) = match (k, start) {
+            (0, Some(v)) => (v, sample.ik.solve(v, c)),
             _ => match corridor.psi_at(sample) {
-                Some(p) => p,
+                Some(found) => found,
                 None => return Ok(Err(Failure::Closed(None, sample.s))),
             },
         };
-        path.push(p, sample.ik.solve(p, c));
+        path.push(p, q);
     }
     Ok(Ok((
         path,
-        Box::new(move |_, psi, to| corridor.psi_at(to).unwrap_or(psi)),
+        Box::new(move |_, psi, to| {
+            corridor
+                .psi_at(to)
+                .unwrap_or_else(|| (psi, to.ik.solve(psi, c)))
+        }),
     )))
 }

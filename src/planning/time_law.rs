@@ -38,6 +38,52 @@ impl TimeLaw {
             }
         }
     }
+
+    /// ds/dtau at `tau` in [0, 1].
+    pub fn rate(self, tau: f64) -> f64 {
+        let t = tau.clamp(0.0, 1.0);
+        match self {
+            TimeLaw::Linear => 1.0,
+            TimeLaw::Quintic => 30.0 * t * t * (1.0 + t * (-2.0 + t)),
+            TimeLaw::Trapezoidal => {
+                let accel = CRUISE / BLEND;
+                if t <= BLEND {
+                    accel * t
+                } else if t <= 1.0 - BLEND {
+                    CRUISE
+                } else {
+                    accel * (1.0 - t)
+                }
+            }
+        }
+    }
+
+    /// d2s/dtau2 at `tau` in [0, 1] (the trapezoid's steps at tau = 1/3 and 2/3 taken from
+    /// the blend side). The linear law's is 0 between its ends and unbounded at them, where
+    /// it starts and stops with a velocity step: see [`TimeLaw::starts_at_rest`].
+    pub fn acceleration(self, tau: f64) -> f64 {
+        let t = tau.clamp(0.0, 1.0);
+        match self {
+            TimeLaw::Linear => 0.0,
+            TimeLaw::Quintic => 60.0 * t * (1.0 + t * (-3.0 + 2.0 * t)),
+            TimeLaw::Trapezoidal => {
+                let accel = CRUISE / BLEND;
+                if t <= BLEND {
+                    accel
+                } else if t < 1.0 - BLEND {
+                    0.0
+                } else {
+                    -accel
+                }
+            }
+        }
+    }
+
+    /// Whether it starts and stops at rest (ds/dtau = 0 at both ends), so that its
+    /// accelerations are bounded: all but the linear law.
+    pub fn starts_at_rest(self) -> bool {
+        self != TimeLaw::Linear
+    }
 }
 
 #[cfg(test)]
@@ -73,6 +119,29 @@ mod tests {
         // Each blend takes a third: the acceleration phase ends at tau = 1/3, s = 1/4.
         assert!((law.s(1.0 / 3.0) - 0.25).abs() < 1e-15);
         assert!((law.s(2.0 / 3.0) - 0.75).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rates_and_accelerations_are_the_derivatives() {
+        for law in [TimeLaw::Trapezoidal, TimeLaw::Quintic, TimeLaw::Linear] {
+            for i in 1..100 {
+                let t = i as f64 / 100.0;
+                if (t - 1.0 / 3.0).abs() < 0.02 || (t - 2.0 / 3.0).abs() < 0.02 {
+                    continue;
+                }
+                assert!(
+                    (derivative(law, t) - law.rate(t)).abs() < 1e-6,
+                    "{law:?} {t}"
+                );
+                let h = 1e-4;
+                let second = (law.rate(t + h) - law.rate(t - h)) / (2.0 * h);
+                assert!((second - law.acceleration(t)).abs() < 1e-5, "{law:?} {t}");
+            }
+            assert_eq!(
+                law.starts_at_rest(),
+                law.rate(0.0) == 0.0 && law.rate(1.0) == 0.0
+            );
+        }
     }
 
     #[test]

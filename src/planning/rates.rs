@@ -1,0 +1,97 @@
+//! The joint path's derivatives in s at each waypoint, from the strategy's own rule and the
+//! closed-form solver at s +- H, not from the waypoints' spacing: they do not change when the
+//! number of waypoints does. The time law turns them into velocities and accelerations.
+
+use super::continuity::Rule;
+use super::sample::Sample;
+use super::strategies::JointPath;
+use crate::kinematics::{Joints, wrap_to_circle};
+
+/// Step in s of the difference quotients: small against the path's curvature (errors of order
+/// H^2 times the path's fourth derivative, about 1e-8 relative), large against rounding (which
+/// the second derivative divides by H^2: 1e-16 / 1e-8).
+const H: f64 = 1e-4;
+
+/// dq/ds and d2q/ds2 at one waypoint.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Rates {
+    /// dq/ds (rad per unit of s).
+    pub first: Joints,
+    /// d2q/ds2.
+    pub second: Joints,
+}
+
+/// The rates at every waypoint of `path`, whose arm angle and joints off the waypoints `rule`
+/// gives; `sample_at` makes the samples in between (None out of reach).
+pub(crate) fn rates(
+    sample_at: &dyn Fn(f64) -> Option<Sample>,
+    samples: &[Sample],
+    path: &JointPath,
+    rule: &Rule<'_>,
+) -> Vec<Rates> {
+    samples
+        .iter()
+        .enumerate()
+        .map(|(k, sample)| at(sample_at, sample, path.psi[k], &path.q[k], rule))
+        .collect()
+}
+
+fn at(
+    sample_at: &dyn Fn(f64) -> Option<Sample>,
+    here: &Sample,
+    psi: f64,
+    q: &Joints,
+    rule: &Rule<'_>,
+) -> Rates {
+    // The joints at s + d, continued from those here (no joint wraps within H).
+    let joints = |d: f64| -> Option<Joints> {
+        let s = here.s + d;
+        if !(0.0..=1.0).contains(&s) {
+            return None;
+        }
+        let there = sample_at(s)?;
+        let (_, qd) = rule(here, psi, &there);
+        Some(std::array::from_fn(|j| q[j] + wrap_to_circle(qd[j] - q[j])))
+    };
+    let rates = |f: &dyn Fn(usize) -> (f64, f64)| {
+        let (mut first, mut second) = ([0.0; 7], [0.0; 7]);
+        for j in 0..7 {
+            (first[j], second[j]) = f(j);
+        }
+        Rates { first, second }
+    };
+    match (joints(-H), joints(H)) {
+        // Central: second order in both.
+        (Some(a), Some(b)) => rates(&|j| {
+            (
+                (b[j] - a[j]) / (2.0 * H),
+                (b[j] - 2.0 * q[j] + a[j]) / (H * H),
+            )
+        }),
+        // At an end, one-sided: second order in the first derivative, first in the second.
+        (None, Some(b)) => match joints(2.0 * H) {
+            Some(bb) => rates(&|j| {
+                (
+                    (-3.0 * q[j] + 4.0 * b[j] - bb[j]) / (2.0 * H),
+                    (q[j] - 2.0 * b[j] + bb[j]) / (H * H),
+                )
+            }),
+            None => rates(&|j| ((b[j] - q[j]) / H, 0.0)),
+        },
+        (Some(a), None) => match joints(-2.0 * H) {
+            Some(aa) => rates(&|j| {
+                (
+                    (3.0 * q[j] - 4.0 * a[j] + aa[j]) / (2.0 * H),
+                    (q[j] - 2.0 * a[j] + aa[j]) / (H * H),
+                )
+            }),
+            None => rates(&|j| ((q[j] - a[j]) / H, 0.0)),
+        },
+        // Neither side within reach at H: only a path that does not move (start = goal at the
+        // edge of the reach) has such a waypoint, and its joints do not change.
+        (None, None) => Rates {
+            first: [0.0; 7],
+            second: [0.0; 7],
+        },
+    }
+}

@@ -1,0 +1,208 @@
+//! Plans a controller can execute, against the real server: per-waypoint velocities and
+//! accelerations that are the joint path's derivatives (checked against finite differences of
+//! the joints themselves, independent of the number of waypoints, at rest at the ends), and an
+//! honest `linear` time law.
+
+use serde_json::{Value, json};
+
+mod common;
+use common::{I, start_server};
+
+async fn post(base: &str, path: &str, body: &Value) -> (u16, Value) {
+    let r = reqwest::Client::new()
+        .post(format!("{base}{path}"))
+        .json(body)
+        .send()
+        .await
+        .unwrap();
+    (r.status().as_u16(), r.json().await.unwrap())
+}
+
+fn seven(v: &Value) -> [f64; 7] {
+    let a = v.as_array().expect("seven numbers");
+    assert_eq!(a.len(), 7);
+    std::array::from_fn(|j| a[j].as_f64().unwrap())
+}
+
+/// The thesis' X line, the line over the base (the wrist through the base z axis) and a
+/// diagonal one with a turn of the hand.
+fn lines() -> Vec<(&'static str, Value)> {
+    let turned = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+    vec![
+        (
+            "x",
+            json!({"start": {"position": [0.2, -0.6, 0.3], "rotation": I},
+                   "goal": {"position": [-0.2, -0.6, 0.3], "rotation": I}}),
+        ),
+        (
+            "over the base",
+            json!({"start": {"position": [-0.1, 0, 0.8824], "rotation": I},
+                   "goal": {"position": [0.1, 0, 0.8824], "rotation": I}}),
+        ),
+        (
+            "diagonal",
+            json!({"start": {"position": [0.3, 0.3, 0.4], "rotation": I},
+                   "goal": {"position": [0.1, 0.5, 0.6], "rotation": turned}}),
+        ),
+    ]
+}
+
+async fn plan(base: &str, line: &Value, waypoints: usize, law: &str) -> Value {
+    let mut body = line.clone();
+    body["waypoints"] = json!(waypoints);
+    body["duration"] = json!(2.0);
+    body["time_scaling"] = json!(law);
+    let (s, p) = post(base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 200, "{p}");
+    p
+}
+
+/// The largest difference between the reported velocities (accelerations) and the central
+/// differences of the joints over t, at the interior waypoints, skipping those within `skip`
+/// of a time where the time law's acceleration steps.
+fn central_difference_errors(plan: &Value, steps: &[f64], skip: f64) -> (f64, f64, f64, f64) {
+    let w = plan["waypoints"].as_array().unwrap();
+    let (mut dv, mut da, mut vmax, mut amax) = (0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for k in 1..w.len() - 1 {
+        let t = w[k]["t"].as_f64().unwrap();
+        let duration = plan["duration"].as_f64().unwrap();
+        if steps.iter().any(|&x| (t / duration - x).abs() < skip) {
+            continue;
+        }
+        let (t0, t2) = (
+            w[k - 1]["t"].as_f64().unwrap(),
+            w[k + 1]["t"].as_f64().unwrap(),
+        );
+        let dt = 0.5 * (t2 - t0);
+        let (q0, q1, q2) = (
+            seven(&w[k - 1]["joints"]),
+            seven(&w[k]["joints"]),
+            seven(&w[k + 1]["joints"]),
+        );
+        let (v, a) = (seven(&w[k]["velocities"]), seven(&w[k]["accelerations"]));
+        for j in 0..7 {
+            dv = dv.max(((q2[j] - q0[j]) / (2.0 * dt) - v[j]).abs());
+            da = da.max(((q2[j] - 2.0 * q1[j] + q0[j]) / (dt * dt) - a[j]).abs());
+            vmax = vmax.max(v[j].abs());
+            amax = amax.max(a[j].abs());
+        }
+    }
+    (dv, da, vmax, amax)
+}
+
+#[tokio::test]
+async fn velocities_and_accelerations_are_the_joint_paths_derivatives() {
+    let base = start_server().await;
+    for (name, line) in lines() {
+        for (law, steps) in [
+            ("quintic", vec![]),
+            ("trapezoidal", vec![1.0 / 3.0, 2.0 / 3.0]),
+        ] {
+            let mut errors = Vec::new();
+            let mut finest = Value::Null;
+            for n in [1001, 2001, 4001] {
+                finest = plan(&base, &line, n, law).await;
+                errors.push(central_difference_errors(&finest, &steps, 0.01));
+            }
+            let (_, _, vmax, amax) = errors[0];
+            assert!(vmax > 0.1 && amax > 0.1, "{name} {law}: the arm moves");
+            for pair in errors.windows(2) {
+                let ((dv1, da1, ..), (dv2, da2, ..)) = (pair[0], pair[1]);
+                // Central differences of the joints agree with the velocities to O(dt^2): a
+                // quarter as large when dt halves (or at rounding's floor).
+                assert!(dv2 < 0.35 * dv1 + 1e-9, "{name} {law}: {dv1} -> {dv2}");
+                // The accelerations are those of a twice-differentiable path whose third
+                // derivative steps at the spline's knots: second differences straddling a knot
+                // converge to them as O(dt) there (O(dt^2) elsewhere), so the error at least
+                // nearly halves.
+                assert!(da2 < 0.65 * da1 + 1e-6, "{name} {law}: {da1} -> {da2}");
+            }
+            let (dv, da, ..) = errors[2];
+            assert!(
+                dv < 1e-4 * vmax && da < 3e-2 * amax,
+                "{name} {law}: {dv} {da}"
+            );
+            let fine = finest;
+            // The summary's maxima are these rates' maxima.
+            let max_v = seven(&fine["summary"]["max_joint_velocity"]);
+            let w = fine["waypoints"].as_array().unwrap();
+            for (j, max) in max_v.iter().enumerate() {
+                let most = w
+                    .iter()
+                    .map(|p| seven(&p["velocities"])[j].abs())
+                    .fold(0.0, f64::max);
+                assert_eq!(*max, most, "{name} {law} joint {}", j + 1);
+            }
+        }
+    }
+}
+
+#[tokio::test]
+async fn derivatives_do_not_depend_on_the_number_of_waypoints() {
+    let base = start_server().await;
+    for (name, line) in lines() {
+        let a = plan(&base, &line, 101, "trapezoidal").await;
+        let b = plan(&base, &line, 201, "trapezoidal").await;
+        let (wa, wb) = (
+            a["waypoints"].as_array().unwrap(),
+            b["waypoints"].as_array().unwrap(),
+        );
+        for k in 0..wa.len() {
+            let (p, q) = (&wa[k], &wb[2 * k]);
+            assert_eq!(p["t"], q["t"]);
+            for member in ["joints", "velocities", "accelerations"] {
+                let (x, y) = (seven(&p[member]), seven(&q[member]));
+                for j in 0..7 {
+                    assert!(
+                        (x[j] - y[j]).abs() < 1e-6 * (1.0 + x[j].abs()),
+                        "{name}: waypoint {k} {member}[{j}] {} vs {}",
+                        x[j],
+                        y[j]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[tokio::test]
+async fn plans_start_and_stop_at_rest() {
+    let base = start_server().await;
+    for (name, line) in lines() {
+        for law in ["trapezoidal", "quintic"] {
+            let p = plan(&base, &line, 50, law).await;
+            let w = p["waypoints"].as_array().unwrap();
+            for end in [&w[0], &w[w.len() - 1]] {
+                assert_eq!(seven(&end["velocities"]), [0.0; 7], "{name} {law}");
+            }
+            assert!(p["summary"]["max_joint_acceleration"].is_array());
+        }
+    }
+}
+
+#[tokio::test]
+async fn the_linear_time_law_is_honest_about_its_velocity_steps() {
+    let base = start_server().await;
+    let (_, line) = lines().remove(0);
+    let mut body = line.clone();
+    body["time_scaling"] = json!("linear");
+    body["robot"] = json!({"joint_acceleration_limits": [1, 1, 1, 1, 1, 1, 1]});
+    let (s, e) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 422, "{e}");
+    assert_eq!(e["errors"][0]["pointer"], "/time_scaling");
+    body["robot"] = json!({"joint_velocity_limits": [1, 1, 1, 1, 1, 1, 1]});
+    let (s, p) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 200, "{p}");
+    assert!(p["summary"]["max_joint_acceleration"].is_null(), "{p}");
+    let warned = p["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|w| w.as_str().unwrap().contains("velocity step"));
+    assert!(warned, "{}", p["warnings"]);
+    // It moves from the first waypoint on, at the speed the limits allow.
+    let w = p["waypoints"].as_array().unwrap();
+    let v0 = seven(&w[0]["velocities"]);
+    assert!(v0.iter().any(|v| v.abs() > 0.1), "{v0:?}");
+    assert!(v0.iter().all(|v| v.abs() <= 1.0 + 1e-9), "{v0:?}");
+}
