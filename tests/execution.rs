@@ -206,3 +206,109 @@ async fn the_linear_time_law_is_honest_about_its_velocity_steps() {
     assert!(v0.iter().any(|v| v.abs() > 0.1), "{v0:?}");
     assert!(v0.iter().all(|v| v.abs() <= 1.0 + 1e-9), "{v0:?}");
 }
+
+#[tokio::test]
+async fn joint_trajectory_is_the_ros_message_of_the_same_plan() {
+    let base = start_server().await;
+    let (_, line) = lines().remove(1);
+    let mut body = line.clone();
+    body["waypoints"] = json!(40);
+    body["duration"] = json!(1.7);
+    let (_, plan) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(
+        plan["joint_names"],
+        json!([
+            "joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6", "joint_7"
+        ])
+    );
+    body["format"] = json!("joint_trajectory");
+    let (s, jt) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 200, "{jt}");
+    let keys: Vec<&String> = jt.as_object().unwrap().keys().collect();
+    assert_eq!(keys, ["joint_names", "points"], "no pose members");
+    assert_eq!(jt["joint_names"], plan["joint_names"]);
+    let (points, waypoints) = (
+        jt["points"].as_array().unwrap(),
+        plan["waypoints"].as_array().unwrap(),
+    );
+    assert_eq!(points.len(), 40);
+    for (p, w) in points.iter().zip(waypoints) {
+        assert_eq!(p["positions"], w["joints"]);
+        assert_eq!(p["velocities"], w["velocities"]);
+        assert_eq!(p["accelerations"], w["accelerations"]);
+        let (sec, nanosec) = (
+            p["time_from_start"]["sec"].as_i64().unwrap(),
+            p["time_from_start"]["nanosec"].as_u64().unwrap(),
+        );
+        assert!(nanosec < 1_000_000_000);
+        let t = w["t"].as_f64().unwrap();
+        assert!((sec as f64 + nanosec as f64 * 1e-9 - t).abs() <= 0.5e-9 + 1e-15);
+    }
+    let last = &points[39]["time_from_start"];
+    assert_eq!(
+        (last["sec"].as_i64(), last["nanosec"].as_u64()),
+        (Some(1), Some(700_000_000))
+    );
+}
+
+#[tokio::test]
+async fn csv_reads_back_to_the_numbers_of_the_json() {
+    let base = start_server().await;
+    let (_, line) = lines().remove(2);
+    let mut body = line.clone();
+    body["waypoints"] = json!(25);
+    let (_, plan) = post(&base, "/v1/trajectories/line", &body).await;
+    let client = reqwest::Client::new();
+    let r = client
+        .post(format!("{base}/v1/trajectories/line"))
+        .header("accept", "text/csv")
+        .json(&body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 200);
+    assert!(
+        r.headers()["content-type"]
+            .to_str()
+            .unwrap()
+            .starts_with("text/csv")
+    );
+    let text = r.text().await.unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let mut expected = vec!["t".to_string(), "s".to_string()];
+    for prefix in ["q", "dq", "ddq"] {
+        expected.extend((1..=7).map(|j| format!("{prefix}{j}")));
+    }
+    expected.extend(["x", "y", "z", "qw", "qx", "qy", "qz", "psi"].map(String::from));
+    assert_eq!(header, expected);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let waypoints = plan["waypoints"].as_array().unwrap();
+    assert_eq!(rows.len(), waypoints.len());
+    for (row, w) in rows.iter().zip(waypoints) {
+        let q = &w["pose"]["quaternion"];
+        let mut json_row = vec![w["t"].as_f64().unwrap(), w["s"].as_f64().unwrap()];
+        for member in ["joints", "velocities", "accelerations"] {
+            json_row.extend(seven(&w[member]));
+        }
+        let p = &w["pose"]["position"];
+        json_row.extend((0..3).map(|i| p[i].as_f64().unwrap()));
+        json_row.extend(["w", "x", "y", "z"].map(|c| q[c].as_f64().unwrap()));
+        json_row.push(w["arm_angle"].as_f64().unwrap());
+        assert_eq!(*row, json_row, "exactly the same numbers");
+    }
+    // A failure is still a problem document, whatever the Accept header.
+    let mut bad = body.clone();
+    bad["waypoints"] = json!(1);
+    let r = client
+        .post(format!("{base}/v1/trajectories/line"))
+        .header("accept", "text/csv")
+        .json(&bad)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 422);
+    assert_eq!(r.headers()["content-type"], "application/problem+json");
+}

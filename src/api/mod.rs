@@ -18,6 +18,7 @@ pub mod arm_angle;
 pub mod dto;
 pub mod error;
 pub mod fk;
+pub mod formats;
 pub mod ik;
 pub mod integers;
 pub mod metrics;

@@ -72,6 +72,11 @@ impl RobotDto {
         }
     }
 
+    /// The joint names of an optional `robot` member: `joint_1` to `joint_7`.
+    pub fn joint_names(_dto: &Option<RobotDto>) -> [String; 7] {
+        std::array::from_fn(|j| format!("joint_{}", j + 1))
+    }
+
     /// The joint speed limits of an optional `robot` member, checked by the planner's rule
     /// (errors point below `/robot`).
     pub fn speed_limits(dto: &Option<RobotDto>) -> Result<SpeedLimits, ApiError> {

@@ -5,6 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use axum::Router;
 use axum::extract::State;
+use axum::http::HeaderMap;
 use axum::response::Response;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
@@ -15,6 +16,7 @@ use super::AppState;
 use super::arm_angle::pairs;
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
+use super::formats;
 use super::pose::{PoseIn, QuaternionDto, vec3};
 use super::robot::RobotDto;
 use super::schemas::{
@@ -84,6 +86,18 @@ pub enum Include {
     FeasibleIntervals,
 }
 
+/// The shape of a plan's answer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanFormat {
+    /// The plan with poses, arm angles, elbows and the summary (default).
+    #[default]
+    Plan,
+    /// ROS 2 `trajectory_msgs/msg/JointTrajectory` as JSON: joint names and points with
+    /// positions, velocities, accelerations and `time_from_start`.
+    JointTrajectory,
+}
+
 /// A straight-line planning request.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -112,6 +126,8 @@ pub struct LineRequestDto {
     pub robot: Option<RobotDto>,
     /// Extra per-waypoint members.
     pub include: Option<Vec<Include>>,
+    /// `plan` (default) or `joint_trajectory` (REST only; `Accept: text/csv` answers CSV).
+    pub format: Option<PlanFormat>,
 }
 
 /// A pose in a plan: position and quaternion.
@@ -185,6 +201,8 @@ pub struct SummaryDto {
 /// A plan.
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct PlanResponse {
+    /// The robot's joint names, in the order of every joint vector.
+    pub joint_names: [String; 7],
     /// The one configuration of the whole path.
     pub configuration: ConfigurationDto,
     /// Duration (s).
@@ -269,6 +287,8 @@ pub struct Prepared {
     /// Whether each waypoint carries the band the strategy followed (a format flag of the
     /// answer, not the planner's business).
     pub include_bands: bool,
+    /// The robot's joint names.
+    pub joint_names: [String; 7],
     /// What the input conversion changed.
     pub warnings: Vec<String>,
 }
@@ -281,6 +301,8 @@ pub struct Answer {
     pub plan: Plan,
     /// The band at each waypoint (`include: ["feasible_intervals"]`).
     pub bands: Option<Vec<IntervalSet>>,
+    /// The robot's joint names.
+    pub joint_names: [String; 7],
     /// What the input conversion changed.
     pub warnings: Vec<String>,
 }
@@ -333,6 +355,7 @@ impl LineRequestDto {
             robot,
             request,
             include_bands,
+            joint_names: RobotDto::joint_names(&self.robot),
             warnings,
         })
     }
@@ -482,10 +505,12 @@ pub fn response(answer: Answer) -> PlanResponse {
     let Answer {
         plan,
         bands,
+        joint_names,
         warnings,
     } = answer;
     let (summary, warnings) = summary(&plan, warnings);
     PlanResponse {
+        joint_names,
         configuration: plan.configuration.into(),
         duration: plan.duration,
         warnings,
@@ -515,6 +540,7 @@ pub fn plan(prepared: Prepared, cancel: &AtomicBool) -> Result<Answer, PlanError
         robot,
         request,
         include_bands,
+        joint_names,
         warnings,
     } = prepared;
     let plan = plan_line(&robot, &request, cancel)?;
@@ -533,6 +559,7 @@ pub fn plan(prepared: Prepared, cancel: &AtomicBool) -> Result<Answer, PlanError
     Ok(Answer {
         plan,
         bands,
+        joint_names,
         warnings,
     })
 }
@@ -547,19 +574,43 @@ pub async fn plan_blocking(state: &AppState, prepared: Prepared) -> Result<Answe
 /// Plan a straight line from `start` to `goal`.
 #[utoipa::path(post, path = "/v1/trajectories/line", tag = "trajectories", request_body = LineRequestDto,
     responses(
-        (status = 200, description = "The plan: one configuration, every waypoint within limits, joints that never jump", body = PlanResponse),
+        (status = 200, description = "The plan: one configuration, every waypoint within limits, joints that never jump; with `format: joint_trajectory` a ROS 2 JointTrajectory; with `Accept: text/csv` one CSV line per waypoint (header `t,s,q1..q7,dq1..dq7,ddq1..ddq7,x,y,z,qw,qx,qy,qz,psi`)", content(
+            (LineAnswer = "application/json"),
+            (String = "text/csv"),
+        )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request, or no plan: `code` (out_of_reach, elbow_limit, band_closed, discontinuous, fixed_arm_angle_infeasible, too_fast) with `waypoint`, `s`, `blocking_joints` (band_closed, fixed_arm_angle_infeasible: the joints whose limits stop it) or `joints` (discontinuous: the joints that would jump), `configuration`, `minimum_duration`", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn line(
     State(state): State<AppState>,
+    headers: HeaderMap,
     ApiJson(req): ApiJson<LineRequestDto>,
 ) -> Result<Response, ApiError> {
+    let format = req.format.unwrap_or_default();
     let prepared = req.prepare("")?;
     let answer = plan_blocking(&state, prepared).await?;
+    if formats::wants_csv(&headers) {
+        return Ok(formats::csv_response(&answer));
+    }
     let capacity = 1024 + answer.plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
-    Ok(json_response(&response(answer), capacity))
+    let body = match format {
+        PlanFormat::Plan => LineAnswer::Plan(Box::new(response(answer))),
+        PlanFormat::JointTrajectory => {
+            LineAnswer::JointTrajectory(formats::JointTrajectory::from(&answer))
+        }
+    };
+    Ok(json_response(&body, capacity))
+}
+
+/// The answer's JSON shapes: a plan, or a JointTrajectory.
+#[derive(Serialize, ToSchema)]
+#[serde(untagged)]
+enum LineAnswer {
+    /// `format: plan` (default).
+    Plan(Box<PlanResponse>),
+    /// `format: joint_trajectory`.
+    JointTrajectory(formats::JointTrajectory),
 }
 
 /// The trajectory routes (the REST one; the stream is in `stream`).

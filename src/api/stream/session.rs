@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use serde_json::{Map, Value};
 
 use super::super::error::ApiError;
-use super::super::trajectories::{Answer, Prepared, WaypointDto, summary};
+use super::super::trajectories::{Answer, PlanFormat, Prepared, WaypointDto, summary};
 use super::messages::{CancelMessage, ClientMessage, Pace, PlanMessage, Refusal, ServerMessage};
 
 /// Waypoint messages sent per turn at immediate pace: between batches the loop looks at the
@@ -259,7 +259,15 @@ impl Session {
             return;
         }
         while let Some(PlanMessage { id, request, pace }) = self.queue.pop_front() {
-            match request.prepare("/request") {
+            let prepared = match request.format {
+                Some(PlanFormat::JointTrajectory) => Err(ApiError::invalid(
+                    "/request/format",
+                    "the stream sends waypoint messages (with velocities and accelerations): \
+                     joint_trajectory is a format of POST /v1/trajectories/line",
+                )),
+                _ => request.prepare("/request"),
+            };
+            match prepared {
                 Ok(prepared) => {
                     self.planning = Some(Planning {
                         id,

@@ -1,0 +1,179 @@
+//! A plan in the shapes controllers take as is: ROS 2 `trajectory_msgs/msg/JointTrajectory` as
+//! JSON, and CSV (one line per waypoint, shortest round-trip decimals).
+
+use std::fmt::Write;
+
+use axum::http::{HeaderMap, HeaderValue, header};
+use axum::response::{IntoResponse, Response};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::schemas::{accelerations_schema, joints_schema, velocities_schema};
+use super::trajectories::Answer;
+
+/// A duration as ROS writes it: whole seconds and nanoseconds in [0, 1e9).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+pub struct RosDuration {
+    /// Whole seconds.
+    pub sec: i64,
+    /// Nanoseconds, in [0, 999999999].
+    #[schema(minimum = 0, maximum = 999_999_999)]
+    pub nanosec: u32,
+}
+
+impl RosDuration {
+    /// `t` seconds (t >= 0), to the nearest nanosecond.
+    pub fn from_seconds(t: f64) -> Self {
+        let total = (t * 1e9).round() as i64;
+        RosDuration {
+            sec: total.div_euclid(1_000_000_000),
+            nanosec: total.rem_euclid(1_000_000_000) as u32,
+        }
+    }
+}
+
+/// One point of a JointTrajectory.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct JointTrajectoryPoint {
+    /// q1..q7 (rad).
+    #[schema(schema_with = joints_schema)]
+    pub positions: [f64; 7],
+    /// dq/dt (rad/s).
+    #[schema(schema_with = velocities_schema)]
+    pub velocities: [f64; 7],
+    /// d2q/dt2 (rad/s^2).
+    #[schema(schema_with = accelerations_schema)]
+    pub accelerations: [f64; 7],
+    /// Time from the start.
+    pub time_from_start: RosDuration,
+}
+
+/// A plan as ROS 2 `trajectory_msgs/msg/JointTrajectory` (without the header).
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct JointTrajectory {
+    /// The robot's joint names, in order.
+    pub joint_names: Vec<String>,
+    /// One point per waypoint.
+    pub points: Vec<JointTrajectoryPoint>,
+}
+
+impl From<&Answer> for JointTrajectory {
+    fn from(a: &Answer) -> Self {
+        JointTrajectory {
+            joint_names: a.joint_names.to_vec(),
+            points: a
+                .plan
+                .waypoints
+                .iter()
+                .map(|w| JointTrajectoryPoint {
+                    positions: w.joints,
+                    velocities: w.velocities,
+                    accelerations: w.accelerations,
+                    time_from_start: RosDuration::from_seconds(w.t),
+                })
+                .collect(),
+        }
+    }
+}
+
+/// The CSV header: time, path parameter, joints, velocities, accelerations, the flange
+/// position and orientation (unit quaternion, w >= 0), the arm angle.
+pub const CSV_HEADER: &str = "t,s,q1,q2,q3,q4,q5,q6,q7,dq1,dq2,dq3,dq4,dq5,dq6,dq7,\
+ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7,x,y,z,qw,qx,qy,qz,psi";
+
+/// Bytes of CSV per waypoint, about: to size the answer's buffer once.
+const CSV_BYTES_PER_WAYPOINT: usize = 600;
+
+/// The plan as CSV: the header, then one line per waypoint. Numbers are Rust's shortest
+/// decimals that read back to the same f64.
+pub fn csv(a: &Answer) -> String {
+    let mut out = String::with_capacity(64 + a.plan.waypoints.len() * CSV_BYTES_PER_WAYPOINT);
+    out.push_str(CSV_HEADER);
+    out.push('\n');
+    for w in &a.plan.waypoints {
+        let p = &w.pose.position;
+        let q = super::pose::PoseOut::from(&w.pose).quaternion;
+        let fields = [w.t, w.s]
+            .into_iter()
+            .chain(w.joints)
+            .chain(w.velocities)
+            .chain(w.accelerations)
+            .chain([p.x, p.y, p.z, q.w, q.x, q.y, q.z, w.arm_angle]);
+        for (i, x) in fields.enumerate() {
+            if i > 0 {
+                out.push(',');
+            }
+            // Writing to a String cannot fail.
+            let _ = write!(out, "{x}");
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Whether the client asks for CSV (`Accept: text/csv`, alone or among others before any JSON).
+pub fn wants_csv(headers: &HeaderMap) -> bool {
+    headers
+        .get_all(header::ACCEPT)
+        .iter()
+        .filter_map(|v| v.to_str().ok())
+        .flat_map(|v| v.split(','))
+        .map(|t| {
+            t.split(';')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_ascii_lowercase()
+        })
+        .find(|t| t == "text/csv" || t == "application/json" || t == "*/*")
+        .is_some_and(|t| t == "text/csv")
+}
+
+/// The plan as a `text/csv` response.
+pub fn csv_response(a: &Answer) -> Response {
+    let mut r = csv(a).into_response();
+    r.headers_mut().insert(
+        header::CONTENT_TYPE,
+        HeaderValue::from_static("text/csv; charset=utf-8"),
+    );
+    r
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ros_durations_carry_into_seconds() {
+        assert_eq!(
+            RosDuration::from_seconds(1.5),
+            RosDuration {
+                sec: 1,
+                nanosec: 500_000_000
+            }
+        );
+        assert_eq!(
+            RosDuration::from_seconds(0.9999999999),
+            RosDuration { sec: 1, nanosec: 0 }
+        );
+        assert_eq!(
+            RosDuration::from_seconds(0.0),
+            RosDuration { sec: 0, nanosec: 0 }
+        );
+    }
+
+    #[test]
+    fn accept_headers_choose_csv_only_when_asked() {
+        let with = |v: &str| {
+            let mut h = HeaderMap::new();
+            h.insert(header::ACCEPT, HeaderValue::from_str(v).unwrap());
+            wants_csv(&h)
+        };
+        assert!(with("text/csv"));
+        assert!(with("text/csv; charset=utf-8, application/json;q=0.5"));
+        assert!(!with("application/json"));
+        assert!(!with("*/*"));
+        assert!(!with("application/json, text/csv"));
+        assert!(!wants_csv(&HeaderMap::new()));
+    }
+}
