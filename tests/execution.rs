@@ -312,3 +312,90 @@ async fn csv_reads_back_to_the_numbers_of_the_json() {
     assert_eq!(r.status(), 422);
     assert_eq!(r.headers()["content-type"], "application/problem+json");
 }
+
+const START: [f64; 7] = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
+const GOAL: [f64; 7] = [0.6, 0.9, -0.1, 1.0, 0.2, 1.1, 0.3];
+
+#[tokio::test]
+async fn a_plan_starts_and_ends_at_the_given_joints() {
+    let base = start_server().await;
+    let (_, fk) = post(&base, "/v1/fk", &json!({"joints": START})).await;
+    let body = json!({"start": {"joints": START}, "goal": {"joints": GOAL}, "waypoints": 60});
+    let (s, p) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 200, "{p}");
+    let w = p["waypoints"].as_array().unwrap();
+    assert_eq!(seven(&w[0]["joints"]), START);
+    assert_eq!(seven(&w[59]["joints"]), GOAL);
+    assert_eq!(p["configuration"], fk["configuration"]);
+    assert!(
+        (w[0]["arm_angle"].as_f64().unwrap() - fk["arm_angle"].as_f64().unwrap()).abs() < 1e-12
+    );
+    // The second waypoint continues from there: a small step, not a jump to another arm angle.
+    assert!(
+        p["summary"]["max_joint_step"].as_f64().unwrap() < 0.05,
+        "{}",
+        p["summary"]
+    );
+    // With a pose for the goal, the start joints alone are kept.
+    let goal_pose = post(&base, "/v1/fk", &json!({"joints": GOAL})).await.1["pose"].clone();
+    let body = json!({"start": {"joints": START},
+                      "goal": {"position": goal_pose["position"], "rotation": goal_pose["rotation"]}});
+    let (s, p) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 200, "{p}");
+    assert_eq!(seven(&p["waypoints"][0]["joints"]), START);
+}
+
+#[tokio::test]
+async fn given_joints_are_checked_and_keep_one_configuration() {
+    let base = start_server().await;
+    // The goal in another configuration (the same pose with the wrist flipped: q5 - pi, -q6,
+    // q7 - pi).
+    let mut flipped = GOAL;
+    flipped[4] -= std::f64::consts::PI;
+    flipped[5] = -flipped[5];
+    flipped[6] -= std::f64::consts::PI;
+    let body = json!({"start": {"joints": START}, "goal": {"joints": flipped}});
+    let (s, e) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 422, "{e}");
+    assert_eq!(e["code"], "configuration_mismatch");
+    assert_eq!(
+        e["start_joints"],
+        json!({"shoulder": 1, "elbow": 1, "wrist": 1})
+    );
+    assert_eq!(
+        e["goal_joints"],
+        json!({"shoulder": 1, "elbow": 1, "wrist": -1})
+    );
+    // Outside the limits: the joints are named.
+    let mut bent = START;
+    bent[3] = 3.0;
+    let (s, e) = post(
+        &base,
+        "/v1/trajectories/line",
+        &json!({"start": {"joints": bent}, "goal": {"joints": GOAL}}),
+    )
+    .await;
+    assert_eq!(s, 422, "{e}");
+    assert_eq!(e["errors"][0]["pointer"], "/start/joints");
+    assert!(
+        e["errors"][0]["message"].as_str().unwrap().contains("q4"),
+        "{e}"
+    );
+    // Joints and a pose at once are refused.
+    let (s, e) = post(
+        &base,
+        "/v1/trajectories/line",
+        &json!({"start": {"joints": START, "position": [0.1, 0.2, 0.3]}, "goal": {"joints": GOAL}}),
+    )
+    .await;
+    assert_eq!(
+        (s, e["errors"][0]["pointer"].as_str()),
+        (422, Some("/start"))
+    );
+    // Only the continuous strategy plans on from given joints.
+    let body = json!({"start": {"joints": START}, "goal": {"joints": GOAL},
+                      "arm_angle": {"strategy": "fraction", "fraction": 0.5}});
+    let (s, e) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 422, "{e}");
+    assert_eq!(e["errors"][0]["pointer"], "/arm_angle/strategy");
+}

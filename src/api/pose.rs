@@ -31,7 +31,7 @@ pub struct QuaternionDto {
 /// than 1e-3 (max|R^T R - I| or |det R - 1|) is refused; between 1e-9 and 1e-3 it is projected
 /// to the nearest rotation with a warning. A quaternion's norm may be off 1 by at most 1e-3.
 /// (`null` counts as absent.) Its schema, by hand below, is the `oneOf` of the three forms.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseIn {
     /// Flange position [x, y, z] (m).

@@ -22,7 +22,7 @@ use super::robot::RobotDto;
 use super::schemas::{
     accelerations_schema, joints_schema, max_accelerations_schema, velocities_schema,
 };
-use crate::kinematics::{Configuration, IntervalSet, SrsRobot};
+use crate::kinematics::{CheckedPose, Configuration, IntervalSet, SrsRobot, flange_pose};
 use crate::planning::{
     ArmAngleStrategy, DurationPolicy, LineRequest, Plan, PlanError, Summary, TimeLaw, Waypoint,
     plan_line,
@@ -98,14 +98,90 @@ pub enum PlanFormat {
     JointTrajectory,
 }
 
+/// A line's start or goal: a flange pose (in any of the pose forms), or the robot's joints
+/// `{"joints": [7]}` (rad).
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct LineEndDto {
+    /// Flange position [x, y, z] (m).
+    pub position: Option<[f64; 3]>,
+    /// Rotation matrix, row-major.
+    pub rotation: Option<[[f64; 3]; 3]>,
+    /// Orientation as a unit quaternion.
+    pub quaternion: Option<QuaternionDto>,
+    /// Homogeneous transform, row-major.
+    pub matrix: Option<[[f64; 4]; 4]>,
+    /// The robot's joints q1..q7 (rad), instead of a pose.
+    pub joints: Option<[f64; 7]>,
+}
+
+impl utoipa::PartialSchema for LineEndDto {
+    fn schema() -> utoipa::openapi::RefOr<utoipa::openapi::Schema> {
+        use utoipa::openapi::schema::{ObjectBuilder, OneOfBuilder};
+        let joints = ObjectBuilder::new()
+            .property("joints", joints_schema())
+            .required("joints")
+            .additional_properties(Some(
+                utoipa::openapi::schema::AdditionalProperties::FreeForm(false),
+            ))
+            .description(Some("The robot's joints (rad): the plan starts (or ends) exactly there, in their configuration and at their arm angle."));
+        OneOfBuilder::new()
+            .item(utoipa::openapi::Ref::from_schema_name("PoseIn"))
+            .item(joints)
+            .description(Some("A flange pose, or the robot's joints."))
+            .into()
+    }
+}
+
+impl ToSchema for LineEndDto {
+    fn schemas(
+        schemas: &mut Vec<(
+            String,
+            utoipa::openapi::RefOr<utoipa::openapi::schema::Schema>,
+        )>,
+    ) {
+        schemas.push(("PoseIn".into(), <PoseIn as utoipa::PartialSchema>::schema()));
+        <PoseIn as ToSchema>::schemas(schemas);
+    }
+}
+
+/// A line's end as the planner takes it.
+enum LineEnd {
+    Pose(CheckedPose),
+    Joints([f64; 7]),
+}
+
+impl LineEndDto {
+    fn resolve(&self, at: &str) -> Result<LineEnd, ApiError> {
+        let pose = PoseIn {
+            position: self.position,
+            rotation: self.rotation,
+            quaternion: self.quaternion,
+            matrix: self.matrix,
+        };
+        match self.joints {
+            Some(q) => {
+                if pose != PoseIn::default() {
+                    return Err(ApiError::invalid(
+                        at,
+                        "give `joints` or a pose (`position` with `rotation` or `quaternion`, or `matrix`), not both",
+                    ));
+                }
+                Ok(LineEnd::Joints(q))
+            }
+            None => Ok(LineEnd::Pose(pose.to_pose(at)?)),
+        }
+    }
+}
+
 /// A straight-line planning request.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LineRequestDto {
-    /// Start pose.
-    pub start: PoseIn,
-    /// Goal pose.
-    pub goal: PoseIn,
+    /// The start: a flange pose, or the robot's joints.
+    pub start: LineEndDto,
+    /// The goal: a flange pose, or the robot's joints.
+    pub goal: LineEndDto,
     /// Number of waypoints, 2..100000 (default 100).
     #[schema(minimum = 2, maximum = 100000)]
     #[serde(default, deserialize_with = "super::integers::optional")]
@@ -315,17 +391,29 @@ impl LineRequestDto {
             Some(r) => r.to_robot(&format!("{at}/robot"))?,
         };
         let speed = RobotDto::speed_limits(&self.robot)?;
-        let start = self.start.to_pose(&format!("{at}/start"))?;
-        let goal = self.goal.to_pose(&format!("{at}/goal"))?;
+        let start = self.start.resolve(&format!("{at}/start"))?;
+        let goal = self.goal.resolve(&format!("{at}/goal"))?;
         let mut warnings = Vec::new();
-        warnings.extend(start.warning.map(|w| format!("start: {w}")));
-        warnings.extend(goal.warning.map(|w| format!("goal: {w}")));
+        let mut pose = |end: &LineEnd, what: &str| match end {
+            LineEnd::Pose(p) => {
+                warnings.extend(p.warning.as_ref().map(|w| format!("{what}: {w}")));
+                p.pose
+            }
+            LineEnd::Joints(q) => flange_pose(&robot, q),
+        };
+        let (start_pose, goal_pose) = (pose(&start, "start"), pose(&goal, "goal"));
         let waypoints = self.waypoints.unwrap_or(100);
         let strategy = match self.arm_angle {
             None => ArmAngleStrategy::Continuous { start: None },
             Some(a) => strategy(&a, &format!("{at}/arm_angle"))?,
         };
-        let mut request = LineRequest::new(start.pose, goal.pose);
+        let mut request = LineRequest::new(start_pose, goal_pose);
+        if let LineEnd::Joints(q) = start {
+            request = request.from_start_joints(&robot, q);
+        }
+        if let LineEnd::Joints(q) = goal {
+            request = request.to_goal_joints(&robot, q);
+        }
         request.waypoints = waypoints;
         request.time_law = match self.time_scaling.unwrap_or(TimeScaling::Trapezoidal) {
             TimeScaling::Trapezoidal => TimeLaw::Trapezoidal,
@@ -483,6 +571,18 @@ fn plan_error(e: &PlanError) -> ApiError {
         } => {
             ext.insert("minimum_duration".into(), json!(minimum_duration));
             "Too fast for the joint velocity and acceleration limits"
+        }
+        PlanError::ConfigurationMismatch {
+            first_what,
+            first,
+            second_what,
+            second,
+        } => {
+            // Both configurations, named by what has them.
+            let key = |what: &str| what.replace(' ', "_");
+            ext.insert(key(first_what), json!(ConfigurationDto::from(*first)));
+            ext.insert(key(second_what), json!(ConfigurationDto::from(*second)));
+            "The start and the goal are in different configurations"
         }
         PlanError::Cancelled => return ApiError::Internal("planning cancelled".into()),
     };

@@ -106,6 +106,21 @@ pub enum PlanError {
         /// The duration asked for (s).
         requested: f64,
     },
+    /// The joints given for the start and the goal (or a requested configuration) are in
+    /// different configurations: a plan keeps one.
+    #[error(
+        "the {first_what} is in configuration {first} and the {second_what} in {second}: a plan keeps one configuration"
+    )]
+    ConfigurationMismatch {
+        /// What has the first (`start joints`, `configuration`).
+        first_what: &'static str,
+        /// Its configuration.
+        first: Configuration,
+        /// What has the second (`goal joints`, `start joints`).
+        second_what: &'static str,
+        /// Its configuration.
+        second: Configuration,
+    },
     /// The caller cancelled the work.
     #[error("planning was cancelled")]
     Cancelled,
@@ -122,6 +137,7 @@ impl PlanError {
             PlanError::Discontinuous { .. } => "discontinuous",
             PlanError::FixedArmAngleInfeasible { .. } => "fixed_arm_angle_infeasible",
             PlanError::TooFast { .. } => "too_fast",
+            PlanError::ConfigurationMismatch { .. } => "configuration_mismatch",
             PlanError::Cancelled => "cancelled",
         }
     }

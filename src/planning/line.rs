@@ -13,11 +13,13 @@ use super::plan::{Finished, Plan};
 use super::rates::rates;
 use super::request::{ArmAngleStrategy, LineRequest};
 use super::sample::Sample;
-use super::search::{Found, SearchFailure};
+use super::search::{Ends, Found, SearchFailure};
 use super::strategies::{
     Context, Failure, Grid, JointPath, continuous, fixed, fraction, max_margin,
 };
-use crate::kinematics::{Configuration, NoSolution, SrsRobot, elbow_limit};
+use crate::kinematics::{
+    Configuration, Joints, NoSolution, Pose, SrsRobot, elbow_limit, forward, wrap_to_circle,
+};
 
 /// How often (in samples) the planner looks at its cancel flag.
 const CANCEL_EVERY: usize = 256;
@@ -59,6 +61,14 @@ pub fn plan_line(
     cancel: &AtomicBool,
 ) -> Result<Plan, PlanError> {
     req.validate()?;
+    let start_end = req
+        .start_joints
+        .map(|q| JointEnd::new(robot, q, "start", &req.start))
+        .transpose()?;
+    let goal_end = req
+        .goal_joints
+        .map(|q| JointEnd::new(robot, q, "goal", &req.goal))
+        .transpose()?;
     let path = LinePath::new(req.start, req.goal);
     let ss = req.path_parameters();
     let sample_at = |s: f64, waypoint: usize| Sample::at(robot, &path, s, waypoint);
@@ -70,9 +80,35 @@ pub fn plan_line(
         samples.push(sample_at(s, k)?);
     }
     let limits = robot.limits();
-    let configs: Vec<Configuration> = match req.configuration {
-        Some(c) => vec![c],
+    // Given joints fix the configuration: one for the whole plan.
+    let mut pinned: Option<(&'static str, Configuration)> =
+        req.configuration.map(|c| ("configuration", c));
+    for (what, end) in [("start joints", &start_end), ("goal joints", &goal_end)] {
+        if let Some(end) = end {
+            match pinned {
+                Some((first_what, first)) if first != end.configuration => {
+                    return Err(PlanError::ConfigurationMismatch {
+                        first_what,
+                        first,
+                        second_what: what,
+                        second: end.configuration,
+                    });
+                }
+                _ => pinned = Some((what, end.configuration)),
+            }
+        }
+    }
+    let configs: Vec<Configuration> = match pinned {
+        Some((_, c)) => vec![c],
         None => Configuration::ALL.to_vec(),
+    };
+    // The continuous strategy starts (and ends) at the given joints' arm angles.
+    let ends = match req.strategy {
+        ArmAngleStrategy::Continuous { start } => Ends {
+            start: start_end.as_ref().map(|e| e.psi).or(start),
+            goal: goal_end.as_ref().map(|e| e.psi),
+        },
+        _ => Ends::default(),
     };
     for (k, sample) in samples.iter().enumerate() {
         if let Some(NoSolution::ElbowLimit {
@@ -113,9 +149,9 @@ pub fn plan_line(
     // The continuous strategy ranks the configurations by what their coarse paths cost and
     // takes the first that passes; the others take the one of largest smallest margin.
     let mut coarse: Vec<Option<Result<Found, SearchFailure>>> = match (&grid, req.strategy) {
-        (Some(grid), ArmAngleStrategy::Continuous { start }) => configs
+        (Some(grid), ArmAngleStrategy::Continuous { .. }) => configs
             .iter()
-            .map(|&c| Some(grid.coarse(c.index(), start)))
+            .map(|&c| Some(grid.coarse(c.index(), ends)))
             .collect(),
         _ => vec![None; configs.len()],
     };
@@ -136,8 +172,8 @@ pub fn plan_line(
             break;
         }
         let attempt = match (req.strategy, &grid, coarse[i].take()) {
-            (ArmAngleStrategy::Continuous { start }, Some(grid), Some(found)) => {
-                continuous(&cx, grid, &sample_between, c, start, found)?
+            (ArmAngleStrategy::Continuous { .. }, Some(grid), Some(found)) => {
+                continuous(&cx, grid, &sample_between, c, ends, found)?
             }
             (ArmAngleStrategy::Continuous { .. }, ..) => {
                 unreachable!("the continuous strategy has its grid and coarse paths")
@@ -199,7 +235,7 @@ pub fn plan_line(
         ..
     } = best;
     let rates = rates(&sample_near, &samples, &joints, rule.as_ref());
-    Finished {
+    let mut plan = Finished {
         req,
         path: &path,
         robot,
@@ -209,5 +245,91 @@ pub fn plan_line(
         rates,
         band_limits: *band_limits,
     }
-    .plan()
+    .plan()?;
+    // The plan begins and ends at the given joints exactly (the solver reproduces them to
+    // rounding; another strategy may not choose them at all).
+    for (end, k) in [(&start_end, 0), (&goal_end, plan.waypoints.len() - 1)] {
+        if let Some(end) = end {
+            let w = &mut plan.waypoints[k];
+            let off = (0..7)
+                .map(|j| wrap_to_circle(w.joints[j] - end.q[j]).abs())
+                .fold(0.0, f64::max);
+            if off > END_TOLERANCE {
+                return Err(PlanError::Invalid {
+                    what: "arm_angle/strategy".into(),
+                    detail: format!(
+                        "the {} joints are not what this strategy chooses there (they differ by {off:.3e} rad): only `continuous` plans on from given joints",
+                        end.what
+                    ),
+                });
+            }
+            w.joints = end.q;
+        }
+    }
+    Ok(plan)
+}
+
+/// How far (rad) a plan's first or last joints may be from the given ones before the strategy
+/// is taken to have chosen others: rounding of the solver is far below it.
+const END_TOLERANCE: f64 = 1e-9;
+
+/// Joints given for the start or the goal: their configuration and arm angle.
+struct JointEnd {
+    what: &'static str,
+    q: Joints,
+    configuration: Configuration,
+    psi: f64,
+}
+
+impl JointEnd {
+    /// The joints `q` given for the `what` (`start` or `goal`) whose pose is `pose`.
+    fn new(
+        robot: &SrsRobot,
+        q: Joints,
+        what: &'static str,
+        pose: &Pose,
+    ) -> Result<Self, PlanError> {
+        let invalid = |detail: String| PlanError::Invalid {
+            what: format!("{what}/joints"),
+            detail,
+        };
+        let fk = forward(robot, &q).map_err(|e| invalid(e.to_string()))?;
+        let outside = robot.limits().violations(&q);
+        if !outside.is_empty() {
+            let named: Vec<String> = outside
+                .iter()
+                .map(|v| {
+                    format!(
+                        "q{} = {:?} outside [{:?}, {:?}]",
+                        v.joint, v.value, v.lower, v.upper
+                    )
+                })
+                .collect();
+            return Err(invalid(format!(
+                "joints outside their limits: {}",
+                named.join(", ")
+            )));
+        }
+        let (dp, dr) = fk.pose.distance(pose);
+        if dp > 1e-9 || dr > 1e-9 {
+            return Err(PlanError::Invalid {
+                what: what.into(),
+                detail: format!(
+                    "the {what} pose is not the pose of the {what} joints (off by {dp:.3e} m, {dr:.3e} rad)"
+                ),
+            });
+        }
+        let psi = fk.arm_angle.ok_or_else(|| {
+            invalid(
+                "the arm is stretched at these joints (q4 = 0): their arm angle is not defined, so no plan can be said to start from them; bend the elbow"
+                    .into(),
+            )
+        })?;
+        Ok(JointEnd {
+            what,
+            q,
+            configuration: fk.configuration,
+            psi,
+        })
+    }
 }

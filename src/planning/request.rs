@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 
 use super::error::PlanError;
 use super::time_law::TimeLaw;
-use crate::kinematics::{Configuration, Joints, Pose};
+use crate::kinematics::{Configuration, Joints, Pose, SrsRobot, flange_pose};
 
 /// Largest number of waypoints of one plan.
 pub const MAX_WAYPOINTS: usize = 100_000;
@@ -105,6 +105,13 @@ pub struct LineRequest {
     pub strategy: ArmAngleStrategy,
     /// Joint speed limits.
     pub speed: SpeedLimits,
+    /// The robot's joints at the start, when the line starts from them (`start` is then their
+    /// pose): the first waypoint's joints are these, in their configuration, at their arm
+    /// angle.
+    pub start_joints: Option<Joints>,
+    /// The joints at the goal, when it is given by them (`goal` is then their pose): the last
+    /// waypoint's joints are these.
+    pub goal_joints: Option<Joints>,
 }
 
 impl LineRequest {
@@ -120,7 +127,23 @@ impl LineRequest {
             configuration: None,
             strategy: ArmAngleStrategy::Continuous { start: None },
             speed: SpeedLimits::default(),
+            start_joints: None,
+            goal_joints: None,
         }
+    }
+
+    /// This request starting from the robot's joints `q` (and their pose for `robot`).
+    pub fn from_start_joints(mut self, robot: &SrsRobot, q: Joints) -> Self {
+        self.start = flange_pose(robot, &q);
+        self.start_joints = Some(q);
+        self
+    }
+
+    /// This request ending at the robot's joints `q` (and their pose for `robot`).
+    pub fn to_goal_joints(mut self, robot: &SrsRobot, q: Joints) -> Self {
+        self.goal = flange_pose(robot, &q);
+        self.goal_joints = Some(q);
+        self
     }
 
     /// The path parameter of each waypoint: the time law at evenly spaced times, the last

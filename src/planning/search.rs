@@ -288,9 +288,20 @@ pub struct Found {
     pub cost: f64,
 }
 
+/// The arm angles a search must start and end at, if fixed (by the start's or the goal's
+/// joints).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Ends {
+    /// The arm angle at s = 0.
+    pub start: Option<f64>,
+    /// The arm angle at s = 1.
+    pub goal: Option<f64>,
+}
+
 /// The searched and smoothed path in the continuous coordinate phi = psi + offset at each knot
-/// (consecutive knots differ by less than pi, so linear interpolation between them is the path).
-pub fn search(knots: &Knots<'_>, cfg: usize, start: Option<f64>) -> Result<Found, SearchFailure> {
+/// (consecutive knots differ by less than pi), from and to the `ends` where they are fixed.
+pub fn search(knots: &Knots<'_>, cfg: usize, ends: Ends) -> Result<Found, SearchFailure> {
+    let Ends { start, goal } = ends;
     let evals = knots.evals;
     let k_count = evals.len();
     let res = evals[0].res;
@@ -418,7 +429,24 @@ pub fn search(knots: &Knots<'_>, cfg: usize, start: Option<f64>) -> Result<Found
         std::mem::swap(&mut cost, &mut next);
     }
 
-    let end = argmin(&cost);
+    let end = match goal {
+        Some(g) => {
+            let i = res.nearest(g);
+            if !cost[i].is_finite() {
+                // The goal's arm angle is not reached: report where the cheapest path began.
+                let mut cell = argmin(&cost);
+                for back in (1..k_count).rev() {
+                    cell = pred[back * cells + cell] as usize;
+                }
+                return Err(SearchFailure {
+                    knot: k_count - 1,
+                    first: Some(res.angle(cell)),
+                });
+            }
+            i
+        }
+        None => argmin(&cost),
+    };
     let total = cost[end];
     let mut path = vec![end; k_count];
     for k in (1..k_count).rev() {
@@ -448,10 +476,13 @@ pub fn search(knots: &Knots<'_>, cfg: usize, start: Option<f64>) -> Result<Found
             (phi[k] - left as f64 * cell, phi[k] + right as f64 * cell)
         })
         .collect();
+    let last = k_count - 1;
     if let Some(v) = start {
         phi[0] += wrap_to_circle(v + knots.offsets[0] - phi[0]);
     }
-    let last = k_count - 1;
+    if let Some(v) = goal {
+        phi[last] += wrap_to_circle(v + knots.offsets[last] - phi[last]);
+    }
     for _ in 0..SMOOTHING_PASSES {
         if start.is_none() {
             phi[0] = (0.5 * (phi[0] + phi[1])).clamp(bounds[0].0, bounds[0].1);
@@ -459,7 +490,9 @@ pub fn search(knots: &Knots<'_>, cfg: usize, start: Option<f64>) -> Result<Found
         for k in 1..last {
             phi[k] = (0.5 * (phi[k - 1] + phi[k + 1])).clamp(bounds[k].0, bounds[k].1);
         }
-        phi[last] = (0.5 * (phi[last] + phi[last - 1])).clamp(bounds[last].0, bounds[last].1);
+        if goal.is_none() {
+            phi[last] = (0.5 * (phi[last] + phi[last - 1])).clamp(bounds[last].0, bounds[last].1);
+        }
     }
     Ok(Found { phi, cost: total })
 }

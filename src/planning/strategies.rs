@@ -12,7 +12,7 @@ use super::spline::Spline;
 use std::borrow::Cow;
 
 use super::search::{
-    COARSE, COARSE_STEP, CORRIDOR, FINE, Found, KNOTS, KnotEval, Knots, SearchFailure, search,
+    COARSE, COARSE_STEP, CORRIDOR, Ends, FINE, Found, KNOTS, KnotEval, Knots, SearchFailure, search,
 };
 use crate::kinematics::{
     Arc, Configuration, J2, J6, JointForm, JointLimits, Joints, Sign, max_margin_in, wrap_to_circle,
@@ -309,14 +309,14 @@ impl Grid {
         })
     }
 
-    /// The coarse search of configuration `cfg` from `start`.
-    pub fn coarse(&self, cfg: usize, start: Option<f64>) -> Result<Found, SearchFailure> {
+    /// The coarse search of configuration `cfg` between `ends`.
+    pub fn coarse(&self, cfg: usize, ends: Ends) -> Result<Found, SearchFailure> {
         let knots = Knots {
             evals: &self.coarse,
             offsets: &self.coarse_offsets,
             spacing: COARSE_STEP as f64 / (KNOTS - 1) as f64,
         };
-        search(&knots, cfg, start)
+        search(&knots, cfg, ends)
     }
 
     /// The fine grid of configuration `cfg` at every knot, within `reach` fine cells of the
@@ -408,19 +408,23 @@ pub(crate) fn continuous<'a>(
     grid: &'a Grid,
     sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
     c: Configuration,
-    start: Option<f64>,
+    ends: Ends,
     coarse: Result<Found, SearchFailure>,
 ) -> Result<Attempt<'a>, PlanError> {
     let guard = cx.guard.get();
-    if let Some(v) = start {
-        let bad = outside(cx.limits, &cx.samples[0].ik.solve(v, c));
-        if !bad.is_empty() {
-            return Ok(Err(Failure::Fixed {
-                waypoint: 0,
-                joints: bad,
-            }));
+    let last = cx.samples.len() - 1;
+    for (k, v) in [(0, ends.start), (last, ends.goal)] {
+        if let Some(v) = v {
+            let bad = outside(cx.limits, &cx.samples[k].ik.solve(v, c));
+            if !bad.is_empty() {
+                return Ok(Err(Failure::Fixed {
+                    waypoint: k,
+                    joints: bad,
+                }));
+            }
         }
     }
+    let start = ends.start;
     let fine_search = |phi: &[f64], reach: usize| {
         let evals = grid.fine(guard, c.index(), phi, reach);
         let knots = Knots {
@@ -428,7 +432,7 @@ pub(crate) fn continuous<'a>(
             offsets: &grid.offsets,
             spacing: 1.0 / (KNOTS - 1) as f64,
         };
-        search(&knots, c.index(), start)
+        search(&knots, c.index(), ends)
     };
     // Fine in the coarse path's corridor; where the corridor is too narrow, fine on the whole
     // circle.
@@ -480,9 +484,14 @@ pub(crate) fn continuous<'a>(
     };
     let mut path = JointPath::with_capacity(cx.samples.len());
     for (k, sample) in cx.samples.iter().enumerate() {
-        let (p, q) = match (k, start) {
-            (0, Some(v)) => (v, sample.ik.solve(v, c)),
-            _ => match corridor.psi_at(sample) {
+        let fixed = match k {
+            0 => ends.start,
+            k if k == last => ends.goal,
+            _ => None,
+        };
+        let (p, q) = match fixed {
+            Some(v) => (v, sample.ik.solve(v, c)),
+            None => match corridor.psi_at(sample) {
                 Some(found) => found,
                 None => return Ok(Err(Failure::Closed(None, sample.s))),
             },
