@@ -6,17 +6,7 @@
 use serde_json::{Value, json};
 
 mod common;
-use common::{I, start_server};
-
-async fn post(base: &str, path: &str, body: &Value) -> (u16, Value) {
-    let r = reqwest::Client::new()
-        .post(format!("{base}{path}"))
-        .json(body)
-        .send()
-        .await
-        .unwrap();
-    (r.status().as_u16(), r.json().await.unwrap())
-}
+use common::{I, post, start_server};
 
 fn seven(v: &Value) -> [f64; 7] {
     let a = v.as_array().expect("seven numbers");

@@ -73,6 +73,18 @@ pub async fn start_server() -> String {
     .await
 }
 
+/// POST `body` as JSON to `path` of the server at `base`: the status and the JSON answer.
+pub async fn post(base: &str, path: &str, body: &Value) -> (u16, Value) {
+    let r = reqwest::Client::new()
+        .post(format!("{base}{path}"))
+        .json(body)
+        .send()
+        .await
+        .unwrap();
+    let status = r.status().as_u16();
+    (status, r.json().await.unwrap())
+}
+
 /// Start the real server with this state.
 pub async fn start_server_with(state: swivel::api::AppState) -> String {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
