@@ -389,3 +389,31 @@ async fn given_joints_are_checked_and_keep_one_configuration() {
     assert_eq!(s, 422, "{e}");
     assert_eq!(e["errors"][0]["pointer"], "/arm_angle/strategy");
 }
+
+#[tokio::test]
+async fn speed_limits_hold_however_few_the_waypoints() {
+    // With 2 waypoints both are at rest: the fastest instant lies between them, and the
+    // stretched duration must still respect it (and hardly differ from a fine plan's).
+    let base = start_server().await;
+    let (_, line) = lines().remove(0);
+    let mut durations = Vec::new();
+    for n in [2, 3, 201] {
+        let mut body = line.clone();
+        body["waypoints"] = json!(n);
+        let (velocity, acceleration) = ([0.2; 7], [0.5; 7]);
+        body["robot"] = json!({"joint_velocity_limits": velocity,
+                               "joint_acceleration_limits": acceleration});
+        let (s, p) = post(&base, "/v1/trajectories/line", &body).await;
+        assert_eq!(s, 200, "{p}");
+        let v = seven(&p["summary"]["max_joint_velocity"]);
+        assert!(
+            v.iter().any(|x| *x > 0.1),
+            "{n}: the summary sees the motion: {v:?}"
+        );
+        assert!(v.iter().all(|x| *x <= 0.2 * (1.0 + 1e-9)), "{n}: {v:?}");
+        durations.push(p["duration"].as_f64().unwrap());
+    }
+    for d in &durations[..2] {
+        assert!((d / durations[2] - 1.0).abs() < 0.01, "{durations:?}");
+    }
+}

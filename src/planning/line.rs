@@ -10,7 +10,7 @@ use super::error::PlanError;
 use super::explain::explain;
 use super::path::LinePath;
 use super::plan::{Finished, Plan};
-use super::rates::rates;
+use super::rates::{CHECKED_TIMES, rates, rates_at_times};
 use super::request::{ArmAngleStrategy, LineRequest};
 use super::sample::Sample;
 use super::search::{Ends, Found, SearchFailure};
@@ -235,6 +235,18 @@ pub fn plan_line(
         ..
     } = best;
     let rates = rates(&sample_near, &samples, &joints, rule.as_ref());
+    let checked_times = if samples.len() < CHECKED_TIMES {
+        rates_at_times(
+            &sample_near,
+            &samples,
+            &joints,
+            rule.as_ref(),
+            req.time_law,
+            CHECKED_TIMES,
+        )
+    } else {
+        Vec::new()
+    };
     let mut plan = Finished {
         req,
         path: &path,
@@ -243,6 +255,7 @@ pub fn plan_line(
         samples: &samples,
         joints,
         rates,
+        checked_times,
         band_limits: *band_limits,
     }
     .plan()?;

@@ -114,6 +114,9 @@ pub(crate) struct Finished<'a> {
     pub joints: JointPath,
     /// dq/ds and d2q/ds2 at each waypoint.
     pub rates: Vec<Rates>,
+    /// The same at more times (tau, rates), where the waypoints are too few to find the
+    /// fastest instant: checked against the speed limits, not reported.
+    pub checked_times: Vec<(f64, Rates)>,
     /// The limits of the band the strategy followed.
     pub band_limits: JointLimits,
 }
@@ -163,6 +166,7 @@ impl Finished<'_> {
             samples,
             joints,
             rates,
+            checked_times,
             band_limits,
         } = self;
         let q = &joints.q;
@@ -179,7 +183,11 @@ impl Finished<'_> {
             .enumerate()
             .map(|(k, r)| tau_rates(req.time_law, k as f64 / intervals, r))
             .collect();
-        let minimum = minimum_duration(req, &tau);
+        let between: Vec<TauRates> = checked_times
+            .iter()
+            .map(|(t, r)| tau_rates(req.time_law, *t, r))
+            .collect();
+        let minimum = minimum_duration(req, &tau).max(minimum_duration(req, &between));
         let limited = req.speed.velocity.is_some() || req.speed.acceleration.is_some();
         let mut warnings = Vec::new();
         let duration = match req.duration {
@@ -216,6 +224,16 @@ impl Finished<'_> {
             max_joint_acceleration: req.time_law.starts_at_rest().then_some([0.0; 7]),
         };
         let mut waypoints = Vec::with_capacity(n);
+        // Too few waypoints to see the fastest instant: the maxima include the checked times.
+        for r in &between {
+            for j in 0..7 {
+                let v = &mut summary.max_joint_velocity[j];
+                *v = v.max(r.first[j].abs() / duration);
+                if let Some(a) = summary.max_joint_acceleration.as_mut() {
+                    a[j] = a[j].max(r.second[j].abs() / (duration * duration));
+                }
+            }
+        }
         if !req.time_law.starts_at_rest() {
             warnings.push(
                 "the linear time law starts and stops with a velocity step, an unbounded \

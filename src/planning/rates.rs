@@ -5,6 +5,7 @@
 use super::continuity::Rule;
 use super::sample::Sample;
 use super::strategies::JointPath;
+use super::time_law::TimeLaw;
 use crate::kinematics::{Joints, wrap_to_circle};
 
 /// Step in s of the difference quotients: small against the path's curvature (errors of order
@@ -33,6 +34,34 @@ pub(crate) fn rates(
         .iter()
         .enumerate()
         .map(|(k, sample)| at(sample_at, sample, path.psi[k], &path.q[k], rule))
+        .collect()
+}
+
+/// With fewer waypoints than this, the joint speed limits are also checked at this many evenly
+/// spaced times: a coarse plan's fastest instant falls between its waypoints (with 2 waypoints
+/// both are at rest), and the duration must not depend on how coarse it is.
+pub(crate) const CHECKED_TIMES: usize = 65;
+
+/// The rates at `count` evenly spaced normalised times tau (s = law(tau)), as (tau, rates), the
+/// joints there continued by `rule` from the waypoint at or before them (times out of reach
+/// are left out).
+pub(crate) fn rates_at_times(
+    sample_at: &dyn Fn(f64) -> Option<Sample>,
+    samples: &[Sample],
+    path: &JointPath,
+    rule: &Rule<'_>,
+    law: TimeLaw,
+    count: usize,
+) -> Vec<(f64, Rates)> {
+    (0..count)
+        .filter_map(|i| {
+            let tau = i as f64 / (count - 1) as f64;
+            let s = law.s(tau);
+            let k = samples.partition_point(|w| w.s <= s).saturating_sub(1);
+            let here = sample_at(s)?;
+            let (psi, q) = rule(&samples[k], path.psi[k], &here);
+            Some((tau, at(sample_at, &here, psi, &q, rule)))
+        })
         .collect()
 }
 
