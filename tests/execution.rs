@@ -417,3 +417,29 @@ async fn speed_limits_hold_however_few_the_waypoints() {
         assert!((d / durations[2] - 1.0).abs() < 0.01, "{durations:?}");
     }
 }
+
+#[tokio::test]
+async fn a_stretched_arm_is_a_start_like_any_other() {
+    // q4 = 0: the elbow names no arm plane, the joint-4 axis does; the plan starts at the
+    // joints exactly and moves off continuously.
+    let base = start_server().await;
+    let stretched = [0.4, 0.9, -0.3, 0.0, 0.6, 1.0, -0.2];
+    let body = json!({"start": {"joints": stretched}, "goal": {"joints": GOAL}, "waypoints": 50});
+    let (s, p) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 200, "{p}");
+    assert_eq!(seven(&p["waypoints"][0]["joints"]), stretched);
+    assert!(
+        p["summary"]["max_joint_step"].as_f64().unwrap() < 0.05,
+        "{}",
+        p["summary"]
+    );
+    // The start's arm angle comes from the joints: a value besides them is refused.
+    let body = json!({"start": {"joints": START}, "goal": {"joints": GOAL},
+                      "arm_angle": {"strategy": "continuous", "value": 0.5}});
+    let (s, e) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(
+        (s, e["errors"][0]["pointer"].as_str()),
+        (422, Some("/arm_angle/value")),
+        "{e}"
+    );
+}

@@ -216,6 +216,22 @@ pub fn arm_angle(robot: &SrsRobot, q: &Joints) -> Option<f64> {
     arm_angle_of_points(robot, &frames.pose(), &frames.points(), q)
 }
 
+/// The arm angle of the arm plane of `q` (the plane of shoulder, elbow and wrist, named by the
+/// joint-4 axis): the same as [`arm_angle`] where that is defined, and defined for a stretched
+/// arm too, whose elbow point names no plane. None only for a wrist point out of reach
+/// (rounding at the edge of the shell).
+pub fn arm_plane_angle(robot: &SrsRobot, q: &Joints) -> Option<f64> {
+    let frames = Frames::new(robot, q);
+    let reference = Reference::new(robot, &frames.pose()).ok()?;
+    let psi = reference.arm_angle_of_plane(&frames.rotations[3].column(2).into_owned());
+    // An elbow bent the other way (q4 < 0) turns the joint-4 axis by pi against the reference's.
+    Some(if q[J4] < 0.0 {
+        super::angle::wrap_angle(psi + std::f64::consts::PI)
+    } else {
+        psi
+    })
+}
+
 fn arm_angle_of_points(
     robot: &SrsRobot,
     pose: &Pose,
@@ -237,6 +253,46 @@ pub fn residual(robot: &SrsRobot, pose: &Pose, q: &Joints) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_arm_planes_angle_is_the_arm_angle_and_is_defined_stretched() {
+        let robot = SrsRobot::LWA;
+        for (i, q4) in [1.2, -0.7, 0.3, 2.0].into_iter().enumerate() {
+            let x = i as f64;
+            let q = [
+                0.4 - x,
+                0.9 + 0.1 * x,
+                -0.3 * x,
+                q4,
+                0.6,
+                1.0 - 0.3 * x,
+                -0.2,
+            ];
+            let (a, b) = (
+                arm_angle(&robot, &q).unwrap(),
+                arm_plane_angle(&robot, &q).unwrap(),
+            );
+            let d = (a - b + 3.0 * std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+                - std::f64::consts::PI;
+            assert!(d.abs() < 1e-9, "{q:?}: {a} vs {b}");
+        }
+        // Stretched: the elbow names no plane, the joint-4 axis does; the solver at that arm
+        // angle gives the joints back.
+        let q = [0.4, 0.9, -0.3, 0.0, 0.6, 1.0, -0.2];
+        assert_eq!(arm_angle(&robot, &q), None);
+        let psi = arm_plane_angle(&robot, &q).unwrap();
+        let ik = crate::kinematics::ArmAngleIk::new(&robot, &flange_pose(&robot, &q)).unwrap();
+        let back = ik.solve(psi, crate::kinematics::Configuration::PPP);
+        for j in 0..7 {
+            assert!(
+                (back[j] - q[j]).abs() < 1e-7,
+                "joint {}: {} vs {}",
+                j + 1,
+                back[j],
+                q[j]
+            );
+        }
+    }
 
     #[test]
     fn zero_joints_point_straight_up() {

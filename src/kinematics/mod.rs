@@ -24,7 +24,7 @@ pub use feasible::{
 pub(crate) use feasible::{joint_intervals, max_margin_in};
 pub use forward::{
     ArmPoints, ForwardSolution, Matrix6x7, SINGULARITY_THRESHOLD, STRETCHED_THRESHOLD,
-    Singularities, SingularityMeasure, arm_angle, flange_pose, forward, residual,
+    Singularities, SingularityMeasure, arm_angle, arm_plane_angle, flange_pose, forward, residual,
 };
 pub use intervals::{Arc, Interval, IntervalSet};
 pub use inverse::ArmAngleIk;

@@ -18,7 +18,8 @@ use super::strategies::{
     Context, Failure, Grid, JointPath, continuous, fixed, fraction, max_margin,
 };
 use crate::kinematics::{
-    Configuration, Joints, NoSolution, Pose, SrsRobot, elbow_limit, forward, wrap_to_circle,
+    Configuration, Joints, NoSolution, Pose, SrsRobot, arm_plane_angle, elbow_limit, forward,
+    wrap_to_circle,
 };
 
 /// How often (in samples) the planner looks at its cancel flag.
@@ -104,6 +105,12 @@ pub fn plan_line(
     };
     // The continuous strategy starts (and ends) at the given joints' arm angles.
     let ends = match req.strategy {
+        ArmAngleStrategy::Continuous { start: Some(_) } if start_end.is_some() => {
+            return Err(PlanError::Invalid {
+                what: "arm_angle/value".into(),
+                detail: "the start joints fix the start's arm angle: give one or the other".into(),
+            });
+        }
         ArmAngleStrategy::Continuous { start } => Ends {
             start: start_end.as_ref().map(|e| e.psi).or(start),
             goal: goal_end.as_ref().map(|e| e.psi),
@@ -268,12 +275,20 @@ pub fn plan_line(
                 .map(|j| wrap_to_circle(w.joints[j] - end.q[j]).abs())
                 .fold(0.0, f64::max);
             if off > END_TOLERANCE {
-                return Err(PlanError::Invalid {
-                    what: "arm_angle/strategy".into(),
-                    detail: format!(
-                        "the {} joints are not what this strategy chooses there (they differ by {off:.3e} rad): only `continuous` plans on from given joints",
-                        end.what
-                    ),
+                return Err(match req.strategy {
+                    ArmAngleStrategy::Continuous { .. } => PlanError::Invalid {
+                        what: format!("{}/joints", end.what),
+                        detail: format!(
+                            "the solver does not give these joints back at their own arm angle (off by {off:.3e} rad): at a shoulder or wrist singularity (q2 or q6 at 0) only q1 + q3 or q5 + q7 is defined; move off it"
+                        ),
+                    },
+                    _ => PlanError::Invalid {
+                        what: "arm_angle/strategy".into(),
+                        detail: format!(
+                            "the {} joints are not what this strategy chooses there (they differ by {off:.3e} rad): only `continuous` plans on from given joints",
+                            end.what
+                        ),
+                    },
                 });
             }
             w.joints = end.q;
@@ -282,8 +297,9 @@ pub fn plan_line(
     Ok(plan)
 }
 
-/// How far (rad) a plan's first or last joints may be from the given ones before the strategy
-/// is taken to have chosen others: rounding of the solver is far below it.
+/// How far a plan's first or last joints (rad) may be from the given ones before the strategy
+/// is taken to have chosen others, and a given end's pose from its joints' (m, rad): rounding
+/// is far below it.
 const END_TOLERANCE: f64 = 1e-9;
 
 /// Joints given for the start or the goal: their configuration and arm angle.
@@ -324,7 +340,7 @@ impl JointEnd {
             )));
         }
         let (dp, dr) = fk.pose.distance(pose);
-        if dp > 1e-9 || dr > 1e-9 {
+        if dp > END_TOLERANCE || dr > END_TOLERANCE {
             return Err(PlanError::Invalid {
                 what: what.into(),
                 detail: format!(
@@ -332,12 +348,11 @@ impl JointEnd {
                 ),
             });
         }
-        let psi = fk.arm_angle.ok_or_else(|| {
-            invalid(
-                "the arm is stretched at these joints (q4 = 0): their arm angle is not defined, so no plan can be said to start from them; bend the elbow"
-                    .into(),
-            )
-        })?;
+        // A stretched arm's elbow names no plane; its joint-4 axis does.
+        let psi = fk
+            .arm_angle
+            .or_else(|| arm_plane_angle(robot, &q))
+            .ok_or_else(|| invalid("the wrist point of these joints is out of reach".into()))?;
         Ok(JointEnd {
             what,
             q,

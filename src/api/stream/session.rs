@@ -155,6 +155,8 @@ impl Session {
                 });
             }
             Err(e) => {
+                // The planner's own checks name members of the request, which is `/request` here.
+                let e = e.under("/request");
                 turn.send.push(ServerMessage::error(Some(id), &e));
                 self.advance(&mut turn);
             }
