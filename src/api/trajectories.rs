@@ -572,6 +572,21 @@ fn plan_error(e: &PlanError) -> ApiError {
             ext.insert("minimum_duration".into(), json!(minimum_duration));
             "Too fast for the joint velocity and acceleration limits"
         }
+        PlanError::GoalArmAngleUnreachable {
+            waypoint,
+            s,
+            configuration,
+        } => {
+            located(
+                &mut ext,
+                *waypoint,
+                *s,
+                "blocking_joints",
+                &[],
+                *configuration,
+            );
+            "The goal joints' arm angle is not reached"
+        }
         PlanError::ConfigurationMismatch {
             first_what,
             first,
@@ -582,7 +597,7 @@ fn plan_error(e: &PlanError) -> ApiError {
             let key = |what: &str| what.replace(' ', "_");
             ext.insert(key(first_what), json!(ConfigurationDto::from(*first)));
             ext.insert(key(second_what), json!(ConfigurationDto::from(*second)));
-            "The start and the goal are in different configurations"
+            "The given joints are in different configurations"
         }
         PlanError::Cancelled => return ApiError::Internal("planning cancelled".into()),
     };

@@ -121,6 +121,19 @@ pub enum PlanError {
         /// Its configuration.
         second: Configuration,
     },
+    /// The goal joints' arm angle cannot be reached: no path in the band from the start gets
+    /// there.
+    #[error(
+        "the goal joints' arm angle is not reached at waypoint {waypoint} (s = {s}) within the band of configuration {configuration}: no arm plane path from the start gets there"
+    )]
+    GoalArmAngleUnreachable {
+        /// The last waypoint.
+        waypoint: usize,
+        /// 1.
+        s: f64,
+        /// The configuration of the goal joints.
+        configuration: Configuration,
+    },
     /// The caller cancelled the work.
     #[error("planning was cancelled")]
     Cancelled,
@@ -138,6 +151,7 @@ impl PlanError {
             PlanError::FixedArmAngleInfeasible { .. } => "fixed_arm_angle_infeasible",
             PlanError::TooFast { .. } => "too_fast",
             PlanError::ConfigurationMismatch { .. } => "configuration_mismatch",
+            PlanError::GoalArmAngleUnreachable { .. } => "goal_arm_angle_unreachable",
             PlanError::Cancelled => "cancelled",
         }
     }

@@ -43,6 +43,11 @@ pub(crate) fn explain(
                 configuration,
             }
         }
+        Failure::Goal => PlanError::GoalArmAngleUnreachable {
+            waypoint: ss.len() - 1,
+            s: 1.0,
+            configuration,
+        },
         Failure::Jump(jump) => PlanError::Discontinuous {
             waypoint: jump.waypoint,
             s: jump.s,

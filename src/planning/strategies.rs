@@ -18,6 +18,9 @@ use crate::kinematics::{
     Arc, Configuration, J2, J6, JointForm, JointLimits, Joints, Sign, max_margin_in, wrap_to_circle,
 };
 
+/// How close (rad) the followed band must come to the goal's arm angle for the goal joints to be
+/// the path's continuation.
+const GOAL_REACHED: f64 = 1e-9;
 /// Knots of the exact fallback of the continuous strategy.
 const FALLBACK_KNOTS: usize = 401;
 /// Farthest (rad) a waypoint's interpolated arm angle may be moved into the band.
@@ -66,6 +69,8 @@ pub(crate) enum Failure {
     Fixed { waypoint: usize, joints: Vec<usize> },
     /// The path would jump (see [`super::continuity`]).
     Jump(super::continuity::Jump),
+    /// The goal's arm angle (from the goal joints) is not reached within the band.
+    Goal,
 }
 
 impl Failure {
@@ -76,6 +81,7 @@ impl Failure {
             Failure::Closed(None, s) => *s,
             Failure::Fixed { waypoint, .. } => ss[*waypoint],
             Failure::Jump(j) => j.s,
+            Failure::Goal => 1.0,
         }
     }
 }
@@ -460,6 +466,16 @@ pub(crate) fn continuous<'a>(
                 configuration: c,
             };
             match follow(cx, &dense, &band, begin, &|_, arc| arc.at(0.5)) {
+                // Following the band's middle steers nowhere: a goal's arm angle elsewhere is
+                // not reached.
+                Ok(path)
+                    if ends.goal.is_some_and(|g| {
+                        let reached = path.psi[path.psi.len() - 1];
+                        wrap_to_circle(reached - g).abs() > GOAL_REACHED
+                    }) =>
+                {
+                    return Ok(Err(Failure::Goal));
+                }
                 Ok(path) => {
                     let offsets = offsets(&dense);
                     let mut phi: Vec<f64> = Vec::with_capacity(dense.len());
