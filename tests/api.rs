@@ -69,7 +69,7 @@ async fn healthz_and_robots() {
         .iter()
         .map(|r| r["name"].as_str().unwrap())
         .collect();
-    assert_eq!(names, ["lwa", "lwa-strict"]);
+    assert_eq!(names, ["lwa", "lwa-strict", "iiwa7", "iiwa14"]);
     let lwa: Value = reqwest::get(format!("{base}/v1/robots/lwa"))
         .await
         .unwrap()

@@ -3,7 +3,7 @@
 
 use std::sync::atomic::AtomicBool;
 
-use swivel::kinematics::{Configuration, JointLimits, Pose, SrsRobot, flange_pose};
+use swivel::kinematics::{Configuration, JointLimits, Pose, Robot, SrsRobot, flange_pose};
 use swivel::planning::{
     ArmAngleStrategy, DurationPolicy, LineRequest, Plan, PlanError, SpeedLimits, TimeLaw, plan_line,
 };
@@ -122,7 +122,7 @@ fn requested_configuration_is_kept_and_intervals_are_included() {
     let plan = plan(&req).unwrap();
     assert_eq!(plan.configuration, c);
     for w in &plan.waypoints {
-        let set = &plan.band_at(&SrsRobot::LWA, w);
+        let set = &plan.band_at(&Robot::from(SrsRobot::LWA), w);
         assert!(
             set.contains(w.arm_angle),
             "waypoint {}: {} not in {:?}",
@@ -403,7 +403,7 @@ fn assert_fraction_of_reported_intervals(plan: &Plan, f: f64) {
     use swivel::kinematics::{ArmAngleIk, feasible_intervals, wrap_to_circle};
     let robot = SrsRobot::LWA;
     for w in &plan.waypoints {
-        let set = &plan.band_at(&robot, w);
+        let set = &plan.band_at(&Robot::from(robot), w);
         let ik = ArmAngleIk::new(&robot, &w.pose).unwrap();
         assert_eq!(
             *set,

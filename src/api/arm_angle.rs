@@ -14,16 +14,13 @@ use super::error::{ApiError, ApiJson, Problem};
 use super::pose::{PoseIn, vec3};
 use super::robot::RobotDto;
 use super::schemas::joints_list_schema;
-use crate::kinematics::{
-    ArmAngleIk, Configuration, Extreme, IntervalSet, JointKind, Joints, Profile, best_arm_angle,
-    feasible_set, no_solution_reason,
-};
+use crate::kinematics::{Configuration, Extreme, IntervalSet, JointKind, Joints, Profile};
 
 /// Feasible arm angles of a pose.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FeasibleRequest {
-    /// The flange pose.
+    /// The TCP pose in the world (the flange without `robot.tool` and `robot.base`).
     pub pose: PoseIn,
     /// Only this configuration (default: all 8).
     pub configuration: Option<ConfigurationDto>,
@@ -141,7 +138,7 @@ pub async fn feasible(
     let checked = req.pose.to_pose("/pose")?;
     let configs = configurations(&req.configuration, "/configuration")?;
     let warnings = warnings(checked.warning.into_iter().collect());
-    let ik = match ArmAngleIk::new(&robot, &checked.pose) {
+    let ik = match robot.ik(&checked.pose) {
         Ok(ik) => ik,
         Err(e) => {
             return Ok(ApiJson(FeasibleResponse {
@@ -152,12 +149,11 @@ pub async fn feasible(
             }));
         }
     };
-    let limits = robot.limits();
     let out: Vec<ConfigurationFeasibility> = configs
         .iter()
         .map(|&c| {
-            let set = feasible_set(&ik, limits, c);
-            let best = best_arm_angle(&ik, c, limits, &set.intervals);
+            let set = robot.feasible_set(&ik, c);
+            let best = robot.best_solution(&ik, &set);
             ConfigurationFeasibility {
                 configuration: c.into(),
                 intervals: pairs(&set.intervals),
@@ -183,7 +179,7 @@ pub async fn feasible(
     let reason = out
         .iter()
         .all(|c| c.intervals.is_empty())
-        .then(|| ReasonDto::from_no_solution(&no_solution_reason(&ik, limits, &configs)));
+        .then(|| ReasonDto::from_no_solution(&robot.no_solution_reason(&ik, &configs)));
     Ok(ApiJson(FeasibleResponse {
         elbow_joint: Some(ik.reference().elbow_angle),
         configurations: out,
@@ -199,7 +195,7 @@ pub const MAX_PROFILE_SAMPLES: usize = 100_000;
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ProfileRequest {
-    /// The flange pose.
+    /// The TCP pose in the world (the flange without `robot.tool` and `robot.base`).
     pub pose: PoseIn,
     /// The configuration (default +++).
     pub configuration: Option<ConfigurationDto>,
@@ -274,7 +270,7 @@ pub async fn profile(
         ));
     }
     let warnings = warnings(checked.warning.into_iter().collect());
-    let ik = match ArmAngleIk::new(&robot, &checked.pose) {
+    let ik = match robot.ik(&checked.pose) {
         Ok(ik) => ik,
         Err(e) => {
             return Ok(ApiJson(ProfileResponse {
@@ -299,15 +295,21 @@ pub async fn profile(
             }
         })
         .collect();
-    let joints: Vec<Joints> = arm_angles.iter().map(|&psi| ik.solve(psi, c)).collect();
+    let joints: Vec<Joints> = arm_angles
+        .iter()
+        .map(|&psi| robot.solve(&ik, psi, c))
+        .collect();
     Ok(ApiJson(ProfileResponse {
         configuration: c.into(),
-        elbow_positions: arm_angles.iter().map(|&psi| vec3(&ik.elbow(psi))).collect(),
+        elbow_positions: arm_angles
+            .iter()
+            .map(|&psi| vec3(&robot.elbow(&ik, psi)))
+            .collect(),
         within_limits: joints
             .iter()
             .map(|q| (0..7).all(|j| limits.contains(j, q[j])))
             .collect(),
-        feasible_intervals: pairs(&feasible_set(&ik, limits, c).intervals),
+        feasible_intervals: pairs(&robot.feasible_set(&ik, c).intervals),
         arm_angles,
         joints,
         reason: None,

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::error::{ApiError, FieldError};
-use crate::kinematics::{self, Configuration, LimitViolation, Sign, SrsRobot};
+use crate::kinematics::{self, Configuration, LimitViolation, Robot, Sign};
 
 /// A global configuration: the signs of q2 (shoulder), q4 (elbow) and q6 (wrist), each 1 or -1
 /// (0 counts as 1).
@@ -100,8 +100,8 @@ impl From<&LimitViolation> for LimitViolationDto {
     }
 }
 
-/// Violations as DTOs.
-pub fn violations(robot: &SrsRobot, q: &kinematics::Joints) -> Vec<LimitViolationDto> {
+/// Violations of the robot's own limits as DTOs.
+pub fn violations(robot: &Robot, q: &kinematics::Joints) -> Vec<LimitViolationDto> {
     robot
         .limits()
         .violations(q)

@@ -290,6 +290,9 @@ impl From<KinematicsError> for ApiError {
             | KinematicsError::LimitOutOfRange { joint, .. } => {
                 format!("/joint_limits/upper/{}", joint - 1)
             }
+            KinematicsError::OffsetLimitsWrap { joint, .. } => {
+                format!("/joint_offsets/{}", joint - 1)
+            }
             _ => String::new(),
         };
         ApiError::invalid(pointer, e.to_string())

@@ -11,7 +11,7 @@ use super::error::{ApiError, ApiJson, Problem};
 use super::pose::{PoseOut, vec3};
 use super::robot::RobotDto;
 use super::schemas::{joints_list_schema, joints_schema};
-use crate::kinematics::{self, Joints, SrsRobot};
+use crate::kinematics::{self, Joints, Robot};
 
 /// Forward kinematics of one joint vector.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
@@ -35,7 +35,7 @@ pub struct FkBatchRequest {
     pub robot: Option<RobotDto>,
 }
 
-/// The arm's points (m, base frame).
+/// The arm's points (m, world frame: the robot's `base` applied).
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct PointsDto {
     /// Shoulder S.
@@ -71,7 +71,7 @@ pub struct SingularitiesDto {
 /// Forward kinematics of one joint vector.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct FkResponse {
-    /// Flange pose.
+    /// TCP pose in the world (the flange in the base frame without `tool` and `base`).
     pub pose: PoseOut,
     /// Arm angle (rad); null when the arm is stretched (|sin q4| < 1e-9).
     pub arm_angle: Option<f64>,
@@ -83,7 +83,8 @@ pub struct FkResponse {
     pub within_limits: bool,
     /// The joints outside their limits.
     pub limit_violations: Vec<LimitViolationDto>,
-    /// 6x7 geometric Jacobian in the base frame, rows vx, vy, vz, wx, wy, wz.
+    /// 6x7 geometric Jacobian of the TCP in the world frame, rows vx, vy, vz, wx, wy, wz,
+    /// columns the robot's joints.
     #[schema(min_items = 6, max_items = 6)]
     pub jacobian: Vec<[f64; 7]>,
     /// sqrt(det(J J^T)).
@@ -99,8 +100,8 @@ pub struct FkBatchResponse {
     pub results: Vec<FkResponse>,
 }
 
-fn fk_one(robot: &SrsRobot, q: &Joints) -> Result<FkResponse, kinematics::KinematicsError> {
-    let fk = kinematics::forward(robot, q)?;
+fn fk_one(robot: &Robot, q: &Joints) -> Result<FkResponse, kinematics::KinematicsError> {
+    let fk = robot.forward(q)?;
     let s = |m: &kinematics::SingularityMeasure| SingularityDto {
         singular: m.singular,
         measure: m.measure,

@@ -15,16 +15,13 @@ use super::error::{ApiError, ApiJson, Problem};
 use super::pose::PoseIn;
 use super::robot::RobotDto;
 use super::schemas::{arm_angle_schema, joints_schema};
-use crate::kinematics::{
-    self, ArmAngleIk, Configuration, Joints, NoSolution, Pose, SrsRobot, feasible_set,
-    no_solution_reason, residual,
-};
+use crate::kinematics::{Configuration, Joints, NoSolution, Pose, Robot};
 
 /// One inverse-kinematics query.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct IkRequest {
-    /// The flange pose.
+    /// The TCP pose in the world (the flange without `robot.tool` and `robot.base`).
     pub pose: PoseIn,
     /// Arm angle psi in [-pi, pi]. Omitted: each configuration at its best arm angle.
     #[schema(schema_with = arm_angle_schema)]
@@ -39,7 +36,7 @@ pub struct IkRequest {
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct IkItem {
-    /// The flange pose.
+    /// The TCP pose in the world (the flange without `robot.tool` and `robot.base`).
     pub pose: PoseIn,
     /// Arm angle psi in [-pi, pi].
     #[schema(schema_with = arm_angle_schema)]
@@ -106,8 +103,8 @@ pub struct IkBatchResponse {
     pub results: Vec<IkResponse>,
 }
 
-fn solution(robot: &SrsRobot, pose: &Pose, c: Configuration, psi: f64, q: Joints) -> IkSolution {
-    let (position, orientation) = residual(robot, pose, &q);
+fn solution(robot: &Robot, pose: &Pose, c: Configuration, psi: f64, q: Joints) -> IkSolution {
+    let (position, orientation) = robot.residual(pose, &q);
     let limit_violations = violations(robot, &q);
     IkSolution {
         configuration: c.into(),
@@ -123,14 +120,14 @@ fn solution(robot: &SrsRobot, pose: &Pose, c: Configuration, psi: f64, q: Joints
 }
 
 fn solve(
-    robot: &SrsRobot,
+    robot: &Robot,
     pose: &Pose,
     arm_angle: Option<f64>,
     configs: &[Configuration],
     warning: Option<String>,
 ) -> IkResponse {
     let warnings = warnings(warning.into_iter().collect());
-    let ik = match ArmAngleIk::new(robot, pose) {
+    let ik = match robot.ik(pose) {
         Ok(ik) => ik,
         Err(e) => {
             return IkResponse {
@@ -140,23 +137,23 @@ fn solve(
             };
         }
     };
-    let limits = robot.limits();
     let solutions: Vec<IkSolution> = match arm_angle {
         Some(psi) => configs
             .iter()
-            .map(|&c| solution(robot, pose, c, psi, ik.solve(psi, c)))
+            .map(|&c| solution(robot, pose, c, psi, robot.solve(&ik, psi, c)))
             .collect(),
         None => configs
             .iter()
             .filter_map(|&c| {
-                let set = feasible_set(&ik, limits, c);
-                kinematics::best_solution(&ik, limits, &set)
+                let set = robot.feasible_set(&ik, c);
+                robot
+                    .best_solution(&ik, &set)
                     .map(|(psi, _, q)| solution(robot, pose, c, psi, q))
             })
             .collect(),
     };
     let reason = solutions.is_empty().then(|| {
-        let why: NoSolution = no_solution_reason(&ik, limits, configs);
+        let why: NoSolution = robot.no_solution_reason(&ik, configs);
         ReasonDto::from_no_solution(&why)
     });
     IkResponse {
@@ -166,7 +163,7 @@ fn solve(
     }
 }
 
-fn answer(robot: &SrsRobot, item: &IkItem, at: &str) -> Result<IkResponse, ApiError> {
+fn answer(robot: &Robot, item: &IkItem, at: &str) -> Result<IkResponse, ApiError> {
     let checked = item.pose.to_pose(&format!("{at}/pose"))?;
     let psi = item
         .arm_angle

@@ -26,7 +26,7 @@ pub struct QuaternionDto {
     pub z: f64,
 }
 
-/// A flange pose. Give `position` with either `rotation` (row-major 3x3) or `quaternion`, or
+/// A pose (of the TCP in the world, or a tool or base frame). Give `position` with either `rotation` (row-major 3x3) or `quaternion`, or
 /// give `matrix` alone (row-major homogeneous 4x4, last row 0 0 0 1). A rotation off by more
 /// than 1e-3 (max|R^T R - I| or |det R - 1|) is refused; between 1e-9 and 1e-3 it is projected
 /// to the nearest rotation with a warning. A quaternion's norm may be off 1 by at most 1e-3.
@@ -93,19 +93,25 @@ impl utoipa::PartialSchema for PoseIn {
         let array = |a: utoipa::openapi::Array| RefOr::T(Schema::Array(a));
         utoipa::openapi::OneOfBuilder::new()
             .description(Some(
-                "A flange pose: `position` with `rotation` or with `quaternion`, or `matrix` alone. \
+                "A pose: `position` with `rotation` or with `quaternion`, or `matrix` alone. \
                  A rotation off by more than 1e-3 (max|R^T R - I| or |det R - 1|) is refused; \
                  between 1e-9 and 1e-3 it is projected to the nearest rotation with a warning. \
                  A quaternion's norm may be off 1 by at most 1e-3.",
             ))
             .item(form(
                 "position and rotation",
-                vec![("position", array(position())), ("rotation", array(rotation()))],
+                vec![
+                    ("position", array(position())),
+                    ("rotation", array(rotation())),
+                ],
                 &["quaternion", "matrix"],
             ))
             .item(form(
                 "position and quaternion",
-                vec![("position", array(position())), ("quaternion", quaternion())],
+                vec![
+                    ("position", array(position())),
+                    ("quaternion", quaternion()),
+                ],
                 &["rotation", "matrix"],
             ))
             .item(form(

@@ -4,11 +4,17 @@
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use std::f64::consts::PI;
+
 use super::error::ApiError;
+use super::pose::PoseIn;
 use super::schemas::{
-    acceleration_limits_schema, joints_schema, model_schema, velocity_limits_schema,
+    acceleration_limits_schema, directions_schema, joints_schema, model_schema, names_schema,
+    offsets_schema, velocity_limits_schema,
 };
-use crate::kinematics::{JointLimits, MODELS, Model, SrsRobot, model};
+use crate::kinematics::{
+    JointLimits, JointMap, LinkLengths, MODELS, Model, Pose, Robot, Sign, SrsRobot, model,
+};
 use crate::planning::SpeedLimits;
 
 /// Longest link accepted (m): beyond it squared distances lose their digits.
@@ -45,6 +51,9 @@ pub struct JointLimitsDto {
 }
 
 /// The robot of a request; every part optional. Defaults: the LWA of tables 3.1 and 5.1.
+/// With `joint_directions` and `joint_offsets` every joint in and out is the robot's own
+/// (`q_dh = direction * q + offset` is the DH model's); with `tool` and `base` every pose in and
+/// out is the TCP in the world, and every point is in the world.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RobotDto {
@@ -53,33 +62,57 @@ pub struct RobotDto {
     pub model: Option<String>,
     /// Link lengths replacing the model's.
     pub link_lengths: Option<LinkLengthsDto>,
-    /// Joint limits replacing the model's.
+    /// Joint limits (the robot's own angles) replacing the model's.
     pub joint_limits: Option<JointLimitsDto>,
-    /// Largest joint speeds (rad/s, each > 0), used by the trajectory planner.
+    /// Largest joint speeds (rad/s, each > 0), used by the trajectory planner. Default: the
+    /// model's (`GET /v1/robots`), none for the LWA.
     #[schema(schema_with = velocity_limits_schema)]
     pub joint_velocity_limits: Option<[f64; 7]>,
     /// Largest joint accelerations (rad/s^2, each > 0), used by the trajectory planner.
     #[schema(schema_with = acceleration_limits_schema)]
     pub joint_acceleration_limits: Option<[f64; 7]>,
+    /// Per joint 1 (turns as the DH model's joint) or -1 (the other way round), replacing the
+    /// model's (the iiwa's joint 4 is -1).
+    #[schema(schema_with = directions_schema)]
+    pub joint_directions: Option<[f64; 7]>,
+    /// Per joint the DH model's angle at the robot's zero (rad), replacing the model's (all 0).
+    /// With an offset, a joint's limits in the model's angles must stay within [-pi, pi].
+    #[schema(schema_with = offsets_schema)]
+    pub joint_offsets: Option<[f64; 7]>,
+    /// The joints' names, joint 1 first (as the model or the URDF calls them); informational.
+    #[schema(schema_with = names_schema)]
+    pub joint_names: Option<[String; 7]>,
+    /// The TCP relative to the flange (default: the flange). Its rotation must be a rotation
+    /// to 1e-9 (no projection).
+    pub tool: Option<PoseIn>,
+    /// The robot's base relative to the world (default: the world). Its rotation must be a
+    /// rotation to 1e-9.
+    pub base: Option<PoseIn>,
 }
 
 impl RobotDto {
     /// The robot of an optional `robot` member.
-    pub fn resolve(dto: &Option<RobotDto>) -> Result<SrsRobot, ApiError> {
+    pub fn resolve(dto: &Option<RobotDto>) -> Result<Robot, ApiError> {
         match dto {
-            None => Ok(SrsRobot::LWA),
+            None => Ok(Robot::from(SrsRobot::LWA)),
             Some(d) => d.to_robot("/robot"),
         }
     }
 
-    /// The joint speed limits of an optional `robot` member, checked by the planner's rule
-    /// (errors point below `/robot`).
+    /// The joint speed limits of an optional `robot` member (the model's velocity limits
+    /// unless the request gives its own), checked by the planner's rule (errors point below
+    /// `/robot`).
     pub fn speed_limits(dto: &Option<RobotDto>) -> Result<SpeedLimits, ApiError> {
         let Some(d) = dto else {
             return Ok(SpeedLimits::default());
         };
+        let model_velocity = d
+            .model
+            .as_deref()
+            .and_then(model)
+            .and_then(|m| m.velocity_limits);
         let limits = SpeedLimits {
-            velocity: d.joint_velocity_limits,
+            velocity: d.joint_velocity_limits.or(model_velocity),
             acceleration: d.joint_acceleration_limits,
         };
         limits
@@ -88,20 +121,23 @@ impl RobotDto {
         Ok(limits)
     }
 
+    /// The model this description starts from; errors point below `at`.
+    fn base_model(&self, at: &str) -> Result<&'static Model, ApiError> {
+        let name = self.model.as_deref().unwrap_or("lwa");
+        model(name).ok_or_else(|| {
+            let known: Vec<&str> = MODELS.iter().map(|r| r.name).collect();
+            ApiError::invalid(
+                format!("{at}/model"),
+                format!("unknown model {name:?}; known: {known:?}"),
+            )
+        })
+    }
+
     /// The validated robot; errors point below `at`.
-    pub fn to_robot(&self, at: &str) -> Result<SrsRobot, ApiError> {
+    pub fn to_robot(&self, at: &str) -> Result<Robot, ApiError> {
         RobotDto::speed_limits(&Some(self.clone()))?;
-        let base = match &self.model {
-            None => SrsRobot::LWA,
-            Some(name) => model(name).map(|r| r.robot).ok_or_else(|| {
-                let known: Vec<&str> = MODELS.iter().map(|r| r.name).collect();
-                ApiError::invalid(
-                    format!("{at}/model"),
-                    format!("unknown model {name:?}; known: {known:?}"),
-                )
-            })?,
-        };
-        let mut links = *base.links();
+        let base_model = self.base_model(at)?;
+        let mut links = base_model.links;
         if let Some(l) = &self.link_lengths {
             links.base_shoulder = l.base_shoulder.unwrap_or(links.base_shoulder);
             links.shoulder_elbow = l.shoulder_elbow.unwrap_or(links.shoulder_elbow);
@@ -126,13 +162,71 @@ impl RobotDto {
                 lower: l.lower,
                 upper: l.upper,
             },
-            None => *base.limits(),
+            None => base_model.limits,
         };
-        SrsRobot::new(links, limits).map_err(|e| ApiError::from(e).under(at))
+        let mut joints = JointMap {
+            directions: base_model.directions,
+            offsets: [0.0; 7],
+        };
+        if let Some(d) = self.joint_directions {
+            for (j, &v) in d.iter().enumerate() {
+                joints.directions[j] = match v {
+                    1.0 => Sign::Positive,
+                    -1.0 => Sign::Negative,
+                    _ => {
+                        return Err(ApiError::invalid(
+                            format!("{at}/joint_directions/{j}"),
+                            format!("must be 1 or -1, got {v:?}"),
+                        ));
+                    }
+                };
+            }
+        }
+        if let Some(o) = self.joint_offsets {
+            if let Some(j) = o.iter().position(|v| !(-PI..=PI).contains(v)) {
+                return Err(ApiError::invalid(
+                    format!("{at}/joint_offsets/{j}"),
+                    format!("must be within [-pi, pi], got {:?}", o[j]),
+                ));
+            }
+            joints.offsets = o;
+        }
+        if let Some(names) = &self.joint_names {
+            if let Some(j) = names
+                .iter()
+                .position(|n| n.is_empty() || n.chars().count() > MAX_NAME)
+            {
+                return Err(ApiError::invalid(
+                    format!("{at}/joint_names/{j}"),
+                    format!("must be 1 to {MAX_NAME} characters long"),
+                ));
+            }
+        }
+        let frame = |pose: &Option<PoseIn>, name: &str| -> Result<Pose, ApiError> {
+            let Some(p) = pose else {
+                return Ok(Pose::identity());
+            };
+            let pointer = format!("{at}/{name}");
+            let checked = p.to_pose(&pointer)?;
+            match checked.warning {
+                None => Ok(checked.pose),
+                Some(w) => Err(ApiError::invalid(
+                    pointer,
+                    format!("a robot's {name} frame is used as given, so it must be exact: {w}"),
+                )),
+            }
+        };
+        let tool = frame(&self.tool, "tool")?;
+        let base = frame(&self.base, "base")?;
+        Robot::new(links, limits, joints, tool, base).map_err(|e| ApiError::from(e).under(at))
     }
 }
 
-/// A robot model in a response.
+/// Longest joint name accepted (characters).
+pub const MAX_NAME: usize = 64;
+
+/// A robot model in a response: a robot description (every member a request's `robot`
+/// takes) with its name.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct RobotOut {
     /// Name to use as `robot.model`.
@@ -141,8 +235,17 @@ pub struct RobotOut {
     pub description: String,
     /// Link lengths (m).
     pub link_lengths: LinkLengthsOut,
-    /// Joint limits (rad).
+    /// Joint limits (rad, the robot's own angles).
     pub joint_limits: JointLimitsDto,
+    /// Per joint 1 or -1: whether it turns as the DH model's joint.
+    pub joint_directions: [f64; 7],
+    /// Per joint the DH model's angle at the robot's zero (rad).
+    pub joint_offsets: [f64; 7],
+    /// The joints' names.
+    pub joint_names: [String; 7],
+    /// Largest joint speeds (rad/s), the default of `robot.joint_velocity_limits`; null when
+    /// the model has none.
+    pub joint_velocity_limits: Option<[f64; 7]>,
 }
 
 /// Link lengths in a response (m).
@@ -158,22 +261,31 @@ pub struct LinkLengthsOut {
     pub wrist_tool: f64,
 }
 
+impl From<&LinkLengths> for LinkLengthsOut {
+    fn from(l: &LinkLengths) -> Self {
+        LinkLengthsOut {
+            base_shoulder: l.base_shoulder,
+            shoulder_elbow: l.shoulder_elbow,
+            elbow_wrist: l.elbow_wrist,
+            wrist_tool: l.wrist_tool,
+        }
+    }
+}
+
 impl From<&Model> for RobotOut {
     fn from(r: &Model) -> Self {
-        let l = r.robot.links();
         RobotOut {
             name: r.name.into(),
             description: r.description.into(),
-            link_lengths: LinkLengthsOut {
-                base_shoulder: l.base_shoulder,
-                shoulder_elbow: l.shoulder_elbow,
-                elbow_wrist: l.elbow_wrist,
-                wrist_tool: l.wrist_tool,
-            },
+            link_lengths: LinkLengthsOut::from(&r.links),
             joint_limits: JointLimitsDto {
-                lower: r.robot.limits().lower,
-                upper: r.robot.limits().upper,
+                lower: r.limits.lower,
+                upper: r.limits.upper,
             },
+            joint_directions: r.directions.map(Sign::value),
+            joint_offsets: [0.0; 7],
+            joint_names: r.joint_names.map(String::from),
+            joint_velocity_limits: r.velocity_limits,
         }
     }
 }

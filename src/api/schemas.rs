@@ -47,6 +47,66 @@ fn rates_schema(unit: &str) -> utoipa::openapi::Array {
         .build()
 }
 
+/// Schema of optional joint directions: null, or seven numbers each 1 or -1.
+pub fn directions_schema() -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
+            Type::Array,
+            Type::Null,
+        ]))
+        .items(
+            ObjectBuilder::new()
+                .schema_type(Type::Number)
+                .enum_values(Some([serde_json::json!(-1), serde_json::json!(1)])),
+        )
+        .min_items(Some(7))
+        .max_items(Some(7))
+        .description(Some(
+            "joints 1..7: 1 turns as the DH model's joint, -1 the other way round",
+        ))
+        .build()
+}
+
+/// Schema of optional joint offsets: null, or seven numbers in [-pi, pi] (rad).
+pub fn offsets_schema() -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
+            Type::Array,
+            Type::Null,
+        ]))
+        .items(
+            ObjectBuilder::new()
+                .schema_type(Type::Number)
+                .minimum(Some(-PI))
+                .maximum(Some(PI)),
+        )
+        .min_items(Some(7))
+        .max_items(Some(7))
+        .description(Some(
+            "joints 1..7: the DH model's angle at the robot's zero, within [-pi, pi] (rad)",
+        ))
+        .build()
+}
+
+/// Schema of optional joint names: null, or seven strings of 1 to 64 characters.
+pub fn names_schema() -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
+            Type::Array,
+            Type::Null,
+        ]))
+        .items(
+            ObjectBuilder::new()
+                .schema_type(Type::String)
+                .min_length(Some(1))
+                .max_length(Some(64)),
+        )
+        .min_items(Some(7))
+        .max_items(Some(7))
+        .description(Some("the names of joints 1..7"))
+        .build()
+}
+
 /// Schema of an optional model name: null, or one of [`MODELS`].
 pub fn model_schema() -> utoipa::openapi::Object {
     ObjectBuilder::new()

@@ -18,10 +18,10 @@ use super::error::{ApiError, ApiJson, Problem, json_response};
 use super::pose::{PoseIn, QuaternionDto, vec3};
 use super::robot::RobotDto;
 use super::schemas::joints_schema;
-use crate::kinematics::{Configuration, IntervalSet, SrsRobot};
+use crate::kinematics::{Configuration, IntervalSet, Robot};
 use crate::planning::{
     ArmAngleStrategy, DurationPolicy, LineRequest, Plan, PlanError, Summary, TimeLaw, Waypoint,
-    plan_line,
+    plan_robot,
 };
 
 /// s(t): `trapezoidal` (default; cruise at 1.5 times the average speed), `quintic` or `linear`.
@@ -86,9 +86,9 @@ pub enum Include {
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LineRequestDto {
-    /// Start pose.
+    /// Start pose of the TCP in the world.
     pub start: PoseIn,
-    /// Goal pose.
+    /// Goal pose of the TCP in the world.
     pub goal: PoseIn,
     /// Number of waypoints, 2..100000 (default 100).
     #[schema(minimum = 2, maximum = 100000)]
@@ -130,14 +130,14 @@ pub struct WaypointDto {
     pub t: f64,
     /// Path parameter in [0, 1].
     pub s: f64,
-    /// The planned flange pose.
+    /// The planned TCP pose in the world.
     pub pose: PlanPose,
     /// The arm angle (rad).
     pub arm_angle: f64,
     /// q1..q7 (rad).
     #[schema(schema_with = joints_schema)]
     pub joints: [f64; 7],
-    /// The elbow point (m).
+    /// The elbow point in the world (m).
     pub elbow: [f64; 3],
     /// The feasible arm angles here (with `include: ["feasible_intervals"]`).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -251,7 +251,7 @@ impl From<&Summary> for SummaryDto {
 /// warnings of its input.
 pub struct Prepared {
     /// The robot.
-    pub robot: SrsRobot,
+    pub robot: Robot,
     /// The planner's request.
     pub request: LineRequest,
     /// Whether each waypoint carries the band the strategy followed (a format flag of the
@@ -277,7 +277,7 @@ impl LineRequestDto {
     /// Validate and convert; errors point into the request (below `at`).
     pub fn prepare(&self, at: &str) -> Result<Prepared, ApiError> {
         let robot = match &self.robot {
-            None => SrsRobot::LWA,
+            None => Robot::from(crate::kinematics::SrsRobot::LWA),
             Some(r) => r.to_robot(&format!("{at}/robot"))?,
         };
         let speed = RobotDto::speed_limits(&self.robot)?;
@@ -505,7 +505,7 @@ pub fn plan(prepared: Prepared, cancel: &AtomicBool) -> Result<Answer, PlanError
         include_bands,
         warnings,
     } = prepared;
-    let plan = plan_line(&robot, &request, cancel)?;
+    let plan = plan_robot(&robot, &request, cancel)?;
     let bands = if include_bands {
         let mut bands = Vec::with_capacity(plan.waypoints.len());
         for (k, w) in plan.waypoints.iter().enumerate() {

@@ -32,7 +32,7 @@ pub struct WorkspaceRequest {
     #[schema(minimum = 0, maximum = 9007199254740991_u64)]
     #[serde(default, deserialize_with = "super::integers::optional")]
     pub seed: Option<u64>,
-    /// How many flange points to return, 0..50000 (default 2000; at most `samples`).
+    /// How many TCP points to return, 0..50000 (default 2000; at most `samples`).
     #[schema(minimum = 0, maximum = 50000)]
     #[serde(default, deserialize_with = "super::integers::optional")]
     pub return_points: Option<usize>,
@@ -40,7 +40,7 @@ pub struct WorkspaceRequest {
     pub robot: Option<RobotDto>,
 }
 
-/// Bounds of the sampled flange positions.
+/// Bounds of the sampled TCP positions (world frame).
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct BoundsDto {
     /// [min, max] of x (m).
@@ -58,11 +58,11 @@ pub struct WorkspaceResponse {
     pub samples: usize,
     /// The seed used.
     pub seed: u64,
-    /// Flange position bounds.
+    /// TCP position bounds.
     pub bounds: BoundsDto,
-    /// Largest flange distance from the shoulder (m).
+    /// Largest TCP distance from the shoulder (m).
     pub max_reach: f64,
-    /// The first `return_points` flange positions.
+    /// The first `return_points` TCP positions (world frame).
     pub points: Vec<[f64; 3]>,
 }
 

@@ -9,8 +9,11 @@
 
 use std::f64::consts::PI;
 
-/// An angle wrapped into (-pi, pi] (a joint's range).
+/// An angle wrapped into (-pi, pi] (a joint's range); an angle already there is returned as is.
 pub fn wrap_angle(a: f64) -> f64 {
+    if a > -PI && a <= PI {
+        return a;
+    }
     let r = a.rem_euclid(2.0 * PI);
     if r > PI { r - 2.0 * PI } else { r }
 }

@@ -41,6 +41,23 @@ pub enum KinematicsError {
         /// The offending limit (rad).
         value: f64,
     },
+    /// A joint with a non-zero offset whose limits, in the model's angles, leave [-pi, pi]: the
+    /// model's joints are reported in (-pi, pi], so such a range would be one arc through
+    /// +-pi, which the feasible-set maths does not take.
+    #[error(
+        "joint {joint}: with offset {offset:?} rad its limits are [{lower:?}, {upper:?}] rad in \
+         the model's angles (direction * q + offset), which leave [-pi, pi]"
+    )]
+    OffsetLimitsWrap {
+        /// Joint number, 1..=7.
+        joint: usize,
+        /// Its offset (rad).
+        offset: f64,
+        /// The lower limit in the model's angles (rad).
+        lower: f64,
+        /// The upper limit in the model's angles (rad).
+        upper: f64,
+    },
     /// A rotation matrix too far from orthonormal to be projected.
     #[error(
         "rotation is not a rotation matrix: max|R^T R - I| = {orthogonality_error:.3e}, \

@@ -1,5 +1,6 @@
 //! The kinematics of a 7-axis SRS arm, after the thesis' chapters 3-5: plain types, `f64` and
-//! nalgebra, no web.
+//! nalgebra, no web. The closed forms run on [`SrsRobot`], the DH model; [`Robot`] is the
+//! robot a user owns (its own joint angles, tool and base) and maps to and from the model.
 
 mod angle;
 mod error;
@@ -8,6 +9,7 @@ mod forward;
 mod intervals;
 mod inverse;
 mod models;
+mod mounted;
 mod pose;
 mod reference;
 mod robot;
@@ -30,6 +32,7 @@ pub use intervals::{Arc, Interval, IntervalSet};
 pub use inverse::ArmAngleIk;
 pub(crate) use inverse::JointForm;
 pub use models::{MODELS, Model, model};
+pub use mounted::{JointMap, Robot};
 pub use pose::{
     CheckedPose, Pose, QUATERNION_NORM_TOLERANCE, ROTATION_PROJECT_TOLERANCE,
     ROTATION_REFUSE_TOLERANCE, rotation_angle,

@@ -122,6 +122,30 @@ impl Pose {
         Pose::from_rotation_matrix([rows[0][3], rows[1][3], rows[2][3]], rotation)
     }
 
+    /// The identity: no rotation, at the origin.
+    pub fn identity() -> Self {
+        Pose::new(Matrix3::identity(), Vector3::zeros())
+    }
+
+    /// `self * other`: `other` given in `self`'s frame, expressed in the frame `self` is in.
+    pub fn compose(&self, other: &Pose) -> Pose {
+        Pose::new(
+            self.rotation * other.rotation,
+            self.rotation * other.position + self.position,
+        )
+    }
+
+    /// The inverse transform.
+    pub fn inverse(&self) -> Pose {
+        let rt = self.rotation.transpose();
+        Pose::new(rt, -(rt * self.position))
+    }
+
+    /// A point given in this pose's frame, expressed in the frame the pose is in.
+    pub fn transform_point(&self, p: &Vector3<f64>) -> Vector3<f64> {
+        self.rotation * p + self.position
+    }
+
     /// The orientation as a unit quaternion.
     pub fn quaternion(&self) -> UnitQuaternion<f64> {
         UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.rotation))

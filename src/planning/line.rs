@@ -56,7 +56,7 @@ pub fn plan_line(
     cancel: &AtomicBool,
 ) -> Result<Plan, PlanError> {
     req.validate()?;
-    let path = LinePath::new(req.start, req.goal);
+    let path = LinePath::with_tool(req.start, req.goal, &req.tool);
     let ss = req.path_parameters();
     let sample_at = |s: f64, waypoint: usize| Sample::at(robot, &path, s, waypoint);
     let mut samples = Vec::with_capacity(ss.len());

@@ -14,7 +14,8 @@
 //! - `continuity`: the one check every plan passes: no joint jumps.
 //! - `explain`: why no plan exists.
 //! - `plan`: the plan's types, its timing and figures of merit.
-//! - `line`: the planner.
+//! - `line`: the planner, on the DH model and the flange.
+//! - `robot`: plans for a [`crate::kinematics::Robot`]: its TCP line in the world, its joints.
 //! - `error`: [`PlanError`].
 
 mod band;
@@ -25,6 +26,7 @@ mod line;
 mod path;
 mod plan;
 mod request;
+mod robot;
 mod sample;
 mod search;
 mod strategies;
@@ -39,4 +41,5 @@ pub use request::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_RATE, MAX_WAYPOINTS,
     MIN_DURATION, MIN_RATE, SpeedLimits,
 };
+pub use robot::plan_robot;
 pub use time_law::TimeLaw;

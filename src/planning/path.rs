@@ -1,15 +1,18 @@
-//! The straight-line path: position linear from start to goal, orientation along the shortest
-//! rotation (slerp), parameter s in [0, 1].
+//! The straight-line path of the TCP: position linear from start to goal, orientation along
+//! the shortest rotation (slerp), parameter s in [0, 1]; and the flange pose that puts the TCP
+//! there. With a tool that is not a pure rotation, the flange's own path is not a line.
 
 use nalgebra::{Rotation3, Unit, UnitQuaternion, Vector3};
 
 use crate::kinematics::Pose;
 
-/// A straight line between two poses.
+/// A straight line of the TCP between two poses.
 #[derive(Debug, Clone, Copy)]
 pub struct LinePath {
     start: Pose,
     goal: Pose,
+    /// The flange relative to the TCP: the inverse of the tool.
+    untool: Pose,
     /// Axis of the rotation from the start to the goal orientation (in the start frame).
     axis: Unit<Vector3<f64>>,
     /// Its angle, in [0, pi]: the shortest arc.
@@ -17,21 +20,38 @@ pub struct LinePath {
 }
 
 impl LinePath {
-    /// The line from `start` to `goal`.
+    /// The line of the flange from `start` to `goal` (no tool).
     pub fn new(start: Pose, goal: Pose) -> Self {
+        LinePath::with_tool(start, goal, &Pose::identity())
+    }
+
+    /// The line of the TCP from `start` to `goal`, `tool` the TCP relative to the flange.
+    pub fn with_tool(start: Pose, goal: Pose, tool: &Pose) -> Self {
         let relative = start.rotation.transpose() * goal.rotation;
         let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(relative));
         let (axis, angle) = q.axis_angle().unwrap_or((Vector3::z_axis(), 0.0));
         LinePath {
             start,
             goal,
+            untool: tool.inverse(),
             axis,
             angle,
         }
     }
 
-    /// The pose at s (s = 0 and s = 1 give the start and goal exactly).
+    /// The flange pose that puts the TCP at s on the line (without a tool, s = 0 and s = 1
+    /// give the start and goal exactly).
     pub fn pose(&self, s: f64) -> Pose {
+        let tcp = self.tcp(s);
+        if self.untool == Pose::identity() {
+            tcp
+        } else {
+            tcp.compose(&self.untool)
+        }
+    }
+
+    /// The TCP pose at s (s = 0 and s = 1 give the start and goal exactly).
+    pub fn tcp(&self, s: f64) -> Pose {
         if s <= 0.0 {
             return self.start;
         }
@@ -44,7 +64,7 @@ impl LinePath {
         Pose::new(rotation, position)
     }
 
-    /// Length of the position path (m).
+    /// Length of the TCP's position path (m).
     pub fn length(&self) -> f64 {
         (self.goal.position - self.start.position).norm()
     }

@@ -10,7 +10,7 @@ use super::sample::Sample;
 use super::search::singularity_measure;
 use super::strategies::JointPath;
 use crate::kinematics::{
-    ArmAngleIk, Configuration, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose, SrsRobot,
+    Configuration, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose, Robot, SrsRobot,
     feasible_intervals, flange_pose, wrap_to_circle,
 };
 
@@ -27,15 +27,16 @@ pub struct Waypoint {
     pub t: f64,
     /// Path parameter.
     pub s: f64,
-    /// The planned flange pose.
+    /// The planned pose: the flange in the base frame from [`crate::planning::plan_line`], the
+    /// TCP in the world from [`crate::planning::plan_robot`].
     pub pose: Pose,
     /// The arm angle (rad, in [-pi, pi]). It is the thesis' arm angle, measured from a
     /// reference that turns with the wrist point's azimuth: where the wrist passes over the
     /// base axis it may leap while the arm itself moves continuously.
     pub arm_angle: f64,
-    /// The joints.
+    /// The joints (the DH model's from `plan_line`, the robot's from `plan_robot`).
     pub joints: Joints,
-    /// The elbow point (m).
+    /// The elbow point (m; in the world from `plan_robot`).
     pub elbow: Vector3<f64>,
 }
 
@@ -78,19 +79,25 @@ pub struct Plan {
     pub waypoints: Vec<Waypoint>,
     /// Figures of merit.
     pub summary: Summary,
-    /// The limits of the band the strategy followed: the joint limits for `fraction`, the
-    /// planner's guarded ones otherwise.
+    /// The limits of the band the strategy followed (in the DH model's angles): the joint
+    /// limits for `fraction`, the planner's guarded ones otherwise.
     pub band_limits: JointLimits,
 }
 
 impl Plan {
     /// The feasible arm angles of the plan's configuration at `waypoint`: the band the strategy
-    /// followed there. `robot` is the one planned for (an empty set for a pose it cannot
-    /// reach, which a plan for it never holds).
-    pub fn band_at(&self, robot: &SrsRobot, waypoint: &Waypoint) -> IntervalSet {
-        ArmAngleIk::new(robot, &waypoint.pose).map_or_else(
+    /// followed there. `robot` is the one planned for by [`crate::planning::plan_robot`] (an
+    /// empty set for a pose it cannot reach, which a plan for it never holds).
+    pub fn band_at(&self, robot: &Robot, waypoint: &Waypoint) -> IntervalSet {
+        robot.ik(&waypoint.pose).map_or_else(
             |_| IntervalSet::empty(),
-            |ik| feasible_intervals(&ik, &self.band_limits, self.configuration),
+            |ik| {
+                feasible_intervals(
+                    &ik,
+                    &self.band_limits,
+                    robot.configuration(self.configuration),
+                )
+            },
         )
     }
 }

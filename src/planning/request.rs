@@ -87,10 +87,13 @@ impl SpeedLimits {
 /// A straight-line planning request.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineRequest {
-    /// Start pose.
+    /// Start pose of the TCP.
     pub start: Pose,
-    /// Goal pose.
+    /// Goal pose of the TCP.
     pub goal: Pose,
+    /// The TCP relative to the flange (identity: the flange): the line is the TCP's, and the
+    /// flange follows it wherever the tool puts it.
+    pub tool: Pose,
     /// Number of waypoints, 2..=MAX_WAYPOINTS.
     pub waypoints: usize,
     /// s(t).
@@ -113,6 +116,7 @@ impl LineRequest {
         LineRequest {
             start,
             goal,
+            tool: Pose::identity(),
             waypoints: 100,
             time_law: TimeLaw::Trapezoidal,
             duration: None,

@@ -1,0 +1,103 @@
+//! Plans for a [`Robot`]: the line is the TCP's in the world, every joint is the robot's own.
+//! The planner itself runs on the DH model and the flange; this is the one place a plan's
+//! request goes in and its answer comes out in the robot's terms.
+
+use std::sync::atomic::AtomicBool;
+
+use super::error::PlanError;
+use super::line::plan_line;
+use super::plan::Plan;
+use super::request::LineRequest;
+use crate::kinematics::Robot;
+
+/// Plan the straight TCP line of `req` for `robot`: `req.start` and `req.goal` are TCP poses in
+/// the world and `req.configuration` is in the robot's joints (`req.tool` is replaced by the
+/// robot's tool). The plan's waypoints carry the TCP poses, the elbow points in the world and
+/// the robot's joints; its configuration and those of its failures are the robot's.
+///
+/// ```
+/// use std::sync::atomic::AtomicBool;
+/// use nalgebra::{Matrix3, Vector3};
+/// use swivel::kinematics::{Pose, model};
+/// use swivel::planning::{LineRequest, plan_robot};
+/// let iiwa = model("iiwa7").unwrap().robot();
+/// let start = Pose::new(Matrix3::identity(), Vector3::new(0.3, -0.5, 0.4));
+/// let goal = Pose::new(Matrix3::identity(), Vector3::new(-0.3, -0.5, 0.4));
+/// let plan = plan_robot(&iiwa, &LineRequest::new(start, goal), &AtomicBool::new(false)).unwrap();
+/// let middle = &plan.waypoints[50];
+/// assert!((iiwa.tcp_pose(&middle.joints).position - middle.pose.position).norm() < 1e-9);
+/// ```
+pub fn plan_robot(
+    robot: &Robot,
+    req: &LineRequest,
+    cancel: &AtomicBool,
+) -> Result<Plan, PlanError> {
+    let mut model_req = req.clone();
+    model_req.start = robot.tcp_in_base(&req.start);
+    model_req.goal = robot.tcp_in_base(&req.goal);
+    model_req.tool = *robot.tool();
+    model_req.configuration = req.configuration.map(|c| robot.configuration(c));
+    let mut plan =
+        plan_line(robot.model(), &model_req, cancel).map_err(|e| robot_error(robot, e))?;
+    plan.configuration = robot.configuration(plan.configuration);
+    for w in plan.waypoints.iter_mut() {
+        w.pose = robot.tcp_in_world(&w.pose);
+        w.joints = robot.from_model_joints(&w.joints);
+        w.elbow = robot.point_in_world(&w.elbow);
+    }
+    Ok(plan)
+}
+
+/// A failure in the robot's terms: its configurations, and joint 4's limits its own.
+fn robot_error(robot: &Robot, e: PlanError) -> PlanError {
+    match e {
+        PlanError::ElbowLimit {
+            waypoint,
+            s,
+            elbow_angle,
+            ..
+        } => PlanError::ElbowLimit {
+            waypoint,
+            s,
+            elbow_angle,
+            lower: robot.limits().lower[3],
+            upper: robot.limits().upper[3],
+        },
+        PlanError::BandClosed {
+            waypoint,
+            s,
+            joints,
+            configuration,
+        } => PlanError::BandClosed {
+            waypoint,
+            s,
+            joints,
+            configuration: robot.configuration(configuration),
+        },
+        PlanError::Discontinuous {
+            waypoint,
+            s,
+            joints,
+            configuration,
+        } => PlanError::Discontinuous {
+            waypoint,
+            s,
+            joints,
+            configuration: robot.configuration(configuration),
+        },
+        PlanError::FixedArmAngleInfeasible {
+            waypoint,
+            s,
+            arm_angle,
+            joints,
+            configuration,
+        } => PlanError::FixedArmAngleInfeasible {
+            waypoint,
+            s,
+            arm_angle,
+            joints,
+            configuration: robot.configuration(configuration),
+        },
+        other => other,
+    }
+}
