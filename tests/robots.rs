@@ -367,3 +367,142 @@ async fn bad_directions_offsets_and_inexact_frames_are_refused_with_pointers() {
         assert_eq!(p["errors"][0]["pointer"], pointer, "{p}");
     }
 }
+
+async fn import(base: &str, file: &str, query: &str) -> (u16, Value) {
+    let text = std::fs::read_to_string(format!("tests/data/{file}")).unwrap();
+    let r = http()
+        .post(format!("{base}/v1/robots/urdf{query}"))
+        .header("content-type", "application/xml")
+        .body(text)
+        .send()
+        .await
+        .unwrap();
+    (r.status().as_u16(), r.json().await.unwrap())
+}
+
+/// The imported description's FK (over HTTP) against the URDF chain's at random joints.
+async fn assert_fk_matches(base: &str, robot: &Value, chain: &UrdfChain, seed: u64) {
+    let limits: Vec<Vec<f64>> = vec![
+        serde_json::from_value(robot["joint_limits"]["lower"].clone()).unwrap(),
+        serde_json::from_value(robot["joint_limits"]["upper"].clone()).unwrap(),
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let items: Vec<Joints> = (0..200)
+        .map(|_| std::array::from_fn(|j| rng.random_range(limits[0][j]..limits[1][j])))
+        .collect();
+    let (status, fk) = post(
+        base,
+        "/v1/fk/batch",
+        &json!({"items": items, "robot": robot}),
+    )
+    .await;
+    assert_eq!(status, 200, "{fk}");
+    for (q, r) in items.iter().zip(fk["results"].as_array().unwrap()) {
+        let e = pose_error(&pose_of(&r["pose"]), &chain.fk(q));
+        assert!(e < 1e-12, "{q:?}: {e:e}");
+    }
+}
+
+#[tokio::test]
+async fn importing_the_iiwa_urdfs_gives_descriptions_whose_fk_is_the_urdfs() {
+    let base = common::start_server().await;
+    for (name, file) in [("iiwa7", "iiwa7.urdf"), ("iiwa14", "iiwa14.urdf")] {
+        let (status, robot) = import(&base, file, "").await;
+        assert_eq!(status, 200, "{robot}");
+        let m = model(name).unwrap();
+        assert_eq!(
+            robot["joint_directions"],
+            json!(m.directions.map(|d| d.value()))
+        );
+        assert_eq!(
+            robot["joint_offsets"],
+            json!([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        );
+        assert_eq!(robot["joint_names"], json!(m.joint_names));
+        assert!(
+            robot["tool"].is_null() && robot["base"].is_null(),
+            "{robot}"
+        );
+        let l = &robot["link_lengths"];
+        for (key, value) in [
+            ("base_shoulder", m.links.base_shoulder),
+            ("shoulder_elbow", m.links.shoulder_elbow),
+            ("elbow_wrist", m.links.elbow_wrist),
+            ("wrist_tool", m.links.wrist_tool),
+        ] {
+            assert!(
+                (l[key].as_f64().unwrap() - value).abs() < 1e-12,
+                "{name} {key}"
+            );
+        }
+        let speeds: Joints =
+            serde_json::from_value(robot["joint_velocity_limits"].clone()).unwrap();
+        for (got, want) in speeds.iter().zip(m.velocity_limits.unwrap()) {
+            assert!((got - want).abs() < 1e-12, "{name}: {got} {want}");
+        }
+        assert_fk_matches(&base, &robot, &UrdfChain::load(file, "link_ee"), 5).await;
+    }
+}
+
+#[tokio::test]
+async fn an_imported_gripper_becomes_the_tool_and_another_tip_shortens_the_flange() {
+    let base = common::start_server().await;
+    let (status, robot) = import(&base, "iiwa7_gripper.urdf", "").await;
+    assert_eq!(status, 200, "{robot}");
+    assert!(!robot["tool"].is_null(), "{robot}");
+    // The tip's distance from the wrist along axis 7 is the flange's; the rest is the tool.
+    assert!((robot["link_lengths"]["wrist_tool"].as_f64().unwrap() - 0.276).abs() < 1e-12);
+    let tool: Vec<f64> = serde_json::from_value(robot["tool"]["position"].clone()).unwrap();
+    for (k, v) in [0.01, -0.02, 0.0].iter().enumerate() {
+        assert!((tool[k] - v).abs() < 1e-12, "{tool:?}");
+    }
+    assert_fk_matches(
+        &base,
+        &robot,
+        &UrdfChain::load("iiwa7_gripper.urdf", "link_ee"),
+        6,
+    )
+    .await;
+    let (status, robot) = import(&base, "iiwa7.urdf", "?tip=link_7").await;
+    assert_eq!(status, 200, "{robot}");
+    assert!((robot["link_lengths"]["wrist_tool"].as_f64().unwrap() - 0.091).abs() < 1e-12);
+    assert_fk_matches(&base, &robot, &UrdfChain::load("iiwa7.urdf", "link_7"), 8).await;
+    let (status, p) = import(&base, "iiwa7.urdf", "?tip=gripper").await;
+    assert_eq!(
+        (status, p["errors"][0]["pointer"].clone()),
+        (422, json!("/tip")),
+        "{p}"
+    );
+}
+
+#[tokio::test]
+async fn a_chain_that_is_not_srs_and_a_broken_document_get_their_errors() {
+    let base = common::start_server().await;
+    let (status, p) = import(&base, "kinova_gen3_like.urdf", "").await;
+    assert_eq!(status, 422, "{p}");
+    assert_eq!(p["code"], "not_srs");
+    assert_eq!(p["joint"], "joint_3");
+    assert_eq!(p["misses"], "shoulder");
+    assert!(
+        (p["offset"].as_f64().unwrap() - 0.0118).abs() < 1e-12,
+        "{p}"
+    );
+    assert!(p["detail"].as_str().unwrap().contains("joint_3"));
+    for broken in [
+        "<robot name=\"x\"><link name=\"a\"></robot>",
+        "not xml at all",
+        "",
+    ] {
+        let r = http()
+            .post(format!("{base}/v1/robots/urdf"))
+            .header("content-type", "text/xml")
+            .body(broken)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status().as_u16(), 400, "{broken}");
+        assert_eq!(r.headers()["content-type"], "application/problem+json");
+        let p: Value = r.json().await.unwrap();
+        assert_eq!(p["type"], "urn:swivel:problem:malformed-document");
+    }
+}

@@ -51,6 +51,8 @@ pub struct Problem {
 pub enum ApiError {
     /// The body is not JSON, or holds a number that is not an f64 (400).
     MalformedJson(String),
+    /// A document (a URDF) that cannot be read (400).
+    MalformedDocument(String),
     /// Well-formed JSON that is not a valid request (422).
     Invalid(Vec<FieldError>),
     /// A valid request that cannot be carried out, with a machine-readable code (422).
@@ -106,6 +108,11 @@ const fn kind(slug: &'static str, title: &'static str, status: StatusCode) -> Pr
 
 const MALFORMED_JSON: ProblemType =
     kind("malformed-json", "Malformed JSON", StatusCode::BAD_REQUEST);
+const MALFORMED_DOCUMENT: ProblemType = kind(
+    "malformed-document",
+    "Malformed document",
+    StatusCode::BAD_REQUEST,
+);
 const INVALID: ProblemType = kind(
     "invalid-request",
     "Invalid request",
@@ -179,6 +186,7 @@ impl ApiError {
     pub fn problem_type(&self) -> ProblemType {
         match self {
             ApiError::MalformedJson(_) => MALFORMED_JSON,
+            ApiError::MalformedDocument(_) => MALFORMED_DOCUMENT,
             ApiError::Invalid(_) => INVALID,
             ApiError::Unprocessable { title, .. } => {
                 kind("", title, StatusCode::UNPROCESSABLE_ENTITY)
@@ -203,6 +211,7 @@ impl ApiError {
     fn detail(&self) -> String {
         match self {
             ApiError::MalformedJson(d)
+            | ApiError::MalformedDocument(d)
             | ApiError::NotFound(d)
             | ApiError::Forbidden(d)
             | ApiError::Unprocessable { detail: d, .. } => d.clone(),

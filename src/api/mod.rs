@@ -6,7 +6,7 @@
 //!   `pose`, `robot`: the pose and robot of a request and a response; `schemas`: the schemas
 //!   written by hand.
 //! - `error`: [`ApiError`], problem+json, and the [`ApiJson`] extractor.
-//! - `fk`, `ik`, `arm_angle`, `workspace`, `robots`, `trajectories`: one endpoint group each,
+//! - `fk`, `ik`, `arm_angle`, `workspace`, `robots`, `urdf`, `trajectories`: one endpoint group each,
 //!   with its `router()`; `stream`: the trajectory WebSocket; `web`: the dashboard's files.
 //! - `integers`: integer fields that accept `3.0` as JSON Schema does.
 //! - `metrics`: `/metrics` and the middleware that counts requests.
@@ -30,6 +30,7 @@ pub mod server;
 pub mod state;
 pub mod stream;
 pub mod trajectories;
+pub mod urdf;
 pub mod web;
 pub mod workspace;
 

@@ -25,6 +25,7 @@ use super::AppState;
         super::robots::healthz,
         super::robots::list,
         super::robots::one,
+        super::urdf::import,
         super::fk::fk,
         super::fk::fk_batch,
         super::ik::ik,

@@ -25,7 +25,8 @@ use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use super::error::{self, ApiError};
 use super::state::AppState;
 use super::{
-    BODY_LIMIT, arm_angle, fk, ik, metrics, openapi, robots, stream, trajectories, web, workspace,
+    BODY_LIMIT, arm_angle, fk, ik, metrics, openapi, robots, stream, trajectories, urdf, web,
+    workspace,
 };
 
 /// The whole application: what `main` serves and the tests call.
@@ -37,6 +38,7 @@ pub fn app(state: AppState) -> Router {
 pub fn routes() -> Router<AppState> {
     Router::new()
         .merge(robots::router())
+        .merge(urdf::router())
         .merge(fk::router())
         .merge(ik::router())
         .merge(arm_angle::router())

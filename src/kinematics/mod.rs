@@ -3,6 +3,7 @@
 //! robot a user owns (its own joint angles, tool and base) and maps to and from the model.
 
 mod angle;
+mod chain;
 mod error;
 mod feasible;
 mod forward;
@@ -18,6 +19,7 @@ mod workspace;
 
 pub(crate) use angle::lift;
 pub use angle::{wrap_angle, wrap_to_circle};
+pub use chain::{CHAIN_TOLERANCE, Chain, ChainError, ChainJoint, SrsChain, srs_from_chain};
 pub use error::KinematicsError;
 pub use feasible::{
     Extreme, FeasibleSet, JointFeasibility, JointKind, NoSolution, Profile, best_arm_angle,
