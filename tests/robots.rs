@@ -506,3 +506,33 @@ async fn a_chain_that_is_not_srs_and_a_broken_document_get_their_errors() {
         assert_eq!(p["type"], "urn:swivel:problem:malformed-document");
     }
 }
+
+#[tokio::test]
+async fn an_import_whose_zero_is_bent_gets_an_offset_and_keeps_the_urdfs_joints() {
+    let base = common::start_server().await;
+    let (status, robot) = import(&base, "bent_arm.urdf", "").await;
+    assert_eq!(status, 200, "{robot}");
+    let offsets: Joints = serde_json::from_value(robot["joint_offsets"].clone()).unwrap();
+    assert!((offsets[3] - PI / 2.0).abs() < 1e-12, "{offsets:?}");
+    assert_eq!(robot["joint_directions"][3], json!(-1.0));
+    let chain = UrdfChain::load("bent_arm.urdf", "tcp");
+    assert_fk_matches(&base, &robot, &chain, 9).await;
+    // IK answers in the URDF's joints: the chain maps them back to the pose, within limits.
+    let q0 = [0.2, 0.4, -0.3, 0.6, 0.5, -0.7, 0.1];
+    let pose = chain.fk(&q0);
+    let request = json!({
+        "pose": {"position": [pose.position.x, pose.position.y, pose.position.z],
+                 "rotation": rows(&pose.rotation)},
+        "robot": robot,
+    });
+    let (status, ik) = post(&base, "/v1/ik", &request).await;
+    assert_eq!(status, 200, "{ik}");
+    let solutions = ik["solutions"].as_array().unwrap();
+    assert!(!solutions.is_empty(), "{ik}");
+    for s in solutions {
+        let q: Joints = serde_json::from_value(s["joints"].clone()).unwrap();
+        assert!(pose_error(&chain.fk(&q), &pose) < 1e-10);
+        assert!(q[3].abs() <= 80f64.to_radians() + 1e-12, "{q:?}");
+        assert_eq!(s["within_limits"], json!(true));
+    }
+}
