@@ -536,3 +536,124 @@ async fn an_import_whose_zero_is_bent_gets_an_offset_and_keeps_the_urdfs_joints(
         assert_eq!(s["within_limits"], json!(true));
     }
 }
+
+#[tokio::test]
+async fn a_ros_style_iiwa_urdf_on_a_wall_imports_as_the_iiwa7_with_its_mount_as_base() {
+    let base = common::start_server().await;
+    let (status, robot) = import(&base, "iiwa7_wall.urdf", "").await;
+    assert_eq!(status, 200, "{robot}");
+    let m = model("iiwa7").unwrap();
+    assert_eq!(
+        robot["joint_directions"],
+        json!(m.directions.map(|d| d.value()))
+    );
+    let offsets: Joints = serde_json::from_value(robot["joint_offsets"].clone()).unwrap();
+    assert!(offsets.iter().all(|o| o.abs() < 1e-12), "{offsets:?}");
+    for (key, value) in [
+        ("base_shoulder", m.links.base_shoulder),
+        ("shoulder_elbow", m.links.shoulder_elbow),
+        ("elbow_wrist", m.links.elbow_wrist),
+        ("wrist_tool", m.links.wrist_tool),
+    ] {
+        assert!(
+            (robot["link_lengths"][key].as_f64().unwrap() - value).abs() < 1e-12,
+            "{key}"
+        );
+    }
+    let mount: Vec<f64> = serde_json::from_value(robot["base"]["position"].clone()).unwrap();
+    for (k, v) in [0.0, 0.05, 1.0].iter().enumerate() {
+        assert!((mount[k] - v).abs() < 1e-12, "{mount:?}");
+    }
+    assert_fk_matches(
+        &base,
+        &robot,
+        &UrdfChain::load("iiwa7_wall.urdf", "link_ee"),
+        10,
+    )
+    .await;
+}
+
+/// Numbers a careless importer trips on, written as a URDF would carry them.
+fn hostile_number() -> impl proptest::strategy::Strategy<Value = String> {
+    use proptest::prelude::*;
+    prop_oneof![
+        Just("0".to_string()),
+        Just("-0".to_string()),
+        Just("1e308".to_string()),
+        Just("-1e308".to_string()),
+        Just("5e-324".to_string()),
+        Just("NaN".to_string()),
+        Just("inf".to_string()),
+        Just("3.14159265358979".to_string()),
+        Just("6.5".to_string()),
+        Just("abc".to_string()),
+        (-10.0..10.0f64).prop_map(|v| format!("{v:?}")),
+    ]
+}
+
+/// A URDF's numbers replaced by hostile ones: the import never fails with a 5xx, answers 400
+/// or 422 with a problem, or a description whose every number is finite and which FK takes.
+#[test]
+fn hostile_numbers_in_a_urdf_never_break_the_import() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestRunner};
+    let runtime = tokio::runtime::Runtime::new().unwrap();
+    let base = runtime.block_on(common::start_server());
+    let text = std::fs::read_to_string("tests/data/iiwa7.urdf").unwrap();
+    let mut runner = TestRunner::new(Config {
+        cases: 96,
+        ..Config::default()
+    });
+    let strategy = (
+        hostile_number(),
+        0..8usize,
+        prop_oneof![Just("0.19"), Just("1"), Just("2.0943951023931953")],
+    );
+    runner
+        .run(&strategy, |(number, nth, target)| {
+            // The nth place the target number is written (counting round).
+            let places: Vec<usize> = text.match_indices(target).map(|(i, _)| i).collect();
+            let at = places[nth % places.len()];
+            let document = format!("{}{number}{}", &text[..at], &text[at + target.len()..]);
+            let (status, answer) = runtime.block_on(async {
+                let r = http()
+                    .post(format!("{base}/v1/robots/urdf"))
+                    .header("content-type", "application/xml")
+                    .body(document)
+                    .send()
+                    .await
+                    .unwrap();
+                (r.status().as_u16(), r.json::<Value>().await.unwrap())
+            });
+            prop_assert!(
+                [200, 400, 422].contains(&status),
+                "{number} for {target}: {status} {answer}"
+            );
+            if status == 200 {
+                // serde writes a NaN or an infinity as null: every number must be there.
+                let l = &answer["link_lengths"];
+                for key in [
+                    "base_shoulder",
+                    "shoulder_elbow",
+                    "elbow_wrist",
+                    "wrist_tool",
+                ] {
+                    prop_assert!(l[key].as_f64().is_some_and(f64::is_finite), "{answer}");
+                }
+                for side in ["lower", "upper"] {
+                    let v = answer["joint_limits"][side].as_array().unwrap();
+                    prop_assert!(v.iter().all(|x| x.as_f64().is_some()), "{answer}");
+                }
+                let (status, fk) = runtime.block_on(post(
+                    &base,
+                    "/v1/fk",
+                    &json!({"joints": [0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7], "robot": answer}),
+                ));
+                prop_assert!([200, 422].contains(&status), "{answer}: {status} {fk}");
+            } else {
+                prop_assert!(answer["detail"].is_string());
+            }
+            Ok(())
+        })
+        .unwrap();
+}

@@ -101,6 +101,7 @@ fn chain_of(robot: &urdf_rs::Robot, tip: Option<&str>) -> Result<Chain, ApiError
     }
     path.reverse();
     let mut joints = Vec::new();
+    let mut mount = None;
     let mut pending = Pose::identity();
     for j in path {
         let origin = pending.compose(&pose_of(&j.origin));
@@ -110,12 +111,20 @@ fn chain_of(robot: &urdf_rs::Robot, tip: Option<&str>) -> Result<Chain, ApiError
                 let [a, b, c] = *j.axis.xyz;
                 let continuous = j.joint_type == urdf_rs::JointType::Continuous;
                 let velocity = j.limit.velocity;
+                // The fixed frames before the first moving joint are the robot's mount.
+                let origin = match mount {
+                    None => {
+                        mount = Some(pending);
+                        pose_of(&j.origin)
+                    }
+                    Some(_) => origin,
+                };
                 joints.push(ChainJoint {
                     name: j.name.clone(),
                     origin,
                     axis: Vector3::new(a, b, c),
                     limits: (!continuous).then_some((j.limit.lower, j.limit.upper)),
-                    velocity: (velocity > 0.0).then_some(velocity),
+                    velocity: (velocity.is_finite() && velocity > 0.0).then_some(velocity),
                 });
                 pending = Pose::identity();
             }
@@ -132,6 +141,7 @@ fn chain_of(robot: &urdf_rs::Robot, tip: Option<&str>) -> Result<Chain, ApiError
         }
     }
     Ok(Chain {
+        mount: mount.unwrap_or_else(Pose::identity),
         joints,
         tip: pending,
     })

@@ -2,8 +2,8 @@
 //! its DH model of table 3.1, the directions and zero offsets of its joints, and the tool and
 //! base frames that carry the rest. No document format here: a chain is origins and axes.
 //!
-//! The chain is read at its zero: joint k's frame is the product of the origins up to k, its
-//! axis a line through that frame's origin. An SRS arm has axes 1, 2, 3 through one point (the
+//! The chain is read at its zero: joint k's frame is the product of the mount and the origins
+//! up to k, its axis a line through that frame's origin. An SRS arm has axes 1, 2, 3 through one point (the
 //! shoulder S), axis 4 meeting axis 3 (at the elbow E) at a right angle, axis 5 through E, and
 //! axes 5, 6, 7 through one point (the wrist W), consecutive axes perpendicular. The DH frames
 //! are then fixed by the points where the model's links run (z0 from the base to S, z2 from S
@@ -49,7 +49,10 @@ pub struct ChainJoint {
 /// A serial chain from a root frame to a tip frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Chain {
-    /// The revolute joints, root first.
+    /// The frame the first joint is mounted on (the robot's base link) relative to the root:
+    /// the model's base lies on axis 1 where this frame's origin projects.
+    pub mount: Pose,
+    /// The revolute joints, root first; the first one's origin is relative to `mount`.
     pub joints: Vec<ChainJoint>,
     /// The tip frame relative to the last joint's moving frame.
     pub tip: Pose,
@@ -206,7 +209,7 @@ pub fn srs_from_chain(chain: &Chain) -> Result<SrsChain, ChainError> {
     }
     let names: [String; 7] = std::array::from_fn(|k| chain.joints[k].name.clone());
     // The joints' frames, axes (unit, world) and origins at the chain's zero.
-    let mut frame = Pose::identity();
+    let mut frame = chain.mount;
     let mut axes = [Vector3::zeros(); 7];
     let mut points = [Vector3::zeros(); 7];
     let finite_pose = |p: &Pose, what: &dyn Fn() -> String| {
@@ -216,6 +219,7 @@ pub fn srs_from_chain(chain: &Chain) -> Result<SrsChain, ChainError> {
         Ok::<(), KinematicsError>(())
     };
     finite_pose(&chain.tip, &|| "the tip's origin".into())?;
+    finite_pose(&chain.mount, &|| "the base link's origin".into())?;
     for (k, joint) in chain.joints.iter().enumerate() {
         finite_pose(&joint.origin, &|| format!("joint {}'s origin", names[k]))?;
         for &v in joint.axis.iter() {
@@ -276,8 +280,8 @@ pub fn srs_from_chain(chain: &Chain) -> Result<SrsChain, ChainError> {
             Err(ChainError::ZeroLink { what, length })
         }
     };
-    // The model's base: on axis 1, below the shoulder, where the root's origin projects.
-    let origin = points[0] - axes[0] * points[0].dot(&axes[0]);
+    // The model's base: on axis 1, below the shoulder, where the base link's origin projects.
+    let origin = points[0] + axes[0] * (chain.mount.position - points[0]).dot(&axes[0]);
     let base_shoulder = link("base to shoulder", (shoulder - origin).norm())?;
     let shoulder_elbow = link("shoulder to elbow", (elbow - shoulder).norm())?;
     let elbow_wrist = link("elbow to wrist", (wrist - elbow).norm())?;
@@ -369,17 +373,11 @@ mod tests {
             Vector3::z(),
         ];
         Chain {
+            mount: turn,
             joints: (0..7)
                 .map(|k| ChainJoint {
                     name: format!("A{}", k + 1),
-                    origin: if k == 0 {
-                        turn.compose(&Pose::new(
-                            Matrix3::identity(),
-                            Vector3::new(0.0, 0.0, zs[0]),
-                        ))
-                    } else {
-                        Pose::new(Matrix3::identity(), Vector3::new(0.0, 0.0, zs[k]))
-                    },
+                    origin: Pose::new(Matrix3::identity(), Vector3::new(0.0, 0.0, zs[k])),
                     axis: axes[k],
                     limits: Some((-2.9, 2.9)),
                     velocity: Some(1.5),
@@ -410,6 +408,7 @@ mod tests {
 
     #[test]
     fn a_mounted_chain_keeps_its_mount_in_the_base_and_its_forward_kinematics() {
+        // The base link turned and moved: the model's base is the mount, the rest the same.
         let mount = Pose::new(
             Rotation3::from_euler_angles(0.4, -1.0, 2.0).into_inner(),
             Vector3::new(0.3, -0.2, 1.0),
@@ -424,6 +423,9 @@ mod tests {
             .tcp_pose(&q)
             .distance(&mount.compose(&plain.tcp_pose(&q)));
         assert!(dp < 1e-12 && dr < 1e-12, "{dp} {dr}");
+        let (dp, dr) = mounted.base().distance(&mount);
+        assert!(dp < 1e-12 && dr < 1e-12, "{dp} {dr}");
+        assert!((mounted.links().base_shoulder - 0.34).abs() < 1e-12);
     }
 
     #[test]
