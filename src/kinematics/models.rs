@@ -18,7 +18,7 @@ pub struct Model {
     pub links: LinkLengths,
     /// The robot's own joint limits.
     pub limits: JointLimits,
-    /// How its joints turn against the DH model's (no built-in model has zero offsets).
+    /// How its joints turn against the DH model's (every built-in model's offsets are 0).
     pub directions: [Sign; 7],
     /// Its joints' names, joint 1 first.
     pub joint_names: [&'static str; 7],

@@ -12,7 +12,7 @@ use nalgebra::{Matrix6, Vector3};
 use super::angle::wrap_angle;
 use super::error::{KinematicsError, finite};
 use super::feasible::{
-    Extreme, FeasibleSet, NoSolution, best_solution, feasible_set, no_solution_reason,
+    Extreme, FeasibleSet, NoSolution, best_arm_angle, feasible_set, no_solution_reason,
 };
 use super::forward::{ForwardSolution, flange_pose, forward};
 use super::inverse::ArmAngleIk;
@@ -329,13 +329,14 @@ impl Robot {
     /// The robot's joints at the best arm angle of a feasible set from
     /// [`Robot::feasible_set`], with that angle and its margin.
     pub fn best_solution(&self, ik: &ArmAngleIk, set: &FeasibleSet) -> Option<(f64, f64, Joints)> {
-        let model_set = FeasibleSet {
-            configuration: self.configuration(set.configuration),
-            intervals: set.intervals.clone(),
-            joints: set.joints.clone(),
-        };
-        best_solution(ik, self.model.limits(), &model_set)
-            .map(|(psi, m, q)| (psi, m, self.from_model_joints(&q)))
+        let c = set.configuration;
+        best_arm_angle(
+            ik,
+            self.configuration(c),
+            self.model.limits(),
+            &set.intervals,
+        )
+        .map(|(psi, m)| (psi, m, self.solve(ik, psi, c)))
     }
 
     /// Why no configuration of `configurations` (the robot's) has a solution, with joint 4's
@@ -507,5 +508,48 @@ mod tests {
         assert!((fk.points.flange - flange.position).norm() < 1e-15);
         let tcp = flange.transform_point(&robot.tool().position);
         assert!((fk.pose.position - tcp).norm() < 1e-15);
+    }
+
+    #[test]
+    fn feasible_sets_and_extremes_are_in_the_robots_joints() {
+        let robot = mapped();
+        let tcp = robot.tcp_pose(&[0.4, 0.7, -0.3, 1.1, 0.5, -0.9, 0.2]);
+        let ik = robot.ik(&tcp).unwrap();
+        for c in Configuration::ALL {
+            let set = robot.feasible_set(&ik, c);
+            assert_eq!(set.configuration, c);
+            let n = 4000;
+            for i in 0..=n {
+                let psi = -PI + 2.0 * PI * i as f64 / n as f64;
+                let q = robot.solve(&ik, psi, c);
+                let near_edge = set
+                    .intervals
+                    .intervals()
+                    .iter()
+                    .any(|&(lo, hi)| (psi - lo).abs() < 1e-6 || (psi - hi).abs() < 1e-6);
+                if !near_edge {
+                    let inside = robot.limits().violations(&q).is_empty();
+                    assert_eq!(inside, set.intervals.contains(psi), "{c} psi {psi}");
+                }
+                // Joints without an offset: each value within its extremes.
+                for jf in set
+                    .joints
+                    .iter()
+                    .filter(|jf| robot.joint_map().offsets[jf.joint - 1] == 0.0)
+                {
+                    let v = q[jf.joint - 1];
+                    assert!(
+                        v >= jf.min.value - 1e-9 && v <= jf.max.value + 1e-9,
+                        "{c} joint {}",
+                        jf.joint
+                    );
+                }
+            }
+            if let Some((psi, margin, q)) = robot.best_solution(&ik, &set) {
+                assert!(set.intervals.contains(psi));
+                assert_eq!(q, robot.solve(&ik, psi, c));
+                assert!((robot.limits().min_margin(&q) - margin).abs() < 1e-9);
+            }
+        }
     }
 }
