@@ -109,4 +109,31 @@ mod tests {
         let end = line.pose(1.0 - 1e-12);
         assert!((end.rotation - half).abs().max() < 1e-9);
     }
+
+    #[test]
+    fn with_a_tool_the_tcp_moves_on_the_line_and_the_flange_carries_it() {
+        let tool = Pose::new(
+            Rotation3::from_axis_angle(&Vector3::y_axis(), 0.4).into_inner(),
+            Vector3::new(0.05, 0.0, 0.2),
+        );
+        let a = Pose::new(Matrix3::identity(), Vector3::new(0.2, -0.6, 0.3));
+        let r = Rotation3::from_axis_angle(&Vector3::x_axis(), 1.2).into_inner();
+        let b = Pose::new(r, Vector3::new(-0.2, -0.6, 0.3));
+        let line = LinePath::with_tool(a, b, &tool);
+        let mut flange_off: f64 = 0.0;
+        for k in 0..=10 {
+            let s = k as f64 / 10.0;
+            let tcp = line.tcp(s);
+            // The TCP on the segment, the flange one tool away from it.
+            assert!((tcp.position - (a.position + (b.position - a.position) * s)).norm() < 1e-15);
+            let (dp, dr) = line.pose(s).compose(&tool).distance(&tcp);
+            assert!(dp < 1e-15 && dr < 1e-15);
+            let f = line.pose(s).position;
+            let (fa, fb) = (line.pose(0.0).position, line.pose(1.0).position);
+            let u = (fb - fa).normalize();
+            flange_off = flange_off.max(((f - fa) - u * (f - fa).dot(&u)).norm());
+        }
+        assert!(flange_off > 1e-2, "{flange_off}");
+        assert_eq!(LinePath::new(a, b).pose(0.3), LinePath::new(a, b).tcp(0.3));
+    }
 }
