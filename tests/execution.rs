@@ -443,3 +443,32 @@ async fn a_stretched_arm_is_a_start_like_any_other() {
         "{e}"
     );
 }
+
+#[tokio::test]
+async fn an_iiwa_plans_from_its_own_joints_with_its_own_rates_and_names() {
+    // The iiwa's joint 4 turns the other way round from the DH model's: its velocities and
+    // accelerations must be the derivatives of its own joints, not the model's.
+    let base = start_server().await;
+    let start = [0.3, 0.6, -0.2, -1.2, 0.4, 0.9, 0.1];
+    let (s, fk) = post(
+        &base,
+        "/v1/fk",
+        &json!({"joints": start, "robot": {"model": "iiwa7"}}),
+    )
+    .await;
+    assert_eq!(s, 200, "{fk}");
+    let mut goal = fk["pose"].clone();
+    goal["position"][2] = json!(goal["position"][2].as_f64().unwrap() - 0.1);
+    let body = json!({"robot": {"model": "iiwa7"}, "start": {"joints": start},
+                      "goal": {"position": goal["position"], "rotation": goal["rotation"]},
+                      "waypoints": 2001, "duration": 2.0, "time_scaling": "quintic"});
+    let (s, p) = post(&base, "/v1/trajectories/line", &body).await;
+    assert_eq!(s, 200, "{p}");
+    assert_eq!(seven(&p["waypoints"][0]["joints"]), start);
+    assert_eq!(
+        p["joint_names"],
+        json!(["A1", "A2", "A3", "A4", "A5", "A6", "A7"])
+    );
+    let (dv, _, vmax, _) = central_difference_errors(&p, &[], 0.01);
+    assert!(vmax > 0.01 && dv < 1e-3 * vmax, "{dv} of {vmax}");
+}

@@ -22,10 +22,10 @@ use super::robot::RobotDto;
 use super::schemas::{
     accelerations_schema, joints_schema, max_accelerations_schema, velocities_schema,
 };
-use crate::kinematics::{CheckedPose, Configuration, IntervalSet, SrsRobot, flange_pose};
+use crate::kinematics::{CheckedPose, Configuration, IntervalSet, Robot};
 use crate::planning::{
     ArmAngleStrategy, DurationPolicy, LineRequest, Plan, PlanError, Summary, TimeLaw, Waypoint,
-    plan_line,
+    plan_robot,
 };
 
 /// s(t): `trapezoidal` (default; cruise at 1.5 times the average speed), `quintic` or `linear`.
@@ -178,9 +178,9 @@ impl LineEndDto {
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LineRequestDto {
-    /// The start: a flange pose, or the robot's joints.
+    /// The start: the TCP's pose in the world, or the robot's joints.
     pub start: LineEndDto,
-    /// The goal: a flange pose, or the robot's joints.
+    /// The goal: the TCP's pose in the world, or the robot's joints.
     pub goal: LineEndDto,
     /// Number of waypoints, 2..100000 (default 100).
     #[schema(minimum = 2, maximum = 100000)]
@@ -224,14 +224,14 @@ pub struct WaypointDto {
     pub t: f64,
     /// Path parameter in [0, 1].
     pub s: f64,
-    /// The planned flange pose.
+    /// The planned TCP pose in the world.
     pub pose: PlanPose,
     /// The arm angle (rad).
     pub arm_angle: f64,
     /// q1..q7 (rad).
     #[schema(schema_with = joints_schema)]
     pub joints: [f64; 7],
-    /// The elbow point (m).
+    /// The elbow point in the world (m).
     pub elbow: [f64; 3],
     /// dq/dt (rad/s): exact derivatives of the joint path under the time law (0 at both ends
     /// for `trapezoidal` and `quintic`).
@@ -357,7 +357,7 @@ impl From<&Summary> for SummaryDto {
 /// warnings of its input.
 pub struct Prepared {
     /// The robot.
-    pub robot: SrsRobot,
+    pub robot: Robot,
     /// The planner's request.
     pub request: LineRequest,
     /// Whether each waypoint carries the band the strategy followed (a format flag of the
@@ -387,7 +387,7 @@ impl LineRequestDto {
     /// Validate and convert; errors point into the request (below `at`).
     pub fn prepare(&self, at: &str) -> Result<Prepared, ApiError> {
         let robot = match &self.robot {
-            None => SrsRobot::LWA,
+            None => Robot::from(crate::kinematics::SrsRobot::LWA),
             Some(r) => r.to_robot(&format!("{at}/robot"))?,
         };
         let speed = RobotDto::speed_limits(&self.robot)?;
@@ -399,7 +399,7 @@ impl LineRequestDto {
                 warnings.extend(p.warning.as_ref().map(|w| format!("{what}: {w}")));
                 p.pose
             }
-            LineEnd::Joints(q) => flange_pose(&robot, q),
+            LineEnd::Joints(q) => robot.tcp_pose(q),
         };
         let (start_pose, goal_pose) = (pose(&start, "start"), pose(&goal, "goal"));
         let waypoints = self.waypoints.unwrap_or(100);
@@ -408,11 +408,12 @@ impl LineRequestDto {
             Some(a) => strategy(&a, &format!("{at}/arm_angle"))?,
         };
         let mut request = LineRequest::new(start_pose, goal_pose);
+        // The poses are already the joints' (the TCP's, in the world).
         if let LineEnd::Joints(q) = start {
-            request = request.from_start_joints(&robot, q);
+            request.start_joints = Some(q);
         }
         if let LineEnd::Joints(q) = goal {
-            request = request.to_goal_joints(&robot, q);
+            request.goal_joints = Some(q);
         }
         request.waypoints = waypoints;
         request.time_law = match self.time_scaling.unwrap_or(TimeScaling::Trapezoidal) {
@@ -658,7 +659,7 @@ pub fn plan(prepared: Prepared, cancel: &AtomicBool) -> Result<Answer, PlanError
         joint_names,
         warnings,
     } = prepared;
-    let plan = plan_line(&robot, &request, cancel)?;
+    let plan = plan_robot(&robot, &request, cancel)?;
     let bands = if include_bands {
         let mut bands = Vec::with_capacity(plan.waypoints.len());
         for (k, w) in plan.waypoints.iter().enumerate() {

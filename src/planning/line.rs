@@ -18,8 +18,8 @@ use super::strategies::{
     Context, Failure, Grid, JointPath, continuous, fixed, fraction, max_margin,
 };
 use crate::kinematics::{
-    Configuration, Joints, NoSolution, Pose, SrsRobot, arm_plane_angle, elbow_limit, forward,
-    wrap_to_circle,
+    Configuration, Joints, LimitViolation, NoSolution, Pose, SrsRobot, arm_plane_angle,
+    elbow_limit, forward, wrap_to_circle,
 };
 
 /// How often (in samples) the planner looks at its cancel flag.
@@ -64,13 +64,13 @@ pub fn plan_line(
     req.validate()?;
     let start_end = req
         .start_joints
-        .map(|q| JointEnd::new(robot, q, "start", &req.start))
+        .map(|q| JointEnd::new(robot, q, "start", &req.start, &req.tool))
         .transpose()?;
     let goal_end = req
         .goal_joints
-        .map(|q| JointEnd::new(robot, q, "goal", &req.goal))
+        .map(|q| JointEnd::new(robot, q, "goal", &req.goal, &req.tool))
         .transpose()?;
-    let path = LinePath::new(req.start, req.goal);
+    let path = LinePath::with_tool(req.start, req.goal, &req.tool);
     let ss = req.path_parameters();
     let sample_at = |s: f64, waypoint: usize| Sample::at(robot, &path, s, waypoint);
     let mut samples = Vec::with_capacity(ss.len());
@@ -302,6 +302,20 @@ pub fn plan_line(
 /// is far below it.
 const END_TOLERANCE: f64 = 1e-9;
 
+/// What a joint vector's limit violations are, in words with the numbers.
+pub(crate) fn outside_limits(outside: &[LimitViolation]) -> String {
+    let named: Vec<String> = outside
+        .iter()
+        .map(|v| {
+            format!(
+                "q{} = {:?} outside [{:?}, {:?}]",
+                v.joint, v.value, v.lower, v.upper
+            )
+        })
+        .collect();
+    format!("joints outside their limits: {}", named.join(", "))
+}
+
 /// Joints given for the start or the goal: their configuration and arm angle.
 struct JointEnd {
     what: &'static str,
@@ -311,12 +325,14 @@ struct JointEnd {
 }
 
 impl JointEnd {
-    /// The joints `q` given for the `what` (`start` or `goal`) whose pose is `pose`.
+    /// The joints `q` given for the `what` (`start` or `goal`) whose TCP pose (with `tool`) is
+    /// `pose`.
     fn new(
         robot: &SrsRobot,
         q: Joints,
         what: &'static str,
         pose: &Pose,
+        tool: &Pose,
     ) -> Result<Self, PlanError> {
         let invalid = |detail: String| PlanError::Invalid {
             what: format!("{what}/joints"),
@@ -325,21 +341,9 @@ impl JointEnd {
         let fk = forward(robot, &q).map_err(|e| invalid(e.to_string()))?;
         let outside = robot.limits().violations(&q);
         if !outside.is_empty() {
-            let named: Vec<String> = outside
-                .iter()
-                .map(|v| {
-                    format!(
-                        "q{} = {:?} outside [{:?}, {:?}]",
-                        v.joint, v.value, v.lower, v.upper
-                    )
-                })
-                .collect();
-            return Err(invalid(format!(
-                "joints outside their limits: {}",
-                named.join(", ")
-            )));
+            return Err(invalid(outside_limits(&outside)));
         }
-        let (dp, dr) = fk.pose.distance(pose);
+        let (dp, dr) = fk.pose.compose(tool).distance(pose);
         if dp > END_TOLERANCE || dr > END_TOLERANCE {
             return Err(PlanError::Invalid {
                 what: what.into(),

@@ -1,15 +1,18 @@
-//! The straight-line path: position linear from start to goal, orientation along the shortest
-//! rotation (slerp), parameter s in [0, 1].
+//! The straight-line path of the TCP: position linear from start to goal, orientation along
+//! the shortest rotation (slerp), parameter s in [0, 1]; and the flange pose that puts the TCP
+//! there. With a tool that is not a pure rotation, the flange's own path is not a line.
 
 use nalgebra::{Rotation3, Unit, UnitQuaternion, Vector3};
 
 use crate::kinematics::Pose;
 
-/// A straight line between two poses.
+/// A straight line of the TCP between two poses.
 #[derive(Debug, Clone, Copy)]
 pub struct LinePath {
     start: Pose,
     goal: Pose,
+    /// The flange relative to the TCP: the inverse of the tool.
+    untool: Pose,
     /// Axis of the rotation from the start to the goal orientation (in the start frame).
     axis: Unit<Vector3<f64>>,
     /// Its angle, in [0, pi]: the shortest arc.
@@ -17,21 +20,38 @@ pub struct LinePath {
 }
 
 impl LinePath {
-    /// The line from `start` to `goal`.
+    /// The line of the flange from `start` to `goal` (no tool).
     pub fn new(start: Pose, goal: Pose) -> Self {
+        LinePath::with_tool(start, goal, &Pose::identity())
+    }
+
+    /// The line of the TCP from `start` to `goal`, `tool` the TCP relative to the flange.
+    pub fn with_tool(start: Pose, goal: Pose, tool: &Pose) -> Self {
         let relative = start.rotation.transpose() * goal.rotation;
         let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(relative));
         let (axis, angle) = q.axis_angle().unwrap_or((Vector3::z_axis(), 0.0));
         LinePath {
             start,
             goal,
+            untool: tool.inverse(),
             axis,
             angle,
         }
     }
 
-    /// The pose at s (s = 0 and s = 1 give the start and goal exactly).
+    /// The flange pose that puts the TCP at s on the line (without a tool, s = 0 and s = 1
+    /// give the start and goal exactly).
     pub fn pose(&self, s: f64) -> Pose {
+        let tcp = self.tcp(s);
+        if self.untool == Pose::identity() {
+            tcp
+        } else {
+            tcp.compose(&self.untool)
+        }
+    }
+
+    /// The TCP pose at s (s = 0 and s = 1 give the start and goal exactly).
+    pub fn tcp(&self, s: f64) -> Pose {
         if s <= 0.0 {
             return self.start;
         }
@@ -44,7 +64,7 @@ impl LinePath {
         Pose::new(rotation, position)
     }
 
-    /// Length of the position path (m).
+    /// Length of the TCP's position path (m).
     pub fn length(&self) -> f64 {
         (self.goal.position - self.start.position).norm()
     }
@@ -88,5 +108,32 @@ mod tests {
         let line = LinePath::new(a, Pose::new(half, Vector3::zeros()));
         let end = line.pose(1.0 - 1e-12);
         assert!((end.rotation - half).abs().max() < 1e-9);
+    }
+
+    #[test]
+    fn with_a_tool_the_tcp_moves_on_the_line_and_the_flange_carries_it() {
+        let tool = Pose::new(
+            Rotation3::from_axis_angle(&Vector3::y_axis(), 0.4).into_inner(),
+            Vector3::new(0.05, 0.0, 0.2),
+        );
+        let a = Pose::new(Matrix3::identity(), Vector3::new(0.2, -0.6, 0.3));
+        let r = Rotation3::from_axis_angle(&Vector3::x_axis(), 1.2).into_inner();
+        let b = Pose::new(r, Vector3::new(-0.2, -0.6, 0.3));
+        let line = LinePath::with_tool(a, b, &tool);
+        let mut flange_off: f64 = 0.0;
+        for k in 0..=10 {
+            let s = k as f64 / 10.0;
+            let tcp = line.tcp(s);
+            // The TCP on the segment, the flange one tool away from it.
+            assert!((tcp.position - (a.position + (b.position - a.position) * s)).norm() < 1e-15);
+            let (dp, dr) = line.pose(s).compose(&tool).distance(&tcp);
+            assert!(dp < 1e-15 && dr < 1e-15);
+            let f = line.pose(s).position;
+            let (fa, fb) = (line.pose(0.0).position, line.pose(1.0).position);
+            let u = (fb - fa).normalize();
+            flange_off = flange_off.max(((f - fa) - u * (f - fa).dot(&u)).norm());
+        }
+        assert!(flange_off > 1e-2, "{flange_off}");
+        assert_eq!(LinePath::new(a, b).pose(0.3), LinePath::new(a, b).tcp(0.3));
     }
 }

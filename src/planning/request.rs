@@ -87,10 +87,13 @@ impl SpeedLimits {
 /// A straight-line planning request.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineRequest {
-    /// Start pose.
+    /// Start pose of the TCP.
     pub start: Pose,
-    /// Goal pose.
+    /// Goal pose of the TCP.
     pub goal: Pose,
+    /// The TCP relative to the flange (identity: the flange): the line is the TCP's, and the
+    /// flange follows it wherever the tool puts it.
+    pub tool: Pose,
     /// Number of waypoints, 2..=MAX_WAYPOINTS.
     pub waypoints: usize,
     /// s(t).
@@ -120,6 +123,7 @@ impl LineRequest {
         LineRequest {
             start,
             goal,
+            tool: Pose::identity(),
             waypoints: 100,
             time_law: TimeLaw::Trapezoidal,
             duration: None,
@@ -132,16 +136,33 @@ impl LineRequest {
         }
     }
 
-    /// This request starting from the robot's joints `q` (and their pose for `robot`).
+    /// This request starting from the model's joints `q` (and their TCP pose for `robot`,
+    /// with this request's `tool`: set it first).
+    ///
+    /// ```
+    /// use std::sync::atomic::AtomicBool;
+    /// use swivel::kinematics::SrsRobot;
+    /// use swivel::planning::{LineRequest, plan_line};
+    /// let (robot, q) = (SrsRobot::LWA, [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1]);
+    /// let goal = [0.6, 0.9, -0.1, 1.0, 0.2, 1.1, 0.3];
+    /// let pose = swivel::kinematics::flange_pose(&robot, &q);
+    /// let req = LineRequest::new(pose, pose)
+    ///     .from_start_joints(&robot, q)
+    ///     .to_goal_joints(&robot, goal);
+    /// let plan = plan_line(&robot, &req, &AtomicBool::new(false)).unwrap();
+    /// assert_eq!(plan.waypoints[0].joints, q);
+    /// assert_eq!(plan.waypoints[plan.waypoints.len() - 1].joints, goal);
+    /// ```
     pub fn from_start_joints(mut self, robot: &SrsRobot, q: Joints) -> Self {
-        self.start = flange_pose(robot, &q);
+        self.start = flange_pose(robot, &q).compose(&self.tool);
         self.start_joints = Some(q);
         self
     }
 
-    /// This request ending at the robot's joints `q` (and their pose for `robot`).
+    /// This request ending at the model's joints `q` (and their TCP pose for `robot`, with
+    /// this request's `tool`).
     pub fn to_goal_joints(mut self, robot: &SrsRobot, q: Joints) -> Self {
-        self.goal = flange_pose(robot, &q);
+        self.goal = flange_pose(robot, &q).compose(&self.tool);
         self.goal_joints = Some(q);
         self
     }
