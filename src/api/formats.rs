@@ -111,22 +111,38 @@ pub fn csv(a: &Answer) -> String {
     out
 }
 
-/// Whether the client asks for CSV (`Accept: text/csv`, alone or among others before any JSON).
+/// Whether the client prefers CSV: `text/csv` has a higher quality (`q`, default 1) in the
+/// `Accept` header than JSON (`application/json`, `application/*` or `*/*`), or the same and is
+/// listed first. No `Accept`, or none of them: JSON.
 pub fn wants_csv(headers: &HeaderMap) -> bool {
-    headers
+    // (quality, position) of the best range that names each.
+    let (mut csv, mut json): (Option<(f64, usize)>, Option<(f64, usize)>) = (None, None);
+    let ranges = headers
         .get_all(header::ACCEPT)
         .iter()
         .filter_map(|v| v.to_str().ok())
-        .flat_map(|v| v.split(','))
-        .map(|t| {
-            t.split(';')
-                .next()
-                .unwrap_or("")
-                .trim()
-                .to_ascii_lowercase()
-        })
-        .find(|t| t == "text/csv" || t == "application/json" || t == "*/*")
-        .is_some_and(|t| t == "text/csv")
+        .flat_map(|v| v.split(','));
+    for (position, range) in ranges.enumerate() {
+        let mut parts = range.split(';');
+        let media = parts.next().unwrap_or("").trim().to_ascii_lowercase();
+        let quality = parts
+            .filter_map(|p| p.trim().strip_prefix("q="))
+            .find_map(|q| q.trim().parse::<f64>().ok())
+            .unwrap_or(1.0);
+        let slot = match media.as_str() {
+            "text/csv" => &mut csv,
+            "application/json" | "application/*" | "*/*" => &mut json,
+            _ => continue,
+        };
+        if slot.is_none_or(|(q, _)| quality > q) {
+            *slot = Some((quality, position));
+        }
+    }
+    match (csv, json) {
+        (Some((q, _)), None) => q > 0.0,
+        (Some((qc, pc)), Some((qj, pj))) => qc > 0.0 && (qc > qj || (qc == qj && pc < pj)),
+        _ => false,
+    }
 }
 
 /// The plan as a `text/csv` response.
@@ -174,6 +190,9 @@ mod tests {
         assert!(!with("application/json"));
         assert!(!with("*/*"));
         assert!(!with("application/json, text/csv"));
+        assert!(with("application/json;q=0.1, text/csv"));
+        assert!(!with("text/csv;q=0"));
+        assert!(with("text/csv;q=0.9, */*;q=0.8"));
         assert!(!wants_csv(&HeaderMap::new()));
     }
 }
