@@ -115,8 +115,9 @@ pub fn csv(a: &Answer) -> String {
 /// `Accept` header than JSON (`application/json`, `application/*` or `*/*`), or the same and is
 /// listed first. No `Accept`, or none of them: JSON.
 pub fn wants_csv(headers: &HeaderMap) -> bool {
-    // (quality, position) of the best range that names each.
-    let (mut csv, mut json): (Option<(f64, usize)>, Option<(f64, usize)>) = (None, None);
+    // The best range that names each: its quality and its position in the header.
+    type Best = Option<(f64, usize)>;
+    let (mut csv, mut json): (Best, Best) = (None, None);
     let ranges = headers
         .get_all(header::ACCEPT)
         .iter()
