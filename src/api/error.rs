@@ -295,9 +295,11 @@ impl From<KinematicsError> for ApiError {
     fn from(e: KinematicsError) -> Self {
         let pointer = match &e {
             KinematicsError::NonPositiveLength { name, .. } => format!("/link_lengths/{name}"),
-            KinematicsError::InvertedLimits { joint, .. }
-            | KinematicsError::LimitOutOfRange { joint, .. } => {
+            KinematicsError::InvertedLimits { joint, .. } => {
                 format!("/joint_limits/upper/{}", joint - 1)
+            }
+            KinematicsError::LimitOutOfRange { joint, bound, .. } => {
+                format!("/joint_limits/{bound}/{}", joint - 1)
             }
             KinematicsError::OffsetLimitsWrap { joint, .. } => {
                 format!("/joint_offsets/{}", joint - 1)

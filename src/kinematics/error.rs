@@ -34,10 +34,12 @@ pub enum KinematicsError {
         upper: f64,
     },
     /// A joint limit outside [-2 pi, 2 pi]; joints are revolute and reported in (-pi, pi].
-    #[error("joint {joint}: limit {value:?} is outside [-2 pi, 2 pi]")]
+    #[error("joint {joint}: {bound} limit {value:?} is outside [-2 pi, 2 pi]")]
     LimitOutOfRange {
         /// Joint number, 1..=7.
         joint: usize,
+        /// Which limit: `lower` or `upper`.
+        bound: &'static str,
         /// The offending limit (rad).
         value: f64,
     },

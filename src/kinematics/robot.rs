@@ -284,10 +284,11 @@ impl SrsRobot {
             let (lower, upper) = (limits.lower[j], limits.upper[j]);
             finite(|| format!("lower limit of joint {}", j + 1), lower)?;
             finite(|| format!("upper limit of joint {}", j + 1), upper)?;
-            for value in [lower, upper] {
+            for (bound, value) in [("lower", lower), ("upper", upper)] {
                 if value.abs() > 2.0 * PI {
                     return Err(KinematicsError::LimitOutOfRange {
                         joint: j + 1,
+                        bound,
                         value,
                     });
                 }

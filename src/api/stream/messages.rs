@@ -179,6 +179,8 @@ pub enum ServerMessage {
         duration: f64,
         /// How many waypoint messages follow.
         waypoints: usize,
+        /// The robot's joint names, in the order of every joint vector.
+        joint_names: [String; 7],
     },
     /// One waypoint (the members of a REST waypoint, with `type` and `id`).
     Waypoint {
@@ -361,10 +363,11 @@ mod tests {
             },
             duration: 1.0,
             waypoints: 3,
+            joint_names: std::array::from_fn(|j| format!("A{}", j + 1)),
         };
         assert_eq!(
             started.to_json(),
-            r#"{"type":"started","id":"a","configuration":{"shoulder":1,"elbow":-1,"wrist":1},"duration":1.0,"waypoints":3}"#
+            r#"{"type":"started","id":"a","configuration":{"shoulder":1,"elbow":-1,"wrist":1},"duration":1.0,"waypoints":3,"joint_names":["A1","A2","A3","A4","A5","A6","A7"]}"#
         );
     }
 }

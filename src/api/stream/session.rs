@@ -145,6 +145,7 @@ impl Session {
                     configuration: plan.configuration.into(),
                     duration: plan.duration,
                     waypoints: plan.waypoints.len(),
+                    joint_names: answer.joint_names.clone(),
                 });
                 self.streaming = Some(Streaming {
                     id,
