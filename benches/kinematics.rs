@@ -101,6 +101,17 @@ fn ours(c: &mut Criterion) {
             })
         })
     });
+    // IK nearest a seed (the next input's joints): one pose, all 8 configurations.
+    let mounted = swivel::kinematics::Robot::from(robot);
+    c.bench_function("ik_seeded", |b| {
+        b.iter(|| {
+            let k = next();
+            let seed = inp.joints[(k + 1) % INPUTS];
+            mounted
+                .ik(black_box(&inp.poses[k]))
+                .map(|ik| mounted.nearest(&ik, &seed, &Configuration::ALL))
+        })
+    });
 }
 
 /// ik-geo's `spherical_two_intersecting` on the LWA with q3 = 0: joints 1, 2, 4, 5, 6, 7 as a

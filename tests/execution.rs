@@ -472,3 +472,86 @@ async fn an_iiwa_plans_from_its_own_joints_with_its_own_rates_and_names() {
     let (dv, _, vmax, _) = central_difference_errors(&p, &[], 0.01);
     assert!(vmax > 0.01 && dv < 1e-3 * vmax, "{dv} of {vmax}");
 }
+
+#[tokio::test]
+async fn ik_nearest_a_seed_is_the_nearest_of_a_dense_search() {
+    use swivel::kinematics::{Configuration, Robot, SrsRobot, joint_distance};
+    let base = start_server().await;
+    let robot = Robot::from(SrsRobot::LWA);
+    // Poses of known joints; seeds near them and far from them.
+    let cases = [
+        (
+            [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1],
+            [0.35, 0.7, -0.1, 1.1, 0.5, 0.8, 0.2],
+        ),
+        ([-1.0, 0.5, 0.7, 1.6, -0.3, 1.2, 2.0], [0.0; 7]),
+        (
+            [2.0, -0.9, 1.1, -1.0, 2.5, -0.6, -2.5],
+            [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+        ),
+    ];
+    for (q, seed) in cases {
+        let pose = robot.tcp_pose(&q);
+        let rot: Vec<Vec<f64>> = (0..3)
+            .map(|i| (0..3).map(|j| pose.rotation[(i, j)]).collect())
+            .collect();
+        let p = json!({"position": [pose.position.x, pose.position.y, pose.position.z], "rotation": rot});
+        let (s, r) = post(&base, "/v1/ik", &json!({"pose": p, "seed": seed})).await;
+        assert_eq!(s, 200, "{r}");
+        let solutions = r["solutions"].as_array().unwrap();
+        let distances: Vec<f64> = solutions
+            .iter()
+            .map(|x| x["distance"].as_f64().unwrap())
+            .collect();
+        assert!(
+            distances.windows(2).all(|w| w[0] <= w[1]),
+            "nearest first: {distances:?}"
+        );
+        // An independent dense search over each configuration's within-limits arm angles.
+        let ik = robot.ik(&pose).unwrap();
+        for sol in solutions {
+            let c = Configuration::ALL
+                .into_iter()
+                .find(|c| {
+                    json!({"shoulder": c.shoulder.value() as i64, "elbow": c.elbow.value() as i64, "wrist": c.wrist.value() as i64})
+                        == sol["configuration"]
+                })
+                .unwrap();
+            let mut dense = f64::INFINITY;
+            for i in 0..20_000 {
+                let psi = -std::f64::consts::PI + 2.0 * std::f64::consts::PI * i as f64 / 20_000.0;
+                let qs = robot.solve(&ik, psi, c);
+                if robot.limits().violations(&qs).is_empty() {
+                    dense = dense.min(joint_distance(&qs, &seed));
+                }
+            }
+            let d = sol["distance"].as_f64().unwrap();
+            assert!(d <= dense + 1e-6, "{c}: {d} vs dense {dense}");
+            assert!(sol["within_limits"].as_bool().unwrap());
+            assert!((joint_distance(&seven(&sol["joints"]), &seed) - d).abs() < 1e-12);
+        }
+    }
+    // The seed's own pose gives the seed back.
+    let q = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
+    let pose = robot.tcp_pose(&q);
+    let rot: Vec<Vec<f64>> = (0..3)
+        .map(|i| (0..3).map(|j| pose.rotation[(i, j)]).collect())
+        .collect();
+    let p =
+        json!({"position": [pose.position.x, pose.position.y, pose.position.z], "rotation": rot});
+    let (_, r) = post(&base, "/v1/ik", &json!({"pose": p, "seed": q})).await;
+    let first = &r["solutions"][0];
+    assert!(first["distance"].as_f64().unwrap() < 1e-9, "{first}");
+    assert!(joint_distance(&seven(&first["joints"]), &q) < 1e-9);
+    // A seed with an arm angle is refused.
+    let (s, e) = post(
+        &base,
+        "/v1/ik",
+        &json!({"pose": p, "seed": q, "arm_angle": 0.1}),
+    )
+    .await;
+    assert_eq!(
+        (s, e["errors"][0]["pointer"].as_str()),
+        (422, Some("/seed"))
+    );
+}

@@ -26,10 +26,24 @@ pub struct IkRequest {
     /// Arm angle psi in [-pi, pi]. Omitted: each configuration at its best arm angle.
     #[schema(schema_with = arm_angle_schema)]
     pub arm_angle: Option<f64>,
+    /// The robot's current joints (rad), instead of `arm_angle`: the within-limits solutions
+    /// nearest them, nearest first, each with its `distance`.
+    #[schema(schema_with = seed_schema)]
+    pub seed: Option<[f64; 7]>,
     /// Only this configuration (default: all 8).
     pub configuration: Option<ConfigurationDto>,
     /// The robot (default: the LWA).
     pub robot: Option<RobotDto>,
+}
+
+/// Schema of an optional seed: null, or seven numbers (rad).
+fn seed_schema() -> utoipa::openapi::Array {
+    let mut s = joints_schema();
+    s.schema_type = utoipa::openapi::schema::SchemaType::from_iter([
+        utoipa::openapi::Type::Array,
+        utoipa::openapi::Type::Null,
+    ]);
+    s
 }
 
 /// One item of a batch: an [`IkRequest`] without its robot.
@@ -41,8 +55,22 @@ pub struct IkItem {
     /// Arm angle psi in [-pi, pi].
     #[schema(schema_with = arm_angle_schema)]
     pub arm_angle: Option<f64>,
+    /// The robot's current joints (rad), instead of `arm_angle`.
+    #[schema(schema_with = seed_schema)]
+    pub seed: Option<[f64; 7]>,
     /// Only this configuration.
     pub configuration: Option<ConfigurationDto>,
+}
+
+/// Where on each configuration's self-motion a query wants its solution.
+#[derive(Debug, Clone, Copy)]
+enum At {
+    /// At this arm angle.
+    ArmAngle(f64),
+    /// At the arm angle of largest margin.
+    Best,
+    /// Within the limits and nearest these joints.
+    Seed(Joints),
 }
 
 /// Many inverse-kinematics queries on one robot.
@@ -81,6 +109,9 @@ pub struct IkSolution {
     pub limit_violations: Vec<LimitViolationDto>,
     /// Forward-kinematics residual.
     pub residual: ResidualDto,
+    /// With a `seed`: the largest joint distance to it (rad, each difference wrapped).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distance: Option<f64>,
 }
 
 /// The solutions of one query.
@@ -116,13 +147,14 @@ fn solution(robot: &Robot, pose: &Pose, c: Configuration, psi: f64, q: Joints) -
             position,
             orientation,
         },
+        distance: None,
     }
 }
 
 fn solve(
     robot: &Robot,
     pose: &Pose,
-    arm_angle: Option<f64>,
+    at: At,
     configs: &[Configuration],
     warning: Option<String>,
 ) -> IkResponse {
@@ -137,12 +169,20 @@ fn solve(
             };
         }
     };
-    let solutions: Vec<IkSolution> = match arm_angle {
-        Some(psi) => configs
+    let solutions: Vec<IkSolution> = match at {
+        At::ArmAngle(psi) => configs
             .iter()
             .map(|&c| solution(robot, pose, c, psi, robot.solve(&ik, psi, c)))
             .collect(),
-        None => configs
+        At::Seed(seed) => robot
+            .nearest(&ik, &seed, configs)
+            .into_iter()
+            .map(|n| IkSolution {
+                distance: Some(n.distance),
+                ..solution(robot, pose, n.configuration, n.arm_angle, n.joints)
+            })
+            .collect(),
+        At::Best => configs
             .iter()
             .filter_map(|&c| {
                 let set = robot.feasible_set(&ik, c);
@@ -170,7 +210,24 @@ fn answer(robot: &Robot, item: &IkItem, at: &str) -> Result<IkResponse, ApiError
         .map(|a| check_arm_angle(a, &format!("{at}/arm_angle")))
         .transpose()?;
     let configs = configurations(&item.configuration, &format!("{at}/configuration"))?;
-    Ok(solve(robot, &checked.pose, psi, &configs, checked.warning))
+    let query = match (psi, item.seed) {
+        (Some(_), Some(_)) => {
+            return Err(ApiError::invalid(
+                format!("{at}/seed"),
+                "give `arm_angle` or `seed`, not both",
+            ));
+        }
+        (Some(psi), None) => At::ArmAngle(psi),
+        (None, Some(seed)) => At::Seed(seed),
+        (None, None) => At::Best,
+    };
+    Ok(solve(
+        robot,
+        &checked.pose,
+        query,
+        &configs,
+        checked.warning,
+    ))
 }
 
 /// Inverse kinematics of one pose.
@@ -186,6 +243,7 @@ pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<ApiJson<IkResponse>,
     let item = IkItem {
         pose: req.pose,
         arm_angle: req.arm_angle,
+        seed: req.seed,
         configuration: req.configuration,
     };
     answer(&robot, &item, "").map(ApiJson)

@@ -11,6 +11,7 @@ mod intervals;
 mod inverse;
 mod models;
 mod mounted;
+mod nearest;
 mod pose;
 mod reference;
 mod robot;
@@ -35,6 +36,7 @@ pub use inverse::ArmAngleIk;
 pub(crate) use inverse::JointForm;
 pub use models::{MODELS, Model, model};
 pub use mounted::{JointMap, Robot};
+pub use nearest::{Nearest, joint_distance};
 pub use pose::{
     CheckedPose, Pose, QUATERNION_NORM_TOLERANCE, ROTATION_PROJECT_TOLERANCE,
     ROTATION_REFUSE_TOLERANCE, rotation_angle,
