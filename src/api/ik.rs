@@ -14,7 +14,7 @@ use super::dto::{
 use super::error::{ApiError, ApiJson, Problem};
 use super::pose::PoseIn;
 use super::robot::RobotDto;
-use super::schemas::{arm_angle_schema, joints_schema};
+use super::schemas::{arm_angle_schema, joints_schema, optional_joints_schema};
 use crate::kinematics::{Configuration, Joints, NoSolution, Pose, Robot};
 
 /// One inverse-kinematics query.
@@ -28,22 +28,12 @@ pub struct IkRequest {
     pub arm_angle: Option<f64>,
     /// The robot's current joints (rad), instead of `arm_angle`: the within-limits solutions
     /// nearest them, nearest first, each with its `distance`.
-    #[schema(schema_with = seed_schema)]
+    #[schema(schema_with = optional_joints_schema)]
     pub seed: Option<[f64; 7]>,
     /// Only this configuration (default: all 8).
     pub configuration: Option<ConfigurationDto>,
     /// The robot (default: the LWA).
     pub robot: Option<RobotDto>,
-}
-
-/// Schema of an optional seed: null, or seven numbers (rad).
-fn seed_schema() -> utoipa::openapi::Array {
-    let mut s = joints_schema();
-    s.schema_type = utoipa::openapi::schema::SchemaType::from_iter([
-        utoipa::openapi::Type::Array,
-        utoipa::openapi::Type::Null,
-    ]);
-    s
 }
 
 /// One item of a batch: an [`IkRequest`] without its robot.
@@ -56,7 +46,7 @@ pub struct IkItem {
     #[schema(schema_with = arm_angle_schema)]
     pub arm_angle: Option<f64>,
     /// The robot's current joints (rad), instead of `arm_angle`.
-    #[schema(schema_with = seed_schema)]
+    #[schema(schema_with = optional_joints_schema)]
     pub seed: Option<[f64; 7]>,
     /// Only this configuration.
     pub configuration: Option<ConfigurationDto>,

@@ -18,30 +18,46 @@ pub fn joints_schema() -> utoipa::openapi::Array {
         .build()
 }
 
-/// Seven numbers, one per joint, described by `description` (which names the unit).
-fn seven(description: &str, nullable: bool) -> utoipa::openapi::Array {
+/// Whether a member may be null (absent) besides its value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Null {
+    Allowed,
+    Refused,
+}
+
+/// Seven `items`, one per joint, described by `description` (which names the unit).
+fn seven_of(items: ObjectBuilder, description: &str, null: Null) -> utoipa::openapi::Array {
     let mut b = ArrayBuilder::new();
-    if nullable {
+    if null == Null::Allowed {
         b = b.schema_type(utoipa::openapi::schema::SchemaType::from_iter([
             Type::Array,
             Type::Null,
         ]));
     }
-    b.items(ObjectBuilder::new().schema_type(Type::Number))
+    b.items(items)
         .min_items(Some(7))
         .max_items(Some(7))
         .description(Some(description))
         .build()
 }
 
+/// Seven numbers, one per joint.
+fn seven(description: &str, null: Null) -> utoipa::openapi::Array {
+    seven_of(
+        ObjectBuilder::new().schema_type(Type::Number),
+        description,
+        null,
+    )
+}
+
 /// Schema of joint velocities: seven numbers (rad/s).
 pub fn velocities_schema() -> utoipa::openapi::Array {
-    seven("dq1/dt..dq7/dt (rad/s)", false)
+    seven("dq1/dt..dq7/dt (rad/s)", Null::Refused)
 }
 
 /// Schema of joint accelerations: seven numbers (rad/s^2).
 pub fn accelerations_schema() -> utoipa::openapi::Array {
-    seven("d2q1/dt2..d2q7/dt2 (rad/s^2)", false)
+    seven("d2q1/dt2..d2q7/dt2 (rad/s^2)", Null::Refused)
 }
 
 /// Schema of the largest joint accelerations: seven numbers (rad/s^2), or null where they are
@@ -49,8 +65,13 @@ pub fn accelerations_schema() -> utoipa::openapi::Array {
 pub fn max_accelerations_schema() -> utoipa::openapi::Array {
     seven(
         "largest |d2q/dt2| per joint (rad/s^2); null for the linear time law, whose velocity steps at the ends are unbounded accelerations",
-        true,
+        Null::Allowed,
     )
+}
+
+/// Schema of an optional joint vector: null, or seven numbers (rad).
+pub fn optional_joints_schema() -> utoipa::openapi::Array {
+    seven("q1..q7 (rad)", Null::Allowed)
 }
 
 /// Schema of optional joint velocity limits: null, or seven numbers in [1e-6, 1e6] rad/s.
@@ -65,81 +86,49 @@ pub fn acceleration_limits_schema() -> utoipa::openapi::Array {
 
 /// Schema of optional per-joint rate limits in `unit`: null, or seven numbers in [1e-6, 1e6].
 fn rates_schema(unit: &str) -> utoipa::openapi::Array {
-    ArrayBuilder::new()
-        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
-            Type::Array,
-            Type::Null,
-        ]))
-        .items(
-            ObjectBuilder::new()
-                .schema_type(Type::Number)
-                .minimum(Some(MIN_RATE))
-                .maximum(Some(MAX_RATE)),
-        )
-        .min_items(Some(7))
-        .max_items(Some(7))
-        .description(Some(format!("joints 1..7, each within [1e-6, 1e6] {unit}")))
-        .build()
+    let within = ObjectBuilder::new()
+        .schema_type(Type::Number)
+        .minimum(Some(MIN_RATE))
+        .maximum(Some(MAX_RATE));
+    seven_of(
+        within,
+        &format!("joints 1..7, each within [1e-6, 1e6] {unit}"),
+        Null::Allowed,
+    )
 }
 
 /// Schema of optional joint directions: null, or seven numbers each 1 or -1.
 pub fn directions_schema() -> utoipa::openapi::Array {
-    ArrayBuilder::new()
-        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
-            Type::Array,
-            Type::Null,
-        ]))
-        .items(
-            ObjectBuilder::new()
-                .schema_type(Type::Number)
-                .enum_values(Some([serde_json::json!(-1), serde_json::json!(1)])),
-        )
-        .min_items(Some(7))
-        .max_items(Some(7))
-        .description(Some(
-            "joints 1..7: 1 turns as the DH model's joint, -1 the other way round",
-        ))
-        .build()
+    let sign = ObjectBuilder::new()
+        .schema_type(Type::Number)
+        .enum_values(Some([serde_json::json!(-1), serde_json::json!(1)]));
+    seven_of(
+        sign,
+        "joints 1..7: 1 turns as the DH model's joint, -1 the other way round",
+        Null::Allowed,
+    )
 }
 
 /// Schema of optional joint offsets: null, or seven numbers in [-pi, pi] (rad).
 pub fn offsets_schema() -> utoipa::openapi::Array {
-    ArrayBuilder::new()
-        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
-            Type::Array,
-            Type::Null,
-        ]))
-        .items(
-            ObjectBuilder::new()
-                .schema_type(Type::Number)
-                .minimum(Some(-PI))
-                .maximum(Some(PI)),
-        )
-        .min_items(Some(7))
-        .max_items(Some(7))
-        .description(Some(
-            "joints 1..7: the DH model's angle at the robot's zero, within [-pi, pi] (rad)",
-        ))
-        .build()
+    let angle = ObjectBuilder::new()
+        .schema_type(Type::Number)
+        .minimum(Some(-PI))
+        .maximum(Some(PI));
+    seven_of(
+        angle,
+        "joints 1..7: the DH model's angle at the robot's zero, within [-pi, pi] (rad)",
+        Null::Allowed,
+    )
 }
 
 /// Schema of optional joint names: null, or seven strings of 1 to 64 characters.
 pub fn names_schema() -> utoipa::openapi::Array {
-    ArrayBuilder::new()
-        .schema_type(utoipa::openapi::schema::SchemaType::from_iter([
-            Type::Array,
-            Type::Null,
-        ]))
-        .items(
-            ObjectBuilder::new()
-                .schema_type(Type::String)
-                .min_length(Some(1))
-                .max_length(Some(64)),
-        )
-        .min_items(Some(7))
-        .max_items(Some(7))
-        .description(Some("the names of joints 1..7"))
-        .build()
+    let name = ObjectBuilder::new()
+        .schema_type(Type::String)
+        .min_length(Some(1))
+        .max_length(Some(64));
+    seven_of(name, "the names of joints 1..7", Null::Allowed)
 }
 
 /// Schema of an optional model name: null, or one of [`MODELS`].
