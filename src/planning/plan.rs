@@ -135,6 +135,26 @@ struct TauRates {
     second: Joints,
 }
 
+impl TauRates {
+    /// The velocities and accelerations over a duration `t` (s).
+    fn over(&self, t: f64) -> (Joints, Joints) {
+        (self.first.map(|x| x / t), self.second.map(|x| x / (t * t)))
+    }
+}
+
+impl Summary {
+    /// Count velocities and accelerations into the maxima.
+    fn take_rates(&mut self, velocity: &Joints, acceleration: &Joints) {
+        for j in 0..7 {
+            let v = &mut self.max_joint_velocity[j];
+            *v = v.max(velocity[j].abs());
+            if let Some(a) = self.max_joint_acceleration.as_mut() {
+                a[j] = a[j].max(acceleration[j].abs());
+            }
+        }
+    }
+}
+
 fn tau_rates(law: TimeLaw, tau: f64, r: &Rates) -> TauRates {
     let (rate, accel) = (law.rate(tau), law.acceleration(tau));
     TauRates {
@@ -145,7 +165,7 @@ fn tau_rates(law: TimeLaw, tau: f64, r: &Rates) -> TauRates {
 
 /// The shortest duration (s) at which the velocities and accelerations at the waypoints stay
 /// within the request's limits; 0 without limits.
-fn minimum_duration(req: &LineRequest, tau: &[TauRates]) -> f64 {
+fn minimum_duration<'a>(req: &LineRequest, tau: impl Iterator<Item = &'a TauRates>) -> f64 {
     let mut minimum: f64 = 0.0;
     for r in tau {
         if let Some(v) = req.speed.velocity {
@@ -194,7 +214,7 @@ impl Finished<'_> {
             .iter()
             .map(|(t, r)| tau_rates(req.time_law, *t, r))
             .collect();
-        let minimum = minimum_duration(req, &tau).max(minimum_duration(req, &between));
+        let minimum = minimum_duration(req, tau.iter().chain(&between));
         let limited = req.speed.velocity.is_some() || req.speed.acceleration.is_some();
         let mut warnings = Vec::new();
         let duration = match req.duration {
@@ -233,13 +253,8 @@ impl Finished<'_> {
         let mut waypoints = Vec::with_capacity(n);
         // Too few waypoints to see the fastest instant: the maxima include the checked times.
         for r in &between {
-            for j in 0..7 {
-                let v = &mut summary.max_joint_velocity[j];
-                *v = v.max(r.first[j].abs() / duration);
-                if let Some(a) = summary.max_joint_acceleration.as_mut() {
-                    a[j] = a[j].max(r.second[j].abs() / (duration * duration));
-                }
-            }
+            let (velocity, acceleration) = r.over(duration);
+            summary.take_rates(&velocity, &acceleration);
         }
         if !req.time_law.starts_at_rest() {
             warnings.push(
@@ -251,15 +266,8 @@ impl Finished<'_> {
         }
         for (k, sample) in samples.iter().enumerate() {
             let (qk, psi) = (q[k], joints.psi[k]);
-            let velocity = tau[k].first.map(|x| x / duration);
-            let acceleration = tau[k].second.map(|x| x / (duration * duration));
-            for j in 0..7 {
-                let v = &mut summary.max_joint_velocity[j];
-                *v = v.max(velocity[j].abs());
-                if let Some(a) = summary.max_joint_acceleration.as_mut() {
-                    a[j] = a[j].max(acceleration[j].abs());
-                }
-            }
+            let (velocity, acceleration) = tau[k].over(duration);
+            summary.take_rates(&velocity, &acceleration);
             let (dp, dr) = flange_pose(robot, &qk).distance(&sample.pose);
             summary.max_position_error = summary.max_position_error.max(dp);
             summary.max_orientation_error = summary.max_orientation_error.max(dr);

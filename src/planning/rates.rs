@@ -89,6 +89,16 @@ fn at(
         }
         Rates { first, second }
     };
+    // From the joints `b` at s + h and those at s + 2h (or, out of reach, b alone).
+    let one_sided = |h: f64, b: &Joints| match joints(2.0 * h) {
+        Some(bb) => rates(&|j| {
+            (
+                (-3.0 * q[j] + 4.0 * b[j] - bb[j]) / (2.0 * h),
+                (q[j] - 2.0 * b[j] + bb[j]) / (h * h),
+            )
+        }),
+        None => rates(&|j| ((b[j] - q[j]) / h, 0.0)),
+    };
     match (joints(-H), joints(H)) {
         // Central: second order in both.
         (Some(a), Some(b)) => rates(&|j| {
@@ -97,25 +107,10 @@ fn at(
                 (b[j] - 2.0 * q[j] + a[j]) / (H * H),
             )
         }),
-        // At an end, one-sided: second order in the first derivative, first in the second.
-        (None, Some(b)) => match joints(2.0 * H) {
-            Some(bb) => rates(&|j| {
-                (
-                    (-3.0 * q[j] + 4.0 * b[j] - bb[j]) / (2.0 * H),
-                    (q[j] - 2.0 * b[j] + bb[j]) / (H * H),
-                )
-            }),
-            None => rates(&|j| ((b[j] - q[j]) / H, 0.0)),
-        },
-        (Some(a), None) => match joints(-2.0 * H) {
-            Some(aa) => rates(&|j| {
-                (
-                    (3.0 * q[j] - 4.0 * a[j] + aa[j]) / (2.0 * H),
-                    (q[j] - 2.0 * a[j] + aa[j]) / (H * H),
-                )
-            }),
-            None => rates(&|j| ((q[j] - a[j]) / H, 0.0)),
-        },
+        // At an end, one-sided (h = +-H): second order in the first derivative, first in the
+        // second.
+        (None, Some(b)) => one_sided(H, &b),
+        (Some(a), None) => one_sided(-H, &a),
         // Neither side within reach at H: only a path that does not move (start = goal at the
         // edge of the reach) has such a waypoint, and its joints do not change.
         (None, None) => Rates {
