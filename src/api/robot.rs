@@ -117,17 +117,20 @@ impl RobotDto {
     /// unless the request gives its own), checked by the planner's rule (errors point below
     /// `/robot`).
     pub fn speed_limits(dto: &Option<RobotDto>) -> Result<SpeedLimits, ApiError> {
-        let Some(d) = dto else {
-            return Ok(SpeedLimits::default());
-        };
-        let model_velocity = d
+        dto.as_ref()
+            .map_or(Ok(SpeedLimits::default()), RobotDto::own_speed_limits)
+    }
+
+    /// This robot's joint speed limits, as [`RobotDto::speed_limits`].
+    fn own_speed_limits(&self) -> Result<SpeedLimits, ApiError> {
+        let model_velocity = self
             .model
             .as_deref()
             .and_then(model)
             .and_then(|m| m.velocity_limits);
         let limits = SpeedLimits {
-            velocity: d.joint_velocity_limits.or(model_velocity),
-            acceleration: d.joint_acceleration_limits,
+            velocity: self.joint_velocity_limits.or(model_velocity),
+            acceleration: self.joint_acceleration_limits,
         };
         limits
             .validate()
@@ -149,7 +152,7 @@ impl RobotDto {
 
     /// The validated robot; errors point below `at`.
     pub fn to_robot(&self, at: &str) -> Result<Robot, ApiError> {
-        RobotDto::speed_limits(&Some(self.clone()))?;
+        self.own_speed_limits()?;
         let base_model = self.base_model(at)?;
         let mut links = base_model.links;
         if let Some(l) = &self.link_lengths {

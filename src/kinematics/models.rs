@@ -48,39 +48,27 @@ const fn deg(d: f64) -> f64 {
     d * PI / 180.0
 }
 
+/// Limits of +-d (deg) per joint, in rad.
 const fn symmetric(d: [f64; 7]) -> JointLimits {
-    JointLimits {
-        lower: [
-            -deg(d[0]),
-            -deg(d[1]),
-            -deg(d[2]),
-            -deg(d[3]),
-            -deg(d[4]),
-            -deg(d[5]),
-            -deg(d[6]),
-        ],
-        upper: [
-            deg(d[0]),
-            deg(d[1]),
-            deg(d[2]),
-            deg(d[3]),
-            deg(d[4]),
-            deg(d[5]),
-            deg(d[6]),
-        ],
+    let upper = speeds(d);
+    let mut lower = upper;
+    let mut j = 0;
+    while j < 7 {
+        lower[j] = -upper[j];
+        j += 1;
     }
+    JointLimits { lower, upper }
 }
 
+/// Per-joint values in deg, in rad.
 const fn speeds(d: [f64; 7]) -> Joints {
-    [
-        deg(d[0]),
-        deg(d[1]),
-        deg(d[2]),
-        deg(d[3]),
-        deg(d[4]),
-        deg(d[5]),
-        deg(d[6]),
-    ]
+    let mut r = [0.0; 7];
+    let mut j = 0;
+    while j < 7 {
+        r[j] = deg(d[j]);
+        j += 1;
+    }
+    r
 }
 
 /// The LBR iiwa's position limits (deg), the same for the 7 and the 14.
