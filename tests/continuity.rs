@@ -279,3 +279,52 @@ fn over_the_shoulder_the_default_plan_keeps_its_steps_small() {
     }
     assert!(checked >= 6, "only {checked} lines checked");
 }
+
+#[test]
+fn a_goal_where_the_band_is_closing_is_reached_without_a_swing() {
+    // The thesis' table 5.2 limits between two poses of the arm: the band closes at joint 6
+    // at s = 0.8299 of this line. A goal just before that (its band a sliver) once sent the
+    // continuous strategy's exact fallback after the band's middle, which leaps where a limit
+    // cuts into the arc: a swing of 0.6 rad in the arm angle between two waypoints, or a
+    // refusal as discontinuous, depending on the number of waypoints.
+    let robot = SrsRobot::LWA_TABLE_5_2;
+    let a = swivel::kinematics::flange_pose(
+        &robot,
+        &[
+            -0.417020, 1.714615, 0.543458, 1.441777, -1.636670, 1.053881, 1.458462,
+        ],
+    );
+    let b = swivel::kinematics::flange_pose(
+        &robot,
+        &[
+            -1.131204, -1.674130, 0.921203, 1.275042, -0.647645, 0.911852, -0.107320,
+        ],
+    );
+    let goal = Pose::new(a.rotation, a.position + 0.8298 * (b.position - a.position));
+    let mut req = LineRequest::new(a, goal);
+    req.duration = Some(2.0);
+    let plan_at = |n: usize| {
+        let mut r = req.clone();
+        r.waypoints = n;
+        plan_line(&robot, &r, &AtomicBool::new(false))
+            .unwrap_or_else(|e| panic!("{n} waypoints: {e}"))
+    };
+    let plans: Vec<Plan> = [100, 199, 397, 793].map(plan_at).into();
+    for pair in plans.windows(2) {
+        let (x, y) = (max_step(&pair[0]), max_step(&pair[1]));
+        assert!(y <= 0.55 * x + 1e-3, "steps {x} then {y}: not halving");
+    }
+    // The speeds are the path's, not the waypoints': the same at every count.
+    let fastest = |p: &Plan| {
+        p.summary
+            .max_joint_velocity
+            .iter()
+            .copied()
+            .fold(0.0, f64::max)
+    };
+    let (first, last) = (fastest(&plans[0]), fastest(&plans[3]));
+    assert!(
+        last < 10.0 && (last - first).abs() < 0.1 * first,
+        "{first} {last}"
+    );
+}

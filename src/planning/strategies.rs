@@ -23,6 +23,12 @@ use crate::kinematics::{
 const GOAL_REACHED: f64 = 1e-9;
 /// Knots of the exact fallback of the continuous strategy.
 const FALLBACK_KNOTS: usize = 401;
+/// Farthest (rad) the fallback's arm angle moves toward the band's middle from one of its
+/// knots to the next: 4 rad over the whole path.
+const STEER: f64 = 0.01;
+/// How far inside the band's ends (rad) the fallback keeps its arm angle where the band is
+/// wide enough.
+const FALLBACK_INSET: f64 = 0.02;
 /// Farthest (rad) a waypoint's interpolated arm angle may be moved into the band.
 const MAX_NUDGE: f64 = 0.05;
 /// How far inside the band (rad) a moved arm angle lands.
@@ -126,6 +132,26 @@ pub(crate) fn fixed<'a>(cx: &Context<'_>, c: Configuration, value: f64) -> Attem
     ))
 }
 
+/// How a followed path chooses its arm angle in the arc it follows: from the sample, the arc
+/// and the previous arm angle carried here (None at the first waypoint).
+pub(crate) type Pick = dyn Fn(&Sample, Arc, Option<f64>) -> f64;
+
+/// The fallback's choice: at the first knot the band's middle; then the arm angle carried on,
+/// moved toward the middle by at most STEER per knot and kept inside the arc (FALLBACK_INSET
+/// from its ends, or a quarter of its width where it is narrower). The middle itself leaps
+/// where a limit cuts into the arc, and a spline through leaping knots swings; this moves only
+/// where the band makes it.
+fn toward_the_middle(_: &Sample, arc: Arc, continued: Option<f64>) -> f64 {
+    let middle = arc.at(0.5);
+    match continued {
+        None => middle,
+        Some(p) => {
+            let toward = p + wrap_to_circle(middle - p).clamp(-STEER, STEER);
+            arc.clamp(toward, FALLBACK_INSET.min(0.25 * arc.width()))
+        }
+    }
+}
+
 /// Which arc of the band at the start a followed path begins in.
 pub(crate) enum Start {
     /// The arc holding this arm angle, which is also the first one taken.
@@ -163,7 +189,8 @@ fn best_in(forms: &[JointForm; 7], margins: &JointLimits, arc: Arc) -> (f64, f64
 }
 
 /// Follow one band component waypoint by waypoint under `limits`, choosing psi in it with
-/// `pick(k, arc)`; the first waypoint takes the arc `start` says, each later one the arc that
+/// `pick(sample, arc, continued)` (`continued`: the previous waypoint's arm angle carried to
+/// this one, None at the first); the first waypoint takes the arc `start` says, each later one the arc that
 /// continues the previous one through the arm plane (tracked in between where the band moved
 /// past its own width).
 pub(crate) fn follow(
@@ -171,7 +198,7 @@ pub(crate) fn follow(
     samples: &[Sample],
     band: &Band<'_>,
     start: Start,
-    pick: &dyn Fn(&Sample, Arc) -> f64,
+    pick: &Pick,
 ) -> Result<JointPath, Failure> {
     let mut path = JointPath::with_capacity(samples.len());
     let mut previous: Option<(Arc, f64)> = None;
@@ -219,7 +246,11 @@ pub(crate) fn follow(
         };
         let psi = match (&start, previous) {
             (Start::At(v), None) => *v,
-            _ => wrap_to_circle(pick(sample, arc)),
+            (_, None) => wrap_to_circle(pick(sample, arc, None)),
+            (_, Some((_, psi))) => {
+                let continued = wrap_to_circle(psi + sample.transport(&samples[k - 1]));
+                wrap_to_circle(pick(sample, arc, Some(continued)))
+            }
         };
         path.push(psi, sample.ik.solve(psi, c));
         previous = Some((arc, psi));
@@ -229,13 +260,7 @@ pub(crate) fn follow(
 
 /// The arm angle `follow` takes at `to` after `psi` at `from`: `pick` in the arc continuing the
 /// one that holds `psi` (the continued arm angle itself if the band has no such arc there).
-fn follow_step(
-    band: &Band<'_>,
-    pick: &dyn Fn(&Sample, Arc) -> f64,
-    from: &Sample,
-    psi: f64,
-    to: &Sample,
-) -> f64 {
+fn follow_step(band: &Band<'_>, pick: &Pick, from: &Sample, psi: f64, to: &Sample) -> f64 {
     let delta = to.transport(from);
     let held = band
         .at(from)
@@ -243,13 +268,15 @@ fn follow_step(
         .min_by(|a, b| a.distance(psi).total_cmp(&b.distance(psi)));
     let continued = wrap_to_circle(psi + delta);
     held.and_then(|arc| continuation(&band.at(to), arc.turned(delta), Some(continued)))
-        .map_or(continued, |arc| wrap_to_circle(pick(to, arc)))
+        .map_or(continued, |arc| {
+            wrap_to_circle(pick(to, arc, Some(continued)))
+        })
 }
 
 /// The thesis' eqs. (5.4) and (5.5): psi = psi_L + f (psi_U - psi_L) of the band under the
 /// joint limits alone, the lowest interval at the start and then the one continuing it.
 pub(crate) fn fraction<'a>(cx: &Context<'a>, c: Configuration, f: f64) -> Attempt<'a> {
-    let pick = move |_: &Sample, arc: Arc| arc.at(f);
+    let pick = move |_: &Sample, arc: Arc, _: Option<f64>| arc.at(f);
     let band = Band {
         limits: cx.limits,
         configuration: c,
@@ -269,7 +296,9 @@ pub(crate) fn fraction<'a>(cx: &Context<'a>, c: Configuration, f: f64) -> Attemp
 pub(crate) fn max_margin<'a>(cx: &Context<'a>, c: Configuration) -> Attempt<'a> {
     let limits = cx.guard.get();
     let margins = margin_limits(limits, c);
-    let pick = move |sample: &Sample, arc: Arc| best_in(&sample.ik.joint_forms(c), &margins, arc).0;
+    let pick = move |sample: &Sample, arc: Arc, _: Option<f64>| {
+        best_in(&sample.ik.joint_forms(c), &margins, arc).0
+    };
     let band = Band {
         limits,
         configuration: c,
@@ -465,7 +494,7 @@ pub(crate) fn continuous<'a>(
                 limits: guard,
                 configuration: c,
             };
-            match follow(cx, &dense, &band, begin, &|_, arc| arc.at(0.5)) {
+            match follow(cx, &dense, &band, begin, &toward_the_middle) {
                 // Following the band's middle steers nowhere: a goal's arm angle elsewhere is
                 // not reached.
                 Ok(path)
