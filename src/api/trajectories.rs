@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use axum::Router;
 use axum::extract::State;
-use axum::http::HeaderMap;
+use axum::http::{HeaderMap, HeaderValue};
 use axum::response::Response;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
@@ -204,6 +204,11 @@ pub struct LineRequestDto {
     pub include: Option<Vec<Include>>,
     /// `plan` (default) or `joint_trajectory` (REST only; `Accept: text/csv` answers CSV).
     pub format: Option<PlanFormat>,
+    /// When the line fails part of the way, answer the plan as far as it goes (200, with
+    /// `fraction` < 1 and `failure`: the problem the whole line fails with) instead of the 422.
+    /// The partial plan ends at the waypoint before the failure and stops there (at rest,
+    /// except under `linear`), in the configuration that got farthest. Default false.
+    pub allow_partial: Option<bool>,
 }
 
 /// A pose in a plan: position and quaternion.
@@ -291,6 +296,13 @@ pub struct PlanResponse {
     pub waypoints: Waypoints,
     /// Figures of merit.
     pub summary: SummaryDto,
+    /// How far along the line (s) the plan goes: 1.0 for a whole plan, the last waypoint's s
+    /// for a partial one (`allow_partial`).
+    pub fraction: f64,
+    /// Why a partial plan stops short: the problem the whole line fails with (its `code`,
+    /// `waypoint`, `s`, joints and configuration). Absent for a whole plan.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<Problem>,
 }
 
 /// A plan's waypoints with their bands if asked for, written out one [`WaypointDto`] at a
@@ -432,6 +444,7 @@ impl LineRequestDto {
             .transpose()?;
         request.strategy = strategy;
         request.speed = speed;
+        request.allow_partial = self.allow_partial.unwrap_or(false);
         let include_bands = self
             .include
             .as_ref()
@@ -629,6 +642,8 @@ pub fn response(answer: Answer) -> PlanResponse {
         joint_names,
         configuration: plan.configuration.into(),
         duration: plan.duration,
+        fraction: plan.fraction,
+        failure: failure(&plan),
         warnings,
         waypoints: Waypoints {
             waypoints: plan.waypoints,
@@ -636,6 +651,11 @@ pub fn response(answer: Answer) -> PlanResponse {
         },
         summary,
     }
+}
+
+/// Why a partial plan stops short, as the problem the whole line's request would answer.
+pub fn failure(plan: &Plan) -> Option<Problem> {
+    plan.failure.as_ref().map(|e| plan_error(e).problem())
 }
 
 /// The plan's summary and all its warnings (the request's first).
@@ -706,18 +726,41 @@ pub async fn line(
     let format = req.format.unwrap_or_default();
     let prepared = req.prepare("")?;
     let answer = plan_blocking(&state, prepared).await?;
-    if formats::wants_csv(&headers) {
-        return Ok(formats::csv_response(&answer));
-    }
-    let capacity = 1024 + answer.plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
-    let body = match format {
-        PlanFormat::Plan => LineAnswer::Plan(Box::new(response(answer))),
-        PlanFormat::JointTrajectory => {
-            LineAnswer::JointTrajectory(formats::JointTrajectory::from(&answer))
-        }
+    let partial = partial_headers(&answer.plan);
+    let mut out = if formats::wants_csv(&headers) {
+        formats::csv_response(&answer)
+    } else {
+        let capacity = 1024 + answer.plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
+        let body = match format {
+            PlanFormat::Plan => LineAnswer::Plan(Box::new(response(answer))),
+            PlanFormat::JointTrajectory => {
+                LineAnswer::JointTrajectory(formats::JointTrajectory::from(&answer))
+            }
+        };
+        json_response(&body, capacity)
     };
-    Ok(json_response(&body, capacity))
+    out.headers_mut().extend(partial);
+    Ok(out)
 }
+
+/// `Swivel-Fraction` on every plan and `Swivel-Failure` (the failure's code) on a partial one:
+/// how far a CSV or JointTrajectory answer, which have no member for it, goes.
+fn partial_headers(plan: &Plan) -> HeaderMap {
+    let mut out = HeaderMap::new();
+    out.insert(
+        FRACTION_HEADER,
+        HeaderValue::from_str(&plan.fraction.to_string()).expect("a number is a header value"),
+    );
+    if let Some(e) = &plan.failure {
+        out.insert(FAILURE_HEADER, HeaderValue::from_static(e.code()));
+    }
+    out
+}
+
+/// The header with a plan's `fraction`.
+pub const FRACTION_HEADER: &str = "swivel-fraction";
+/// The header with a partial plan's failure code.
+pub const FAILURE_HEADER: &str = "swivel-failure";
 
 /// The answer's JSON shapes: a plan, or a JointTrajectory.
 #[derive(Serialize, ToSchema)]

@@ -140,6 +140,54 @@ pub enum PlanError {
 }
 
 impl PlanError {
+    /// Where on the line it fails: the first waypoint at or after the failure, and the
+    /// configuration that got farthest (None where it fails in every one). None for failures
+    /// that are not on the line (the request, the timing).
+    pub fn location(&self) -> Option<(usize, Option<Configuration>)> {
+        match *self {
+            PlanError::OutOfReach { waypoint, .. } | PlanError::ElbowLimit { waypoint, .. } => {
+                Some((waypoint, None))
+            }
+            PlanError::BandClosed {
+                waypoint,
+                configuration,
+                ..
+            }
+            | PlanError::Discontinuous {
+                waypoint,
+                configuration,
+                ..
+            }
+            | PlanError::FixedArmAngleInfeasible {
+                waypoint,
+                configuration,
+                ..
+            }
+            | PlanError::GoalArmAngleUnreachable {
+                waypoint,
+                configuration,
+                ..
+            } => Some((waypoint, Some(configuration))),
+            PlanError::Invalid { .. }
+            | PlanError::TooFast { .. }
+            | PlanError::ConfigurationMismatch { .. }
+            | PlanError::Cancelled => None,
+        }
+    }
+
+    /// The s where it fails on the line, for the failures that have a [`PlanError::location`].
+    pub fn location_s(&self) -> Option<f64> {
+        match *self {
+            PlanError::OutOfReach { s, .. }
+            | PlanError::ElbowLimit { s, .. }
+            | PlanError::BandClosed { s, .. }
+            | PlanError::Discontinuous { s, .. }
+            | PlanError::FixedArmAngleInfeasible { s, .. }
+            | PlanError::GoalArmAngleUnreachable { s, .. } => Some(s),
+            _ => None,
+        }
+    }
+
     /// The machine-readable code of the failure.
     pub fn code(&self) -> &'static str {
         match self {

@@ -9,7 +9,7 @@ use super::continuity::{Rule, find_jump};
 use super::error::PlanError;
 use super::explain::explain;
 use super::path::LinePath;
-use super::plan::{Finished, Plan};
+use super::plan::{Finished, Part, Plan};
 use super::rates::{CHECKED_TIMES, rates, rates_at_times};
 use super::request::{ArmAngleStrategy, LineRequest};
 use super::sample::Sample;
@@ -62,6 +62,91 @@ pub fn plan_line(
     cancel: &AtomicBool,
 ) -> Result<Plan, PlanError> {
     req.validate()?;
+    let whole = Part::whole(req);
+    let failure = match plan_part(robot, req, &whole, cancel) {
+        Err(e) if req.allow_partial => e,
+        whole_plan => return whole_plan,
+    };
+    plan_partial(robot, req, &whole, failure, cancel)
+}
+
+/// How far back along the line (in s) from the waypoint before a failure a partial plan ends,
+/// in turn, until one plans: the first try ends at that waypoint; an end that close to where
+/// the band closes can leave its last arc too narrow to steer into, and a little earlier
+/// the path is free again.
+const BACKOFF: [f64; 8] = [0.0, 0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1.0];
+
+/// The plan of the `whole` line of `req` as far as it goes, given the `failure` of the whole
+/// line: its start up to the waypoint before the failure, in the configuration that got
+/// farthest, stopping there (and if that fails, up to a waypoint BACKOFF earlier). A failure
+/// before the second waypoint, or one that is not located on the line, leaves nothing to plan:
+/// it is the answer, as it is where no end BACKOFF gives plans.
+fn plan_partial(
+    robot: &SrsRobot,
+    req: &LineRequest,
+    whole: &Part,
+    failure: PlanError,
+    cancel: &AtomicBool,
+) -> Result<Plan, PlanError> {
+    let Some((failed, configuration)) = failure.location() else {
+        return Err(failure);
+    };
+    let mut part_req = req.clone();
+    part_req.goal_joints = None;
+    part_req.configuration = configuration.or(req.configuration);
+    let limited = req.speed.velocity.is_some() || req.speed.acceleration.is_some();
+    let mut tried: Option<usize> = None;
+    for back in BACKOFF {
+        let Some(before) = failed.checked_sub(1) else {
+            break;
+        };
+        // The last waypoint at least `back` before the one before the failure.
+        let end = whole.line_s[..=before].partition_point(|&s| s <= whole.line_s[before] - back);
+        let Some(last) = end
+            .checked_sub(1)
+            .filter(|&l| l >= 1 && tried.is_none_or(|t| l < t))
+        else {
+            continue;
+        };
+        tried = Some(last);
+        let part = Part::until(whole, last, req.time_law);
+        // As long as the whole plan takes to get there (at least, under speed limits).
+        let to_there = req.time_law.tau(part.reach);
+        part_req.duration = match req.duration {
+            Some(d) => Some(d * to_there),
+            None if limited => None,
+            None => Some(to_there),
+        };
+        match plan_part(robot, &part_req, &part, cancel) {
+            Ok(mut plan) => {
+                plan.warnings.push(format!(
+                    "partial plan: the line fails at s = {:.6} ({}); the plan goes to s = {:.6} (waypoint {last}){}",
+                    failure.location_s().unwrap_or(f64::NAN),
+                    failure.code(),
+                    part.reach,
+                    if req.time_law.starts_at_rest() {
+                        " and stops there at rest"
+                    } else {
+                        ""
+                    },
+                ));
+                plan.failure = Some(failure);
+                return Ok(plan);
+            }
+            Err(e) if e.location().is_some() => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Err(failure)
+}
+
+/// Plan `part` of the line of `req`.
+fn plan_part(
+    robot: &SrsRobot,
+    req: &LineRequest,
+    part: &Part,
+    cancel: &AtomicBool,
+) -> Result<Plan, PlanError> {
     let start_end = req
         .start_joints
         .map(|q| JointEnd::new(robot, q, "start", &req.start, &req.tool))
@@ -70,8 +155,8 @@ pub fn plan_line(
         .goal_joints
         .map(|q| JointEnd::new(robot, q, "goal", &req.goal, &req.tool))
         .transpose()?;
-    let path = LinePath::with_tool(req.start, req.goal, &req.tool);
-    let ss = req.path_parameters();
+    let path = LinePath::with_tool(req.start, req.goal, &req.tool).until(part.reach);
+    let ss = &part.ss;
     let sample_at = |s: f64, waypoint: usize| Sample::at(robot, &path, s, waypoint);
     let mut samples = Vec::with_capacity(ss.len());
     for (k, &s) in ss.iter().enumerate() {
@@ -134,7 +219,7 @@ pub fn plan_line(
         }
     }
     let guard = GuardedLimits::new(limits);
-    let middles = req.middle_parameters();
+    let middles = &part.middles;
     let sample_near = |s: f64| Sample::at(robot, &path, s, 0).ok();
     // A sample between waypoints out of reach is reported at the first waypoint after it.
     let sample_between = |s: f64| {
@@ -204,7 +289,7 @@ pub fn plan_line(
         match find_jump(
             &sample_between,
             &samples,
-            &middles,
+            middles,
             &path,
             rule.as_ref(),
             &|| check(cancel),
@@ -230,7 +315,7 @@ pub fn plan_line(
             &failures,
             &sample_near,
             band_limits,
-            &ss,
+            ss,
             req.strategy,
         ));
     };
@@ -264,6 +349,7 @@ pub fn plan_line(
         rates,
         checked_times,
         band_limits: *band_limits,
+        part,
     }
     .plan()?;
     // The plan begins and ends at the given joints exactly (the solver reproduces them to

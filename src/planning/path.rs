@@ -17,6 +17,9 @@ pub struct LinePath {
     axis: Unit<Vector3<f64>>,
     /// Its angle, in [0, pi]: the shortest arc.
     angle: f64,
+    /// How far along the line (in its own s) this path ends: 1 for the whole line, less for
+    /// its start up to there (see [`LinePath::until`]).
+    reach: f64,
 }
 
 impl LinePath {
@@ -36,6 +39,16 @@ impl LinePath {
             untool: tool.inverse(),
             axis,
             angle,
+            reach: 1.0,
+        }
+    }
+
+    /// The same line from its start up to `reach` (its s, in (0, 1]), as a path of its own:
+    /// s = 1 of the result is s = `reach` of this line.
+    pub fn until(self, reach: f64) -> Self {
+        LinePath {
+            reach: self.reach * reach,
+            ..self
         }
     }
 
@@ -55,6 +68,11 @@ impl LinePath {
         if s <= 0.0 {
             return self.start;
         }
+        let s = if self.reach < 1.0 {
+            s.min(1.0) * self.reach
+        } else {
+            s
+        };
         if s >= 1.0 {
             return self.goal;
         }
@@ -66,12 +84,12 @@ impl LinePath {
 
     /// Length of the TCP's position path (m).
     pub fn length(&self) -> f64 {
-        (self.goal.position - self.start.position).norm()
+        (self.goal.position - self.start.position).norm() * self.reach
     }
 
     /// Angle of the orientation change (rad).
     pub fn rotation_angle(&self) -> f64 {
-        self.angle
+        self.angle * self.reach
     }
 }
 
@@ -94,6 +112,23 @@ mod tests {
         assert!((rotation_angle(&m.rotation) - 0.5).abs() < 1e-12);
         assert!((line.length() - 0.4).abs() < 1e-15);
         assert!((line.rotation_angle() - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_part_of_the_line_is_the_line_up_to_its_reach() {
+        let a = Pose::new(Matrix3::identity(), Vector3::new(0.2, -0.6, 0.3));
+        let r = Rotation3::from_axis_angle(&Vector3::x_axis(), 1.0).into_inner();
+        let b = Pose::new(r, Vector3::new(-0.2, -0.6, 0.3));
+        let line = LinePath::new(a, b);
+        let part = line.until(0.4);
+        for k in 0..=8 {
+            let s = k as f64 / 8.0;
+            let (dp, dr) = part.pose(s).distance(&line.pose(0.4 * s));
+            assert!(dp < 1e-15 && dr < 1e-15, "{s}: {dp} {dr}");
+        }
+        assert_eq!(part.pose(0.0), a);
+        assert!((part.length() - 0.16).abs() < 1e-15);
+        assert!((part.rotation_angle() - 0.4).abs() < 1e-12);
     }
 
     #[test]

@@ -91,6 +91,11 @@ pub struct Plan {
     /// The limits of the band the strategy followed (in the DH model's angles): the joint
     /// limits for `fraction`, the planner's guarded ones otherwise.
     pub band_limits: JointLimits,
+    /// How far along the line (s) the plan goes: 1 for a whole plan, the last good waypoint's
+    /// s for a partial one (with [`crate::planning::LineRequest::allow_partial`]).
+    pub fraction: f64,
+    /// Why a partial plan stops: the error the whole line fails with. None for a whole plan.
+    pub failure: Option<PlanError>,
 }
 
 impl Plan {
@@ -126,6 +131,75 @@ pub(crate) struct Finished<'a> {
     pub checked_times: Vec<(f64, Rates)>,
     /// The limits of the band the strategy followed.
     pub band_limits: JointLimits,
+    /// The stretch of the line planned: each waypoint's normalised time and s.
+    pub part: &'a Part,
+}
+
+/// The stretch of a line a plan covers, and when it passes each waypoint: the whole line, or
+/// its start up to a waypoint of the whole line's (a partial plan), with the whole line's
+/// waypoints and s up to there, timed afresh to stop there.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Part {
+    /// How far along the whole line (its s) the part ends.
+    pub reach: f64,
+    /// Each waypoint's s on the part (s of the line over `reach`; the last exactly 1).
+    pub ss: Vec<f64>,
+    /// Each waypoint's s on the whole line.
+    pub line_s: Vec<f64>,
+    /// Each waypoint's normalised time t / duration: None for evenly spaced times.
+    taus: Option<Vec<f64>>,
+    /// The s on the part halfway in time between each two waypoints.
+    pub middles: Vec<f64>,
+}
+
+impl Part {
+    /// The whole line of `req`: its waypoints evenly spaced in time.
+    pub fn whole(req: &LineRequest) -> Self {
+        let ss = req.path_parameters();
+        Part {
+            reach: 1.0,
+            line_s: ss.clone(),
+            ss,
+            taus: None,
+            middles: req.middle_parameters(),
+        }
+    }
+
+    /// The start of the `whole` line up to its waypoint `last` (at least 1), with the whole
+    /// line's waypoints and the points between them that its continuity is checked at, timed
+    /// by `law` from rest to rest over the part.
+    pub fn until(whole: &Part, last: usize, law: TimeLaw) -> Self {
+        let line_s = &whole.line_s[..=last];
+        let reach = line_s[last];
+        let ss: Vec<f64> = (0..=last)
+            .map(|k| if k == last { 1.0 } else { line_s[k] / reach })
+            .collect();
+        Part {
+            reach,
+            taus: Some(ss.iter().map(|&s| law.tau(s)).collect()),
+            ss,
+            line_s: line_s.to_vec(),
+            middles: whole.middles[..last].iter().map(|s| s / reach).collect(),
+        }
+    }
+
+    /// Waypoint `k`'s normalised time.
+    fn tau(&self, k: usize) -> f64 {
+        match &self.taus {
+            Some(taus) => taus[k],
+            None => k as f64 / (self.ss.len() - 1) as f64,
+        }
+    }
+
+    /// Waypoint `k`'s time (s) over `duration` (the last exactly `duration`).
+    fn t(&self, k: usize, duration: f64) -> f64 {
+        let n = self.ss.len();
+        match &self.taus {
+            _ if k == n - 1 => duration,
+            Some(taus) => taus[k] * duration,
+            None => k as f64 * (duration / (n - 1) as f64),
+        }
+    }
 }
 
 /// The joints' rates in normalised time tau = t / T at one waypoint: velocities are these over
@@ -195,10 +269,10 @@ impl Finished<'_> {
             rates,
             checked_times,
             band_limits,
+            part,
         } = self;
         let q = &joints.q;
         let n = q.len();
-        let intervals = (n - 1) as f64;
         let mut step = [0.0f64; 7];
         for k in 1..n {
             for j in 0..7 {
@@ -208,7 +282,7 @@ impl Finished<'_> {
         let tau: Vec<TauRates> = rates
             .iter()
             .enumerate()
-            .map(|(k, r)| tau_rates(req.time_law, k as f64 / intervals, r))
+            .map(|(k, r)| tau_rates(req.time_law, part.tau(k), r))
             .collect();
         let between: Vec<TauRates> = checked_times
             .iter()
@@ -236,7 +310,6 @@ impl Finished<'_> {
             None if limited && minimum > 0.0 => minimum,
             None => 1.0,
         };
-        let dt = duration / intervals;
         let limits = robot.limits();
         let mut summary = Summary {
             path_length: path.length(),
@@ -282,8 +355,8 @@ impl Finished<'_> {
             }
             waypoints.push(Waypoint {
                 index: k,
-                t: if k == n - 1 { duration } else { k as f64 * dt },
-                s: sample.s,
+                t: part.t(k, duration),
+                s: part.line_s[k],
                 pose: sample.pose,
                 arm_angle: psi,
                 joints: qk,
@@ -304,6 +377,8 @@ impl Finished<'_> {
             waypoints,
             summary,
             band_limits,
+            fraction: part.reach,
+            failure: None,
         })
     }
 }

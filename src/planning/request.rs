@@ -115,6 +115,10 @@ pub struct LineRequest {
     /// The joints at the goal, when it is given by them (`goal` is then their pose): the last
     /// waypoint's joints are these.
     pub goal_joints: Option<Joints>,
+    /// Whether a line that fails part of the way is planned as far as it goes: the plan's
+    /// [`crate::planning::Plan::fraction`] and [`crate::planning::Plan::failure`] say how far
+    /// and why.
+    pub allow_partial: bool,
 }
 
 impl LineRequest {
@@ -133,6 +137,7 @@ impl LineRequest {
             speed: SpeedLimits::default(),
             start_joints: None,
             goal_joints: None,
+            allow_partial: false,
         }
     }
 

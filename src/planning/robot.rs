@@ -54,6 +54,7 @@ pub fn plan_robot(
     let mut plan =
         plan_line(robot.model(), &model_req, cancel).map_err(|e| robot_error(robot, e))?;
     plan.configuration = robot.configuration(plan.configuration);
+    plan.failure = plan.failure.map(|e| robot_error(robot, e));
     let directions = robot.joint_map().directions.map(|d| d.value());
     for w in plan.waypoints.iter_mut() {
         w.pose = robot.tcp_in_world(&w.pose);
@@ -65,8 +66,10 @@ pub fn plan_robot(
         }
     }
     // Given joints come back exactly as given (not through the offsets' rounding).
+    // (A partial plan stops short of the goal.)
     let last = plan.waypoints.len() - 1;
-    for (k, q) in [(0, req.start_joints), (last, req.goal_joints)] {
+    let goal_joints = req.goal_joints.filter(|_| plan.failure.is_none());
+    for (k, q) in [(0, req.start_joints), (last, goal_joints)] {
         if let Some(q) = q {
             plan.waypoints[k].joints = q;
         }

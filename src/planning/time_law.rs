@@ -79,6 +79,24 @@ impl TimeLaw {
         }
     }
 
+    /// The normalised time tau in [0, 1] at which the law reaches `s` (clamped to [0, 1]): its
+    /// inverse, by bisection to rounding (every law is strictly increasing inside (0, 1)).
+    pub fn tau(self, s: f64) -> f64 {
+        let s = s.clamp(0.0, 1.0);
+        if self == TimeLaw::Linear || s == 0.0 || s == 1.0 {
+            return s;
+        }
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        while hi - lo > f64::EPSILON {
+            let mid = 0.5 * (lo + hi);
+            if mid <= lo || mid >= hi {
+                break;
+            }
+            if self.s(mid) < s { lo = mid } else { hi = mid }
+        }
+        0.5 * (lo + hi)
+    }
+
     /// Whether it starts and stops at rest (ds/dtau = 0 at both ends), so that its
     /// accelerations are bounded: all but the linear law.
     pub fn starts_at_rest(self) -> bool {
@@ -141,6 +159,20 @@ mod tests {
                 law.starts_at_rest(),
                 law.rate(0.0) == 0.0 && law.rate(1.0) == 0.0
             );
+        }
+    }
+
+    #[test]
+    fn tau_inverts_every_law() {
+        for law in [TimeLaw::Trapezoidal, TimeLaw::Quintic, TimeLaw::Linear] {
+            assert_eq!(law.tau(0.0), 0.0);
+            assert_eq!(law.tau(1.0), 1.0);
+            for k in 1..200 {
+                let tau = k as f64 / 200.0;
+                assert!((law.tau(law.s(tau)) - tau).abs() < 1e-7, "{law:?} {tau}");
+                let s = k as f64 / 200.0;
+                assert!((law.s(law.tau(s)) - s).abs() < 1e-14, "{law:?} {s}");
+            }
         }
     }
 

@@ -181,6 +181,12 @@ pub enum ServerMessage {
         waypoints: usize,
         /// The robot's joint names, in the order of every joint vector.
         joint_names: [String; 7],
+        /// How far along the line (s) the plan goes: 1.0, or less for a partial plan
+        /// (`allow_partial`).
+        fraction: f64,
+        /// Why a partial plan stops short (the problem the whole line fails with).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        failure: Option<Problem>,
     },
     /// One waypoint (the members of a REST waypoint, with `type` and `id`).
     Waypoint {
@@ -199,6 +205,11 @@ pub enum ServerMessage {
         /// What was changed.
         #[serde(skip_serializing_if = "Option::is_none")]
         warnings: Option<Vec<String>>,
+        /// How far along the line the plan went (as in `started`).
+        fraction: f64,
+        /// Why a partial plan stopped short (as in `started`).
+        #[serde(skip_serializing_if = "Option::is_none")]
+        failure: Option<Problem>,
     },
     /// A plan failed (nothing more comes for it), or a message was refused (`id` null).
     Error {
@@ -364,10 +375,12 @@ mod tests {
             duration: 1.0,
             waypoints: 3,
             joint_names: std::array::from_fn(|j| format!("A{}", j + 1)),
+            fraction: 1.0,
+            failure: None,
         };
         assert_eq!(
             started.to_json(),
-            r#"{"type":"started","id":"a","configuration":{"shoulder":1,"elbow":-1,"wrist":1},"duration":1.0,"waypoints":3,"joint_names":["A1","A2","A3","A4","A5","A6","A7"]}"#
+            r#"{"type":"started","id":"a","configuration":{"shoulder":1,"elbow":-1,"wrist":1},"duration":1.0,"waypoints":3,"joint_names":["A1","A2","A3","A4","A5","A6","A7"],"fraction":1.0}"#
         );
     }
 }

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use serde_json::{Map, Value};
 
 use super::super::error::ApiError;
-use super::super::trajectories::{Answer, PlanFormat, Prepared, WaypointDto, summary};
+use super::super::trajectories::{Answer, PlanFormat, Prepared, WaypointDto, failure, summary};
 use super::messages::{CancelMessage, ClientMessage, Pace, PlanMessage, Refusal, ServerMessage};
 
 /// Waypoint messages sent per turn at immediate pace: between batches the loop looks at the
@@ -146,6 +146,8 @@ impl Session {
                     duration: plan.duration,
                     waypoints: plan.waypoints.len(),
                     joint_names: answer.joint_names.clone(),
+                    fraction: plan.fraction,
+                    failure: failure(plan),
                 });
                 self.streaming = Some(Streaming {
                     id,
@@ -205,6 +207,8 @@ impl Session {
                 id: s.id,
                 summary,
                 warnings,
+                fraction: s.answer.plan.fraction,
+                failure: failure(&s.answer.plan),
             });
             self.advance(&mut turn);
         }
