@@ -56,6 +56,11 @@ pub struct ServeArgs {
     #[arg(long, env = "SWIVEL_MAX_SESSIONS", default_value_t = 1024,
           value_parser = clap::value_parser!(u32).range(1..))]
     pub max_sessions: u32,
+    /// Bytes that plans being built and answers not yet delivered may hold at once, across all
+    /// requests and WebSocket sessions (a number of bytes, or with KiB, MiB, GiB); a plan that
+    /// would not fit waits within the blocking queue or gets 503.
+    #[arg(long, env = "SWIVEL_MEMORY_BUDGET", default_value = "512MiB", value_parser = bytes)]
+    pub memory_budget: usize,
     /// Log lines as human-readable text or as one JSON object each (filter with RUST_LOG).
     #[arg(long, env = "SWIVEL_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
@@ -87,6 +92,30 @@ fn seconds(raw: &str) -> Result<Duration, String> {
     }
 }
 
+/// A number of bytes: digits, optionally followed by KiB, MiB or GiB (at least 1 MiB).
+fn bytes(raw: &str) -> Result<usize, String> {
+    let raw = raw.trim();
+    let split = raw.find(|c: char| !c.is_ascii_digit()).unwrap_or(raw.len());
+    let (digits, unit) = raw.split_at(split);
+    let scale: usize = match unit.trim() {
+        "" | "B" => 1,
+        "KiB" => 1 << 10,
+        "MiB" => 1 << 20,
+        "GiB" => 1 << 30,
+        other => return Err(format!("unknown unit {other:?}: use KiB, MiB or GiB")),
+    };
+    let n: usize = digits
+        .parse()
+        .map_err(|e| format!("not a number of bytes: {e}"))?;
+    let total = n
+        .checked_mul(scale)
+        .ok_or_else(|| format!("{raw} is too large"))?;
+    if total < 1 << 20 {
+        return Err(format!("must be at least 1 MiB, got {raw}"));
+    }
+    Ok(total)
+}
+
 impl ServeArgs {
     /// The server settings these arguments describe.
     pub fn settings(&self) -> Settings {
@@ -111,6 +140,7 @@ impl ServeArgs {
                 .filter(|o| !o.is_empty())
                 .collect(),
             stream: defaults.stream,
+            memory_budget: self.memory_budget,
         }
     }
 }
@@ -149,6 +179,7 @@ mod tests {
         assert_eq!(s.shutdown_grace, Duration::from_secs(30));
         assert_eq!(s.blocking_queue, 8 * s.blocking_limit);
         assert!(s.allowed_origins.is_empty());
+        assert_eq!(s.memory_budget, 512 << 20);
     }
 
     #[test]
@@ -166,6 +197,8 @@ mod tests {
             "json",
             "--allowed-origins",
             "http://a.example, https://b.example:8443/",
+            "--memory-budget",
+            "256MiB",
         ])
         .unwrap();
         assert_eq!(a.log_format, LogFormat::Json);
@@ -173,6 +206,9 @@ mod tests {
         assert_eq!(s.request_timeout, Duration::from_millis(2500));
         assert_eq!((s.concurrency_limit, s.blocking_limit), (3, 1));
         assert_eq!(s.blocking_queue, 8);
+        assert_eq!(s.memory_budget, 256 << 20);
+        assert_eq!(bytes("3GiB"), Ok(3 << 30));
+        assert_eq!(bytes("2097152"), Ok(2 << 20));
         assert_eq!(
             s.allowed_origins,
             ["http://a.example", "https://b.example:8443"]
@@ -188,6 +224,9 @@ mod tests {
             &["swivel", "serve", "--concurrency-limit", "0"],
             &["swivel", "serve", "--blocking-limit", "0"],
             &["swivel", "serve", "--log-format", "xml"],
+            &["swivel", "serve", "--memory-budget", "512MB"],
+            &["swivel", "serve", "--memory-budget", "1000"],
+            &["swivel", "serve", "--memory-budget=-1MiB"],
         ] {
             let e = parse(bad).unwrap_err().to_string();
             assert!(e.contains("invalid value"), "{bad:?}: {e}");

@@ -49,6 +49,8 @@ pub struct Metrics {
     sessions_open: Gauge,
     sessions_total: Counter,
     waypoints_streamed: Counter,
+    memory_in_use: Gauge,
+    memory_budget: Gauge,
 }
 
 fn latency_histogram() -> Histogram {
@@ -58,6 +60,13 @@ fn latency_histogram() -> Histogram {
 
 impl Default for Metrics {
     fn default() -> Self {
+        Metrics::new(super::budget::DEFAULT_BUDGET)
+    }
+}
+
+impl Metrics {
+    /// The metrics of a server whose memory budget is `memory_budget` bytes.
+    pub fn new(memory_budget: usize) -> Self {
         let mut registry = Registry::with_prefix("swivel");
         let requests = Family::<RequestLabels, Counter>::default();
         let latency = Family::<RequestLabels, Histogram>::new_with_constructor(
@@ -74,8 +83,21 @@ impl Default for Metrics {
             sessions_open: Gauge::default(),
             sessions_total: Counter::default(),
             waypoints_streamed: Counter::default(),
+            memory_in_use: Gauge::default(),
+            memory_budget: Gauge::default(),
             registry: Registry::default(),
         };
+        m.memory_budget.set(memory_budget as i64);
+        registry.register(
+            "memory_budget_bytes_in_use",
+            "Bytes of the memory budget reserved by plans being built and answers not yet delivered",
+            m.memory_in_use.clone(),
+        );
+        registry.register(
+            "memory_budget_bytes",
+            "The memory budget (--memory-budget)",
+            m.memory_budget.clone(),
+        );
         registry.register(
             "http_requests",
             "HTTP requests answered, by route, method and status",
@@ -131,6 +153,11 @@ impl Default for Metrics {
 }
 
 impl Metrics {
+    /// The gauge of the memory budget's use (bytes).
+    pub fn memory_in_use(&self) -> Gauge {
+        self.memory_in_use.clone()
+    }
+
     /// The exposition text.
     pub fn encode(&self) -> String {
         let mut out = String::new();

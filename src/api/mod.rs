@@ -15,6 +15,7 @@
 //!   their middleware, and serving them.
 
 pub mod arm_angle;
+pub mod budget;
 pub mod dto;
 pub mod error;
 pub mod fk;

@@ -7,6 +7,7 @@ use std::time::Duration;
 
 use tokio::sync::{Semaphore, watch};
 
+use super::budget::{self, MemoryBudget, Reservation, TooLarge};
 use super::error::ApiError;
 use super::metrics;
 use super::stream;
@@ -33,6 +34,10 @@ pub struct Settings {
     pub allowed_origins: Vec<String>,
     /// WebSocket keep-alive and flow control.
     pub stream: stream::StreamSettings,
+    /// Bytes that plans being built and answers not yet delivered may hold at once, across
+    /// every request and session; a plan that would not fit waits (within `blocking_queue`) or
+    /// is refused with 503.
+    pub memory_budget: usize,
 }
 
 impl Settings {
@@ -65,6 +70,7 @@ impl Default for Settings {
             max_sessions: 1024,
             allowed_origins: Vec::new(),
             stream: stream::StreamSettings::default(),
+            memory_budget: budget::DEFAULT_BUDGET,
         }
     }
 }
@@ -78,6 +84,8 @@ pub struct AppState {
     sessions: Arc<AtomicUsize>,
     shutdown: Arc<watch::Sender<bool>>,
     metrics: Arc<metrics::Metrics>,
+    memory: MemoryBudget,
+    memory_waiting: Arc<AtomicUsize>,
 }
 
 impl AppState {
@@ -89,13 +97,16 @@ impl AppState {
             concurrency_limit: settings.concurrency_limit.max(1),
             ..settings
         };
+        let metrics = metrics::Metrics::new(settings.memory_budget);
         AppState {
             blocking: Arc::new(Semaphore::new(settings.blocking_limit)),
             waiting: Arc::new(AtomicUsize::new(0)),
             sessions: Arc::new(AtomicUsize::new(0)),
+            memory: MemoryBudget::new(settings.memory_budget, metrics.memory_in_use()),
+            memory_waiting: Arc::new(AtomicUsize::new(0)),
             settings: Arc::new(settings),
             shutdown: Arc::new(watch::channel(false).0),
-            metrics: Arc::new(metrics::Metrics::default()),
+            metrics: Arc::new(metrics),
         }
     }
 
@@ -143,6 +154,42 @@ impl AppState {
     /// The WebSocket timings.
     pub fn stream_settings(&self) -> stream::StreamSettings {
         self.settings.stream
+    }
+
+    /// Bytes reserved of the memory budget now.
+    pub fn memory_in_use(&self) -> usize {
+        self.memory.in_use()
+    }
+
+    /// `bytes` of the memory budget, held until the reservation is dropped: at once if they
+    /// are free, else after waiting for them with at most `blocking_queue` others (beyond
+    /// that: 503); more than the whole budget is 503 at once.
+    pub async fn reserve(&self, bytes: usize) -> Result<Reservation, ApiError> {
+        let mib = |b: usize| b as f64 / f64::from(1 << 20);
+        let too_large = |e: TooLarge| ApiError::Overloaded {
+            detail: format!(
+                "this plan needs about {:.1} MiB, more than the server's whole memory budget of {:.1} MiB (--memory-budget): ask for fewer waypoints",
+                mib(e.bytes),
+                mib(e.budget)
+            ),
+        };
+        if let Some(held) = self.memory.try_reserve(bytes).map_err(too_large)? {
+            return Ok(held);
+        }
+        let Some(_waiting) = CountGuard::enter(&self.memory_waiting, self.settings.blocking_queue)
+        else {
+            self.metrics.count_shed();
+            return Err(ApiError::Overloaded {
+                detail: format!(
+                    "the memory budget of {:.1} MiB has {:.1} MiB in use, this plan needs about {:.1} MiB, and {} requests are waiting for room",
+                    mib(self.memory.total()),
+                    mib(self.memory.in_use()),
+                    mib(bytes),
+                    self.settings.blocking_queue
+                ),
+            });
+        };
+        self.memory.reserve(bytes).await.map_err(too_large)
     }
 
     /// Run CPU-heavy `work` on the blocking pool, at most `blocking_limit` at a time, with at

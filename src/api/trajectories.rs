@@ -4,16 +4,19 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use axum::Router;
+use axum::body::Body;
 use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue};
 use axum::response::Response;
 use axum::routing::post;
+use futures_util::StreamExt;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
 use utoipa::ToSchema;
 
 use super::AppState;
 use super::arm_angle::pairs;
+use super::budget::{self, Reservation};
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
 use super::formats;
@@ -383,7 +386,7 @@ pub struct Prepared {
 
 /// A plan as the API answers it: the planner's plan, the band at each waypoint if asked for,
 /// and the warnings of the request's input.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Answer {
     /// The plan.
     pub plan: Plan,
@@ -393,6 +396,18 @@ pub struct Answer {
     pub joint_names: [String; 7],
     /// What the input conversion changed.
     pub warnings: Vec<String>,
+    /// The bytes of the memory budget it holds until it is delivered (None outside a server).
+    pub reservation: Option<Reservation>,
+}
+
+impl Answer {
+    /// Hold only what the plan needs while it streams: its build is over.
+    pub fn hold_for_streaming(&mut self) {
+        let bytes = budget::streamed_bytes(self.plan.waypoints.len(), self.bands.is_some());
+        if let Some(r) = self.reservation.as_mut() {
+            r.shrink_to(bytes);
+        }
+    }
 }
 
 impl LineRequestDto {
@@ -636,6 +651,7 @@ pub fn response(answer: Answer) -> PlanResponse {
         bands,
         joint_names,
         warnings,
+        ..
     } = answer;
     let (summary, warnings) = summary(&plan, warnings);
     PlanResponse {
@@ -697,14 +713,22 @@ pub fn plan(prepared: Prepared, cancel: &AtomicBool) -> Result<Answer, PlanError
         bands,
         joint_names,
         warnings,
+        reservation: None,
     })
 }
 
-/// [`plan`] on the blocking pool, cancelled if the caller's future is dropped.
+/// [`plan`] on the blocking pool, cancelled if the caller's future is dropped, with the bytes
+/// it will hold reserved of the memory budget first (the answer holds them until it is
+/// dropped).
 pub async fn plan_blocking(state: &AppState, prepared: Prepared) -> Result<Answer, ApiError> {
-    Ok(state
+    let reservation = state
+        .reserve(budget::plan_bytes(prepared.request.waypoints))
+        .await?;
+    let mut answer = state
         .blocking(move |cancel| plan(prepared, cancel))
-        .await??)
+        .await??;
+    answer.reservation = Some(reservation);
+    Ok(answer)
 }
 
 /// Plan a straight line from `start` to `goal`.
@@ -725,7 +749,8 @@ pub async fn line(
 ) -> Result<Response, ApiError> {
     let format = req.format.unwrap_or_default();
     let prepared = req.prepare("")?;
-    let answer = plan_blocking(&state, prepared).await?;
+    let mut answer = plan_blocking(&state, prepared).await?;
+    let reservation = answer.reservation.take();
     let partial = partial_headers(&answer.plan);
     let mut out = if formats::wants_csv(&headers) {
         formats::csv_response(&answer)
@@ -740,7 +765,17 @@ pub async fn line(
         json_response(&body, capacity)
     };
     out.headers_mut().extend(partial);
-    Ok(out)
+    Ok(held_until_sent(out, reservation))
+}
+
+/// `response` whose body holds `reservation` until it has been written out.
+fn held_until_sent(response: Response, reservation: Option<Reservation>) -> Response {
+    let (parts, body) = response.into_parts();
+    let body = body.into_data_stream().map(move |chunk| {
+        let _held = &reservation;
+        chunk
+    });
+    Response::from_parts(parts, Body::from_stream(body))
 }
 
 /// `Swivel-Fraction` on every plan and `Swivel-Failure` (the failure's code) on a partial one:

@@ -282,9 +282,11 @@ async fn run(socket: WebSocket, state: AppState, _counted: SessionGuard) {
             Planner::Stop => planning = None,
             Planner::Start(prepared) => {
                 let state = state.clone();
-                planning = Some(Box::pin(
-                    async move { plan_blocking(&state, *prepared).await },
-                ));
+                planning = Some(Box::pin(async move {
+                    let mut answer = plan_blocking(&state, *prepared).await?;
+                    answer.hold_for_streaming();
+                    Ok(answer)
+                }));
             }
         }
         if !send.is_empty() {

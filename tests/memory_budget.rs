@@ -1,0 +1,146 @@
+//! The memory budget against the real server: a plan reserves its bytes before it is built,
+//! waits for room within the queue bound or is refused with 503, holds only its waypoints while
+//! it streams, and gives everything back when it is delivered. The budget is held from the test
+//! itself (through the server's own state) so that every case is decided by the budget, never by
+//! how fast this machine plans.
+
+use std::time::Duration;
+
+use serde_json::{Value, json};
+use swivel::api::budget::{plan_bytes, streamed_bytes};
+use swivel::api::{AppState, Settings};
+
+mod common;
+use common::{connect, next, post, send, start_server_with, x_line};
+
+const MIB: usize = 1 << 20;
+
+/// A server with a `budget`-byte memory budget and room for one waiting request.
+async fn server(budget: usize) -> (String, AppState) {
+    let state = AppState::new(Settings {
+        memory_budget: budget,
+        blocking_queue: 1,
+        ..Settings::with_blocking_limit(2)
+    });
+    (start_server_with(state.clone()).await, state)
+}
+
+async fn in_use_metric(base: &str) -> f64 {
+    let text = reqwest::get(format!("{base}/metrics"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix("swivel_memory_budget_bytes_in_use "))
+        .expect("the gauge is exported")
+        .parse()
+        .unwrap()
+}
+
+#[tokio::test]
+async fn a_plan_larger_than_the_whole_budget_is_refused_with_503() {
+    let (base, _) = server(16 * MIB).await;
+    let r = reqwest::Client::new()
+        .post(format!("{base}/v1/trajectories/line"))
+        .json(&x_line(100_000))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), 503);
+    assert_eq!(r.headers()["retry-after"], "1");
+    let p: Value = r.json().await.unwrap();
+    assert_eq!(p["type"], "urn:swivel:problem:overloaded");
+    let detail = p["detail"].as_str().unwrap();
+    assert!(detail.contains("memory budget of 16.0 MiB"), "{detail}");
+    // A plan that fits is answered in full, and gives its bytes back.
+    let (status, plan) = post(&base, "/v1/trajectories/line", &x_line(2000)).await;
+    assert_eq!(status, 200);
+    assert_eq!(plan["waypoints"].as_array().unwrap().len(), 2000);
+    assert_eq!(in_use_metric(&base).await, 0.0);
+}
+
+#[tokio::test]
+async fn a_plan_that_does_not_fit_waits_for_room_and_the_queue_is_bounded() {
+    let n = 4000;
+    let budget = plan_bytes(n) + 4 * MIB;
+    let (base, state) = server(budget).await;
+    // Hold all but 4 MiB of the budget, as other plans would.
+    let held = state.reserve(plan_bytes(n)).await.unwrap();
+    assert_eq!(in_use_metric(&base).await, held.bytes() as f64);
+    let waiting = tokio::spawn({
+        let base = base.clone();
+        async move { post(&base, "/v1/trajectories/line", &x_line(n)).await }
+    });
+    // It does not start while the budget is held (it would be answered in milliseconds).
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    assert!(!waiting.is_finished(), "planned past the budget");
+    // One waits; the next is refused at once, with the numbers.
+    let (status, p) = post(&base, "/v1/trajectories/line", &x_line(n)).await;
+    assert_eq!(status, 503, "{p}");
+    let detail = p["detail"].as_str().unwrap();
+    assert!(detail.contains("requests are waiting for room"), "{detail}");
+    // Room made: the waiting plan is answered in full.
+    drop(held);
+    let (status, plan) = waiting.await.unwrap();
+    assert_eq!(status, 200);
+    assert_eq!(plan["waypoints"].as_array().unwrap().len(), n);
+    assert_eq!(state.memory_in_use(), 0);
+}
+
+#[tokio::test]
+async fn a_stream_holds_its_waypoints_only_and_gives_them_back() {
+    let n = 20_000;
+    let (base, state) = server(plan_bytes(n) + MIB).await;
+    let mut ws = connect(&base).await;
+    send(
+        &mut ws,
+        json!({"type": "plan", "id": "a", "request": x_line(n)}),
+    )
+    .await;
+    let started = next(&mut ws).await;
+    assert_eq!(started["type"], "started", "{started}");
+    // Built: it holds what streaming needs, less than what building took.
+    let streaming = state.memory_in_use();
+    assert!(
+        streaming >= streamed_bytes(n, false) && streaming < plan_bytes(n),
+        "{streaming}"
+    );
+    let mut count = 0;
+    loop {
+        let m = next(&mut ws).await;
+        if m["type"] == "done" {
+            break;
+        }
+        count += 1;
+    }
+    assert_eq!(count, n);
+    // The answer is gone once it has been delivered.
+    let mut left = state.memory_in_use();
+    for _ in 0..100 {
+        if left == 0 {
+            break;
+        }
+        tokio::time::sleep(Duration::from_millis(10)).await;
+        left = state.memory_in_use();
+    }
+    assert_eq!(left, 0);
+    // A stream plan larger than the budget is an error message with the 503 problem, and the
+    // socket stays open.
+    send(
+        &mut ws,
+        json!({"type": "plan", "id": "b", "request": x_line(100_000)}),
+    )
+    .await;
+    let e = next(&mut ws).await;
+    assert_eq!(e["type"], "error", "{e}");
+    assert_eq!(e["id"], "b");
+    assert_eq!(e["problem"]["status"], 503);
+    send(
+        &mut ws,
+        json!({"type": "plan", "id": "c", "request": x_line(10)}),
+    )
+    .await;
+    assert_eq!(next(&mut ws).await["type"], "started");
+}
