@@ -112,6 +112,28 @@ fn ours(c: &mut Criterion) {
                 .map(|ik| mounted.nearest(&ik, &seed, &Configuration::ALL))
         })
     });
+    // Its peer in the same run: the planning bench's floor, closed-form IK (8 configurations
+    // at one arm angle) at each of 100 poses along the thesis' X line.
+    let poses: Vec<Pose> = (0..100)
+        .map(|k| {
+            Pose::new(
+                nalgebra::Matrix3::identity(),
+                nalgebra::Vector3::new(0.2 - 0.4 * k as f64 / 99.0, -0.6, 0.3),
+            )
+        })
+        .collect();
+    c.bench_function("ik_100_poses", |b| {
+        b.iter(|| {
+            poses
+                .iter()
+                .map(|p| {
+                    ArmAngleIk::new(&robot, black_box(p))
+                        .unwrap()
+                        .solve_all(0.3)
+                })
+                .collect::<Vec<_>>()
+        })
+    });
 }
 
 /// ik-geo's `spherical_two_intersecting` on the LWA with q3 = 0: joints 1, 2, 4, 5, 6, 7 as a
