@@ -478,7 +478,10 @@ async fn ik_nearest_a_seed_is_the_nearest_of_a_dense_search() {
     use swivel::kinematics::{Configuration, Robot, SrsRobot, joint_distance};
     let base = start_server().await;
     let robot = Robot::from(SrsRobot::LWA);
-    // Poses of known joints; seeds near them and far from them.
+    // Poses of known joints; seeds near them and far from them, at the limits (123 deg is
+    // q2's upper limit, -125 deg q4's lower, 170 deg q7's upper) and at +-pi, and poses beside
+    // a singular shoulder (q2 ~ 0) and wrist (q6 ~ 0).
+    let pi = std::f64::consts::PI;
     let cases = [
         (
             [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1],
@@ -488,6 +491,22 @@ async fn ik_nearest_a_seed_is_the_nearest_of_a_dense_search() {
         (
             [2.0, -0.9, 1.1, -1.0, 2.5, -0.6, -2.5],
             [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+        ),
+        (
+            [0.7, 1e-4, -1.3, 0.9, 0.2, 1.1, -0.4],
+            [
+                pi,
+                2.1467549799530254,
+                -pi,
+                -2.181661564992912,
+                pi,
+                0.0,
+                -pi,
+            ],
+        ),
+        (
+            [-2.2, -0.6, 0.4, -1.7, 1.9, 1e-5, 2.8],
+            [-2.0, -0.5, 0.5, -1.6, 1.5, 0.3, 2.9670597283903604],
         ),
     ];
     for (q, seed) in cases {
@@ -507,8 +526,21 @@ async fn ik_nearest_a_seed_is_the_nearest_of_a_dense_search() {
             distances.windows(2).all(|w| w[0] <= w[1]),
             "nearest first: {distances:?}"
         );
-        // An independent dense search over each configuration's within-limits arm angles.
+        // An independent dense search over each configuration's within-limits arm angles: every
+        // configuration it finds within the limits is answered, no farther than its best.
         let ik = robot.ik(&pose).unwrap();
+        let answered: Vec<&Value> = solutions.iter().map(|x| &x["configuration"]).collect();
+        for c in Configuration::ALL {
+            let name = json!({"shoulder": c.shoulder.value() as i64, "elbow": c.elbow.value() as i64, "wrist": c.wrist.value() as i64});
+            let feasible = (0..20_000).any(|i| {
+                let psi = -pi + 2.0 * pi * i as f64 / 20_000.0;
+                robot
+                    .limits()
+                    .violations(&robot.solve(&ik, psi, c))
+                    .is_empty()
+            });
+            assert_eq!(answered.contains(&&name), feasible, "{c} answered?");
+        }
         for sol in solutions {
             let c = Configuration::ALL
                 .into_iter()
