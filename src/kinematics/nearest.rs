@@ -238,7 +238,8 @@ impl Branch {
             let (ss, cs) = sines[j];
             match form {
                 JointForm::Tan { num, den } => {
-                    // q_j = s_j or s_j + pi: n cos s_j - d sin s_j = 0.
+                    // q_j = s_j or s_j + pi: n cos s_j - d sin s_j = 0 (TrigForm::rotated_against,
+                    // with the seed's sine and cosine the branch already has).
                     let through = TrigForm::new(
                         cs * num.a - ss * den.a,
                         cs * num.b - ss * den.b,
