@@ -201,6 +201,20 @@ async fn bad_messages_get_errors_and_the_socket_stays_open() {
     let e = next(&mut ws).await;
     assert_eq!(e["id"], "bad");
     assert_eq!(e["problem"]["errors"][0]["pointer"], "/request/waypoints");
+    // A bad speed limit points into the request too.
+    let mut bad = x_line(10);
+    bad["robot"] = json!({"joint_velocity_limits": [1, 1, 1, 0, 1, 1, 1]});
+    send(
+        &mut ws,
+        json!({"type": "plan", "id": "slow", "request": bad}),
+    )
+    .await;
+    let e = next(&mut ws).await;
+    assert_eq!(e["id"], "slow");
+    assert_eq!(
+        e["problem"]["errors"][0]["pointer"],
+        "/request/robot/joint_velocity_limits/3"
+    );
     // An impossible plan is an error with the planner's location.
     let mut far = x_line(100);
     far["goal"]["position"] = json!([0.2, -1.6, 0.3]);

@@ -115,14 +115,14 @@ impl RobotDto {
 
     /// The joint speed limits of an optional `robot` member (the model's velocity limits
     /// unless the request gives its own), checked by the planner's rule (errors point below
-    /// `/robot`).
-    pub fn speed_limits(dto: &Option<RobotDto>) -> Result<SpeedLimits, ApiError> {
+    /// `at`, where the member is).
+    pub fn speed_limits(dto: &Option<RobotDto>, at: &str) -> Result<SpeedLimits, ApiError> {
         dto.as_ref()
-            .map_or(Ok(SpeedLimits::default()), RobotDto::own_speed_limits)
+            .map_or(Ok(SpeedLimits::default()), |d| d.own_speed_limits(at))
     }
 
     /// This robot's joint speed limits, as [`RobotDto::speed_limits`].
-    fn own_speed_limits(&self) -> Result<SpeedLimits, ApiError> {
+    fn own_speed_limits(&self, at: &str) -> Result<SpeedLimits, ApiError> {
         let model_velocity = self
             .model
             .as_deref()
@@ -132,9 +132,7 @@ impl RobotDto {
             velocity: self.joint_velocity_limits.or(model_velocity),
             acceleration: self.joint_acceleration_limits,
         };
-        limits
-            .validate()
-            .map_err(|e| ApiError::from(e).under("/robot"))?;
+        limits.validate().map_err(|e| ApiError::from(e).under(at))?;
         Ok(limits)
     }
 
@@ -152,7 +150,7 @@ impl RobotDto {
 
     /// The validated robot; errors point below `at`.
     pub fn to_robot(&self, at: &str) -> Result<Robot, ApiError> {
-        self.own_speed_limits()?;
+        self.own_speed_limits(at)?;
         let base_model = self.base_model(at)?;
         let mut links = base_model.links;
         if let Some(l) = &self.link_lengths {

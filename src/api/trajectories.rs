@@ -417,7 +417,7 @@ impl LineRequestDto {
             None => Robot::from(crate::kinematics::SrsRobot::LWA),
             Some(r) => r.to_robot(&format!("{at}/robot"))?,
         };
-        let speed = RobotDto::speed_limits(&self.robot)?;
+        let speed = RobotDto::speed_limits(&self.robot, &format!("{at}/robot"))?;
         let start = self.start.resolve(&format!("{at}/start"))?;
         let goal = self.goal.resolve(&format!("{at}/goal"))?;
         let mut warnings = Vec::new();
