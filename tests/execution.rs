@@ -371,6 +371,33 @@ async fn given_joints_are_checked_and_keep_one_configuration() {
         e["errors"][0]["message"].as_str().unwrap().contains("q4"),
         "{e}"
     );
+    // A joint exactly at the +-180 deg wrap (q1's limits are +-pi on the LWA) is named, with
+    // what to do, rather than a band that closes at the start; just inside it plans.
+    let mut at_wrap = START;
+    at_wrap[0] = std::f64::consts::PI;
+    let (s, e) = post(
+        &base,
+        "/v1/trajectories/line",
+        &json!({"start": {"joints": at_wrap}, "goal": {"joints": GOAL}}),
+    )
+    .await;
+    assert_eq!(s, 422, "{e}");
+    assert_eq!(e["errors"][0]["pointer"], "/start/joints");
+    let message = e["errors"][0]["message"].as_str().unwrap();
+    assert!(message.contains("q1") && message.contains("wrap"), "{e}");
+    // (Within a degree of the stop the start's arm angle is on a sliver of the band, narrower
+    // than the search's cells: the exact fallback steers from there to the goal's.)
+    at_wrap[0] = std::f64::consts::PI - 1e-3;
+    let mut goal = at_wrap;
+    goal[0] = 3.1;
+    let (s, plan) = post(
+        &base,
+        "/v1/trajectories/line",
+        &json!({"start": {"joints": at_wrap}, "goal": {"joints": goal}}),
+    )
+    .await;
+    assert_eq!(s, 200, "{plan}");
+    assert_eq!(plan["waypoints"][0]["joints"][0], json!(at_wrap[0]));
     // Joints and a pose at once are refused.
     let (s, e) = post(
         &base,

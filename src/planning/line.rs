@@ -2,9 +2,10 @@
 //! configuration for the whole path, an arm angle per waypoint from the strategy asked for,
 //! one continuity check for all of them, and the duration that respects the joint speed limits.
 
+use std::f64::consts::PI;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use super::band::GuardedLimits;
+use super::band::{GuardedLimits, WRAP_GUARD};
 use super::continuity::{Rule, find_jump};
 use super::error::PlanError;
 use super::explain::explain;
@@ -428,6 +429,15 @@ impl JointEnd {
         let outside = robot.limits().violations(&q);
         if !outside.is_empty() {
             return Err(invalid(outside_limits(&outside)));
+        }
+        // At the +-180 deg wrap itself the side of the stop a joint is on is not defined: the
+        // planner keeps every joint WRAP_GUARD inside it.
+        if let Some(j) = (0..7).find(|&j| q[j].abs() > PI - WRAP_GUARD) {
+            return Err(invalid(format!(
+                "q{} = {:?} is at the +-180 deg wrap, where the planner cannot tell which side of the stop it is on: give it at least {WRAP_GUARD:e} rad inside +-pi",
+                j + 1,
+                q[j]
+            )));
         }
         let (dp, dr) = fk.pose.compose(tool).distance(pose);
         if dp > END_TOLERANCE || dr > END_TOLERANCE {

@@ -2,6 +2,7 @@
 //! per waypoint for one configuration, or says why it cannot. None of them judges continuity:
 //! [`super::continuity`] does that once, for every strategy.
 
+use std::cell::Cell;
 use std::f64::consts::PI;
 
 use super::band::{Band, Closure, GuardedLimits, continuation, track};
@@ -134,21 +135,45 @@ pub(crate) fn fixed<'a>(cx: &Context<'_>, c: Configuration, value: f64) -> Attem
 
 /// How a followed path chooses its arm angle in the arc it follows: from the sample, the arc
 /// and the previous arm angle carried here (None at the first waypoint).
-pub(crate) type Pick = dyn Fn(&Sample, Arc, Option<f64>) -> f64;
+pub(crate) type Pick<'a> = dyn Fn(&Sample, Arc, Option<f64>) -> f64 + 'a;
 
-/// The fallback's choice: at the first knot the band's middle; then the arm angle carried on,
-/// moved toward the middle by at most STEER per knot and kept inside the arc (FALLBACK_INSET
-/// from its ends, or a quarter of its width where it is narrower). The middle itself leaps
-/// where a limit cuts into the arc, and a spline through leaping knots swings; this moves only
-/// where the band makes it.
-fn toward_the_middle(_: &Sample, arc: Arc, continued: Option<f64>) -> f64 {
-    let middle = arc.at(0.5);
-    match continued {
-        None => middle,
-        Some(p) => {
-            let toward = p + wrap_to_circle(middle - p).clamp(-STEER, STEER);
-            arc.clamp(toward, FALLBACK_INSET.min(0.25 * arc.width()))
+/// The fallback's choice at each of its knots (evenly spaced in s, `offsets` their arm-plane
+/// offsets): at the first the band's middle (unless the start is given); then the arm angle
+/// carried on, moved toward its target by at most STEER per knot and kept inside the arc
+/// (FALLBACK_INSET from its ends, or a quarter of its width where it is narrower). The target is
+/// the band's middle, or with a goal arm angle the arm plane turning evenly in s from the
+/// start's to the goal's, which the last knot takes where the band holds it. (The middle itself
+/// leaps where a limit cuts into the arc, and a spline through leaping knots swings; this moves
+/// only where the band or the goal makes it.)
+struct Steer<'a> {
+    offsets: &'a [f64],
+    /// The arm plane (phi) at the first knot, once known.
+    first: Cell<Option<f64>>,
+    /// The goal's arm angle.
+    goal: Option<f64>,
+}
+
+impl Steer<'_> {
+    fn pick(&self, sample: &Sample, arc: Arc, continued: Option<f64>) -> f64 {
+        let last = self.offsets.len() - 1;
+        let k = ((sample.s * last as f64).round() as usize).min(last);
+        let middle = arc.at(0.5);
+        let Some(p) = continued else {
+            self.first.set(Some(middle + self.offsets[0]));
+            return middle;
+        };
+        let target = match (self.goal, self.first.get()) {
+            (Some(g), Some(first)) => {
+                let goal = first + wrap_to_circle(g + self.offsets[last] - first);
+                wrap_to_circle(first + sample.s * (goal - first) - self.offsets[k])
+            }
+            _ => middle,
+        };
+        if k == last && self.goal.is_some() && arc.contains(target) {
+            return target;
         }
+        let toward = p + wrap_to_circle(target - p).clamp(-STEER, STEER);
+        arc.clamp(toward, FALLBACK_INSET.min(0.25 * arc.width()))
     }
 }
 
@@ -198,7 +223,7 @@ pub(crate) fn follow(
     samples: &[Sample],
     band: &Band<'_>,
     start: Start,
-    pick: &Pick,
+    pick: &Pick<'_>,
 ) -> Result<JointPath, Failure> {
     let mut path = JointPath::with_capacity(samples.len());
     let mut previous: Option<(Arc, f64)> = None;
@@ -260,7 +285,7 @@ pub(crate) fn follow(
 
 /// The arm angle `follow` takes at `to` after `psi` at `from`: `pick` in the arc continuing the
 /// one that holds `psi` (the continued arm angle itself if the band has no such arc there).
-fn follow_step(band: &Band<'_>, pick: &Pick, from: &Sample, psi: f64, to: &Sample) -> f64 {
+fn follow_step(band: &Band<'_>, pick: &Pick<'_>, from: &Sample, psi: f64, to: &Sample) -> f64 {
     let delta = to.transport(from);
     let held = band
         .at(from)
@@ -484,6 +509,12 @@ pub(crate) fn continuous<'a>(
         },
         Err(failure) => {
             let dense = knot_samples(sample_at, FALLBACK_KNOTS)?;
+            let offsets = offsets(&dense);
+            let steer = Steer {
+                offsets: &offsets,
+                first: Cell::new(start.map(|v| v + offsets[0])),
+                goal: ends.goal,
+            };
             // Start where the search's farthest path started.
             let begin = match (start, failure.first) {
                 (Some(v), _) => Start::At(v),
@@ -494,7 +525,10 @@ pub(crate) fn continuous<'a>(
                 limits: guard,
                 configuration: c,
             };
-            match follow(cx, &dense, &band, begin, &toward_the_middle) {
+            let followed = follow(cx, &dense, &band, begin, &|sample, arc, continued| {
+                steer.pick(sample, arc, continued)
+            });
+            match followed {
                 // Following the band's middle steers nowhere: a goal's arm angle elsewhere is
                 // not reached.
                 Ok(path)
@@ -506,7 +540,6 @@ pub(crate) fn continuous<'a>(
                     return Ok(Err(Failure::Goal));
                 }
                 Ok(path) => {
-                    let offsets = offsets(&dense);
                     let mut phi: Vec<f64> = Vec::with_capacity(dense.len());
                     for (k, psi) in path.psi.iter().enumerate() {
                         let here = psi + offsets[k];
