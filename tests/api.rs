@@ -623,19 +623,7 @@ async fn trajectory_failures_are_located_problems() {
     assert!((f(&plan["duration"]) - minimum).abs() < 1e-12);
     assert!(plan["warnings"][0].as_str().unwrap().contains("stretched"));
     // The band closes (table 5.2 limits between two poses of the arm).
-    let robot = swivel::kinematics::SrsRobot::LWA_TABLE_5_2;
-    let a = swivel::kinematics::flange_pose(
-        &robot,
-        &[
-            -0.417020, 1.714615, 0.543458, 1.441777, -1.636670, 1.053881, 1.458462,
-        ],
-    );
-    let b = swivel::kinematics::flange_pose(
-        &robot,
-        &[
-            -1.131204, -1.674130, 0.921203, 1.275042, -0.647645, 0.911852, -0.107320,
-        ],
-    );
+    let (a, b) = common::closing_band_poses();
     let rot: Vec<Vec<f64>> = (0..3)
         .map(|i| (0..3).map(|j| a.rotation[(i, j)]).collect())
         .collect();

@@ -13,6 +13,8 @@ use rand_chacha::ChaCha8Rng;
 use swivel::kinematics::{ArmAngleIk, Configuration, JointLimits, Joints, Pose, SrsRobot};
 use swivel::planning::{ArmAngleStrategy, LineRequest, Plan, PlanError, plan_line};
 
+mod common;
+
 fn plan(req: &LineRequest) -> Result<Plan, PlanError> {
     plan_line(&SrsRobot::LWA, req, &AtomicBool::new(false))
 }
@@ -288,18 +290,7 @@ fn a_goal_where_the_band_is_closing_is_reached_without_a_swing() {
     // cuts into the arc: a swing of 0.6 rad in the arm angle between two waypoints, or a
     // refusal as discontinuous, depending on the number of waypoints.
     let robot = SrsRobot::LWA_TABLE_5_2;
-    let a = swivel::kinematics::flange_pose(
-        &robot,
-        &[
-            -0.417020, 1.714615, 0.543458, 1.441777, -1.636670, 1.053881, 1.458462,
-        ],
-    );
-    let b = swivel::kinematics::flange_pose(
-        &robot,
-        &[
-            -1.131204, -1.674130, 0.921203, 1.275042, -0.647645, 0.911852, -0.107320,
-        ],
-    );
+    let (a, b) = common::closing_band_poses();
     let goal = Pose::new(a.rotation, a.position + 0.8298 * (b.position - a.position));
     let mut req = LineRequest::new(a, goal);
     req.duration = Some(2.0);

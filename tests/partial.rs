@@ -37,19 +37,7 @@ fn out_of_reach(waypoints: usize) -> Value {
 /// A line between two poses of the arm with the thesis' table 5.2 limits (`lwa-strict`) whose
 /// band closes at joint 6 past half way.
 fn closing_band(waypoints: usize) -> Value {
-    let robot = SrsRobot::LWA_TABLE_5_2;
-    let a = flange_pose(
-        &robot,
-        &[
-            -0.417020, 1.714615, 0.543458, 1.441777, -1.636670, 1.053881, 1.458462,
-        ],
-    );
-    let b = flange_pose(
-        &robot,
-        &[
-            -1.131204, -1.674130, 0.921203, 1.275042, -0.647645, 0.911852, -0.107320,
-        ],
-    );
+    let (a, b) = common::closing_band_poses();
     let rotation: Vec<Vec<f64>> = (0..3)
         .map(|i| (0..3).map(|j| a.rotation[(i, j)]).collect())
         .collect();

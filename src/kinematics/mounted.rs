@@ -361,6 +361,29 @@ impl Robot {
     }
 }
 
+/// A test robot whose joints differ from the model's in every way a joint map allows
+/// (reversed joints, offsets) and whose limits are its own, with `tool` and `base`.
+#[cfg(test)]
+pub(crate) fn mapped_robot(tool: Pose, base: Pose) -> Robot {
+    let joints = JointMap {
+        directions: [
+            Sign::Negative,
+            Sign::Positive,
+            Sign::Positive,
+            Sign::Negative,
+            Sign::Positive,
+            Sign::Negative,
+            Sign::Positive,
+        ],
+        offsets: [0.3, 0.0, -0.2, 0.0, 0.1, 0.0, 1.0],
+    };
+    let limits = JointLimits {
+        lower: [-2.5, -2.0, -2.8, -2.0, -2.9, -2.0, -2.0],
+        upper: [2.5, 2.0, 2.8, 2.0, 2.9, 2.0, 2.0],
+    };
+    Robot::new(LinkLengths::LWA, limits, joints, tool, base).unwrap()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -387,23 +410,7 @@ mod tests {
     }
 
     fn mapped() -> Robot {
-        let joints = JointMap {
-            directions: [
-                Sign::Negative,
-                Sign::Positive,
-                Sign::Positive,
-                Sign::Negative,
-                Sign::Positive,
-                Sign::Negative,
-                Sign::Positive,
-            ],
-            offsets: [0.3, 0.0, -0.2, 0.0, 0.1, 0.0, 1.0],
-        };
-        let limits = JointLimits {
-            lower: [-2.5, -2.0, -2.8, -2.0, -2.9, -2.0, -2.0],
-            upper: [2.5, 2.0, 2.8, 2.0, 2.9, 2.0, 2.0],
-        };
-        Robot::new(LinkLengths::LWA, limits, joints, tool(), base()).unwrap()
+        mapped_robot(tool(), base())
     }
 
     #[test]

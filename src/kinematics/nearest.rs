@@ -499,7 +499,7 @@ mod tests {
     use rand_chacha::ChaCha8Rng;
 
     use super::*;
-    use crate::kinematics::{JointLimits, JointMap, LinkLengths, Pose, SrsRobot};
+    use crate::kinematics::{JointLimits, Pose, SrsRobot};
 
     /// Arm angles of the dense search per configuration: the independent truth.
     const DENSE: usize = 20_000;
@@ -585,30 +585,10 @@ mod tests {
     }
 
     fn mapped() -> Robot {
-        let joints = JointMap {
-            directions: [
-                Sign::Negative,
-                Sign::Positive,
-                Sign::Positive,
-                Sign::Negative,
-                Sign::Positive,
-                Sign::Negative,
-                Sign::Positive,
-            ],
-            offsets: [0.3, 0.0, -0.2, 0.0, 0.1, 0.0, 1.0],
-        };
-        let limits = JointLimits {
-            lower: [-2.5, -2.0, -2.8, -2.0, -2.9, -2.0, -2.0],
-            upper: [2.5, 2.0, 2.8, 2.0, 2.9, 2.0, 2.0],
-        };
-        Robot::new(
-            LinkLengths::LWA,
-            limits,
-            joints,
+        super::super::mounted::mapped_robot(
             Pose::new(Matrix3::identity(), Vector3::new(0.0, 0.0, 0.05)),
             Pose::identity(),
         )
-        .unwrap()
     }
 
     fn robots() -> [(&'static str, Robot); 3] {

@@ -11,6 +11,22 @@ use tokio_tungstenite::tungstenite::Message;
 
 use swivel::kinematics::{ArmAngleIk, Configuration, IntervalSet, JointLimits, Joints};
 
+/// Two flange poses of the arm with the thesis' table 5.2 limits (`lwa-strict`) between which
+/// the straight line's feasible band closes at joint 6, at s = 0.8299: the start and the goal
+/// (both with the start's orientation is how the tests use them).
+pub fn closing_band_poses() -> (swivel::kinematics::Pose, swivel::kinematics::Pose) {
+    let robot = swivel::kinematics::SrsRobot::LWA_TABLE_5_2;
+    let at = |q: [f64; 7]| swivel::kinematics::flange_pose(&robot, &q);
+    (
+        at([
+            -0.417020, 1.714615, 0.543458, 1.441777, -1.636670, 1.053881, 1.458462,
+        ]),
+        at([
+            -1.131204, -1.674130, 0.921203, 1.275042, -0.647645, 0.911852, -0.107320,
+        ]),
+    )
+}
+
 /// Whether every joint of `q` is within `limits`.
 pub fn within(limits: &JointLimits, q: &Joints) -> bool {
     (0..7).all(|j| limits.contains(j, q[j]))
