@@ -9,6 +9,9 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
+use super::constraints::{
+    ConstraintFeasibilityDto, ElbowConstraintDto, RemovedDto, breakdown, to_constraints,
+};
 use super::dto::{ConfigurationDto, ReasonDto, check_range, configurations, warnings};
 use super::error::{ApiError, ApiJson, Problem};
 use super::pose::{PoseIn, vec3};
@@ -26,6 +29,10 @@ pub struct FeasibleRequest {
     pub configuration: Option<ConfigurationDto>,
     /// The robot (default: the LWA).
     pub robot: Option<RobotDto>,
+    /// At most 64 constraints on the elbow and the links (world frame): the intervals are those
+    /// that satisfy them too.
+    #[schema(max_items = 64)]
+    pub elbow_constraints: Option<Vec<ElbowConstraintDto>>,
 }
 
 /// An extreme of a joint over the circle.
@@ -78,12 +85,25 @@ pub struct ConfigurationFeasibility {
     pub intervals: Vec<[f64; 2]>,
     /// Total length of the intervals (rad).
     pub measure: f64,
-    /// The arm angle of largest limit margin (null if the set is empty).
+    /// The arm angle of largest limit margin (null if the set is empty). With
+    /// `elbow_constraints`: of the largest smaller of the joints' margin (rad) and the
+    /// constraints' clearance scaled at 5 rad per metre (an arm-angle constraint's margin in
+    /// rad as it is), so that 0.1 m of clearance weighs as 0.5 rad of joint margin.
     pub best_arm_angle: Option<f64>,
-    /// That margin: the smallest distance of any joint to its nearer limit (rad).
+    /// The joints' margin there: the smallest distance of any joint to its nearer limit (rad).
     pub best_margin: Option<f64>,
+    /// With sphere or half-space constraints: their smallest clearance at the best arm angle
+    /// (m), how far the nearest part is beyond its region and clearance.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub best_clearance: Option<f64>,
     /// Per joint.
     pub joints: Vec<JointFeasibilityDto>,
+    /// With `elbow_constraints`: each constraint's own arm angles.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub constraints: Option<Vec<ConstraintFeasibilityDto>>,
+    /// The pieces of the circle outside `intervals`, each with the joints and constraints that
+    /// remove it.
+    pub removed: Vec<RemovedDto>,
 }
 
 /// Feasible arm angles of a pose.
@@ -137,6 +157,8 @@ pub async fn feasible(
     let robot = RobotDto::resolve(&req.robot)?;
     let checked = req.pose.to_pose("/pose")?;
     let configs = configurations(&req.configuration, "/configuration")?;
+    let world = to_constraints(&req.elbow_constraints, "/elbow_constraints")?;
+    let constraints = robot.constraints_in_base(&world);
     let warnings = warnings(checked.warning.into_iter().collect());
     let ik = match robot.ik(&checked.pose) {
         Ok(ik) => ik,
@@ -149,17 +171,22 @@ pub async fn feasible(
             }));
         }
     };
+    let at = constraints.at(&ik);
+    let constrained = !constraints.is_empty();
     let out: Vec<ConfigurationFeasibility> = configs
         .iter()
         .map(|&c| {
-            let set = robot.feasible_set(&ik, c);
-            let best = robot.best_solution(&ik, &set);
+            let set = robot.feasible_set_within(&ik, c, &at);
+            let best = robot.best_solution_within(&ik, &set, &at);
             ConfigurationFeasibility {
                 configuration: c.into(),
                 intervals: pairs(&set.intervals),
                 measure: set.intervals.measure(),
                 best_arm_angle: best.map(|b| b.0),
                 best_margin: best.map(|b| b.1),
+                best_clearance: best.and_then(|b| at.region_clearance(b.0)),
+                constraints: constrained.then(|| breakdown(&set.constraints)),
+                removed: set.removed().iter().map(RemovedDto::from).collect(),
                 joints: set
                     .joints
                     .iter()
@@ -179,7 +206,9 @@ pub async fn feasible(
     let reason = out
         .iter()
         .all(|c| c.intervals.is_empty())
-        .then(|| ReasonDto::from_no_solution(&robot.no_solution_reason(&ik, &configs)));
+        .then(|| {
+            ReasonDto::from_no_solution(&robot.no_solution_reason_within(&ik, &configs, &at))
+        });
     Ok(ApiJson(FeasibleResponse {
         elbow_joint: Some(ik.reference().elbow_angle),
         configurations: out,
@@ -211,6 +240,9 @@ pub struct ProfileRequest {
     pub to: Option<f64>,
     /// The robot (default: the LWA).
     pub robot: Option<RobotDto>,
+    /// At most 64 constraints on the elbow and the links (world frame).
+    #[schema(max_items = 64)]
+    pub elbow_constraints: Option<Vec<ElbowConstraintDto>>,
 }
 
 /// The joints and elbow over a range of arm angles (figures 5-2, 5-3, 5-5).
@@ -227,7 +259,10 @@ pub struct ProfileResponse {
     pub elbow_positions: Vec<[f64; 3]>,
     /// Whether all joints are within limits at each arm angle.
     pub within_limits: Vec<bool>,
-    /// The feasible set of this configuration in [-pi, pi].
+    /// With `elbow_constraints`: whether every constraint holds at each arm angle.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub within_constraints: Option<Vec<bool>>,
+    /// The feasible set of this configuration in [-pi, pi] (under the constraints too).
     pub feasible_intervals: Vec<[f64; 2]>,
     /// Why the profile is empty (the pose is out of reach).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -269,6 +304,8 @@ pub async fn profile(
             format!("must be above `from` ({from:?}), got {to:?}"),
         ));
     }
+    let world = to_constraints(&req.elbow_constraints, "/elbow_constraints")?;
+    let constraints = robot.constraints_in_base(&world);
     let warnings = warnings(checked.warning.into_iter().collect());
     let ik = match robot.ik(&checked.pose) {
         Ok(ik) => ik,
@@ -279,6 +316,7 @@ pub async fn profile(
                 joints: vec![],
                 elbow_positions: vec![],
                 within_limits: vec![],
+                within_constraints: None,
                 feasible_intervals: vec![],
                 reason: Some(ReasonDto::out_of_reach(&e)),
                 warnings,
@@ -286,6 +324,7 @@ pub async fn profile(
         }
     };
     let limits = robot.limits();
+    let at = constraints.at(&ik);
     let arm_angles: Vec<f64> = (0..n)
         .map(|i| {
             if i == n - 1 {
@@ -309,7 +348,13 @@ pub async fn profile(
             .iter()
             .map(|q| (0..7).all(|j| limits.contains(j, q[j])))
             .collect(),
-        feasible_intervals: pairs(&robot.feasible_set(&ik, c).intervals),
+        within_constraints: (!constraints.is_empty()).then(|| {
+            arm_angles
+                .iter()
+                .map(|&psi| at.violated(psi).is_empty())
+                .collect()
+        }),
+        feasible_intervals: pairs(&robot.feasible_set_within(&ik, c, &at).intervals),
         arm_angles,
         joints,
         reason: None,

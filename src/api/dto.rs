@@ -110,7 +110,8 @@ pub fn violations(robot: &Robot, q: &kinematics::Joints) -> Vec<LimitViolationDt
         .collect()
 }
 
-/// Why there is no solution: `out_of_reach`, `elbow_limit` or `joint_limits`.
+/// Why there is no solution: `out_of_reach`, `elbow_limit`, `joint_limits` or
+/// `elbow_constraints`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 pub struct ReasonDto {
     /// Machine-readable code.
@@ -158,6 +159,10 @@ impl ReasonDto {
             kinematics::NoSolution::JointLimits => ReasonDto {
                 code: "joint_limits".into(),
                 detail: "no arm angle keeps all seven joints within their limits in the configurations asked for".into(),
+            },
+            kinematics::NoSolution::Constraints => ReasonDto {
+                code: "elbow_constraints".into(),
+                detail: "arm angles keep the joints within their limits, but the elbow constraints remove them all in the configurations asked for".into(),
             },
         }
     }

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
+use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{
     ConfigurationDto, LimitViolationDto, ReasonDto, batch, check_arm_angle, configurations,
     violations, warnings,
@@ -15,7 +16,7 @@ use super::error::{ApiError, ApiJson, Problem};
 use super::pose::PoseIn;
 use super::robot::RobotDto;
 use super::schemas::{arm_angle_schema, joints_schema, optional_joints_schema};
-use crate::kinematics::{Configuration, Joints, NoSolution, Pose, Robot};
+use crate::kinematics::{Configuration, ElbowConstraints, Joints, NoSolution, Pose, Robot};
 
 /// One inverse-kinematics query.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
@@ -34,6 +35,11 @@ pub struct IkRequest {
     pub configuration: Option<ConfigurationDto>,
     /// The robot (default: the LWA).
     pub robot: Option<RobotDto>,
+    /// At most 64 constraints on the elbow and the links (world frame), without `arm_angle`:
+    /// only solutions that satisfy them (at the best arm angle within them, or nearest the
+    /// `seed` within them).
+    #[schema(max_items = 64)]
+    pub elbow_constraints: Option<Vec<ElbowConstraintDto>>,
 }
 
 /// One item of a batch: an [`IkRequest`] without its robot.
@@ -147,6 +153,7 @@ fn solve(
     at: At,
     configs: &[Configuration],
     warning: Option<String>,
+    constraints: &ElbowConstraints,
 ) -> IkResponse {
     let warnings = warnings(warning.into_iter().collect());
     let ik = match robot.ik(pose) {
@@ -159,13 +166,14 @@ fn solve(
             };
         }
     };
+    let within = constraints.at(&ik);
     let solutions: Vec<IkSolution> = match at {
         At::ArmAngle(psi) => configs
             .iter()
             .map(|&c| solution(robot, pose, c, psi, robot.solve(&ik, psi, c)))
             .collect(),
         At::Seed(seed) => robot
-            .nearest(&ik, &seed, configs)
+            .nearest_within(&ik, &seed, configs, &within.intervals())
             .into_iter()
             .map(|n| IkSolution {
                 distance: Some(n.distance),
@@ -175,15 +183,15 @@ fn solve(
         At::Best => configs
             .iter()
             .filter_map(|&c| {
-                let set = robot.feasible_set(&ik, c);
+                let set = robot.feasible_set_within(&ik, c, &within);
                 robot
-                    .best_solution(&ik, &set)
+                    .best_solution_within(&ik, &set, &within)
                     .map(|(psi, _, q)| solution(robot, pose, c, psi, q))
             })
             .collect(),
     };
     let reason = solutions.is_empty().then(|| {
-        let why: NoSolution = robot.no_solution_reason(&ik, configs);
+        let why: NoSolution = robot.no_solution_reason_within(&ik, configs, &within);
         ReasonDto::from_no_solution(&why)
     });
     IkResponse {
@@ -193,7 +201,12 @@ fn solve(
     }
 }
 
-fn answer(robot: &Robot, item: &IkItem, at: &str) -> Result<IkResponse, ApiError> {
+fn answer(
+    robot: &Robot,
+    item: &IkItem,
+    at: &str,
+    constraints: &ElbowConstraints,
+) -> Result<IkResponse, ApiError> {
     let checked = item.pose.to_pose(&format!("{at}/pose"))?;
     let psi = item
         .arm_angle
@@ -207,6 +220,12 @@ fn answer(robot: &Robot, item: &IkItem, at: &str) -> Result<IkResponse, ApiError
                 "give `arm_angle` or `seed`, not both",
             ));
         }
+        (Some(_), None) if !constraints.is_empty() => {
+            return Err(ApiError::invalid(
+                format!("{at}/elbow_constraints"),
+                "apply without `arm_angle` (they choose it): give one or the other",
+            ));
+        }
         (Some(psi), None) => At::ArmAngle(psi),
         (None, Some(seed)) => At::Seed(seed),
         (None, None) => At::Best,
@@ -217,6 +236,7 @@ fn answer(robot: &Robot, item: &IkItem, at: &str) -> Result<IkResponse, ApiError
         query,
         &configs,
         checked.warning,
+        constraints,
     ))
 }
 
@@ -230,13 +250,15 @@ fn answer(robot: &Robot, item: &IkItem, at: &str) -> Result<IkResponse, ApiError
     ))]
 pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<ApiJson<IkResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
+    let world = to_constraints(&req.elbow_constraints, "/elbow_constraints")?;
+    let constraints = robot.constraints_in_base(&world);
     let item = IkItem {
         pose: req.pose,
         arm_angle: req.arm_angle,
         seed: req.seed,
         configuration: req.configuration,
     };
-    answer(&robot, &item, "").map(ApiJson)
+    answer(&robot, &item, "", &constraints).map(ApiJson)
 }
 
 /// Inverse kinematics of up to 10000 poses; an invalid item fails the whole request.
@@ -252,7 +274,7 @@ pub async fn ik_batch(
 ) -> Result<ApiJson<IkBatchResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let results = batch(&req.items, |i, item| {
-        answer(&robot, item, &format!("/items/{i}"))
+        answer(&robot, item, &format!("/items/{i}"), &ElbowConstraints::none())
     })?;
     Ok(ApiJson(IkBatchResponse { results }))
 }

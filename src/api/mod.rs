@@ -8,6 +8,7 @@
 //! - `error`: [`ApiError`], problem+json, and the [`ApiJson`] extractor.
 //! - `fk`, `ik`, `arm_angle`, `workspace`, `robots`, `urdf`, `trajectories`: one endpoint group each,
 //!   with its `router()`; `stream`: the trajectory WebSocket; `web`: the dashboard's files.
+//! - `constraints`: the `elbow_constraints` member and its breakdown in answers.
 //! - `integers`: integer fields that accept `3.0` as JSON Schema does.
 //! - `metrics`: `/metrics` and the middleware that counts requests.
 //! - `openapi`: the generated document.
@@ -15,6 +16,7 @@
 //!   their middleware, and serving them.
 
 pub mod arm_angle;
+pub mod constraints;
 pub mod dto;
 pub mod error;
 pub mod fk;

@@ -11,7 +11,8 @@
 
 use std::f64::consts::PI;
 
-use super::intervals::{IntervalSet, TrigForm};
+use super::constraints::ConstraintsAt;
+use super::intervals::{Interval, IntervalSet, TrigForm};
 use super::inverse::{ArmAngleIk, JointForm};
 use super::reference::OutOfReach;
 use super::robot::{Configuration, J4, JointLimits, Joints};
@@ -74,10 +75,81 @@ pub struct JointFeasibility {
 pub struct FeasibleSet {
     /// The configuration.
     pub configuration: Configuration,
-    /// Arm angles at which all seven joints are within limits.
+    /// Arm angles at which all seven joints are within limits (and every constraint holds).
     pub intervals: IntervalSet,
     /// Per-joint analysis.
     pub joints: [JointFeasibility; 7],
+    /// The arm angles at which each elbow constraint holds, in the constraints' order (empty
+    /// without constraints).
+    pub constraints: Vec<IntervalSet>,
+}
+
+/// What removes arm angles from a feasible set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Cause {
+    /// A joint's limits (1-based joint number).
+    Joint(usize),
+    /// An elbow constraint (0-based index in its list).
+    Constraint(usize),
+}
+
+/// A piece of the circle outside a feasible set, and everything that removes it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Removed {
+    /// The piece, within [-pi, pi].
+    pub interval: Interval,
+    /// The joints and constraints whose own sets leave it out (at least one).
+    pub causes: Vec<Cause>,
+}
+
+impl FeasibleSet {
+    /// The pieces of the circle outside the set, each split where its causes change, with the
+    /// joints and constraints that remove it.
+    pub fn removed(&self) -> Vec<Removed> {
+        let own: Vec<(Cause, &IntervalSet)> = self
+            .joints
+            .iter()
+            .map(|j| (Cause::Joint(j.joint), &j.intervals))
+            .chain(
+                self.constraints
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| (Cause::Constraint(i), s)),
+            )
+            .filter(|(_, s)| !s.is_full())
+            .collect();
+        let mut breaks: Vec<f64> = vec![-PI, PI];
+        for (_, set) in &own {
+            for &(lo, hi) in set.intervals() {
+                breaks.extend([lo, hi]);
+            }
+        }
+        breaks.sort_unstable_by(f64::total_cmp);
+        breaks.dedup();
+        let mut out: Vec<Removed> = Vec::new();
+        for w in breaks.windows(2) {
+            let (lo, hi) = (w[0], w[1]);
+            let mid = 0.5 * (lo + hi);
+            if hi <= lo || self.intervals.contains(mid) {
+                continue;
+            }
+            let causes: Vec<Cause> = own
+                .iter()
+                .filter(|(_, s)| !s.contains(mid))
+                .map(|(c, _)| *c)
+                .collect();
+            match out.last_mut() {
+                Some(last) if last.interval.1 == lo && last.causes == causes => {
+                    last.interval.1 = hi;
+                }
+                _ => out.push(Removed {
+                    interval: (lo, hi),
+                    causes,
+                }),
+            }
+        }
+        out
+    }
 }
 
 /// Relative size of x^2 + y^2 - z^2 (eq. 4.53) below which a tan joint counts as singular.
@@ -274,7 +346,24 @@ pub fn feasible_set(
         configuration,
         intervals,
         joints,
+        constraints: Vec::new(),
     }
+}
+
+/// The feasible set of `configuration` under the joint limits and the constraints `at` (at the
+/// pose `ik` was built for), with each constraint's own set.
+pub fn feasible_set_within(
+    ik: &ArmAngleIk,
+    limits: &JointLimits,
+    configuration: Configuration,
+    at: &ConstraintsAt<'_>,
+) -> FeasibleSet {
+    let mut set = feasible_set(ik, limits, configuration);
+    set.constraints = at.sets();
+    for own in &set.constraints {
+        set.intervals = set.intervals.intersect(own);
+    }
+    set
 }
 
 /// Only the feasible intervals of `configuration` (no per-joint analysis): the fast path for
@@ -331,6 +420,27 @@ fn is_constant(form: &JointForm) -> bool {
     }
 }
 
+/// The arm angle in `intervals` of largest margin under the joint limits and the constraints
+/// `at`: the smaller of the joints' margin (rad) and the constraints' scaled clearance (rad, see
+/// [`super::CLEARANCE_SCALE`]); with that objective's value. `None` for an empty set.
+pub fn best_arm_angle_within(
+    ik: &ArmAngleIk,
+    configuration: Configuration,
+    limits: &JointLimits,
+    intervals: &IntervalSet,
+    at: &ConstraintsAt<'_>,
+) -> Option<(f64, f64)> {
+    let forms = &ik.joint_forms(configuration);
+    let mut best: Option<(f64, f64)> = None;
+    for &(lo, hi) in intervals.intervals() {
+        let (psi, m) = max_margin_in_with(forms, limits, lo, hi, |psi| at.margin(psi));
+        if best.is_none_or(|(_, bm)| m > bm) {
+            best = Some((psi, m));
+        }
+    }
+    best
+}
+
 /// The arm angle in `intervals` of largest margin, and that margin; `None` for an empty set.
 /// Where a joint that does not depend on psi caps the margin (so that every psi ties), the tie
 /// is broken by the margin of the joints that do.
@@ -360,6 +470,18 @@ pub(crate) fn max_margin_in(
     lo: f64,
     hi: f64,
 ) -> (f64, f64) {
+    max_margin_in_with(forms, limits, lo, hi, |_| f64::INFINITY)
+}
+
+/// [`max_margin_in`] with a further margin `extra(psi)` (rad) that the one maximised is the
+/// smaller of: the constraints' scaled clearance.
+pub(crate) fn max_margin_in_with(
+    forms: &[JointForm; 7],
+    limits: &JointLimits,
+    lo: f64,
+    hi: f64,
+    extra: impl Fn(f64) -> f64,
+) -> (f64, f64) {
     // The search's limits: a constant joint's are opened to +-infinity, so it never binds.
     let mut searched = *limits;
     let mut fixed_margin = f64::INFINITY;
@@ -370,17 +492,11 @@ pub(crate) fn max_margin_in(
             searched.upper[j] = f64::INFINITY;
         }
     }
-    let (psi, m) = max_varying_margin_in(forms, &searched, lo, hi);
+    let (psi, m) = max_varying_margin_in(|psi| margin_at(forms, &searched, psi).min(extra(psi)), lo, hi);
     (psi, m.min(fixed_margin))
 }
 
-fn max_varying_margin_in(
-    forms: &[JointForm; 7],
-    limits: &JointLimits,
-    lo: f64,
-    hi: f64,
-) -> (f64, f64) {
-    let margin = |psi: f64| margin_at(forms, limits, psi);
+fn max_varying_margin_in(margin: impl Fn(f64) -> f64, lo: f64, hi: f64) -> (f64, f64) {
     let width = hi - lo;
     if width <= 0.0 {
         return (lo, margin(lo));
@@ -436,6 +552,8 @@ pub enum NoSolution {
     },
     /// The elbow is fine but no arm angle keeps all joints within limits.
     JointLimits,
+    /// Arm angles keep the joints within their limits, but the elbow constraints remove them all.
+    Constraints,
 }
 
 /// The reason for an empty answer, given that every configuration in `configurations` has an

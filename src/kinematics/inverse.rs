@@ -97,6 +97,36 @@ struct Branch {
     wrist: Trig3,
 }
 
+/// The elbow's redundancy circle of one pose: E(psi) = centre + sin psi * `sin` + cos psi *
+/// `cos` (the two vectors orthogonal to the shoulder-wrist axis and of the circle's radius), and
+/// the shoulder and wrist points, which do not move as psi turns.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ElbowCircle {
+    /// The shoulder point S.
+    pub shoulder: Vector3<f64>,
+    /// The wrist point W.
+    pub wrist: Vector3<f64>,
+    /// The circle's centre, on the shoulder-wrist axis.
+    pub centre: Vector3<f64>,
+    /// The elbow's offset from the centre per sin psi.
+    pub sin: Vector3<f64>,
+    /// The elbow's offset from the centre per cos psi.
+    pub cos: Vector3<f64>,
+}
+
+impl ElbowCircle {
+    /// The elbow point from sin psi and cos psi.
+    #[inline]
+    pub fn at_sc(&self, s: f64, c: f64) -> Vector3<f64> {
+        self.centre + self.sin * s + self.cos * c
+    }
+
+    /// The squared radius (the mean of the two offsets' squares: equal to rounding).
+    pub fn radius_squared(&self) -> f64 {
+        0.5 * (self.sin.norm_squared() + self.cos.norm_squared())
+    }
+}
+
 /// Closed-form inverse kinematics for one pose at any arm angle, in any configuration.
 #[derive(Debug, Clone, Copy)]
 pub struct ArmAngleIk {
@@ -232,6 +262,19 @@ impl ArmAngleIk {
         let b = &self.branches[0].shoulder;
         let col = b.a.column(1) * s + b.b.column(1) * c + b.c.column(1);
         self.reference.shoulder - col * self.upper_arm
+    }
+
+    /// The circle the elbow moves on as psi turns, with the fixed shoulder and wrist points.
+    pub fn elbow_circle(&self) -> ElbowCircle {
+        let b = &self.branches[0].shoulder;
+        let l = self.upper_arm;
+        ElbowCircle {
+            shoulder: self.reference.shoulder,
+            wrist: self.reference.wrist,
+            centre: self.reference.shoulder - b.c.column(1) * l,
+            sin: -b.a.column(1) * l,
+            cos: -b.b.column(1) * l,
+        }
     }
 
     /// Each joint of `configuration` as a closed form in psi (eqs. 4.26-4.44 with atan2).

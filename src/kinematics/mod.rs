@@ -4,6 +4,7 @@
 
 mod angle;
 mod chain;
+mod constraints;
 mod error;
 mod feasible;
 mod forward;
@@ -21,18 +22,23 @@ mod workspace;
 pub(crate) use angle::lift;
 pub use angle::{wrap_angle, wrap_to_circle};
 pub use chain::{CHAIN_TOLERANCE, Chain, ChainError, ChainJoint, SrsChain, srs_from_chain};
+pub use constraints::{
+    CLEARANCE_SCALE, ConstraintError, ConstraintsAt, ElbowConstraint, ElbowConstraints,
+    MAX_CONSTRAINTS, Parts,
+};
 pub use error::KinematicsError;
 pub use feasible::{
-    Extreme, FeasibleSet, JointFeasibility, JointKind, NoSolution, Profile, best_arm_angle,
-    best_solution, elbow_limit, feasible_intervals, feasible_set, no_solution_reason,
+    Cause, Extreme, FeasibleSet, JointFeasibility, JointKind, NoSolution, Profile, Removed,
+    best_arm_angle, best_arm_angle_within, best_solution, elbow_limit, feasible_intervals,
+    feasible_set, feasible_set_within, no_solution_reason,
 };
-pub(crate) use feasible::{joint_intervals, max_margin_in};
+pub(crate) use feasible::{joint_intervals, max_margin_in, max_margin_in_with};
 pub use forward::{
     ArmPoints, ForwardSolution, Matrix6x7, SINGULARITY_THRESHOLD, STRETCHED_THRESHOLD,
     Singularities, SingularityMeasure, arm_angle, arm_plane_angle, flange_pose, forward, residual,
 };
 pub use intervals::{Arc, Interval, IntervalSet};
-pub use inverse::ArmAngleIk;
+pub use inverse::{ArmAngleIk, ElbowCircle};
 pub(crate) use inverse::JointForm;
 pub use models::{MODELS, Model, model};
 pub use mounted::{JointMap, Robot};

@@ -11,8 +11,10 @@ use nalgebra::{Matrix6, Vector3};
 
 use super::angle::wrap_angle;
 use super::error::{KinematicsError, finite};
+use super::constraints::{ConstraintsAt, ElbowConstraints};
 use super::feasible::{
-    Extreme, FeasibleSet, NoSolution, best_arm_angle, feasible_set, no_solution_reason,
+    Extreme, FeasibleSet, NoSolution, best_arm_angle, best_arm_angle_within, feasible_set,
+    feasible_set_within, no_solution_reason,
 };
 use super::forward::{ForwardSolution, flange_pose, forward};
 use super::inverse::ArmAngleIk;
@@ -308,7 +310,28 @@ impl Robot {
     /// The feasible set of the robot's configuration `c`, in the robot's terms: its
     /// configuration, and each joint's extremes in its own angles.
     pub fn feasible_set(&self, ik: &ArmAngleIk, c: Configuration) -> FeasibleSet {
-        let mut set = feasible_set(ik, self.model.limits(), self.configuration(c));
+        self.in_robot_terms(feasible_set(ik, self.model.limits(), self.configuration(c)), c)
+    }
+
+    /// World constraints in the base frame, where the model (and [`ElbowConstraints::at`] with
+    /// this robot's [`Robot::ik`]) measures them.
+    pub fn constraints_in_base(&self, world: &ElbowConstraints) -> ElbowConstraints {
+        world.in_frame(&self.base)
+    }
+
+    /// [`Robot::feasible_set`] under the constraints `at` (in the base frame, at `ik`'s pose):
+    /// each constraint's own set beside the joints'.
+    pub fn feasible_set_within(
+        &self,
+        ik: &ArmAngleIk,
+        c: Configuration,
+        at: &ConstraintsAt<'_>,
+    ) -> FeasibleSet {
+        let set = feasible_set_within(ik, self.model.limits(), self.configuration(c), at);
+        self.in_robot_terms(set, c)
+    }
+
+    fn in_robot_terms(&self, mut set: FeasibleSet, c: Configuration) -> FeasibleSet {
         set.configuration = c;
         for jf in set.joints.iter_mut() {
             let j = jf.joint - 1;
@@ -337,6 +360,49 @@ impl Robot {
             &set.intervals,
         )
         .map(|(psi, m)| (psi, m, self.solve(ik, psi, c)))
+    }
+
+    /// The robot's joints at the best arm angle of a feasible set from
+    /// [`Robot::feasible_set_within`] under the same constraints `at`: the arm angle where the
+    /// smaller of the joints' margin and the constraints' scaled clearance is largest, with that
+    /// arm angle, the joints' own margin there (rad) and the joints.
+    pub fn best_solution_within(
+        &self,
+        ik: &ArmAngleIk,
+        set: &FeasibleSet,
+        at: &ConstraintsAt<'_>,
+    ) -> Option<(f64, f64, Joints)> {
+        let c = set.configuration;
+        best_arm_angle_within(
+            ik,
+            self.configuration(c),
+            self.model.limits(),
+            &set.intervals,
+            at,
+        )
+        .map(|(psi, _)| {
+            let q = self.solve(ik, psi, c);
+            (psi, self.limits.min_margin(&q), q)
+        })
+    }
+
+    /// [`Robot::no_solution_reason`] when the constraints `at` may be what empties the sets:
+    /// [`NoSolution::Constraints`] if some configuration has arm angles within the joint limits.
+    pub fn no_solution_reason_within(
+        &self,
+        ik: &ArmAngleIk,
+        configurations: &[Configuration],
+        at: &ConstraintsAt<'_>,
+    ) -> NoSolution {
+        let joints_allow = configurations.iter().any(|&c| {
+            !super::feasible::feasible_intervals(ik, self.model.limits(), self.configuration(c))
+                .is_empty()
+        });
+        if !at.is_empty() && joints_allow {
+            NoSolution::Constraints
+        } else {
+            self.no_solution_reason(ik, configurations)
+        }
     }
 
     /// Why no configuration of `configurations` (the robot's) has a solution, with joint 4's

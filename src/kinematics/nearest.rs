@@ -7,6 +7,7 @@ use std::f64::consts::PI;
 use super::angle::wrap_to_circle;
 use super::feasible::feasible_intervals;
 use super::forward::Frames;
+use super::intervals::IntervalSet;
 use super::inverse::ArmAngleIk;
 use super::mounted::Robot;
 use super::robot::{Configuration, Joints};
@@ -50,6 +51,17 @@ impl Robot {
         seed: &Joints,
         configurations: &[Configuration],
     ) -> Vec<Nearest> {
+        self.nearest_within(ik, seed, configurations, &IntervalSet::full())
+    }
+
+    /// [`Robot::nearest`] over the arm angles of `allowed` only (the elbow constraints' set).
+    pub fn nearest_within(
+        &self,
+        ik: &ArmAngleIk,
+        seed: &Joints,
+        configurations: &[Configuration],
+        allowed: &IntervalSet,
+    ) -> Vec<Nearest> {
         // The seed's arm angle at this pose: exact when the pose is the seed's own.
         let elbow = Frames::new(self.model(), &self.to_model_joints(seed))
             .points()
@@ -57,7 +69,7 @@ impl Robot {
         let seed_psi = Some(ik.arm_angle_of_elbow(&elbow));
         let mut out: Vec<Nearest> = configurations
             .iter()
-            .filter_map(|&c| self.nearest_in(ik, seed, c, seed_psi))
+            .filter_map(|&c| self.nearest_in(ik, seed, c, seed_psi, allowed))
             .collect();
         out.sort_by(|a, b| a.distance.total_cmp(&b.distance));
         out
@@ -69,8 +81,12 @@ impl Robot {
         seed: &Joints,
         c: Configuration,
         seed_psi: Option<f64>,
+        allowed: &IntervalSet,
     ) -> Option<Nearest> {
-        let set = feasible_intervals(ik, self.model().limits(), self.configuration(c));
+        let mut set = feasible_intervals(ik, self.model().limits(), self.configuration(c));
+        if !allowed.is_full() {
+            set = set.intersect(allowed);
+        }
         let distance = |psi: f64| joint_distance(&self.solve(ik, psi, c), seed);
         let mut best: Option<(f64, f64)> = None;
         let mut keep = |psi: f64, d: f64| {
