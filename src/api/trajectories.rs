@@ -14,6 +14,7 @@ use utoipa::ToSchema;
 
 use super::AppState;
 use super::arm_angle::pairs;
+use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
 use super::formats;
@@ -204,6 +205,10 @@ pub struct LineRequestDto {
     pub include: Option<Vec<Include>>,
     /// `plan` (default) or `joint_trajectory` (REST only; `Accept: text/csv` answers CSV).
     pub format: Option<PlanFormat>,
+    /// At most 64 constraints on the elbow and the links (world frame): every waypoint
+    /// satisfies them, and every strategy keeps to the band they leave.
+    #[schema(max_items = 64)]
+    pub elbow_constraints: Option<Vec<ElbowConstraintDto>>,
 }
 
 /// A pose in a plan: position and quaternion.
@@ -432,6 +437,8 @@ impl LineRequestDto {
             .transpose()?;
         request.strategy = strategy;
         request.speed = speed;
+        request.elbow_constraints =
+            to_constraints(&self.elbow_constraints, &format!("{at}/elbow_constraints"))?;
         let include_bands = self
             .include
             .as_ref()
@@ -529,6 +536,7 @@ fn plan_error(e: &PlanError) -> ApiError {
             waypoint,
             s,
             joints,
+            constraints,
             configuration,
         } => {
             located(
@@ -539,6 +547,7 @@ fn plan_error(e: &PlanError) -> ApiError {
                 joints,
                 *configuration,
             );
+            ext.insert("blocking_constraints".into(), json!(constraints));
             "The feasible arm-angle band closes"
         }
         PlanError::Discontinuous {
@@ -554,6 +563,7 @@ fn plan_error(e: &PlanError) -> ApiError {
             waypoint,
             s,
             joints,
+            constraints,
             configuration,
             ..
         } => {
@@ -565,6 +575,7 @@ fn plan_error(e: &PlanError) -> ApiError {
                 joints,
                 *configuration,
             );
+            ext.insert("blocking_constraints".into(), json!(constraints));
             "The fixed arm angle leaves the joint limits"
         }
         PlanError::TooFast {
@@ -696,7 +707,7 @@ pub async fn plan_blocking(state: &AppState, prepared: Prepared) -> Result<Answe
         )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid request, or no plan: `code` (out_of_reach, elbow_limit, band_closed, discontinuous, fixed_arm_angle_infeasible, too_fast) with `waypoint`, `s`, `blocking_joints` (band_closed, fixed_arm_angle_infeasible: the joints whose limits stop it) or `joints` (discontinuous: the joints that would jump), `configuration`, `minimum_duration`", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request, or no plan: `code` (out_of_reach, elbow_limit, band_closed, discontinuous, fixed_arm_angle_infeasible, too_fast) with `waypoint`, `s`, `blocking_joints` and `blocking_constraints` (band_closed, fixed_arm_angle_infeasible: the joints whose limits, and the indices of the elbow constraints that, stop it) or `joints` (discontinuous: the joints that would jump), `configuration`, `minimum_duration`", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn line(
     State(state): State<AppState>,

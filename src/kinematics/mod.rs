@@ -32,7 +32,7 @@ pub use feasible::{
     best_arm_angle, best_arm_angle_within, best_solution, elbow_limit, feasible_intervals,
     feasible_set, feasible_set_within, no_solution_reason,
 };
-pub(crate) use feasible::{joint_intervals, max_margin_in, max_margin_in_with};
+pub(crate) use feasible::{joint_intervals, max_margin_in_with};
 pub use forward::{
     ArmPoints, ForwardSolution, Matrix6x7, SINGULARITY_THRESHOLD, STRETCHED_THRESHOLD,
     Singularities, SingularityMeasure, arm_angle, arm_plane_angle, flange_pose, forward, residual,

@@ -6,8 +6,8 @@ use std::f64::consts::PI;
 
 use super::sample::Sample;
 use crate::kinematics::{
-    Arc, ArmAngleIk, Configuration, IntervalSet, JointLimits, feasible_intervals, joint_intervals,
-    lift,
+    Arc, ArmAngleIk, Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints,
+    feasible_intervals, joint_intervals, lift,
 };
 
 /// A joint whose limits reach +-pi would pass through its stop to cross the atan2 wrap, so the
@@ -48,23 +48,65 @@ pub(crate) fn arcs(set: &IntervalSet) -> Vec<Arc> {
     a
 }
 
-/// The feasible arm angles of one configuration under some limits.
+/// What the planner's arm angles must satisfy: joint limits and the elbow constraints (in the
+/// model's base frame, where the samples' elbows are). The one place that decides whether an
+/// arm angle at a sample is admissible: the bands, the search's grid, the nudge into the band
+/// and the rules between waypoints all ask it.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Admissible<'a> {
+    /// The joint limits.
+    pub limits: &'a JointLimits,
+    /// The elbow constraints.
+    pub constraints: &'a ElbowConstraints,
+}
+
+impl Admissible<'_> {
+    /// The admissible arm angles of `configuration` at `ik`'s pose.
+    pub fn intervals(&self, ik: &ArmAngleIk, configuration: Configuration) -> IntervalSet {
+        let joints = feasible_intervals(ik, self.limits, configuration);
+        if self.constraints.is_empty() || joints.is_empty() {
+            return joints;
+        }
+        joints.intersect(&self.constraints.at(ik).intervals())
+    }
+
+    /// The constraints violated by the arm angle `psi` at `ik`'s pose (their indices).
+    pub fn violated(&self, ik: &ArmAngleIk, psi: f64) -> Vec<usize> {
+        if self.constraints.is_empty() {
+            return Vec::new();
+        }
+        self.constraints.at(ik).violated(psi)
+    }
+
+    /// Whether the joints `q` at arm angle `psi` at `ik`'s pose are admissible.
+    pub fn admits(&self, ik: &ArmAngleIk, psi: f64, q: &Joints) -> bool {
+        self.limits.violations(q).is_empty() && self.violated(ik, psi).is_empty()
+    }
+}
+
+/// The feasible arm angles of one configuration under some limits and constraints.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Band<'a> {
     /// The limits.
     pub limits: &'a JointLimits,
+    /// The elbow constraints.
+    pub constraints: &'a ElbowConstraints,
     /// The configuration.
     pub configuration: Configuration,
 }
 
-impl Band<'_> {
+impl<'a> Band<'a> {
+    /// What it admits.
+    pub fn admissible(&self) -> Admissible<'a> {
+        Admissible {
+            limits: self.limits,
+            constraints: self.constraints,
+        }
+    }
+
     /// Its arcs at `sample`, sorted by start.
     pub fn at(&self, sample: &Sample) -> Vec<Arc> {
-        arcs(&feasible_intervals(
-            &sample.ik,
-            self.limits,
-            self.configuration,
-        ))
+        arcs(&self.admissible().intervals(&sample.ik, self.configuration))
     }
 }
 
@@ -120,21 +162,30 @@ pub(crate) fn track(
     track(sample_at, band, &mid, arc, to)
 }
 
+/// What closes a band: the joints (1-based) and the constraints (indices).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub(crate) struct Blocking {
+    /// Joints whose limits bound it.
+    pub joints: Vec<usize>,
+    /// Elbow constraints that bound it.
+    pub constraints: Vec<usize>,
+}
+
 /// Where the band that is alive as `closure.arc` at `closure.s_alive` ends before
-/// `closure.s_dead`, by bisection to LOCATE_S in s: (s of the closure, the joints blocking it
-/// just before).
+/// `closure.s_dead`, by bisection to LOCATE_S in s: (s of the closure, what blocks it just
+/// before).
 pub(crate) fn locate_closure(
     sample_at: &dyn Fn(f64) -> Option<Sample>,
     band: &Band<'_>,
     closure: Closure,
-) -> (f64, Vec<usize>) {
+) -> (f64, Blocking) {
     let Closure {
         s_alive,
         mut arc,
         mut s_dead,
     } = closure;
     let Some(mut alive) = sample_at(s_alive) else {
-        return (s_dead, Vec::new());
+        return (s_dead, Blocking::default());
     };
     while s_dead - alive.s > LOCATE_S {
         let Some(mid) = sample_at(0.5 * (alive.s + s_dead)) else {
@@ -150,29 +201,24 @@ pub(crate) fn locate_closure(
             None => s_dead = mid.s,
         }
     }
-    (
-        s_dead,
-        blocking_joints(&alive.ik, band.limits, band.configuration, Some(arc)),
-    )
+    (s_dead, blocking(&alive.ik, band, Some(arc)))
 }
 
-/// The joints whose own feasible sets end at an end of `arc` (within BLOCKING_TOLERANCE), or,
-/// with no arc (an empty band), whose own sets are empty or do not meet the others': the joints
-/// whose limits bound the band there.
-pub(crate) fn blocking_joints(
-    ik: &ArmAngleIk,
-    limits: &JointLimits,
-    configuration: Configuration,
-    arc: Option<Arc>,
-) -> Vec<usize> {
-    let forms = ik.joint_forms(configuration);
-    let own: Vec<IntervalSet> = forms
+/// The joints and constraints whose own sets end at an end of `arc` (within
+/// BLOCKING_TOLERANCE), or, with no arc (an empty band), whose own sets are empty or do not meet
+/// the others': what bounds the band there.
+pub(crate) fn blocking(ik: &ArmAngleIk, band: &Band<'_>, arc: Option<Arc>) -> Blocking {
+    let forms = ik.joint_forms(band.configuration);
+    let mut own: Vec<IntervalSet> = forms
         .iter()
         .enumerate()
-        .map(|(j, form)| joint_intervals(form, j, limits))
+        .map(|(j, form)| joint_intervals(form, j, band.limits))
         .collect();
-    let mut out = Vec::new();
-    for (j, set) in own.iter().enumerate() {
+    if !band.constraints.is_empty() {
+        own.extend(band.constraints.at(ik).sets());
+    }
+    let mut out = Blocking::default();
+    for (k, set) in own.iter().enumerate() {
         if set.is_full() {
             continue;
         }
@@ -187,21 +233,25 @@ pub(crate) fn blocking_joints(
                         })
                     })
             }
-            // Empty where it starts: a joint blocks if its own set is empty, or if without it
-            // the others' sets would meet.
+            // Empty where it starts: one blocks if its own set is empty, or if without it the
+            // others' sets would meet.
             None => {
                 set.is_empty() || {
                     let rest = own
                         .iter()
                         .enumerate()
-                        .filter(|&(i, _)| i != j)
+                        .filter(|&(i, _)| i != k)
                         .fold(IntervalSet::full(), |acc, (_, s)| acc.intersect(s));
                     !rest.is_empty()
                 }
             }
         };
         if blocks {
-            out.push(j + 1);
+            if k < 7 {
+                out.joints.push(k + 1);
+            } else {
+                out.constraints.push(k - 7);
+            }
         }
     }
     out

@@ -51,7 +51,7 @@ pub enum PlanError {
     },
     /// The feasible arm-angle band of every admissible configuration ends before the goal.
     #[error(
-        "the feasible arm-angle band of configuration {configuration} closes at s = {s:.6} (before waypoint {waypoint}); joints {joints:?} close it"
+        "the feasible arm-angle band of configuration {configuration} closes at s = {s:.6} (before waypoint {waypoint}); joints {joints:?} and elbow constraints {constraints:?} close it"
     )]
     BandClosed {
         /// The first waypoint at or after the closure.
@@ -60,6 +60,8 @@ pub enum PlanError {
         s: f64,
         /// The joints whose limits close it (1-based).
         joints: Vec<usize>,
+        /// The elbow constraints that close it (indices in the request's list).
+        constraints: Vec<usize>,
         /// The configuration that went farthest.
         configuration: Configuration,
     },
@@ -80,9 +82,9 @@ pub enum PlanError {
         /// The configuration that went farthest.
         configuration: Configuration,
     },
-    /// A fixed arm angle leaves the joint limits.
+    /// A fixed arm angle leaves the joint limits or violates elbow constraints.
     #[error(
-        "arm angle {arm_angle:.6} rad is infeasible at waypoint {waypoint} (s = {s:.6}): joints {joints:?} leave their limits"
+        "arm angle {arm_angle:.6} rad is infeasible at waypoint {waypoint} (s = {s:.6}): joints {joints:?} leave their limits, elbow constraints {constraints:?} are violated"
     )]
     FixedArmAngleInfeasible {
         /// First infeasible waypoint.
@@ -93,6 +95,8 @@ pub enum PlanError {
         arm_angle: f64,
         /// The joints out of limits there (1-based).
         joints: Vec<usize>,
+        /// The elbow constraints violated there (indices).
+        constraints: Vec<usize>,
         /// The configuration that went farthest.
         configuration: Configuration,
     },

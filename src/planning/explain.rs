@@ -1,12 +1,12 @@
 //! Why no plan exists: the failures of every configuration tried, turned into the error of the
 //! one that went farthest.
 
-use super::band::{Band, blocking_joints, locate_closure};
+use super::band::{Band, blocking, locate_closure};
 use super::error::PlanError;
 use super::request::ArmAngleStrategy;
 use super::sample::Sample;
 use super::strategies::Failure;
-use crate::kinematics::{Configuration, JointLimits};
+use crate::kinematics::{Configuration, ElbowConstraints, JointLimits};
 
 /// Slack (in s) when looking for the first waypoint at or after a located failure.
 const WAYPOINT_SLACK: f64 = 1e-12;
@@ -16,6 +16,7 @@ pub(crate) fn explain(
     failures: &[(Configuration, Failure)],
     sample_at: &dyn Fn(f64) -> Option<Sample>,
     limits: &JointLimits,
+    constraints: &ElbowConstraints,
     ss: &[f64],
     strategy: ArmAngleStrategy,
 ) -> PlanError {
@@ -30,7 +31,11 @@ pub(crate) fn explain(
         .cloned()
         .expect("at least one configuration was tried");
     match failure {
-        Failure::Fixed { waypoint, joints } => {
+        Failure::Fixed {
+            waypoint,
+            joints,
+            constraints,
+        } => {
             let arm_angle = match strategy {
                 ArmAngleStrategy::Fixed(v) | ArmAngleStrategy::Continuous { start: Some(v) } => v,
                 _ => f64::NAN,
@@ -40,6 +45,7 @@ pub(crate) fn explain(
                 s: ss[waypoint],
                 arm_angle,
                 joints,
+                constraints,
                 configuration,
             }
         }
@@ -55,17 +61,16 @@ pub(crate) fn explain(
             configuration,
         },
         Failure::Closed(closure, s_empty) => {
+            let band = Band {
+                limits,
+                constraints,
+                configuration,
+            };
             let (s, blocking) = match closure {
-                Some(closure) => {
-                    let band = Band {
-                        limits,
-                        configuration,
-                    };
-                    locate_closure(sample_at, &band, closure)
-                }
+                Some(closure) => locate_closure(sample_at, &band, closure),
                 None => {
                     let blocking = sample_at(s_empty)
-                        .map(|sample| blocking_joints(&sample.ik, limits, configuration, None))
+                        .map(|sample| blocking(&sample.ik, &band, None))
                         .unwrap_or_default();
                     (s_empty, blocking)
                 }
@@ -73,7 +78,8 @@ pub(crate) fn explain(
             PlanError::BandClosed {
                 waypoint: first_waypoint(s),
                 s,
-                joints: blocking,
+                joints: blocking.joints,
+                constraints: blocking.constraints,
                 configuration,
             }
         }

@@ -146,10 +146,16 @@ pub fn plan_line(
         samples: &samples,
         limits,
         guard: &guard,
+        constraints: &req.elbow_constraints,
     };
     let grid = match req.strategy {
         ArmAngleStrategy::Continuous { .. } => {
-            Some(Grid::new(&sample_between, &guard, &|| check(cancel))?)
+            Some(Grid::new(
+            &sample_between,
+            &guard,
+            &req.elbow_constraints,
+            &|| check(cancel),
+        )?)
         }
         _ => None,
     };
@@ -230,6 +236,7 @@ pub fn plan_line(
             &failures,
             &sample_near,
             band_limits,
+            &req.elbow_constraints,
             &ss,
             req.strategy,
         ));
@@ -264,6 +271,7 @@ pub fn plan_line(
         rates,
         checked_times,
         band_limits: *band_limits,
+        band_constraints: req.elbow_constraints.clone(),
     }
     .plan()?;
     // The plan begins and ends at the given joints exactly (the solver reproduces them to

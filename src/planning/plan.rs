@@ -12,7 +12,8 @@ use super::search::singularity_measure;
 use super::strategies::JointPath;
 use super::time_law::TimeLaw;
 use crate::kinematics::{
-    Configuration, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose, Robot, SrsRobot,
+    Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose,
+    Robot, SrsRobot,
     feasible_intervals, flange_pose, wrap_to_circle,
 };
 
@@ -91,6 +92,8 @@ pub struct Plan {
     /// The limits of the band the strategy followed (in the DH model's angles): the joint
     /// limits for `fraction`, the planner's guarded ones otherwise.
     pub band_limits: JointLimits,
+    /// The elbow constraints of the band, in the model's base frame.
+    pub band_constraints: ElbowConstraints,
 }
 
 impl Plan {
@@ -101,11 +104,16 @@ impl Plan {
         robot.ik(&waypoint.pose).map_or_else(
             |_| IntervalSet::empty(),
             |ik| {
-                feasible_intervals(
+                let joints = feasible_intervals(
                     &ik,
                     &self.band_limits,
                     robot.configuration(self.configuration),
-                )
+                );
+                if self.band_constraints.is_empty() {
+                    joints
+                } else {
+                    joints.intersect(&self.band_constraints.at(&ik).intervals())
+                }
             },
         )
     }
@@ -126,6 +134,7 @@ pub(crate) struct Finished<'a> {
     pub checked_times: Vec<(f64, Rates)>,
     /// The limits of the band the strategy followed.
     pub band_limits: JointLimits,
+    pub band_constraints: ElbowConstraints,
 }
 
 /// The joints' rates in normalised time tau = t / T at one waypoint: velocities are these over
@@ -195,6 +204,7 @@ impl Finished<'_> {
             rates,
             checked_times,
             band_limits,
+            band_constraints,
         } = self;
         let q = &joints.q;
         let n = q.len();
@@ -304,6 +314,7 @@ impl Finished<'_> {
             waypoints,
             summary,
             band_limits,
+            band_constraints,
         })
     }
 }

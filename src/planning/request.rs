@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 
 use super::error::PlanError;
 use super::time_law::TimeLaw;
-use crate::kinematics::{Configuration, Joints, Pose, SrsRobot, flange_pose};
+use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, SrsRobot, flange_pose};
 
 /// Largest number of waypoints of one plan.
 pub const MAX_WAYPOINTS: usize = 100_000;
@@ -115,6 +115,10 @@ pub struct LineRequest {
     /// The joints at the goal, when it is given by them (`goal` is then their pose): the last
     /// waypoint's joints are these.
     pub goal_joints: Option<Joints>,
+    /// Constraints on the elbow and the links, in the frame of `start` and `goal` (the model's
+    /// base for [`crate::planning::plan_line`], the world for [`crate::planning::plan_robot`]):
+    /// every waypoint satisfies them, and the band every strategy follows is the constrained one.
+    pub elbow_constraints: ElbowConstraints,
 }
 
 impl LineRequest {
@@ -133,6 +137,7 @@ impl LineRequest {
             speed: SpeedLimits::default(),
             start_joints: None,
             goal_joints: None,
+            elbow_constraints: ElbowConstraints::none(),
         }
     }
 

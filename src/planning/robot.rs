@@ -37,6 +37,7 @@ pub fn plan_robot(
     model_req.goal = robot.tcp_in_base(&req.goal);
     model_req.tool = *robot.tool();
     model_req.configuration = req.configuration.map(|c| robot.configuration(c));
+    model_req.elbow_constraints = robot.constraints_in_base(&req.elbow_constraints);
     // Given joints are checked against the robot's own limits, in its own angles.
     for (what, q) in [("start", &req.start_joints), ("goal", &req.goal_joints)] {
         if let Some(q) = q {
@@ -93,11 +94,13 @@ fn robot_error(robot: &Robot, e: PlanError) -> PlanError {
             waypoint,
             s,
             joints,
+            constraints,
             configuration,
         } => PlanError::BandClosed {
             waypoint,
             s,
             joints,
+            constraints,
             configuration: robot.configuration(configuration),
         },
         PlanError::Discontinuous {
@@ -116,12 +119,14 @@ fn robot_error(robot: &Robot, e: PlanError) -> PlanError {
             s,
             arm_angle,
             joints,
+            constraints,
             configuration,
         } => PlanError::FixedArmAngleInfeasible {
             waypoint,
             s,
             arm_angle,
             joints,
+            constraints,
             configuration: robot.configuration(configuration),
         },
         other => other,

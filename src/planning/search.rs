@@ -13,6 +13,7 @@
 use std::f64::consts::PI;
 use std::sync::LazyLock;
 
+use super::band::Admissible;
 use crate::kinematics::{ArmAngleIk, J2, J6, JointLimits, Joints, wrap_to_circle};
 
 /// Knots along the path, evenly spaced in s whatever the number of waypoints; KNOTS - 1 is a
@@ -126,7 +127,8 @@ pub struct KnotEval {
     centre: usize,
     reach: usize,
     /// `margin[slot * cells + i]`: smallest distance of the slot's joints at cell i to the
-    /// planner's limits (negative outside them, -inf where not evaluated).
+    /// planner's limits, or the elbow constraints' scaled clearance if smaller (negative outside
+    /// them, -inf where not evaluated).
     margin: Vec<f64>,
     /// `cost[slot * cells + i]`: the node cost there.
     cost: Vec<f64>,
@@ -163,11 +165,15 @@ fn step(a: &Lanes, b: &Lanes) -> (f32, f32) {
 
 impl KnotEval {
     /// All 8 configurations at every cell of `res` for the pose `ik` solves, under the
-    /// planner's `limits`.
-    pub fn all(ik: &ArmAngleIk, limits: &JointLimits, res: &'static Resolution) -> Self {
+    /// planner's limits and constraints.
+    pub fn all(ik: &ArmAngleIk, admissible: &Admissible<'_>, res: &'static Resolution) -> Self {
         let n = res.cells;
+        let limits = admissible.limits;
+        let at = admissible.constraints.at(ik);
         let mut e = KnotEval::empty(res, (0..8).collect(), 0, res.cells / 2);
         for (i, &(s, c)) in res.sin_cos.iter().enumerate() {
+            // The elbow is the same in all 8: one clearance per cell.
+            let clear = at.margin_sc(s, c, res.angle(i));
             let all = ik.solve_all_sc(s, c);
             // |sin q2| is the same in all 8 (the elbow branches share R0_3's middle column, the
             // signs only negate q2), |sin q6| the same within an elbow branch: three sines, not
@@ -178,7 +184,7 @@ impl KnotEval {
                 s2.min(all[2][J6].sin().abs()),
             ];
             for (cfg, q) in all.iter().enumerate() {
-                e.set(cfg * n + i, limits, q, sing[(cfg >> 1) & 1]);
+                e.set(cfg * n + i, limits, q, sing[(cfg >> 1) & 1], clear);
             }
         }
         e.link_cells();
@@ -188,17 +194,21 @@ impl KnotEval {
     /// Configuration `cfg` only, at the cells of `res` within `reach` of `centre`.
     pub fn corridor(
         ik: &ArmAngleIk,
-        limits: &JointLimits,
+        admissible: &Admissible<'_>,
         res: &'static Resolution,
         cfg: usize,
         centre: usize,
         reach: usize,
     ) -> Self {
         let configuration = crate::kinematics::Configuration::ALL[cfg];
+        let at = admissible.constraints.at(ik);
         let mut e = KnotEval::empty(res, vec![cfg], centre, reach);
         for i in e.evaluated() {
-            let q = ik.solve(res.angle(i), configuration);
-            e.set(i, limits, &q, singularity_measure(&q));
+            let psi = res.angle(i);
+            let q = ik.solve(psi, configuration);
+            let (s, c) = res.sin_cos[i];
+            let clear = at.margin_sc(s, c, psi);
+            e.set(i, admissible.limits, &q, singularity_measure(&q), clear);
         }
         e.link_cells();
         e
@@ -218,8 +228,10 @@ impl KnotEval {
         }
     }
 
-    fn set(&mut self, at: usize, limits: &JointLimits, q: &Joints, sing: f64) {
-        let m = limits.min_margin(q);
+    /// Cell `at` with joints `q`, singularity measure `sing` and the constraints' scaled
+    /// clearance `clear` (infinite without constraints).
+    fn set(&mut self, at: usize, limits: &JointLimits, q: &Joints, sing: f64, clear: f64) {
+        let m = limits.min_margin(q).min(clear);
         self.margin[at] = m;
         self.cost[at] = node_cost(m, sing);
         self.joints[at] = narrow(q);

@@ -4,7 +4,7 @@
 
 use std::f64::consts::PI;
 
-use super::band::{Band, Closure, GuardedLimits, continuation, track};
+use super::band::{Admissible, Band, Closure, GuardedLimits, continuation, track};
 use super::continuity::Rule;
 use super::error::PlanError;
 use super::sample::{Sample, offsets};
@@ -15,7 +15,8 @@ use super::search::{
     COARSE, COARSE_STEP, CORRIDOR, Ends, FINE, Found, KNOTS, KnotEval, Knots, SearchFailure, search,
 };
 use crate::kinematics::{
-    Arc, Configuration, J2, J6, JointForm, JointLimits, Joints, Sign, max_margin_in, wrap_to_circle,
+    Arc, Configuration, ConstraintsAt, ElbowConstraints, J2, J6, JointForm, JointLimits, Joints,
+    Sign, max_margin_in_with, wrap_to_circle,
 };
 
 /// How close (rad) the followed band must come to the goal's arm angle for the goal joints to be
@@ -65,8 +66,12 @@ pub(crate) enum Failure {
     /// The band followed ended (`None`: it was empty at `s`, the start of the path or of the
     /// strategy's search).
     Closed(Option<Closure>, f64),
-    /// A fixed arm angle leaves the limits at `waypoint`.
-    Fixed { waypoint: usize, joints: Vec<usize> },
+    /// A fixed arm angle leaves the limits, or violates constraints, at `waypoint`.
+    Fixed {
+        waypoint: usize,
+        joints: Vec<usize>,
+        constraints: Vec<usize>,
+    },
     /// The path would jump (see [`super::continuity`]).
     Jump(super::continuity::Jump),
     /// The goal's arm angle (from the goal joints) is not reached within the band.
@@ -96,6 +101,31 @@ pub(crate) struct Context<'a> {
     pub limits: &'a JointLimits,
     /// The planner's guarded limits.
     pub guard: &'a GuardedLimits,
+    /// The elbow constraints, in the model's base frame.
+    pub constraints: &'a ElbowConstraints,
+}
+
+impl<'a> Context<'a> {
+    /// The band of configuration `c` under `limits` and the constraints.
+    fn band(&self, limits: &'a JointLimits, c: Configuration) -> Band<'a> {
+        Band {
+            limits,
+            constraints: self.constraints,
+            configuration: c,
+        }
+    }
+
+    /// What is violated at `sample` by arm angle `psi` with joints `q`: the joints outside the
+    /// robot's limits (1-based) and the constraints (indices); `None` if nothing is.
+    fn violations(&self, sample: &Sample, psi: f64, q: &Joints) -> Option<(Vec<usize>, Vec<usize>)> {
+        let joints = outside(self.limits, q);
+        let admissible = Admissible {
+            limits: self.limits,
+            constraints: self.constraints,
+        };
+        let constraints = admissible.violated(&sample.ik, psi);
+        (!joints.is_empty() || !constraints.is_empty()).then_some((joints, constraints))
+    }
 }
 
 /// The joints of `configuration` at `psi` that leave `limits` (1-based).
@@ -106,16 +136,17 @@ pub(crate) fn outside(limits: &JointLimits, q: &Joints) -> Vec<usize> {
 /// A strategy's joint path and the rule it follows between waypoints.
 pub(crate) type Attempt<'a> = Result<(JointPath, Box<Rule<'a>>), Failure>;
 
-/// A constant arm angle: refused at the first waypoint where a joint leaves its limits.
+/// A constant arm angle: refused at the first waypoint where a joint leaves its limits or a
+/// constraint is violated.
 pub(crate) fn fixed<'a>(cx: &Context<'_>, c: Configuration, value: f64) -> Attempt<'a> {
     let mut path = JointPath::with_capacity(cx.samples.len());
     for (k, sample) in cx.samples.iter().enumerate() {
         let q = sample.ik.solve(value, c);
-        let bad = outside(cx.limits, &q);
-        if !bad.is_empty() {
+        if let Some((joints, constraints)) = cx.violations(sample, value, &q) {
             return Err(Failure::Fixed {
                 waypoint: k,
-                joints: bad,
+                joints,
+                constraints,
             });
         }
         path.push(value, q);
@@ -156,9 +187,21 @@ fn margin_limits(guard: &JointLimits, c: Configuration) -> JointLimits {
     m
 }
 
-/// The arm angle of largest margin in `arc` and that margin.
-fn best_in(forms: &[JointForm; 7], margins: &JointLimits, arc: Arc) -> (f64, f64) {
-    let (psi, m) = max_margin_in(forms, margins, arc.lo, arc.hi);
+/// The arm angle of largest margin in `arc` and that margin: the joints' (and the
+/// singularities'), or the constraints' scaled clearance where smaller.
+fn best_in(
+    forms: &[JointForm; 7],
+    margins: &JointLimits,
+    at: &ConstraintsAt<'_>,
+    arc: Arc,
+) -> (f64, f64) {
+    let (psi, m) = if at.is_empty() {
+        max_margin_in_with(forms, margins, arc.lo, arc.hi, |_| f64::INFINITY)
+    } else {
+        max_margin_in_with(forms, margins, arc.lo, arc.hi, |psi| {
+            at.margin(wrap_to_circle(psi))
+        })
+    };
     (wrap_to_circle(psi), m)
 }
 
@@ -194,9 +237,10 @@ pub(crate) fn follow(
                 Start::BestMargin => {
                     let forms = sample.ik.joint_forms(c);
                     let margins = margin_limits(limits, c);
+                    let at = band.constraints.at(&sample.ik);
                     here.iter()
                         .copied()
-                        .map(|a| (a, best_in(&forms, &margins, a).1))
+                        .map(|a| (a, best_in(&forms, &margins, &at, a).1))
                         .max_by(|x, y| x.1.total_cmp(&y.1))
                         .map(|(a, _)| a)
                 }
@@ -250,10 +294,7 @@ fn follow_step(
 /// joint limits alone, the lowest interval at the start and then the one continuing it.
 pub(crate) fn fraction<'a>(cx: &Context<'a>, c: Configuration, f: f64) -> Attempt<'a> {
     let pick = move |_: &Sample, arc: Arc| arc.at(f);
-    let band = Band {
-        limits: cx.limits,
-        configuration: c,
-    };
+    let band = cx.band(cx.limits, c);
     let path = follow(cx, cx.samples, &band, Start::Lowest, &pick)?;
     Ok((
         path,
@@ -269,11 +310,12 @@ pub(crate) fn fraction<'a>(cx: &Context<'a>, c: Configuration, f: f64) -> Attemp
 pub(crate) fn max_margin<'a>(cx: &Context<'a>, c: Configuration) -> Attempt<'a> {
     let limits = cx.guard.get();
     let margins = margin_limits(limits, c);
-    let pick = move |sample: &Sample, arc: Arc| best_in(&sample.ik.joint_forms(c), &margins, arc).0;
-    let band = Band {
-        limits,
-        configuration: c,
+    let constraints = cx.constraints;
+    let pick = move |sample: &Sample, arc: Arc| {
+        let at = constraints.at(&sample.ik);
+        best_in(&sample.ik.joint_forms(c), &margins, &at, arc).0
     };
+    let band = cx.band(limits, c);
     let path = follow(cx, cx.samples, &band, Start::BestMargin, &pick)?;
     Ok((
         path,
@@ -291,6 +333,8 @@ pub(crate) struct Grid {
     offsets: Vec<f64>,
     coarse: Vec<KnotEval>,
     coarse_offsets: Vec<f64>,
+    /// The elbow constraints every grid cell is judged by (the model's base frame).
+    constraints: ElbowConstraints,
 }
 
 impl Grid {
@@ -298,20 +342,26 @@ impl Grid {
     pub fn new(
         sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
         guard: &GuardedLimits,
+        constraints: &ElbowConstraints,
         cancelled: &dyn Fn() -> Result<(), PlanError>,
     ) -> Result<Self, PlanError> {
         let samples = knot_samples(sample_at, KNOTS)?;
         let offsets = offsets(&samples);
+        let admissible = Admissible {
+            limits: guard.get(),
+            constraints,
+        };
         let mut coarse = Vec::with_capacity(KNOTS / COARSE_STEP + 1);
         for sample in samples.iter().step_by(COARSE_STEP) {
             cancelled()?;
-            coarse.push(KnotEval::all(&sample.ik, guard.get(), &COARSE));
+            coarse.push(KnotEval::all(&sample.ik, &admissible, &COARSE));
         }
         Ok(Grid {
             coarse_offsets: offsets.iter().copied().step_by(COARSE_STEP).collect(),
             offsets,
             samples,
             coarse,
+            constraints: constraints.clone(),
         })
     }
 
@@ -328,6 +378,10 @@ impl Grid {
     /// The fine grid of configuration `cfg` at every knot, within `reach` fine cells of the
     /// path `phi` (at the coarse knots, in the continuous coordinate).
     fn fine(&self, guard: &JointLimits, cfg: usize, phi: &[f64], reach: usize) -> Vec<KnotEval> {
+        let admissible = Admissible {
+            limits: guard,
+            constraints: &self.constraints,
+        };
         self.samples
             .iter()
             .enumerate()
@@ -340,7 +394,7 @@ impl Grid {
                     phi[i] + f * (phi[i + 1] - phi[i])
                 };
                 let cell = FINE.nearest(centre - self.offsets[k]);
-                KnotEval::corridor(&sample.ik, guard, &FINE, cfg, cell, reach)
+                KnotEval::corridor(&sample.ik, &admissible, &FINE, cfg, cell, reach)
             })
             .collect()
     }
@@ -363,6 +417,7 @@ struct Corridor<'g> {
     offsets: Cow<'g, [f64]>,
     phi: Spline,
     guard: JointLimits,
+    constraints: &'g ElbowConstraints,
     configuration: Configuration,
 }
 
@@ -386,13 +441,14 @@ impl Corridor<'_> {
         let p = wrap_to_circle(self.phi.at(sample.s) - offset);
         let c = self.configuration;
         let q = sample.ik.solve(p, c);
-        if outside(&self.guard, &q).is_empty() {
-            return Some((p, q));
-        }
         let band = Band {
             limits: &self.guard,
+            constraints: self.constraints,
             configuration: c,
         };
+        if band.admissible().admits(&sample.ik, p, &q) {
+            return Some((p, q));
+        }
         band.at(sample)
             .into_iter()
             .min_by(|a, b| a.distance(p).total_cmp(&b.distance(p)))
@@ -421,11 +477,12 @@ pub(crate) fn continuous<'a>(
     let last = cx.samples.len() - 1;
     for (k, v) in [(0, ends.start), (last, ends.goal)] {
         if let Some(v) = v {
-            let bad = outside(cx.limits, &cx.samples[k].ik.solve(v, c));
-            if !bad.is_empty() {
+            let sample = &cx.samples[k];
+            if let Some((joints, constraints)) = cx.violations(sample, v, &sample.ik.solve(v, c)) {
                 return Ok(Err(Failure::Fixed {
                     waypoint: k,
-                    joints: bad,
+                    joints,
+                    constraints,
                 }));
             }
         }
@@ -451,6 +508,7 @@ pub(crate) fn continuous<'a>(
             offsets: Cow::Borrowed(&grid.offsets),
             phi: Spline::natural(phi),
             guard: *guard,
+            constraints: &grid.constraints,
             configuration: c,
         },
         Err(failure) => {
@@ -461,10 +519,7 @@ pub(crate) fn continuous<'a>(
                 (None, Some(psi)) => Start::Near(psi),
                 (None, None) => Start::BestMargin,
             };
-            let band = Band {
-                limits: guard,
-                configuration: c,
-            };
+            let band = cx.band(guard, c);
             match follow(cx, &dense, &band, begin, &|_, arc| arc.at(0.5)) {
                 // Following the band's middle steers nowhere: a goal's arm angle elsewhere is
                 // not reached.
@@ -491,6 +546,7 @@ pub(crate) fn continuous<'a>(
                         offsets: Cow::Owned(offsets),
                         phi: Spline::natural(phi),
                         guard: *guard,
+                        constraints: &grid.constraints,
                         configuration: c,
                     }
                 }
