@@ -364,3 +364,208 @@ fn a_constraint_no_arm_angle_meets_empties_the_set() {
         swivel::kinematics::NoSolution::Constraints
     );
 }
+
+mod plans {
+    use super::*;
+    use std::sync::atomic::AtomicBool;
+    use swivel::planning::{ArmAngleStrategy, LineRequest, Plan, PlanError, plan_robot};
+
+    fn plan(robot: &Robot, req: &LineRequest) -> Result<Plan, PlanError> {
+        plan_robot(robot, req, &AtomicBool::new(false))
+    }
+
+    /// A line 0.3 m long that the unconstrained planner can plan.
+    fn line(robot: &Robot) -> LineRequest {
+        let q0 = [0.3, 0.9, 0.2, 1.4, -0.3, 0.8, 0.1];
+        let start = robot.tcp_pose(&q0);
+        // Toward the shoulder and sideways: within reach all along.
+        let p = robot.forward(&q0).unwrap().points;
+        let inward = p.shoulder - p.wrist;
+        let side = inward.cross(&Vector3::z()).normalize();
+        let goal = Pose::new(
+            start.rotation,
+            start.position + inward * 0.25 + side * 0.15,
+        );
+        LineRequest::new(start, goal)
+    }
+
+    /// The smallest truth of every constraint over the plan's waypoints.
+    fn worst(robot: &Robot, plan: &Plan, items: &[ElbowConstraint]) -> f64 {
+        plan.waypoints
+            .iter()
+            .flat_map(|w| {
+                items
+                    .iter()
+                    .map(|c| truth(robot, c, &w.joints, w.arm_angle))
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn every_strategy_keeps_clear_of_an_obstacle_on_the_line() {
+        let robot = mounted();
+        let free = plan(&robot, &line(&robot)).unwrap();
+        // A sphere around the unconstrained plan's elbow halfway, for the whole arm, and the
+        // table: the unconstrained plan passes through the sphere.
+        let middle = &free.waypoints[free.waypoints.len() / 2];
+        let items = vec![
+            ElbowConstraint::Sphere {
+                center: middle.elbow,
+                radius: 0.08,
+                parts: Parts::LINKS,
+                clearance: 0.02,
+            },
+            ElbowConstraint::HalfSpace {
+                normal: Vector3::new(0.0, 0.0, 1.0),
+                offset: 0.8,
+                parts: Parts::ELBOW,
+                clearance: 0.0,
+            },
+        ];
+        assert!(worst(&robot, &free, &items[..1]) < -0.05);
+        for strategy in [
+            ArmAngleStrategy::Continuous { start: None },
+            ArmAngleStrategy::MaxMargin,
+            ArmAngleStrategy::Fraction(0.5),
+        ] {
+            let mut req = line(&robot);
+            req.strategy = strategy;
+            req.elbow_constraints = ElbowConstraints::new(items.clone()).unwrap();
+            let planned = plan(&robot, &req).unwrap_or_else(|e| panic!("{strategy:?}: {e}"));
+            let w = worst(&robot, &planned, &items);
+            assert!(w >= -1e-9, "{strategy:?}: a waypoint violates a constraint by {w}");
+            assert!(planned.summary.max_joint_step < 0.1, "{strategy:?}");
+            // The band the plan reports is the constrained one.
+            for wp in planned.waypoints.iter().step_by(17) {
+                let band = planned.band_at(&robot, wp);
+                assert!(band.contains(wp.arm_angle) || band.intervals().iter().any(|&(lo, hi)| (wp.arm_angle - lo).abs() < 1e-6 || (wp.arm_angle - hi).abs() < 1e-6));
+                let ik = robot.ik(&wp.pose).unwrap();
+                let n = 720;
+                for k in 0..n {
+                    let psi = -PI + 2.0 * PI * (k as f64 + 0.5) / n as f64;
+                    if band.contains(psi) {
+                        let q = robot.solve(&ik, psi, planned.configuration);
+                        for c in &items {
+                            assert!(truth(&robot, c, &q, psi) >= -1e-9);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_fixed_arm_angle_through_the_obstacle_names_the_constraint() {
+        let robot = mounted();
+        let free = {
+            let mut req = line(&robot);
+            req.strategy = ArmAngleStrategy::Fixed(0.4);
+            req.configuration = Some(Configuration::PPP);
+            plan(&robot, &req).unwrap()
+        };
+        let k = free.waypoints.len() / 3;
+        let mut req = line(&robot);
+        req.strategy = ArmAngleStrategy::Fixed(0.4);
+        req.configuration = Some(Configuration::PPP);
+        req.elbow_constraints = ElbowConstraints::new(vec![ElbowConstraint::Sphere {
+            center: free.waypoints[k].elbow,
+            radius: 0.05,
+            parts: Parts::ELBOW,
+            clearance: 0.0,
+        }])
+        .unwrap();
+        match plan(&robot, &req) {
+            Err(PlanError::FixedArmAngleInfeasible {
+                waypoint,
+                joints,
+                constraints,
+                ..
+            }) => {
+                assert!(joints.is_empty());
+                assert_eq!(constraints, vec![0]);
+                // The first waypoint whose elbow is inside the sphere.
+                let first = free
+                    .waypoints
+                    .iter()
+                    .position(|w| (w.elbow - free.waypoints[k].elbow).norm() < 0.05)
+                    .unwrap();
+                assert_eq!(waypoint, first);
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    /// The elbow circle's points at `s` of the line, from forward kinematics.
+    fn circle(robot: &Robot, req: &LineRequest, s: f64, n: usize) -> Vec<Vector3<f64>> {
+        let pose = Pose::new(
+            req.start.rotation,
+            req.start.position + (req.goal.position - req.start.position) * s,
+        );
+        let ik = robot.ik(&pose).unwrap();
+        (0..n)
+            .map(|k| elbow_at(robot, &ik, -PI + 2.0 * PI * k as f64 / n as f64))
+            .collect()
+    }
+
+    #[test]
+    fn a_sphere_that_swallows_the_elbow_circle_closes_the_band_where_it_does() {
+        let robot = mounted();
+        let req = line(&robot);
+        plan(&robot, &req).unwrap();
+        // A ball around the circle's centre at the goal, 3 cm wider than the circle there.
+        let end = circle(&robot, &req, 1.0, 360);
+        let centre = end.iter().sum::<Vector3<f64>>() / end.len() as f64;
+        let radius = end.iter().map(|e| (e - centre).norm()).fold(0.0, f64::max) + 0.03;
+        let inside = |s: f64| {
+            circle(&robot, &req, s, 720)
+                .iter()
+                .all(|e| (e - centre).norm() < radius)
+        };
+        assert!(!inside(0.0) && inside(1.0));
+        // Where the whole circle is first inside, by bisection on s (independent of the planner).
+        let (mut a, mut b) = (0.0, 1.0);
+        while b - a > 1e-7 {
+            let m = 0.5 * (a + b);
+            if inside(m) { b = m } else { a = m }
+        }
+        let mut constrained = req.clone();
+        constrained.elbow_constraints = ElbowConstraints::new(vec![
+            ElbowConstraint::ArmAngle { min: -PI, max: PI },
+            ElbowConstraint::Sphere {
+                center: centre,
+                radius,
+                parts: Parts::ELBOW,
+                clearance: 0.0,
+            },
+        ])
+        .unwrap();
+        match plan(&robot, &constrained) {
+            Err(PlanError::BandClosed {
+                s,
+                constraints,
+                configuration,
+                ..
+            }) => {
+                assert!(constraints.contains(&1), "{constraints:?}");
+                assert!(!constraints.contains(&0), "{constraints:?}");
+                assert!(s <= b + 1e-5, "closed at {s}, the circle is inside from {b}");
+                // Just before, the configuration still had arm angles within its limits and
+                // clear of the ball.
+                let before = (s - 1e-4).max(0.0);
+                let pose = Pose::new(
+                    req.start.rotation,
+                    req.start.position + (req.goal.position - req.start.position) * before,
+                );
+                let ik = robot.ik(&pose).unwrap();
+                let open = (0..7200).any(|k| {
+                    let psi = -PI + 2.0 * PI * k as f64 / 7200.0;
+                    let q = robot.solve(&ik, psi, configuration);
+                    let e = robot.forward(&q).unwrap().points.elbow;
+                    robot.limits().violations(&q).is_empty() && (e - centre).norm() >= radius
+                });
+                assert!(open, "no band at s = {before} (closure reported at {s}, circle inside from {b})");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+}
