@@ -8,9 +8,10 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use nalgebra::Vector3;
 use swivel::kinematics::{
-    ArmAngleIk, Configuration, Joints, Pose, SrsRobot, best_arm_angle, feasible_intervals,
-    feasible_set, flange_pose, residual,
+    ArmAngleIk, Configuration, ElbowConstraint, ElbowConstraints, Joints, Parts, Pose, SrsRobot,
+    best_arm_angle, feasible_intervals, feasible_set, feasible_set_within, flange_pose, residual,
 };
 
 const INPUTS: usize = 1024;
@@ -101,6 +102,26 @@ fn ours(c: &mut Criterion) {
             })
         })
     });
+    // `feasible_all8` under 8 elbow constraints (4 spheres and 4 half-spaces around the
+    // workspace), then the same 8 on the link segments.
+    let elbow = workcell(Parts::ELBOW);
+    c.bench_function("feasible_all8_constrained", |b| {
+        b.iter(|| {
+            ArmAngleIk::new(&robot, black_box(&inp.poses[next()])).map(|ik| {
+                let at = elbow.at(&ik);
+                Configuration::ALL.map(|c| feasible_set_within(&ik, &limits, c, &at))
+            })
+        })
+    });
+    let links = workcell(Parts::LINKS);
+    c.bench_function("feasible_all8_constrained_links", |b| {
+        b.iter(|| {
+            ArmAngleIk::new(&robot, black_box(&inp.poses[next()])).map(|ik| {
+                let at = links.at(&ik);
+                Configuration::ALL.map(|c| feasible_set_within(&ik, &limits, c, &at))
+            })
+        })
+    });
     // IK nearest a seed (the next input's joints): one pose, all 8 configurations.
     let mounted = swivel::kinematics::Robot::from(robot);
     c.bench_function("ik_seeded", |b| {
@@ -112,6 +133,38 @@ fn ours(c: &mut Criterion) {
                 .map(|ik| mounted.nearest(&ik, &seed, &Configuration::ALL))
         })
     });
+}
+
+/// 4 balls of 10 cm around the arm and 4 planes (a table, a ceiling, two walls), for `parts`.
+fn workcell(parts: Parts) -> ElbowConstraints {
+    let mut items = Vec::new();
+    for centre in [
+        [0.4, 0.0, 0.5],
+        [-0.3, 0.3, 0.6],
+        [0.0, -0.4, 0.4],
+        [0.2, 0.2, 0.9],
+    ] {
+        items.push(ElbowConstraint::Sphere {
+            center: Vector3::from(centre),
+            radius: 0.1,
+            parts,
+            clearance: 0.0,
+        });
+    }
+    for (normal, offset) in [
+        ([0.0, 0.0, 1.0], 0.05),
+        ([0.0, 0.0, -1.0], -1.2),
+        ([1.0, 0.0, 0.0], -0.7),
+        ([0.0, 1.0, 0.0], -0.7),
+    ] {
+        items.push(ElbowConstraint::HalfSpace {
+            normal: Vector3::from(normal),
+            offset,
+            parts,
+            clearance: 0.0,
+        });
+    }
+    ElbowConstraints::new(items).unwrap()
 }
 
 /// ik-geo's `spherical_two_intersecting` on the LWA with q3 = 0: joints 1, 2, 4, 5, 6, 7 as a

@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
-use swivel::kinematics::{ArmAngleIk, Pose, SrsRobot};
+use swivel::kinematics::{ArmAngleIk, ElbowConstraint, ElbowConstraints, Parts, Pose, SrsRobot};
 use swivel::planning::{ArmAngleStrategy, LineRequest, plan_line};
 
 fn x_line(waypoints: usize) -> LineRequest {
@@ -39,6 +39,28 @@ fn lines(c: &mut Criterion) {
     let mut req = x_line(100);
     req.strategy = ArmAngleStrategy::Fraction(1.0 / 3.0);
     c.bench_function("line_100_fraction", |b| {
+        b.iter(|| plan_line(&robot, black_box(&req), &cancel).unwrap())
+    });
+    // The X line keeping its whole arm 2 cm clear of a 6 cm ball where the unconstrained plan's
+    // elbow is halfway, and its elbow above z = 0.1.
+    let free = plan_line(&robot, &x_line(100), &cancel).unwrap();
+    let mut req = x_line(100);
+    req.elbow_constraints = ElbowConstraints::new(vec![
+        ElbowConstraint::Sphere {
+            center: free.waypoints[50].elbow,
+            radius: 0.06,
+            parts: Parts::LINKS,
+            clearance: 0.02,
+        },
+        ElbowConstraint::HalfSpace {
+            normal: Vector3::z(),
+            offset: 0.1,
+            parts: Parts::ELBOW,
+            clearance: 0.0,
+        },
+    ])
+    .unwrap();
+    c.bench_function("line_100_constrained", |b| {
         b.iter(|| plan_line(&robot, black_box(&req), &cancel).unwrap())
     });
     // The floor under any plan: closed-form IK at each of 100 poses.

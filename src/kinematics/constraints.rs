@@ -345,14 +345,24 @@ impl ElbowConstraints {
         ElbowConstraints { items }
     }
 
-    /// The constraints at the pose `ik` solves: each one's conditions on psi.
+    /// The constraints at the pose `ik` solves: each one's set of arm angles, and their
+    /// intersection.
     pub fn at(&self, ik: &ArmAngleIk) -> ConstraintsAt<'_> {
         let circle = ik.elbow_circle();
-        let local = self.items.iter().map(|c| local(c, &circle)).collect();
+        let sets: Vec<IntervalSet> = self
+            .items
+            .iter()
+            .map(|c| local(c, &circle).set())
+            .collect();
+        let mut intervals = IntervalSet::full();
+        for set in &sets {
+            intervals = intervals.intersect(set);
+        }
         ConstraintsAt {
             constraints: self,
             circle,
-            local,
+            sets,
+            intervals,
         }
     }
 }
@@ -533,28 +543,10 @@ impl ElbowConstraint {
     }
 }
 
-/// Constraints at one pose: each one's exact set of arm angles, and clearances at any psi.
-#[derive(Debug, Clone)]
-pub struct ConstraintsAt<'a> {
-    constraints: &'a ElbowConstraints,
-    circle: ElbowCircle,
-    local: Vec<Local>,
-}
-
-impl ConstraintsAt<'_> {
-    /// Whether there are no constraints.
-    pub fn is_empty(&self) -> bool {
-        self.local.is_empty()
-    }
-
-    /// The elbow circle of the pose.
-    pub fn circle(&self) -> &ElbowCircle {
-        &self.circle
-    }
-
-    /// The arm angles at which constraint `i` holds.
-    pub fn set(&self, i: usize) -> IntervalSet {
-        match &self.local[i] {
+impl Local {
+    /// The arm angles at which the constraint holds.
+    fn set(&self) -> IntervalSet {
+        match self {
             Local::Blocked => IntervalSet::empty(),
             Local::Arm(set) => set.clone(),
             Local::Forms(forms) => {
@@ -572,22 +564,41 @@ impl ConstraintsAt<'_> {
             }
         }
     }
+}
+
+/// Constraints at one pose: each one's exact set of arm angles, and clearances at any psi.
+#[derive(Debug, Clone)]
+pub struct ConstraintsAt<'a> {
+    constraints: &'a ElbowConstraints,
+    circle: ElbowCircle,
+    sets: Vec<IntervalSet>,
+    intervals: IntervalSet,
+}
+
+impl ConstraintsAt<'_> {
+    /// Whether there are no constraints.
+    pub fn is_empty(&self) -> bool {
+        self.sets.is_empty()
+    }
+
+    /// The elbow circle of the pose.
+    pub fn circle(&self) -> &ElbowCircle {
+        &self.circle
+    }
+
+    /// The arm angles at which constraint `i` holds.
+    pub fn set(&self, i: usize) -> &IntervalSet {
+        &self.sets[i]
+    }
 
     /// Each constraint's set, in order.
-    pub fn sets(&self) -> Vec<IntervalSet> {
-        (0..self.local.len()).map(|i| self.set(i)).collect()
+    pub fn sets(&self) -> &[IntervalSet] {
+        &self.sets
     }
 
     /// The arm angles at which every constraint holds (the circle with none).
-    pub fn intervals(&self) -> IntervalSet {
-        let mut out = IntervalSet::full();
-        for i in 0..self.local.len() {
-            out = out.intersect(&self.set(i));
-            if out.is_empty() {
-                break;
-            }
-        }
-        out
+    pub fn intervals(&self) -> &IntervalSet {
+        &self.intervals
     }
 
     /// Constraint `i`'s clearance at psi (see [`ElbowConstraint::clearance`]).
@@ -600,7 +611,7 @@ impl ConstraintsAt<'_> {
     /// The smallest scaled clearance (rad) at psi from sin and cos psi (INFINITY with none).
     #[inline]
     pub fn margin_sc(&self, s: f64, c: f64, psi: f64) -> f64 {
-        if self.local.is_empty() {
+        if self.sets.is_empty() {
             return f64::INFINITY;
         }
         let e = self.circle.at_sc(s, c);
@@ -620,7 +631,7 @@ impl ConstraintsAt<'_> {
 
     /// The smallest clearance (m) of the region constraints at psi (None without regions).
     pub fn region_clearance(&self, psi: f64) -> Option<f64> {
-        (0..self.local.len())
+        (0..self.sets.len())
             .filter(|&i| self.constraints.items[i].is_region())
             .map(|i| self.clearance(i, psi))
             .reduce(f64::min)
@@ -628,7 +639,7 @@ impl ConstraintsAt<'_> {
 
     /// The constraints violated at psi (their indices).
     pub fn violated(&self, psi: f64) -> Vec<usize> {
-        (0..self.local.len())
+        (0..self.sets.len())
             .filter(|&i| self.clearance(i, psi) < 0.0)
             .collect()
     }

@@ -359,9 +359,9 @@ pub fn feasible_set_within(
     at: &ConstraintsAt<'_>,
 ) -> FeasibleSet {
     let mut set = feasible_set(ik, limits, configuration);
-    set.constraints = at.sets();
-    for own in &set.constraints {
-        set.intervals = set.intervals.intersect(own);
+    set.constraints = at.sets().to_vec();
+    if !at.is_empty() {
+        set.intervals = set.intervals.intersect(at.intervals());
     }
     set
 }

@@ -215,7 +215,7 @@ pub(crate) fn blocking(ik: &ArmAngleIk, band: &Band<'_>, arc: Option<Arc>) -> Bl
         .map(|(j, form)| joint_intervals(form, j, band.limits))
         .collect();
     if !band.constraints.is_empty() {
-        own.extend(band.constraints.at(ik).sets());
+        own.extend(band.constraints.at(ik).sets().iter().cloned());
     }
     let mut out = Blocking::default();
     for (k, set) in own.iter().enumerate() {
