@@ -6,9 +6,9 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use nalgebra::Vector3;
 use swivel::kinematics::{
     ArmAngleIk, Configuration, ElbowConstraint, ElbowConstraints, Joints, Parts, Pose, SrsRobot,
     best_arm_angle, feasible_intervals, feasible_set, feasible_set_within, flange_pose, residual,

@@ -151,7 +151,8 @@ fn constraints_near(
     let mut out = Vec::new();
     for parts in PARTS {
         let e = elbow_at(robot, ik, rng.range(-PI, PI));
-        let w = robot.forward(&robot.solve(ik, 0.0, Configuration::PPP))
+        let w = robot
+            .forward(&robot.solve(ik, 0.0, Configuration::PPP))
             .unwrap()
             .points
             .wrist;
@@ -212,9 +213,15 @@ fn dense_check(robot: &Robot, pose: &Pose, items: &[ElbowConstraint], samples: u
                 let t = truth(robot, item, &q, psi);
                 let own = set.constraints[i].contains(psi);
                 if own {
-                    assert!(t >= -1e-9, "{c} psi {psi}: constraint {i} {item:?} violated by {t}");
+                    assert!(
+                        t >= -1e-9,
+                        "{c} psi {psi}: constraint {i} {item:?} violated by {t}"
+                    );
                 } else {
-                    assert!(t < 0.0, "{c} psi {psi}: constraint {i} {item:?} holds ({t}) outside its set");
+                    assert!(
+                        t < 0.0,
+                        "{c} psi {psi}: constraint {i} {item:?} holds ({t}) outside its set"
+                    );
                     cut += 1;
                 }
                 ok &= t >= 0.0;
@@ -233,8 +240,12 @@ fn dense_check(robot: &Robot, pose: &Pose, items: &[ElbowConstraint], samples: u
         for r in &removed {
             let mid = 0.5 * (r.interval.0 + r.interval.1);
             let q = robot.solve(&ik, mid, c);
-            let violations: Vec<usize> =
-                robot.limits().violations(&q).iter().map(|v| v.joint).collect();
+            let violations: Vec<usize> = robot
+                .limits()
+                .violations(&q)
+                .iter()
+                .map(|v| v.joint)
+                .collect();
             let mut expected: Vec<Cause> = violations.into_iter().map(Cause::Joint).collect();
             for (i, item) in items.iter().enumerate() {
                 if truth(robot, item, &q, mid) < 0.0 {
@@ -382,10 +393,7 @@ mod plans {
         let p = robot.forward(&q0).unwrap().points;
         let inward = p.shoulder - p.wrist;
         let side = inward.cross(&Vector3::z()).normalize();
-        let goal = Pose::new(
-            start.rotation,
-            start.position + inward * 0.25 + side * 0.15,
-        );
+        let goal = Pose::new(start.rotation, start.position + inward * 0.25 + side * 0.15);
         LineRequest::new(start, goal)
     }
 
@@ -433,12 +441,22 @@ mod plans {
             req.elbow_constraints = ElbowConstraints::new(items.clone()).unwrap();
             let planned = plan(&robot, &req).unwrap_or_else(|e| panic!("{strategy:?}: {e}"));
             let w = worst(&robot, &planned, &items);
-            assert!(w >= -1e-9, "{strategy:?}: a waypoint violates a constraint by {w}");
+            assert!(
+                w >= -1e-9,
+                "{strategy:?}: a waypoint violates a constraint by {w}"
+            );
             assert!(planned.summary.max_joint_step < 0.1, "{strategy:?}");
             // The band the plan reports is the constrained one.
             for wp in planned.waypoints.iter().step_by(17) {
                 let band = planned.band_at(&robot, wp);
-                assert!(band.contains(wp.arm_angle) || band.intervals().iter().any(|&(lo, hi)| (wp.arm_angle - lo).abs() < 1e-6 || (wp.arm_angle - hi).abs() < 1e-6));
+                assert!(
+                    band.contains(wp.arm_angle)
+                        || band
+                            .intervals()
+                            .iter()
+                            .any(|&(lo, hi)| (wp.arm_angle - lo).abs() < 1e-6
+                                || (wp.arm_angle - hi).abs() < 1e-6)
+                );
                 let ik = robot.ik(&wp.pose).unwrap();
                 let n = 720;
                 for k in 0..n {
@@ -548,7 +566,10 @@ mod plans {
             }) => {
                 assert!(constraints.contains(&1), "{constraints:?}");
                 assert!(!constraints.contains(&0), "{constraints:?}");
-                assert!(s <= b + 1e-5, "closed at {s}, the circle is inside from {b}");
+                assert!(
+                    s <= b + 1e-5,
+                    "closed at {s}, the circle is inside from {b}"
+                );
                 // Just before, the configuration still had arm angles within its limits and
                 // clear of the ball.
                 let before = (s - 1e-4).max(0.0);
@@ -563,7 +584,10 @@ mod plans {
                     let e = robot.forward(&q).unwrap().points.elbow;
                     robot.limits().violations(&q).is_empty() && (e - centre).norm() >= radius
                 });
-                assert!(open, "no band at s = {before} (closure reported at {s}, circle inside from {b})");
+                assert!(
+                    open,
+                    "no band at s = {before} (closure reported at {s}, circle inside from {b})"
+                );
             }
             other => panic!("{other:?}"),
         }

@@ -231,7 +231,10 @@ async fn bad_constraints_are_422_with_the_pointer() {
             "/elbow_constraints/0/applies_to",
         ),
         (
-            Value::Array(vec![json!({"type": "arm_angle", "min": 0.0, "max": 1.0}); 65]),
+            Value::Array(vec![
+                json!({"type": "arm_angle", "min": 0.0, "max": 1.0});
+                65
+            ]),
             "/elbow_constraints",
         ),
     ];
@@ -291,11 +294,7 @@ async fn a_line_past_an_obstacle_keeps_clear_over_rest_and_the_stream() {
         assert!(c >= -1e-9, "waypoint {}: {c}", w["index"]);
     }
     let mut ws = connect(&base).await;
-    send(
-        &mut ws,
-        json!({"type": "plan", "id": "c", "request": line}),
-    )
-    .await;
+    send(&mut ws, json!({"type": "plan", "id": "c", "request": line})).await;
     let started = next(&mut ws).await;
     assert_eq!(started["type"], "started", "{started}");
     for k in 0..100 {
@@ -307,8 +306,13 @@ async fn a_line_past_an_obstacle_keeps_clear_over_rest_and_the_stream() {
     }
     // The stream points into its request.
     let mut bad = x_line(10);
-    bad["elbow_constraints"] = json!([{"type": "half_space", "normal": [0.0, 0.0, 0.0], "offset": 0.0}]);
-    send(&mut ws, json!({"type": "plan", "id": "bad", "request": bad})).await;
+    bad["elbow_constraints"] =
+        json!([{"type": "half_space", "normal": [0.0, 0.0, 0.0], "offset": 0.0}]);
+    send(
+        &mut ws,
+        json!({"type": "plan", "id": "bad", "request": bad}),
+    )
+    .await;
     let mut e = next(&mut ws).await;
     while e["type"] != "error" {
         e = next(&mut ws).await;
@@ -333,7 +337,11 @@ async fn a_band_a_sphere_closes_is_band_closed_with_the_constraint() {
         .map(|k| robot.elbow(&ik, -PI + 2.0 * PI * k as f64 / 360.0))
         .collect();
     let centre = points.iter().sum::<Vector3<f64>>() / 360.0;
-    let radius = points.iter().map(|p| (p - centre).norm()).fold(0.0, f64::max) + 0.03;
+    let radius = points
+        .iter()
+        .map(|p| (p - centre).norm())
+        .fold(0.0, f64::max)
+        + 0.03;
     let mut line = x_line(100);
     line["elbow_constraints"] = json!([
         {"type": "half_space", "normal": [0.0, 0.0, 1.0], "offset": -5.0},
@@ -345,4 +353,41 @@ async fn a_band_a_sphere_closes_is_band_closed_with_the_constraint() {
     assert_eq!(e["blocking_constraints"], json!([1]), "{e}");
     let s = e["s"].as_f64().unwrap();
     assert!(s > 0.0 && s < 1.0, "{e}");
+}
+
+#[tokio::test]
+async fn the_readme_example_keeps_the_elbow_above_the_table_and_away_from_the_sphere() {
+    let base = start_server().await;
+    let mut line = x_line(100);
+    line["elbow_constraints"] = json!([
+        {"type": "half_space", "normal": [0, 0, 1], "offset": 0.1},
+        {"type": "sphere", "center": [0.0, -0.32, 0.38], "radius": 0.06,
+         "applies_to": ["elbow", "upper_arm", "forearm"], "clearance": 0.02}]);
+    let centre = Vector3::new(0.0, -0.32, 0.38);
+    let (_, free) = post(&base, "/v1/trajectories/line", &x_line(100)).await;
+    let worst = |plan: &Value| {
+        plan["waypoints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| {
+                let q = joints(&w["joints"]);
+                let p = lwa().forward(&q).unwrap().points;
+                let segment = |a: &Vector3<f64>, b: &Vector3<f64>| {
+                    let v = b - a;
+                    let t = ((centre - a).dot(&v) / v.dot(&v)).clamp(0.0, 1.0);
+                    (centre - (a + v * t)).norm()
+                };
+                let ball = segment(&p.shoulder, &p.elbow).min(segment(&p.elbow, &p.wrist)) - 0.08;
+                (p.elbow.z - 0.1).min(ball)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    assert!(
+        worst(&free) < 0.0,
+        "the unconstrained plan passes the sphere"
+    );
+    let (status, planned) = post(&base, "/v1/trajectories/line", &line).await;
+    assert_eq!(status, 200, "{planned}");
+    assert!(worst(&planned) >= -1e-9);
 }

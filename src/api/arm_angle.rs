@@ -206,9 +206,7 @@ pub async fn feasible(
     let reason = out
         .iter()
         .all(|c| c.intervals.is_empty())
-        .then(|| {
-            ReasonDto::from_no_solution(&robot.no_solution_reason_within(&ik, &configs, &at))
-        });
+        .then(|| ReasonDto::from_no_solution(&robot.no_solution_reason_within(&ik, &configs, &at)));
     Ok(ApiJson(FeasibleResponse {
         elbow_joint: Some(ik.reference().elbow_angle),
         configurations: out,

@@ -55,10 +55,10 @@ pub enum ElbowConstraintDto {
     /// The arm angle stays within [min, max] on the circle; min > max wraps through pi.
     ArmAngle {
         /// Start of the allowed arc (rad, in [-pi, pi]).
-        #[schema(minimum = -3.141592653589793, maximum = 3.141592653589793)]
+        #[schema(schema_with = super::schemas::arm_angle_bound_schema)]
         min: f64,
         /// End of the allowed arc (rad, in [-pi, pi]).
-        #[schema(minimum = -3.141592653589793, maximum = 3.141592653589793)]
+        #[schema(schema_with = super::schemas::arm_angle_bound_schema)]
         max: f64,
     },
 }

@@ -173,7 +173,7 @@ fn solve(
             .map(|&c| solution(robot, pose, c, psi, robot.solve(&ik, psi, c)))
             .collect(),
         At::Seed(seed) => robot
-            .nearest_within(&ik, &seed, configs, &within.intervals())
+            .nearest_within(&ik, &seed, configs, within.intervals())
             .into_iter()
             .map(|n| IkSolution {
                 distance: Some(n.distance),
@@ -274,7 +274,12 @@ pub async fn ik_batch(
 ) -> Result<ApiJson<IkBatchResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let results = batch(&req.items, |i, item| {
-        answer(&robot, item, &format!("/items/{i}"), &ElbowConstraints::none())
+        answer(
+            &robot,
+            item,
+            &format!("/items/{i}"),
+            &ElbowConstraints::none(),
+        )
     })?;
     Ok(ApiJson(IkBatchResponse { results }))
 }

@@ -163,6 +163,16 @@ pub fn arm_angle_schema() -> utoipa::openapi::Object {
         .build()
 }
 
+/// Schema of a required arm angle in [-pi, pi].
+pub fn arm_angle_bound_schema() -> utoipa::openapi::Object {
+    ObjectBuilder::new()
+        .schema_type(Type::Number)
+        .minimum(Some(-PI))
+        .maximum(Some(PI))
+        .description(Some("arm angle psi (rad), within [-pi, pi]"))
+        .build()
+}
+
 /// Schema of a list of joint vectors.
 pub fn joints_list_schema() -> impl Into<RefOr<Schema>> {
     ArrayBuilder::new().items(RefOr::T(Schema::Array(joints_schema())))

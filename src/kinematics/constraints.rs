@@ -222,9 +222,9 @@ impl ElbowConstraints {
         ElbowConstraints::default()
     }
 
-    /// Validate `items`: at most MAX_CONSTRAINTS, every number finite, radii and clearances
-    /// >= 0, normals not zero (then made unit, the offset divided by the same length), arm-angle
-    /// bounds within [-pi, pi], every region applying to some part.
+    /// Validate `items`: at most MAX_CONSTRAINTS, every number finite, radii and clearances not
+    /// negative, normals not zero (then made unit, the offset divided by the same length),
+    /// arm-angle bounds within [-pi, pi], every region applying to some part.
     pub fn new(items: Vec<ElbowConstraint>) -> Result<Self, ConstraintError> {
         if items.len() > MAX_CONSTRAINTS {
             return Err(ConstraintError::TooMany {
@@ -349,11 +349,7 @@ impl ElbowConstraints {
     /// intersection.
     pub fn at(&self, ik: &ArmAngleIk) -> ConstraintsAt<'_> {
         let circle = ik.elbow_circle();
-        let sets: Vec<IntervalSet> = self
-            .items
-            .iter()
-            .map(|c| local(c, &circle).set())
-            .collect();
+        let sets: Vec<IntervalSet> = self.items.iter().map(|c| local(c, &circle).set()).collect();
         let mut intervals = IntervalSet::full();
         for set in &sets {
             intervals = intervals.intersect(set);
@@ -665,7 +661,11 @@ mod tests {
                 .map(|k| (p - (f + (e - f) * (k as f64 / 100_000.0))).norm())
                 .fold(f64::INFINITY, f64::min);
             let gs = segment_threshold((p - f).norm_squared(), l2, r).unwrap();
-            assert_eq!(g <= gs, brute >= r, "{e:?} {r}: g {g} g* {gs} brute {brute}");
+            assert_eq!(
+                g <= gs,
+                brute >= r,
+                "{e:?} {r}: g {g} g* {gs} brute {brute}"
+            );
             assert!((segment_distance(&p, &f, &e) - brute).abs() < 1e-5);
         }
     }
@@ -713,14 +713,14 @@ mod tests {
 
     #[test]
     fn wrapping_arm_angle_range_and_its_clearance() {
-        let c = ElbowConstraint::ArmAngle { min: 3.0, max: -3.0 };
+        let c = ElbowConstraint::ArmAngle {
+            min: 3.0,
+            max: -3.0,
+        };
         let z = Vector3::zeros();
         assert!((c.clearance(&z, &z, &z, PI) - (PI - 3.0)).abs() < 1e-15);
         assert!((c.clearance(&z, &z, &z, 0.0) + 3.0).abs() < 1e-15);
-        assert_eq!(
-            arc_set(3.0, -3.0).intervals(),
-            &[(-PI, -3.0), (3.0, PI)]
-        );
+        assert_eq!(arc_set(3.0, -3.0).intervals(), &[(-PI, -3.0), (3.0, PI)]);
     }
 
     #[test]

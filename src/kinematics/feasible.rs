@@ -492,7 +492,11 @@ pub(crate) fn max_margin_in_with(
             searched.upper[j] = f64::INFINITY;
         }
     }
-    let (psi, m) = max_varying_margin_in(|psi| margin_at(forms, &searched, psi).min(extra(psi)), lo, hi);
+    let (psi, m) = max_varying_margin_in(
+        |psi| margin_at(forms, &searched, psi).min(extra(psi)),
+        lo,
+        hi,
+    );
     (psi, m.min(fixed_margin))
 }
 

@@ -38,8 +38,8 @@ pub use forward::{
     Singularities, SingularityMeasure, arm_angle, arm_plane_angle, flange_pose, forward, residual,
 };
 pub use intervals::{Arc, Interval, IntervalSet};
-pub use inverse::{ArmAngleIk, ElbowCircle};
 pub(crate) use inverse::JointForm;
+pub use inverse::{ArmAngleIk, ElbowCircle};
 pub use models::{MODELS, Model, model};
 pub use mounted::{JointMap, Robot};
 pub use nearest::{Nearest, joint_distance};

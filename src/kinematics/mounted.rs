@@ -10,8 +10,8 @@
 use nalgebra::{Matrix6, Vector3};
 
 use super::angle::wrap_angle;
-use super::error::{KinematicsError, finite};
 use super::constraints::{ConstraintsAt, ElbowConstraints};
+use super::error::{KinematicsError, finite};
 use super::feasible::{
     Extreme, FeasibleSet, NoSolution, best_arm_angle, best_arm_angle_within, feasible_set,
     feasible_set_within, no_solution_reason,
@@ -310,7 +310,10 @@ impl Robot {
     /// The feasible set of the robot's configuration `c`, in the robot's terms: its
     /// configuration, and each joint's extremes in its own angles.
     pub fn feasible_set(&self, ik: &ArmAngleIk, c: Configuration) -> FeasibleSet {
-        self.in_robot_terms(feasible_set(ik, self.model.limits(), self.configuration(c)), c)
+        self.in_robot_terms(
+            feasible_set(ik, self.model.limits(), self.configuration(c)),
+            c,
+        )
     }
 
     /// World constraints in the base frame, where the model (and [`ElbowConstraints::at`] with

@@ -67,7 +67,7 @@ impl Admissible<'_> {
         if self.constraints.is_empty() || joints.is_empty() {
             return joints;
         }
-        joints.intersect(&self.constraints.at(ik).intervals())
+        joints.intersect(self.constraints.at(ik).intervals())
     }
 
     /// The constraints violated by the arm angle `psi` at `ik`'s pose (their indices).

@@ -149,14 +149,12 @@ pub fn plan_line(
         constraints: &req.elbow_constraints,
     };
     let grid = match req.strategy {
-        ArmAngleStrategy::Continuous { .. } => {
-            Some(Grid::new(
+        ArmAngleStrategy::Continuous { .. } => Some(Grid::new(
             &sample_between,
             &guard,
             &req.elbow_constraints,
             &|| check(cancel),
-        )?)
-        }
+        )?),
         _ => None,
     };
     // The continuous strategy ranks the configurations by what their coarse paths cost and

@@ -13,8 +13,7 @@ use super::strategies::JointPath;
 use super::time_law::TimeLaw;
 use crate::kinematics::{
     Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose,
-    Robot, SrsRobot,
-    feasible_intervals, flange_pose, wrap_to_circle,
+    Robot, SrsRobot, feasible_intervals, flange_pose, wrap_to_circle,
 };
 
 /// Relative slack on the stretched duration, so the speeds at it are within the limits after
@@ -112,7 +111,7 @@ impl Plan {
                 if self.band_constraints.is_empty() {
                     joints
                 } else {
-                    joints.intersect(&self.band_constraints.at(&ik).intervals())
+                    joints.intersect(self.band_constraints.at(&ik).intervals())
                 }
             },
         )

@@ -117,7 +117,12 @@ impl<'a> Context<'a> {
 
     /// What is violated at `sample` by arm angle `psi` with joints `q`: the joints outside the
     /// robot's limits (1-based) and the constraints (indices); `None` if nothing is.
-    fn violations(&self, sample: &Sample, psi: f64, q: &Joints) -> Option<(Vec<usize>, Vec<usize>)> {
+    fn violations(
+        &self,
+        sample: &Sample,
+        psi: f64,
+        q: &Joints,
+    ) -> Option<(Vec<usize>, Vec<usize>)> {
         let joints = outside(self.limits, q);
         let admissible = Admissible {
             limits: self.limits,
