@@ -197,9 +197,10 @@ fn dense_check(robot: &Robot, pose: &Pose, items: &[ElbowConstraint], samples: u
     let at = base.at(&ik);
     let mut cut = 0;
     for c in Configuration::ALL {
-        let set = robot.feasible_set_within(&ik, c, &at);
-        assert_eq!(set.constraints.len(), items.len());
-        let mut all: Vec<&IntervalSet> = set.constraints.iter().collect();
+        let constrained = robot.feasible_set_within(&ik, c, &at);
+        let set = &constrained.set;
+        assert_eq!(constrained.constraints.len(), items.len());
+        let mut all: Vec<&IntervalSet> = constrained.constraints.iter().collect();
         all.extend(set.joints.iter().map(|j| &j.intervals));
         let edges = ends(&all);
         for k in 0..=samples {
@@ -211,7 +212,7 @@ fn dense_check(robot: &Robot, pose: &Pose, items: &[ElbowConstraint], samples: u
             let mut ok = robot.limits().violations(&q).is_empty();
             for (i, item) in items.iter().enumerate() {
                 let t = truth(robot, item, &q, psi);
-                let own = set.constraints[i].contains(psi);
+                let own = constrained.constraints[i].contains(psi);
                 if own {
                     assert!(
                         t >= -1e-9,
@@ -230,7 +231,7 @@ fn dense_check(robot: &Robot, pose: &Pose, items: &[ElbowConstraint], samples: u
         }
         // The removed pieces and the set cover the circle, and each piece's causes are exactly
         // what fails at its middle.
-        let removed = set.removed();
+        let removed = constrained.removed();
         let covered = set.intervals.measure()
             + removed
                 .iter()
@@ -304,11 +305,13 @@ fn elbow_above_the_table_and_away_from_a_head() {
     let ik = robot.ik(&pose).unwrap();
     let at = base.at(&ik);
     let set = robot.feasible_set_within(&ik, Configuration::PPP, &at);
+    let own_sets = &set.constraints;
+    let set = &set.set;
     let unconstrained = robot.feasible_set(&ik, Configuration::PPP);
     assert!(!set.intervals.is_empty());
     assert!(set.intervals.measure() < unconstrained.intervals.measure() - 0.1);
     // Both constraints cut something at this pose.
-    for own in &set.constraints {
+    for own in own_sets {
         assert!(!own.is_full() && !own.is_empty(), "{:?}", own.intervals());
     }
 }
@@ -325,7 +328,7 @@ fn best_arm_angle_maximises_the_smaller_of_margin_and_scaled_clearance() {
         let ik = robot.ik(&pose).unwrap();
         let at = base.at(&ik);
         for c in Configuration::ALL {
-            let set = robot.feasible_set_within(&ik, c, &at);
+            let set = robot.feasible_set_within(&ik, c, &at).set;
             let objective = |psi: f64| {
                 let q = robot.solve(&ik, psi, c);
                 let clearance = items
@@ -368,7 +371,13 @@ fn a_constraint_no_arm_angle_meets_empties_the_set() {
     let ik = robot.ik(&pose).unwrap();
     let at = base.at(&ik);
     for c in Configuration::ALL {
-        assert!(robot.feasible_set_within(&ik, c, &at).intervals.is_empty());
+        assert!(
+            robot
+                .feasible_set_within(&ik, c, &at)
+                .set
+                .intervals
+                .is_empty()
+        );
     }
     assert_eq!(
         robot.no_solution_reason_within(&ik, &Configuration::ALL, &at),

@@ -172,12 +172,13 @@ pub async fn feasible(
         }
     };
     let at = constraints.at(&ik);
-    let constrained = !constraints.is_empty();
+    let any = !constraints.is_empty();
     let out: Vec<ConfigurationFeasibility> = configs
         .iter()
         .map(|&c| {
-            let set = robot.feasible_set_within(&ik, c, &at);
-            let best = robot.best_solution_within(&ik, &set, &at);
+            let constrained = robot.feasible_set_within(&ik, c, &at);
+            let set = &constrained.set;
+            let best = robot.best_solution_within(&ik, set, &at);
             ConfigurationFeasibility {
                 configuration: c.into(),
                 intervals: pairs(&set.intervals),
@@ -185,8 +186,8 @@ pub async fn feasible(
                 best_arm_angle: best.map(|b| b.0),
                 best_margin: best.map(|b| b.1),
                 best_clearance: best.and_then(|b| at.region_clearance(b.0)),
-                constraints: constrained.then(|| breakdown(&set.constraints)),
-                removed: set.removed().iter().map(RemovedDto::from).collect(),
+                constraints: any.then(|| breakdown(&constrained.constraints)),
+                removed: constrained.removed().iter().map(RemovedDto::from).collect(),
                 joints: set
                     .joints
                     .iter()
@@ -352,7 +353,7 @@ pub async fn profile(
                 .map(|&psi| at.violated(psi).is_empty())
                 .collect()
         }),
-        feasible_intervals: pairs(&robot.feasible_set_within(&ik, c, &at).intervals),
+        feasible_intervals: pairs(&robot.feasible_set_within(&ik, c, &at).set.intervals),
         arm_angles,
         joints,
         reason: None,

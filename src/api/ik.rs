@@ -183,7 +183,7 @@ fn solve(
         At::Best => configs
             .iter()
             .filter_map(|&c| {
-                let set = robot.feasible_set_within(&ik, c, &within);
+                let set = robot.feasible_set_within(&ik, c, &within).set;
                 robot
                     .best_solution_within(&ik, &set, &within)
                     .map(|(psi, _, q)| solution(robot, pose, c, psi, q))

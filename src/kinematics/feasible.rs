@@ -75,12 +75,22 @@ pub struct JointFeasibility {
 pub struct FeasibleSet {
     /// The configuration.
     pub configuration: Configuration,
-    /// Arm angles at which all seven joints are within limits (and every constraint holds).
+    /// Arm angles at which all seven joints are within limits (and, in a [`ConstrainedSet`],
+    /// every constraint holds).
     pub intervals: IntervalSet,
     /// Per-joint analysis.
     pub joints: [JointFeasibility; 7],
-    /// The arm angles at which each elbow constraint holds, in the constraints' order (empty
-    /// without constraints).
+}
+
+/// A feasible set under elbow constraints: `set.intervals` satisfy the joint limits and every
+/// constraint, and each constraint's own set is beside the joints'. (A separate type rather
+/// than a member of [`FeasibleSet`]: the unconstrained set, built at every waypoint of a plan,
+/// stays as small as it was.)
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConstrainedSet {
+    /// The feasible set, its intervals under the constraints too.
+    pub set: FeasibleSet,
+    /// The arm angles at which each constraint holds, in the constraints' order.
     pub constraints: Vec<IntervalSet>,
 }
 
@@ -102,11 +112,12 @@ pub struct Removed {
     pub causes: Vec<Cause>,
 }
 
-impl FeasibleSet {
+impl ConstrainedSet {
     /// The pieces of the circle outside the set, each split where its causes change, with the
     /// joints and constraints that remove it.
     pub fn removed(&self) -> Vec<Removed> {
         let own: Vec<(Cause, &IntervalSet)> = self
+            .set
             .joints
             .iter()
             .map(|j| (Cause::Joint(j.joint), &j.intervals))
@@ -130,7 +141,7 @@ impl FeasibleSet {
         for w in breaks.windows(2) {
             let (lo, hi) = (w[0], w[1]);
             let mid = 0.5 * (lo + hi);
-            if hi <= lo || self.intervals.contains(mid) {
+            if hi <= lo || self.set.intervals.contains(mid) {
                 continue;
             }
             let causes: Vec<Cause> = own
@@ -346,7 +357,6 @@ pub fn feasible_set(
         configuration,
         intervals,
         joints,
-        constraints: Vec::new(),
     }
 }
 
@@ -357,13 +367,15 @@ pub fn feasible_set_within(
     limits: &JointLimits,
     configuration: Configuration,
     at: &ConstraintsAt<'_>,
-) -> FeasibleSet {
+) -> ConstrainedSet {
     let mut set = feasible_set(ik, limits, configuration);
-    set.constraints = at.sets().to_vec();
     if !at.is_empty() {
         set.intervals = set.intervals.intersect(at.intervals());
     }
-    set
+    ConstrainedSet {
+        set,
+        constraints: at.sets().to_vec(),
+    }
 }
 
 /// Only the feasible intervals of `configuration` (no per-joint analysis): the fast path for

@@ -28,8 +28,8 @@ pub use constraints::{
 };
 pub use error::KinematicsError;
 pub use feasible::{
-    Cause, Extreme, FeasibleSet, JointFeasibility, JointKind, NoSolution, Profile, Removed,
-    best_arm_angle, best_arm_angle_within, best_solution, elbow_limit, feasible_intervals,
+    Cause, ConstrainedSet, Extreme, FeasibleSet, JointFeasibility, JointKind, NoSolution, Profile,
+    Removed, best_arm_angle, best_arm_angle_within, best_solution, elbow_limit, feasible_intervals,
     feasible_set, feasible_set_within, no_solution_reason,
 };
 pub(crate) use feasible::{joint_intervals, max_margin_in_with};

@@ -13,8 +13,8 @@ use super::angle::wrap_angle;
 use super::constraints::{ConstraintsAt, ElbowConstraints};
 use super::error::{KinematicsError, finite};
 use super::feasible::{
-    Extreme, FeasibleSet, NoSolution, best_arm_angle, best_arm_angle_within, feasible_set,
-    feasible_set_within, no_solution_reason,
+    ConstrainedSet, Extreme, FeasibleSet, NoSolution, best_arm_angle, best_arm_angle_within,
+    feasible_set, feasible_set_within, no_solution_reason,
 };
 use super::forward::{ForwardSolution, flange_pose, forward};
 use super::inverse::ArmAngleIk;
@@ -329,9 +329,13 @@ impl Robot {
         ik: &ArmAngleIk,
         c: Configuration,
         at: &ConstraintsAt<'_>,
-    ) -> FeasibleSet {
-        let set = feasible_set_within(ik, self.model.limits(), self.configuration(c), at);
-        self.in_robot_terms(set, c)
+    ) -> ConstrainedSet {
+        let ConstrainedSet { set, constraints } =
+            feasible_set_within(ik, self.model.limits(), self.configuration(c), at);
+        ConstrainedSet {
+            set: self.in_robot_terms(set, c),
+            constraints,
+        }
     }
 
     fn in_robot_terms(&self, mut set: FeasibleSet, c: Configuration) -> FeasibleSet {
@@ -365,7 +369,7 @@ impl Robot {
         .map(|(psi, m)| (psi, m, self.solve(ik, psi, c)))
     }
 
-    /// The robot's joints at the best arm angle of a feasible set from
+    /// The robot's joints at the best arm angle of the set of a [`ConstrainedSet`] from
     /// [`Robot::feasible_set_within`] under the same constraints `at`: the arm angle where the
     /// smaller of the joints' margin and the constraints' scaled clearance is largest, with that
     /// arm angle, the joints' own margin there (rad) and the joints.
