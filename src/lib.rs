@@ -4,7 +4,8 @@
 //!
 //! - [`kinematics`]: the maths of the thesis' chapters 3-5 (robot model, poses, forward
 //!   kinematics, arm-angle inverse kinematics in all 8 configurations, feasible arm-angle
-//!   intervals, the Monte Carlo workspace). No web types.
+//!   intervals, elbow constraints as exact sets of arm angles, the Monte Carlo workspace). No
+//!   web types.
 //! - [`api`]: the HTTP layer: routes, request and response types, problem+json errors and the
 //!   OpenAPI document. It converts JSON to kinematics types and back, nothing more.
 //! - [`planning`]: straight-line trajectories inside the feasible arm-angle band, time laws

@@ -347,6 +347,28 @@ impl ElbowConstraints {
 
     /// The constraints at the pose `ik` solves: each one's set of arm angles, and their
     /// intersection.
+    ///
+    /// ```
+    /// use nalgebra::{Matrix3, Vector3};
+    /// use swivel::kinematics::{ArmAngleIk, ElbowConstraint, ElbowConstraints, Parts, Pose, SrsRobot};
+    /// let pose = Pose::new(Matrix3::identity(), Vector3::new(-0.003, 0.3, 0.5));
+    /// let ik = ArmAngleIk::new(&SrsRobot::LWA, &pose).unwrap();
+    /// // The elbow stays above z = 0.5 (in the frame of the pose: the model's base).
+    /// let above = ElbowConstraints::new(vec![ElbowConstraint::HalfSpace {
+    ///     normal: Vector3::z(),
+    ///     offset: 0.5,
+    ///     parts: Parts::ELBOW,
+    ///     clearance: 0.0,
+    /// }])
+    /// .unwrap();
+    /// let at = above.at(&ik);
+    /// let set = at.intervals();
+    /// assert!(!set.is_empty() && !set.is_full());
+    /// for k in 0..1000 {
+    ///     let psi = -3.14159 + 6.28318 * k as f64 / 1000.0;
+    ///     assert_eq!(set.contains(psi), ik.elbow(psi).z >= 0.5);
+    /// }
+    /// ```
     pub fn at(&self, ik: &ArmAngleIk) -> ConstraintsAt<'_> {
         let circle = ik.elbow_circle();
         let sets: Vec<IntervalSet> = self.items.iter().map(|c| local(c, &circle).set()).collect();

@@ -8,7 +8,8 @@
 //! - `time_law`: s(t).
 //! - `sample`: the path sampled, and the arm-plane transport that joins samples across the
 //!   arm angle's own singularity.
-//! - `band`: the planner's guarded limits, arcs of the band, and where a band closes.
+//! - `band`: the planner's guarded limits, what is admissible (limits and elbow constraints, the
+//!   one test every strategy asks), arcs of the band, and where a band closes.
 //! - `search`: the continuous strategy's grid search over all 8 configurations.
 //! - `strategies`: continuous, fraction, max-margin and fixed arm angles.
 //! - `continuity`: the one check every plan passes: no joint jumps.
