@@ -17,6 +17,7 @@ use utoipa::ToSchema;
 use super::AppState;
 use super::arm_angle::pairs;
 use super::budget::{self, Reservation};
+use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
 use super::formats;
@@ -212,6 +213,10 @@ pub struct LineRequestDto {
     /// The partial plan ends at the waypoint before the failure and stops there (at rest,
     /// except under `linear`), in the configuration that got farthest. Default false.
     pub allow_partial: Option<bool>,
+    /// At most 64 constraints on the elbow and the links (world frame): every waypoint
+    /// satisfies them, and every strategy keeps to the band they leave.
+    #[schema(max_items = 64)]
+    pub elbow_constraints: Option<Vec<ElbowConstraintDto>>,
 }
 
 /// A pose in a plan: position and quaternion.
@@ -460,6 +465,8 @@ impl LineRequestDto {
         request.strategy = strategy;
         request.speed = speed;
         request.allow_partial = self.allow_partial.unwrap_or(false);
+        request.elbow_constraints =
+            to_constraints(&self.elbow_constraints, &format!("{at}/elbow_constraints"))?;
         let include_bands = self
             .include
             .as_ref()
@@ -557,6 +564,7 @@ fn plan_error(e: &PlanError) -> ApiError {
             waypoint,
             s,
             joints,
+            constraints,
             configuration,
         } => {
             located(
@@ -567,6 +575,7 @@ fn plan_error(e: &PlanError) -> ApiError {
                 joints,
                 *configuration,
             );
+            ext.insert("blocking_constraints".into(), json!(constraints));
             "The feasible arm-angle band closes"
         }
         PlanError::Discontinuous {
@@ -582,6 +591,7 @@ fn plan_error(e: &PlanError) -> ApiError {
             waypoint,
             s,
             joints,
+            constraints,
             configuration,
             ..
         } => {
@@ -593,6 +603,7 @@ fn plan_error(e: &PlanError) -> ApiError {
                 joints,
                 *configuration,
             );
+            ext.insert("blocking_constraints".into(), json!(constraints));
             "The fixed arm angle leaves the joint limits"
         }
         PlanError::TooFast {
@@ -740,7 +751,7 @@ pub async fn plan_blocking(state: &AppState, prepared: Prepared) -> Result<Answe
         )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid request, or no plan: `code` (out_of_reach, elbow_limit, band_closed, discontinuous, fixed_arm_angle_infeasible, too_fast) with `waypoint`, `s`, `blocking_joints` (band_closed, fixed_arm_angle_infeasible: the joints whose limits stop it) or `joints` (discontinuous: the joints that would jump), `configuration`, `minimum_duration`", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request, or no plan: `code` (out_of_reach, elbow_limit, band_closed, discontinuous, fixed_arm_angle_infeasible, too_fast) with `waypoint`, `s`, `blocking_joints` and `blocking_constraints` (band_closed, fixed_arm_angle_infeasible: the joints whose limits, and the indices of the elbow constraints that, stop it) or `joints` (discontinuous: the joints that would jump), `configuration`, `minimum_duration`", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn line(
     State(state): State<AppState>,

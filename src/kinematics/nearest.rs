@@ -21,7 +21,7 @@ use smallvec::SmallVec;
 
 use super::angle::wrap_to_circle;
 use super::feasible::feasible_intervals;
-use super::intervals::TrigForm;
+use super::intervals::{IntervalSet, TrigForm};
 use super::inverse::{ArmAngleIk, JointForm};
 use super::mounted::Robot;
 use super::robot::{Configuration, J4, JointLimits, Joints, Sign};
@@ -82,6 +82,17 @@ impl Robot {
         seed: &Joints,
         configurations: &[Configuration],
     ) -> Vec<Nearest> {
+        self.nearest_within(ik, seed, configurations, &IntervalSet::full())
+    }
+
+    /// [`Robot::nearest`] over the arm angles of `allowed` only (the elbow constraints' set).
+    pub fn nearest_within(
+        &self,
+        ik: &ArmAngleIk,
+        seed: &Joints,
+        configurations: &[Configuration],
+        allowed: &IntervalSet,
+    ) -> Vec<Nearest> {
         // Distances are the same in the model's joints: q = direction * (q_dh - offset) keeps
         // |wrap(q - seed)| = |wrap(q_dh - seed_dh)|.
         let seed_dh = self.to_model_joints(seed);
@@ -98,7 +109,10 @@ impl Robot {
             }
             let mut branch: Option<Branch> = None;
             for (c, model) in wanted {
-                let set = feasible_intervals(ik, limits, model);
+                let mut set = feasible_intervals(ik, limits, model);
+                if !allowed.is_full() {
+                    set = set.intersect(allowed);
+                }
                 if set.is_empty() {
                     continue;
                 }

@@ -232,11 +232,15 @@ fn plan_part(
         samples: &samples,
         limits,
         guard: &guard,
+        constraints: &req.elbow_constraints,
     };
     let grid = match req.strategy {
-        ArmAngleStrategy::Continuous { .. } => {
-            Some(Grid::new(&sample_between, &guard, &|| check(cancel))?)
-        }
+        ArmAngleStrategy::Continuous { .. } => Some(Grid::new(
+            &sample_between,
+            &guard,
+            &req.elbow_constraints,
+            &|| check(cancel),
+        )?),
         _ => None,
     };
     // The continuous strategy ranks the configurations by what their coarse paths cost and
@@ -316,6 +320,7 @@ fn plan_part(
             &failures,
             &sample_near,
             band_limits,
+            &req.elbow_constraints,
             ss,
             req.strategy,
         ));
@@ -351,6 +356,7 @@ fn plan_part(
         checked_times,
         band_limits: *band_limits,
         part,
+        band_constraints: req.elbow_constraints.clone(),
     }
     .plan()?;
     // The plan begins and ends at the given joints exactly (the solver reproduces them to

@@ -12,8 +12,8 @@ use super::search::singularity_measure;
 use super::strategies::JointPath;
 use super::time_law::TimeLaw;
 use crate::kinematics::{
-    Configuration, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose, Robot, SrsRobot,
-    feasible_intervals, flange_pose, wrap_to_circle,
+    Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose,
+    Robot, SrsRobot, feasible_intervals, flange_pose, wrap_to_circle,
 };
 
 /// Relative slack on the stretched duration, so the speeds at it are within the limits after
@@ -96,6 +96,8 @@ pub struct Plan {
     pub fraction: f64,
     /// Why a partial plan stops: the error the whole line fails with. None for a whole plan.
     pub failure: Option<PlanError>,
+    /// The elbow constraints of the band, in the model's base frame.
+    pub band_constraints: ElbowConstraints,
 }
 
 impl Plan {
@@ -106,11 +108,16 @@ impl Plan {
         robot.ik(&waypoint.pose).map_or_else(
             |_| IntervalSet::empty(),
             |ik| {
-                feasible_intervals(
+                let joints = feasible_intervals(
                     &ik,
                     &self.band_limits,
                     robot.configuration(self.configuration),
-                )
+                );
+                if self.band_constraints.is_empty() {
+                    joints
+                } else {
+                    joints.intersect(self.band_constraints.at(&ik).intervals())
+                }
             },
         )
     }
@@ -133,6 +140,8 @@ pub(crate) struct Finished<'a> {
     pub band_limits: JointLimits,
     /// The stretch of the line planned: each waypoint's normalised time and s.
     pub part: &'a Part,
+    /// The elbow constraints of the band, in the model's base frame.
+    pub band_constraints: ElbowConstraints,
 }
 
 /// The stretch of a line a plan covers, and when it passes each waypoint: the whole line, or
@@ -270,6 +279,7 @@ impl Finished<'_> {
             checked_times,
             band_limits,
             part,
+            band_constraints,
         } = self;
         let q = &joints.q;
         let n = q.len();
@@ -379,6 +389,7 @@ impl Finished<'_> {
             band_limits,
             fraction: part.reach,
             failure: None,
+            band_constraints,
         })
     }
 }

@@ -4,7 +4,7 @@ use std::f64::consts::PI;
 
 use super::error::PlanError;
 use super::time_law::TimeLaw;
-use crate::kinematics::{Configuration, Joints, Pose, SrsRobot, flange_pose};
+use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, SrsRobot, flange_pose};
 
 /// Largest number of waypoints of one plan.
 pub const MAX_WAYPOINTS: usize = 100_000;
@@ -119,6 +119,10 @@ pub struct LineRequest {
     /// [`crate::planning::Plan::fraction`] and [`crate::planning::Plan::failure`] say how far
     /// and why.
     pub allow_partial: bool,
+    /// Constraints on the elbow and the links, in the frame of `start` and `goal` (the model's
+    /// base for [`crate::planning::plan_line`], the world for [`crate::planning::plan_robot`]):
+    /// every waypoint satisfies them, and the band every strategy follows is the constrained one.
+    pub elbow_constraints: ElbowConstraints,
 }
 
 impl LineRequest {
@@ -138,6 +142,7 @@ impl LineRequest {
             start_joints: None,
             goal_joints: None,
             allow_partial: false,
+            elbow_constraints: ElbowConstraints::none(),
         }
     }
 
