@@ -295,3 +295,43 @@ async fn the_stream_streams_a_partial_plan_and_says_so() {
     assert_eq!(done["fraction"], rest["fraction"]);
     assert_eq!(done["failure"]["code"], "out_of_reach");
 }
+
+#[tokio::test]
+async fn an_obstacle_that_closes_the_band_stops_the_plan_clear_of_it() {
+    // A ball around the elbow circle of the X line's goal, 3 cm wider than it: the band closes
+    // where the elbow can no longer keep out; the partial plan goes as far as it can, clear of
+    // the ball at every waypoint.
+    let base = start_server().await;
+    let robot = swivel::kinematics::Robot::from(SrsRobot::LWA);
+    let goal = swivel::kinematics::Pose::new(
+        nalgebra::Matrix3::identity(),
+        nalgebra::Vector3::new(-0.2, -0.6, 0.3),
+    );
+    let ik = robot.ik(&goal).unwrap();
+    let points: Vec<nalgebra::Vector3<f64>> = (0..360)
+        .map(|k| {
+            let psi = -std::f64::consts::PI + 2.0 * std::f64::consts::PI * k as f64 / 360.0;
+            robot.elbow(&ik, psi)
+        })
+        .collect();
+    let centre = points.iter().sum::<nalgebra::Vector3<f64>>() / 360.0;
+    let radius = points
+        .iter()
+        .map(|p| (p - centre).norm())
+        .fold(0.0, f64::max)
+        + 0.03;
+    let mut body = line([0.2, -0.6, 0.3], [-0.2, -0.6, 0.3], 100);
+    body["elbow_constraints"] = json!([
+        {"type": "sphere", "center": [centre.x, centre.y, centre.z], "radius": radius}]);
+    let (problem, plan) = partial(&base, &body).await;
+    assert_eq!(problem["code"], "band_closed");
+    assert_eq!(plan["failure"]["blocking_constraints"], json!([0]));
+    assert!(f(&plan["fraction"]) < f(&problem["s"]));
+    for w in plan["waypoints"].as_array().unwrap() {
+        let elbow = forward(&SrsRobot::LWA, &seven(&w["joints"]))
+            .unwrap()
+            .points
+            .elbow;
+        assert!((elbow - centre).norm() >= radius - 1e-9, "{w}");
+    }
+}
