@@ -1,6 +1,8 @@
 //! The dashboard in a real headless Chromium (WebDriver through chromedriver) against the real
-//! server: plan the thesis' X line, an unreachable goal, the self-motion view; screenshots of
-//! each go to target/dashboard-*.png.
+//! server: plan the thesis' X line and look at every view (the 3D arm, positions, velocities,
+//! accelerations, paths), rotate the 3D view, download the exports, plan on an iiwa 7 and from
+//! start joints, an unreachable goal, the self-motion view; screenshots of each go to
+//! /tmp/dash-*.png (desktop and phone width).
 //!
 //! Ignored by default because it needs Debian's `chromium` and `chromium-driver`; `.ci/run`
 //! installs both and runs it with `--include-ignored`. It fails, never skips, when they are
@@ -15,8 +17,8 @@ use serde_json::{Value, json};
 mod common;
 use common::start_server;
 
-/// chromedriver and the profile directory its browser uses.
-struct Driver(Child, String);
+/// chromedriver, the profile directory its browser uses and the browser's download directory.
+struct Driver(Child, String, std::path::PathBuf);
 
 impl Drop for Driver {
     // The browsers chromedriver started go with it, even when the test fails half-way: they are
@@ -29,6 +31,7 @@ impl Drop for Driver {
             .status();
         let _ = self.0.kill();
         let _ = self.0.wait();
+        let _ = std::fs::remove_dir_all(&self.2);
     }
 }
 
@@ -60,13 +63,18 @@ async fn browser() -> (Driver, Client) {
         .spawn()
         .expect("chromedriver starts");
     let profile = std::env::temp_dir().join(format!("swivel-chrome-{port}"));
-    let driver = Driver(child, profile.display().to_string());
+    let downloads = std::env::temp_dir().join(format!("swivel-downloads-{port}"));
+    std::fs::create_dir_all(&downloads).unwrap();
+    let driver = Driver(child, profile.display().to_string(), downloads.clone());
     let caps = json!({
         "goog:chromeOptions": {
             "binary": chrome,
             "args": ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--disable-quic",
                      "--no-first-run", "--disable-background-networking", "--disable-component-update",
-                     "--disable-sync", "--window-size=1280,800", format!("--user-data-dir={}", profile.display())]
+                     "--disable-sync", "--window-size=1280,800", format!("--user-data-dir={}", profile.display())],
+            "prefs": {"download.default_directory": downloads.display().to_string(),
+                      "download.prompt_for_download": false,
+                      "profile.default_content_setting_values.automatic_downloads": 1}
         }
     });
     let serde_json::Value::Object(caps) = caps else {
@@ -121,19 +129,126 @@ async fn wait_until(c: &Client, script: &str, what: &str) {
     screenshot(c, "timeout").await;
     let state = c
         .execute(
-            "return [document.getElementById('status').textContent, document.getElementById('error').textContent, window.swivelErrors];",
+            "return [document.getElementById('status').textContent, document.getElementById('connection').textContent, document.getElementById('error').textContent, window.swivelErrors];",
             vec![],
         )
         .await
         .unwrap();
-    panic!("timed out waiting for {what}; status, error, page errors: {state}");
+    panic!("timed out waiting for {what}; status, connection, error, page errors: {state}");
 }
 
+/// A screenshot of the window as it is, to /tmp/dash-NAME.png.
 async fn screenshot(c: &Client, name: &str) {
     let png = c.screenshot().await.unwrap();
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
-    std::fs::create_dir_all(&dir).unwrap();
-    std::fs::write(dir.join(format!("dashboard-{name}.png")), png).unwrap();
+    std::fs::write(std::env::temp_dir().join(format!("dash-{name}.png")), png).unwrap();
+}
+
+/// Click the element with this test id, scrolled to the middle of the window first (the form's
+/// sticky Plan button would cover it at the bottom edge).
+async fn click(c: &Client, id: &str) {
+    let e = by_test_id(c, id).await;
+    c.execute(
+        "arguments[0].scrollIntoView({block: 'center'});",
+        vec![serde_json::to_value(&e).unwrap()],
+    )
+    .await
+    .unwrap();
+    e.click().await.unwrap();
+}
+
+/// A screenshot of the element with this test id, to /tmp/dash-NAME.png.
+async fn element_shot(c: &Client, id: &str, name: &str) {
+    let e = by_test_id(c, id).await;
+    // In view first: Chromium paints an element below the fold only in part.
+    c.execute(
+        "arguments[0].scrollIntoView({block: 'center'});",
+        vec![serde_json::to_value(&e).unwrap()],
+    )
+    .await
+    .unwrap();
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let png = e.screenshot().await.unwrap();
+    std::fs::write(std::env::temp_dir().join(format!("dash-{name}.png")), png).unwrap();
+}
+
+/// A screenshot of the window scrolled to the element with this test id.
+async fn scrolled_shot(c: &Client, id: &str, name: &str) {
+    let e = by_test_id(c, id).await;
+    c.execute(
+        "arguments[0].scrollIntoView({block: 'start'}); window.scrollBy(0, -60);",
+        vec![serde_json::to_value(&e).unwrap()],
+    )
+    .await
+    .unwrap();
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    screenshot(c, name).await;
+}
+
+/// A screenshot of the whole page at this width (the window made as tall as the page).
+async fn full_page(c: &Client, width: u32, name: &str) {
+    c.set_window_size(width, 900).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let height = c
+        .execute("return document.documentElement.scrollHeight;", vec![])
+        .await
+        .unwrap()
+        .as_u64()
+        .unwrap() as u32;
+    c.set_window_size(width, height.clamp(900, 6000) + 120)
+        .await
+        .unwrap();
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    screenshot(c, name).await;
+}
+
+async fn js(c: &Client, script: &str) -> Value {
+    c.execute(script, vec![]).await.unwrap()
+}
+
+/// A file the browser downloaded, once it is complete.
+async fn downloaded(dir: &std::path::Path, name: &str) -> String {
+    let path = dir.join(name);
+    for _ in 0..100 {
+        if let Ok(text) = std::fs::read_to_string(&path)
+            && !text.is_empty()
+        {
+            return text;
+        }
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let listing: Vec<_> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    panic!("no download {name} in {}: {listing:?}", dir.display());
+}
+
+async fn plan_and_wait(c: &Client, what: &str) {
+    click(c, "plan").await;
+    wait_until(
+        c,
+        "return document.getElementById('status').textContent.startsWith('planned');",
+        what,
+    )
+    .await;
+}
+
+/// Pairs of legend or title texts that overlap, in every plot under the element with this id.
+async fn overlapping_labels(c: &Client, id: &str) -> Value {
+    js(
+        c,
+        &format!(
+            "const out = []; for (const svg of document.querySelectorAll('[data-testid=\"{id}\"] svg')) {{ \
+               const texts = [...svg.querySelectorAll('text.legend, text[font-weight=\"600\"]')].map(t => [t.textContent, t.getBBox()]); \
+               for (let i = 0; i < texts.length; i++) for (let k = i + 1; k < texts.length; k++) {{ \
+                 const [a, A] = texts[i], [b, B] = texts[k]; \
+                 if (A.x < B.x + B.width && B.x < A.x + A.width && A.y < B.y + B.height && B.y < A.y + A.height) out.push([a, b]); \
+                 }} \
+               for (const [a, A] of texts) if (A.x + A.width > +svg.getAttribute('width') + 1) out.push([a, 'the right edge']); }} \
+             return out;"
+        ),
+    )
+    .await
 }
 
 fn points(all: &[(String, usize)], name: &str) -> Option<usize> {
@@ -144,24 +259,29 @@ fn points(all: &[(String, usize)], name: &str) -> Option<usize> {
 #[ignore = "needs chromium and chromedriver; bash .ci/run installs them and runs this test"]
 async fn dashboard_plans_and_shows_errors_and_self_motion() {
     let base = start_server().await;
-    let (_driver, c) = browser().await;
+    let (driver, c) = browser().await;
+    let downloads = driver.2.clone();
     c.goto(&format!("{base}/")).await.unwrap();
     wait_until(
         &c,
-        "return document.getElementById('status').textContent === 'connected';",
+        "return document.getElementById('connection').dataset.state === 'connected';",
         "the WebSocket",
     )
     .await;
-
-    // The thesis' X line.
-    by_test_id(&c, "preset-x-line").await.click().await.unwrap();
-    by_test_id(&c, "plan").await.click().await.unwrap();
-    wait_until(
+    // Before any plan the plots say so, with no made-up axes.
+    let empty = js(
         &c,
-        "return document.getElementById('status').textContent.startsWith('planned');",
-        "the plan",
+        "return document.querySelector('[data-testid=\"joint-plot\"] svg').getAttribute('data-empty');",
     )
     .await;
+    assert!(
+        empty.as_str().unwrap_or("").starts_with("No plan"),
+        "{empty}"
+    );
+
+    // The thesis' X line.
+    click(&c, "preset-x-line").await;
+    plan_and_wait(&c, "the plan").await;
     let visible = c
         .execute(
             "return document.querySelector('[data-testid=\"joint-plot\"]').offsetParent !== null;",
@@ -170,14 +290,31 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
         .await
         .unwrap();
     assert_eq!(visible, json!(true));
+    for plot in ["joint-plot", "velocity-plot", "acceleration-plot"] {
+        let drawn = series(&c, plot).await;
+        for j in 1..=7 {
+            assert_eq!(
+                points(&drawn, &format!("q{j}")),
+                Some(100),
+                "{plot} q{j}: {drawn:?}"
+            );
+        }
+    }
+    // Each joint's plot has its own two limits (the LWA has no speed limits).
     let joints = series(&c, "joint-plot").await;
     for j in 1..=7 {
-        assert_eq!(
-            points(&joints, &format!("q{j}")),
-            Some(100),
-            "joint trace q{j}: {joints:?}"
-        );
+        for side in ["lower", "upper"] {
+            assert_eq!(
+                points(&joints, &format!("q{j}-{side}-limit")),
+                Some(2),
+                "{joints:?}"
+            );
+        }
     }
+    assert_eq!(
+        points(&series(&c, "velocity-plot").await, "q1-upper-limit"),
+        None
+    );
     let band = series(&c, "band-plot").await;
     assert!(points(&band, "band").unwrap_or(0) >= 100, "{band:?}");
     assert_eq!(points(&band, "arm-angle"), Some(100));
@@ -187,15 +324,198 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     ] {
         assert_eq!(points(&paths, p), Some(100), "{p}: {paths:?}");
     }
+    for p in ["start-xy", "goal-xy", "arm-xz"] {
+        assert!(points(&paths, p).is_some(), "{p}: {paths:?}");
+    }
+    // The path plots' axes hold the whole arm: the base (0, 0) is inside the XZ plot's frame.
+    let base_inside = js(
+        &c,
+        "const svg = document.querySelectorAll('[data-testid=\"path-plot\"] svg')[1]; \
+         const arm = svg.querySelector('[data-series=\"arm-xz\"]').getAttribute('d'); \
+         const [x, y] = arm.slice(1).split(/[ML]/)[0].split(',').map(Number); \
+         const f = svg.querySelector('rect.frame'); \
+         return x > +f.getAttribute('x') && x < +f.getAttribute('x') + +f.getAttribute('width') \
+             && y > +f.getAttribute('y') && y < +f.getAttribute('y') + +f.getAttribute('height');",
+    )
+    .await;
+    assert_eq!(base_inside, json!(true), "the base is off the XZ plot");
     let summary = by_test_id(&c, "summary").await.text().await.unwrap();
-    assert!(summary.contains("configuration"), "{summary}");
     assert!(
         summary
             .lines()
             .any(|l| l.starts_with("configuration") && (l.contains('+') || l.contains('-'))),
         "{summary}"
     );
-    screenshot(&c, "plan").await;
+
+    // The plan as the API sends it.
+    let plan = js(&c, "return window.swivelPlan;").await;
+    let wps = plan["waypoints"].as_array().expect("swivelPlan.waypoints");
+    assert_eq!(wps.len(), 100);
+    assert_eq!(plan["joint_names"][0], "joint_1");
+    assert!(plan["summary"]["path_length"].as_f64().unwrap() > 0.39);
+    assert!(wps[0].get("type").is_none() && wps[0].get("id").is_none());
+    assert_eq!(wps[0]["velocities"].as_array().unwrap().len(), 7);
+
+    // The 3D view: the arm's five points where /v1/fk puts them, the paths, the circle.
+    let arm3d = series(&c, "arm-3d").await;
+    assert_eq!(points(&arm3d, "arm"), Some(5), "{arm3d:?}");
+    assert_eq!(points(&arm3d, "elbow-path"), Some(100), "{arm3d:?}");
+    assert_eq!(points(&arm3d, "tool-path"), Some(100), "{arm3d:?}");
+    assert!(points(&arm3d, "redundancy-circle").unwrap_or(0) >= 36);
+    assert_eq!(points(&arm3d, "start"), Some(1));
+    assert_eq!(points(&arm3d, "goal"), Some(1));
+    let arm_coords = async |c: &Client| -> Vec<Vec<f64>> {
+        let v = js(
+            c,
+            "return JSON.parse(document.querySelector('[data-testid=\"arm-3d\"] [data-series=\"arm\"]').getAttribute('data-coords'));",
+        )
+        .await;
+        serde_json::from_value(v).unwrap()
+    };
+    let fk_points = async |joints: &Value, robot: Value| -> Vec<Vec<f64>> {
+        let (status, fk) =
+            common::post(&base, "/v1/fk", &json!({"joints": joints, "robot": robot})).await;
+        assert_eq!(status, 200, "{fk}");
+        let p = &fk["points"];
+        ["shoulder", "elbow", "wrist", "flange"]
+            .iter()
+            .map(|k| serde_json::from_value(p[k].clone()).unwrap())
+            .collect()
+    };
+    let close = |a: &[Vec<f64>], b: &[Vec<f64>]| {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(p, q)| p.iter().zip(q).all(|(x, y)| (x - y).abs() < 1e-5))
+    };
+    let drawn = arm_coords(&c).await;
+    assert_eq!(drawn[0], vec![0.0, 0.0, 0.0], "the base");
+    let fk = fk_points(&wps[0]["joints"], json!({"model": "lwa"})).await;
+    assert!(close(&drawn[1..], &fk), "3D arm {drawn:?}, FK {fk:?}");
+
+    // The slider moves the arm: at waypoint 60 the 3D arm is FK of waypoint 60's joints.
+    js(
+        &c,
+        "const s = document.getElementById('slider'); s.value = 60; s.dispatchEvent(new Event('input'));",
+    )
+    .await;
+    let drawn = arm_coords(&c).await;
+    let fk = fk_points(&wps[60]["joints"], json!({"model": "lwa"})).await;
+    assert!(close(&drawn[1..], &fk), "3D arm at 60 {drawn:?}, FK {fk:?}");
+    let cursor_moved = js(
+        &c,
+        "return [...document.querySelectorAll('[data-testid=\"velocity-plot\"] line.cursor')].every(l => l.getAttribute('visibility') === 'visible');",
+    )
+    .await;
+    assert_eq!(cursor_moved, json!(true));
+
+    // Orbit by dragging: the view and the projected points change; reset brings them back.
+    let view = async |c: &Client| {
+        js(
+            c,
+            "const svg = document.querySelector('[data-testid=\"arm-3d\"] svg'); \
+             return [svg.getAttribute('data-view'), svg.querySelector('[data-series=\"arm\"]').getAttribute('d')];",
+        )
+        .await
+    };
+    let before = view(&c).await;
+    let svg = c
+        .find(Locator::Css("[data-testid=\"arm-3d\"] svg"))
+        .await
+        .unwrap();
+    use fantoccini::actions::{InputSource, MOUSE_BUTTON_LEFT, MouseActions, PointerAction};
+    let drag = MouseActions::new("mouse".into())
+        .then(PointerAction::MoveToElement {
+            element: svg.clone(),
+            duration: None,
+            x: 0.0,
+            y: 0.0,
+        })
+        .then(PointerAction::Down {
+            button: MOUSE_BUTTON_LEFT,
+        })
+        .then(PointerAction::MoveBy {
+            duration: Some(Duration::from_millis(200)),
+            x: 80.0,
+            y: 30.0,
+        })
+        .then(PointerAction::Up {
+            button: MOUSE_BUTTON_LEFT,
+        });
+    c.perform_actions(drag).await.unwrap();
+    let after = view(&c).await;
+    assert_ne!(before[0], after[0], "the view did not rotate");
+    assert_ne!(before[1], after[1], "the projected arm did not move");
+    js(
+        &c,
+        "document.querySelector('[data-testid=\"arm-3d\"] svg').dispatchEvent(new WheelEvent('wheel', {deltaY: -300, cancelable: true}));",
+    )
+    .await;
+    let zoomed = view(&c).await;
+    assert!(
+        zoomed[0].as_str().unwrap().contains("zoom=1.57"),
+        "{zoomed}"
+    );
+    click(&c, "arm-3d-reset").await;
+    assert_eq!(view(&c).await, before);
+
+    // Play runs the slider to the end, the 3D arm with it.
+    click(&c, "play").await;
+    wait_until(
+        &c,
+        "return document.getElementById('slider').value === '99' && document.getElementById('play').textContent === '▶';",
+        "play to reach the end",
+    )
+    .await;
+    let drawn = arm_coords(&c).await;
+    let fk = fk_points(&wps[99]["joints"], json!({"model": "lwa"})).await;
+    assert!(close(&drawn[1..], &fk), "3D arm at the end {drawn:?}");
+
+    // No legend runs into another or into a title.
+    for id in ["joint-plot", "velocity-plot", "band-plot", "path-plot"] {
+        assert_eq!(overlapping_labels(&c, id).await, json!([]), "{id}");
+    }
+    screenshot(&c, "desktop").await;
+    for id in [
+        "arm-3d",
+        "joint-plot",
+        "velocity-plot",
+        "acceleration-plot",
+        "path-plot",
+        "band-plot",
+    ] {
+        element_shot(&c, id, &format!("desktop-{id}")).await;
+    }
+    full_page(&c, 1280, "desktop-plan").await;
+    c.set_window_size(1280, 800).await.unwrap();
+
+    // Exports: the plan as JSON, CSV and JointTrajectory, the plots as SVG.
+    click(&c, "export-json").await;
+    let exported: Value = serde_json::from_str(&downloaded(&downloads, "swivel-plan.json").await)
+        .expect("the JSON export parses");
+    assert_eq!(exported, plan, "the JSON export is window.swivelPlan");
+    click(&c, "export-csv").await;
+    let csv = downloaded(&downloads, "swivel-plan.csv").await;
+    let lines: Vec<_> = csv.lines().collect();
+    assert!(lines[0].starts_with("t,s,q1,"), "{}", lines[0]);
+    assert_eq!(lines.len(), 101, "a header and 100 waypoints");
+    let columns = lines[0].split(',').count();
+    for l in &lines[1..] {
+        let values: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+        assert_eq!(values.len(), columns);
+    }
+    let q1: f64 = lines[1].split(',').nth(2).unwrap().parse().unwrap();
+    assert!((q1 - wps[0]["joints"][0].as_f64().unwrap()).abs() < 1e-12);
+    click(&c, "export-joint-trajectory").await;
+    let jt: Value =
+        serde_json::from_str(&downloaded(&downloads, "swivel-joint-trajectory.json").await)
+            .expect("the JointTrajectory export parses");
+    assert_eq!(jt["joint_names"], plan["joint_names"]);
+    assert_eq!(jt["points"].as_array().unwrap().len(), 100);
+    assert_eq!(jt["points"][0]["positions"], wps[0]["joints"]);
+    click(&c, "export-svg").await;
+    let svg = downloaded(&downloads, "swivel-plots.svg").await;
+    assert!(svg.starts_with("<?xml") && svg.contains("data-series=\"q1\""));
 
     // The same line with both orientations given as quaternions.
     c.execute(
@@ -205,21 +525,116 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     )
     .await
     .unwrap();
-    by_test_id(&c, "plan").await.click().await.unwrap();
-    wait_until(
+    plan_and_wait(&c, "the quaternion plan").await;
+    assert_eq!(points(&series(&c, "joint-plot").await, "q1"), Some(100));
+    click(&c, "preset-x-line").await;
+
+    // The iiwa 7: its joint names, and its speed limits drawn and kept.
+    js(
         &c,
-        "return document.getElementById('status').textContent.startsWith('planned');",
-        "the quaternion plan",
+        "const s = document.querySelector('[data-testid=\"robot-select\"]'); s.value = 'iiwa7'; s.dispatchEvent(new Event('change'));",
     )
     .await;
-    assert_eq!(points(&series(&c, "joint-plot").await, "q1"), Some(100));
-    by_test_id(&c, "preset-x-line").await.click().await.unwrap();
+    plan_and_wait(&c, "the iiwa 7 plan").await;
+    let iiwa = js(&c, "return window.swivelPlan;").await;
+    assert_eq!(iiwa["joint_names"][0], "A1");
+    let velocities = series(&c, "velocity-plot").await;
+    for j in 1..=7 {
+        assert_eq!(points(&velocities, &format!("q{j}")), Some(100));
+        assert_eq!(points(&velocities, &format!("q{j}-upper-limit")), Some(2));
+    }
+    let (_, robots) = {
+        let r = reqwest::get(format!("{base}/v1/robots/iiwa7"))
+            .await
+            .unwrap();
+        (r.status(), r.json::<Value>().await.unwrap())
+    };
+    let speed = robots["joint_velocity_limits"].as_array().unwrap();
+    for w in iiwa["waypoints"].as_array().unwrap() {
+        for (v, limit) in w["velocities"].as_array().unwrap().iter().zip(speed) {
+            assert!(v.as_f64().unwrap().abs() <= limit.as_f64().unwrap() + 1e-9);
+        }
+    }
+    let drawn = arm_coords(&c).await;
+    let fk = fk_points(&iiwa["waypoints"][0]["joints"], json!({"model": "iiwa7"})).await;
+    assert!(close(&drawn[1..], &fk), "iiwa 3D arm {drawn:?}, FK {fk:?}");
+    element_shot(&c, "velocity-plot", "desktop-iiwa7-velocity-plot").await;
+    element_shot(&c, "arm-3d", "desktop-iiwa7-arm-3d").await;
+    full_page(&c, 1280, "desktop-iiwa7").await;
+    c.set_window_size(1280, 800).await.unwrap();
 
-    // An unreachable goal shows the planner's message where the person is looking.
+    // A tool 5 cm out and 5 cm beyond the flange, pitched by 20 deg: the 3D arm still ends at FK's flange.
+    js(
+        &c,
+        "const s = document.querySelector('[data-testid=\"robot-select\"]'); s.value = 'lwa'; s.dispatchEvent(new Event('change')); \
+         document.getElementById('tool-x').value = '0.05'; document.getElementById('tool-z').value = '0.05'; document.getElementById('tool-pitch').value = '20';",
+    )
+    .await;
+    plan_and_wait(&c, "the plan with a tool").await;
+    let tooled = js(&c, "return window.swivelPlan;").await;
+    let drawn = arm_coords(&c).await;
+    let tool = json!({"model": "lwa", "tool": {"position": [0.05, 0, 0.05], "rotation": [
+        [20f64.to_radians().cos(), 0, 20f64.to_radians().sin()], [0, 1, 0],
+        [-(20f64.to_radians().sin()), 0, 20f64.to_radians().cos()]]}});
+    let fk = fk_points(&tooled["waypoints"][0]["joints"], tool).await;
+    assert!(
+        close(&drawn[1..], &fk),
+        "3D arm with a tool {drawn:?}, FK {fk:?}"
+    );
+    js(
+        &c,
+        "document.getElementById('tool-x').value = '0'; document.getElementById('tool-z').value = '0'; document.getElementById('tool-pitch').value = '0';",
+    )
+    .await;
+
+    // Start from joints (degrees): the first waypoint is exactly them.
+    let start_deg: [f64; 7] = [-20.0, 30.0, 10.0, 60.0, 20.0, 45.0, 15.0];
+    click(&c, "start-from-joints").await;
+    for (j, v) in start_deg.iter().enumerate() {
+        let field = by_test_id(&c, &format!("start-joint-{}", j + 1)).await;
+        field.clear().await.unwrap();
+        field.send_keys(&v.to_string()).await.unwrap();
+    }
+    plan_and_wait(&c, "the plan from start joints").await;
+    let from_joints = js(&c, "return window.swivelPlan.waypoints[0].joints;").await;
+    for (j, v) in start_deg.iter().enumerate() {
+        let q = from_joints[j].as_f64().unwrap();
+        assert!((q - v.to_radians()).abs() < 1e-12, "q{}: {q}", j + 1);
+    }
+    // The unit toggle converts the fields; radians are taken as radians.
+    js(
+        &c,
+        "const u = document.getElementById('start-joint-unit'); u.value = 'rad'; u.dispatchEvent(new Event('change'));",
+    )
+    .await;
+    let q2 = js(
+        &c,
+        "return +document.getElementById('start-joint-2').value;",
+    )
+    .await;
+    assert!(
+        (q2.as_f64().unwrap() - 30f64.to_radians()).abs() < 1e-6,
+        "{q2}"
+    );
+    plan_and_wait(&c, "the plan from start joints in rad").await;
+    let q2 = js(&c, "return window.swivelPlan.waypoints[0].joints[1];").await;
+    assert!(
+        (q2.as_f64().unwrap() - 30f64.to_radians()).abs() < 1e-6,
+        "{q2}"
+    );
+    js(
+        &c,
+        "const u = document.getElementById('start-joint-unit'); u.value = 'deg'; u.dispatchEvent(new Event('change'));",
+    )
+    .await;
+    click(&c, "start-from-joints").await;
+
+    // An unreachable goal shows the planner's message where the person is looking, and nothing of
+    // the last plan stays: the plots are empty and say so, the slider and header say "no plan".
     let x = by_test_id(&c, "goal-position-x").await;
     x.clear().await.unwrap();
     x.send_keys("1.5").await.unwrap();
-    by_test_id(&c, "plan").await.click().await.unwrap();
+    click(&c, "plan").await;
     wait_until(
         &c,
         "return !document.querySelector('[data-testid=error]').hidden;",
@@ -231,15 +646,48 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
         error.contains("out of reach") && error.contains("waypoint"),
         "{error}"
     );
+    for plot in [
+        "joint-plot",
+        "velocity-plot",
+        "acceleration-plot",
+        "band-plot",
+        "path-plot",
+        "arm-3d",
+    ] {
+        assert_eq!(series(&c, plot).await, vec![], "{plot} still shows a plan");
+        let says = js(
+            &c,
+            &format!(
+                "return [...document.querySelectorAll('[data-testid=\"{plot}\"] svg')].map(s => s.getAttribute('data-empty'));"
+            ),
+        )
+        .await;
+        for s in says.as_array().unwrap() {
+            assert!(
+                s.as_str()
+                    .unwrap_or("")
+                    .starts_with("No plan: out of reach"),
+                "{plot}: {says}"
+            );
+        }
+    }
+    let stale = js(
+        &c,
+        "return [document.getElementById('slider').disabled, document.getElementById('slider').value, \
+         document.getElementById('time-readout').textContent, document.getElementById('status').textContent, \
+         window.swivelPlan, document.querySelector('[data-testid=\"export-json\"]').disabled];",
+    )
+    .await;
+    assert_eq!(
+        stale,
+        json!([true, "0", "no plan", "no plan (out_of_reach)", null, true])
+    );
     screenshot(&c, "unreachable").await;
 
-    // Self-motion of the start pose: seven curves and the feasible band.
-    by_test_id(&c, "preset-x-line").await.click().await.unwrap();
-    by_test_id(&c, "self-motion-tab")
-        .await
-        .click()
-        .await
-        .unwrap();
+    // Self-motion of the start pose: seven curves and the feasible band, a wrapping joint drawn
+    // with a gap, and the header's status that of this tab.
+    click(&c, "preset-x-line").await;
+    click(&c, "self-motion-tab").await;
     wait_until(
         &c,
         "return document.querySelectorAll('[data-testid=\"self-motion-plot\"] [data-series^=\"q\"]').length >= 7;",
@@ -270,7 +718,35 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
         points(&self_motion, "feasible").unwrap_or(0) >= 1,
         "{self_motion:?}"
     );
+    // [joint, pieces, largest drawn step in y / plot height] of each curve.
+    let steps = js(
+        &c,
+        "return [...document.querySelectorAll('[data-testid=\"self-motion-plot\"] path[data-series^=\"q\"]')] \
+           .filter(p => /^q[1-7]$/.test(p.getAttribute('data-series'))).map(p => { \
+             const h = +p.ownerSVGElement.querySelector('rect.frame').getAttribute('height'); \
+             const cmds = p.getAttribute('d').match(/[ML][^ML]+/g); let worst = 0, last = null; \
+             for (const c of cmds) { const [x, y] = c.slice(1).split(',').map(Number); \
+               if (c[0] === 'L') worst = Math.max(worst, Math.abs(y - last)); last = y; } \
+             return [p.getAttribute('data-series'), cmds.filter(c => c[0] === 'M').length, worst / h]; });",
+    )
+    .await;
+    for s in steps.as_array().unwrap() {
+        assert!(s[2].as_f64().unwrap() < 0.5, "a jump across the plot: {s}");
+    }
+    // q5 wraps through +-180 deg at psi = 0 on this pose (+++): drawn in two pieces.
+    assert!(steps[4][1].as_u64().unwrap() >= 2, "{steps}");
+    let status = js(&c, "return document.getElementById('status').textContent;").await;
+    assert!(
+        status
+            .as_str()
+            .unwrap()
+            .starts_with("self-motion of the start pose"),
+        "{status}"
+    );
+    assert_eq!(overlapping_labels(&c, "self-motion-plot").await, json!([]));
     screenshot(&c, "self-motion").await;
+    element_shot(&c, "self-motion-plot", "desktop-self-motion-plot").await;
+    full_page(&c, 1280, "desktop-self-motion").await;
 
     // Readable on a phone-width screen: nothing wider than the window.
     c.set_window_size(390, 844).await.unwrap();
@@ -288,7 +764,52 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
         json!(true),
         "the page scrolls sideways at phone width"
     );
+    assert_eq!(overlapping_labels(&c, "self-motion-plot").await, json!([]));
+    // Back to the plan tab: its own status; a plan at phone width.
+    c.find(Locator::Id("plan-tab"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let status = js(&c, "return document.getElementById('status').textContent;").await;
+    assert_eq!(status, json!("no plan (out_of_reach)"));
+    plan_and_wait(&c, "the plan at phone width").await;
+    for id in ["joint-plot", "velocity-plot", "band-plot", "path-plot"] {
+        assert_eq!(
+            overlapping_labels(&c, id).await,
+            json!([]),
+            "{id} at phone width"
+        );
+    }
+    let fits = js(
+        &c,
+        "return document.documentElement.scrollWidth <= window.innerWidth + 1;",
+    )
+    .await;
+    assert_eq!(
+        fits,
+        json!(true),
+        "the plan scrolls sideways at phone width"
+    );
+    for (id, name) in [
+        ("arm-3d", "phone-arm-3d"),
+        ("summary", "phone-summary"),
+        ("joint-plot", "phone-joint-plot"),
+        ("path-plot", "phone-path-plot"),
+    ] {
+        scrolled_shot(&c, id, name).await;
+    }
+    c.execute("window.scrollTo(0, 0);", vec![]).await.unwrap();
+    screenshot(&c, "phone-top").await;
 
+    // Nothing came from another host, and the page met no error.
+    let foreign = js(
+        &c,
+        "return performance.getEntriesByType('resource').map(e => e.name).filter(n => !n.startsWith(location.origin + '/'));",
+    )
+    .await;
+    assert_eq!(foreign, json!([]), "loaded from another host");
     let errors = c
         .execute("return window.swivelErrors;", vec![])
         .await

@@ -1,10 +1,22 @@
-// The swivel dashboard: plan a straight line over the trajectory WebSocket and plot the joints,
-// the arm angle in its feasible band and the elbow path; explore the self-motion of one pose.
-import { Plot } from './plot.js';
+// The swivel dashboard: plan a straight line over the trajectory WebSocket and show it as a
+// robotics engineer reads a plan: the arm in 3D at the slider's time, the joints' positions,
+// velocities and accelerations against their limits (one small plot per joint), the arm angle in
+// its feasible band, the elbow and TCP paths; explore the self-motion of one pose; download the
+// plan as JSON, CSV or a ROS JointTrajectory.
+import { Plot, smallMultiples, plotsAsSvg, fmt } from './plot.js';
+import { Arm3D, armAt, redundancyCircle, sceneExtent } from './arm3d.js';
 
 const DEG = 180 / Math.PI;
 const COLORS = ['#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b', '#e377c2'];
+const LIMIT_COLOR = '#b42318';
 const CONFIGS = ['+++', '++-', '+-+', '+--', '-++', '-+-', '--+', '---'];
+// A step larger than this between two points of one joint's curve is a wrap through +-180 deg
+// (or, over psi, a leap of the profile), drawn as a gap: no joint moves a half turn between two
+// samples of a plan, and a plot cannot show a curve that does.
+const WRAP_GAP_DEG = 180;
+// Over the arm angle (1 deg samples) and for psi itself, which may leap by up to 180 deg where
+// the wrist passes over the base (README, "Plans never jump"): any step above a quarter turn.
+const LEAP_GAP_DEG = 90;
 const byId = (id) => document.getElementById(id);
 const num = (id) => parseFloat(byId(id).value);
 
@@ -23,10 +35,6 @@ function rpyMatrix(rollDeg, pitchDeg, yawDeg) {
 function matrixRpy(R) {
   const pitch = Math.asin(Math.max(-1, Math.min(1, -R[2][0])));
   return [Math.atan2(R[2][1], R[2][2]) * DEG, pitch * DEG, Math.atan2(R[1][0], R[0][0]) * DEG];
-}
-
-function quatZAxis({ w, x, y, z }) {
-  return [2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)];
 }
 
 // The thesis' lines (section 5.5); the Z line with R13 = +0.0052 (see NOTES.md).
@@ -66,6 +74,48 @@ function configuration() {
   return { shoulder: s(v[0]), elbow: s(v[1]), wrist: s(v[2]) };
 }
 
+// --- the request ---------------------------------------------------------------------------
+class InputError extends Error {}
+
+// "one for all, or 7" numbers in the page's unit, as 7 numbers in the API's (rad/s, rad/s^2).
+function limitList(id, what) {
+  const text = byId(id).value.trim();
+  if (!text) return undefined;
+  const values = text.split(/[\s,;]+/).filter(Boolean).map(Number);
+  if (!values.every((v) => Number.isFinite(v) && v > 0) || (values.length !== 1 && values.length !== 7)) {
+    throw new InputError(`${what}: one positive number for all joints, or 7, separated by commas (got "${text}").`);
+  }
+  return (values.length === 1 ? Array(7).fill(values[0]) : values).map((v) => v / DEG);
+}
+
+// The tool offset as {p (m), R}, or undefined when it is the flange itself.
+function toolOffset() {
+  const p = ['x', 'y', 'z'].map((a) => num(`tool-${a}`) || 0);
+  const rpy = ['roll', 'pitch', 'yaw'].map((a) => num(`tool-${a}`) || 0);
+  if (p.every((v) => v === 0) && rpy.every((v) => v === 0)) return undefined;
+  return { p, R: rpyMatrix(...rpy) };
+}
+
+function startJoints() {
+  const rad = byId('start-joint-unit').value === 'rad';
+  return Array.from({ length: 7 }, (_, j) => {
+    const v = num(`start-joint-${j + 1}`);
+    if (!Number.isFinite(v)) throw new InputError(`Start joint q${j + 1}: a number is needed.`);
+    return rad ? v : v / DEG;
+  });
+}
+
+function robotDto() {
+  const robot = { model: byId('robot').value };
+  const tool = toolOffset();
+  if (tool) robot.tool = { position: tool.p, rotation: tool.R };
+  const v = limitList('velocity-limits', 'Speed limits');
+  if (v) robot.joint_velocity_limits = v;
+  const a = limitList('acceleration-limits', 'Acceleration limits');
+  if (a) robot.joint_acceleration_limits = a;
+  return robot;
+}
+
 function request() {
   const strategy = byId('strategy').value;
   const armAngle = { strategy };
@@ -73,12 +123,13 @@ function request() {
   const value = num('value');
   if ((strategy === 'fixed' || strategy === 'continuous') && Number.isFinite(value)) armAngle.value = value / DEG;
   const req = {
-    start: pose('start'),
+    start: byId('start-from-joints').checked ? { joints: startJoints() } : pose('start'),
     goal: pose('goal'),
     waypoints: Math.round(num('waypoints')),
     time_scaling: byId('time-law').value,
+    duration_policy: byId('duration-policy').value,
     arm_angle: armAngle,
-    robot: { model: byId('robot').value },
+    robot: robotDto(),
     include: ['feasible_intervals'],
   };
   const duration = num('duration');
@@ -91,49 +142,89 @@ function request() {
 // --- state ---------------------------------------------------------------------------------
 const robots = {};
 let socket = null;
+let reconnectDelay = 500;
 let nextId = 1;
-let plan = null; // {id, configuration, duration, total, waypoints: [], summary, warnings}
+// The plan being received or shown: {id, request, robot, tool, started, waypoints, arms, summary,
+// warnings}; null when there is none.
+let plan = null;
 let cursor = 0;
 let playing = null;
 let redrawQueued = false;
+let activeTab = 'plan';
+// Each tab's status line and error message: one tab's news never shows on the other.
+const tabStatus = { plan: 'no plan yet', self: 'self-motion: open the tab to compute it' };
+const tabError = { plan: null, self: null };
+// The last plan received, as the API sends it (waypoints included); null when there is none.
+window.swivelPlan = null;
 
-const jointPlot = new Plot(byId('joint-plot'), { title: 'Joint angles', xLabel: 't (s)', yLabel: 'deg', height: 300 });
-const bandPlot = new Plot(byId('band-plot'), { title: 'Arm angle in its feasible band', xLabel: 't (s)', yLabel: 'psi (deg)' });
-const pathPlots = ['xy', 'xz', 'yz'].map((p) => [p, new Plot(byId('path-plot'), { title: `Elbow and tool, ${p.toUpperCase()}`, xLabel: `${p[0]} (m)`, yLabel: `${p[1]} (m)`, equal: true, height: 240 })]);
-const selfPlot = new Plot(byId('self-motion-plot'), { title: 'Joints over the arm angle', xLabel: 'psi (deg)', yLabel: 'deg', height: 320, xRange: [-180, 180] });
-const circlePlots = ['xy', 'xz', 'yz'].map((p) => [p, new Plot(byId('circle-plot'), { title: `Redundancy circle, ${p.toUpperCase()}`, xLabel: `${p[0]} (m)`, yLabel: `${p[1]} (m)`, equal: true, height: 240 })]);
+const jointPlots = smallMultiples(byId('joint-plot'), 7, (j) => ({ title: `q${j + 1}`, xLabel: 't (s)', yLabel: 'deg', height: 170, yAngle: true }));
+const velocityPlots = smallMultiples(byId('velocity-plot'), 7, (j) => ({ title: `q${j + 1}`, xLabel: 't (s)', yLabel: 'deg/s', height: 170 }));
+const accelerationPlots = smallMultiples(byId('acceleration-plot'), 7, (j) => ({ title: `q${j + 1}`, xLabel: 't (s)', yLabel: 'deg/s²', height: 170 }));
+const bandPlot = new Plot(byId('band-plot'), { title: 'Arm angle psi in its feasible band', xLabel: 't (s)', yLabel: 'psi (deg)', height: 230, yAngle: true });
+const PLANES = { xy: 'XY, from above', xz: 'XZ, from the front', yz: 'YZ, from the side' };
+const pathPlots = Object.entries(PLANES).map(([p, title]) => [p, new Plot(byId('path-plot'), { title, xLabel: `${p[0]} (m)`, yLabel: `${p[1]} (m)`, equal: true, height: 260 })]);
+const arm3d = new Arm3D(byId('arm-3d'));
+const selfPlots = smallMultiples(byId('self-motion-plot'), 7, (j) => ({ title: `q${j + 1}`, xLabel: 'psi (deg)', yLabel: 'deg', height: 180, xRange: [-180, 180], yRange: [-185, 185], xAngle: true, yAngle: true }));
+const circlePlots = Object.entries(PLANES).map(([p, title]) => [p, new Plot(byId('circle-plot'), { title: `Redundancy circle, ${title}`, xLabel: `${p[0]} (m)`, yLabel: `${p[1]} (m)`, equal: true, height: 240 })]);
+const timePlots = () => [...jointPlots, ...velocityPlots, ...accelerationPlots, bandPlot];
 
-function limits() {
-  return robots[byId('robot').value]?.joint_limits;
+function setStatus(tab, text) {
+  tabStatus[tab] = text;
+  if (tab === activeTab) byId('status').textContent = text;
 }
 
-function status(text) {
-  byId('status').textContent = text;
+function connection(state, text) {
+  const c = byId('connection');
+  c.dataset.state = state;
+  c.textContent = text;
 }
 
-function showError(lines, reconnect = false) {
+function renderError() {
   const box = byId('error');
-  box.hidden = false;
-  box.textContent = lines.filter(Boolean).join('\n');
-  if (reconnect) {
+  const e = tabError[activeTab];
+  box.hidden = !e;
+  box.replaceChildren();
+  if (!e) return;
+  box.textContent = e.lines.filter(Boolean).join('\n');
+  if (e.reconnect) {
     const b = document.createElement('button');
     b.type = 'button';
-    b.textContent = 'Reconnect';
-    b.addEventListener('click', () => { box.hidden = true; connect(); });
+    b.textContent = 'Reconnect now';
+    b.addEventListener('click', () => { reconnectDelay = 500; connect(); });
     box.appendChild(document.createElement('br'));
     box.appendChild(b);
   }
-  box.scrollIntoView({ block: 'nearest' });
 }
 
-function clearError() {
-  byId('error').hidden = true;
-  byId('error').textContent = '';
+function showError(tab, lines, reconnect = false) {
+  tabError[tab] = { lines, reconnect };
+  renderError();
+  if (tab === activeTab) byId('error').scrollIntoView({ block: 'nearest' });
+}
+
+function clearError(tab) {
+  tabError[tab] = null;
+  renderError();
 }
 
 function busy(on) {
   byId('plan').disabled = on;
   byId('cancel').disabled = !on;
+}
+
+function robotFacts() {
+  const r = robots[byId('robot').value];
+  if (!r) return;
+  const lim = r.joint_limits;
+  const range = (j) => `[${Math.round(lim.lower[j] * DEG)}, ${Math.round(lim.upper[j] * DEG)}]`;
+  const speeds = r.joint_velocity_limits ? r.joint_velocity_limits.map((v) => Math.round(v * DEG)).join(', ') + ' deg/s' : 'none';
+  const l = r.link_lengths;
+  byId('robot-facts').textContent = `${r.description}. Links ${l.base_shoulder}, ${l.shoulder_elbow}, ${l.elbow_wrist}, ${l.wrist_tool} m; `
+    + `joints ${r.joint_names.join(', ')}, limits (deg) ${Array.from({ length: 7 }, (_, j) => range(j)).join(' ')}; speed limits ${speeds}.`;
+  r.joint_names.forEach((name, j) => {
+    const unit = byId('start-joint-unit').value;
+    document.querySelector(`.joint-label[data-joint="${j + 1}"]`).textContent = `q${j + 1} ${name === `joint_${j + 1}` ? '' : `${name} `}(${unit})`;
+  });
 }
 
 // --- drawing -------------------------------------------------------------------------------
@@ -142,28 +233,50 @@ function axis(point, plane) {
   return [point[i[plane[0]]], point[i[plane[1]]]];
 }
 
-function armPoints(w) {
-  const link = robots[byId('robot').value]?.link_lengths || { base_shoulder: 0.3, wrist_tool: 0.0824 };
-  const zf = quatZAxis(w.pose.quaternion);
-  const f = w.pose.position;
-  const wrist = f.map((v, i) => v - link.wrist_tool * zf[i]);
-  return [[0, 0, link.base_shoulder], w.elbow, wrist, f];
+// The limits a plan was made with, in the page's units (deg, deg/s, deg/s^2; null when none).
+function planLimits(p) {
+  const model = robots[p.request.robot.model] || {};
+  const deg = (a) => (a ? a.map((v) => v * DEG) : null);
+  return {
+    lower: deg(model.joint_limits?.lower),
+    upper: deg(model.joint_limits?.upper),
+    velocity: deg(p.request.robot.joint_velocity_limits || model.joint_velocity_limits),
+    acceleration: deg(p.request.robot.joint_acceleration_limits),
+  };
 }
 
-function drawPlan(markers = []) {
-  const wps = plan ? plan.waypoints : [];
-  const lim = limits();
-  const tEnd = plan && wps.length ? (plan.duration ?? wps[wps.length - 1].t) : 1;
-  const series = [];
+// A joint's two limits as dashed lines over [x0, x1], one legend for both.
+function limitLines(j, lo, hi, [x0, x1], legend) {
+  return [
+    { name: `q${j + 1}-lower-limit`, legend, color: LIMIT_COLOR, dash: '5 3', width: 1, points: [[x0, lo], [x1, lo]] },
+    { name: `q${j + 1}-upper-limit`, color: LIMIT_COLOR, dash: '5 3', width: 1, points: [[x0, hi], [x1, hi]] },
+  ];
+}
+
+function drawPlan() {
+  const wps = plan.waypoints;
+  const lim = planLimits(plan);
+  const tEnd = wps.length ? Math.max(plan.started?.duration ?? 0, wps[wps.length - 1].t) : 1;
+  const names = plan.started?.joint_names || [];
   for (let j = 0; j < 7; j++) {
-    series.push({ name: `q${j + 1}`, legend: `q${j + 1}`, color: COLORS[j], points: wps.map((w) => [w.t, w.joints[j] * DEG]) });
-    if (lim) {
-      for (const [side, v] of [['lower', lim.lower[j]], ['upper', lim.upper[j]]]) {
-        series.push({ name: `q${j + 1}-${side}-limit`, color: COLORS[j], dash: '5 4', width: 1, points: [[0, v * DEG], [tEnd, v * DEG]] });
-      }
-    }
+    const title = `q${j + 1}${names[j] && names[j] !== `joint_${j + 1}` ? ` (${names[j]})` : ''}`;
+    const color = COLORS[j];
+    const q = { name: `q${j + 1}`, legend: `q${j + 1}`, color, gap: WRAP_GAP_DEG, points: wps.map((w) => [w.t, w.joints[j] * DEG]) };
+    jointPlots[j].options.title = title;
+    jointPlots[j].draw({
+      series: [q, ...(lim.lower ? limitLines(j, lim.lower[j], lim.upper[j], [0, tEnd], `limits ${fmt(lim.lower[j])}, ${fmt(lim.upper[j])}`) : [])],
+    });
+    const v = lim.velocity?.[j];
+    velocityPlots[j].options.title = title;
+    velocityPlots[j].draw({
+      series: [{ ...q, gap: undefined, points: wps.map((w) => [w.t, w.velocities[j] * DEG]) }, ...(v ? limitLines(j, -v, v, [0, tEnd], `limit ±${fmt(v)}`) : [])],
+    });
+    const a = lim.acceleration?.[j];
+    accelerationPlots[j].options.title = title;
+    accelerationPlots[j].draw({
+      series: [{ ...q, gap: undefined, points: wps.map((w) => [w.t, w.accelerations[j] * DEG]) }, ...(a ? limitLines(j, -a, a, [0, tEnd], `limit ±${fmt(a)}`) : [])],
+    });
   }
-  jointPlot.draw({ series, markers });
   const rects = [];
   wps.forEach((w, k) => {
     const t0 = k === 0 ? w.t : (w.t + wps[k - 1].t) / 2;
@@ -172,48 +285,115 @@ function drawPlan(markers = []) {
   });
   bandPlot.draw({
     series: [
-      { name: 'band', color: '#2ca02c', rects },
-      { name: 'arm-angle', legend: 'psi', color: '#111', width: 2, points: wps.map((w) => [w.t, w.arm_angle * DEG]) },
+      { name: 'band', legend: 'feasible', color: '#2ca02c', rects },
+      { name: 'arm-angle', legend: 'psi', color: '#111', width: 2, gap: LEAP_GAP_DEG, points: wps.map((w) => [w.t, w.arm_angle * DEG]) },
     ],
-    markers,
   });
-  drawPaths();
+  drawPaths(true);
   const t = wps[cursor]?.t ?? null;
-  jointPlot.setCursor(t);
-  bandPlot.setCursor(t);
+  for (const p of timePlots()) p.setCursor(t);
 }
 
-function drawPaths() {
-  const wps = plan ? plan.waypoints : [];
-  const at = wps[Math.min(cursor, wps.length - 1)];
+// The extent of everything the arm and its paths reach, the base included, so that the axes of
+// the path plots and the 3D view hold the whole arm and do not move with the slider.
+function planExtent() {
+  if (plan.extentFor === plan.arms.length) return plan.extent;
+  const pts = [[0, 0, 0]];
+  const stride = Math.max(1, Math.floor(plan.arms.length / 200));
+  plan.arms.forEach((a, k) => { if (k % stride === 0 || k === plan.arms.length - 1) pts.push(...a.points, a.tcp); });
+  plan.extent = sceneExtent(pts);
+  plan.extentFor = plan.arms.length;
+  return plan.extent;
+}
+
+function drawPaths(full) {
+  const wps = plan.waypoints;
+  if (!wps.length) return;
+  const k = Math.min(cursor, wps.length - 1);
+  const arm = plan.arms[k];
+  const ext = planExtent();
+  const i = { x: 0, y: 1, z: 2 };
   for (const [p, plot] of pathPlots) {
-    const series = [
-      { name: `elbow-${p}`, legend: 'elbow', color: '#d62728', points: wps.map((w) => axis(w.elbow, p)) },
-      { name: `tool-${p}`, legend: 'tool', color: '#1f77b4', points: wps.map((w) => axis(w.pose.position, p)) },
-    ];
-    if (at) series.push({ name: `arm-${p}`, color: '#444', width: 3, dots: true, points: armPoints(at).map((q) => axis(q, p)) });
-    plot.draw({ series });
+    const range = (c) => {
+      const lo = ext.lo[i[c]], hi = ext.hi[i[c]], pad = Math.max(0.03, (hi - lo) * 0.06);
+      return [lo - pad, hi + pad];
+    };
+    plot.options.xRange = range(p[0]);
+    plot.options.yRange = range(p[1]);
+    if (full || !plot.pathSeries) {
+      plot.pathSeries = [
+        { name: `elbow-${p}`, legend: 'elbow', color: '#d62728', points: wps.map((w) => axis(w.elbow, p)) },
+        { name: `tool-${p}`, legend: 'TCP', color: '#1f77b4', points: wps.map((w) => axis(w.pose.position, p)) },
+        { name: `start-${p}`, legend: 'start', color: '#2ca02c', dots: 4.5, points: [axis(wps[0].pose.position, p)] },
+        { name: `goal-${p}`, legend: 'goal', color: '#b42318', dots: 4.5, points: [axis(wps[wps.length - 1].pose.position, p)] },
+      ];
+    }
+    const armPts = [...arm.points, arm.tcp].map((q) => axis(q, p));
+    plot.draw({ series: [...plot.pathSeries, { name: `arm-${p}`, legend: 'arm', color: '#444', width: 3, dots: true, points: armPts }] });
   }
+  const links = plan.robot.link_lengths;
+  arm3d.draw({
+    arm,
+    circle: redundancyCircle(arm.points[1], arm.points[3], links),
+    elbowPath: wps.map((w) => w.elbow),
+    toolPath: wps.map((w) => w.pose.position),
+    start: wps[0].pose.position,
+    goal: wps[wps.length - 1].pose.position,
+    extent: ext,
+    floor: Math.ceil(Math.max(...ext.lo.slice(0, 2).map(Math.abs), ...ext.hi.slice(0, 2).map(Math.abs)) * 10) / 10 + 0.1,
+    frameSize: Math.max(0.04, ext.radius * 0.12),
+  });
 }
 
 function scheduleRedraw() {
   if (redrawQueued) return;
   redrawQueued = true;
-  requestAnimationFrame(() => { redrawQueued = false; drawPlan(); });
+  requestAnimationFrame(() => { redrawQueued = false; if (plan) drawPlan(); });
+}
+
+// No plan to show (none yet, or the last one failed or was cancelled): every view says so and
+// nothing of an older plan stays on the screen.
+function showNoPlan(reason) {
+  plan = null;
+  window.swivelPlan = null;
+  cursor = 0;
+  stopPlaying();
+  const slider = byId('slider');
+  slider.max = 0;
+  slider.value = 0;
+  slider.disabled = true;
+  byId('play').disabled = true;
+  byId('time-readout').textContent = 'no plan';
+  byId('progress').value = 0;
+  for (const p of timePlots()) p.draw({ series: [], empty: reason });
+  for (const [, p] of pathPlots) { p.pathSeries = null; p.draw({ series: [], empty: reason }); }
+  arm3d.draw(null, reason);
+  summaryMessage(reason);
+  exportsEnabled(false);
+}
+
+function exportsEnabled(on) {
+  for (const id of ['export-json', 'export-csv', 'export-joint-trajectory', 'export-svg', 'joints-from-slider']) byId(id).disabled = !on;
 }
 
 function summaryTable() {
   const s = plan.summary;
+  const lim = planLimits(plan);
+  const list = (a, unit) => a.map((v) => (v * DEG).toFixed(1)).join(', ') + ` ${unit}`;
   const rows = [
-    ['configuration', plan.configurationText],
-    ['duration', `${plan.duration.toFixed(3)} s`],
+    ['robot', `${plan.request.robot.model}${plan.request.robot.tool ? ', with a tool' : ''}`],
+    ['configuration', `${plan.configurationText} (signs of q2, q4, q6)`],
+    ['duration', `${plan.started.duration.toFixed(3)} s`],
     ['waypoints', plan.waypoints.length],
-    ['max joint step', `${(s.max_joint_step * DEG).toFixed(3)}°`],
-    ['min limit margin', `${(s.min_limit_margin * DEG).toFixed(2)}°`],
-    ['max joint velocity', s.max_joint_velocity.map((v) => (v * DEG).toFixed(1)).join(', ') + ' °/s'],
-    ['max position error', `${s.max_position_error.toExponential(1)} m`],
     ['path length', `${s.path_length.toFixed(3)} m`],
+    ['max joint step', `${(s.max_joint_step * DEG).toFixed(3)} deg`],
+    ['min limit margin', `${(s.min_limit_margin * DEG).toFixed(2)} deg`],
+    ['min singularity measure', s.min_singularity_measure.toFixed(3)],
+    ['max joint velocity', list(s.max_joint_velocity, 'deg/s')],
   ];
+  if (lim.velocity) rows.push(['of the speed limit', `${Math.max(...s.max_joint_velocity.map((v, j) => (v * DEG) / lim.velocity[j] * 100)).toFixed(0)} % at most`]);
+  rows.push(['max joint acceleration', s.max_joint_acceleration ? list(s.max_joint_acceleration, 'deg/s²') : 'unbounded (linear time law)']);
+  rows.push(['max position error', `${s.max_position_error.toExponential(1)} m`]);
   for (const w of plan.warnings || []) rows.push(['warning', w]);
   const body = byId('summary').tBodies[0];
   body.replaceChildren();
@@ -234,23 +414,35 @@ function setCursor(k) {
   if (!plan || !plan.waypoints.length) return;
   cursor = Math.max(0, Math.min(k, plan.waypoints.length - 1));
   byId('slider').value = cursor;
-  const t = plan.waypoints[cursor].t;
-  byId('time-readout').textContent = `t = ${t.toFixed(3)} s`;
-  jointPlot.setCursor(t);
-  bandPlot.setCursor(t);
-  drawPaths();
+  const w = plan.waypoints[cursor];
+  byId('time-readout').textContent = `t = ${w.t.toFixed(3)} s · s = ${w.s.toFixed(3)} · psi = ${(w.arm_angle * DEG).toFixed(1).replace(/^-0\.0$/, '0.0')} deg`;
+  for (const p of timePlots()) p.setCursor(w.t);
+  drawPaths(false);
 }
 
 // --- the WebSocket -------------------------------------------------------------------------
+// A lost connection is retried on its own (0.5 s, then twice as long each time, at most 10 s);
+// the inputs are the page's own and stay as they are.
 function connect() {
+  if (socket && socket.readyState <= WebSocket.OPEN) return;
   const url = `${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/v1/trajectories/stream`;
   socket = new WebSocket(url);
-  status('connecting…');
-  socket.addEventListener('open', () => status('connected'));
+  connection('connecting', 'connecting…');
+  socket.addEventListener('open', () => {
+    reconnectDelay = 500;
+    connection('connected', 'connected');
+    if (tabError.plan?.reconnect) clearError('plan');
+  });
   socket.addEventListener('close', () => {
-    status('disconnected');
+    connection('disconnected', 'disconnected');
     busy(false);
-    showError(['The connection to the server was lost.'], true);
+    if (plan && !plan.summary) {
+      showNoPlan('No plan: the connection was lost while planning.');
+      setStatus('plan', 'no plan (connection lost)');
+    }
+    showError('plan', [`The connection to the server was lost; trying again in ${(reconnectDelay / 1000).toFixed(1)} s. The inputs are kept.`], true);
+    setTimeout(connect, reconnectDelay);
+    reconnectDelay = Math.min(reconnectDelay * 2, 10000);
   });
   socket.addEventListener('message', (e) => handle(JSON.parse(e.data)));
 }
@@ -259,55 +451,73 @@ function configText(c) {
   return [c.shoulder, c.elbow, c.wrist].map((v) => (v > 0 ? '+' : '-')).join('');
 }
 
+// The plan as the API sends it: the `started` and `done` members and the waypoints, without the
+// stream's `type` and `id`.
+function apiPlan() {
+  const { id: _i, type: _t, waypoints: _n, ...started } = plan.started;
+  const { id: _j, type: _u, ...done } = plan.done;
+  return { ...started, ...done, waypoints: plan.waypoints };
+}
+
+function problemLines(p) {
+  const where = [];
+  if (p.waypoint !== undefined) where.push(`waypoint ${p.waypoint}`);
+  if (p.s !== undefined) where.push(`s = ${p.s.toFixed(6)}`);
+  if (p.blocking_joints) where.push(`blocking joints: ${p.blocking_joints.map((j) => `q${j}`).join(', ')}`);
+  if (p.joints) where.push(`jumping joints: ${p.joints.map((j) => `q${j}`).join(', ')}`);
+  if (p.configuration) where.push(`configuration ${configText(p.configuration)}`);
+  if (p.minimum_duration !== undefined) where.push(`minimum duration: ${p.minimum_duration.toFixed(3)} s`);
+  const fields = (p.errors || []).map((e) => `${e.pointer}: ${e.message}`);
+  return [`${p.title || 'Error'}: ${p.detail || ''}`, where.join(' · '), ...fields];
+}
+
 function handle(m) {
-  if (m.id !== null && plan && m.id !== plan.id) return;
+  if (m.id !== null && (!plan || m.id !== plan.id)) return;
   switch (m.type) {
     case 'started':
+      plan.started = m;
       plan.configurationText = configText(m.configuration);
-      plan.duration = m.duration;
-      plan.total = m.waypoints;
-      byId('progress').max = m.waypoints;
-      status(`streaming ${m.waypoints} waypoints`);
+      byId('progress').max = Math.max(1, m.waypoints);
+      setStatus('plan', `streaming ${m.waypoints} waypoints`);
       break;
-    case 'waypoint':
-      plan.waypoints.push(m);
+    case 'waypoint': {
+      const { id: _i, type: _t, ...w } = m;
+      plan.waypoints.push(w);
+      plan.arms.push(armAt(w, plan.robot.link_lengths, plan.tool));
       byId('progress').value = plan.waypoints.length;
       scheduleRedraw();
       break;
-    case 'done':
+    }
+    case 'done': {
+      plan.done = m;
       plan.summary = m.summary;
       plan.warnings = m.warnings;
+      window.swivelPlan = apiPlan();
       busy(false);
-      status(`planned: ${plan.configurationText}, ${plan.duration.toFixed(2)} s`);
-      byId('slider').max = plan.waypoints.length - 1;
+      setStatus('plan', `planned: ${plan.configurationText}, ${plan.started.duration.toFixed(2)} s, ${plan.waypoints.length} waypoints`);
+      const slider = byId('slider');
+      slider.max = plan.waypoints.length - 1;
+      slider.disabled = false;
+      byId('play').disabled = false;
       cursor = 0;
       drawPlan();
       setCursor(0);
       summaryTable();
+      exportsEnabled(true);
       break;
+    }
     case 'cancelled':
       busy(false);
-      summaryMessage('Cancelled.');
-      status('cancelled');
+      showNoPlan('No plan: cancelled.');
+      setStatus('plan', 'no plan (cancelled)');
       break;
     case 'error': {
       busy(false);
       const p = m.problem || {};
-      const where = [];
-      if (p.waypoint !== undefined) where.push(`waypoint ${p.waypoint}`);
-      if (p.s !== undefined) where.push(`s = ${p.s.toFixed(6)}`);
-      if (p.blocking_joints) where.push(`blocking joints: ${p.blocking_joints.map((j) => `q${j}`).join(', ')}`);
-      if (p.joints) where.push(`jumping joints: ${p.joints.map((j) => `q${j}`).join(', ')}`);
-      if (p.configuration) where.push(`configuration ${configText(p.configuration)}`);
-      if (p.minimum_duration !== undefined) where.push(`minimum duration: ${p.minimum_duration.toFixed(3)} s`);
-      const fields = (p.errors || []).map((e) => `${e.pointer}: ${e.message}`);
-      showError([`${p.title || 'Error'}: ${p.detail || ''}`, where.join(' · '), ...fields]);
-      status(p.code ? `no plan (${p.code})` : 'error');
-      const duration = num('duration');
-      const markers = p.s !== undefined ? [{ x: p.s * (Number.isFinite(duration) ? duration : 1), label: `fails at s = ${p.s.toFixed(4)}` }] : [];
-      plan = { id: plan?.id, waypoints: [] };
-      summaryMessage('No plan: see the message under the Plan button.');
-      drawPlan(markers);
+      showError('plan', problemLines(p));
+      const where = p.s !== undefined ? ` at s = ${p.s.toFixed(4)}` : '';
+      showNoPlan(`No plan: ${(p.code || p.title || 'error').replaceAll('_', ' ')}${where}.`);
+      setStatus('plan', p.code ? `no plan (${p.code})` : 'no plan (error)');
       break;
     }
     default:
@@ -316,32 +526,47 @@ function handle(m) {
 }
 
 function startPlan() {
-  clearError();
+  clearError('plan');
   stopPlaying();
-  if (!socket || socket.readyState !== WebSocket.OPEN) {
-    showError(['Not connected to the server.'], true);
+  let req;
+  try {
+    req = request();
+  } catch (e) {
+    if (!(e instanceof InputError)) throw e;
+    showError('plan', [e.message]);
     return;
   }
+  if (!socket || socket.readyState !== WebSocket.OPEN) {
+    showError('plan', ['Not connected to the server; trying again. The inputs are kept.'], true);
+    return;
+  }
+  const model = robots[req.robot.model];
+  if (!model) {
+    showError('plan', ['The robot models are not loaded from the server yet.']);
+    return;
+  }
+  showNoPlan('Planning…');
   const id = `plan-${nextId++}`;
-  plan = { id, waypoints: [], configurationText: '' };
-  cursor = 0;
-  byId('progress').value = 0;
+  const tool = toolOffset();
+  plan = { id, request: req, robot: model, tool, waypoints: [], arms: [], configurationText: '' };
   busy(true);
-  summaryMessage('Planning…');
-  status('planning…');
-  socket.send(JSON.stringify({ type: 'plan', id, request: request() }));
+  setStatus('plan', 'planning…');
+  socket.send(JSON.stringify({ type: 'plan', id, request: req }));
 }
 
 function stopPlaying() {
   if (playing) cancelAnimationFrame(playing);
   playing = null;
   byId('play').textContent = '▶';
+  byId('play').setAttribute('aria-label', 'play');
 }
 
 function play() {
   if (playing) { stopPlaying(); return; }
   if (!plan || !plan.waypoints.length) return;
+  if (cursor >= plan.waypoints.length - 1) setCursor(0);
   byId('play').textContent = '⏸';
+  byId('play').setAttribute('aria-label', 'pause');
   const wps = plan.waypoints;
   const t0 = performance.now() - wps[cursor].t * 1000;
   const step = () => {
@@ -355,6 +580,36 @@ function play() {
   playing = requestAnimationFrame(step);
 }
 
+// --- export --------------------------------------------------------------------------------
+function download(name, type, text) {
+  const url = URL.createObjectURL(new Blob([text], { type }));
+  const a = document.createElement('a');
+  a.href = url;
+  a.download = name;
+  document.body.appendChild(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(url), 10000);
+}
+
+// CSV and JointTrajectory are the REST endpoint's own formats: the plan's request is sent again
+// (planning is deterministic, so the answer is the plan shown).
+async function exportRest(kind) {
+  if (!plan?.summary) return;
+  const { include: _i, ...req } = plan.request;
+  const headers = { 'content-type': 'application/json' };
+  if (kind === 'csv') headers.accept = 'text/csv';
+  else req.format = 'joint_trajectory';
+  const r = await fetch('/v1/trajectories/line', { method: 'POST', headers, body: JSON.stringify(req) });
+  if (!r.ok) {
+    showError('plan', ['Export failed.', ...problemLines(await r.json())]);
+    return;
+  }
+  const text = await r.text();
+  if (kind === 'csv') download('swivel-plan.csv', 'text/csv', text);
+  else download('swivel-joint-trajectory.json', 'application/json', text);
+}
+
 // --- self-motion ---------------------------------------------------------------------------
 async function post(path, body) {
   const r = await fetch(path, { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body) });
@@ -363,49 +618,75 @@ async function post(path, body) {
   return json;
 }
 
+function selfMotionEmpty(reason) {
+  for (const p of selfPlots) p.draw({ series: [], empty: reason });
+  for (const [, p] of circlePlots) p.draw({ series: [], empty: reason });
+}
+
 async function selfMotion() {
-  clearError();
-  const c = configuration() || { shoulder: 1, elbow: 1, wrist: 1 };
-  const body = { pose: pose('start'), configuration: c, robot: { model: byId('robot').value } };
+  clearError('self');
+  setStatus('self', 'self-motion: computing…');
   try {
+    const robot = robotDto();
+    let startPose = pose('start');
+    let c = configuration() || { shoulder: 1, elbow: 1, wrist: 1 };
+    let markers = [];
+    let from = 'the start pose';
+    if (byId('start-from-joints').checked) {
+      // The pose and configuration of the start joints, and their own arm angle marked.
+      const fk = await post('/v1/fk', { joints: startJoints(), robot });
+      startPose = { position: fk.pose.position, rotation: fk.pose.rotation };
+      c = fk.configuration;
+      from = 'the start joints\' pose';
+      if (fk.arm_angle !== null && fk.arm_angle !== undefined) markers = [{ x: fk.arm_angle * DEG, label: 'start joints', color: '#111' }];
+    }
+    const body = { pose: startPose, configuration: c, robot };
     const profile = await post('/v1/arm-angle/profile', { ...body, samples: 361 });
     if (profile.reason) {
-      showError([`No self-motion: ${profile.reason.detail}`]);
+      selfMotionEmpty(`No self-motion: ${profile.reason.detail}`);
+      setStatus('self', `no self-motion (${profile.reason.code || 'unreachable'})`);
       return;
     }
     const psi = profile.arm_angles.map((a) => a * DEG);
-    const lim = limits();
-    const series = [{ name: 'feasible', color: '#2ca02c', rects: profile.feasible_intervals.map(([lo, hi]) => [lo * DEG, hi * DEG, -185, 185]) }];
-    for (let j = 0; j < 7; j++) {
-      series.push({ name: `q${j + 1}`, legend: `q${j + 1}`, color: COLORS[j], points: profile.joints.map((q, i) => [psi[i], q[j] * DEG]) });
-      if (lim) {
-        for (const [side, v] of [['lower', lim.lower[j]], ['upper', lim.upper[j]]]) {
-          series.push({ name: `q${j + 1}-${side}-limit`, color: COLORS[j], dash: '5 4', width: 1, points: [[-180, v * DEG], [180, v * DEG]] });
-        }
-      }
-    }
-    selfPlot.options.title = `Joints over the arm angle (${configText(c)}; feasible: ${profile.feasible_intervals.map(([a, b]) => `[${(a * DEG).toFixed(1)}, ${(b * DEG).toFixed(1)}]`).join(' ∪ ') || 'none'})`;
-    selfPlot.draw({ series });
-    const feasible = await post('/v1/arm-angle/feasible', body);
-    const best = feasible.configurations[0]?.best_arm_angle;
+    const lim = robots[robot.model]?.joint_limits;
+    const feasible = profile.feasible_intervals.map(([lo, hi]) => [lo * DEG, hi * DEG, -185, 185]);
+    const intervals = profile.feasible_intervals.map(([a, b]) => `[${(a * DEG).toFixed(1)}, ${(b * DEG).toFixed(1)}]`).join(' ∪ ') || 'none';
+    selfPlots.forEach((plot, j) => {
+      const series = [
+        { name: 'feasible', legend: 'feasible', color: '#2ca02c', rects: feasible },
+        { name: `q${j + 1}`, legend: `q${j + 1}`, color: COLORS[j], gap: LEAP_GAP_DEG, points: profile.joints.map((q, i) => [psi[i], q[j] * DEG]) },
+      ];
+      if (lim) series.push(...limitLines(j, lim.lower[j] * DEG, lim.upper[j] * DEG, [-180, 180], `limits ${fmt(lim.lower[j] * DEG)}, ${fmt(lim.upper[j] * DEG)}`));
+      plot.draw({ series, markers });
+    });
+    byId('self-motion-hint').textContent = `Joints of ${from} (${configText(c)}) over every arm angle psi; shaded: the feasible psi, ${intervals} deg. Gaps: a joint wrapping through ±180 deg.`;
+    const best = (await post('/v1/arm-angle/feasible', body)).configurations.find((k) => configText(k.configuration) === configText(c))?.best_arm_angle;
     for (const [p, plot] of circlePlots) {
-      const s = [{ name: `circle-${p}`, legend: 'elbow', color: '#d62728', points: profile.elbow_positions.map((e) => axis(e, p)) }];
+      const s = [{ name: `circle-${p}`, legend: 'elbow over psi', color: '#9467bd', points: profile.elbow_positions.map((e) => axis(e, p)) }];
       if (best !== null && best !== undefined) {
         const i = psi.reduce((bi, v, k) => (Math.abs(v - best * DEG) < Math.abs(psi[bi] - best * DEG) ? k : bi), 0);
         s.push({ name: `best-${p}`, legend: 'best psi', color: '#2ca02c', dots: true, points: [axis(profile.elbow_positions[i], p)] });
       }
+      s.push({ name: `base-${p}`, legend: 'base', color: '#444', dots: true, points: [[0, 0]] });
       plot.draw({ series: s });
     }
+    setStatus('self', `self-motion of ${from}, ${configText(c)}: feasible psi ${intervals} deg`);
   } catch (problem) {
-    showError([`${problem.title || 'Error'}: ${problem.detail || problem}`]);
+    const lines = problem instanceof InputError ? [problem.message] : problemLines(problem);
+    showError('self', lines);
+    selfMotionEmpty(`No self-motion: ${problem.message || problem.code || problem.title || 'error'}`);
+    setStatus('self', 'no self-motion (error)');
   }
 }
 
 function showTab(selfMotionView) {
+  activeTab = selfMotionView ? 'self' : 'plan';
   byId('plan-view').hidden = selfMotionView;
   byId('self-motion-view').hidden = !selfMotionView;
   byId('plan-tab').classList.toggle('active', !selfMotionView);
   byId('self-motion-tab').classList.toggle('active', selfMotionView);
+  byId('status').textContent = tabStatus[activeTab];
+  renderError();
   if (selfMotionView) selfMotion();
 }
 
@@ -429,17 +710,48 @@ byId('form').addEventListener('submit', (e) => { e.preventDefault(); startPlan()
 byId('cancel').addEventListener('click', () => { if (plan && socket) socket.send(JSON.stringify({ type: 'cancel', id: plan.id })); });
 byId('slider').addEventListener('input', (e) => { stopPlaying(); setCursor(parseInt(e.target.value, 10)); });
 byId('play').addEventListener('click', play);
+byId('arm-3d-reset').addEventListener('click', () => arm3d.reset());
 byId('plan-tab').addEventListener('click', () => showTab(false));
 byId('self-motion-tab').addEventListener('click', () => showTab(true));
 for (const prefix of ['start', 'goal']) {
   byId(`${prefix}-orientation`).addEventListener('change', () => orientationKind(prefix));
   orientationKind(prefix);
 }
-byId('robot').addEventListener('change', () => { if (!byId('self-motion-view').hidden) selfMotion(); });
+byId('robot').addEventListener('change', () => { robotFacts(); if (activeTab === 'self') selfMotion(); });
+function startFromJoints() {
+  const on = byId('start-from-joints').checked;
+  byId('start-pose').disabled = on;
+  for (let j = 1; j <= 7; j++) byId(`start-joint-${j}`).disabled = !on;
+}
+byId('start-from-joints').addEventListener('change', startFromJoints);
+byId('start-joint-unit').addEventListener('change', (e) => {
+  const k = e.target.value === 'rad' ? 1 / DEG : DEG;
+  for (let j = 1; j <= 7; j++) {
+    const v = num(`start-joint-${j}`);
+    if (Number.isFinite(v)) byId(`start-joint-${j}`).value = +(v * k).toFixed(6);
+  }
+  robotFacts();
+});
+byId('joints-from-slider').addEventListener('click', () => {
+  if (!plan?.summary) return;
+  const k = byId('start-joint-unit').value === 'rad' ? 1 : DEG;
+  plan.waypoints[cursor].joints.forEach((q, j) => { byId(`start-joint-${j + 1}`).value = +(q * k).toFixed(6); });
+  byId('start-from-joints').checked = true;
+  startFromJoints();
+});
+byId('export-json').addEventListener('click', () => {
+  if (window.swivelPlan) download('swivel-plan.json', 'application/json', JSON.stringify(window.swivelPlan, null, 1));
+});
+byId('export-csv').addEventListener('click', () => exportRest('csv'));
+byId('export-joint-trajectory').addEventListener('click', () => exportRest('joint_trajectory'));
+byId('export-svg').addEventListener('click', () => download('swivel-plots.svg', 'image/svg+xml', plotsAsSvg(byId('plan-view'))));
+byId('export-self-motion-svg').addEventListener('click', () => download('swivel-self-motion.svg', 'image/svg+xml', plotsAsSvg(byId('self-motion-view'))));
 
+startFromJoints();
+showNoPlan('No plan yet: choose a line and press Plan.');
+selfMotionEmpty('Open this tab to compute the self-motion.');
 fetch('/v1/robots')
   .then((r) => r.json())
-  .then((list) => { for (const r of list.robots) robots[r.name] = r; drawPlan(); })
-  .catch(() => showError(['Could not load the robot models from the server.']));
-drawPlan();
+  .then((list) => { for (const r of list.robots) robots[r.name] = r; robotFacts(); })
+  .catch(() => showError('plan', ['Could not load the robot models from the server.']));
 connect();

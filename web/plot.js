@@ -1,25 +1,37 @@
-// A small SVG plotting module: line series, shaded rectangles, axes with ticks, a cursor, hover
-// read-outs and decimation of long series. No dependencies.
+// A small SVG plotting module: line series, shaded rectangles, axes with ticks and units, a
+// cursor, hover read-outs, a legend laid out by its text, gaps where a curve wraps, an "empty"
+// state that says why, and decimation of long series. No dependencies.
+//
+// Every style is an attribute of the SVG itself (not a class of the page's style sheet), so that a
+// plot saved as a file looks as it does on the page.
 
-const SVG = 'http://www.w3.org/2000/svg';
+export const SVG = 'http://www.w3.org/2000/svg';
 const MAX_POINTS = 4000;
+// An estimate of the width of one character of the 10-11 px labels, to lay the legend out
+// without measuring text (which a hidden plot cannot do).
+const CHAR_WIDTH = 6.2;
+export const FONT = 'system-ui, sans-serif';
 
-function el(name, attrs = {}, parent) {
+export function el(name, attrs = {}, parent) {
   const e = document.createElementNS(SVG, name);
   for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, v);
   if (parent) parent.appendChild(e);
   return e;
 }
 
-// Round tick steps (1, 2, 5 times a power of ten) covering [lo, hi] with about n ticks.
-export function ticks(lo, hi, n = 6) {
+// Round tick steps (1, 2, 5 times a power of ten; on an axis of angles wider than 60 deg, 15, 30,
+// 45, 90 or 180 deg) covering [lo, hi] with about n ticks, and never fewer than three when the
+// range allows: one label alone is no scale.
+export function ticks(lo, hi, n = 6, angle = false) {
   if (!(hi > lo)) return [lo];
   const raw = (hi - lo) / n;
   const mag = Math.pow(10, Math.floor(Math.log10(raw)));
-  const step = [1, 2, 5, 10].map((m) => m * mag).find((s) => s >= raw);
+  const step = angle && hi - lo >= 60
+    ? [15, 30, 45, 90, 180, 360].find((s) => s >= raw)
+    : [1, 2, 5, 10].map((m) => m * mag).find((s) => s >= raw);
   const out = [];
   for (let v = Math.ceil(lo / step) * step; v <= hi + step * 1e-9; v += step) out.push(Math.abs(v) < step * 1e-9 ? 0 : v);
-  return out;
+  return out.length < 3 && n < 12 ? ticks(lo, hi, n * 2, angle) : out;
 }
 
 function extent(values, pad = 0.05) {
@@ -39,9 +51,10 @@ function decimate(points) {
   return out;
 }
 
-const fmt = (v) => String(+v.toPrecision(Math.abs(v) >= 1 ? 4 : 3));
+export const fmt = (v) => String(+v.toPrecision(Math.abs(v) >= 1 ? 4 : 3));
 
-// One plot in a container element. `options`: {title, xLabel, yLabel, height, equal, xRange, yRange}.
+// One plot in a container element. `options`: {title, xLabel, yLabel, height, equal, xRange,
+// yRange, xAngle, yAngle (axes of angles in deg, ticked at 15, 30, 45, 90 or 180)}.
 export class Plot {
   constructor(container, options = {}) {
     // Each plot has a cell of its own, which it measures; several may share a container.
@@ -51,6 +64,7 @@ export class Plot {
     this.options = options;
     this.data = { series: [] };
     this.cursor = null;
+    this.cursorLine = null;
     this.svg = el('svg', { class: 'plot', role: 'img', 'aria-label': options.title || 'plot' }, this.container);
     this.tip = document.createElement('div');
     this.tip.className = 'tip';
@@ -64,29 +78,78 @@ export class Plot {
     }).observe(this.container);
   }
 
-  // series: [{name, color, points: [[x, y]], dash?, width?} | {name, color, rects: [[x0, x1, y0, y1]]}]
-  // markers: [{x, label, color}]
+  // series: [{name, color, points: [[x, y]], dash?, width?, gap?, dots?, legend?}
+  //          | {name, color, rects: [[x0, x1, y0, y1]], legend?}]
+  // `gap`: a step in y larger than this starts a new piece of the curve (a joint wrapping
+  // through +-180 deg is drawn with a gap, never with a line across the plot).
+  // markers: [{x, label, color}]; empty: a sentence saying why there is nothing to plot.
   draw(data) {
     this.data = data;
     this.render();
   }
 
+  // Moves the cursor line only (the plot is not redrawn: playing a long plan stays cheap).
   setCursor(x) {
     this.cursor = x;
-    this.render();
+    this.placeCursor();
+  }
+
+  placeCursor() {
+    const s = this.scale;
+    if (!this.cursorLine || !s) return;
+    const inside = this.cursor !== null && this.cursor >= s.x0 && this.cursor <= s.x1;
+    const px = inside ? s.m.l + ((this.cursor - s.x0) / (s.x1 - s.x0)) * s.pw : -10;
+    this.cursorLine.setAttribute('x1', px);
+    this.cursorLine.setAttribute('x2', px);
+    this.cursorLine.setAttribute('visibility', inside ? 'visible' : 'hidden');
+  }
+
+  legendItems(series) {
+    return series.filter((s) => s.legend).map((s) => ({ s, w: 22 + s.legend.length * CHAR_WIDTH }));
   }
 
   render() {
-    const { series = [], markers = [] } = this.data;
+    const { series = [], markers = [], empty } = this.data;
     const o = this.options;
     this.width = this.container.clientWidth;
-    const width = Math.max(this.width || 600, 240);
+    const width = Math.max(this.width || 600, 200);
     const height = o.height || 260;
-    const m = { l: 52, r: 18, t: o.title ? 22 : 8, b: 34 };
+    // The legend goes on the title's line when both fit, else on lines of its own under it.
+    const items = empty ? [] : this.legendItems(series);
+    const legendWidth = items.reduce((a, i) => a + i.w, 0);
+    const titleWidth = (o.title || '').length * (CHAR_WIDTH + 0.4) + 12;
+    const m = { l: 50, r: 12, t: o.title ? 22 : 8, b: o.xLabel ? 32 : 18 };
+    if (items.length && titleWidth + legendWidth <= width - 8) {
+      let x = width - m.r - legendWidth;
+      for (const i of items) { i.x = x; i.y = 12; x += i.w; }
+    } else {
+      let x = 8, y = m.t + 8;
+      for (const i of items) {
+        if (x > 8 && x + i.w > width - 4) { x = 8; y += 15; }
+        i.x = x; i.y = y; x += i.w;
+      }
+      if (items.length) m.t = y + 10;
+    }
     this.svg.setAttribute('viewBox', `0 0 ${width} ${height}`);
     this.svg.setAttribute('width', width);
     this.svg.setAttribute('height', height);
+    this.svg.setAttribute('font-family', FONT);
+    this.svg.setAttribute('font-size', 11);
     this.svg.replaceChildren();
+    this.cursorLine = null;
+    el('rect', { x: 0, y: 0, width, height, fill: '#fff' }, this.svg);
+    if (o.title) el('text', { x: 8, y: 15, 'font-weight': 600 }, this.svg).textContent = o.title;
+    const pw = width - m.l - m.r, ph = height - m.t - m.b;
+    if (empty) {
+      // No numbers on the axes: an empty plot has no scale, and 0..1 would be a lie.
+      this.scale = null;
+      this.svg.setAttribute('data-empty', empty);
+      el('rect', { x: m.l, y: m.t, width: pw, height: ph, fill: '#fafbfc', stroke: '#c5cad3' }, this.svg);
+      el('text', { x: m.l + pw / 2, y: m.t + ph / 2 + 4, 'text-anchor': 'middle', fill: '#667', class: 'empty' }, this.svg).textContent = empty;
+      this.axisLabels(m, pw, ph, width, height);
+      return;
+    }
+    this.svg.removeAttribute('data-empty');
     const xs = [], ys = [];
     for (const s of series) {
       for (const [x, y] of s.points || []) { xs.push(x); ys.push(y); }
@@ -94,7 +157,6 @@ export class Plot {
     }
     let [x0, x1] = o.xRange || extent(xs, 0);
     let [y0, y1] = o.yRange || extent(ys);
-    const pw = width - m.l - m.r, ph = height - m.t - m.b;
     if (o.equal) {
       // Same scale on both axes, so circles look round.
       const sx = pw / (x1 - x0), sy = ph / (y1 - y0), s = Math.min(sx, sy);
@@ -104,21 +166,17 @@ export class Plot {
     this.scale = { x0, x1, y0, y1, m, pw, ph };
     const X = (x) => m.l + ((x - x0) / (x1 - x0)) * pw;
     const Y = (y) => m.t + ph - ((y - y0) / (y1 - y0)) * ph;
-    if (o.title) el('text', { x: m.l, y: 15, class: 'title' }, this.svg).textContent = o.title;
     const axes = el('g', { class: 'axes' }, this.svg);
-    for (const t of ticks(x0, x1, Math.max(2, Math.floor(pw / 80)))) {
-      el('line', { x1: X(t), x2: X(t), y1: m.t, y2: m.t + ph, class: 'grid' }, axes);
-      el('text', { x: X(t), y: m.t + ph + 14, 'text-anchor': 'middle' }, axes).textContent = fmt(t);
+    for (const t of ticks(x0, x1, Math.max(2, Math.floor(pw / 70)), o.xAngle)) {
+      el('line', { x1: X(t), x2: X(t), y1: m.t, y2: m.t + ph, stroke: '#eef0f3' }, axes);
+      el('text', { x: X(t), y: m.t + ph + 13, 'text-anchor': 'middle', fill: '#333' }, axes).textContent = fmt(t);
     }
-    for (const t of ticks(y0, y1, Math.max(2, Math.floor(ph / 40)))) {
-      el('line', { x1: m.l, x2: m.l + pw, y1: Y(t), y2: Y(t), class: 'grid' }, axes);
-      el('text', { x: m.l - 4, y: Y(t) + 4, 'text-anchor': 'end' }, axes).textContent = fmt(t);
+    for (const t of ticks(y0, y1, Math.max(2, Math.floor(ph / 32)), o.yAngle)) {
+      el('line', { x1: m.l, x2: m.l + pw, y1: Y(t), y2: Y(t), stroke: '#eef0f3' }, axes);
+      el('text', { x: m.l - 4, y: Y(t) + 4, 'text-anchor': 'end', fill: '#333' }, axes).textContent = fmt(t);
     }
-    el('rect', { x: m.l, y: m.t, width: pw, height: ph, class: 'frame' }, axes);
-    if (o.xLabel) el('text', { x: m.l + pw / 2, y: height - 4, 'text-anchor': 'middle' }, axes).textContent = o.xLabel;
-    if (o.yLabel) {
-      el('text', { x: 12, y: m.t + ph / 2, 'text-anchor': 'middle', transform: `rotate(-90 12 ${m.t + ph / 2})` }, axes).textContent = o.yLabel;
-    }
+    el('rect', { x: m.l, y: m.t, width: pw, height: ph, fill: 'none', stroke: '#aab', class: 'frame' }, axes);
+    this.axisLabels(m, pw, ph, width, height);
     const clip = `clip-${Math.random().toString(36).slice(2)}`;
     el('rect', { x: m.l, y: m.t, width: pw, height: ph }, el('clipPath', { id: clip }, el('defs', {}, this.svg)));
     const body = el('g', { 'clip-path': `url(#${clip})` }, this.svg);
@@ -129,26 +187,41 @@ export class Plot {
         continue;
       }
       const pts = decimate(s.points);
-      const d = pts.map(([x, y], i) => `${i ? 'L' : 'M'}${X(x).toFixed(1)},${Y(y).toFixed(1)}`).join('');
-      const attrs = { d, fill: 'none', stroke: s.color, 'stroke-width': s.width || 1.5, 'data-series': s.name, 'data-points': pts.length };
+      let d = '';
+      pts.forEach(([x, y], i) => {
+        const jump = i > 0 && s.gap !== undefined && Math.abs(y - pts[i - 1][1]) > s.gap;
+        d += `${i === 0 || jump ? 'M' : 'L'}${X(x).toFixed(1)},${Y(y).toFixed(1)}`;
+      });
+      const attrs = { d, fill: 'none', stroke: s.color, 'stroke-width': s.width || 1.5, 'stroke-linejoin': 'round', 'data-series': s.name, 'data-points': pts.length };
       if (s.dash) attrs['stroke-dasharray'] = s.dash;
       if (pts.length !== s.points.length) attrs['data-points-total'] = s.points.length;
       el('path', attrs, body);
-      if (s.dots) for (const [x, y] of pts) el('circle', { cx: X(x), cy: Y(y), r: 3, fill: s.color }, body);
+      if (s.dots) for (const [x, y] of pts) el('circle', { cx: X(x), cy: Y(y), r: s.dots === true ? 3 : s.dots, fill: s.color }, body);
     }
     for (const mk of markers) {
       el('line', { x1: X(mk.x), x2: X(mk.x), y1: m.t, y2: m.t + ph, stroke: mk.color || '#c00', 'stroke-width': 2, class: 'marker' }, body);
       el('text', { x: X(mk.x) + 4, y: m.t + ph - 8, fill: mk.color || '#c00', class: 'marker-label' }, body).textContent = mk.label;
     }
-    if (this.cursor !== null && this.cursor >= x0 && this.cursor <= x1) {
-      el('line', { x1: X(this.cursor), x2: X(this.cursor), y1: m.t, y2: m.t + ph, class: 'cursor' }, body);
+    this.cursorLine = el('line', { y1: m.t, y2: m.t + ph, stroke: '#111', 'stroke-dasharray': '3 3', class: 'cursor' }, body);
+    this.placeCursor();
+    for (const { s, x: lx, y: ly } of items) {
+      if (s.rects) el('rect', { x: lx, y: ly - 5, width: 14, height: 9, fill: s.color, 'fill-opacity': s.opacity ?? 0.25 }, this.svg);
+      else {
+        const sw = { x1: lx, x2: lx + 14, y1: ly, y2: ly, stroke: s.color, 'stroke-width': Math.max(2, s.width || 1.5) };
+        if (s.dash) sw['stroke-dasharray'] = '4 2';
+        el('line', sw, this.svg);
+        if (s.dots) el('circle', { cx: lx + 7, cy: ly, r: 3, fill: s.color }, this.svg);
+      }
+      el('text', { x: lx + 18, y: ly + 4, 'font-size': 10, class: 'legend' }, this.svg).textContent = s.legend;
     }
-    const legend = series.filter((s) => s.legend);
-    legend.forEach((s, i) => {
-      const lx = m.l + 8 + i * 44;
-      el('line', { x1: lx, x2: lx + 12, y1: m.t + 10, y2: m.t + 10, stroke: s.color, 'stroke-width': 3 }, this.svg);
-      el('text', { x: lx + 15, y: m.t + 14, class: 'legend' }, this.svg).textContent = s.legend;
-    });
+  }
+
+  axisLabels(m, pw, ph, width, height) {
+    const o = this.options;
+    if (o.xLabel) el('text', { x: m.l + pw / 2, y: height - 5, 'text-anchor': 'middle', fill: '#333' }, this.svg).textContent = o.xLabel;
+    if (o.yLabel) {
+      el('text', { x: 11, y: m.t + ph / 2, 'text-anchor': 'middle', fill: '#333', transform: `rotate(-90 11 ${m.t + ph / 2})` }, this.svg).textContent = o.yLabel;
+    }
   }
 
   // Values of every line series at the point nearest the pointer's x.
@@ -158,7 +231,7 @@ export class Plot {
     const box = this.svg.getBoundingClientRect();
     const px = ((e.clientX - box.left) / box.width) * (s.m.l + s.pw + s.m.r);
     const x = s.x0 + ((px - s.m.l) / s.pw) * (s.x1 - s.x0);
-    const lines = (this.data.series || []).filter((q) => q.points && q.points.length && q.legend);
+    const lines = (this.data.series || []).filter((q) => q.points && q.points.length > 2 && q.legend);
     if (!lines.length || px < s.m.l || px > s.m.l + s.pw) { this.tip.style.display = 'none'; return; }
     const rows = lines.map((q) => {
       let best = q.points[0];
@@ -168,4 +241,25 @@ export class Plot {
     this.tip.textContent = `${this.options.xLabel || 'x'} ${fmt(x)} · ${rows.join(' · ')}`;
     this.tip.style.display = 'block';
   }
+}
+
+// Several plots of one kind side by side (one per joint), in a grid the style sheet lays out.
+export function smallMultiples(container, count, options) {
+  container.classList.add('multiples');
+  return Array.from({ length: count }, (_, i) => new Plot(container, options(i)));
+}
+
+// The plots' SVG elements under `root`, stacked into one standalone SVG document.
+export function plotsAsSvg(root) {
+  const svgs = [...root.querySelectorAll('svg')].filter((s) => s.getAttribute('width'));
+  const width = Math.max(...svgs.map((s) => +s.getAttribute('width')), 1);
+  let y = 0;
+  const parts = svgs.map((s) => {
+    const c = s.cloneNode(true);
+    c.setAttribute('x', 0);
+    c.setAttribute('y', y);
+    y += +s.getAttribute('height') + 8;
+    return new XMLSerializer().serializeToString(c);
+  });
+  return `<?xml version="1.0" encoding="UTF-8"?>\n<svg xmlns="${SVG}" width="${width}" height="${y}" viewBox="0 0 ${width} ${y}">${parts.join('')}</svg>\n`;
 }

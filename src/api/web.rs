@@ -10,7 +10,7 @@ use super::AppState;
 use super::error::ApiError;
 
 /// (path, content type, content) of every file of the page.
-const FILES: [(&str, &str, &str); 4] = [
+const FILES: [(&str, &str, &str); 5] = [
     (
         "index.html",
         "text/html; charset=utf-8",
@@ -20,6 +20,11 @@ const FILES: [(&str, &str, &str); 4] = [
         "app.js",
         "text/javascript; charset=utf-8",
         include_str!("../../web/app.js"),
+    ),
+    (
+        "arm3d.js",
+        "text/javascript; charset=utf-8",
+        include_str!("../../web/arm3d.js"),
     ),
     (
         "plot.js",
