@@ -156,6 +156,38 @@ async fn click(c: &Client, id: &str) {
     e.click().await.unwrap();
 }
 
+/// The robot description the server makes of a URDF document.
+async fn urdf_description(base: &str, urdf: &str) -> Value {
+    reqwest::Client::new()
+        .post(format!("{base}/v1/robots/urdf"))
+        .header("content-type", "application/xml")
+        .body(urdf.to_string())
+        .send()
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap()
+}
+
+/// Import a URDF document through the page's form; the URDF model is then selected.
+async fn import_urdf(c: &Client, urdf: &str) {
+    c.execute(
+        "document.getElementById('urdf-box').open = true; document.getElementById('urdf-text').value = arguments[0]; \
+         document.querySelector('[data-testid=\"robot-select\"]').value = 'lwa';",
+        vec![json!(urdf)],
+    )
+    .await
+    .unwrap();
+    click(c, "urdf-import").await;
+    wait_until(
+        c,
+        "return document.querySelector('[data-testid=\"robot-select\"]').value === 'urdf';",
+        "the URDF import",
+    )
+    .await;
+}
+
 /// A screenshot of the element with this test id, to /tmp/dash-NAME.png.
 async fn element_shot(c: &Client, id: &str, name: &str) {
     let e = by_test_id(c, id).await;
@@ -587,6 +619,32 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     )
     .await;
 
+    // A URDF imported through POST /v1/robots/urdf, with its gripper as the tool: the plan runs
+    // on the description the server answered, and the 3D arm ends at FK's flange.
+    let urdf = include_str!("data/iiwa7_gripper.urdf");
+    import_urdf(&c, urdf).await;
+    js(
+        &c,
+        "for (const p of ['start', 'goal']) { document.getElementById(p + '-roll').value = '180'; \
+           document.getElementById(p + '-position-x').value = '0.5'; document.getElementById(p + '-position-z').value = '0.4'; } \
+         document.getElementById('start-position-y').value = '-0.2'; document.getElementById('goal-position-y').value = '0.2';",
+    )
+    .await;
+    plan_and_wait(&c, "the plan of the imported URDF").await;
+    let description = urdf_description(&base, urdf).await;
+    assert!(description["tool"].is_object(), "{description}");
+    let gripper = js(&c, "return window.swivelPlan;").await;
+    assert_eq!(gripper["joint_names"][3], "A4");
+    let drawn = arm_coords(&c).await;
+    let fk = fk_points(&gripper["waypoints"][0]["joints"], description).await;
+    assert!(close(&drawn[1..], &fk), "URDF 3D arm {drawn:?}, FK {fk:?}");
+    js(
+        &c,
+        "const s = document.querySelector('[data-testid=\"robot-select\"]'); s.value = 'lwa'; s.dispatchEvent(new Event('change'));",
+    )
+    .await;
+    click(&c, "preset-x-line").await;
+
     // Start from joints (degrees): the first waypoint is exactly them.
     let start_deg: [f64; 7] = [-20.0, 30.0, 10.0, 60.0, 20.0, 45.0, 15.0];
     click(&c, "start-from-joints").await;
@@ -628,6 +686,48 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     )
     .await;
     click(&c, "start-from-joints").await;
+
+    // An iiwa 7 on a wall (a URDF whose base is 1 m up and turned): from start joints to a pose,
+    // the 3D arm starts at the base and is FK's, in the world.
+    let urdf = include_str!("data/iiwa7_wall.urdf");
+    import_urdf(&c, urdf).await;
+    let wall = urdf_description(&base, urdf).await;
+    let degrees = |d: [f64; 7]| json!(d.map(f64::to_radians));
+    let (_, goal) = common::post(
+        &base,
+        "/v1/fk",
+        &json!({"joints": degrees([15.0, 35.0, 0.0, 55.0, 0.0, 45.0, 0.0]), "robot": wall}),
+    )
+    .await;
+    c.execute(
+        "const [p, q] = arguments; const o = document.getElementById('goal-orientation'); o.value = 'quaternion'; \
+         o.dispatchEvent(new Event('change')); ['x', 'y', 'z'].forEach((a, i) => { document.getElementById('goal-position-' + a).value = p[i]; }); \
+         for (const k of ['w', 'x', 'y', 'z']) document.getElementById(k === 'w' ? 'goal-qw' : 'goal-q' + k).value = q[k]; \
+         const box = document.getElementById('start-from-joints'); box.checked = true; box.dispatchEvent(new Event('change')); \
+         [10, 30, 20, 60, 10, 45, 5].forEach((v, j) => { document.getElementById('start-joint-' + (j + 1)).value = v; });",
+        vec![goal["pose"]["position"].clone(), goal["pose"]["quaternion"].clone()],
+    )
+    .await
+    .unwrap();
+    plan_and_wait(&c, "the plan on the wall").await;
+    let on_wall = js(&c, "return window.swivelPlan;").await;
+    let drawn = arm_coords(&c).await;
+    let origin: Vec<f64> = serde_json::from_value(wall["base"]["position"].clone()).unwrap();
+    assert!(close(&drawn[..1], &[origin]), "the base {drawn:?}");
+    let fk = fk_points(&on_wall["waypoints"][0]["joints"], wall.clone()).await;
+    assert!(
+        close(&drawn[1..], &fk),
+        "3D arm on the wall {drawn:?}, FK {fk:?}"
+    );
+    element_shot(&c, "arm-3d", "desktop-wall-arm-3d").await;
+    c.execute(
+        "const box = document.getElementById('start-from-joints'); box.checked = false; box.dispatchEvent(new Event('change')); \
+         const s = document.querySelector('[data-testid=\"robot-select\"]'); s.value = 'lwa'; s.dispatchEvent(new Event('change'));",
+        vec![],
+    )
+    .await
+    .unwrap();
+    click(&c, "preset-x-line").await;
 
     // An unreachable goal shows the planner's message where the person is looking, and nothing of
     // the last plan stays: the plots are empty and say so, the slider and header say "no plan".

@@ -4,7 +4,7 @@
 // its feasible band, the elbow and TCP paths; explore the self-motion of one pose; download the
 // plan as JSON, CSV or a ROS JointTrajectory.
 import { Plot, smallMultiples, plotsAsSvg, fmt } from './plot.js';
-import { Arm3D, armAt, redundancyCircle, sceneExtent } from './arm3d.js';
+import { Arm3D, armAt, compose, quatMatrix, redundancyCircle, sceneExtent } from './arm3d.js';
 
 const DEG = 180 / Math.PI;
 const COLORS = ['#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b', '#e377c2'];
@@ -88,7 +88,23 @@ function limitList(id, what) {
   return (values.length === 1 ? Array(7).fill(values[0]) : values).map((v) => v / DEG);
 }
 
-// The tool offset as {p (m), R}, or undefined when it is the flange itself.
+// A pose of the API ({position, rotation | quaternion}) as {p, R}; undefined for none.
+function frame(p) {
+  if (!p) return undefined;
+  return { p: p.position, R: p.rotation || quatMatrix(p.quaternion) };
+}
+
+// The imported URDF's description, when the URDF model is selected.
+function imported() {
+  return byId('robot').value === 'urdf' ? robots.urdf?.dto : undefined;
+}
+
+// The TCP from the flange: an imported URDF's tool, then the offset typed in.
+function toolFrame() {
+  return compose(frame(imported()?.tool), toolOffset());
+}
+
+// The tool offset typed in as {p (m), R}, or undefined when it is the flange itself.
 function toolOffset() {
   const p = ['x', 'y', 'z'].map((a) => num(`tool-${a}`) || 0);
   const rpy = ['roll', 'pitch', 'yaw'].map((a) => num(`tool-${a}`) || 0);
@@ -106,8 +122,9 @@ function startJoints() {
 }
 
 function robotDto() {
-  const robot = { model: byId('robot').value };
-  const tool = toolOffset();
+  const urdf = imported();
+  const robot = urdf ? { ...urdf } : { model: byId('robot').value };
+  const tool = toolFrame();
   if (tool) robot.tool = { position: tool.p, rotation: tool.R };
   const v = limitList('velocity-limits', 'Speed limits');
   if (v) robot.joint_velocity_limits = v;
@@ -235,7 +252,7 @@ function axis(point, plane) {
 
 // The limits a plan was made with, in the page's units (deg, deg/s, deg/s^2; null when none).
 function planLimits(p) {
-  const model = robots[p.request.robot.model] || {};
+  const model = p.robot;
   const deg = (a) => (a ? a.map((v) => v * DEG) : null);
   return {
     lower: deg(model.joint_limits?.lower),
@@ -381,7 +398,7 @@ function summaryTable() {
   const lim = planLimits(plan);
   const list = (a, unit) => a.map((v) => (v * DEG).toFixed(1)).join(', ') + ` ${unit}`;
   const rows = [
-    ['robot', `${plan.request.robot.model}${plan.request.robot.tool ? ', with a tool' : ''}`],
+    ['robot', `${plan.robot.name}${plan.request.robot.tool ? ', with a tool' : ''}`],
     ['configuration', `${plan.configurationText} (signs of q2, q4, q6)`],
     ['duration', `${plan.started.duration.toFixed(3)} s`],
     ['waypoints', plan.waypoints.length],
@@ -483,7 +500,7 @@ function handle(m) {
     case 'waypoint': {
       const { id: _i, type: _t, ...w } = m;
       plan.waypoints.push(w);
-      plan.arms.push(armAt(w, plan.robot.link_lengths, plan.tool));
+      plan.arms.push(armAt(w, plan.robot.link_lengths, plan.tool, plan.base));
       byId('progress').value = plan.waypoints.length;
       scheduleRedraw();
       break;
@@ -540,15 +557,14 @@ function startPlan() {
     showError('plan', ['Not connected to the server; trying again. The inputs are kept.'], true);
     return;
   }
-  const model = robots[req.robot.model];
+  const model = robots[byId('robot').value];
   if (!model) {
     showError('plan', ['The robot models are not loaded from the server yet.']);
     return;
   }
   showNoPlan('Planning…');
   const id = `plan-${nextId++}`;
-  const tool = toolOffset();
-  plan = { id, request: req, robot: model, tool, waypoints: [], arms: [], configurationText: '' };
+  plan = { id, request: req, robot: model, tool: toolFrame(), base: frame(imported()?.base), waypoints: [], arms: [], configurationText: '' };
   busy(true);
   setStatus('plan', 'planning…');
   socket.send(JSON.stringify({ type: 'plan', id, request: req }));
@@ -648,7 +664,7 @@ async function selfMotion() {
       return;
     }
     const psi = profile.arm_angles.map((a) => a * DEG);
-    const lim = robots[robot.model]?.joint_limits;
+    const lim = robots[byId('robot').value]?.joint_limits;
     const feasible = profile.feasible_intervals.map(([lo, hi]) => [lo * DEG, hi * DEG, -185, 185]);
     const intervals = profile.feasible_intervals.map(([a, b]) => `[${(a * DEG).toFixed(1)}, ${(b * DEG).toFixed(1)}]`).join(' ∪ ') || 'none';
     selfPlots.forEach((plot, j) => {
@@ -738,6 +754,35 @@ byId('joints-from-slider').addEventListener('click', () => {
   plan.waypoints[cursor].joints.forEach((q, j) => { byId(`start-joint-${j + 1}`).value = +(q * k).toFixed(6); });
   byId('start-from-joints').checked = true;
   startFromJoints();
+});
+byId('urdf-import').addEventListener('click', async () => {
+  const tip = byId('urdf-tip').value.trim();
+  const r = await fetch(`/v1/robots/urdf${tip ? `?tip=${encodeURIComponent(tip)}` : ''}`, {
+    method: 'POST', headers: { 'content-type': 'application/xml' }, body: byId('urdf-text').value,
+  });
+  const answer = await r.json();
+  if (!r.ok) {
+    byId('urdf-result').textContent = problemLines(answer).filter(Boolean).join(' · ');
+    return;
+  }
+  const name = /<robot[^>]*name="([^"]*)"/.exec(byId('urdf-text').value)?.[1] || 'imported';
+  robots.urdf = {
+    ...answer,
+    name: `URDF ${name}`,
+    description: `URDF "${name}"${answer.tool ? ', with its tool' : ''}${answer.base ? ', on its base' : ''}`,
+    dto: answer,
+  };
+  let option = document.querySelector('#robot option[value="urdf"]');
+  if (!option) {
+    option = document.createElement('option');
+    option.value = 'urdf';
+    byId('robot').appendChild(option);
+  }
+  option.textContent = `URDF: ${name}`;
+  byId('robot').value = 'urdf';
+  byId('urdf-result').textContent = `Imported "${name}": joints ${answer.joint_names.join(', ')}.`;
+  robotFacts();
+  if (activeTab === 'self') selfMotion();
 });
 byId('export-json').addEventListener('click', () => {
   if (window.swivelPlan) download('swivel-plan.json', 'application/json', JSON.stringify(window.swivelPlan, null, 1));

@@ -27,17 +27,26 @@ const matMul = (A, B) => A.map((row) => [0, 1, 2].map((j) => row[0] * B[0][j] + 
 const transpose = (R) => [0, 1, 2].map((i) => [R[0][i], R[1][i], R[2][i]]);
 const column = (R, j) => [R[0][j], R[1][j], R[2][j]];
 
-// The arm's points at a waypoint: base, shoulder, elbow, wrist, flange (m, world frame = base
-// frame), and the TCP's frame. The elbow is the waypoint's; the flange is the TCP with the tool
-// taken off (flange = TCP * tool^-1); the wrist is d7 behind the flange along its z axis, and the
-// shoulder d1 above the base (table 3.1's DH model, whatever the joints' directions).
-export function armAt(w, links, tool) {
+// The arm's points at a waypoint: base, shoulder, elbow, wrist, flange (m, world frame), and the
+// TCP's frame. The elbow is the waypoint's; the flange is the TCP with the tool taken off
+// (flange = TCP * tool^-1); the wrist is d7 behind the flange along its z axis, and the shoulder
+// d1 along the base's z axis (table 3.1's DH model, whatever the joints' directions). `tool` and
+// `base` are {p, R} or undefined.
+export function armAt(w, links, tool, base) {
   const R = quatMatrix(w.pose.quaternion);
   const tcp = w.pose.position;
   const Rf = tool ? matMul(R, transpose(tool.R)) : R;
   const flange = tool ? sub(tcp, matVec(Rf, tool.p)) : tcp;
   const wrist = sub(flange, mul(column(Rf, 2), links.wrist_tool));
-  return { points: [[0, 0, 0], [0, 0, links.base_shoulder], w.elbow, wrist, flange], tcp, R };
+  const origin = base ? base.p : [0, 0, 0];
+  const shoulder = add(origin, mul(base ? column(base.R, 2) : [0, 0, 1], links.base_shoulder));
+  return { points: [origin, shoulder, w.elbow, wrist, flange], tcp, R };
+}
+
+// The pose a then b ({p, R} each, either may be undefined).
+export function compose(a, b) {
+  if (!a || !b) return a || b;
+  return { p: add(a.p, matVec(a.R, b.p)), R: matMul(a.R, b.R) };
 }
 
 // Where the elbow can be with the shoulder and wrist where they are: a circle about the
@@ -129,7 +138,7 @@ export class Arm3D {
     svg.replaceChildren();
     el('rect', { x: 0, y: 0, width, height, fill: '#fff' }, svg);
     el('text', { x: 8, y: 15, 'font-weight': 600 }, svg).textContent = 'The arm in 3D (m)';
-    el('text', { x: width - 8, y: height - 8, 'text-anchor': 'end', fill: '#667', 'font-size': 10 }, svg).textContent = 'drag: orbit · wheel: zoom · double-click: reset';
+    el('text', { x: width - 8, y: 15, 'text-anchor': 'end', fill: '#667', 'font-size': 10 }, svg).textContent = 'drag: orbit · wheel: zoom';
     if (!this.scene) {
       svg.setAttribute('data-empty', this.empty);
       el('text', { x: width / 2, y: height / 2, 'text-anchor': 'middle', fill: '#667', class: 'empty' }, svg).textContent = this.empty;
@@ -186,10 +195,10 @@ export class Arm3D {
       el('rect', { x: x - 5, y: y - 5, width: 10, height: 10, fill: 'none', stroke: color, 'stroke-width': 2, 'data-series': name, 'data-points': 1 }, svg);
       el('text', { x: x + 8, y: y - 6, fill: color, 'font-size': 10 }, svg).textContent = name;
     }
-    // Legend, one item a line, in the top left corner.
+    // Legend, one item a line, in the bottom left corner (the arm stands above the floor).
     const legend = [['arm', '#3a3f47', 4, ''], ['elbow path', '#d62728', 2, ''], ['TCP path', '#1f77b4', 2, ''], ['redundancy circle', '#9467bd', 1.5, '5 4']];
     legend.forEach(([text, color, w, dash], i) => {
-      const y = 32 + i * 14;
+      const y = height - 8 - (legend.length - 1 - i) * 14;
       el('line', { x1: 8, x2: 24, y1: y, y2: y, stroke: color, 'stroke-width': w, 'stroke-dasharray': dash }, svg);
       el('text', { x: 28, y: y + 4, 'font-size': 10 }, svg).textContent = text;
     });
