@@ -300,6 +300,22 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
         "the WebSocket",
     )
     .await;
+    // The help panel explains psi, the configuration signs and the strategies.
+    let help = js(
+        &c,
+        "return document.querySelector('[data-testid=\"help\"]').textContent;",
+    )
+    .await;
+    for words in [
+        "psi",
+        "q2, q4 and q6",
+        "continuous",
+        "fraction",
+        "max margin",
+        "fixed",
+    ] {
+        assert!(help.as_str().unwrap().contains(words), "help: {words}");
+    }
     // Before any plan the plots say so, with no made-up axes.
     let empty = js(
         &c,
@@ -782,7 +798,18 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
         stale,
         json!([true, "0", "no plan", "no plan (out_of_reach)", null, true])
     );
+    let titles = js(
+        &c,
+        "return [...document.querySelectorAll('[data-testid=\"velocity-plot\"] svg text[font-weight=\"600\"]')].map(t => t.textContent);",
+    )
+    .await;
+    assert_eq!(
+        titles,
+        json!(["q1", "q2", "q3", "q4", "q5", "q6", "q7"]),
+        "titles of an older plan"
+    );
     screenshot(&c, "unreachable").await;
+    element_shot(&c, "velocity-plot", "desktop-unreachable-velocity-plot").await;
 
     // Self-motion of the start pose: seven curves and the feasible band, a wrapping joint drawn
     // with a gap, and the header's status that of this tab.

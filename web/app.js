@@ -382,6 +382,7 @@ function showNoPlan(reason) {
   byId('play').disabled = true;
   byId('time-readout').textContent = 'no plan';
   byId('progress').value = 0;
+  for (const [j, p] of [...jointPlots, ...velocityPlots, ...accelerationPlots].entries()) p.options.title = `q${(j % 7) + 1}`;
   for (const p of timePlots()) p.draw({ series: [], empty: reason });
   for (const [, p] of pathPlots) { p.pathSeries = null; p.draw({ series: [], empty: reason }); }
   arm3d.draw(null, reason);

@@ -51,6 +51,17 @@ function decimate(points) {
   return out;
 }
 
+// Words in lines of at most `width` characters (a longer word has a line of its own).
+function wrap(sentence, width) {
+  const lines = [];
+  for (const word of sentence.split(' ')) {
+    const last = lines[lines.length - 1];
+    if (last !== undefined && last.length + 1 + word.length <= width) lines[lines.length - 1] = `${last} ${word}`;
+    else lines.push(word);
+  }
+  return lines;
+}
+
 export const fmt = (v) => String(+v.toPrecision(Math.abs(v) >= 1 ? 4 : 3));
 
 // One plot in a container element. `options`: {title, xLabel, yLabel, height, equal, xRange,
@@ -145,7 +156,9 @@ export class Plot {
       this.scale = null;
       this.svg.setAttribute('data-empty', empty);
       el('rect', { x: m.l, y: m.t, width: pw, height: ph, fill: '#fafbfc', stroke: '#c5cad3' }, this.svg);
-      el('text', { x: m.l + pw / 2, y: m.t + ph / 2 + 4, 'text-anchor': 'middle', fill: '#667', class: 'empty' }, this.svg).textContent = empty;
+      const lines = wrap(empty, Math.max(8, Math.floor((pw - 10) / CHAR_WIDTH)));
+      const text = el('text', { x: m.l + pw / 2, y: m.t + ph / 2 + 4 - (lines.length - 1) * 7, 'text-anchor': 'middle', fill: '#667', class: 'empty' }, this.svg);
+      lines.forEach((line, i) => { el('tspan', { x: m.l + pw / 2, dy: i ? 14 : 0 }, text).textContent = line; });
       this.axisLabels(m, pw, ph, width, height);
       return;
     }
