@@ -156,6 +156,27 @@ async fn click(c: &Client, id: &str) {
     e.click().await.unwrap();
 }
 
+/// Where two JSON documents differ (a JSON pointer and both values), numbers compared as f64
+/// (the browser writes 1.0 as 1).
+fn difference(a: &Value, b: &Value, at: &str) -> Option<String> {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) if x.as_f64() == y.as_f64() => None,
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .find_map(|(i, (p, q))| difference(p, q, &format!("{at}/{i}"))),
+        (Value::Object(x), Value::Object(y))
+            if x.keys().collect::<Vec<_>>() == y.keys().collect::<Vec<_>>() =>
+        {
+            x.iter()
+                .find_map(|(k, p)| difference(p, &y[k], &format!("{at}/{k}")))
+        }
+        _ if a == b => None,
+        _ => Some(format!("{at}: {a} against {b}")),
+    }
+}
+
 /// The robot description the server makes of a URDF document.
 async fn urdf_description(base: &str, urdf: &str) -> Value {
     reqwest::Client::new()
@@ -404,6 +425,25 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     assert!(wps[0].get("type").is_none() && wps[0].get("id").is_none());
     assert_eq!(wps[0]["velocities"].as_array().unwrap().len(), 7);
 
+    // ... member for member the REST answer to the same request.
+    let identity = json!([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]);
+    let (status, rest) = common::post(
+        &base,
+        "/v1/trajectories/line",
+        &json!({"start": {"position": [0.2, -0.6, 0.3], "rotation": identity},
+                "goal": {"position": [-0.2, -0.6, 0.3], "rotation": identity},
+                "waypoints": 100, "time_scaling": "trapezoidal", "duration_policy": "stretch",
+                "arm_angle": {"strategy": "continuous"}, "robot": {"model": "lwa"},
+                "include": ["feasible_intervals"]}),
+    )
+    .await;
+    assert_eq!(status, 200);
+    assert_eq!(
+        difference(&plan, &rest, ""),
+        None,
+        "window.swivelPlan is not the API's plan"
+    );
+
     // The 3D view: the arm's five points where /v1/fk puts them, the paths, the circle.
     let arm3d = series(&c, "arm-3d").await;
     assert_eq!(points(&arm3d, "arm"), Some(5), "{arm3d:?}");
@@ -541,7 +581,11 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     click(&c, "export-json").await;
     let exported: Value = serde_json::from_str(&downloaded(&downloads, "swivel-plan.json").await)
         .expect("the JSON export parses");
-    assert_eq!(exported, plan, "the JSON export is window.swivelPlan");
+    assert_eq!(
+        difference(&exported, &plan, ""),
+        None,
+        "the JSON export is window.swivelPlan"
+    );
     click(&c, "export-csv").await;
     let csv = downloaded(&downloads, "swivel-plan.csv").await;
     let lines: Vec<_> = csv.lines().collect();
@@ -929,6 +973,42 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     }
     c.execute("window.scrollTo(0, 0);", vec![]).await.unwrap();
     screenshot(&c, "phone-top").await;
+
+    // A connection lost while planning: no plan, and on its own a new connection that keeps the
+    // inputs. (The socket is made to close by the page's own next send.)
+    js(
+        &c,
+        "document.getElementById('goal-position-x').value = '-0.15'; \
+         window.realSend = WebSocket.prototype.send; WebSocket.prototype.send = function () { this.close(); };",
+    )
+    .await;
+    click(&c, "plan").await;
+    wait_until(
+        &c,
+        "return document.getElementById('status').textContent === 'no plan (connection lost)';",
+        "the lost connection",
+    )
+    .await;
+    js(&c, "WebSocket.prototype.send = window.realSend;").await;
+    wait_until(
+        &c,
+        "return document.getElementById('connection').dataset.state === 'connected' && document.querySelector('[data-testid=error]').hidden;",
+        "the reconnection",
+    )
+    .await;
+    let kept = js(
+        &c,
+        "return document.getElementById('goal-position-x').value;",
+    )
+    .await;
+    assert_eq!(kept, json!("-0.15"));
+    plan_and_wait(&c, "a plan after the reconnection").await;
+    let last = js(
+        &c,
+        "return window.swivelPlan.waypoints.at(-1).pose.position[0];",
+    )
+    .await;
+    assert!((last.as_f64().unwrap() + 0.15).abs() < 1e-9, "{last}");
 
     // Nothing came from another host, and the page met no error.
     let foreign = js(

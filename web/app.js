@@ -341,12 +341,15 @@ function drawPaths(full) {
       plot.pathSeries = [
         { name: `elbow-${p}`, legend: 'elbow', color: '#d62728', points: wps.map((w) => axis(w.elbow, p)) },
         { name: `tool-${p}`, legend: 'TCP', color: '#1f77b4', points: wps.map((w) => axis(w.pose.position, p)) },
+      ];
+      plot.ends = [
         { name: `start-${p}`, legend: 'start', color: '#2ca02c', dots: 4.5, points: [axis(wps[0].pose.position, p)] },
         { name: `goal-${p}`, legend: 'goal', color: '#b42318', dots: 4.5, points: [axis(wps[wps.length - 1].pose.position, p)] },
       ];
     }
+    // The arm under the start and goal markers, so that the TCP's dot does not hide them.
     const armPts = [...arm.points, arm.tcp].map((q) => axis(q, p));
-    plot.draw({ series: [...plot.pathSeries, { name: `arm-${p}`, legend: 'arm', color: '#444', width: 3, dots: true, points: armPts }] });
+    plot.draw({ series: [...plot.pathSeries, { name: `arm-${p}`, legend: 'arm', color: '#444', width: 3, dots: true, points: armPts }, ...plot.ends] });
   }
   const links = plan.robot.link_lengths;
   arm3d.draw({

@@ -198,10 +198,12 @@ export class Arm3D {
     // Legend, one item a line, in the bottom left corner (the arm stands above the floor).
     const legend = [['arm', '#3a3f47', 4, ''], ['elbow path', '#d62728', 2, ''], ['TCP path', '#1f77b4', 2, ''], ['redundancy circle', '#9467bd', 1.5, '5 4']];
     legend.forEach(([text, color, w, dash], i) => {
-      const y = height - 8 - (legend.length - 1 - i) * 14;
+      const y = height - 22 - (legend.length - 1 - i) * 14;
       el('line', { x1: 8, x2: 24, y1: y, y2: y, stroke: color, 'stroke-width': w, 'stroke-dasharray': dash }, svg);
       el('text', { x: 28, y: y + 4, 'font-size': 10 }, svg).textContent = text;
     });
+    axisColors.forEach((color, i) => el('line', { x1: 8 + i * 6, x2: 12 + i * 6, y1: height - 8, y2: height - 8, stroke: color, 'stroke-width': 3 }, svg));
+    el('text', { x: 28, y: height - 4, 'font-size': 10 }, svg).textContent = 'TCP frame x, y, z';
   }
 }
 
