@@ -560,7 +560,13 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     assert!(close(&drawn[1..], &fk), "3D arm at the end {drawn:?}");
 
     // No legend runs into another or into a title.
-    for id in ["joint-plot", "velocity-plot", "band-plot", "path-plot"] {
+    for id in [
+        "joint-plot",
+        "velocity-plot",
+        "band-plot",
+        "path-plot",
+        "arm-3d",
+    ] {
         assert_eq!(overlapping_labels(&c, id).await, json!([]), "{id}");
     }
     screenshot(&c, "desktop").await;
@@ -946,7 +952,13 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     let status = js(&c, "return document.getElementById('status').textContent;").await;
     assert_eq!(status, json!("no plan (out_of_reach)"));
     plan_and_wait(&c, "the plan at phone width").await;
-    for id in ["joint-plot", "velocity-plot", "band-plot", "path-plot"] {
+    for id in [
+        "joint-plot",
+        "velocity-plot",
+        "band-plot",
+        "path-plot",
+        "arm-3d",
+    ] {
         assert_eq!(
             overlapping_labels(&c, id).await,
             json!([]),

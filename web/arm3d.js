@@ -137,8 +137,11 @@ export class Arm3D {
     svg.setAttribute('data-view', `az=${v.az.toFixed(1)} el=${v.el.toFixed(1)} zoom=${v.zoom.toFixed(2)}`);
     svg.replaceChildren();
     el('rect', { x: 0, y: 0, width, height, fill: '#fff' }, svg);
-    el('text', { x: 8, y: 15, 'font-weight': 600 }, svg).textContent = 'The arm in 3D (m)';
-    el('text', { x: width - 8, y: 15, 'text-anchor': 'end', fill: '#667', 'font-size': 10 }, svg).textContent = 'drag: orbit · wheel: zoom';
+    const title = 'The arm in 3D (floor grid: 0.1 m)', hint = 'drag: orbit · wheel: zoom';
+    el('text', { x: 8, y: 15, 'font-weight': 600 }, svg).textContent = title;
+    // The hint beside the title when both fit (by an estimate of their widths), else under it.
+    const hintY = title.length * 6.6 + hint.length * 6 + 24 > width ? 29 : 15;
+    el('text', { x: width - 8, y: hintY, 'text-anchor': 'end', fill: '#667', 'font-size': 10, class: 'legend' }, svg).textContent = hint;
     if (!this.scene) {
       svg.setAttribute('data-empty', this.empty);
       el('text', { x: width / 2, y: height / 2, 'text-anchor': 'middle', fill: '#667', class: 'empty' }, svg).textContent = this.empty;
