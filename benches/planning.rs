@@ -8,7 +8,9 @@ use std::sync::atomic::AtomicBool;
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{ArmAngleIk, Pose, SrsRobot};
-use swivel::planning::{ArmAngleStrategy, LineRequest, plan_line};
+use swivel::planning::{
+    ArmAngleStrategy, LineRequest, PathPoint, RateLimits, TimeLaw, plan_line, topp,
+};
 
 fn x_line(waypoints: usize) -> LineRequest {
     let start = Pose::new(Matrix3::identity(), Vector3::new(0.2, -0.6, 0.3));
@@ -64,5 +66,30 @@ fn lines(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, lines);
+/// The time-optimal timing of the 0.4 m X line's joint path on 100 grid points (its rates in s
+/// from the line planner under the linear time law over 1 s: dq/ds and d2q/ds2 themselves).
+fn timing(c: &mut Criterion) {
+    let mut req = x_line(100);
+    req.time_law = TimeLaw::Linear;
+    req.duration = Some(1.0);
+    let plan = plan_line(&SrsRobot::LWA, &req, &AtomicBool::new(false)).unwrap();
+    let grid: Vec<PathPoint> = plan
+        .waypoints
+        .iter()
+        .map(|w| PathPoint {
+            s: w.s,
+            first: w.velocities,
+            second: w.accelerations,
+        })
+        .collect();
+    let limits = RateLimits {
+        velocity: [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1],
+        acceleration: [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0],
+    };
+    c.bench_function("topp_100", |b| {
+        b.iter(|| topp(black_box(&grid), &limits).unwrap())
+    });
+}
+
+criterion_group!(benches, lines, timing);
 criterion_main!(benches);

@@ -16,6 +16,8 @@
 //! - `plan`: the plan's types, its timing and figures of merit.
 //! - `line`: the planner, on the DH model and the flange.
 //! - `robot`: plans for a [`crate::kinematics::Robot`]: its TCP line in the world, its joints.
+//! - `ptp`: synchronised point-to-point joint moves.
+//! - `topp`: time-optimal timing of a joint path under velocity and acceleration limits.
 //! - `error`: [`PlanError`].
 
 mod band;
@@ -25,6 +27,7 @@ mod explain;
 mod line;
 mod path;
 mod plan;
+mod ptp;
 mod rates;
 mod request;
 mod robot;
@@ -33,15 +36,18 @@ mod search;
 mod spline;
 mod strategies;
 mod time_law;
+mod topp;
 
 pub use continuity::JUMP_TOLERANCE;
 pub use error::PlanError;
 pub use line::plan_line;
 pub use path::LinePath;
 pub use plan::{Plan, Summary, Waypoint};
+pub use ptp::{JointMove, JointState};
 pub use request::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_RATE, MAX_WAYPOINTS,
     MIN_DURATION, MIN_RATE, SpeedLimits,
 };
 pub use robot::plan_robot;
 pub use time_law::TimeLaw;
+pub use topp::{PathPoint, PathState, RateLimits, Timing, topp};

@@ -119,6 +119,10 @@ pub struct LineRequest {
     /// [`crate::planning::Plan::fraction`] and [`crate::planning::Plan::failure`] say how far
     /// and why.
     pub allow_partial: bool,
+    /// The path parameters of the waypoints, when they are given (strictly increasing from 0
+    /// to 1, as many as `waypoints`) instead of the time law's at evenly spaced times: a
+    /// sequence samples a line where its own timing puts the samples.
+    pub path_parameters: Option<Vec<f64>>,
 }
 
 impl LineRequest {
@@ -138,7 +142,16 @@ impl LineRequest {
             start_joints: None,
             goal_joints: None,
             allow_partial: false,
+            path_parameters: None,
         }
+    }
+
+    /// This request with its waypoints at the path parameters `s` (strictly increasing from 0
+    /// to 1): as many waypoints as there are of them.
+    pub fn at_path_parameters(mut self, s: Vec<f64>) -> Self {
+        self.waypoints = s.len();
+        self.path_parameters = Some(s);
+        self
     }
 
     /// This request starting from the model's joints `q` (and their TCP pose for `robot`,
@@ -175,6 +188,9 @@ impl LineRequest {
     /// The path parameter of each waypoint: the time law at evenly spaced times, the last
     /// exactly 1.
     pub(crate) fn path_parameters(&self) -> Vec<f64> {
+        if let Some(s) = &self.path_parameters {
+            return s.clone();
+        }
         let n = self.waypoints;
         (0..n)
             .map(|k| {
@@ -189,6 +205,9 @@ impl LineRequest {
 
     /// The path parameter halfway in time between each two waypoints.
     pub(crate) fn middle_parameters(&self) -> Vec<f64> {
+        if let Some(s) = &self.path_parameters {
+            return s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+        }
         let n = self.waypoints;
         (1..n)
             .map(|k| self.time_law.s((k as f64 - 0.5) / (n - 1) as f64))
@@ -212,6 +231,18 @@ impl LineRequest {
                     self.waypoints
                 ),
             );
+        }
+        if let Some(s) = &self.path_parameters {
+            let increasing = s.windows(2).all(|w| w[1] > w[0]);
+            if s.len() != self.waypoints || s[0] != 0.0 || s[s.len() - 1] != 1.0 || !increasing {
+                return invalid(
+                    "path_parameters",
+                    format!(
+                        "must be {} strictly increasing values from 0 to 1",
+                        self.waypoints
+                    ),
+                );
+            }
         }
         if let Some(d) = self.duration {
             if !(MIN_DURATION..=MAX_DURATION).contains(&d) {
