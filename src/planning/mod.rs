@@ -17,6 +17,7 @@
 //! - `line`: the planner, on the DH model and the flange.
 //! - `robot`: plans for a [`crate::kinematics::Robot`]: its TCP line in the world, its joints.
 //! - `ptp`: synchronised point-to-point joint moves.
+//! - `sequence`: PTP and LIN segments in a row, timed time-optimally, sampled.
 //! - `topp`: time-optimal timing of a joint path under velocity and acceleration limits.
 //! - `error`: [`PlanError`].
 
@@ -33,6 +34,7 @@ mod request;
 mod robot;
 mod sample;
 mod search;
+mod sequence;
 mod spline;
 mod strategies;
 mod time_law;
@@ -49,5 +51,10 @@ pub use request::{
     MIN_DURATION, MIN_RATE, SpeedLimits,
 };
 pub use robot::plan_robot;
+pub use sequence::{
+    DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
+    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target,
+    TimedSequence, plan_sequence, sample_sequence, time_sequence,
+};
 pub use time_law::TimeLaw;
 pub use topp::{PathPoint, PathState, RateLimits, Timing, topp};

@@ -271,8 +271,8 @@ mod tests {
         let m = JointMove::fastest(start, goal, &LIMITS);
         let slow = JointMove::over(start, goal, &LIMITS, 2.0 * m.duration());
         let end = slow.at(slow.duration() * (1.0 - 1e-12));
-        for j in 0..7 {
-            assert!((end.joints[j] - goal[j]).abs() < 1e-9);
+        for (q, g) in end.joints.iter().zip(&goal) {
+            assert!((q - g).abs() < 1e-9);
         }
         assert!(
             slow.at(0.5 * slow.duration()).velocities[0] < m.at(0.5 * m.duration()).velocities[0]

@@ -208,7 +208,11 @@ impl Bounds {
 /// ```
 pub fn topp(grid: &[PathPoint], limits: &RateLimits) -> Result<Timing, PlanError> {
     let n = grid.len();
-    if n < 2 || grid.windows(2).any(|w| !(w[1].s > w[0].s)) {
+    if n < 2
+        || grid
+            .windows(2)
+            .any(|w| w[1].s.partial_cmp(&w[0].s) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(PlanError::Invalid {
             what: "grid".into(),
             detail: format!("needs at least 2 points of strictly increasing s, got {n}"),
@@ -319,10 +323,10 @@ mod tests {
     fn trapezoid_time(delta: &Joints, limits: &RateLimits) -> f64 {
         let mut v = f64::INFINITY;
         let mut a = f64::INFINITY;
-        for j in 0..7 {
-            if delta[j] != 0.0 {
-                v = v.min(limits.velocity[j] / delta[j].abs());
-                a = a.min(limits.acceleration[j] / delta[j].abs());
+        for (j, d) in delta.iter().enumerate() {
+            if *d != 0.0 {
+                v = v.min(limits.velocity[j] / d.abs());
+                a = a.min(limits.acceleration[j] / d.abs());
             }
         }
         if v * v / a <= 1.0 {
