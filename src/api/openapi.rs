@@ -34,6 +34,7 @@ use super::AppState;
         super::arm_angle::profile,
         super::workspace::workspace,
         super::trajectories::line,
+        super::sequence::sequence,
         super::stream::stream,
         super::metrics::metrics,
         openapi_json,
@@ -51,7 +52,7 @@ use super::AppState;
         (name = "kinematics", description = "Forward and inverse kinematics"),
         (name = "arm angle", description = "Feasible arm-angle sets and self-motion"),
         (name = "workspace", description = "Monte Carlo workspace"),
-        (name = "trajectories", description = "Straight-line plans inside the feasible arm-angle band, over REST and WebSocket"),
+        (name = "trajectories", description = "Straight-line plans inside the feasible arm-angle band, over REST and WebSocket, and sequences of PTP and LIN segments"),
     )
 )]
 pub struct ApiDoc;

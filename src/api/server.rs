@@ -25,8 +25,8 @@ use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use super::error::{self, ApiError};
 use super::state::AppState;
 use super::{
-    BODY_LIMIT, arm_angle, fk, ik, metrics, openapi, robots, stream, trajectories, urdf, web,
-    workspace,
+    BODY_LIMIT, arm_angle, fk, ik, metrics, openapi, robots, sequence, stream, trajectories, urdf,
+    web, workspace,
 };
 
 /// The whole application: what `main` serves and the tests call.
@@ -44,6 +44,7 @@ pub fn routes() -> Router<AppState> {
         .merge(arm_angle::router())
         .merge(workspace::router())
         .merge(trajectories::router())
+        .merge(sequence::router())
         .merge(stream::router())
         .merge(web::router())
         .merge(metrics::router())

@@ -149,13 +149,14 @@ impl ToSchema for LineEndDto {
 }
 
 /// A line's end as the planner takes it.
-enum LineEnd {
+pub(crate) enum LineEnd {
     Pose(CheckedPose),
     Joints([f64; 7]),
 }
 
 impl LineEndDto {
-    fn resolve(&self, at: &str) -> Result<LineEnd, ApiError> {
+    /// The pose or the joints it gives; errors point at `at`.
+    pub(crate) fn resolve(&self, at: &str) -> Result<LineEnd, ApiError> {
         let pose = PoseIn {
             position: self.position,
             rotation: self.rotation,
@@ -769,7 +770,7 @@ pub async fn line(
 }
 
 /// `response` whose body holds `reservation` until it has been written out.
-fn held_until_sent(response: Response, reservation: Option<Reservation>) -> Response {
+pub(crate) fn held_until_sent(response: Response, reservation: Option<Reservation>) -> Response {
     let (parts, body) = response.into_parts();
     let body = body.into_data_stream().map(move |chunk| {
         let _held = &reservation;

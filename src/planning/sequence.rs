@@ -259,6 +259,18 @@ fn check(cancel: &AtomicBool) -> Result<(), SequenceError> {
 }
 
 impl SequenceRequest {
+    /// How many line waypoints' worth of memory [`time_sequence`] holds at most (a caller's
+    /// bound for the first phase): one LIN's grid plan at a time, and every LIN's timing (4
+    /// numbers a grid point, counted as a thirty-second of a waypoint).
+    pub fn grid_waypoints(&self) -> usize {
+        let lins = self
+            .segments
+            .iter()
+            .filter(|s| matches!(s, Segment::Lin { .. }))
+            .count();
+        GRID + lins * GRID.div_ceil(32)
+    }
+
     /// Check what the planner needs; the error names the member.
     pub fn validate(&self) -> Result<(), SequenceError> {
         let invalid = |what: &str, detail: String| {

@@ -1,0 +1,387 @@
+//! `POST /v1/trajectories/sequence`: PTP and LIN segments in a row, time-optimal under joint
+//! velocity and acceleration limits, sampled every `sample_time`. The plan has the line
+//! endpoint's shape, each waypoint naming its segment, and a summary per segment.
+
+use axum::Router;
+use axum::extract::State;
+use axum::response::Response;
+use axum::routing::post;
+use serde::{Deserialize, Serialize};
+use serde_json::json;
+use utoipa::ToSchema;
+
+use super::AppState;
+use super::budget;
+use super::dto::{ConfigurationDto, warnings};
+use super::error::{ApiError, ApiJson, Problem, json_response};
+use super::robot::RobotDto;
+use super::schemas::{accelerations_schema, velocities_schema};
+use super::trajectories::{LineEnd, LineEndDto, SummaryDto, WaypointDto, held_until_sent};
+use crate::kinematics::{Robot, SrsRobot};
+use crate::planning::{
+    DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind, SegmentSummary,
+    SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target, sample_sequence,
+    time_sequence,
+};
+
+/// One segment of a sequence, by its `type`.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(tag = "type", rename_all = "snake_case", deny_unknown_fields)]
+pub enum SegmentDto {
+    /// A joint-space move to the goal, every joint starting and stopping together in the
+    /// slowest joint's minimum time. A goal pose goes to the within-limits IK solution nearest
+    /// the segment's start (in `configuration` if given): a configuration change happens here.
+    Ptp {
+        /// The TCP pose in the world, or the robot's joints.
+        goal: LineEndDto,
+        /// The configuration of the goal's joints, if required.
+        configuration: Option<ConfigurationDto>,
+    },
+    /// A straight TCP line to the goal in the configuration it starts in, with the line
+    /// endpoint's arm-angle continuity (strategy continuous), timed time-optimally along it.
+    Lin {
+        /// The TCP pose in the world, or the robot's joints (same configuration).
+        goal: LineEndDto,
+    },
+}
+
+/// Joint velocity and acceleration limits of the sequence.
+#[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LimitsDto {
+    /// Largest |dq/dt| per joint (rad/s). Default: the robot's `joint_velocity_limits`, or its
+    /// model's.
+    #[schema(schema_with = velocities_schema)]
+    pub joint_velocity: Option<[f64; 7]>,
+    /// Largest |d2q/dt2| per joint (rad/s^2). Default: the robot's
+    /// `joint_acceleration_limits`; required if it has none.
+    #[schema(schema_with = accelerations_schema)]
+    pub joint_acceleration: Option<[f64; 7]>,
+}
+
+/// A sequence planning request.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SequenceRequestDto {
+    /// The robot (default lwa).
+    pub robot: Option<RobotDto>,
+    /// Where it starts: the TCP's pose in the world, or the robot's joints (the first
+    /// waypoint's joints are then these exactly).
+    pub start: LineEndDto,
+    /// The segments, 1 to 100, each from where the last one stopped.
+    pub segments: Vec<SegmentDto>,
+    /// Joint velocity and acceleration limits.
+    pub limits: Option<LimitsDto>,
+    /// Time between waypoints (s), within [0.0001, 1] (default 0.004).
+    #[schema(minimum = 0.0001, maximum = 1.0)]
+    pub sample_time: Option<f64>,
+}
+
+/// One waypoint of a sequence: a line waypoint and its segment.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct SequenceWaypointDto {
+    /// The waypoint (`s`: the segment's own path parameter; a PTP's is its normalised time).
+    #[serde(flatten)]
+    pub waypoint: WaypointDto,
+    /// The index of the segment it belongs to (the stop between two belongs to the first).
+    pub segment: usize,
+}
+
+/// PTP or LIN.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum SegmentKindDto {
+    /// Joint space.
+    Ptp,
+    /// A straight line.
+    Lin,
+}
+
+/// One segment of a planned sequence.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct SegmentSummaryDto {
+    /// PTP or LIN.
+    #[serde(rename = "type")]
+    pub kind: SegmentKindDto,
+    /// When it starts (s).
+    pub start_time: f64,
+    /// When it ends (s).
+    pub end_time: f64,
+    /// Its configuration (a PTP's at its goal).
+    pub configuration: ConfigurationDto,
+    /// Its first waypoint's index (the last segment's stop).
+    pub first_waypoint: usize,
+    /// Its last waypoint's index.
+    pub last_waypoint: usize,
+    /// Its time-optimal duration (s), before it is rounded up to whole samples (and, for a
+    /// LIN, stretched if a sample would exceed a limit).
+    pub optimal_duration: f64,
+    /// The blend it ends with: null, every segment stops at its goal at rest.
+    #[schema(value_type = Option<f64>)]
+    pub blend: Option<f64>,
+}
+
+/// A planned sequence.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct SequenceResponse {
+    /// The robot's joint names, in the order of every joint vector.
+    pub joint_names: [String; 7],
+    /// The configuration at the end.
+    pub configuration: ConfigurationDto,
+    /// Duration (s).
+    pub duration: f64,
+    /// What the input conversion changed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub warnings: Option<Vec<String>>,
+    /// The waypoints, every `sample_time`.
+    #[schema(value_type = Vec<SequenceWaypointDto>)]
+    pub waypoints: SequenceWaypoints,
+    /// Figures of merit over all waypoints (`path_length` and `rotation_angle` along them).
+    pub summary: SummaryDto,
+    /// Each segment.
+    pub segments: Vec<SegmentSummaryDto>,
+}
+
+/// A sequence's waypoints, written out one at a time.
+#[derive(Debug, Clone)]
+pub struct SequenceWaypoints(pub Vec<SequenceWaypoint>);
+
+impl Serialize for SequenceWaypoints {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        serializer.collect_seq(self.0.iter().map(|w| SequenceWaypointDto {
+            waypoint: WaypointDto::new(&w.waypoint, None),
+            segment: w.segment,
+        }))
+    }
+}
+
+impl From<&SegmentSummary> for SegmentSummaryDto {
+    fn from(s: &SegmentSummary) -> Self {
+        SegmentSummaryDto {
+            kind: match s.kind {
+                SegmentKind::Ptp => SegmentKindDto::Ptp,
+                SegmentKind::Lin => SegmentKindDto::Lin,
+            },
+            start_time: s.start_time,
+            end_time: s.end_time,
+            configuration: s.configuration.into(),
+            first_waypoint: s.first_waypoint,
+            last_waypoint: s.last_waypoint,
+            optimal_duration: s.optimal_duration,
+            blend: None,
+        }
+    }
+}
+
+/// A validated sequence request.
+pub struct PreparedSequence {
+    /// The robot.
+    pub robot: Robot,
+    /// The planner's request.
+    pub request: SequenceRequest,
+    /// The robot's joint names.
+    pub joint_names: [String; 7],
+    /// What the input conversion changed.
+    pub warnings: Vec<String>,
+}
+
+impl SequenceRequestDto {
+    /// Validate and convert; errors point into the request.
+    pub fn prepare(&self) -> Result<PreparedSequence, ApiError> {
+        let robot = match &self.robot {
+            None => Robot::from(SrsRobot::LWA),
+            Some(r) => r.to_robot("/robot")?,
+        };
+        let own = RobotDto::speed_limits(&self.robot)?;
+        let limits = self.limits.clone().unwrap_or_default();
+        let velocity = limits.joint_velocity.or(own.velocity).ok_or_else(|| {
+            ApiError::invalid(
+                "/limits/joint_velocity",
+                "a time-optimal plan needs joint velocity limits: give them here or as the robot's joint_velocity_limits",
+            )
+        })?;
+        let acceleration = limits.joint_acceleration.or(own.acceleration).ok_or_else(|| {
+            ApiError::invalid(
+                "/limits/joint_acceleration",
+                "a time-optimal plan needs joint acceleration limits: give them here or as the robot's joint_acceleration_limits",
+            )
+        })?;
+        let mut warnings = Vec::new();
+        let mut target = |end: &LineEndDto, at: &str| -> Result<Target, ApiError> {
+            Ok(match end.resolve(at)? {
+                LineEnd::Pose(p) => {
+                    warnings.extend(p.warning.as_ref().map(|w| format!("{at}: {w}")));
+                    Target::Pose(p.pose)
+                }
+                LineEnd::Joints(q) => Target::Joints(q),
+            })
+        };
+        let start = target(&self.start, "/start")?;
+        let mut segments = Vec::with_capacity(self.segments.len());
+        for (i, s) in self.segments.iter().enumerate() {
+            let at = format!("/segments/{i}");
+            segments.push(match s {
+                SegmentDto::Ptp {
+                    goal,
+                    configuration,
+                } => Segment::Ptp {
+                    goal: target(goal, &format!("{at}/goal"))?,
+                    configuration: configuration
+                        .map(|c| c.to_configuration(&format!("{at}/configuration")))
+                        .transpose()?,
+                },
+                SegmentDto::Lin { goal } => Segment::Lin {
+                    goal: target(goal, &format!("{at}/goal"))?,
+                },
+            });
+        }
+        let request = SequenceRequest {
+            start,
+            segments,
+            limits: RateLimits {
+                velocity,
+                acceleration,
+            },
+            sample_time: self.sample_time.unwrap_or(DEFAULT_SAMPLE_TIME),
+        };
+        request.validate()?;
+        Ok(PreparedSequence {
+            robot,
+            request,
+            joint_names: RobotDto::joint_names(&self.robot),
+            warnings,
+        })
+    }
+}
+
+impl From<SequenceError> for ApiError {
+    fn from(e: SequenceError) -> Self {
+        let located = |code: &'static str, title: &'static str, segment: usize, detail: String| {
+            let mut extensions = serde_json::Map::new();
+            extensions.insert("segment".into(), json!(segment));
+            ApiError::Unprocessable {
+                code,
+                title,
+                detail,
+                extensions,
+            }
+        };
+        match e {
+            SequenceError::Invalid { what, detail } => {
+                ApiError::invalid(format!("/{what}"), detail)
+            }
+            SequenceError::Segment {
+                segment,
+                error: PlanError::Invalid { what, detail },
+            } => ApiError::invalid(format!("/segments/{segment}/{what}"), detail),
+            SequenceError::Segment { segment, error } => {
+                let detail = format!("segment {segment}: {error}");
+                match ApiError::from(error) {
+                    ApiError::Unprocessable {
+                        code,
+                        title,
+                        mut extensions,
+                        ..
+                    } => {
+                        extensions.insert("segment".into(), json!(segment));
+                        ApiError::Unprocessable {
+                            code,
+                            title,
+                            detail,
+                            extensions,
+                        }
+                    }
+                    other => other,
+                }
+            }
+            SequenceError::GoalUnreachable { segment, .. } => located(
+                "goal_unreachable",
+                "No joints within the limits reach the goal",
+                segment,
+                e.to_string(),
+            ),
+            SequenceError::TooManySamples { duration, samples } => {
+                let mut extensions = serde_json::Map::new();
+                extensions.insert("duration".into(), json!(duration));
+                extensions.insert("samples".into(), json!(samples));
+                ApiError::Unprocessable {
+                    code: "too_many_samples",
+                    title: "Too many samples",
+                    detail: e.to_string(),
+                    extensions,
+                }
+            }
+            SequenceError::Cancelled => ApiError::Internal("planning cancelled".into()),
+        }
+    }
+}
+
+/// The plan as the API's response.
+pub fn response(
+    plan: SequencePlan,
+    joint_names: [String; 7],
+    warnings_in: Vec<String>,
+) -> SequenceResponse {
+    SequenceResponse {
+        joint_names,
+        configuration: plan.configuration.into(),
+        duration: plan.duration,
+        warnings: warnings(warnings_in),
+        summary: SummaryDto::from(&plan.summary),
+        segments: plan.segments.iter().map(SegmentSummaryDto::from).collect(),
+        waypoints: SequenceWaypoints(plan.waypoints),
+    }
+}
+
+/// Bytes of JSON per waypoint, about: to size the answer's buffer once.
+const JSON_BYTES_PER_WAYPOINT: usize = 470;
+
+/// Plan a sequence on the blocking pool in its two phases, each with the memory it holds
+/// reserved of the budget first: the segments' grids, then (once the timing says how many)
+/// the samples, held until the answer is written out.
+pub async fn plan_blocking(
+    state: &AppState,
+    prepared: PreparedSequence,
+) -> Result<(SequencePlan, budget::Reservation), ApiError> {
+    let PreparedSequence { robot, request, .. } = prepared;
+    let grids = state
+        .reserve(budget::plan_bytes(request.grid_waypoints()))
+        .await?;
+    let timed = state
+        .blocking(move |cancel| time_sequence(&robot, &request, cancel))
+        .await??;
+    drop(grids);
+    let samples = state.reserve(budget::plan_bytes(timed.samples())).await?;
+    let plan = state
+        .blocking(move |cancel| sample_sequence(&robot, &timed, cancel))
+        .await??;
+    Ok((plan, samples))
+}
+
+/// Plan a sequence of PTP and LIN segments.
+#[utoipa::path(post, path = "/v1/trajectories/sequence", tag = "trajectories", request_body = SequenceRequestDto,
+    responses(
+        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal; `segments` says when each starts and ends", body = SequenceResponse),
+        (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request (a pointer into it), or no plan: the line endpoint's located problems of a LIN (out_of_reach, elbow_limit, band_closed, discontinuous, configuration_mismatch, ...) with `segment`, `goal_unreachable` (a PTP's goal pose has no joints within the limits) with `segment`, `too_many_samples`", body = Problem, content_type = "application/problem+json"),
+    ))]
+pub async fn sequence(
+    State(state): State<AppState>,
+    ApiJson(req): ApiJson<SequenceRequestDto>,
+) -> Result<Response, ApiError> {
+    let prepared = req.prepare()?;
+    let (joint_names, warnings) = (prepared.joint_names.clone(), prepared.warnings.clone());
+    let (plan, reservation) = plan_blocking(&state, prepared).await?;
+    let capacity = 1024 + plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
+    let body = response(plan, joint_names, warnings);
+    Ok(held_until_sent(
+        json_response(&body, capacity),
+        Some(reservation),
+    ))
+}
+
+/// The sequence route.
+pub fn router() -> Router<AppState> {
+    Router::new().route("/v1/trajectories/sequence", post(sequence))
+}

@@ -1,0 +1,178 @@
+//! `POST /v1/trajectories/sequence` against a real server: a pick-and-place sequence within
+//! its limits at every waypoint (returned and by central differences), waypoints naming their
+//! segment, the segments' summary, failures located on their segment, and the request's
+//! checks pointing into it.
+
+mod common;
+
+use common::{post, start_server};
+use serde_json::{Value, json};
+
+const HOME: [f64; 7] = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
+const VELOCITY: [f64; 7] = [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1];
+const ACCELERATION: [f64; 7] = [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0];
+
+/// The TCP position of HOME for the default robot (lwa), from the server's own FK.
+async fn home_pose(base: &str) -> (Vec<f64>, Value) {
+    let (status, fk) = post(base, "/v1/fk", &json!({"joints": HOME})).await;
+    assert_eq!(status, 200, "{fk}");
+    let position: Vec<f64> = fk["pose"]["position"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    (position, fk["pose"]["quaternion"].clone())
+}
+
+fn pose(p: &[f64], q: &Value, dx: f64, dy: f64, dz: f64) -> Value {
+    json!({"position": [p[0] + dx, p[1] + dy, p[2] + dz], "quaternion": q})
+}
+
+async fn pick_and_place(base: &str) -> Value {
+    let (p, q) = home_pose(base).await;
+    json!({
+        "start": {"joints": HOME},
+        "segments": [
+            {"type": "lin", "goal": pose(&p, &q, 0.0, 0.0, -0.1)},
+            {"type": "lin", "goal": pose(&p, &q, 0.0, 0.0, 0.0)},
+            {"type": "ptp", "goal": pose(&p, &q, -0.25, 0.1, 0.0)},
+            {"type": "lin", "goal": pose(&p, &q, -0.25, 0.1, -0.1)},
+            {"type": "lin", "goal": pose(&p, &q, -0.25, 0.1, 0.0)},
+        ],
+        "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+    })
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[tokio::test]
+async fn pick_and_place_stays_within_its_limits_at_every_waypoint() {
+    let base = start_server().await;
+    let body = pick_and_place(&base).await;
+    let (status, plan) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{plan}");
+    let w = plan["waypoints"].as_array().unwrap();
+    let dt = 0.004;
+    assert_eq!(numbers(&w[0]["joints"]), HOME.to_vec());
+    assert_eq!(plan["joint_names"][0], "joint_1");
+    let joints: Vec<Vec<f64>> = w.iter().map(|x| numbers(&x["joints"])).collect();
+    for (k, x) in w.iter().enumerate() {
+        assert_eq!(x["index"], k);
+        assert!((x["t"].as_f64().unwrap() - k as f64 * dt).abs() < 1e-9);
+        let (v, a) = (numbers(&x["velocities"]), numbers(&x["accelerations"]));
+        for j in 0..7 {
+            assert!(v[j].abs() <= VELOCITY[j] * (1.0 + 1e-12), "{k} {j}");
+            assert!(a[j].abs() <= ACCELERATION[j] * (1.0 + 1e-12), "{k} {j}");
+        }
+        if k > 0 && k + 1 < w.len() {
+            for j in 0..7 {
+                let cv = (joints[k + 1][j] - joints[k - 1][j]) / (2.0 * dt);
+                let ca = (joints[k + 1][j] - 2.0 * joints[k][j] + joints[k - 1][j]) / (dt * dt);
+                assert!(cv.abs() <= VELOCITY[j] * (1.0 + 1e-6), "{k} {j}: {cv}");
+                assert!(ca.abs() <= ACCELERATION[j] * (1.0 + 1e-6), "{k} {j}: {ca}");
+            }
+        }
+    }
+    // Segments in order, each waypoint naming its own; every segment stops at its end.
+    let segments = plan["segments"].as_array().unwrap();
+    assert_eq!(segments.len(), 5);
+    let kinds: Vec<&str> = segments
+        .iter()
+        .map(|s| s["type"].as_str().unwrap())
+        .collect();
+    assert_eq!(kinds, ["lin", "lin", "ptp", "lin", "lin"]);
+    for (i, s) in segments.iter().enumerate() {
+        let last = s["last_waypoint"].as_u64().unwrap() as usize;
+        assert_eq!(w[last]["segment"], i);
+        assert_eq!(numbers(&w[last]["velocities"]), vec![0.0; 7]);
+        assert_eq!(w[last]["t"], s["end_time"]);
+        assert!(s["blend"].is_null());
+        assert!(s["end_time"].as_f64().unwrap() > s["start_time"].as_f64().unwrap());
+        if i > 0 {
+            assert_eq!(s["start_time"], segments[i - 1]["end_time"]);
+        }
+    }
+    assert_eq!(plan["duration"], w[w.len() - 1]["t"]);
+    let max_v = numbers(&plan["summary"]["max_joint_velocity"]);
+    // Time-optimal: some joint runs at its limit somewhere.
+    assert!(
+        (0..7).any(|j| max_v[j] > 0.95 * VELOCITY[j])
+            || (0..7)
+                .any(|j| numbers(&plan["summary"]["max_joint_acceleration"])[j]
+                    > 0.95 * ACCELERATION[j])
+    );
+}
+
+#[tokio::test]
+async fn failures_carry_their_segment() {
+    let base = start_server().await;
+    let (p, q) = home_pose(&base).await;
+    let mut body = pick_and_place(&base).await;
+    body["segments"][3]["goal"] = pose(&p, &q, 2.0, 0.0, 0.0);
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(problem["code"], "out_of_reach");
+    assert_eq!(problem["segment"], 3);
+    assert!(problem["waypoint"].is_u64());
+
+    let mut body = pick_and_place(&base).await;
+    body["segments"][2]["goal"] = pose(&p, &q, 0.0, 0.0, 2.0);
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(problem["code"], "goal_unreachable");
+    assert_eq!(problem["segment"], 2);
+
+    // A LIN keeps its configuration.
+    let mut body = pick_and_place(&base).await;
+    body["segments"][1]["goal"] = json!({"joints": [0.5, -0.7, 0.3, 1.1, -0.2, 0.8, 0.0]});
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(problem["code"], "configuration_mismatch");
+    assert_eq!(problem["segment"], 1);
+}
+
+#[tokio::test]
+async fn the_request_is_checked_with_pointers() {
+    let base = start_server().await;
+    let pointer = |p: &Value| p["errors"][0]["pointer"].as_str().unwrap_or("").to_string();
+    let mut body = pick_and_place(&base).await;
+    body["sample_time"] = json!(0.0);
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(pointer(&problem), "/sample_time", "{problem}");
+
+    let mut body = pick_and_place(&base).await;
+    body["limits"] = json!({"joint_velocity": VELOCITY});
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(pointer(&problem), "/limits/joint_acceleration", "{problem}");
+
+    let mut body = pick_and_place(&base).await;
+    body["limits"]["joint_acceleration"][3] = json!(-1.0);
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(
+        pointer(&problem),
+        "/limits/joint_acceleration/3",
+        "{problem}"
+    );
+
+    let mut body = pick_and_place(&base).await;
+    body["segments"][2]["goal"] = json!({"joints": [0.0, 0.0, 0.0, 9.0, 0.0, 0.0, 0.0]});
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(pointer(&problem), "/segments/2/goal/joints", "{problem}");
+
+    let mut body = pick_and_place(&base).await;
+    body["segments"] = json!([]);
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(pointer(&problem), "/segments", "{problem}");
+}
