@@ -7,9 +7,10 @@ use std::sync::atomic::AtomicBool;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
-use swivel::kinematics::{ArmAngleIk, Pose, SrsRobot};
+use swivel::kinematics::{ArmAngleIk, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    ArmAngleStrategy, LineRequest, PathPoint, RateLimits, TimeLaw, plan_line, topp,
+    ArmAngleStrategy, LineRequest, PathPoint, RateLimits, Segment, SequenceRequest, Target,
+    TimeLaw, plan_line, plan_sequence, topp,
 };
 
 fn x_line(waypoints: usize) -> LineRequest {
@@ -91,5 +92,44 @@ fn timing(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, lines, timing);
+/// A five-segment pick and place (PTP, LIN, LIN, PTP, LIN; every segment stops: no CIRC nor
+/// blends yet), velocity and acceleration limits, 4 ms samples.
+fn sequences(c: &mut Criterion) {
+    let robot = Robot::from(SrsRobot::LWA);
+    let down = Matrix3::new(-1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0);
+    let at = |x: f64, y: f64, z: f64| Target::Pose(Pose::new(down, Vector3::new(x, y, z)));
+    let req = SequenceRequest {
+        start: Target::Joints([0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1]),
+        segments: vec![
+            Segment::Ptp {
+                goal: at(0.5, 0.1, 0.4),
+                configuration: None,
+            },
+            Segment::Lin {
+                goal: at(0.5, 0.1, 0.3),
+            },
+            Segment::Lin {
+                goal: at(0.5, 0.1, 0.4),
+            },
+            Segment::Ptp {
+                goal: at(0.3, -0.4, 0.4),
+                configuration: None,
+            },
+            Segment::Lin {
+                goal: at(0.3, -0.4, 0.3),
+            },
+        ],
+        limits: RateLimits {
+            velocity: [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1],
+            acceleration: [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0],
+        },
+        sample_time: 0.004,
+    };
+    let cancel = AtomicBool::new(false);
+    c.bench_function("sequence_5_stops", |b| {
+        b.iter(|| plan_sequence(&robot, black_box(&req), &cancel).unwrap())
+    });
+}
+
+criterion_group!(benches, lines, timing, sequences);
 criterion_main!(benches);
