@@ -244,10 +244,10 @@ impl TimedSequence {
     }
 }
 
-/// Whole samples of `dt` that `duration` takes (rounded up: a segment ends on a sample).
+/// Whole samples of `dt` that `duration` takes (rounded up: a segment ends on a sample, and is
+/// never shorter than its optimum, whose limits it would then exceed).
 fn steps(duration: f64, dt: f64) -> usize {
-    // A duration a rounding over a whole number of samples is that number.
-    (duration / dt * (1.0 - 1e-12)).ceil() as usize
+    (duration / dt).ceil() as usize
 }
 
 fn check(cancel: &AtomicBool) -> Result<(), SequenceError> {
@@ -480,7 +480,15 @@ pub fn time_sequence(
             Segment::Lin { goal } => {
                 let request = line_request(robot, at, &goal);
                 let plan = plan_robot(robot, &request, cancel).map_err(|e| located(i, e))?;
-                let timing = topp(&grid(&plan), &req.limits).map_err(|e| located(i, e))?;
+                // The grid is the line planner's (strictly increasing s): TOPP refuses only a
+                // path that a joint's limits hold still, said of the segment.
+                let timing = topp(&grid(&plan), &req.limits).map_err(|e| match e {
+                    PlanError::Invalid { detail, .. } => SequenceError::Invalid {
+                        what: format!("segments/{i}"),
+                        detail,
+                    },
+                    e => located(i, e),
+                })?;
                 let end = plan.waypoints[plan.waypoints.len() - 1].joints;
                 let mut request = request;
                 // The second pass starts from the first's joints (a sequence that starts at a
@@ -714,7 +722,9 @@ pub fn sample_sequence(
                 }
                 if timing.duration() == 0.0 {
                     // A line that does not move: its one sample.
-                    let q = request.start_joints.unwrap_or_default();
+                    let q = request
+                        .start_joints
+                        .expect("time_sequence gives every LIN its start joints");
                     Samples {
                         waypoints: vec![joint_waypoint(robot, &q, [0.0; 7], [0.0; 7], 0.0, 1.0)],
                         max_position_error: 0.0,
