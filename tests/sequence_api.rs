@@ -176,3 +176,30 @@ async fn the_request_is_checked_with_pointers() {
     assert_eq!(status, 422, "{problem}");
     assert_eq!(pointer(&problem), "/segments", "{problem}");
 }
+
+#[tokio::test]
+async fn joint_trajectory_format_carries_the_same_waypoints() {
+    let base = start_server().await;
+    let body = pick_and_place(&base).await;
+    let (status, plan) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{plan}");
+    let mut ros = body.clone();
+    ros["format"] = json!("joint_trajectory");
+    let (status, trajectory) = post(&base, "/v1/trajectories/sequence", &ros).await;
+    assert_eq!(status, 200, "{trajectory}");
+    assert!(trajectory.get("waypoints").is_none());
+    assert_eq!(trajectory["joint_names"], plan["joint_names"]);
+    let (points, waypoints) = (
+        trajectory["points"].as_array().unwrap(),
+        plan["waypoints"].as_array().unwrap(),
+    );
+    assert_eq!(points.len(), waypoints.len());
+    for (p, w) in points.iter().zip(waypoints) {
+        assert_eq!(p["positions"], w["joints"]);
+        assert_eq!(p["velocities"], w["velocities"]);
+        let t = p["time_from_start"]["sec"].as_f64().unwrap()
+            + p["time_from_start"]["nanosec"].as_f64().unwrap() * 1e-9;
+        assert!((t - w["t"].as_f64().unwrap()).abs() < 1e-9);
+        assert!(p["time_from_start"]["nanosec"].as_u64().unwrap() < 1_000_000_000);
+    }
+}

@@ -14,9 +14,12 @@ use super::AppState;
 use super::budget;
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
+use super::formats::{JointTrajectory, JointTrajectoryPoint, RosDuration};
 use super::robot::RobotDto;
 use super::schemas::{accelerations_schema, velocities_schema};
-use super::trajectories::{LineEnd, LineEndDto, SummaryDto, WaypointDto, held_until_sent};
+use super::trajectories::{
+    LineEnd, LineEndDto, PlanFormat, SummaryDto, WaypointDto, held_until_sent,
+};
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
     DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind, SegmentSummary,
@@ -75,6 +78,10 @@ pub struct SequenceRequestDto {
     /// Time between waypoints (s), within [0.0001, 1] (default 0.004).
     #[schema(minimum = 0.0001, maximum = 1.0)]
     pub sample_time: Option<f64>,
+    /// `plan` (default) or `joint_trajectory`: ROS 2 `trajectory_msgs/msg/JointTrajectory` as
+    /// JSON (joint names, and per waypoint positions, velocities, accelerations and
+    /// `time_from_start`).
+    pub format: Option<PlanFormat>,
 }
 
 /// One waypoint of a sequence: a line waypoint and its segment.
@@ -333,6 +340,36 @@ pub fn response(
     }
 }
 
+/// The plan as a ROS 2 JointTrajectory: one point per waypoint.
+pub fn joint_trajectory(plan: &SequencePlan, joint_names: [String; 7]) -> JointTrajectory {
+    JointTrajectory {
+        joint_names: joint_names.to_vec(),
+        points: plan
+            .waypoints
+            .iter()
+            .map(|sw| {
+                let w = &sw.waypoint;
+                JointTrajectoryPoint {
+                    positions: w.joints,
+                    velocities: w.velocities,
+                    accelerations: w.accelerations,
+                    time_from_start: RosDuration::from_seconds(w.t),
+                }
+            })
+            .collect(),
+    }
+}
+
+/// The answer's JSON shapes: a plan, or a JointTrajectory.
+#[derive(Serialize, ToSchema)]
+#[serde(untagged)]
+enum SequenceAnswer {
+    /// `format: plan` (default).
+    Plan(Box<SequenceResponse>),
+    /// `format: joint_trajectory`.
+    JointTrajectory(JointTrajectory),
+}
+
 /// Bytes of JSON per waypoint, about: to size the answer's buffer once.
 const JSON_BYTES_PER_WAYPOINT: usize = 470;
 
@@ -361,7 +398,7 @@ pub async fn plan_blocking(
 /// Plan a sequence of PTP and LIN segments.
 #[utoipa::path(post, path = "/v1/trajectories/sequence", tag = "trajectories", request_body = SequenceRequestDto,
     responses(
-        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal; `segments` says when each starts and ends", body = SequenceResponse),
+        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal; `segments` says when each starts and ends. With `format: joint_trajectory` a ROS 2 JointTrajectory", body = SequenceAnswer),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request (a pointer into it), or no plan: the line endpoint's located problems of a LIN (out_of_reach, elbow_limit, band_closed, discontinuous, configuration_mismatch, ...) with `segment`, `goal_unreachable` (a PTP's goal pose has no joints within the limits) with `segment`, `too_many_samples`", body = Problem, content_type = "application/problem+json"),
@@ -374,7 +411,12 @@ pub async fn sequence(
     let (joint_names, warnings) = (prepared.joint_names.clone(), prepared.warnings.clone());
     let (plan, reservation) = plan_blocking(&state, prepared).await?;
     let capacity = 1024 + plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
-    let body = response(plan, joint_names, warnings);
+    let body = match req.format.unwrap_or_default() {
+        PlanFormat::Plan => SequenceAnswer::Plan(Box::new(response(plan, joint_names, warnings))),
+        PlanFormat::JointTrajectory => {
+            SequenceAnswer::JointTrajectory(joint_trajectory(&plan, joint_names))
+        }
+    };
     Ok(held_until_sent(
         json_response(&body, capacity),
         Some(reservation),
