@@ -7,8 +7,13 @@ use std::sync::atomic::AtomicBool;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
-use swivel::kinematics::{ArmAngleIk, ElbowConstraint, ElbowConstraints, Parts, Pose, SrsRobot};
-use swivel::planning::{ArmAngleStrategy, LineRequest, plan_line};
+use swivel::kinematics::{
+    ArmAngleIk, ElbowConstraint, ElbowConstraints, Parts, Pose, Robot, SrsRobot,
+};
+use swivel::planning::{
+    ArmAngleStrategy, LineRequest, PathPoint, RateLimits, Segment, SequenceRequest, Target,
+    TimeLaw, plan_line, plan_sequence, topp,
+};
 
 fn x_line(waypoints: usize) -> LineRequest {
     let start = Pose::new(Matrix3::identity(), Vector3::new(0.2, -0.6, 0.3));
@@ -86,5 +91,69 @@ fn lines(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, lines);
+/// The time-optimal timing of the 0.4 m X line's joint path on 100 grid points (its rates in s
+/// from the line planner under the linear time law over 1 s: dq/ds and d2q/ds2 themselves).
+fn timing(c: &mut Criterion) {
+    let mut req = x_line(100);
+    req.time_law = TimeLaw::Linear;
+    req.duration = Some(1.0);
+    let plan = plan_line(&SrsRobot::LWA, &req, &AtomicBool::new(false)).unwrap();
+    let grid: Vec<PathPoint> = plan
+        .waypoints
+        .iter()
+        .map(|w| PathPoint {
+            s: w.s,
+            first: w.velocities,
+            second: w.accelerations,
+        })
+        .collect();
+    let limits = RateLimits {
+        velocity: [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1],
+        acceleration: [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0],
+    };
+    c.bench_function("topp_100", |b| {
+        b.iter(|| topp(black_box(&grid), &limits).unwrap())
+    });
+}
+
+/// A five-segment pick and place (PTP, LIN, LIN, PTP, LIN; every segment stops: no CIRC nor
+/// blends yet), velocity and acceleration limits, 4 ms samples.
+fn sequences(c: &mut Criterion) {
+    let robot = Robot::from(SrsRobot::LWA);
+    let down = Matrix3::new(-1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0);
+    let at = |x: f64, y: f64, z: f64| Target::Pose(Pose::new(down, Vector3::new(x, y, z)));
+    let req = SequenceRequest {
+        start: Target::Joints([0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1]),
+        segments: vec![
+            Segment::Ptp {
+                goal: at(0.5, 0.1, 0.4),
+                configuration: None,
+            },
+            Segment::Lin {
+                goal: at(0.5, 0.1, 0.3),
+            },
+            Segment::Lin {
+                goal: at(0.5, 0.1, 0.4),
+            },
+            Segment::Ptp {
+                goal: at(0.3, -0.4, 0.4),
+                configuration: None,
+            },
+            Segment::Lin {
+                goal: at(0.3, -0.4, 0.3),
+            },
+        ],
+        limits: RateLimits {
+            velocity: [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1],
+            acceleration: [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0],
+        },
+        sample_time: 0.004,
+    };
+    let cancel = AtomicBool::new(false);
+    c.bench_function("sequence_5_stops", |b| {
+        b.iter(|| plan_sequence(&robot, black_box(&req), &cancel).unwrap())
+    });
+}
+
+criterion_group!(benches, lines, timing, sequences);
 criterion_main!(benches);

@@ -17,6 +17,9 @@
 //! - `plan`: the plan's types, its timing and figures of merit.
 //! - `line`: the planner, on the DH model and the flange.
 //! - `robot`: plans for a [`crate::kinematics::Robot`]: its TCP line in the world, its joints.
+//! - `ptp`: synchronised point-to-point joint moves.
+//! - `sequence`: PTP and LIN segments in a row, timed time-optimally, sampled.
+//! - `topp`: time-optimal timing of a joint path under velocity and acceleration limits.
 //! - `error`: [`PlanError`].
 
 mod band;
@@ -26,23 +29,33 @@ mod explain;
 mod line;
 mod path;
 mod plan;
+mod ptp;
 mod rates;
 mod request;
 mod robot;
 mod sample;
 mod search;
+mod sequence;
 mod spline;
 mod strategies;
 mod time_law;
+mod topp;
 
 pub use continuity::JUMP_TOLERANCE;
 pub use error::PlanError;
 pub use line::plan_line;
 pub use path::LinePath;
 pub use plan::{Plan, Summary, Waypoint};
+pub use ptp::{JointMove, JointState};
 pub use request::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_RATE, MAX_WAYPOINTS,
     MIN_DURATION, MIN_RATE, SpeedLimits,
 };
 pub use robot::plan_robot;
+pub use sequence::{
+    DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
+    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target,
+    TimedSequence, plan_sequence, sample_sequence, time_sequence,
+};
 pub use time_law::TimeLaw;
+pub use topp::{PathPoint, PathState, RateLimits, Timing, topp};
