@@ -573,6 +573,33 @@ async fn a_ros_style_iiwa_urdf_on_a_wall_imports_as_the_iiwa7_with_its_mount_as_
     .await;
 }
 
+#[tokio::test]
+async fn the_imported_wall_iiwa_plans_from_its_home_pose() {
+    // [0, 30, 0, 60, 0, 45, 0] deg puts the wrist point exactly over the base axis (the arm
+    // angle's own singularity); the import's joint offsets of 1e-16 then decide on which side
+    // the reference lies, and the start's arm angle once came out pi away from the one the
+    // planner solves in ("the solver does not give these joints back, off by 1.255 rad").
+    let base = common::start_server().await;
+    let (_, robot) = import(&base, "iiwa7_wall.urdf", "").await;
+    let home: Joints = [0.0, 30.0, 0.0, 60.0, 0.0, 45.0, 0.0].map(|d: f64| d.to_radians());
+    let (_, fk) = common::post(&base, "/v1/fk", &json!({"joints": home, "robot": robot})).await;
+    let p = &fk["pose"]["position"];
+    let goal = json!({"position": [p[0], p[1].as_f64().unwrap() + 0.1, p[2]],
+                      "rotation": fk["pose"]["rotation"]});
+    let mut away = home;
+    away[1] += 0.2;
+    for goal in [goal, json!({"joints": away})] {
+        let body = json!({"start": {"joints": home}, "goal": goal, "robot": robot});
+        let (status, plan) = common::post(&base, "/v1/trajectories/line", &body).await;
+        assert_eq!(status, 200, "{plan}");
+        assert_eq!(plan["waypoints"][0]["joints"], json!(home));
+        assert!(
+            plan["summary"]["max_joint_step"].as_f64().unwrap() < 0.02,
+            "{plan}"
+        );
+    }
+}
+
 /// Numbers a careless importer trips on, written as a URDF would carry them.
 fn hostile_number() -> impl proptest::strategy::Strategy<Value = String> {
     use proptest::prelude::*;

@@ -18,6 +18,8 @@ use super::search::{Ends, Found, SearchFailure};
 use super::strategies::{
     Context, Failure, Grid, JointPath, continuous, fixed, fraction, max_margin,
 };
+use nalgebra::Vector3;
+
 use crate::kinematics::{
     Configuration, Joints, LimitViolation, NoSolution, Pose, SrsRobot, arm_plane_angle,
     elbow_limit, forward, wrap_to_circle,
@@ -166,6 +168,8 @@ fn plan_part(
         }
         samples.push(sample_at(s, k)?);
     }
+    let start_end = start_end.map(|e| e.seen_by(&samples[0]));
+    let goal_end = goal_end.map(|e| e.seen_by(&samples[samples.len() - 1]));
     let limits = robot.limits();
     // Given joints fix the configuration: one for the whole plan.
     let mut pinned: Option<(&'static str, Configuration)> =
@@ -415,6 +419,8 @@ struct JointEnd {
     q: Joints,
     configuration: Configuration,
     psi: f64,
+    /// The elbow point (None for a stretched arm, whose elbow names no plane).
+    elbow: Option<Vector3<f64>>,
 }
 
 impl JointEnd {
@@ -464,6 +470,23 @@ impl JointEnd {
             q,
             configuration: fk.configuration,
             psi,
+            elbow: fk.arm_angle.map(|_| fk.points.elbow),
         })
+    }
+
+    /// The same end with its arm angle measured from the reference of `sample`, the planner's
+    /// own at this end. Where the wrist point is over the base axis (the arm angle's own
+    /// singularity: the iiwa's home pose [0, 30, 0, 60, 0, 45, 0] deg puts it there exactly)
+    /// the reference turns with the sign of a rounding error in the wrist's x and y, so the
+    /// pose of these joints and the request's pose, equal to rounding, can name arm angles pi
+    /// apart; the sample's reference is the one the plan's joints are solved in.
+    fn seen_by(self, sample: &Sample) -> Self {
+        match self.elbow {
+            Some(elbow) => JointEnd {
+                psi: sample.ik.arm_angle_of_elbow(&elbow),
+                ..self
+            },
+            None => self,
+        }
     }
 }
