@@ -435,3 +435,48 @@ fn a_sequence_over_the_shoulder_singularity_stays_continuous_and_within_limits()
         .distance(&b);
     assert!(dp < 1e-9);
 }
+
+#[test]
+fn a_line_at_given_path_parameters_has_the_joints_and_rates_of_the_line_there() {
+    // The linear law at 41 waypoints puts them at s = k / 40; the same s given explicitly must
+    // give the same joints and rates (the joint path is a function of s alone).
+    let robot = robot();
+    let goal = moved(&robot.tcp_pose(&HOME), -0.2, 0.1, 0.05);
+    let mut even = LineRequest::new(robot.tcp_pose(&HOME), goal);
+    even.start_joints = Some(HOME);
+    even.time_law = TimeLaw::Linear;
+    even.duration = Some(1.0);
+    even.waypoints = 41;
+    let given = even
+        .clone()
+        .at_path_parameters((0..=40).map(|k| k as f64 / 40.0).collect());
+    let cancel = AtomicBool::new(false);
+    let (a, b) = (
+        plan_robot(&robot, &even, &cancel).unwrap(),
+        plan_robot(&robot, &given, &cancel).unwrap(),
+    );
+    for (x, y) in a.waypoints.iter().zip(&b.waypoints) {
+        assert_eq!(x.s, y.s);
+        for j in 0..7 {
+            assert!((x.joints[j] - y.joints[j]).abs() < 1e-12);
+            assert!((x.velocities[j] - y.velocities[j]).abs() < 1e-9);
+        }
+    }
+    // Uneven ones too, and the checks refuse what is not strictly increasing from 0 to 1.
+    let squares: Vec<f64> = (0..=40).map(|k| (k as f64 / 40.0).powi(2)).collect();
+    let uneven = even.clone().at_path_parameters(squares.clone());
+    let p = plan_robot(&robot, &uneven, &cancel).unwrap();
+    assert_eq!(p.waypoints.len(), 41);
+    assert!(p.waypoints.iter().zip(&squares).all(|(w, s)| w.s == *s));
+    for bad in [
+        vec![0.0, 0.5, 0.5, 1.0],
+        vec![0.1, 0.5, 1.0],
+        vec![0.0, 0.5, 0.9],
+    ] {
+        let req = even.clone().at_path_parameters(bad);
+        assert!(matches!(
+            plan_robot(&robot, &req, &cancel),
+            Err(PlanError::Invalid { what, .. }) if what == "path_parameters"
+        ));
+    }
+}

@@ -6,9 +6,9 @@
 //!   `pose`, `robot`: the pose and robot of a request and a response; `schemas`: the schemas
 //!   written by hand.
 //! - `error`: [`ApiError`], problem+json, and the [`ApiJson`] extractor.
-//! - `fk`, `ik`, `arm_angle`, `workspace`, `robots`, `urdf`, `trajectories`, `sequence`: one endpoint group
-//!   each,
-//!   with its `router()`; `stream`: the trajectory WebSocket; `web`: the dashboard's files.
+//! - `fk`, `ik`, `arm_angle`, `workspace`, `robots`, `urdf`, `trajectories`, `sequence`: one
+//!   endpoint group each, with its `router()`; `stream`: the trajectory WebSocket; `web`: the
+//!   dashboard's files.
 //! - `integers`: integer fields that accept `3.0` as JSON Schema does.
 //! - `metrics`: `/metrics` and the middleware that counts requests.
 //! - `openapi`: the generated document.

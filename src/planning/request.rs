@@ -203,7 +203,8 @@ impl LineRequest {
             .collect()
     }
 
-    /// The path parameter halfway in time between each two waypoints.
+    /// The path parameter halfway in time between each two waypoints (halfway in s between
+    /// given path parameters).
     pub(crate) fn middle_parameters(&self) -> Vec<f64> {
         if let Some(s) = &self.path_parameters {
             return s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();

@@ -176,7 +176,7 @@ pub struct SegmentSummary {
     pub end_time: f64,
     /// Its configuration: a LIN's one, a PTP's at its goal.
     pub configuration: Configuration,
-    /// Its first and last samples' indices.
+    /// Its first sample's index (the last segment's stop).
     pub first_waypoint: usize,
     /// Its last sample's index.
     pub last_waypoint: usize,
