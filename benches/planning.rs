@@ -148,6 +148,7 @@ fn sequences(c: &mut Criterion) {
             acceleration: [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0],
         },
         sample_time: 0.004,
+        elbow_constraints: ElbowConstraints::none(),
     };
     let cancel = AtomicBool::new(false);
     c.bench_function("sequence_5_stops", |b| {

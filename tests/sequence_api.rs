@@ -203,3 +203,51 @@ async fn joint_trajectory_format_carries_the_same_waypoints() {
         assert!(p["time_from_start"]["nanosec"].as_u64().unwrap() < 1_000_000_000);
     }
 }
+
+#[tokio::test]
+async fn lin_segments_keep_the_elbow_constraints_and_ptp_ones_are_refused() {
+    // The X line there and back, its elbow kept out of a ball that the unconstrained line's
+    // elbow passes through (the line endpoint's README example, elbow only).
+    let base = start_server().await;
+    let identity = json!([[1, 0, 0], [0, 1, 0], [0, 0, 1]]);
+    let at = |x: f64| json!({"position": [x, -0.6, 0.3], "rotation": identity});
+    let centre = [0.0, -0.32, 0.38];
+    let ball = json!([{"type": "sphere", "center": centre, "radius": 0.06}]);
+    let mut body = json!({
+        "start": at(0.2),
+        "segments": [{"type": "lin", "goal": at(-0.2)}, {"type": "lin", "goal": at(0.2)}],
+        "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+    });
+    let distance = |w: &Value| {
+        let e = numbers(&w["elbow"]);
+        (0..3)
+            .map(|i| (e[i] - centre[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    };
+    let (status, free) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{free}");
+    let closest = |plan: &Value| {
+        plan["waypoints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(distance)
+            .fold(f64::INFINITY, f64::min)
+    };
+    assert!(closest(&free) < 0.06, "the free sequence passes the ball");
+    body["elbow_constraints"] = ball.clone();
+    let (status, kept) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{kept}");
+    assert!(closest(&kept) >= 0.06 - 1e-9, "{}", closest(&kept));
+    // A PTP's joint-space path is not checked against them: refused, not ignored.
+    body["segments"][1] = json!({"type": "ptp", "goal": at(0.2)});
+    let (status, e) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{e}");
+    assert_eq!(e["errors"][0]["pointer"], "/elbow_constraints");
+    body["segments"][1] = json!({"type": "lin", "goal": at(0.2)});
+    body["elbow_constraints"] = json!([{"type": "sphere", "center": centre, "radius": -1}]);
+    let (status, e) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{e}");
+    assert_eq!(e["errors"][0]["pointer"], "/elbow_constraints/0/radius");
+}

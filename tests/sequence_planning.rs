@@ -8,7 +8,7 @@
 use std::sync::atomic::AtomicBool;
 
 use nalgebra::{Matrix3, Vector3};
-use swivel::kinematics::{Configuration, Joints, Pose, Robot, SrsRobot};
+use swivel::kinematics::{Configuration, ElbowConstraints, Joints, Pose, Robot, SrsRobot};
 use swivel::planning::{
     LineRequest, PlanError, RateLimits, Segment, SegmentKind, SequenceError, SequencePlan,
     SequenceRequest, Target, TimeLaw, plan_robot, plan_sequence,
@@ -56,6 +56,7 @@ fn pick_and_place(sample_time: f64) -> SequenceRequest {
         ],
         limits: LIMITS,
         sample_time,
+        elbow_constraints: ElbowConstraints::none(),
     }
 }
 
@@ -253,6 +254,7 @@ fn a_lin_takes_the_phase_plane_optimum_within_two_percent() {
         }],
         limits: LIMITS,
         sample_time: 0.001,
+        elbow_constraints: ElbowConstraints::none(),
     };
     let plan = plan(&req).unwrap();
     assert_within_limits(&plan, 0.001);
@@ -286,6 +288,7 @@ fn a_ptp_moves_every_joint_together_in_the_slowest_joints_minimum_time() {
         }],
         limits: LIMITS,
         sample_time: 0.004,
+        elbow_constraints: ElbowConstraints::none(),
     };
     let plan = plan(&req).unwrap();
     assert_within_limits(&plan, 0.004);
@@ -330,6 +333,7 @@ fn a_ptp_to_a_pose_in_another_configuration_gets_there() {
         }],
         limits: LIMITS,
         sample_time: 0.004,
+        elbow_constraints: ElbowConstraints::none(),
     };
     let plan = plan(&req).unwrap();
     let last = &plan.waypoints[plan.waypoints.len() - 1].waypoint;
@@ -418,6 +422,7 @@ fn a_sequence_over_the_shoulder_singularity_stays_continuous_and_within_limits()
         ],
         limits: LIMITS,
         sample_time: dt,
+        elbow_constraints: ElbowConstraints::none(),
     };
     let coarse = plan(&req(0.004)).unwrap();
     let fine = plan(&req(0.002)).unwrap();

@@ -12,6 +12,7 @@ use utoipa::ToSchema;
 
 use super::AppState;
 use super::budget;
+use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
 use super::formats::{JointTrajectory, JointTrajectoryPoint, RosDuration};
@@ -82,6 +83,11 @@ pub struct SequenceRequestDto {
     /// JSON (joint names, and per waypoint positions, velocities, accelerations and
     /// `time_from_start`).
     pub format: Option<PlanFormat>,
+    /// At most 64 constraints on the elbow and the links (world frame), as on the line
+    /// endpoint: every LIN segment keeps them. A PTP segment's joint-space path is not checked
+    /// against them yet, so a sequence with both is refused (422 at `/elbow_constraints`).
+    #[schema(max_items = 64)]
+    pub elbow_constraints: Option<Vec<ElbowConstraintDto>>,
 }
 
 /// One waypoint of a sequence: a line waypoint and its segment.
@@ -242,6 +248,20 @@ impl SequenceRequestDto {
                 },
             });
         }
+        let elbow_constraints = to_constraints(&self.elbow_constraints, "/elbow_constraints")?;
+        if !elbow_constraints.is_empty() {
+            if let Some(i) = segments
+                .iter()
+                .position(|s| matches!(s, Segment::Ptp { .. }))
+            {
+                return Err(ApiError::invalid(
+                    "/elbow_constraints",
+                    format!(
+                        "elbow constraints are kept on LIN segments only: segment {i} is a PTP, whose joint-space path is not checked against them yet (use LIN segments, or plan the PTP without constraints)"
+                    ),
+                ));
+            }
+        }
         let request = SequenceRequest {
             start,
             segments,
@@ -250,6 +270,7 @@ impl SequenceRequestDto {
                 acceleration,
             },
             sample_time: self.sample_time.unwrap_or(DEFAULT_SAMPLE_TIME),
+            elbow_constraints,
         };
         request.validate()?;
         Ok(PreparedSequence {

@@ -22,8 +22,8 @@ use super::search::singularity_measure;
 use super::time_law::TimeLaw;
 use super::topp::{PathPoint, RateLimits, Timing, topp};
 use crate::kinematics::{
-    Configuration, JointLimits, Joints, LIMIT_TOLERANCE, NoSolution, Pose, Robot, arm_plane_angle,
-    rotation_angle, wrap_to_circle,
+    Configuration, ElbowConstraints, JointLimits, Joints, LIMIT_TOLERANCE, NoSolution, Pose, Robot,
+    arm_plane_angle, rotation_angle, wrap_to_circle,
 };
 
 /// Grid points of a LIN segment's timing. The continuous strategy's arm angle is a spline
@@ -97,6 +97,9 @@ pub struct SequenceRequest {
     pub limits: RateLimits,
     /// Time between samples (s).
     pub sample_time: f64,
+    /// Constraints on the elbow and the links (world frame), kept on every LIN segment as the
+    /// line planner keeps them.
+    pub elbow_constraints: ElbowConstraints,
 }
 
 /// Why a sequence cannot be planned.
@@ -416,7 +419,12 @@ fn reason(why: &NoSolution) -> String {
 
 /// The line request of a LIN segment from `from` (the robot's joints, or None for a sequence
 /// that starts at a pose) to `goal`, on the timing's grid.
-fn line_request(robot: &Robot, from: Target, goal: &Target) -> LineRequest {
+fn line_request(
+    robot: &Robot,
+    from: Target,
+    goal: &Target,
+    constraints: &ElbowConstraints,
+) -> LineRequest {
     let pose = |t: &Target| match t {
         Target::Pose(p) => *p,
         Target::Joints(q) => robot.tcp_pose(q),
@@ -433,6 +441,7 @@ fn line_request(robot: &Robot, from: Target, goal: &Target) -> LineRequest {
     req.time_law = TimeLaw::Linear;
     req.duration = Some(1.0);
     req.waypoints = GRID;
+    req.elbow_constraints = constraints.clone();
     req
 }
 
@@ -481,7 +490,7 @@ pub fn time_sequence(
                 (timed, goal)
             }
             Segment::Lin { goal } => {
-                let request = line_request(robot, at, &goal);
+                let request = line_request(robot, at, &goal, &req.elbow_constraints);
                 let plan = plan_robot(robot, &request, cancel).map_err(|e| located(i, e))?;
                 // The grid is the line planner's (strictly increasing s): TOPP refuses only a
                 // path that a joint's limits hold still, said of the segment.
@@ -801,6 +810,7 @@ pub fn sample_sequence(
 ///     ],
 ///     limits: RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] },
 ///     sample_time: 0.004,
+///     elbow_constraints: swivel::kinematics::ElbowConstraints::none(),
 /// };
 /// let plan = plan_sequence(&robot, &req, &AtomicBool::new(false)).unwrap();
 /// assert_eq!(plan.waypoints[0].waypoint.joints, start);
