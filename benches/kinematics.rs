@@ -14,6 +14,8 @@ use swivel::kinematics::{
     best_arm_angle, feasible_intervals, feasible_set, feasible_set_within, flange_pose, residual,
 };
 
+mod common;
+
 const INPUTS: usize = 1024;
 
 struct Inputs {
@@ -133,28 +135,8 @@ fn ours(c: &mut Criterion) {
                 .map(|ik| mounted.nearest(&ik, &seed, &Configuration::ALL))
         })
     });
-    // Its peer in the same run: the planning bench's floor, closed-form IK (8 configurations
-    // at one arm angle) at each of 100 poses along the thesis' X line.
-    let poses: Vec<Pose> = (0..100)
-        .map(|k| {
-            Pose::new(
-                nalgebra::Matrix3::identity(),
-                nalgebra::Vector3::new(0.2 - 0.4 * k as f64 / 99.0, -0.6, 0.3),
-            )
-        })
-        .collect();
-    c.bench_function("ik_100_poses", |b| {
-        b.iter(|| {
-            poses
-                .iter()
-                .map(|p| {
-                    ArmAngleIk::new(&robot, black_box(p))
-                        .unwrap()
-                        .solve_all(0.3)
-                })
-                .collect::<Vec<_>>()
-        })
-    });
+    // Its peer in the same run: the planning bench's floor.
+    common::ik_100_poses(c);
 }
 
 /// 4 balls of 10 cm around the arm and 4 planes (a table, a ceiling, two walls), for `parts`.

@@ -7,13 +7,13 @@ use std::sync::atomic::AtomicBool;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
-use swivel::kinematics::{
-    ArmAngleIk, ElbowConstraint, ElbowConstraints, Parts, Pose, Robot, SrsRobot,
-};
+use swivel::kinematics::{ElbowConstraint, ElbowConstraints, Parts, Pose, Robot, SrsRobot};
 use swivel::planning::{
     ArmAngleStrategy, LineRequest, PathPoint, RateLimits, Segment, SequenceRequest, Target,
     TimeLaw, plan_line, plan_sequence, topp,
 };
+
+mod common;
 
 fn x_line(waypoints: usize) -> LineRequest {
     let start = Pose::new(Matrix3::identity(), Vector3::new(0.2, -0.6, 0.3));
@@ -69,26 +69,7 @@ fn lines(c: &mut Criterion) {
         b.iter(|| plan_line(&robot, black_box(&req), &cancel).unwrap())
     });
     // The floor under any plan: closed-form IK at each of 100 poses.
-    let poses: Vec<Pose> = (0..100)
-        .map(|k| {
-            Pose::new(
-                Matrix3::identity(),
-                Vector3::new(0.2 - 0.4 * k as f64 / 99.0, -0.6, 0.3),
-            )
-        })
-        .collect();
-    c.bench_function("ik_100_poses", |b| {
-        b.iter(|| {
-            poses
-                .iter()
-                .map(|p| {
-                    ArmAngleIk::new(&robot, black_box(p))
-                        .unwrap()
-                        .solve_all(0.3)
-                })
-                .collect::<Vec<_>>()
-        })
-    });
+    common::ik_100_poses(c);
 }
 
 /// The time-optimal timing of the 0.4 m X line's joint path on 100 grid points (its rates in s
