@@ -13,7 +13,7 @@ use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::TcpStream;
 
 mod common;
-use common::start_server_with;
+use common::{metric, start_server_with};
 
 /// A route whose blocking job runs until it is cancelled (at most 20 s): it stands for any
 /// CPU-heavy request, without depending on how fast this machine samples.
@@ -42,19 +42,6 @@ async fn start_spinning(settings: Settings) -> String {
         std::future::pending(),
     ));
     format!("http://{addr}")
-}
-
-/// The value of an unlabelled series in the exposition.
-async fn metric(base: &str, name: &str) -> f64 {
-    let text = reqwest::get(format!("{base}/metrics"))
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
-    text.lines()
-        .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.parse().ok())
-        .unwrap_or_else(|| panic!("no {name} in\n{text}"))
 }
 
 /// Poll `name` until it equals `want`, for up to `within`.

@@ -11,7 +11,7 @@ use swivel::api::budget::{plan_bytes, streamed_bytes};
 use swivel::api::{AppState, Settings};
 
 mod common;
-use common::{connect, next, post, send, start_server_with, x_line};
+use common::{connect, metric, next, post, send, start_server_with, x_line};
 
 const MIB: usize = 1 << 20;
 
@@ -23,20 +23,6 @@ async fn server(budget: usize) -> (String, AppState) {
         ..Settings::with_blocking_limit(2)
     });
     (start_server_with(state.clone()).await, state)
-}
-
-async fn in_use_metric(base: &str) -> f64 {
-    let text = reqwest::get(format!("{base}/metrics"))
-        .await
-        .unwrap()
-        .text()
-        .await
-        .unwrap();
-    text.lines()
-        .find_map(|l| l.strip_prefix("swivel_memory_budget_bytes_in_use "))
-        .expect("the gauge is exported")
-        .parse()
-        .unwrap()
 }
 
 #[tokio::test]
@@ -58,7 +44,10 @@ async fn a_plan_larger_than_the_whole_budget_is_refused_with_503() {
     let (status, plan) = post(&base, "/v1/trajectories/line", &x_line(2000)).await;
     assert_eq!(status, 200);
     assert_eq!(plan["waypoints"].as_array().unwrap().len(), 2000);
-    assert_eq!(in_use_metric(&base).await, 0.0);
+    assert_eq!(
+        metric(&base, "swivel_memory_budget_bytes_in_use").await,
+        0.0
+    );
 }
 
 #[tokio::test]
@@ -68,7 +57,10 @@ async fn a_plan_that_does_not_fit_waits_for_room_and_the_queue_is_bounded() {
     let (base, state) = server(budget).await;
     // Hold all but 4 MiB of the budget, as other plans would.
     let held = state.reserve(plan_bytes(n)).await.unwrap();
-    assert_eq!(in_use_metric(&base).await, held.bytes() as f64);
+    assert_eq!(
+        metric(&base, "swivel_memory_budget_bytes_in_use").await,
+        held.bytes() as f64
+    );
     let waiting = tokio::spawn({
         let base = base.clone();
         async move { post(&base, "/v1/trajectories/line", &x_line(n)).await }

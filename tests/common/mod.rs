@@ -101,6 +101,19 @@ pub async fn post(base: &str, path: &str, body: &Value) -> (u16, Value) {
     (status, r.json().await.unwrap())
 }
 
+/// The value of an unlabelled series in the exposition.
+pub async fn metric(base: &str, name: &str) -> f64 {
+    let text = reqwest::get(format!("{base}/metrics"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    text.lines()
+        .find_map(|l| l.strip_prefix(name)?.strip_prefix(' ')?.parse().ok())
+        .unwrap_or_else(|| panic!("no {name} in\n{text}"))
+}
+
 /// Start the real server with this state.
 pub async fn start_server_with(state: swivel::api::AppState) -> String {
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
