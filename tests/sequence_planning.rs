@@ -10,8 +10,8 @@ use std::sync::atomic::AtomicBool;
 use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{Configuration, ElbowConstraints, Joints, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    LineRequest, PlanError, RateLimits, Segment, SegmentKind, SequenceError, SequencePlan,
-    SequenceRequest, Target, TimeLaw, plan_robot, plan_sequence,
+    ArmAngleStrategy, LineRequest, PlanError, RateLimits, Segment, SegmentKind, SequenceError,
+    SequencePlan, SequenceRequest, Target, TimeLaw, plan_robot, plan_sequence,
 };
 
 const LIMITS: RateLimits = RateLimits {
@@ -57,6 +57,7 @@ fn pick_and_place(sample_time: f64) -> SequenceRequest {
         limits: LIMITS,
         sample_time,
         elbow_constraints: ElbowConstraints::none(),
+        arm_angle: ArmAngleStrategy::default(),
     }
 }
 
@@ -255,6 +256,7 @@ fn a_lin_takes_the_phase_plane_optimum_within_two_percent() {
         limits: LIMITS,
         sample_time: 0.001,
         elbow_constraints: ElbowConstraints::none(),
+        arm_angle: ArmAngleStrategy::default(),
     };
     let plan = plan(&req).unwrap();
     assert_within_limits(&plan, 0.001);
@@ -289,6 +291,7 @@ fn a_ptp_moves_every_joint_together_in_the_slowest_joints_minimum_time() {
         limits: LIMITS,
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
+        arm_angle: ArmAngleStrategy::default(),
     };
     let plan = plan(&req).unwrap();
     assert_within_limits(&plan, 0.004);
@@ -334,6 +337,7 @@ fn a_ptp_to_a_pose_in_another_configuration_gets_there() {
         limits: LIMITS,
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
+        arm_angle: ArmAngleStrategy::default(),
     };
     let plan = plan(&req).unwrap();
     let last = &plan.waypoints[plan.waypoints.len() - 1].waypoint;
@@ -423,6 +427,7 @@ fn a_sequence_over_the_shoulder_singularity_stays_continuous_and_within_limits()
         limits: LIMITS,
         sample_time: dt,
         elbow_constraints: ElbowConstraints::none(),
+        arm_angle: ArmAngleStrategy::default(),
     };
     let coarse = plan(&req(0.004)).unwrap();
     let fine = plan(&req(0.002)).unwrap();

@@ -19,7 +19,8 @@ use super::formats::{JointTrajectory, JointTrajectoryPoint, RosDuration};
 use super::robot::RobotDto;
 use super::schemas::{accelerations_schema, velocities_schema};
 use super::trajectories::{
-    LineEnd, LineEndDto, PlanFormat, SummaryDto, WaypointDto, held_until_sent,
+    ArmAngleDto, LineEnd, LineEndDto, PlanFormat, SummaryDto, WaypointDto, held_until_sent,
+    strategy,
 };
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
@@ -88,6 +89,15 @@ pub struct SequenceRequestDto {
     /// against them yet, so a sequence with both is refused (422 at `/elbow_constraints`).
     #[schema(max_items = 64)]
     pub elbow_constraints: Option<Vec<ElbowConstraintDto>>,
+    /// How the arm angle is chosen where the sequence is free to choose it: the joints of a
+    /// start pose and of each PTP's goal pose. Every LIN starts where the robot is and its arm
+    /// angle continues from there, whatever the strategy. `continuous` (default): a PTP goes
+    /// to the goal's solution nearest its start, a start pose to the joints of largest limit
+    /// margin (at arm angle `value` if given); `max_margin`: the arm angle of largest margin,
+    /// `fixed`: arm angle `value`, `fraction`: lo + fraction (hi - lo) of the lowest feasible
+    /// interval, each in the configuration required, else that of the solution nearest the
+    /// PTP's start (for the start pose: the configuration of largest margin there).
+    pub arm_angle: Option<ArmAngleDto>,
 }
 
 /// One waypoint of a sequence: a line waypoint and its segment.
@@ -271,6 +281,12 @@ impl SequenceRequestDto {
             },
             sample_time: self.sample_time.unwrap_or(DEFAULT_SAMPLE_TIME),
             elbow_constraints,
+            arm_angle: self
+                .arm_angle
+                .as_ref()
+                .map(|a| strategy(a, "/arm_angle"))
+                .transpose()?
+                .unwrap_or_default(),
         };
         request.validate()?;
         Ok(PreparedSequence {

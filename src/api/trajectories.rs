@@ -486,7 +486,7 @@ impl LineRequestDto {
     }
 }
 
-fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, ApiError> {
+pub(super) fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, ApiError> {
     let value = a.value;
     let no = |field: &str, what: &str| {
         ApiError::invalid(format!("{at}/{field}"), format!("does not apply to {what}"))

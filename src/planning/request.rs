@@ -41,6 +41,13 @@ pub enum ArmAngleStrategy {
     Fixed(f64),
 }
 
+impl Default for ArmAngleStrategy {
+    /// Continuous, its start free.
+    fn default() -> Self {
+        ArmAngleStrategy::Continuous { start: None }
+    }
+}
+
 /// What to do when joint speed limits need more time than asked for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum DurationPolicy {
@@ -141,7 +148,7 @@ impl LineRequest {
             duration: None,
             duration_policy: DurationPolicy::Stretch,
             configuration: None,
-            strategy: ArmAngleStrategy::Continuous { start: None },
+            strategy: ArmAngleStrategy::default(),
             speed: SpeedLimits::default(),
             start_joints: None,
             goal_joints: None,

@@ -8,7 +8,7 @@
 //! sample count the first finds: [`time_sequence`] plans each segment's path on a grid and
 //! times it; [`sample_sequence`] samples the timed paths.
 
-use std::f64::consts::TAU;
+use std::f64::consts::{PI, TAU};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use thiserror::Error;
@@ -16,7 +16,7 @@ use thiserror::Error;
 use super::error::PlanError;
 use super::plan::{Plan, Summary, Waypoint};
 use super::ptp::JointMove;
-use super::request::{LineRequest, MAX_WAYPOINTS};
+use super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
 use super::robot::plan_robot;
 use super::search::singularity_measure;
 use super::time_law::TimeLaw;
@@ -100,6 +100,14 @@ pub struct SequenceRequest {
     /// Constraints on the elbow and the links (world frame), kept on every LIN segment as the
     /// line planner keeps them.
     pub elbow_constraints: ElbowConstraints,
+    /// How the arm angle is chosen where the sequence is free to choose it: the joints of a
+    /// start pose and of a PTP's goal pose. A LIN starts where the robot is and its arm angle
+    /// continues from there (the line planner's continuous strategy), whatever this says.
+    /// `Continuous` (default): a PTP's goal nearest its start, a start pose's joints those of
+    /// largest margin (at `start` if given); `MaxMargin`, `Fixed` and `Fraction`: at the arm
+    /// angle they name in the feasible set of the configuration (a PTP goal's: the one
+    /// required, else that of the solution nearest its start).
+    pub arm_angle: ArmAngleStrategy,
 }
 
 /// Why a sequence cannot be planned.
@@ -300,6 +308,23 @@ impl SequenceRequest {
                 ),
             );
         }
+        match self.arm_angle {
+            ArmAngleStrategy::Fraction(f) if !(0.0..=1.0).contains(&f) => {
+                return invalid(
+                    "arm_angle/fraction",
+                    format!("must be within [0, 1], got {f:?}"),
+                );
+            }
+            ArmAngleStrategy::Fixed(v) | ArmAngleStrategy::Continuous { start: Some(v) }
+                if !(-PI..=PI).contains(&v) =>
+            {
+                return invalid(
+                    "arm_angle/value",
+                    format!("must be within [-pi, pi], got {v:?}"),
+                );
+            }
+            _ => {}
+        }
         for (what, limits) in [
             ("limits/joint_velocity", self.limits.velocity),
             ("limits/joint_acceleration", self.limits.acceleration),
@@ -355,13 +380,15 @@ fn configuration_of(robot: &Robot, q: &Joints) -> Configuration {
     robot.configuration(Configuration::of(&robot.to_model_joints(q)))
 }
 
-/// A PTP goal's joints: given, or the within-limits IK solution of the pose nearest `from`.
+/// A PTP goal's joints: given, or for a pose the within-limits IK solution nearest `from`
+/// (in `configuration` if given), at the arm angle `strategy` chooses in that configuration.
 fn ptp_goal(
     robot: &Robot,
     segment: usize,
     goal: &Target,
     configuration: Option<Configuration>,
     from: &Joints,
+    strategy: ArmAngleStrategy,
 ) -> Result<Joints, SequenceError> {
     let configs: Vec<Configuration> = match configuration {
         Some(c) => vec![c],
@@ -380,20 +407,63 @@ fn ptp_goal(
             Ok(*q)
         }
         Target::Pose(pose) => {
-            let ik = robot.ik(pose).map_err(|e| SequenceError::GoalUnreachable {
-                segment,
-                reason: reason(&NoSolution::OutOfReach(e)),
-            })?;
+            let unreachable = |reason: String| SequenceError::GoalUnreachable { segment, reason };
+            let ik = robot
+                .ik(pose)
+                .map_err(|e| unreachable(reason(&NoSolution::OutOfReach(e))))?;
             let nearest = robot.nearest(&ik, from, &configs);
-            match nearest.first() {
-                Some(n) => Ok(n.joints),
-                None => Err(SequenceError::GoalUnreachable {
-                    segment,
-                    reason: reason(&robot.no_solution_reason(&ik, &configs)),
-                }),
+            let Some(n) = nearest.first() else {
+                return Err(unreachable(reason(
+                    &robot.no_solution_reason(&ik, &configs),
+                )));
+            };
+            if let ArmAngleStrategy::Continuous { .. } = strategy {
+                return Ok(n.joints);
             }
+            chosen(robot, &ik, n.configuration, strategy).map_err(unreachable)
         }
     }
+}
+
+/// The joints at the arm angle `strategy` names in configuration `c`'s feasible set at the
+/// pose of `ik`: the largest margin's for `MaxMargin` (and `Continuous`), `psi` for
+/// `Fixed(psi)`, lo + f (hi - lo) of the lowest feasible arc for `Fraction(f)` (the thesis'
+/// eq. 5.4, as the line planner starts it). Why not, in words, if that arm angle is not
+/// feasible.
+fn chosen(
+    robot: &Robot,
+    ik: &crate::kinematics::ArmAngleIk,
+    c: Configuration,
+    strategy: ArmAngleStrategy,
+) -> Result<Joints, String> {
+    let set = robot.feasible_set(ik, c);
+    let psi = match strategy {
+        ArmAngleStrategy::Fixed(psi) | ArmAngleStrategy::Continuous { start: Some(psi) } => {
+            if !set.intervals.contains(psi) {
+                return Err(format!(
+                    "the arm angle {psi} rad is outside configuration {c}'s feasible set {:?}",
+                    set.intervals.intervals()
+                ));
+            }
+            psi
+        }
+        ArmAngleStrategy::Fraction(f) => {
+            let lowest = set
+                .intervals
+                .arcs()
+                .into_iter()
+                .min_by(|a, b| a.lo.total_cmp(&b.lo))
+                .ok_or_else(|| reason(&robot.no_solution_reason(ik, &[c])))?;
+            wrap_to_circle(lowest.at(f))
+        }
+        ArmAngleStrategy::MaxMargin | ArmAngleStrategy::Continuous { start: None } => {
+            return robot
+                .best_solution(ik, &set)
+                .map(|(_, _, q)| q)
+                .ok_or_else(|| reason(&robot.no_solution_reason(ik, &[c])));
+        }
+    };
+    Ok(robot.solve(ik, psi, c))
 }
 
 /// Why a pose has no joints, in words with the numbers.
@@ -465,8 +535,12 @@ pub fn time_sequence(
 ) -> Result<TimedSequence, SequenceError> {
     req.validate()?;
     let mut at = req.start;
-    if let Target::Joints(q) = &req.start {
-        within_limits(robot, q, "start/joints".into())?;
+    match req.start {
+        Target::Joints(q) => within_limits(robot, &q, "start/joints".into())?,
+        // The line planner chooses a first LIN's start itself only for this strategy; every
+        // other starts from the strategy's joints, as a first PTP does.
+        Target::Pose(_) if req.arm_angle == ArmAngleStrategy::Continuous { start: None } => {}
+        Target::Pose(p) => at = Target::Joints(start_joints(robot, &p, req.arm_angle)?),
     }
     let mut segments = Vec::with_capacity(req.segments.len());
     for (i, segment) in req.segments.iter().enumerate() {
@@ -478,9 +552,9 @@ pub fn time_sequence(
             } => {
                 let from = match at {
                     Target::Joints(q) => q,
-                    Target::Pose(p) => start_joints(robot, &p)?,
+                    Target::Pose(p) => start_joints(robot, &p, req.arm_angle)?,
                 };
-                let goal = ptp_goal(robot, i, &goal, configuration, &from)?;
+                let goal = ptp_goal(robot, i, &goal, configuration, &from, req.arm_angle)?;
                 let goal = nearest_turn(robot.limits(), &from, &goal);
                 let motion = JointMove::fastest(from, goal, &req.limits);
                 let timed = Timed::Ptp {
@@ -540,9 +614,14 @@ fn located(segment: usize, error: PlanError) -> SequenceError {
     }
 }
 
-/// The joints a sequence that starts at a pose and moves in joint space starts from: those of
-/// largest limit margin over every configuration.
-fn start_joints(robot: &Robot, pose: &Pose) -> Result<Joints, SequenceError> {
+/// The joints a sequence that starts at a pose starts from, where the line planner does not
+/// choose them: in the configuration whose joints at the strategy's arm angle have the largest
+/// limit margin (for `Continuous` without a start and `MaxMargin`: the largest margin of all).
+fn start_joints(
+    robot: &Robot,
+    pose: &Pose,
+    strategy: ArmAngleStrategy,
+) -> Result<Joints, SequenceError> {
     let unreachable = |reason: String| SequenceError::Invalid {
         what: "start".into(),
         detail: format!("no joints within the limits reach the start pose: {reason}"),
@@ -550,12 +629,29 @@ fn start_joints(robot: &Robot, pose: &Pose) -> Result<Joints, SequenceError> {
     let ik = robot
         .ik(pose)
         .map_err(|e| unreachable(reason(&NoSolution::OutOfReach(e))))?;
+    let mut why = None;
+    let limits = robot.limits();
     Configuration::ALL
         .iter()
-        .filter_map(|&c| robot.best_solution(&ik, &robot.feasible_set(&ik, c)))
-        .max_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(_, _, q)| q)
-        .ok_or_else(|| unreachable(reason(&robot.no_solution_reason(&ik, &Configuration::ALL))))
+        .filter_map(|&c| match chosen(robot, &ik, c, strategy) {
+            Ok(q) => Some(q),
+            Err(e) => {
+                why.get_or_insert(e);
+                None
+            }
+        })
+        .max_by(|a, b| limits.min_margin(a).total_cmp(&limits.min_margin(b)))
+        .ok_or_else(|| {
+            unreachable(match strategy {
+                ArmAngleStrategy::Fixed(_) | ArmAngleStrategy::Continuous { start: Some(_) } => {
+                    format!(
+                        "no configuration's feasible set holds the arm angle ({})",
+                        why.unwrap_or_default()
+                    )
+                }
+                _ => reason(&robot.no_solution_reason(&ik, &Configuration::ALL)),
+            })
+        })
 }
 
 /// One segment's samples after the first (at `dt`, `2 dt`, ..., its end).
@@ -797,7 +893,9 @@ pub fn sample_sequence(
 /// ```
 /// use std::sync::atomic::AtomicBool;
 /// use swivel::kinematics::{Robot, SrsRobot};
-/// use swivel::planning::{RateLimits, Segment, SequenceRequest, Target, plan_sequence};
+/// use swivel::planning::{
+///     ArmAngleStrategy, RateLimits, Segment, SequenceRequest, Target, plan_sequence,
+/// };
 /// let robot = Robot::from(SrsRobot::LWA);
 /// let start = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
 /// let mut above = robot.tcp_pose(&start);
@@ -811,6 +909,7 @@ pub fn sample_sequence(
 ///     limits: RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] },
 ///     sample_time: 0.004,
 ///     elbow_constraints: swivel::kinematics::ElbowConstraints::none(),
+///     arm_angle: ArmAngleStrategy::default(),
 /// };
 /// let plan = plan_sequence(&robot, &req, &AtomicBool::new(false)).unwrap();
 /// assert_eq!(plan.waypoints[0].waypoint.joints, start);
