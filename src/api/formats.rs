@@ -10,6 +10,7 @@ use utoipa::ToSchema;
 
 use super::schemas::{accelerations_schema, joints_schema, velocities_schema};
 use super::trajectories::Answer;
+use crate::planning::Waypoint;
 
 /// A duration as ROS writes it: whole seconds and nanoseconds in [0, 1e9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
@@ -82,7 +83,7 @@ pub const CSV_HEADER: &str = "t,s,q1,q2,q3,q4,q5,q6,q7,dq1,dq2,dq3,dq4,dq5,dq6,d
 ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7,x,y,z,qw,qx,qy,qz,psi";
 
 /// Bytes of CSV per waypoint, about: to size the answer's buffer once.
-const CSV_BYTES_PER_WAYPOINT: usize = 600;
+pub const CSV_BYTES_PER_WAYPOINT: usize = 600;
 
 /// The plan as CSV: the header, then one line per waypoint. Numbers are Rust's shortest
 /// decimals that read back to the same f64.
@@ -91,24 +92,29 @@ pub fn csv(a: &Answer) -> String {
     out.push_str(CSV_HEADER);
     out.push('\n');
     for w in &a.plan.waypoints {
-        let p = &w.pose.position;
-        let q = super::pose::PoseOut::from(&w.pose).quaternion;
-        let fields = [w.t, w.s]
-            .into_iter()
-            .chain(w.joints)
-            .chain(w.velocities)
-            .chain(w.accelerations)
-            .chain([p.x, p.y, p.z, q.w, q.x, q.y, q.z, w.arm_angle]);
-        for (i, x) in fields.enumerate() {
-            if i > 0 {
-                out.push(',');
-            }
-            // Writing to a String cannot fail.
-            let _ = write!(out, "{x}");
-        }
+        csv_fields(&mut out, w);
         out.push('\n');
     }
     out
+}
+
+/// One waypoint's fields in [`CSV_HEADER`]'s order, comma-separated, without the line's end.
+pub fn csv_fields(out: &mut String, w: &Waypoint) {
+    let p = &w.pose.position;
+    let q = super::pose::PoseOut::from(&w.pose).quaternion;
+    let fields = [w.t, w.s]
+        .into_iter()
+        .chain(w.joints)
+        .chain(w.velocities)
+        .chain(w.accelerations)
+        .chain([p.x, p.y, p.z, q.w, q.x, q.y, q.z, w.arm_angle]);
+    for (i, x) in fields.enumerate() {
+        if i > 0 {
+            out.push(',');
+        }
+        // Writing to a String cannot fail.
+        let _ = write!(out, "{x}");
+    }
 }
 
 /// Whether the client prefers CSV: `text/csv` has a higher quality (`q`, default 1) in the
@@ -148,7 +154,12 @@ pub fn wants_csv(headers: &HeaderMap) -> bool {
 
 /// The plan as a `text/csv` response.
 pub fn csv_response(a: &Answer) -> Response {
-    let mut r = csv(a).into_response();
+    text_csv(csv(a))
+}
+
+/// `body` as a `text/csv` response.
+pub fn text_csv(body: String) -> Response {
+    let mut r = body.into_response();
     r.headers_mut().insert(
         header::CONTENT_TYPE,
         HeaderValue::from_static("text/csv; charset=utf-8"),

@@ -4,6 +4,7 @@
 
 use axum::Router;
 use axum::extract::State;
+use axum::http::HeaderMap;
 use axum::response::Response;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
@@ -15,7 +16,10 @@ use super::budget;
 use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
-use super::formats::{JointTrajectory, JointTrajectoryPoint, RosDuration};
+use super::formats::{
+    CSV_BYTES_PER_WAYPOINT, CSV_HEADER, JointTrajectory, JointTrajectoryPoint, RosDuration,
+    csv_fields, text_csv, wants_csv,
+};
 use super::robot::RobotDto;
 use super::schemas::{accelerations_schema, velocities_schema};
 use super::trajectories::{
@@ -397,6 +401,21 @@ pub fn joint_trajectory(plan: &SequencePlan, joint_names: [String; 7]) -> JointT
     }
 }
 
+/// The plan as CSV: the line endpoint's columns and the waypoint's `segment`, one line per
+/// waypoint (`s` is the segment's own path parameter, as in the JSON).
+pub fn csv(plan: &SequencePlan) -> String {
+    let mut out = String::with_capacity(64 + plan.waypoints.len() * CSV_BYTES_PER_WAYPOINT);
+    out.push_str(CSV_HEADER);
+    out.push_str(",segment\n");
+    for sw in &plan.waypoints {
+        csv_fields(&mut out, &sw.waypoint);
+        out.push(',');
+        out.push_str(&sw.segment.to_string());
+        out.push('\n');
+    }
+    out
+}
+
 /// The answer's JSON shapes: a plan, or a JointTrajectory.
 #[derive(Serialize, ToSchema)]
 #[serde(untagged)]
@@ -435,18 +454,25 @@ pub async fn plan_blocking(
 /// Plan a sequence of PTP and LIN segments.
 #[utoipa::path(post, path = "/v1/trajectories/sequence", tag = "trajectories", request_body = SequenceRequestDto,
     responses(
-        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal; `segments` says when each starts and ends. With `format: joint_trajectory` a ROS 2 JointTrajectory", body = SequenceAnswer),
+        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal; `segments` says when each starts and ends. With `format: joint_trajectory` a ROS 2 JointTrajectory. With `Accept: text/csv` (preferred over JSON) CSV: the header `t,s,q1,...,q7,dq1,...,dq7,ddq1,...,ddq7,x,y,z,qw,qx,qy,qz,psi,segment` and a line per waypoint, shortest round-trip decimals", content(
+            (SequenceAnswer = "application/json"),
+            (String = "text/csv"),
+        )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request (a pointer into it), or no plan: the line endpoint's located problems of a LIN (out_of_reach, elbow_limit, band_closed, discontinuous, configuration_mismatch, ...) with `segment`, `goal_unreachable` (a PTP's goal pose has no joints within the limits) with `segment`, `too_many_samples`", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn sequence(
     State(state): State<AppState>,
+    headers: HeaderMap,
     ApiJson(req): ApiJson<SequenceRequestDto>,
 ) -> Result<Response, ApiError> {
     let prepared = req.prepare()?;
     let (joint_names, warnings) = (prepared.joint_names.clone(), prepared.warnings.clone());
     let (plan, reservation) = plan_blocking(&state, prepared).await?;
+    if wants_csv(&headers) {
+        return Ok(held_until_sent(text_csv(csv(&plan)), Some(reservation)));
+    }
     let capacity = 1024 + plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
     let body = match req.format.unwrap_or_default() {
         PlanFormat::Plan => SequenceAnswer::Plan(Box::new(response(plan, joint_names, warnings))),
