@@ -112,9 +112,11 @@ fn sequences(c: &mut Criterion) {
             },
             Segment::Lin {
                 goal: at(0.5, 0.1, 0.3),
+                blend_radius: None,
             },
             Segment::Lin {
                 goal: at(0.5, 0.1, 0.4),
+                blend_radius: None,
             },
             Segment::Ptp {
                 goal: at(0.3, -0.4, 0.4),
@@ -122,6 +124,7 @@ fn sequences(c: &mut Criterion) {
             },
             Segment::Lin {
                 goal: at(0.3, -0.4, 0.3),
+                blend_radius: None,
             },
         ],
         limits: RateLimits {

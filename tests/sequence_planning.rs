@@ -39,9 +39,11 @@ fn pick_and_place(sample_time: f64) -> SequenceRequest {
         segments: vec![
             Segment::Lin {
                 goal: Target::Pose(moved(&pick, 0.0, 0.0, -0.12)),
+                blend_radius: None,
             },
             Segment::Lin {
                 goal: Target::Pose(pick),
+                blend_radius: None,
             },
             Segment::Ptp {
                 goal: Target::Pose(place),
@@ -49,9 +51,11 @@ fn pick_and_place(sample_time: f64) -> SequenceRequest {
             },
             Segment::Lin {
                 goal: Target::Pose(moved(&place, 0.0, 0.0, -0.12)),
+                blend_radius: None,
             },
             Segment::Lin {
                 goal: Target::Pose(place),
+                blend_radius: None,
             },
         ],
         limits: LIMITS,
@@ -251,6 +255,7 @@ fn a_lin_takes_the_phase_plane_optimum_within_two_percent() {
         start: Target::Joints(HOME),
         segments: vec![Segment::Lin {
             goal: Target::Pose(goal),
+            blend_radius: None,
         }],
         limits: LIMITS,
         sample_time: 0.001,
@@ -352,6 +357,7 @@ fn failures_name_their_segment() {
     let mut req = pick_and_place(0.004);
     req.segments[1] = Segment::Lin {
         goal: Target::Pose(moved(&pick, 2.0, 0.0, 0.0)),
+        blend_radius: None,
     };
     match plan(&req) {
         Err(SequenceError::Segment {
@@ -364,6 +370,7 @@ fn failures_name_their_segment() {
     let mut req = pick_and_place(0.004);
     req.segments[3] = Segment::Lin {
         goal: Target::Joints([0.5, -0.7, 0.3, 1.1, -0.2, 0.8, 0.0]),
+        blend_radius: None,
     };
     match plan(&req) {
         Err(SequenceError::Segment {
@@ -411,9 +418,11 @@ fn a_sequence_over_the_shoulder_singularity_stays_continuous_and_within_limits()
         segments: vec![
             Segment::Lin {
                 goal: Target::Pose(b),
+                blend_radius: None,
             },
             Segment::Lin {
                 goal: Target::Pose(a),
+                blend_radius: None,
             },
             Segment::Ptp {
                 goal: Target::Joints(HOME),

@@ -1,6 +1,7 @@
-//! `POST /v1/trajectories/sequence`: PTP and LIN segments in a row, time-optimal under joint
-//! velocity and acceleration limits, sampled every `sample_time`. The plan has the line
-//! endpoint's shape, each waypoint naming its segment, and a summary per segment.
+//! `POST /v1/trajectories/sequence`: PTP, LIN and CIRC segments in a row, LIN and CIRC joined
+//! by blends where asked, time-optimal under joint velocity and acceleration limits, sampled
+//! every `sample_time`. The plan has the line endpoint's shape, each waypoint naming its
+//! segment, and a summary per segment.
 
 use axum::Router;
 use axum::extract::State;
@@ -15,6 +16,7 @@ use super::budget;
 use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
+use super::pose::PoseIn;
 use super::formats::{JointTrajectory, JointTrajectoryPoint, RosDuration};
 use super::robot::RobotDto;
 use super::schemas::{accelerations_schema, velocities_schema};
@@ -23,7 +25,7 @@ use super::trajectories::{
 };
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
-    DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind, SegmentSummary,
+    ArcThrough, DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind, SegmentSummary,
     SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target, sample_sequence,
     time_sequence,
 };
@@ -46,6 +48,29 @@ pub enum SegmentDto {
     Lin {
         /// The TCP pose in the world, or the robot's joints (same configuration).
         goal: LineEndDto,
+        /// The radius (m) of the blend into the next segment, if that is a LIN or a CIRC: the
+        /// TCP leaves this line where it enters the sphere of this radius about the goal and
+        /// joins the next segment where that leaves it, without stopping (at most half of
+        /// either segment, and not overlapping the previous blend's sphere: `blend_overlap`).
+        /// Ignored before a PTP and on the last segment, which stop at their goals.
+        #[schema(exclusive_minimum = 0.0)]
+        blend_radius: Option<f64>,
+    },
+    /// A circular arc of the TCP to the goal, through `interim` (the circle through the start,
+    /// the interim and the goal) or about `center` (the shorter arc; the center equidistant from
+    /// the start and goal to 1e-6 m), orientation slerped over it, in the configuration it
+    /// starts in (`circle_undefined` if the interim is on the line through the start and goal,
+    /// or the center is not one).
+    Circ {
+        /// The TCP pose in the world.
+        goal: PoseIn,
+        /// A point on the arc between the start and the goal [x, y, z] (m, world).
+        interim: Option<[f64; 3]>,
+        /// The circle's center [x, y, z] (m, world).
+        center: Option<[f64; 3]>,
+        /// The radius (m) of the blend into the next segment, as a LIN's.
+        #[schema(exclusive_minimum = 0.0)]
+        blend_radius: Option<f64>,
     },
 }
 
@@ -100,7 +125,7 @@ pub struct SequenceWaypointDto {
     pub segment: usize,
 }
 
-/// PTP or LIN.
+/// PTP, LIN or CIRC.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SegmentKindDto {
@@ -108,30 +133,37 @@ pub enum SegmentKindDto {
     Ptp,
     /// A straight line.
     Lin,
+    /// A circular arc.
+    Circ,
 }
 
 /// One segment of a planned sequence.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct SegmentSummaryDto {
-    /// PTP or LIN.
+    /// PTP, LIN or CIRC.
     #[serde(rename = "type")]
     pub kind: SegmentKindDto,
     /// When it starts (s).
     pub start_time: f64,
-    /// When it ends (s).
+    /// When it ends (s): it stops at its goal there, or its blend joins the next segment.
     pub end_time: f64,
     /// Its configuration (a PTP's at its goal).
     pub configuration: ConfigurationDto,
-    /// Its first waypoint's index (the last segment's stop).
+    /// Its first waypoint's index (the last segment's last).
     pub first_waypoint: usize,
     /// Its last waypoint's index.
     pub last_waypoint: usize,
     /// Its time-optimal duration (s), before it is rounded up to whole samples (and, for a
-    /// LIN, stretched if a sample would exceed a limit).
+    /// LIN, stretched if a sample would exceed a limit); blended segments share their run's
+    /// optimum in proportion to their sampled durations.
     pub optimal_duration: f64,
-    /// The blend it ends with: null, every segment stops at its goal at rest.
+    /// The radius (m) of the blend it ends with, or null if it stops at its goal at rest. The
+    /// blend's waypoints belong to this segment.
     #[schema(value_type = Option<f64>)]
     pub blend: Option<f64>,
+    /// When the blend it ends with starts (s): its first waypoint inside the blend sphere, or
+    /// null without a blend.
+    pub blend_start_time: Option<f64>,
 }
 
 /// A planned sequence.
@@ -174,6 +206,7 @@ impl From<&SegmentSummary> for SegmentSummaryDto {
             kind: match s.kind {
                 SegmentKind::Ptp => SegmentKindDto::Ptp,
                 SegmentKind::Lin => SegmentKindDto::Lin,
+                SegmentKind::Circ => SegmentKindDto::Circ,
             },
             start_time: s.start_time,
             end_time: s.end_time,
@@ -181,7 +214,8 @@ impl From<&SegmentSummary> for SegmentSummaryDto {
             first_waypoint: s.first_waypoint,
             last_waypoint: s.last_waypoint,
             optimal_duration: s.optimal_duration,
-            blend: None,
+            blend: s.blend.map(|b| b.radius),
+            blend_start_time: s.blend.map(|b| b.start_time),
         }
     }
 }
@@ -231,6 +265,7 @@ impl SequenceRequestDto {
         };
         let start = target(&self.start, "/start")?;
         let mut segments = Vec::with_capacity(self.segments.len());
+        let mut circ_warnings = Vec::new();
         for (i, s) in self.segments.iter().enumerate() {
             let at = format!("/segments/{i}");
             segments.push(match s {
@@ -243,11 +278,37 @@ impl SequenceRequestDto {
                         .map(|c| c.to_configuration(&format!("{at}/configuration")))
                         .transpose()?,
                 },
-                SegmentDto::Lin { goal } => Segment::Lin {
+                SegmentDto::Lin { goal, blend_radius } => Segment::Lin {
                     goal: target(goal, &format!("{at}/goal"))?,
+                    blend_radius: *blend_radius,
                 },
+                SegmentDto::Circ {
+                    goal,
+                    interim,
+                    center,
+                    blend_radius,
+                } => {
+                    let pose = goal.to_pose(&format!("{at}/goal"))?;
+                    circ_warnings.extend(pose.warning.as_ref().map(|w| format!("{at}/goal: {w}")));
+                    let through = match (interim, center) {
+                        (Some(p), None) => ArcThrough::Interim((*p).into()),
+                        (None, Some(c)) => ArcThrough::Center((*c).into()),
+                        _ => {
+                            return Err(ApiError::invalid(
+                                format!("{at}/interim"),
+                                "a CIRC needs one of `interim` (a point on the arc) and `center`, not both nor neither",
+                            ));
+                        }
+                    };
+                    Segment::Circ {
+                        goal: pose.pose,
+                        through,
+                        blend_radius: *blend_radius,
+                    }
+                }
             });
         }
+        warnings.extend(circ_warnings);
         let elbow_constraints = to_constraints(&self.elbow_constraints, "/elbow_constraints")?;
         if !elbow_constraints.is_empty() {
             if let Some(i) = segments
@@ -295,6 +356,34 @@ impl From<SequenceError> for ApiError {
             }
         };
         match e {
+            SequenceError::Curve(error) => {
+                let segment = error.leg();
+                let mut extensions = serde_json::Map::new();
+                extensions.insert("segment".into(), json!(segment));
+                let pointer = format!("/segments/{segment}/{}", error.member());
+                let detail = format!("segment {segment}: {error}");
+                // Located like a 422 `invalid`: the member's pointer, in `errors` too.
+                extensions.insert("pointer".into(), json!(pointer));
+                extensions.insert(
+                    "errors".into(),
+                    json!([{"pointer": pointer, "message": error.to_string()}]),
+                );
+                match error.code() {
+                    "circle_undefined" => ApiError::Unprocessable {
+                        code: "circle_undefined",
+                        title: "The CIRC's circle is not defined",
+                        detail,
+                        extensions,
+                    },
+                    "blend_overlap" => ApiError::Unprocessable {
+                        code: "blend_overlap",
+                        title: "Blends overlap or do not fit their segments",
+                        detail,
+                        extensions,
+                    },
+                    _ => ApiError::invalid(format!("/segments/{segment}/{}", error.member()), detail),
+                }
+            }
             SequenceError::Invalid { what, detail } => {
                 ApiError::invalid(format!("/{what}"), detail)
             }

@@ -1,4 +1,4 @@
-//! The line planner: waypoints along a [`LinePath`] at the times of a time law, one
+//! The line planner: waypoints along a [`LinePath`](super::LinePath) at the times of a time law, one
 //! configuration for the whole path, an arm angle per waypoint from the strategy asked for,
 //! one continuity check for all of them, and the duration that respects the joint speed limits.
 
@@ -9,7 +9,6 @@ use super::band::{GuardedLimits, WRAP_GUARD};
 use super::continuity::{Rule, find_jump};
 use super::error::PlanError;
 use super::explain::explain;
-use super::path::LinePath;
 use super::plan::{Finished, Part, Plan};
 use super::rates::{CHECKED_TIMES, rates, rates_at_times};
 use super::request::{ArmAngleStrategy, LineRequest};
@@ -158,7 +157,7 @@ fn plan_part(
         .goal_joints
         .map(|q| JointEnd::new(robot, q, "goal", &req.goal, &req.tool))
         .transpose()?;
-    let path = LinePath::with_tool(req.start, req.goal, &req.tool).until(part.reach);
+    let path = req.path().until(part.reach);
     let ss = &part.ss;
     let sample_at = |s: f64, waypoint: usize| Sample::at(robot, &path, s, waypoint);
     let mut samples = Vec::with_capacity(ss.len());

@@ -4,7 +4,8 @@
 //! [`crate::kinematics`]; no web.
 //!
 //! - `request`: what a plan is asked for ([`LineRequest`], strategies, policies) and its checks.
-//! - `path`: the line (linear position, slerp orientation).
+//! - `path`: the TCP's path: the line (linear position, slerp orientation) or a curve.
+//! - `curve`: arcs and chains of lines and arcs joined by blends, by arc length.
 //! - `time_law`: s(t).
 //! - `sample`: the path sampled, and the arm-plane transport that joins samples across the
 //!   arm angle's own singularity.
@@ -24,6 +25,7 @@
 
 mod band;
 mod continuity;
+mod curve;
 mod error;
 mod explain;
 mod line;
@@ -42,6 +44,7 @@ mod time_law;
 mod topp;
 
 pub use continuity::JUMP_TOLERANCE;
+pub use curve::{ArcThrough, BlendSpan, CIRCLE_TOLERANCE, Curve, CurveError, Leg, Shape};
 pub use error::PlanError;
 pub use line::plan_line;
 pub use path::LinePath;

@@ -1,13 +1,17 @@
-//! The straight-line path of the TCP: position linear from start to goal, orientation along
-//! the shortest rotation (slerp), parameter s in [0, 1]; and the flange pose that puts the TCP
-//! there. With a tool that is not a pure rotation, the flange's own path is not a line.
+//! The path of the TCP, parameter s in [0, 1]: a straight line (position linear from start to
+//! goal, orientation along the shortest rotation, slerp) or any [`Curve`] (arcs, blended
+//! chains); and the flange pose that puts the TCP there. With a tool that is not a pure
+//! rotation, the flange's own path is not the TCP's.
+
+use std::sync::Arc;
 
 use nalgebra::{Rotation3, Unit, UnitQuaternion, Vector3};
 
+use super::curve::Curve;
 use crate::kinematics::Pose;
 
-/// A straight line of the TCP between two poses.
-#[derive(Debug, Clone, Copy)]
+/// The path of the TCP between two poses: a straight line, or a curve.
+#[derive(Debug, Clone)]
 pub struct LinePath {
     start: Pose,
     goal: Pose,
@@ -20,6 +24,8 @@ pub struct LinePath {
     /// How far along the line (in its own s) this path ends: 1 for the whole line, less for
     /// its start up to there (see [`LinePath::until`]).
     reach: f64,
+    /// The curve the TCP follows instead of the line, if any.
+    curve: Option<Arc<Curve>>,
 }
 
 impl LinePath {
@@ -40,6 +46,15 @@ impl LinePath {
             axis,
             angle,
             reach: 1.0,
+            curve: None,
+        }
+    }
+
+    /// The path of the TCP along `curve`, `tool` the TCP relative to the flange.
+    pub fn along(curve: Arc<Curve>, tool: &Pose) -> Self {
+        LinePath {
+            curve: Some(curve.clone()),
+            ..LinePath::with_tool(*curve.start(), *curve.goal(), tool)
         }
     }
 
@@ -76,6 +91,9 @@ impl LinePath {
         if s >= 1.0 {
             return self.goal;
         }
+        if let Some(curve) = &self.curve {
+            return curve.tcp(s);
+        }
         let position = self.start.position + (self.goal.position - self.start.position) * s;
         let rotation = self.start.rotation
             * Rotation3::from_axis_angle(&self.axis, self.angle * s).into_inner();
@@ -84,11 +102,19 @@ impl LinePath {
 
     /// Length of the TCP's position path (m).
     pub fn length(&self) -> f64 {
+        if let Some(curve) = &self.curve {
+            // A partial plan's part of a curve: its length is not proportional to s through
+            // a blend, to a few per cent.
+            return curve.length() * self.reach;
+        }
         (self.goal.position - self.start.position).norm() * self.reach
     }
 
     /// Angle of the orientation change (rad).
     pub fn rotation_angle(&self) -> f64 {
+        if let Some(curve) = &self.curve {
+            return curve.rotation_angle() * self.reach;
+        }
         self.angle * self.reach
     }
 }

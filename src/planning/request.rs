@@ -1,8 +1,11 @@
 //! What a line plan is asked for: the request, its strategies and policies, and their checks.
 
 use std::f64::consts::PI;
+use std::sync::Arc;
 
+use super::curve::Curve;
 use super::error::PlanError;
+use super::path::LinePath;
 use super::time_law::TimeLaw;
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, SrsRobot, flange_pose};
 
@@ -127,6 +130,9 @@ pub struct LineRequest {
     /// to 1, as many as `waypoints`) instead of the time law's at evenly spaced times: a
     /// sequence samples a line where its own timing puts the samples.
     pub path_parameters: Option<Vec<f64>>,
+    /// The curve the TCP follows from `start` to `goal` (its ends), when not the straight line
+    /// between them: an arc, or a chain of lines and arcs joined by blends (a sequence's).
+    pub curve: Option<Arc<Curve>>,
 }
 
 impl LineRequest {
@@ -148,6 +154,15 @@ impl LineRequest {
             allow_partial: false,
             elbow_constraints: ElbowConstraints::none(),
             path_parameters: None,
+            curve: None,
+        }
+    }
+
+    /// The TCP's path: the curve if there is one, else the line from `start` to `goal`.
+    pub(crate) fn path(&self) -> LinePath {
+        match &self.curve {
+            Some(curve) => LinePath::along(curve.clone(), &self.tool),
+            None => LinePath::with_tool(self.start, self.goal, &self.tool),
         }
     }
 

@@ -35,6 +35,11 @@ pub fn plan_robot(
     let mut model_req = req.clone();
     model_req.start = robot.tcp_in_base(&req.start);
     model_req.goal = robot.tcp_in_base(&req.goal);
+    let base = robot.base().inverse();
+    model_req.curve = req
+        .curve
+        .as_ref()
+        .map(|c| std::sync::Arc::new(c.transformed(&base)));
     model_req.tool = *robot.tool();
     model_req.configuration = req.configuration.map(|c| robot.configuration(c));
     model_req.elbow_constraints = robot.constraints_in_base(&req.elbow_constraints);

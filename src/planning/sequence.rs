@@ -1,18 +1,22 @@
-//! Motion sequences: PTP (joint-space) and LIN (straight-line) segments one after the other,
-//! each from where the last one stopped, sampled every `sample_time`. A LIN is the line
-//! planner's joint path (its configuration and arm-angle continuity rules) timed
-//! time-optimally along it by [`topp`]; a PTP is a synchronised [`JointMove`]. Every segment
-//! stops at its goal.
+//! Motion sequences: PTP (joint-space), LIN (straight-line) and CIRC (circular arc) segments
+//! one after the other, sampled every `sample_time`. A run of LIN and CIRC segments joined by
+//! blend radii is one [`Curve`] (blended inside the spheres about its corners), planned once
+//! by the line planner (one configuration, its arm-angle continuity rules through the blends)
+//! and timed once, time-optimally along it, by [`topp`]: it does not stop at a blend. A PTP is
+//! a synchronised [`JointMove`]. A segment without a blend radius, or followed by a PTP, or
+//! the last, stops at its goal.
 //!
 //! Planning runs in two phases, so that a caller can bound the memory of the second by the
 //! sample count the first finds: [`time_sequence`] plans each segment's path on a grid and
 //! times it; [`sample_sequence`] samples the timed paths.
 
 use std::f64::consts::TAU;
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use thiserror::Error;
 
+use super::curve::{ArcThrough, Curve, CurveError, Leg, Shape};
 use super::error::PlanError;
 use super::plan::{Plan, Summary, Waypoint};
 use super::ptp::JointMove;
@@ -74,7 +78,35 @@ pub enum Segment {
     Lin {
         /// Where it goes.
         goal: Target,
+        /// The radius of the blend into the next segment (m), if that is a LIN or a CIRC: the
+        /// TCP leaves this line where it enters the sphere of this radius about the goal.
+        blend_radius: Option<f64>,
     },
+    /// A circular arc of the TCP to the goal, orientation slerped over it, in the start's
+    /// configuration.
+    Circ {
+        /// Where it goes.
+        goal: Pose,
+        /// Its interim point or its center (the shorter arc).
+        through: ArcThrough,
+        /// The radius of the blend into the next segment (m), as a LIN's.
+        blend_radius: Option<f64>,
+    },
+}
+
+impl Segment {
+    /// Its blend radius, if it has one.
+    fn blend_radius(&self) -> Option<f64> {
+        match *self {
+            Segment::Ptp { .. } => None,
+            Segment::Lin { blend_radius, .. } | Segment::Circ { blend_radius, .. } => blend_radius,
+        }
+    }
+
+    /// Whether the TCP follows a Cartesian path on it (LIN or CIRC).
+    fn is_cartesian(&self) -> bool {
+        !matches!(self, Segment::Ptp { .. })
+    }
 }
 
 /// What kind a segment is.
@@ -84,6 +116,18 @@ pub enum SegmentKind {
     Ptp,
     /// A straight line.
     Lin,
+    /// A circular arc.
+    Circ,
+}
+
+/// The blend a segment ends with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Blend {
+    /// Its radius (m).
+    pub radius: f64,
+    /// When the TCP leaves the segment's own path into the blend (s): the first sample inside
+    /// the sphere. It joins the next segment at the segment's end time.
+    pub start_time: f64,
 }
 
 /// A sequence planning request.
@@ -114,6 +158,10 @@ pub enum SequenceError {
         /// Why.
         detail: String,
     },
+    /// A CIRC's circle is not defined, or blends overlap or do not fit their segments; the
+    /// error's leg is the segment's index.
+    #[error("segment {segment}: {0}", segment = .0.leg())]
+    Curve(CurveError),
     /// A segment's line cannot be planned: the line planner's problem, located on it.
     #[error("segment {segment}: {error}")]
     Segment {
@@ -150,6 +198,7 @@ impl SequenceError {
     pub fn code(&self) -> &'static str {
         match self {
             SequenceError::Invalid { .. } => "invalid",
+            SequenceError::Curve(error) => error.code(),
             SequenceError::Segment { error, .. } => error.code(),
             SequenceError::GoalUnreachable { .. } => "goal_unreachable",
             SequenceError::TooManySamples { .. } => "too_many_samples",
@@ -161,30 +210,35 @@ impl SequenceError {
 /// One sample of a sequence.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SequenceWaypoint {
-    /// The index of the segment it belongs to (a stop between two belongs to the first).
+    /// The index of the segment it belongs to (a stop between two belongs to the first; a
+    /// blend belongs to the segment that ends with it).
     pub segment: usize,
     /// The sample: `index` in the whole sequence, `t` from its start, `s` the segment's own
-    /// path parameter (for a PTP its normalised time).
+    /// path parameter (for a PTP its normalised time; for blended segments the parameter of
+    /// their whole run, by arc length).
     pub waypoint: Waypoint,
 }
 
 /// What one segment of a plan is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SegmentSummary {
-    /// PTP or LIN.
+    /// PTP, LIN or CIRC.
     pub kind: SegmentKind,
     /// When it starts (s).
     pub start_time: f64,
-    /// When it ends (s): it stops there.
+    /// When it ends (s): it stops there, or its blend joins the next segment there.
     pub end_time: f64,
-    /// Its configuration: a LIN's one, a PTP's at its goal.
+    /// Its configuration: a LIN's or CIRC's one, a PTP's at its goal.
     pub configuration: Configuration,
-    /// Its first sample's index (the last segment's stop).
+    /// Its first sample's index (the last segment's last).
     pub first_waypoint: usize,
     /// Its last sample's index.
     pub last_waypoint: usize,
-    /// Its time-optimal duration before it was rounded up to whole samples (s).
+    /// Its time-optimal duration before it was rounded up to whole samples (s); for blended
+    /// segments their run's optimum shared out in proportion to their sampled durations.
     pub optimal_duration: f64,
+    /// The blend it ends with, or None if it stops at its goal.
+    pub blend: Option<Blend>,
 }
 
 /// A planned sequence.
@@ -210,12 +264,24 @@ enum Timed {
         configuration: Configuration,
     },
     Lin {
-        /// The line's request from the segment's start joints (sampled again at the
-        /// timing's s).
+        /// The line's (or run's) request from the segment's start joints (sampled again at
+        /// the timing's s).
         request: Box<LineRequest>,
         timing: Timing,
         configuration: Configuration,
+        /// The segments the path runs through: one, or a run joined by blends.
+        legs: Vec<LegSpan>,
     },
+}
+
+/// One segment of a timed path: its index, kind, where it ends in the path's s, and the blend
+/// it ends with (its radius, and where it starts in s).
+#[derive(Debug, Clone, Copy)]
+struct LegSpan {
+    segment: usize,
+    kind: SegmentKind,
+    end: f64,
+    blend: Option<(f64, f64)>,
 }
 
 impl Timed {
@@ -264,12 +330,13 @@ fn check(cancel: &AtomicBool) -> Result<(), SequenceError> {
 impl SequenceRequest {
     /// How many line waypoints' worth of memory [`time_sequence`] holds at most (a caller's
     /// bound for the first phase): one LIN's grid plan at a time, and every LIN's timing (4
-    /// numbers a grid point, counted as a thirty-second of a waypoint).
+    /// numbers a grid point, counted as a thirty-second of a waypoint; a blended run of LIN
+    /// and CIRC segments has one grid, so counting each is a bound).
     pub fn grid_waypoints(&self) -> usize {
         let lins = self
             .segments
             .iter()
-            .filter(|s| matches!(s, Segment::Lin { .. }))
+            .filter(|s| s.is_cartesian())
             .count();
         GRID + lins * GRID.div_ceil(32)
     }
@@ -299,6 +366,16 @@ impl SequenceRequest {
                     self.segments.len()
                 ),
             );
+        }
+        for (i, segment) in self.segments.iter().enumerate() {
+            if let Some(r) = segment.blend_radius() {
+                if !(r.is_finite() && r > 0.0) {
+                    return invalid(
+                        &format!("segments/{i}/blend_radius"),
+                        format!("must be a positive length (m), got {r:?}"),
+                    );
+                }
+            }
         }
         for (what, limits) in [
             ("limits/joint_velocity", self.limits.velocity),
@@ -417,25 +494,32 @@ fn reason(why: &NoSolution) -> String {
     }
 }
 
-/// The line request of a LIN segment from `from` (the robot's joints, or None for a sequence
-/// that starts at a pose) to `goal`, on the timing's grid.
+/// The TCP pose of a target.
+fn pose_of(robot: &Robot, target: &Target) -> Pose {
+    match target {
+        Target::Pose(p) => *p,
+        Target::Joints(q) => robot.tcp_pose(q),
+    }
+}
+
+/// The line request of a LIN segment (or a run of LIN and CIRC segments along `curve`) from
+/// `from` (the robot's joints, or a pose for a sequence that starts at one) to `goal`, on the
+/// timing's grid.
 fn line_request(
     robot: &Robot,
     from: Target,
     goal: &Target,
+    curve: Option<Curve>,
     constraints: &ElbowConstraints,
 ) -> LineRequest {
-    let pose = |t: &Target| match t {
-        Target::Pose(p) => *p,
-        Target::Joints(q) => robot.tcp_pose(q),
-    };
-    let mut req = LineRequest::new(pose(&from), pose(goal));
+    let mut req = LineRequest::new(pose_of(robot, &from), pose_of(robot, goal));
     if let Target::Joints(q) = from {
         req.start_joints = Some(q);
     }
     if let Target::Joints(q) = goal {
         req.goal_joints = Some(*q);
     }
+    req.curve = curve.map(Arc::new);
     // Under the linear law over 1 s, the waypoints' velocities and accelerations are the
     // joint path's dq/ds and d2q/ds2 themselves.
     req.time_law = TimeLaw::Linear;
@@ -457,6 +541,75 @@ fn grid(plan: &Plan) -> Vec<PathPoint> {
         .collect()
 }
 
+/// The last segment of the run of LIN and CIRC segments from `first`: a segment with a blend
+/// radius runs on into the next if that is a LIN or a CIRC.
+fn run_end(segments: &[Segment], first: usize) -> usize {
+    let mut last = first;
+    while last + 1 < segments.len()
+        && segments[last].blend_radius().is_some()
+        && segments[last + 1].is_cartesian()
+    {
+        last += 1;
+    }
+    last
+}
+
+/// The run of segments `first..=last` (LIN and CIRC) from `from` as one curve, and its legs;
+/// None for a lone LIN, which is the line planner's straight line.
+fn run_curve(
+    robot: &Robot,
+    from: &Target,
+    segments: &[Segment],
+    first: usize,
+    last: usize,
+) -> Result<(Option<Curve>, Vec<LegSpan>), SequenceError> {
+    let legs: Vec<Leg> = (first..=last)
+        .map(|i| {
+            let blend_radius = segments[i].blend_radius().filter(|_| i < last);
+            match segments[i] {
+                Segment::Circ { goal, through, .. } => Leg {
+                    goal,
+                    shape: Shape::Arc(through),
+                    blend_radius,
+                },
+                Segment::Lin { goal, .. } => Leg {
+                    goal: pose_of(robot, &goal),
+                    shape: Shape::Line,
+                    blend_radius,
+                },
+                Segment::Ptp { .. } => unreachable!("a run holds LIN and CIRC segments only"),
+            }
+        })
+        .collect();
+    let kind = |i: usize| match segments[i] {
+        Segment::Circ { .. } => SegmentKind::Circ,
+        _ => SegmentKind::Lin,
+    };
+    if first == last && kind(first) == SegmentKind::Lin {
+        let leg = LegSpan {
+            segment: first,
+            kind: SegmentKind::Lin,
+            end: 1.0,
+            blend: None,
+        };
+        return Ok((None, vec![leg]));
+    }
+    let curve = Curve::chain(pose_of(robot, from), &legs)
+        .map_err(|e| SequenceError::Curve(e.offset(first)))?;
+    let spans = (first..=last)
+        .map(|i| LegSpan {
+            segment: i,
+            kind: kind(i),
+            end: curve.leg_ends()[i - first],
+            blend: curve
+                .blends()
+                .get(i - first)
+                .map(|b| (b.radius, b.start)),
+        })
+        .collect();
+    Ok((Some(curve), spans))
+}
+
 /// Plan each segment of `req` on a grid and time it (the first phase).
 pub fn time_sequence(
     robot: &Robot,
@@ -469,9 +622,10 @@ pub fn time_sequence(
         within_limits(robot, q, "start/joints".into())?;
     }
     let mut segments = Vec::with_capacity(req.segments.len());
-    for (i, segment) in req.segments.iter().enumerate() {
+    let mut i = 0;
+    while i < req.segments.len() {
         check(cancel)?;
-        let (timed, end) = match *segment {
+        let (timed, end, last) = match req.segments[i] {
             Segment::Ptp {
                 goal,
                 configuration,
@@ -487,11 +641,19 @@ pub fn time_sequence(
                     motion: Box::new(motion),
                     configuration: configuration_of(robot, &goal),
                 };
-                (timed, goal)
+                (timed, goal, i)
             }
-            Segment::Lin { goal } => {
-                let request = line_request(robot, at, &goal, &req.elbow_constraints);
-                let plan = plan_robot(robot, &request, cancel).map_err(|e| located(i, e))?;
+            Segment::Lin { .. } | Segment::Circ { .. } => {
+                let last = run_end(&req.segments, i);
+                let (curve, legs) = run_curve(robot, &at, &req.segments, i, last)?;
+                let goal = match req.segments[last] {
+                    Segment::Lin { goal, .. } => goal,
+                    Segment::Circ { goal, .. } => Target::Pose(goal),
+                    Segment::Ptp { .. } => unreachable!("a run ends with a LIN or a CIRC"),
+                };
+                let request = line_request(robot, at, &goal, curve, &req.elbow_constraints);
+                let located = |e| located_on(&legs, e);
+                let plan = plan_robot(robot, &request, cancel).map_err(located)?;
                 // The grid is the line planner's (strictly increasing s): TOPP refuses only a
                 // path that a joint's limits hold still, said of the segment.
                 let timing = topp(&grid(&plan), &req.limits).map_err(|e| match e {
@@ -499,7 +661,7 @@ pub fn time_sequence(
                         what: format!("segments/{i}"),
                         detail,
                     },
-                    e => located(i, e),
+                    e => located(e),
                 })?;
                 let end = plan.waypoints[plan.waypoints.len() - 1].joints;
                 let mut request = request;
@@ -510,12 +672,14 @@ pub fn time_sequence(
                     request: Box::new(request),
                     timing,
                     configuration: plan.configuration,
+                    legs,
                 };
-                (timed, end)
+                (timed, end, last)
             }
         };
         segments.push(timed);
         at = Target::Joints(end);
+        i = last + 1;
     }
     let timed = TimedSequence {
         segments,
@@ -530,6 +694,23 @@ pub fn time_sequence(
         });
     }
     Ok(timed)
+}
+
+/// The segment of `legs` (a timed path's) at its s: the first that ends at or after it.
+fn leg_at(legs: &[LegSpan], s: f64) -> usize {
+    legs.iter()
+        .find(|l| s <= l.end)
+        .unwrap_or(&legs[legs.len() - 1])
+        .segment
+}
+
+/// A path's line planner failure, located on the segment where it happens (its first if the
+/// failure has no place on the path).
+fn located_on(legs: &[LegSpan], error: PlanError) -> SequenceError {
+    let segment = error
+        .location_s()
+        .map_or(legs[0].segment, |s| leg_at(legs, s));
+    located(segment, error)
 }
 
 /// A segment's line planner failure, located on the segment.
@@ -632,9 +813,10 @@ fn lin_samples(
     timing: &Timing,
     limits: &RateLimits,
     dt: f64,
-    segment: usize,
+    legs: &[LegSpan],
     cancel: &AtomicBool,
 ) -> Result<Samples, SequenceError> {
+    let segment = legs[0].segment;
     let optimal = timing.duration();
     let mut stretch = 1.0;
     for _ in 0..STRETCHES {
@@ -663,7 +845,7 @@ fn lin_samples(
             });
         }
         let plan = plan_robot(robot, &request.clone().at_path_parameters(ss), cancel)
-            .map_err(|e| located(segment, e))?;
+            .map_err(|e| located_on(legs, e))?;
         let mut excess: f64 = 0.0;
         let waypoints: Vec<Waypoint> = plan
             .waypoints
@@ -718,7 +900,7 @@ pub fn sample_sequence(
     let (mut position_error, mut orientation_error): (f64, f64) = (0.0, 0.0);
     let mut start_time = 0.0;
     let mut previous_end: Option<Joints> = None;
-    for (i, segment) in timed.segments.iter().enumerate() {
+    for segment in &timed.segments {
         check(cancel)?;
         let samples = match segment {
             Timed::Ptp { motion, .. } => {
@@ -726,7 +908,10 @@ pub fn sample_sequence(
                 ptp_samples(robot, motion, &timed.limits, steps, dt)
             }
             Timed::Lin {
-                request, timing, ..
+                request,
+                timing,
+                legs,
+                ..
             } => {
                 let mut request = LineRequest::clone(request);
                 if let Some(q) = previous_end {
@@ -741,9 +926,9 @@ pub fn sample_sequence(
                         waypoints: vec![joint_waypoint(robot, &q, [0.0; 7], [0.0; 7], 0.0, 1.0)],
                         max_position_error: 0.0,
                         max_orientation_error: 0.0,
-                    }
+                                    }
                 } else {
-                    lin_samples(robot, &request, timing, &timed.limits, dt, i, cancel)?
+                    lin_samples(robot, &request, timing, &timed.limits, dt, legs, cancel)?
                 }
             }
         };
@@ -752,33 +937,82 @@ pub fn sample_sequence(
         let last = samples.waypoints.len() - 1;
         let end_time = start_time + samples.waypoints[last].t;
         previous_end = Some(samples.waypoints[last].joints);
-        // A segment's first sample is the last one's stop: it is already there.
-        let skip = usize::from(!waypoints.is_empty());
-        let first_waypoint = waypoints.len().saturating_sub(skip);
-        for w in samples.waypoints.into_iter().skip(skip) {
-            let index = waypoints.len();
-            waypoints.push(SequenceWaypoint {
-                segment: i,
-                waypoint: Waypoint {
-                    index,
-                    t: start_time + w.t,
-                    ..w
-                },
-            });
-        }
-        let (kind, configuration) = match segment {
-            Timed::Ptp { configuration, .. } => (SegmentKind::Ptp, *configuration),
-            Timed::Lin { configuration, .. } => (SegmentKind::Lin, *configuration),
+        let (legs, configuration) = match segment {
+            Timed::Ptp { configuration, .. } => (
+                vec![LegSpan {
+                    segment: segments.len(),
+                    kind: SegmentKind::Ptp,
+                    end: 1.0,
+                    blend: None,
+                }],
+                *configuration,
+            ),
+            Timed::Lin {
+                legs,
+                configuration,
+                ..
+            } => (legs.clone(), *configuration),
         };
-        segments.push(SegmentSummary {
-            kind,
-            start_time,
-            end_time,
-            configuration,
-            first_waypoint,
-            last_waypoint: waypoints.len() - 1,
-            optimal_duration: segment.optimal_duration(),
-        });
+        // A segment's first sample is the last one's last: it is already there.
+        let skip = usize::from(!waypoints.is_empty());
+        let sampled = samples.waypoints[last].t;
+        let optimal = segment.optimal_duration();
+        let mut first_waypoint = waypoints.len().saturating_sub(skip);
+        let mut leg_start = start_time;
+        let mut blend_start: Option<f64> = None;
+        let mut legs = legs.iter().peekable();
+        let mut close = |leg: &LegSpan, waypoints: &[SequenceWaypoint], blend_start: Option<f64>| {
+            let last_waypoint = waypoints.len() - 1;
+            let end = waypoints[last_waypoint].waypoint.t;
+            segments.push(SegmentSummary {
+                kind: leg.kind,
+                start_time: leg_start,
+                end_time: end,
+                configuration,
+                first_waypoint,
+                last_waypoint,
+                // A run's optimum shared out in proportion to its segments' sampled times.
+                optimal_duration: if sampled > 0.0 && (leg.end < 1.0 || leg_start > start_time) {
+                    optimal * (end - leg_start) / sampled
+                } else {
+                    optimal
+                },
+                blend: leg.blend.map(|(radius, _)| Blend {
+                    radius,
+                    start_time: blend_start.unwrap_or(end),
+                }),
+            });
+            first_waypoint = last_waypoint;
+            leg_start = end;
+        };
+        for (k, w) in samples.waypoints.into_iter().enumerate() {
+            let mut leg = *legs.peek().expect("a path has a leg");
+            // A PTP's s is its normalised time, and a lone segment has nothing to split.
+            while legs.len() > 1 && w.s > leg.end {
+                close(leg, &waypoints, blend_start.take());
+                legs.next();
+                leg = *legs.peek().expect("a leg before the last");
+            }
+            if let Some((_, from)) = leg.blend {
+                if blend_start.is_none() && w.s >= from {
+                    blend_start = Some(start_time + w.t);
+                }
+            }
+            if k >= skip {
+                let index = waypoints.len();
+                waypoints.push(SequenceWaypoint {
+                    segment: leg.segment,
+                    waypoint: Waypoint {
+                        index,
+                        t: start_time + w.t,
+                        ..w
+                    },
+                });
+            }
+        }
+        for leg in legs {
+            close(leg, &waypoints, blend_start.take());
+        }
         start_time = end_time;
     }
     let summary = summary(robot, &waypoints, position_error, orientation_error);
@@ -805,7 +1039,7 @@ pub fn sample_sequence(
 /// let req = SequenceRequest {
 ///     start: Target::Joints(start),
 ///     segments: vec![
-///         Segment::Lin { goal: Target::Pose(above) },
+///         Segment::Lin { goal: Target::Pose(above), blend_radius: None },
 ///         Segment::Ptp { goal: Target::Joints(start), configuration: None },
 ///     ],
 ///     limits: RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] },
