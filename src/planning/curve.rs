@@ -26,9 +26,9 @@ pub const CIRCLE_TOLERANCE: f64 = 1e-6;
 /// and goal are (nearly) opposite, the shorter arc has no well-defined plane.
 const MIN_ARC_SINE: f64 = 1e-6;
 
-/// Points a piece is summed over for the curve's length and rotation angle: a blend's length
-/// differs from its parameter's by second order in its deviation, resolved to 1e-9 by this.
-const FIGURE_POINTS: usize = 64;
+/// Chords a blend's length and rotation angle are summed over (a leg's are exact): their
+/// relative error is about (turn / FIGURE_POINTS)^2 / 24, under 1e-5 for a quarter turn.
+const FIGURE_POINTS: usize = 256;
 
 /// How a leg's circle is given.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -588,13 +588,31 @@ impl Curve {
             length: 0.0,
             rotation_angle: 0.0,
         };
-        let n = FIGURE_POINTS * curve.pieces.len();
-        let mut before = curve.tcp(0.0);
-        for k in 1..=n {
-            let here = curve.tcp(k as f64 / n as f64);
-            curve.length += (here.position - before.position).norm();
-            curve.rotation_angle += rotation_angle(&(before.rotation.transpose() * here.rotation));
-            before = here;
+        for (k, piece) in curve.pieces.iter().enumerate() {
+            let (from, to) = (curve.knots[k], curve.knots[k + 1]);
+            match *piece {
+                // A leg's part: its arc length is its span, its turn the slerp's rate times it.
+                Piece::Part { leg, .. } => {
+                    let rate = match &curve.primitives[leg] {
+                        Primitive::Line { orientation, .. } | Primitive::Arc { orientation, .. } => {
+                            orientation.rate
+                        }
+                    };
+                    curve.length += to - from;
+                    curve.rotation_angle += rate.abs() * (to - from);
+                }
+                Piece::Blend { .. } => {
+                    let mut before = curve.tcp(from / total);
+                    for i in 1..=FIGURE_POINTS {
+                        let x = from + (to - from) * i as f64 / FIGURE_POINTS as f64;
+                        let here = curve.tcp(x / total);
+                        curve.length += (here.position - before.position).norm();
+                        curve.rotation_angle +=
+                            rotation_angle(&(before.rotation.transpose() * here.rotation));
+                        before = here;
+                    }
+                }
+            }
         }
         Ok(curve)
     }
@@ -676,5 +694,221 @@ impl Curve {
                 .collect(),
             ..self.clone()
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn down(x: f64, y: f64, z: f64) -> Pose {
+        Pose::new(
+            Matrix3::new(-1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0),
+            Vector3::new(x, y, z),
+        )
+    }
+
+    fn turned(pose: Pose, axis: Unit<Vector3<f64>>, angle: f64) -> Pose {
+        Pose::new(
+            pose.rotation * Rotation3::from_axis_angle(&axis, angle).into_inner(),
+            pose.position,
+        )
+    }
+
+    fn line(goal: Pose, blend_radius: Option<f64>) -> Leg {
+        Leg {
+            goal,
+            shape: Shape::Line,
+            blend_radius,
+        }
+    }
+
+    /// Up, an arc across (through a point above the middle) with a turn of the TCP, and down:
+    /// line-arc and arc-line blends of radius 0.04.
+    fn up_across_down() -> Curve {
+        let start = down(0.5, 0.1, 0.3);
+        Curve::chain(
+            start,
+            &[
+                line(down(0.5, 0.1, 0.4), Some(0.04)),
+                Leg {
+                    goal: turned(down(0.3, -0.4, 0.4), Vector3::z_axis(), 1.0),
+                    shape: Shape::Arc(ArcThrough::Interim(Vector3::new(0.4, -0.15, 0.48))),
+                    blend_radius: Some(0.04),
+                },
+                line(turned(down(0.3, -0.4, 0.3), Vector3::z_axis(), 1.0), None),
+            ],
+        )
+        .unwrap()
+    }
+
+    /// Two lines at a right angle with a turn, and a third.
+    fn corners() -> Curve {
+        let start = down(0.4, 0.2, 0.4);
+        Curve::chain(
+            start,
+            &[
+                line(turned(down(0.4, 0.0, 0.4), Vector3::x_axis(), 0.5), Some(0.05)),
+                line(down(0.2, 0.0, 0.4), Some(0.08)),
+                line(down(0.2, 0.0, 0.2), None),
+            ],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn blends_stay_inside_their_spheres_and_start_and_end_on_them() {
+        for curve in [up_across_down(), corners()] {
+            for b in curve.blends() {
+                let n = 2000;
+                for k in 0..=n {
+                    let s = b.start + (b.end - b.start) * k as f64 / n as f64;
+                    let d = (curve.tcp(s).position - b.corner).norm();
+                    assert!(d <= b.radius + 1e-12, "leg {} s {s}: {d}", b.leg);
+                }
+                for s in [b.start, b.end] {
+                    let d = (curve.tcp(s).position - b.corner).norm();
+                    assert!((d - b.radius).abs() < 1e-9, "leg {}: {d}", b.leg);
+                }
+                // Outside the sphere just before and after.
+                for s in [b.start - 1e-4, b.end + 1e-4] {
+                    assert!((curve.tcp(s).position - b.corner).norm() > b.radius);
+                }
+            }
+        }
+    }
+
+    /// One-sided derivatives of position and orientation at s, by finite differences of step h
+    /// from the left and from the right.
+    fn sides(curve: &Curve, s: f64, h: f64) -> [(Vector3<f64>, Matrix3<f64>); 2] {
+        let d = |a: f64, b: f64| {
+            let (pa, pb) = (curve.tcp(a), curve.tcp(b));
+            (
+                (pb.position - pa.position) / (b - a),
+                (pb.rotation - pa.rotation) / (b - a),
+            )
+        };
+        [d(s - 2.0 * h, s - h), d(s + h, s + 2.0 * h)]
+    }
+
+    #[test]
+    fn the_tangent_and_the_turn_rate_are_continuous_at_every_junction() {
+        for curve in [up_across_down(), corners()] {
+            let total = curve.knots[curve.knots.len() - 1];
+            for &knot in &curve.knots[1..curve.knots.len() - 1] {
+                let s = knot / total;
+                let h = 1e-7;
+                let [(pl, rl), (pr, rr)] = sides(&curve, s, h);
+                // The arc-length parameter: |dp/ds| is the total on every piece's ends.
+                assert!((pl.norm() - total).abs() < 1e-5 * total, "{s}: {}", pl.norm());
+                assert!((pl - pr).norm() < 1e-5 * total, "{s}: {pl} {pr}");
+                assert!((rl - rr).norm() < 1e-5 * total, "{s}: {rl} {rr}");
+                // And a jump in either would show at 1e-3: the curve does turn there.
+                let [(far_l, _), (far_r, _)] = sides(&curve, s, 2e-3);
+                assert!((far_l - far_r).norm() < 0.1 * total, "{s}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_curvature_is_continuous_at_the_blends_ends() {
+        // The quintic smoothstep: w'' = 0 at both ends, so d2p/ds2 is the neighbour's there.
+        let curve = corners();
+        let second = |s: f64, h: f64| {
+            (curve.tcp(s + h).position - curve.tcp(s).position * 2.0 + curve.tcp(s - h).position)
+                / (h * h)
+        };
+        for b in curve.blends() {
+            for s in [b.start, b.end] {
+                let h = 1e-4;
+                let (left, right) = (second(s - 2.0 * h, h), second(s + 2.0 * h, h));
+                // On the lines it is 0; inside the blend it grows as (x / X)^1: at 2e-4 of s
+                // the difference is a small fraction of the blend's peak.
+                let peak = (0..=100)
+                    .map(|k| second(b.start + (b.end - b.start) * k as f64 / 100.0, h).norm())
+                    .fold(0.0, f64::max);
+                assert!((left - right).norm() < 0.05 * peak, "{s}: {left} {right}");
+            }
+        }
+    }
+
+    #[test]
+    fn ends_are_exact_and_the_arc_keeps_its_radius() {
+        let curve = up_across_down();
+        assert_eq!(curve.tcp(0.0), down(0.5, 0.1, 0.3));
+        assert_eq!(
+            curve.tcp(1.0),
+            turned(down(0.3, -0.4, 0.3), Vector3::z_axis(), 1.0)
+        );
+        let Primitive::Arc { center, mean, .. } = curve.primitives[1] else {
+            panic!("leg 1 is an arc");
+        };
+        for p in [
+            Vector3::new(0.5, 0.1, 0.4),
+            Vector3::new(0.4, -0.15, 0.48),
+            Vector3::new(0.3, -0.4, 0.4),
+        ] {
+            assert!(((p - center).norm() - mean).abs() < 1e-12);
+        }
+        // Between the blends the TCP is on the circle.
+        let (from, to) = (curve.blends()[0].end, curve.blends()[1].start);
+        for k in 0..=100 {
+            let s = from + (to - from) * k as f64 / 100.0;
+            let d = (curve.tcp(s).position - center).norm();
+            assert!((d - mean).abs() < 1e-12, "{s}: {d}");
+        }
+    }
+
+    #[test]
+    fn a_center_a_hair_off_turns_its_radius_into_the_goal() {
+        // The goal 0.5 um nearer the center than the start: within the tolerance.
+        let center = Vector3::new(0.5, -0.05, 0.4);
+        let goal = down(0.3500005, -0.05, 0.4);
+        let curve = Curve::chain(
+            down(0.5, 0.1, 0.4),
+            &[Leg {
+                goal,
+                shape: Shape::Arc(ArcThrough::Center(center)),
+                blend_radius: None,
+            }],
+        )
+        .unwrap();
+        let mut before = curve.tcp(0.0).position;
+        for k in 1..=1000 {
+            let p = curve.tcp(k as f64 / 1000.0).position;
+            assert!(((p - center).norm() - 0.15).abs() < 1e-6);
+            assert!((p - before).norm() < 3e-4, "{k}");
+            before = p;
+        }
+        // The shorter arc: a quarter turn.
+        assert!((curve.length() - 0.15 * std::f64::consts::FRAC_PI_2).abs() < 1e-6);
+    }
+
+    #[test]
+    fn opposite_ends_about_a_center_name_no_arc() {
+        let center = Vector3::new(0.5, 0.0, 0.4);
+        let legs = [Leg {
+            goal: down(0.5, -0.1, 0.4),
+            shape: Shape::Arc(ArcThrough::Center(center)),
+            blend_radius: None,
+        }];
+        let e = Curve::chain(down(0.5, 0.1, 0.4), &legs).unwrap_err();
+        assert_eq!((e.code(), e.member(), e.leg()), ("circle_undefined", "center", 0));
+    }
+
+    #[test]
+    fn in_another_frame_every_pose_is_carried_there() {
+        let frame = Pose::new(
+            Rotation3::from_axis_angle(&Vector3::y_axis(), 0.7).into_inner(),
+            Vector3::new(0.1, -0.2, 0.3),
+        );
+        let curve = up_across_down();
+        let moved = curve.transformed(&frame);
+        for k in 0..=200 {
+            let s = k as f64 / 200.0;
+            let (dp, dr) = moved.tcp(s).distance(&frame.compose(&curve.tcp(s)));
+            assert!(dp < 1e-12 && dr < 1e-12, "{s}: {dp} {dr}");
+        }
+        assert!((moved.length() - curve.length()).abs() < 1e-12);
     }
 }

@@ -146,7 +146,7 @@ mod tests {
         let r = Rotation3::from_axis_angle(&Vector3::x_axis(), 1.0).into_inner();
         let b = Pose::new(r, Vector3::new(-0.2, -0.6, 0.3));
         let line = LinePath::new(a, b);
-        let part = line.until(0.4);
+        let part = line.clone().until(0.4);
         for k in 0..=8 {
             let s = k as f64 / 8.0;
             let (dp, dr) = part.pose(s).distance(&line.pose(0.4 * s));
