@@ -9,7 +9,7 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{ElbowConstraint, ElbowConstraints, Parts, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    ArmAngleStrategy, LineRequest, PathPoint, RateLimits, Segment, SequenceRequest, Target,
+    ArcThrough, ArmAngleStrategy, LineRequest, PathPoint, RateLimits, Segment, SequenceRequest, Target,
     TimeLaw, plan_line, plan_sequence, topp,
 };
 
@@ -97,8 +97,8 @@ fn timing(c: &mut Criterion) {
     });
 }
 
-/// A five-segment pick and place (PTP, LIN, LIN, PTP, LIN; every segment stops: no CIRC nor
-/// blends yet), velocity and acceleration limits, 4 ms samples.
+/// Five-segment pick and places, velocity and acceleration limits, 4 ms samples: PTP, LIN,
+/// LIN, PTP, LIN with every segment stopping, and PTP, LIN, LIN, CIRC, LIN with two blends.
 fn sequences(c: &mut Criterion) {
     let robot = Robot::from(SrsRobot::LWA);
     let down = Matrix3::new(-1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0);
@@ -136,6 +136,37 @@ fn sequences(c: &mut Criterion) {
     };
     let cancel = AtomicBool::new(false);
     c.bench_function("sequence_5_stops", |b| {
+        b.iter(|| plan_sequence(&robot, black_box(&req), &cancel).unwrap())
+    });
+    // The five segments: PTP above the pick, LIN down (it stops), LIN up blended into
+    // a CIRC over to above the place, blended into the LIN down (the README's example).
+    let req = SequenceRequest {
+        segments: vec![
+            Segment::Ptp {
+                goal: at(0.5, 0.1, 0.4),
+                configuration: None,
+            },
+            Segment::Lin {
+                goal: at(0.5, 0.1, 0.3),
+                blend_radius: None,
+            },
+            Segment::Lin {
+                goal: at(0.5, 0.1, 0.4),
+                blend_radius: Some(0.05),
+            },
+            Segment::Circ {
+                goal: Pose::new(down, Vector3::new(0.3, -0.4, 0.4)),
+                through: ArcThrough::Interim(Vector3::new(0.4, -0.15, 0.48)),
+                blend_radius: Some(0.05),
+            },
+            Segment::Lin {
+                goal: at(0.3, -0.4, 0.3),
+                blend_radius: None,
+            },
+        ],
+        ..req
+    };
+    c.bench_function("sequence_5", |b| {
         b.iter(|| plan_sequence(&robot, black_box(&req), &cancel).unwrap())
     });
 }
