@@ -284,7 +284,7 @@ fn a_circ_moves_the_tcp_on_the_circle_through_its_interim() {
     }
     // Samples are less than 1 cm apart: the arc passes the interim.
     assert!(nearest_interim < 5e-3, "{nearest_interim}");
-    assert_eq!(plan.waypoints[0].waypoint.pose.position, a);
+    assert!((plan.waypoints[0].waypoint.pose.position - a).norm() < 1e-12);
     let end = plan.waypoints.last().unwrap().waypoint.pose.position;
     assert!((end - b).norm() < 1e-9);
     assert_eq!(plan.segments[0].kind, SegmentKind::Circ);

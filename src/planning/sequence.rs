@@ -264,14 +264,82 @@ enum Timed {
         configuration: Configuration,
     },
     Lin {
-        /// The line's (or run's) request from the segment's start joints (sampled again at
-        /// the timing's s).
+        /// The line's (or run's) request from the segment's start joints: its path, which
+        /// the samples' poses are measured against.
         request: Box<LineRequest>,
+        /// The planned joint path on the timing's grid, interpolated at the samples' s.
+        path: JointGrid,
         timing: Timing,
         configuration: Configuration,
         /// The segments the path runs through: one, or a run joined by blends.
         legs: Vec<LegSpan>,
     },
+}
+
+/// A joint path on a grid of s: the joints, dq/ds and d2q/ds2 at each point (the line
+/// planner's plan under the linear law over 1 s), interpolated between them by the quintic
+/// Hermite polynomial that matches all three at both ends of each interval: C2 in s, and off
+/// the planner's own joints by about h^6 q^(6) / 1e5 (h = 1e-3: far below 1e-9 rad).
+#[derive(Debug, Clone)]
+struct JointGrid {
+    rates: Vec<PathPoint>,
+    joints: Vec<Joints>,
+}
+
+/// A joint path's value and its first two derivatives in s at one s.
+struct JointPoint {
+    joints: Joints,
+    first: Joints,
+    second: Joints,
+}
+
+impl JointGrid {
+    fn new(plan: &Plan) -> Self {
+        JointGrid {
+            rates: grid(plan),
+            joints: plan.waypoints.iter().map(|w| w.joints).collect(),
+        }
+    }
+
+    /// The path at s (clamped to the grid; its points exactly there).
+    fn at(&self, s: f64) -> JointPoint {
+        let n = self.rates.len();
+        let i = self.rates.partition_point(|p| p.s <= s).clamp(1, n - 1) - 1;
+        let (a, b) = (&self.rates[i], &self.rates[i + 1]);
+        let h = b.s - a.s;
+        let t = ((s - a.s) / h).clamp(0.0, 1.0);
+        let (q0, q1) = (&self.joints[i], &self.joints[i + 1]);
+        let mut out = JointPoint {
+            joints: [0.0; 7],
+            first: [0.0; 7],
+            second: [0.0; 7],
+        };
+        for j in 0..7 {
+            let (v0, v1) = (h * a.first[j], h * b.first[j]);
+            let (a0, a1) = (h * h * a.second[j], h * h * b.second[j]);
+            let d = q1[j] - q0[j];
+            let c = [
+                q0[j],
+                v0,
+                0.5 * a0,
+                10.0 * d - 6.0 * v0 - 4.0 * v1 - 1.5 * a0 + 0.5 * a1,
+                -15.0 * d + 8.0 * v0 + 7.0 * v1 + 1.5 * a0 - a1,
+                6.0 * d - 3.0 * v0 - 3.0 * v1 - 0.5 * a0 + 0.5 * a1,
+            ];
+            out.joints[j] = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
+            out.first[j] = (c[1]
+                + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5]))))
+                / h;
+            out.second[j] =
+                (2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]))) / (h * h);
+        }
+        if t == 0.0 {
+            out.joints = *q0;
+        } else if t == 1.0 {
+            out.joints = *q1;
+        }
+        out
+    }
 }
 
 /// One segment of a timed path: its index, kind, where it ends in the path's s, and the blend
@@ -656,7 +724,8 @@ pub fn time_sequence(
                 let plan = plan_robot(robot, &request, cancel).map_err(located)?;
                 // The grid is the line planner's (strictly increasing s): TOPP refuses only a
                 // path that a joint's limits hold still, said of the segment.
-                let timing = topp(&grid(&plan), &req.limits).map_err(|e| match e {
+                let path = JointGrid::new(&plan);
+                let timing = topp(&path.rates, &req.limits).map_err(|e| match e {
                     PlanError::Invalid { detail, .. } => SequenceError::Invalid {
                         what: format!("segments/{i}"),
                         detail,
@@ -664,12 +733,9 @@ pub fn time_sequence(
                     e => located(e),
                 })?;
                 let end = plan.waypoints[plan.waypoints.len() - 1].joints;
-                let mut request = request;
-                // The second pass starts from the first's joints (a sequence that starts at a
-                // pose takes the line planner's choice there).
-                request.start_joints = Some(plan.waypoints[0].joints);
                 let timed = Timed::Lin {
                     request: Box::new(request),
+                    path,
                     timing,
                     configuration: plan.configuration,
                     legs,
@@ -805,11 +871,13 @@ fn joint_waypoint(
     }
 }
 
-/// A LIN's samples: the line planned again at the timing's s every `dt`, over `steps`
-/// samples, stretched until no sample exceeds a limit.
+/// A LIN's (or a blended run's) samples: its grid's joint path at the timing's s every `dt`,
+/// over whole samples, stretched until no sample exceeds a limit.
+#[allow(clippy::too_many_arguments)]
 fn lin_samples(
     robot: &Robot,
     request: &LineRequest,
+    path: &JointGrid,
     timing: &Timing,
     limits: &RateLimits,
     dt: f64,
@@ -818,65 +886,54 @@ fn lin_samples(
 ) -> Result<Samples, SequenceError> {
     let segment = legs[0].segment;
     let optimal = timing.duration();
+    let tcp_path = request.path();
     let mut stretch = 1.0;
     for _ in 0..STRETCHES {
+        check(cancel)?;
         let steps = steps(optimal * stretch, dt).max(1);
         let duration = steps as f64 * dt;
         // Time t of the stretched segment is time t / scale of the optimal timing.
         let scale = duration / optimal;
-        let states: Vec<_> = (0..=steps)
-            .map(|k| {
-                timing.at(if k == steps {
-                    optimal
-                } else {
-                    k as f64 * dt / scale
-                })
-            })
-            .collect();
-        let mut ss: Vec<f64> = states.iter().map(|p| p.s).collect();
-        ss[0] = 0.0;
-        ss[steps] = 1.0;
-        if ss.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(SequenceError::Invalid {
-                what: "sample_time".into(),
-                detail: format!(
-                    "segment {segment} is too short to sample at {dt} s apart in strictly increasing path parameters"
-                ),
-            });
-        }
-        let plan = plan_robot(robot, &request.clone().at_path_parameters(ss), cancel)
-            .map_err(|e| located_on(legs, e))?;
         let mut excess: f64 = 0.0;
-        let waypoints: Vec<Waypoint> = plan
-            .waypoints
-            .iter()
-            .zip(&states)
-            .enumerate()
-            .map(|(k, (w, state))| {
-                let state = super::topp::PathState {
-                    s: state.s,
-                    speed: state.speed / scale,
-                    acceleration: state.acceleration / (scale * scale),
-                };
-                let (velocities, accelerations) =
-                    state.joint_rates(&w.velocities, &w.accelerations);
-                excess = excess.max(limits.excess(&velocities, &accelerations));
-                Waypoint {
-                    t: if k == steps { duration } else { k as f64 * dt },
-                    velocities,
-                    accelerations,
-                    ..w.clone()
-                }
-            })
-            .collect();
+        let (mut position_error, mut orientation_error): (f64, f64) = (0.0, 0.0);
+        let mut waypoints: Vec<Waypoint> = Vec::with_capacity(steps + 1);
+        for k in 0..=steps {
+            let t = if k == steps { duration } else { k as f64 * dt };
+            let state = timing.at(if k == steps { optimal } else { t / scale });
+            let s = match k {
+                0 => 0.0,
+                _ if k == steps => 1.0,
+                _ => state.s,
+            };
+            if k > 0 && s <= waypoints[k - 1].s {
+                return Err(SequenceError::Invalid {
+                    what: "sample_time".into(),
+                    detail: format!(
+                        "segment {segment} is too short to sample at {dt} s apart in strictly increasing path parameters"
+                    ),
+                });
+            }
+            let state = super::topp::PathState {
+                s,
+                speed: state.speed / scale,
+                acceleration: state.acceleration / (scale * scale),
+            };
+            let here = path.at(s);
+            let (velocities, accelerations) = state.joint_rates(&here.first, &here.second);
+            excess = excess.max(limits.excess(&velocities, &accelerations));
+            let w = joint_waypoint(robot, &here.joints, velocities, accelerations, t, s);
+            let (dp, dr) = w.pose.distance(&tcp_path.tcp(s));
+            position_error = position_error.max(dp);
+            orientation_error = orientation_error.max(dr);
+            waypoints.push(w);
+        }
         if excess <= 1.0 {
             return Ok(Samples {
                 waypoints,
-                max_position_error: plan.summary.max_position_error,
-                max_orientation_error: plan.summary.max_orientation_error,
+                max_position_error: position_error,
+                max_orientation_error: orientation_error,
             });
         }
-        check(cancel)?;
         stretch = scale * excess * (1.0 + STRETCH_SLACK);
     }
     Err(SequenceError::Invalid {
@@ -899,7 +956,6 @@ pub fn sample_sequence(
     let mut segments = Vec::with_capacity(timed.segments.len());
     let (mut position_error, mut orientation_error): (f64, f64) = (0.0, 0.0);
     let mut start_time = 0.0;
-    let mut previous_end: Option<Joints> = None;
     for segment in &timed.segments {
         check(cancel)?;
         let samples = match segment {
@@ -909,26 +965,30 @@ pub fn sample_sequence(
             }
             Timed::Lin {
                 request,
+                path,
                 timing,
                 legs,
                 ..
             } => {
-                let mut request = LineRequest::clone(request);
-                if let Some(q) = previous_end {
-                    request.start_joints = Some(q);
-                }
                 if timing.duration() == 0.0 {
                     // A line that does not move: its one sample.
-                    let q = request
-                        .start_joints
-                        .expect("time_sequence gives every LIN its start joints");
+                    let q = path.joints[0];
                     Samples {
                         waypoints: vec![joint_waypoint(robot, &q, [0.0; 7], [0.0; 7], 0.0, 1.0)],
                         max_position_error: 0.0,
                         max_orientation_error: 0.0,
                                     }
                 } else {
-                    lin_samples(robot, &request, timing, &timed.limits, dt, legs, cancel)?
+                    lin_samples(
+                        robot,
+                        request,
+                        path,
+                        timing,
+                        &timed.limits,
+                        dt,
+                        legs,
+                        cancel,
+                    )?
                 }
             }
         };
@@ -936,7 +996,6 @@ pub fn sample_sequence(
         orientation_error = orientation_error.max(samples.max_orientation_error);
         let last = samples.waypoints.len() - 1;
         let end_time = start_time + samples.waypoints[last].t;
-        previous_end = Some(samples.waypoints[last].joints);
         let (legs, configuration) = match segment {
             Timed::Ptp { configuration, .. } => (
                 vec![LegSpan {
