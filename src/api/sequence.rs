@@ -498,7 +498,10 @@ pub async fn plan_blocking(
         .blocking(move |cancel| time_sequence(&robot, &request, cancel))
         .await??;
     drop(grids);
-    let samples = state.reserve(budget::plan_bytes(timed.samples())).await?;
+    // The timed paths' joint grids are held while they are sampled.
+    let samples = state
+        .reserve(budget::plan_bytes(timed.samples() + timed.held_waypoints()))
+        .await?;
     let plan = state
         .blocking(move |cancel| sample_sequence(&robot, &timed, cancel))
         .await??;

@@ -263,17 +263,22 @@ enum Timed {
         motion: Box<JointMove>,
         configuration: Configuration,
     },
-    Lin {
-        /// The line's (or run's) request from the segment's start joints: its path, which
-        /// the samples' poses are measured against.
-        request: Box<LineRequest>,
-        /// The planned joint path on the timing's grid, interpolated at the samples' s.
-        path: JointGrid,
-        timing: Timing,
-        configuration: Configuration,
-        /// The segments the path runs through: one, or a run joined by blends.
-        legs: Vec<LegSpan>,
-    },
+    /// A LIN, a CIRC, or a blended run of them.
+    Path(Box<TimedPath>),
+}
+
+/// A LIN's (or CIRC's, or blended run's) path planned on a grid and timed.
+#[derive(Debug, Clone)]
+struct TimedPath {
+    /// Its line request (from the segment's start joints): the TCP path, which the samples'
+    /// poses are measured against.
+    request: LineRequest,
+    /// The planned joint path on the timing's grid, interpolated at the samples' s.
+    path: JointGrid,
+    timing: Timing,
+    configuration: Configuration,
+    /// The segments the path runs through: one, or a run joined by blends.
+    legs: Vec<LegSpan>,
 }
 
 /// A joint path on a grid of s: the joints, dq/ds and d2q/ds2 at each point (the line
@@ -356,7 +361,7 @@ impl Timed {
     fn optimal_duration(&self) -> f64 {
         match self {
             Timed::Ptp { motion, .. } => motion.duration(),
-            Timed::Lin { timing, .. } => timing.duration(),
+            Timed::Path(p) => p.timing.duration(),
         }
     }
 }
@@ -370,6 +375,18 @@ pub struct TimedSequence {
 }
 
 impl TimedSequence {
+    /// How many line waypoints' worth of memory it holds: every path's joint grid and timing,
+    /// counted as in [`SequenceRequest::grid_waypoints`]; [`sample_sequence`] holds it besides
+    /// its samples.
+    pub fn held_waypoints(&self) -> usize {
+        let paths = self
+            .segments
+            .iter()
+            .filter(|s| matches!(s, Timed::Path(_)))
+            .count();
+        paths * (GRID + GRID.div_ceil(32))
+    }
+
     /// How many samples it will have (LIN segments may stretch by a hair more, see
     /// [`sample_sequence`]).
     pub fn samples(&self) -> usize {
@@ -397,16 +414,17 @@ fn check(cancel: &AtomicBool) -> Result<(), SequenceError> {
 
 impl SequenceRequest {
     /// How many line waypoints' worth of memory [`time_sequence`] holds at most (a caller's
-    /// bound for the first phase): one LIN's grid plan at a time, and every LIN's timing (4
-    /// numbers a grid point, counted as a thirty-second of a waypoint; a blended run of LIN
-    /// and CIRC segments has one grid, so counting each is a bound).
+    /// bound for the first phase): one path's grid plan at a time, and every path's timing (4
+    /// numbers a grid point, counted as a thirty-second of a waypoint) and joint grid (22
+    /// numbers a point against a waypoint's 40, counted as a whole one). A blended run of LIN
+    /// and CIRC segments has one grid, so counting each of its segments is a bound.
     pub fn grid_waypoints(&self) -> usize {
-        let lins = self
+        let paths = self
             .segments
             .iter()
             .filter(|s| s.is_cartesian())
             .count();
-        GRID + lins * GRID.div_ceil(32)
+        GRID + paths * (GRID + GRID.div_ceil(32))
     }
 
     /// Check what the planner needs; the error names the member.
@@ -733,13 +751,13 @@ pub fn time_sequence(
                     e => located(e),
                 })?;
                 let end = plan.waypoints[plan.waypoints.len() - 1].joints;
-                let timed = Timed::Lin {
-                    request: Box::new(request),
+                let timed = Timed::Path(Box::new(TimedPath {
+                    request,
                     path,
                     timing,
                     configuration: plan.configuration,
                     legs,
-                };
+                }));
                 (timed, end, last)
             }
         };
@@ -873,17 +891,20 @@ fn joint_waypoint(
 
 /// A LIN's (or a blended run's) samples: its grid's joint path at the timing's s every `dt`,
 /// over whole samples, stretched until no sample exceeds a limit.
-#[allow(clippy::too_many_arguments)]
-fn lin_samples(
+fn path_samples(
     robot: &Robot,
-    request: &LineRequest,
-    path: &JointGrid,
-    timing: &Timing,
+    timed: &TimedPath,
     limits: &RateLimits,
     dt: f64,
-    legs: &[LegSpan],
     cancel: &AtomicBool,
 ) -> Result<Samples, SequenceError> {
+    let TimedPath {
+        request,
+        path,
+        timing,
+        legs,
+        ..
+    } = timed;
     let segment = legs[0].segment;
     let optimal = timing.duration();
     let tcp_path = request.path();
@@ -963,32 +984,17 @@ pub fn sample_sequence(
                 let steps = steps(motion.duration(), dt);
                 ptp_samples(robot, motion, &timed.limits, steps, dt)
             }
-            Timed::Lin {
-                request,
-                path,
-                timing,
-                legs,
-                ..
-            } => {
-                if timing.duration() == 0.0 {
+            Timed::Path(p) => {
+                if p.timing.duration() == 0.0 {
                     // A line that does not move: its one sample.
-                    let q = path.joints[0];
+                    let q = p.path.joints[0];
                     Samples {
                         waypoints: vec![joint_waypoint(robot, &q, [0.0; 7], [0.0; 7], 0.0, 1.0)],
                         max_position_error: 0.0,
                         max_orientation_error: 0.0,
                                     }
                 } else {
-                    lin_samples(
-                        robot,
-                        request,
-                        path,
-                        timing,
-                        &timed.limits,
-                        dt,
-                        legs,
-                        cancel,
-                    )?
+                    path_samples(robot, p, &timed.limits, dt, cancel)?
                 }
             }
         };
@@ -1006,11 +1012,7 @@ pub fn sample_sequence(
                 }],
                 *configuration,
             ),
-            Timed::Lin {
-                legs,
-                configuration,
-                ..
-            } => (legs.clone(), *configuration),
+            Timed::Path(p) => (p.legs.clone(), p.configuration),
         };
         // A segment's first sample is the last one's last: it is already there.
         let skip = usize::from(!waypoints.is_empty());
