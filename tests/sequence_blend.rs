@@ -197,6 +197,28 @@ fn a_blended_pick_and_place_respects_every_limit_and_never_stops_in_a_blend() {
             }
         }
     }
+    // Outside the blends the TCP is on its segment: the lines down, and the circle.
+    let on_line = |sw: &&swivel::planning::SequenceWaypoint, x: f64, y: f64| {
+        let p = sw.waypoint.pose.position;
+        (p.x - x).abs().max((p.y - y).abs())
+    };
+    for sw in w.iter().filter(|sw| sw.segment == 1) {
+        assert!(on_line(&sw, 0.5, 0.1) < 1e-8, "t {}", sw.waypoint.t);
+    }
+    for sw in w.iter().filter(|sw| sw.segment == 4) {
+        assert!(on_line(&sw, 0.3, -0.4) < 1e-8, "t {}", sw.waypoint.t);
+    }
+    let (center, circle) = circumcircle(corners[0], INTERIM.into(), corners[1]);
+    let blend = plan.segments[3].blend.unwrap();
+    let on_arc: Vec<_> = w
+        .iter()
+        .filter(|sw| sw.segment == 3 && sw.waypoint.t < blend.start_time)
+        .collect();
+    assert!(on_arc.len() > 100);
+    for sw in on_arc {
+        let d = (sw.waypoint.pose.position - center).norm();
+        assert!((d - circle).abs() < 1e-8, "t {}: {d}", sw.waypoint.t);
+    }
     // One configuration through the blended run.
     assert_eq!(plan.segments[2].configuration, plan.segments[4].configuration);
 }
@@ -408,4 +430,5 @@ fn a_blend_radius_before_a_ptp_or_at_the_end_stops_there() {
         );
     }
 }
+
 
