@@ -9,8 +9,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{ElbowConstraint, ElbowConstraints, Parts, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    ArcThrough, ArmAngleStrategy, LineRequest, PathPoint, RateLimits, Segment, SequenceRequest, Target,
-    TimeLaw, plan_line, plan_sequence, topp,
+    ArcThrough, ArmAngleStrategy, LineRequest, PathPoint, RateLimits, Segment, SequenceRequest,
+    Target, TimeLaw, plan_line, plan_sequence, topp,
 };
 
 mod common;

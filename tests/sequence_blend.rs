@@ -182,8 +182,8 @@ fn a_blended_pick_and_place_respects_every_limit_and_never_stops_in_a_blend() {
                     assert!(d <= radius + 1e-9, "segment {i} t {}: {d}", sw.waypoint.t);
                 }
                 for pair in inside.windows(2) {
-                    let step = (pair[1].waypoint.pose.position - pair[0].waypoint.pose.position)
-                        .norm();
+                    let step =
+                        (pair[1].waypoint.pose.position - pair[0].waypoint.pose.position).norm();
                     assert!(step > 4e-4, "segment {i} t {}: {step}", pair[0].waypoint.t);
                 }
                 // The one sample after the blend is outside the sphere again (the blend ends
@@ -220,7 +220,10 @@ fn a_blended_pick_and_place_respects_every_limit_and_never_stops_in_a_blend() {
         assert!((d - circle).abs() < 1e-8, "t {}: {d}", sw.waypoint.t);
     }
     // One configuration through the blended run.
-    assert_eq!(plan.segments[2].configuration, plan.segments[4].configuration);
+    assert_eq!(
+        plan.segments[2].configuration,
+        plan.segments[4].configuration
+    );
 }
 
 #[test]
@@ -272,11 +275,7 @@ fn lone_circ(through: ArcThrough, goal: Pose) -> SequenceRequest {
 /// perpendicular bisector planes).
 fn circumcircle(a: Vector3<f64>, b: Vector3<f64>, c: Vector3<f64>) -> (Vector3<f64>, f64) {
     let n = (b - a).cross(&(c - a));
-    let m = Matrix3::from_rows(&[
-        (b - a).transpose(),
-        (c - a).transpose(),
-        n.transpose(),
-    ]);
+    let m = Matrix3::from_rows(&[(b - a).transpose(), (c - a).transpose(), n.transpose()]);
     let rhs = Vector3::new(
         0.5 * (b.norm_squared() - a.norm_squared()),
         0.5 * (c.norm_squared() - a.norm_squared()),
@@ -329,7 +328,10 @@ fn a_circ_about_a_center_takes_the_shorter_arc() {
     }
     let length = plan.summary.path_length;
     let quarter = 0.15 * std::f64::consts::FRAC_PI_2;
-    assert!((length - quarter).abs() < 1e-4, "{length} against {quarter}");
+    assert!(
+        (length - quarter).abs() < 1e-4,
+        "{length} against {quarter}"
+    );
 }
 
 fn curve_error(req: &SequenceRequest) -> (usize, &'static str, &'static str) {
@@ -430,5 +432,3 @@ fn a_blend_radius_before_a_ptp_or_at_the_end_stops_there() {
         );
     }
 }
-
-

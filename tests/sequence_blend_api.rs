@@ -99,7 +99,10 @@ async fn a_blended_pick_and_place_with_a_circ_plans_within_its_limits() {
         assert!(inside.len() > 5, "segment {i}");
         for x in inside {
             let p = numbers(&x["pose"]["position"]);
-            let d = (0..3).map(|c| (p[c] - corner[c]).powi(2)).sum::<f64>().sqrt();
+            let d = (0..3)
+                .map(|c| (p[c] - corner[c]).powi(2))
+                .sum::<f64>()
+                .sqrt();
             assert!(d <= radius + 1e-9, "segment {i} t {}: {d}", x["t"]);
         }
     }
@@ -110,9 +113,21 @@ async fn circle_undefined_and_blend_overlap_point_at_their_member() {
     let base = start_server().await;
     let cases = [
         // The interim on the line from above the pick to above the place.
-        (3, "interim", json!([0.4, -0.15, 0.4]), "circle_undefined", "/segments/3/interim"),
+        (
+            3,
+            "interim",
+            json!([0.4, -0.15, 0.4]),
+            "circle_undefined",
+            "/segments/3/interim",
+        ),
         // Half of the 0.1 m line up is 0.05 m.
-        (2, "blend_radius", json!(0.06), "blend_overlap", "/segments/2/blend_radius"),
+        (
+            2,
+            "blend_radius",
+            json!(0.06),
+            "blend_overlap",
+            "/segments/2/blend_radius",
+        ),
     ];
     for (segment, member, value, code, pointer) in cases {
         let mut body = pick_and_place();

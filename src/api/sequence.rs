@@ -16,8 +16,8 @@ use super::budget;
 use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
-use super::pose::PoseIn;
 use super::formats::{JointTrajectory, JointTrajectoryPoint, RosDuration};
+use super::pose::PoseIn;
 use super::robot::RobotDto;
 use super::schemas::{accelerations_schema, velocities_schema};
 use super::trajectories::{
@@ -97,7 +97,7 @@ pub struct SequenceRequestDto {
     /// Where it starts: the TCP's pose in the world, or the robot's joints (the first
     /// waypoint's joints are then these exactly).
     pub start: LineEndDto,
-    /// The segments, 1 to 100, each from where the last one stopped.
+    /// The segments, 1 to 100, each from where the last one ended (or blended).
     pub segments: Vec<SegmentDto>,
     /// Joint velocity and acceleration limits.
     pub limits: Option<LimitsDto>,
@@ -381,7 +381,9 @@ impl From<SequenceError> for ApiError {
                         detail,
                         extensions,
                     },
-                    _ => ApiError::invalid(format!("/segments/{segment}/{}", error.member()), detail),
+                    _ => {
+                        ApiError::invalid(format!("/segments/{segment}/{}", error.member()), detail)
+                    }
                 }
             }
             SequenceError::Invalid { what, detail } => {
@@ -508,13 +510,13 @@ pub async fn plan_blocking(
     Ok((plan, samples))
 }
 
-/// Plan a sequence of PTP and LIN segments.
+/// Plan a sequence of PTP, LIN and CIRC segments, LIN and CIRC blended where asked.
 #[utoipa::path(post, path = "/v1/trajectories/sequence", tag = "trajectories", request_body = SequenceRequestDto,
     responses(
-        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal; `segments` says when each starts and ends. With `format: joint_trajectory` a ROS 2 JointTrajectory", body = SequenceAnswer),
+        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal or blending into the next; `segments` says when each starts and ends and the blend it ends with. With `format: joint_trajectory` a ROS 2 JointTrajectory", body = SequenceAnswer),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid request (a pointer into it), or no plan: the line endpoint's located problems of a LIN (out_of_reach, elbow_limit, band_closed, discontinuous, configuration_mismatch, ...) with `segment`, `goal_unreachable` (a PTP's goal pose has no joints within the limits) with `segment`, `too_many_samples`", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request (a pointer into it), or no plan: the line endpoint's located problems of a LIN (out_of_reach, elbow_limit, band_closed, discontinuous, configuration_mismatch, ...) with `segment`, `goal_unreachable` (a PTP's goal pose has no joints within the limits) with `segment`, `circle_undefined` and `blend_overlap` with `segment` and `pointer`, `too_many_samples`", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn sequence(
     State(state): State<AppState>,

@@ -90,9 +90,7 @@ pub enum CurveError {
         sine: f64,
     },
     /// A blend radius exceeds half of one of the legs it joins.
-    #[error(
-        "the blend radius {radius} m exceeds half of leg {of}'s length {length:.6} m"
-    )]
+    #[error("the blend radius {radius} m exceeds half of leg {of}'s length {length:.6} m")]
     BlendTooLarge {
         /// The leg that ends with the blend.
         leg: usize,
@@ -274,7 +272,7 @@ impl Primitive {
 
     /// The arc length from either end of the leg to where it crosses the sphere of radius `r`
     /// about that end, or None if the sphere holds the whole circle.
-    fn to_sphere(&self, r: f64) -> Option<f64> {
+    fn reach_of_sphere(&self, r: f64) -> Option<f64> {
         match self {
             Primitive::Line { .. } => Some(r),
             // A chord of length r spans the arc 2 rho asin(r / (2 rho)).
@@ -363,8 +361,9 @@ fn primitive(
                         });
                     }
                     let n = u.cross(&v);
-                    let center = a + (v * u.norm_squared() - u * v.norm_squared()).cross(&n)
-                        / (2.0 * n.norm_squared());
+                    let center = a
+                        + (v * u.norm_squared() - u * v.norm_squared()).cross(&n)
+                            / (2.0 * n.norm_squared());
                     (center, n.normalize())
                 }
                 ArcThrough::Center(c) => {
@@ -516,7 +515,7 @@ impl Curve {
             }
             let cross = |of: usize| {
                 primitives[of]
-                    .to_sphere(r)
+                    .reach_of_sphere(r)
                     .ok_or(CurveError::SphereHoldsCircle {
                         leg: i,
                         radius: r,
@@ -594,9 +593,8 @@ impl Curve {
                 // A leg's part: its arc length is its span, its turn the slerp's rate times it.
                 Piece::Part { leg, .. } => {
                     let rate = match &curve.primitives[leg] {
-                        Primitive::Line { orientation, .. } | Primitive::Arc { orientation, .. } => {
-                            orientation.rate
-                        }
+                        Primitive::Line { orientation, .. }
+                        | Primitive::Arc { orientation, .. } => orientation.rate,
                     };
                     curve.length += to - from;
                     curve.rotation_angle += rate.abs() * (to - from);
@@ -683,7 +681,11 @@ impl Curve {
         Curve {
             start: frame.compose(&self.start),
             goal: frame.compose(&self.goal),
-            primitives: self.primitives.iter().map(|p| p.transformed(frame)).collect(),
+            primitives: self
+                .primitives
+                .iter()
+                .map(|p| p.transformed(frame))
+                .collect(),
             blends: self
                 .blends
                 .iter()
@@ -748,7 +750,10 @@ mod tests {
         Curve::chain(
             start,
             &[
-                line(turned(down(0.4, 0.0, 0.4), Vector3::x_axis(), 0.5), Some(0.05)),
+                line(
+                    turned(down(0.4, 0.0, 0.4), Vector3::x_axis(), 0.5),
+                    Some(0.05),
+                ),
                 line(down(0.2, 0.0, 0.4), Some(0.08)),
                 line(down(0.2, 0.0, 0.2), None),
             ],
@@ -800,7 +805,11 @@ mod tests {
                 let h = 1e-7;
                 let [(pl, rl), (pr, rr)] = sides(&curve, s, h);
                 // The arc-length parameter: |dp/ds| is the total on every piece's ends.
-                assert!((pl.norm() - total).abs() < 1e-5 * total, "{s}: {}", pl.norm());
+                assert!(
+                    (pl.norm() - total).abs() < 1e-5 * total,
+                    "{s}: {}",
+                    pl.norm()
+                );
                 assert!((pl - pr).norm() < 1e-5 * total, "{s}: {pl} {pr}");
                 assert!((rl - rr).norm() < 1e-5 * total, "{s}: {rl} {rr}");
                 // And a jump in either would show at 1e-3: the curve does turn there.
@@ -893,7 +902,10 @@ mod tests {
             blend_radius: None,
         }];
         let e = Curve::chain(down(0.5, 0.1, 0.4), &legs).unwrap_err();
-        assert_eq!((e.code(), e.member(), e.leg()), ("circle_undefined", "center", 0));
+        assert_eq!(
+            (e.code(), e.member(), e.leg()),
+            ("circle_undefined", "center", 0)
+        );
     }
 
     #[test]

@@ -419,11 +419,7 @@ impl SequenceRequest {
     /// numbers a point against a waypoint's 40, counted as a whole one). A blended run of LIN
     /// and CIRC segments has one grid, so counting each of its segments is a bound.
     pub fn grid_waypoints(&self) -> usize {
-        let paths = self
-            .segments
-            .iter()
-            .filter(|s| s.is_cartesian())
-            .count();
+        let paths = self.segments.iter().filter(|s| s.is_cartesian()).count();
         GRID + paths * (GRID + GRID.div_ceil(32))
     }
 
@@ -687,10 +683,7 @@ fn run_curve(
             segment: i,
             kind: kind(i),
             end: curve.leg_ends()[i - first],
-            blend: curve
-                .blends()
-                .get(i - first)
-                .map(|b| (b.radius, b.start)),
+            blend: curve.blends().get(i - first).map(|b| (b.radius, b.start)),
         })
         .collect();
     Ok((Some(curve), spans))
@@ -992,7 +985,7 @@ pub fn sample_sequence(
                         waypoints: vec![joint_waypoint(robot, &q, [0.0; 7], [0.0; 7], 0.0, 1.0)],
                         max_position_error: 0.0,
                         max_orientation_error: 0.0,
-                                    }
+                    }
                 } else {
                     path_samples(robot, p, &timed.limits, dt, cancel)?
                 }
@@ -1022,7 +1015,9 @@ pub fn sample_sequence(
         let mut leg_start = start_time;
         let mut blend_start: Option<f64> = None;
         let mut legs = legs.iter().peekable();
-        let mut close = |leg: &LegSpan, waypoints: &[SequenceWaypoint], blend_start: Option<f64>| {
+        let mut close = |leg: &LegSpan,
+                         waypoints: &[SequenceWaypoint],
+                         blend_start: Option<f64>| {
             let last_waypoint = waypoints.len() - 1;
             let end = waypoints[last_waypoint].waypoint.t;
             segments.push(SegmentSummary {
