@@ -284,7 +284,7 @@ struct TimedPath {
 /// A joint path on a grid of s: the joints, dq/ds and d2q/ds2 at each point (the line
 /// planner's plan under the linear law over 1 s), interpolated between them by the quintic
 /// Hermite polynomial that matches all three at both ends of each interval: C2 in s, and off
-/// the planner's own joints by about h^6 q^(6) / 1e5 (h = 1e-3: far below 1e-9 rad).
+/// the joint path by at most h^6 max|q^(6)| / 46080 (6! 4^3; h = 1e-3: far below 1e-9 rad).
 #[derive(Debug, Clone)]
 struct JointGrid {
     rates: Vec<PathPoint>,
@@ -1167,4 +1167,61 @@ fn summary(
         out.min_limit_margin = out.min_limit_margin.max(0.0);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// q_j(s) = sin(3 s + j) and its derivatives, on `n` grid points.
+    fn sine_grid(n: usize) -> JointGrid {
+        let s: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
+        JointGrid {
+            rates: s
+                .iter()
+                .map(|&s| PathPoint {
+                    s,
+                    first: std::array::from_fn(|j| 3.0 * (3.0 * s + j as f64).cos()),
+                    second: std::array::from_fn(|j| -9.0 * (3.0 * s + j as f64).sin()),
+                })
+                .collect(),
+            joints: s
+                .iter()
+                .map(|&s| std::array::from_fn(|j| (3.0 * s + j as f64).sin()))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_joint_grid_interpolates_its_path_to_sixth_order() {
+        // Between grid points h = 0.1 apart the quintic Hermite is off by at most
+        // h^6 max|q^(6)| / 46080 (1.6e-8 here), its derivatives by about one and two orders of
+        // h less; ten times finer, the value's error falls by about 1e6 (not a step's 1e1).
+        let error = |n: usize| {
+            let grid = sine_grid(n);
+            let mut worst = [0.0f64; 3];
+            for k in 0..=997 {
+                let s = k as f64 / 997.0;
+                let p = grid.at(s);
+                for j in 0..7 {
+                    let x = 3.0 * s + j as f64;
+                    worst[0] = worst[0].max((p.joints[j] - x.sin()).abs());
+                    worst[1] = worst[1].max((p.first[j] - 3.0 * x.cos()).abs());
+                    worst[2] = worst[2].max((p.second[j] + 9.0 * x.sin()).abs());
+                }
+            }
+            worst
+        };
+        let (coarse, fine) = (error(11), error(101));
+        assert!(
+            coarse[0] < 2e-8 && coarse[1] < 1e-6 && coarse[2] < 1e-4,
+            "{coarse:?}"
+        );
+        assert!(fine[0] < coarse[0] * 1e-4, "{fine:?} against {coarse:?}");
+        // The grid's own joints exactly at its points.
+        let grid = sine_grid(11);
+        for (point, q) in grid.rates.iter().zip(&grid.joints) {
+            assert_eq!(grid.at(point.s).joints, *q);
+        }
+    }
 }
