@@ -176,6 +176,7 @@ fn a_start_pose_starts_at_the_strategys_arm_angle_and_the_lin_continues_from_it(
         start: Target::Pose(start),
         segments: vec![Segment::Lin {
             goal: Target::Pose(below),
+            blend_radius: None,
         }],
         ..ptp_to(start, ArmAngleStrategy::Fixed(psi))
     };

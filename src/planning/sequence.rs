@@ -1,18 +1,22 @@
-//! Motion sequences: PTP (joint-space) and LIN (straight-line) segments one after the other,
-//! each from where the last one stopped, sampled every `sample_time`. A LIN is the line
-//! planner's joint path (its configuration and arm-angle continuity rules) timed
-//! time-optimally along it by [`topp`]; a PTP is a synchronised [`JointMove`]. Every segment
-//! stops at its goal.
+//! Motion sequences: PTP (joint-space), LIN (straight-line) and CIRC (circular arc) segments
+//! one after the other, sampled every `sample_time`. A run of LIN and CIRC segments joined by
+//! blend radii is one [`Curve`] (blended inside the spheres about its corners), planned once
+//! by the line planner (one configuration, its arm-angle continuity rules through the blends)
+//! and timed once, time-optimally along it, by [`topp`]: it does not stop at a blend. A PTP is
+//! a synchronised [`JointMove`]. A segment without a blend radius, or followed by a PTP, or
+//! the last, stops at its goal.
 //!
 //! Planning runs in two phases, so that a caller can bound the memory of the second by the
 //! sample count the first finds: [`time_sequence`] plans each segment's path on a grid and
 //! times it; [`sample_sequence`] samples the timed paths.
 
 use std::f64::consts::{PI, TAU};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use thiserror::Error;
 
+use super::curve::{ArcThrough, Curve, CurveError, Leg, Shape};
 use super::error::PlanError;
 use super::plan::{Plan, Summary, Waypoint};
 use super::ptp::JointMove;
@@ -74,7 +78,35 @@ pub enum Segment {
     Lin {
         /// Where it goes.
         goal: Target,
+        /// The radius of the blend into the next segment (m), if that is a LIN or a CIRC: the
+        /// TCP leaves this line where it enters the sphere of this radius about the goal.
+        blend_radius: Option<f64>,
     },
+    /// A circular arc of the TCP to the goal, orientation slerped over it, in the start's
+    /// configuration.
+    Circ {
+        /// Where it goes.
+        goal: Pose,
+        /// Its interim point or its center (the shorter arc).
+        through: ArcThrough,
+        /// The radius of the blend into the next segment (m), as a LIN's.
+        blend_radius: Option<f64>,
+    },
+}
+
+impl Segment {
+    /// Its blend radius, if it has one.
+    fn blend_radius(&self) -> Option<f64> {
+        match *self {
+            Segment::Ptp { .. } => None,
+            Segment::Lin { blend_radius, .. } | Segment::Circ { blend_radius, .. } => blend_radius,
+        }
+    }
+
+    /// Whether the TCP follows a Cartesian path on it (LIN or CIRC).
+    fn is_cartesian(&self) -> bool {
+        !matches!(self, Segment::Ptp { .. })
+    }
 }
 
 /// What kind a segment is.
@@ -84,6 +116,18 @@ pub enum SegmentKind {
     Ptp,
     /// A straight line.
     Lin,
+    /// A circular arc.
+    Circ,
+}
+
+/// The blend a segment ends with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Blend {
+    /// Its radius (m).
+    pub radius: f64,
+    /// When the TCP leaves the segment's own path into the blend (s): the first sample inside
+    /// the sphere. It joins the next segment at the segment's end time.
+    pub start_time: f64,
 }
 
 /// A sequence planning request.
@@ -122,6 +166,10 @@ pub enum SequenceError {
         /// Why.
         detail: String,
     },
+    /// A CIRC's circle is not defined, or blends overlap or do not fit their segments; the
+    /// error's leg is the segment's index.
+    #[error("segment {segment}: {0}", segment = .0.leg())]
+    Curve(CurveError),
     /// A segment's line cannot be planned: the line planner's problem, located on it.
     #[error("segment {segment}: {error}")]
     Segment {
@@ -158,6 +206,7 @@ impl SequenceError {
     pub fn code(&self) -> &'static str {
         match self {
             SequenceError::Invalid { .. } => "invalid",
+            SequenceError::Curve(error) => error.code(),
             SequenceError::Segment { error, .. } => error.code(),
             SequenceError::GoalUnreachable { .. } => "goal_unreachable",
             SequenceError::TooManySamples { .. } => "too_many_samples",
@@ -169,30 +218,35 @@ impl SequenceError {
 /// One sample of a sequence.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SequenceWaypoint {
-    /// The index of the segment it belongs to (a stop between two belongs to the first).
+    /// The index of the segment it belongs to (a stop between two belongs to the first; a
+    /// blend belongs to the segment that ends with it).
     pub segment: usize,
     /// The sample: `index` in the whole sequence, `t` from its start, `s` the segment's own
-    /// path parameter (for a PTP its normalised time).
+    /// path parameter (for a PTP its normalised time; for blended segments the parameter of
+    /// their whole run, by arc length).
     pub waypoint: Waypoint,
 }
 
 /// What one segment of a plan is.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SegmentSummary {
-    /// PTP or LIN.
+    /// PTP, LIN or CIRC.
     pub kind: SegmentKind,
     /// When it starts (s).
     pub start_time: f64,
-    /// When it ends (s): it stops there.
+    /// When it ends (s): it stops there, or its blend joins the next segment there.
     pub end_time: f64,
-    /// Its configuration: a LIN's one, a PTP's at its goal.
+    /// Its configuration: a LIN's or CIRC's one, a PTP's at its goal.
     pub configuration: Configuration,
-    /// Its first sample's index (the last segment's stop).
+    /// Its first sample's index (the last segment's last).
     pub first_waypoint: usize,
     /// Its last sample's index.
     pub last_waypoint: usize,
-    /// Its time-optimal duration before it was rounded up to whole samples (s).
+    /// Its time-optimal duration before it was rounded up to whole samples (s); for blended
+    /// segments their run's optimum shared out in proportion to their sampled durations.
     pub optimal_duration: f64,
+    /// The blend it ends with, or None if it stops at its goal.
+    pub blend: Option<Blend>,
 }
 
 /// A planned sequence.
@@ -217,20 +271,105 @@ enum Timed {
         motion: Box<JointMove>,
         configuration: Configuration,
     },
-    Lin {
-        /// The line's request from the segment's start joints (sampled again at the
-        /// timing's s).
-        request: Box<LineRequest>,
-        timing: Timing,
-        configuration: Configuration,
-    },
+    /// A LIN, a CIRC, or a blended run of them.
+    Path(Box<TimedPath>),
+}
+
+/// A LIN's (or CIRC's, or blended run's) path planned on a grid and timed.
+#[derive(Debug, Clone)]
+struct TimedPath {
+    /// Its line request (from the segment's start joints): the TCP path, which the samples'
+    /// poses are measured against.
+    request: LineRequest,
+    /// The planned joint path on the timing's grid, interpolated at the samples' s.
+    path: JointGrid,
+    timing: Timing,
+    configuration: Configuration,
+    /// The segments the path runs through: one, or a run joined by blends.
+    legs: Vec<LegSpan>,
+}
+
+/// A joint path on a grid of s: the joints, dq/ds and d2q/ds2 at each point (the line
+/// planner's plan under the linear law over 1 s), interpolated between them by the quintic
+/// Hermite polynomial that matches all three at both ends of each interval: C2 in s, and off
+/// the joint path by at most h^6 max|q^(6)| / 46080 (6! 4^3; h = 1e-3: far below 1e-9 rad).
+#[derive(Debug, Clone)]
+struct JointGrid {
+    rates: Vec<PathPoint>,
+    joints: Vec<Joints>,
+}
+
+/// A joint path's value and its first two derivatives in s at one s.
+struct JointPoint {
+    joints: Joints,
+    first: Joints,
+    second: Joints,
+}
+
+impl JointGrid {
+    fn new(plan: &Plan) -> Self {
+        JointGrid {
+            rates: grid(plan),
+            joints: plan.waypoints.iter().map(|w| w.joints).collect(),
+        }
+    }
+
+    /// The path at s (clamped to the grid; its points exactly there).
+    fn at(&self, s: f64) -> JointPoint {
+        let n = self.rates.len();
+        let i = self.rates.partition_point(|p| p.s <= s).clamp(1, n - 1) - 1;
+        let (a, b) = (&self.rates[i], &self.rates[i + 1]);
+        let h = b.s - a.s;
+        let t = ((s - a.s) / h).clamp(0.0, 1.0);
+        let (q0, q1) = (&self.joints[i], &self.joints[i + 1]);
+        let mut out = JointPoint {
+            joints: [0.0; 7],
+            first: [0.0; 7],
+            second: [0.0; 7],
+        };
+        for j in 0..7 {
+            let (v0, v1) = (h * a.first[j], h * b.first[j]);
+            let (a0, a1) = (h * h * a.second[j], h * h * b.second[j]);
+            let d = q1[j] - q0[j];
+            let c = [
+                q0[j],
+                v0,
+                0.5 * a0,
+                10.0 * d - 6.0 * v0 - 4.0 * v1 - 1.5 * a0 + 0.5 * a1,
+                -15.0 * d + 8.0 * v0 + 7.0 * v1 + 1.5 * a0 - a1,
+                6.0 * d - 3.0 * v0 - 3.0 * v1 - 0.5 * a0 + 0.5 * a1,
+            ];
+            out.joints[j] = c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))));
+            out.first[j] = (c[1]
+                + t * (2.0 * c[2] + t * (3.0 * c[3] + t * (4.0 * c[4] + t * 5.0 * c[5]))))
+                / h;
+            out.second[j] =
+                (2.0 * c[2] + t * (6.0 * c[3] + t * (12.0 * c[4] + t * 20.0 * c[5]))) / (h * h);
+        }
+        if t == 0.0 {
+            out.joints = *q0;
+        } else if t == 1.0 {
+            out.joints = *q1;
+        }
+        out
+    }
+}
+
+/// One segment of a timed path: its index, kind, where it ends in the path's s, and the blend
+/// it ends with (its radius, and where it starts in s).
+#[derive(Debug, Clone, Copy)]
+struct LegSpan {
+    segment: usize,
+    kind: SegmentKind,
+    end: f64,
+    blend: Option<(f64, f64)>,
 }
 
 impl Timed {
     fn optimal_duration(&self) -> f64 {
         match self {
             Timed::Ptp { motion, .. } => motion.duration(),
-            Timed::Lin { timing, .. } => timing.duration(),
+            Timed::Path(p) => p.timing.duration(),
         }
     }
 }
@@ -244,6 +383,18 @@ pub struct TimedSequence {
 }
 
 impl TimedSequence {
+    /// How many line waypoints' worth of memory it holds: every path's joint grid and timing,
+    /// counted as in [`SequenceRequest::grid_waypoints`]; [`sample_sequence`] holds it besides
+    /// its samples.
+    pub fn held_waypoints(&self) -> usize {
+        let paths = self
+            .segments
+            .iter()
+            .filter(|s| matches!(s, Timed::Path(_)))
+            .count();
+        paths * (GRID + GRID.div_ceil(32))
+    }
+
     /// How many samples it will have (LIN segments may stretch by a hair more, see
     /// [`sample_sequence`]).
     pub fn samples(&self) -> usize {
@@ -271,15 +422,13 @@ fn check(cancel: &AtomicBool) -> Result<(), SequenceError> {
 
 impl SequenceRequest {
     /// How many line waypoints' worth of memory [`time_sequence`] holds at most (a caller's
-    /// bound for the first phase): one LIN's grid plan at a time, and every LIN's timing (4
-    /// numbers a grid point, counted as a thirty-second of a waypoint).
+    /// bound for the first phase): one path's grid plan at a time, and every path's timing (4
+    /// numbers a grid point, counted as a thirty-second of a waypoint) and joint grid (22
+    /// numbers a point against a waypoint's 40, counted as a whole one). A blended run of LIN
+    /// and CIRC segments has one grid, so counting each of its segments is a bound.
     pub fn grid_waypoints(&self) -> usize {
-        let lins = self
-            .segments
-            .iter()
-            .filter(|s| matches!(s, Segment::Lin { .. }))
-            .count();
-        GRID + lins * GRID.div_ceil(32)
+        let paths = self.segments.iter().filter(|s| s.is_cartesian()).count();
+        GRID + paths * (GRID + GRID.div_ceil(32))
     }
 
     /// Check what the planner needs; the error names the member.
@@ -324,6 +473,16 @@ impl SequenceRequest {
                 );
             }
             _ => {}
+        }
+        for (i, segment) in self.segments.iter().enumerate() {
+            if let Some(r) = segment.blend_radius() {
+                if !(r.is_finite() && r > 0.0) {
+                    return invalid(
+                        &format!("segments/{i}/blend_radius"),
+                        format!("must be a positive length (m), got {r:?}"),
+                    );
+                }
+            }
         }
         for (what, limits) in [
             ("limits/joint_velocity", self.limits.velocity),
@@ -487,25 +646,32 @@ fn reason(why: &NoSolution) -> String {
     }
 }
 
-/// The line request of a LIN segment from `from` (the robot's joints, or None for a sequence
-/// that starts at a pose) to `goal`, on the timing's grid.
+/// The TCP pose of a target.
+fn pose_of(robot: &Robot, target: &Target) -> Pose {
+    match target {
+        Target::Pose(p) => *p,
+        Target::Joints(q) => robot.tcp_pose(q),
+    }
+}
+
+/// The line request of a LIN segment (or a run of LIN and CIRC segments along `curve`) from
+/// `from` (the robot's joints, or a pose for a sequence that starts at one) to `goal`, on the
+/// timing's grid.
 fn line_request(
     robot: &Robot,
     from: Target,
     goal: &Target,
+    curve: Option<Curve>,
     constraints: &ElbowConstraints,
 ) -> LineRequest {
-    let pose = |t: &Target| match t {
-        Target::Pose(p) => *p,
-        Target::Joints(q) => robot.tcp_pose(q),
-    };
-    let mut req = LineRequest::new(pose(&from), pose(goal));
+    let mut req = LineRequest::new(pose_of(robot, &from), pose_of(robot, goal));
     if let Target::Joints(q) = from {
         req.start_joints = Some(q);
     }
     if let Target::Joints(q) = goal {
         req.goal_joints = Some(*q);
     }
+    req.curve = curve.map(Arc::new);
     // Under the linear law over 1 s, the waypoints' velocities and accelerations are the
     // joint path's dq/ds and d2q/ds2 themselves.
     req.time_law = TimeLaw::Linear;
@@ -527,6 +693,72 @@ fn grid(plan: &Plan) -> Vec<PathPoint> {
         .collect()
 }
 
+/// The last segment of the run of LIN and CIRC segments from `first`: a segment with a blend
+/// radius runs on into the next if that is a LIN or a CIRC.
+fn run_end(segments: &[Segment], first: usize) -> usize {
+    let mut last = first;
+    while last + 1 < segments.len()
+        && segments[last].blend_radius().is_some()
+        && segments[last + 1].is_cartesian()
+    {
+        last += 1;
+    }
+    last
+}
+
+/// The run of segments `first..=last` (LIN and CIRC) from `from` as one curve, and its legs;
+/// None for a lone LIN, which is the line planner's straight line.
+fn run_curve(
+    robot: &Robot,
+    from: &Target,
+    segments: &[Segment],
+    first: usize,
+    last: usize,
+) -> Result<(Option<Curve>, Vec<LegSpan>), SequenceError> {
+    let legs: Vec<Leg> = (first..=last)
+        .map(|i| {
+            let blend_radius = segments[i].blend_radius().filter(|_| i < last);
+            match segments[i] {
+                Segment::Circ { goal, through, .. } => Leg {
+                    goal,
+                    shape: Shape::Arc(through),
+                    blend_radius,
+                },
+                Segment::Lin { goal, .. } => Leg {
+                    goal: pose_of(robot, &goal),
+                    shape: Shape::Line,
+                    blend_radius,
+                },
+                Segment::Ptp { .. } => unreachable!("a run holds LIN and CIRC segments only"),
+            }
+        })
+        .collect();
+    let kind = |i: usize| match segments[i] {
+        Segment::Circ { .. } => SegmentKind::Circ,
+        _ => SegmentKind::Lin,
+    };
+    if first == last && kind(first) == SegmentKind::Lin {
+        let leg = LegSpan {
+            segment: first,
+            kind: SegmentKind::Lin,
+            end: 1.0,
+            blend: None,
+        };
+        return Ok((None, vec![leg]));
+    }
+    let curve = Curve::chain(pose_of(robot, from), &legs)
+        .map_err(|e| SequenceError::Curve(e.offset(first)))?;
+    let spans = (first..=last)
+        .map(|i| LegSpan {
+            segment: i,
+            kind: kind(i),
+            end: curve.leg_ends()[i - first],
+            blend: curve.blends().get(i - first).map(|b| (b.radius, b.start)),
+        })
+        .collect();
+    Ok((Some(curve), spans))
+}
+
 /// Plan each segment of `req` on a grid and time it (the first phase).
 pub fn time_sequence(
     robot: &Robot,
@@ -543,9 +775,10 @@ pub fn time_sequence(
         Target::Pose(p) => at = Target::Joints(start_joints(robot, &p, req.arm_angle)?),
     }
     let mut segments = Vec::with_capacity(req.segments.len());
-    for (i, segment) in req.segments.iter().enumerate() {
+    let mut i = 0;
+    while i < req.segments.len() {
         check(cancel)?;
-        let (timed, end) = match *segment {
+        let (timed, end, last) = match req.segments[i] {
             Segment::Ptp {
                 goal,
                 configuration,
@@ -561,35 +794,43 @@ pub fn time_sequence(
                     motion: Box::new(motion),
                     configuration: configuration_of(robot, &goal),
                 };
-                (timed, goal)
+                (timed, goal, i)
             }
-            Segment::Lin { goal } => {
-                let request = line_request(robot, at, &goal, &req.elbow_constraints);
-                let plan = plan_robot(robot, &request, cancel).map_err(|e| located(i, e))?;
+            Segment::Lin { .. } | Segment::Circ { .. } => {
+                let last = run_end(&req.segments, i);
+                let (curve, legs) = run_curve(robot, &at, &req.segments, i, last)?;
+                let goal = match req.segments[last] {
+                    Segment::Lin { goal, .. } => goal,
+                    Segment::Circ { goal, .. } => Target::Pose(goal),
+                    Segment::Ptp { .. } => unreachable!("a run ends with a LIN or a CIRC"),
+                };
+                let request = line_request(robot, at, &goal, curve, &req.elbow_constraints);
+                let located = |e| located_on(&legs, e);
+                let plan = plan_robot(robot, &request, cancel).map_err(located)?;
                 // The grid is the line planner's (strictly increasing s): TOPP refuses only a
                 // path that a joint's limits hold still, said of the segment.
-                let timing = topp(&grid(&plan), &req.limits).map_err(|e| match e {
+                let path = JointGrid::new(&plan);
+                let timing = topp(&path.rates, &req.limits).map_err(|e| match e {
                     PlanError::Invalid { detail, .. } => SequenceError::Invalid {
                         what: format!("segments/{i}"),
                         detail,
                     },
-                    e => located(i, e),
+                    e => located(e),
                 })?;
                 let end = plan.waypoints[plan.waypoints.len() - 1].joints;
-                let mut request = request;
-                // The second pass starts from the first's joints (a sequence that starts at a
-                // pose takes the line planner's choice there).
-                request.start_joints = Some(plan.waypoints[0].joints);
-                let timed = Timed::Lin {
-                    request: Box::new(request),
+                let timed = Timed::Path(Box::new(TimedPath {
+                    request,
+                    path,
                     timing,
                     configuration: plan.configuration,
-                };
-                (timed, end)
+                    legs,
+                }));
+                (timed, end, last)
             }
         };
         segments.push(timed);
         at = Target::Joints(end);
+        i = last + 1;
     }
     let timed = TimedSequence {
         segments,
@@ -604,6 +845,23 @@ pub fn time_sequence(
         });
     }
     Ok(timed)
+}
+
+/// The segment of `legs` (a timed path's) at its s: the first that ends at or after it.
+fn leg_at(legs: &[LegSpan], s: f64) -> usize {
+    legs.iter()
+        .find(|l| s <= l.end)
+        .unwrap_or(&legs[legs.len() - 1])
+        .segment
+}
+
+/// A path's line planner failure, located on the segment where it happens (its first if the
+/// failure has no place on the path).
+fn located_on(legs: &[LegSpan], error: PlanError) -> SequenceError {
+    let segment = error
+        .location_s()
+        .map_or(legs[0].segment, |s| leg_at(legs, s));
+    located(segment, error)
 }
 
 /// A segment's line planner failure, located on the segment.
@@ -720,77 +978,72 @@ fn joint_waypoint(
     }
 }
 
-/// A LIN's samples: the line planned again at the timing's s every `dt`, over `steps`
-/// samples, stretched until no sample exceeds a limit.
-fn lin_samples(
+/// A LIN's (or a blended run's) samples: its grid's joint path at the timing's s every `dt`,
+/// over whole samples, stretched until no sample exceeds a limit.
+fn path_samples(
     robot: &Robot,
-    request: &LineRequest,
-    timing: &Timing,
+    timed: &TimedPath,
     limits: &RateLimits,
     dt: f64,
-    segment: usize,
     cancel: &AtomicBool,
 ) -> Result<Samples, SequenceError> {
+    let TimedPath {
+        request,
+        path,
+        timing,
+        legs,
+        ..
+    } = timed;
+    let segment = legs[0].segment;
     let optimal = timing.duration();
+    let tcp_path = request.path();
     let mut stretch = 1.0;
     for _ in 0..STRETCHES {
+        check(cancel)?;
         let steps = steps(optimal * stretch, dt).max(1);
         let duration = steps as f64 * dt;
         // Time t of the stretched segment is time t / scale of the optimal timing.
         let scale = duration / optimal;
-        let states: Vec<_> = (0..=steps)
-            .map(|k| {
-                timing.at(if k == steps {
-                    optimal
-                } else {
-                    k as f64 * dt / scale
-                })
-            })
-            .collect();
-        let mut ss: Vec<f64> = states.iter().map(|p| p.s).collect();
-        ss[0] = 0.0;
-        ss[steps] = 1.0;
-        if ss.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(SequenceError::Invalid {
-                what: "sample_time".into(),
-                detail: format!(
-                    "segment {segment} is too short to sample at {dt} s apart in strictly increasing path parameters"
-                ),
-            });
-        }
-        let plan = plan_robot(robot, &request.clone().at_path_parameters(ss), cancel)
-            .map_err(|e| located(segment, e))?;
         let mut excess: f64 = 0.0;
-        let waypoints: Vec<Waypoint> = plan
-            .waypoints
-            .iter()
-            .zip(&states)
-            .enumerate()
-            .map(|(k, (w, state))| {
-                let state = super::topp::PathState {
-                    s: state.s,
-                    speed: state.speed / scale,
-                    acceleration: state.acceleration / (scale * scale),
-                };
-                let (velocities, accelerations) =
-                    state.joint_rates(&w.velocities, &w.accelerations);
-                excess = excess.max(limits.excess(&velocities, &accelerations));
-                Waypoint {
-                    t: if k == steps { duration } else { k as f64 * dt },
-                    velocities,
-                    accelerations,
-                    ..w.clone()
-                }
-            })
-            .collect();
+        let (mut position_error, mut orientation_error): (f64, f64) = (0.0, 0.0);
+        let mut waypoints: Vec<Waypoint> = Vec::with_capacity(steps + 1);
+        for k in 0..=steps {
+            let t = if k == steps { duration } else { k as f64 * dt };
+            let state = timing.at(if k == steps { optimal } else { t / scale });
+            let s = match k {
+                0 => 0.0,
+                _ if k == steps => 1.0,
+                _ => state.s,
+            };
+            if k > 0 && s <= waypoints[k - 1].s {
+                return Err(SequenceError::Invalid {
+                    what: "sample_time".into(),
+                    detail: format!(
+                        "segment {segment} is too short to sample at {dt} s apart in strictly increasing path parameters"
+                    ),
+                });
+            }
+            let state = super::topp::PathState {
+                s,
+                speed: state.speed / scale,
+                acceleration: state.acceleration / (scale * scale),
+            };
+            let here = path.at(s);
+            let (velocities, accelerations) = state.joint_rates(&here.first, &here.second);
+            excess = excess.max(limits.excess(&velocities, &accelerations));
+            let w = joint_waypoint(robot, &here.joints, velocities, accelerations, t, s);
+            let (dp, dr) = w.pose.distance(&tcp_path.tcp(s));
+            position_error = position_error.max(dp);
+            orientation_error = orientation_error.max(dr);
+            waypoints.push(w);
+        }
         if excess <= 1.0 {
             return Ok(Samples {
                 waypoints,
-                max_position_error: plan.summary.max_position_error,
-                max_orientation_error: plan.summary.max_orientation_error,
+                max_position_error: position_error,
+                max_orientation_error: orientation_error,
             });
         }
-        check(cancel)?;
         stretch = scale * excess * (1.0 + STRETCH_SLACK);
     }
     Err(SequenceError::Invalid {
@@ -813,33 +1066,24 @@ pub fn sample_sequence(
     let mut segments = Vec::with_capacity(timed.segments.len());
     let (mut position_error, mut orientation_error): (f64, f64) = (0.0, 0.0);
     let mut start_time = 0.0;
-    let mut previous_end: Option<Joints> = None;
-    for (i, segment) in timed.segments.iter().enumerate() {
+    for segment in &timed.segments {
         check(cancel)?;
         let samples = match segment {
             Timed::Ptp { motion, .. } => {
                 let steps = steps(motion.duration(), dt);
                 ptp_samples(robot, motion, &timed.limits, steps, dt)
             }
-            Timed::Lin {
-                request, timing, ..
-            } => {
-                let mut request = LineRequest::clone(request);
-                if let Some(q) = previous_end {
-                    request.start_joints = Some(q);
-                }
-                if timing.duration() == 0.0 {
+            Timed::Path(p) => {
+                if p.timing.duration() == 0.0 {
                     // A line that does not move: its one sample.
-                    let q = request
-                        .start_joints
-                        .expect("time_sequence gives every LIN its start joints");
+                    let q = p.path.joints[0];
                     Samples {
                         waypoints: vec![joint_waypoint(robot, &q, [0.0; 7], [0.0; 7], 0.0, 1.0)],
                         max_position_error: 0.0,
                         max_orientation_error: 0.0,
                     }
                 } else {
-                    lin_samples(robot, &request, timing, &timed.limits, dt, i, cancel)?
+                    path_samples(robot, p, &timed.limits, dt, cancel)?
                 }
             }
         };
@@ -847,34 +1091,80 @@ pub fn sample_sequence(
         orientation_error = orientation_error.max(samples.max_orientation_error);
         let last = samples.waypoints.len() - 1;
         let end_time = start_time + samples.waypoints[last].t;
-        previous_end = Some(samples.waypoints[last].joints);
-        // A segment's first sample is the last one's stop: it is already there.
-        let skip = usize::from(!waypoints.is_empty());
-        let first_waypoint = waypoints.len().saturating_sub(skip);
-        for w in samples.waypoints.into_iter().skip(skip) {
-            let index = waypoints.len();
-            waypoints.push(SequenceWaypoint {
-                segment: i,
-                waypoint: Waypoint {
-                    index,
-                    t: start_time + w.t,
-                    ..w
-                },
-            });
-        }
-        let (kind, configuration) = match segment {
-            Timed::Ptp { configuration, .. } => (SegmentKind::Ptp, *configuration),
-            Timed::Lin { configuration, .. } => (SegmentKind::Lin, *configuration),
+        let (legs, configuration) = match segment {
+            Timed::Ptp { configuration, .. } => (
+                vec![LegSpan {
+                    segment: segments.len(),
+                    kind: SegmentKind::Ptp,
+                    end: 1.0,
+                    blend: None,
+                }],
+                *configuration,
+            ),
+            Timed::Path(p) => (p.legs.clone(), p.configuration),
         };
-        segments.push(SegmentSummary {
-            kind,
-            start_time,
-            end_time,
-            configuration,
-            first_waypoint,
-            last_waypoint: waypoints.len() - 1,
-            optimal_duration: segment.optimal_duration(),
-        });
+        // A segment's first sample is the last one's last: it is already there.
+        let skip = usize::from(!waypoints.is_empty());
+        let sampled = samples.waypoints[last].t;
+        let optimal = segment.optimal_duration();
+        let mut first_waypoint = waypoints.len().saturating_sub(skip);
+        let mut leg_start = start_time;
+        let mut blend_start: Option<f64> = None;
+        let mut legs = legs.iter().peekable();
+        let mut close = |leg: &LegSpan,
+                         waypoints: &[SequenceWaypoint],
+                         blend_start: Option<f64>| {
+            let last_waypoint = waypoints.len() - 1;
+            let end = waypoints[last_waypoint].waypoint.t;
+            segments.push(SegmentSummary {
+                kind: leg.kind,
+                start_time: leg_start,
+                end_time: end,
+                configuration,
+                first_waypoint,
+                last_waypoint,
+                // A run's optimum shared out in proportion to its segments' sampled times.
+                optimal_duration: if sampled > 0.0 && (leg.end < 1.0 || leg_start > start_time) {
+                    optimal * (end - leg_start) / sampled
+                } else {
+                    optimal
+                },
+                blend: leg.blend.map(|(radius, _)| Blend {
+                    radius,
+                    start_time: blend_start.unwrap_or(end),
+                }),
+            });
+            first_waypoint = last_waypoint;
+            leg_start = end;
+        };
+        for (k, w) in samples.waypoints.into_iter().enumerate() {
+            let mut leg = *legs.peek().expect("a path has a leg");
+            // A PTP's s is its normalised time, and a lone segment has nothing to split.
+            while legs.len() > 1 && w.s > leg.end {
+                close(leg, &waypoints, blend_start.take());
+                legs.next();
+                leg = *legs.peek().expect("a leg before the last");
+            }
+            if let Some((_, from)) = leg.blend {
+                if blend_start.is_none() && w.s >= from {
+                    blend_start = Some(start_time + w.t);
+                }
+            }
+            if k >= skip {
+                let index = waypoints.len();
+                waypoints.push(SequenceWaypoint {
+                    segment: leg.segment,
+                    waypoint: Waypoint {
+                        index,
+                        t: start_time + w.t,
+                        ..w
+                    },
+                });
+            }
+        }
+        for leg in legs {
+            close(leg, &waypoints, blend_start.take());
+        }
         start_time = end_time;
     }
     let summary = summary(robot, &waypoints, position_error, orientation_error);
@@ -903,7 +1193,7 @@ pub fn sample_sequence(
 /// let req = SequenceRequest {
 ///     start: Target::Joints(start),
 ///     segments: vec![
-///         Segment::Lin { goal: Target::Pose(above) },
+///         Segment::Lin { goal: Target::Pose(above), blend_radius: None },
 ///         Segment::Ptp { goal: Target::Joints(start), configuration: None },
 ///     ],
 ///     limits: RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] },
@@ -976,4 +1266,61 @@ fn summary(
         out.min_limit_margin = out.min_limit_margin.max(0.0);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// q_j(s) = sin(3 s + j) and its derivatives, on `n` grid points.
+    fn sine_grid(n: usize) -> JointGrid {
+        let s: Vec<f64> = (0..n).map(|i| i as f64 / (n - 1) as f64).collect();
+        JointGrid {
+            rates: s
+                .iter()
+                .map(|&s| PathPoint {
+                    s,
+                    first: std::array::from_fn(|j| 3.0 * (3.0 * s + j as f64).cos()),
+                    second: std::array::from_fn(|j| -9.0 * (3.0 * s + j as f64).sin()),
+                })
+                .collect(),
+            joints: s
+                .iter()
+                .map(|&s| std::array::from_fn(|j| (3.0 * s + j as f64).sin()))
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn the_joint_grid_interpolates_its_path_to_sixth_order() {
+        // Between grid points h = 0.1 apart the quintic Hermite is off by at most
+        // h^6 max|q^(6)| / 46080 (1.6e-8 here), its derivatives by about one and two orders of
+        // h less; ten times finer, the value's error falls by about 1e6 (not a step's 1e1).
+        let error = |n: usize| {
+            let grid = sine_grid(n);
+            let mut worst = [0.0f64; 3];
+            for k in 0..=997 {
+                let s = k as f64 / 997.0;
+                let p = grid.at(s);
+                for j in 0..7 {
+                    let x = 3.0 * s + j as f64;
+                    worst[0] = worst[0].max((p.joints[j] - x.sin()).abs());
+                    worst[1] = worst[1].max((p.first[j] - 3.0 * x.cos()).abs());
+                    worst[2] = worst[2].max((p.second[j] + 9.0 * x.sin()).abs());
+                }
+            }
+            worst
+        };
+        let (coarse, fine) = (error(11), error(101));
+        assert!(
+            coarse[0] < 2e-8 && coarse[1] < 1e-6 && coarse[2] < 1e-4,
+            "{coarse:?}"
+        );
+        assert!(fine[0] < coarse[0] * 1e-4, "{fine:?} against {coarse:?}");
+        // The grid's own joints exactly at its points.
+        let grid = sine_grid(11);
+        for (point, q) in grid.rates.iter().zip(&grid.joints) {
+            assert_eq!(grid.at(point.s).joints, *q);
+        }
+    }
 }
