@@ -1036,3 +1036,539 @@ async fn dashboard_plans_and_shows_errors_and_self_motion() {
     assert_eq!(errors, json!([]), "the page met errors");
     c.close().await.unwrap();
 }
+
+/// Type into the field with this test id (its old text cleared first).
+async fn type_into(c: &Client, id: &str, text: &str) {
+    let e = by_test_id(c, id).await;
+    c.execute(
+        "arguments[0].scrollIntoView({block: 'center'});",
+        vec![serde_json::to_value(&e).unwrap()],
+    )
+    .await
+    .unwrap();
+    e.clear().await.unwrap();
+    e.send_keys(text).await.unwrap();
+}
+
+/// Choose this option of the `<select>` with this test id.
+async fn choose(c: &Client, id: &str, value: &str) {
+    let e = by_test_id(c, id).await;
+    c.execute(
+        "arguments[0].scrollIntoView({block: 'center'});",
+        vec![serde_json::to_value(&e).unwrap()],
+    )
+    .await
+    .unwrap();
+    e.select_by_value(value).await.unwrap();
+}
+
+/// The pick and place the sequence test builds: where each segment goes.
+const PICK_AND_PLACE: [(&str, [f64; 3]); 5] = [
+    ("ptp", [0.5, 0.1, 0.4]),
+    ("lin", [0.5, 0.1, 0.3]),
+    ("lin", [0.5, 0.1, 0.4]),
+    ("ptp", [0.3, -0.4, 0.4]),
+    ("lin", [0.3, -0.4, 0.3]),
+];
+
+/// The request the sequence test's inputs stand for, written out independently of the page:
+/// the start pose with the tool pointing down (a half turn about x), every goal with the start's
+/// orientation, limits of 90 deg/s and 180 deg/s^2 for every joint.
+fn pick_and_place_request(segments: &[(&str, [f64; 3])]) -> Value {
+    let down = json!({"w": 0, "x": 1, "y": 0, "z": 0});
+    let per_degree = 180.0 / std::f64::consts::PI;
+    let (velocity, acceleration) = ([90.0 / per_degree; 7], [180.0 / per_degree; 7]);
+    json!({
+        "robot": {"model": "lwa"},
+        "start": {"position": [0.4, -0.3, 0.4], "quaternion": down},
+        "segments": segments.iter().map(|(kind, p)| json!({"type": kind, "goal": {"position": p, "quaternion": down}})).collect::<Vec<_>>(),
+        "limits": {"joint_velocity": velocity, "joint_acceleration": acceleration},
+        "sample_time": 0.004,
+    })
+}
+
+/// x of each segment-boundary line in each plot under this test id, as a fraction of the plot's
+/// frame (0 at its left edge, 1 at its right).
+async fn boundaries(c: &Client, id: &str) -> Vec<Vec<f64>> {
+    let v = js(
+        c,
+        &format!(
+            "return [...document.querySelectorAll('[data-testid=\"{id}\"] svg')].map(svg => {{ \
+               const f = svg.querySelector('rect.frame'); const b = svg.querySelector('[data-series=\"segment-boundaries\"]'); \
+               if (!b) return []; \
+               return b.getAttribute('d').match(/M[^MV]+/g).map(m => (parseFloat(m.slice(1)) - +f.getAttribute('x')) / +f.getAttribute('width')); }});"
+        ),
+    )
+    .await;
+    serde_json::from_value(v).unwrap()
+}
+
+#[tokio::test]
+#[ignore = "needs chromium and chromedriver; bash .ci/run installs them and runs this test"]
+async fn dashboard_edits_plans_and_exports_a_sequence() {
+    let base = start_server().await;
+    let (driver, c) = browser().await;
+    let downloads = driver.2.clone();
+    c.goto(&format!("{base}/")).await.unwrap();
+    wait_until(
+        &c,
+        "return document.getElementById('connection').dataset.state === 'connected' && document.querySelector('#robot-facts').textContent !== '';",
+        "the WebSocket and the robots",
+    )
+    .await;
+    click(&c, "sequence-tab").await;
+    // The tab's own controls: the segment editor and its Plan button instead of the line's.
+    let shown = js(
+        &c,
+        "const on = (id) => document.querySelector(`[data-testid=\"${id}\"]`).offsetParent !== null; \
+         return [on('sequence-plan'), on('segment-add'), on('plan'), on('goal-position-x'), on('preset-x-line'), on('start-position-x')];",
+    )
+    .await;
+    assert_eq!(shown, json!([true, true, false, false, false, true]));
+    let empty = js(
+        &c,
+        "return document.querySelector('[data-testid=\"joint-plot\"] svg').getAttribute('data-empty');",
+    )
+    .await;
+    assert!(
+        empty.as_str().unwrap_or("").starts_with("No sequence yet"),
+        "{empty}"
+    );
+
+    // The start and the limits, typed in.
+    for (axis, v) in ["x", "y", "z"].iter().zip(["0.4", "-0.3", "0.4"]) {
+        type_into(&c, &format!("start-position-{axis}"), v).await;
+    }
+    js(
+        &c,
+        "const o = document.getElementById('start-orientation'); o.value = 'quaternion'; o.dispatchEvent(new Event('change'));",
+    )
+    .await;
+    for (id, v) in [
+        ("start-qw", "0"),
+        ("start-qx", "1"),
+        ("start-qy", "0"),
+        ("start-qz", "0"),
+    ] {
+        let e = c.find(Locator::Id(id)).await.unwrap();
+        e.clear().await.unwrap();
+        e.send_keys(v).await.unwrap();
+    }
+    type_into(&c, "velocity-limits", "90").await;
+    type_into(&c, "acceleration-limits", "180").await;
+
+    // The pick and place built through the editor: the place's PTP typed in last, then moved up
+    // above its LIN; one segment too many added and removed.
+    let order = [0, 1, 2, 4, 3];
+    for (n, &k) in order.iter().enumerate() {
+        click(&c, "segment-add").await;
+        let (kind, p) = PICK_AND_PLACE[k];
+        choose(&c, &format!("segment-type-{n}"), kind).await;
+        for (axis, v) in ["x", "y", "z"].iter().zip(p) {
+            type_into(&c, &format!("segment-goal-{axis}-{n}"), &v.to_string()).await;
+        }
+    }
+    click(&c, "segment-up-4").await;
+    click(&c, "segment-add").await;
+    let added = js(
+        &c,
+        "return [...document.querySelectorAll('[data-testid^=\"segment-type-\"]')].map(s => s.value);",
+    )
+    .await;
+    assert_eq!(added, json!(["ptp", "lin", "lin", "ptp", "lin", "lin"]));
+    // A new segment starts at the last goal.
+    let at = js(
+        &c,
+        "return ['x', 'y', 'z'].map(a => +document.querySelector(`[data-testid=\"segment-goal-${a}-5\"]`).value);",
+    )
+    .await;
+    assert_eq!(at, json!([0.3, -0.4, 0.3]));
+    click(&c, "segment-remove-5").await;
+    let blend_fields = js(
+        &c,
+        "return [...document.querySelectorAll('[data-testid^=\"segment-blend-\"]')].map(e => e.dataset.testid);",
+    )
+    .await;
+    assert_eq!(
+        blend_fields,
+        json!(["segment-blend-1", "segment-blend-2", "segment-blend-4"]),
+        "a blend radius on the LINs only"
+    );
+
+    click(&c, "sequence-plan").await;
+    wait_until(
+        &c,
+        "return document.getElementById('status').textContent.startsWith('planned');",
+        "the sequence plan",
+    )
+    .await;
+    let plan = js(&c, "return window.swivelPlan;").await;
+    let (status, rest) = common::post(
+        &base,
+        "/v1/trajectories/sequence",
+        &pick_and_place_request(&PICK_AND_PLACE),
+    )
+    .await;
+    assert_eq!(status, 200, "{rest}");
+    assert_eq!(
+        difference(&plan, &rest, ""),
+        None,
+        "window.swivelPlan is not the API's plan of the same sequence"
+    );
+    let wps = plan["waypoints"].as_array().unwrap();
+    let segs = plan["segments"].as_array().unwrap();
+    let kinds: Vec<_> = segs.iter().map(|s| s["type"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["ptp", "lin", "lin", "ptp", "lin"]);
+    assert!(wps.len() > 100, "{} waypoints", wps.len());
+
+    // Every time plot: each joint's curve with every waypoint, and a line at each segment's start,
+    // where the segment's start time is on the plot's time axis.
+    let duration = plan["duration"].as_f64().unwrap();
+    let starts: Vec<f64> = segs
+        .iter()
+        .map(|s| s["start_time"].as_f64().unwrap() / duration)
+        .collect();
+    for plot in [
+        "joint-plot",
+        "velocity-plot",
+        "acceleration-plot",
+        "band-plot",
+    ] {
+        let drawn = series(&c, plot).await;
+        let bounds: Vec<_> = drawn
+            .iter()
+            .filter(|s| s.0 == "segment-boundaries")
+            .collect();
+        let plots = if plot == "band-plot" { 1 } else { 7 };
+        assert_eq!(bounds.len(), plots, "{plot}: {drawn:?}");
+        assert!(bounds.iter().all(|s| s.1 == 5), "{plot}: {drawn:?}");
+        for xs in boundaries(&c, plot).await {
+            assert_eq!(xs.len(), 5, "{plot}");
+            for (x, s) in xs.iter().zip(&starts) {
+                assert!(
+                    (x - s).abs() < 0.004,
+                    "{plot}: a boundary at {x}, the start at {s}"
+                );
+            }
+        }
+        if plot != "band-plot" {
+            for j in 1..=7 {
+                assert_eq!(points(&drawn, &format!("q{j}")), Some(wps.len()), "{plot}");
+            }
+        }
+    }
+    let arm3d = series(&c, "arm-3d").await;
+    assert_eq!(points(&arm3d, "arm"), Some(5), "{arm3d:?}");
+    assert_eq!(points(&arm3d, "tool-path"), Some(wps.len()), "{arm3d:?}");
+    let paths = series(&c, "path-plot").await;
+    assert_eq!(points(&paths, "tool-xz"), Some(wps.len()), "{paths:?}");
+
+    // The slider in the middle of segment 2 (the LIN up): the read-out names it, and the 3D arm is
+    // FK of that waypoint's joints.
+    let k = (segs[2]["first_waypoint"].as_u64().unwrap()
+        + segs[2]["last_waypoint"].as_u64().unwrap())
+        / 2;
+    c.execute(
+        "const s = document.getElementById('slider'); s.value = arguments[0]; s.dispatchEvent(new Event('input'));",
+        vec![json!(k)],
+    )
+    .await
+    .unwrap();
+    let readout = js(
+        &c,
+        "return document.getElementById('time-readout').textContent;",
+    )
+    .await;
+    assert!(
+        readout.as_str().unwrap().contains("segment 2 (LIN)"),
+        "{readout}"
+    );
+    let drawn: Vec<Vec<f64>> = serde_json::from_value(
+        js(
+            &c,
+            "return JSON.parse(document.querySelector('[data-testid=\"arm-3d\"] [data-series=\"arm\"]').getAttribute('data-coords'));",
+        )
+        .await,
+    )
+    .unwrap();
+    let (_, fk) = common::post(
+        &base,
+        "/v1/fk",
+        &json!({"joints": wps[k as usize]["joints"], "robot": {"model": "lwa"}}),
+    )
+    .await;
+    for (i, name) in ["shoulder", "elbow", "wrist", "flange"].iter().enumerate() {
+        let f: Vec<f64> = serde_json::from_value(fk["points"][name].clone()).unwrap();
+        assert!(
+            drawn[i + 1]
+                .iter()
+                .zip(&f)
+                .all(|(a, b)| (a - b).abs() < 1e-5),
+            "{name}: drawn {:?}, FK {f:?}",
+            drawn[i + 1]
+        );
+    }
+    // The summary's table of segments.
+    let table = js(
+        &c,
+        "return [...document.querySelectorAll('[data-testid=\"segment-summary\"] tbody tr')].map(r => [...r.cells].map(c => c.textContent));",
+    )
+    .await;
+    let rows = table.as_array().unwrap();
+    assert_eq!(rows.len(), 5, "{table}");
+    for (i, (row, s)) in rows.iter().zip(segs).enumerate() {
+        assert_eq!(row[0], json!(i.to_string()));
+        assert_eq!(row[1], json!(s["type"].as_str().unwrap().to_uppercase()));
+        let end: f64 = row[3].as_str().unwrap().parse().unwrap();
+        assert!(
+            (end - s["end_time"].as_f64().unwrap()).abs() < 5e-4,
+            "{row}"
+        );
+    }
+    for id in [
+        "joint-plot",
+        "velocity-plot",
+        "band-plot",
+        "path-plot",
+        "arm-3d",
+    ] {
+        assert_eq!(overlapping_labels(&c, id).await, json!([]), "{id}");
+    }
+    screenshot(&c, "seq-desktop").await;
+    for id in [
+        "segment-list",
+        "joint-plot",
+        "velocity-plot",
+        "acceleration-plot",
+        "band-plot",
+        "summary",
+        "arm-3d",
+    ] {
+        element_shot(&c, id, &format!("seq-desktop-{id}")).await;
+    }
+    full_page(&c, 1280, "seq-desktop-full").await;
+    c.set_window_size(1280, 800).await.unwrap();
+
+    // The exports: the JSON is the plan; CSV and JointTrajectory are the endpoint's, of the same
+    // waypoints.
+    click(&c, "export-json").await;
+    let exported: Value =
+        serde_json::from_str(&downloaded(&downloads, "swivel-sequence.json").await).unwrap();
+    assert_eq!(difference(&exported, &plan, ""), None, "the JSON export");
+    click(&c, "export-csv").await;
+    let csv = downloaded(&downloads, "swivel-sequence.csv").await;
+    let lines: Vec<_> = csv.lines().collect();
+    assert!(
+        lines[0].starts_with("t,s,q1,") && lines[0].ends_with(",segment"),
+        "{}",
+        lines[0]
+    );
+    assert_eq!(lines.len(), wps.len() + 1, "a header and every waypoint");
+    for (l, w) in lines[1..].iter().zip(wps) {
+        let values: Vec<&str> = l.split(',').collect();
+        assert_eq!(
+            values.last().unwrap().parse::<u64>().unwrap(),
+            w["segment"].as_u64().unwrap()
+        );
+        let t: f64 = values[0].parse().unwrap();
+        assert_eq!(t, w["t"].as_f64().unwrap());
+        let q1: f64 = values[2].parse().unwrap();
+        assert_eq!(q1, w["joints"][0].as_f64().unwrap());
+    }
+    click(&c, "export-joint-trajectory").await;
+    let jt: Value = serde_json::from_str(
+        &downloaded(&downloads, "swivel-sequence-joint-trajectory.json").await,
+    )
+    .unwrap();
+    assert_eq!(jt["joint_names"], plan["joint_names"]);
+    let points_jt = jt["points"].as_array().unwrap();
+    assert_eq!(points_jt.len(), wps.len());
+    for (p, w) in points_jt.iter().zip(wps) {
+        assert_eq!(difference(&p["positions"], &w["joints"], ""), None);
+    }
+
+    // Readable at phone width: nothing wider than the window, no label on another.
+    c.set_window_size(390, 844).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(400)).await;
+    let fits = js(
+        &c,
+        "return document.documentElement.scrollWidth <= window.innerWidth + 1;",
+    )
+    .await;
+    assert_eq!(
+        fits,
+        json!(true),
+        "the sequence scrolls sideways at phone width"
+    );
+    for id in [
+        "joint-plot",
+        "velocity-plot",
+        "band-plot",
+        "path-plot",
+        "arm-3d",
+    ] {
+        assert_eq!(
+            overlapping_labels(&c, id).await,
+            json!([]),
+            "{id} at phone width"
+        );
+    }
+    for (id, name) in [
+        ("segment-list", "seq-phone-editor"),
+        ("joint-plot", "seq-phone-joint-plot"),
+        ("summary", "seq-phone-summary"),
+    ] {
+        scrolled_shot(&c, id, name).await;
+    }
+    c.set_window_size(1280, 800).await.unwrap();
+
+    // The line's tab keeps its own (no) plan and status; back on the sequence tab, its plan.
+    c.find(Locator::Id("plan-tab"))
+        .await
+        .unwrap()
+        .click()
+        .await
+        .unwrap();
+    let line = js(
+        &c,
+        "return [window.swivelPlan, document.getElementById('status').textContent, \
+         document.querySelector('[data-testid=\"joint-plot\"] svg').getAttribute('data-empty')];",
+    )
+    .await;
+    assert_eq!(line[0], Value::Null);
+    assert_eq!(line[1], json!("no plan yet"));
+    assert!(
+        line[2].as_str().unwrap_or("").starts_with("No plan yet"),
+        "{line}"
+    );
+    click(&c, "sequence-tab").await;
+    let back = js(&c, "return window.swivelPlan;").await;
+    assert_eq!(
+        difference(&back, &plan, ""),
+        None,
+        "the sequence's plan on its tab again"
+    );
+
+    // A place out of reach (segment 3, the PTP): the error box names the segment, as the REST
+    // answer does, its row is marked and nothing of the last plan stays.
+    type_into(&c, "segment-goal-x-3", "1.5").await;
+    click(&c, "sequence-plan").await;
+    wait_until(
+        &c,
+        "return !document.querySelector('[data-testid=error]').hidden;",
+        "the sequence's error",
+    )
+    .await;
+    let mut unreachable = PICK_AND_PLACE;
+    unreachable[3].1[0] = 1.5;
+    let (status, problem) = common::post(
+        &base,
+        "/v1/trajectories/sequence",
+        &pick_and_place_request(&unreachable),
+    )
+    .await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(problem["segment"], 3, "{problem}");
+    let error = by_test_id(&c, "error").await.text().await.unwrap();
+    assert!(
+        error.contains("In segment 3 (PTP)") && error.contains(problem["detail"].as_str().unwrap()),
+        "{error}, against {problem}"
+    );
+    let state = js(
+        &c,
+        "return [window.swivelPlan, document.getElementById('status').textContent, document.getElementById('slider').disabled, \
+         [...document.querySelectorAll('#segment-list > li')].map(l => l.classList.contains('bad'))];",
+    )
+    .await;
+    assert_eq!(
+        state,
+        json!([
+            null,
+            format!(
+                "no sequence ({}, segment 3)",
+                problem["code"].as_str().unwrap()
+            ),
+            true,
+            [false, false, false, true, false]
+        ])
+    );
+    for plot in ["joint-plot", "velocity-plot", "band-plot", "arm-3d"] {
+        assert_eq!(series(&c, plot).await, vec![], "{plot} still shows a plan");
+    }
+    screenshot(&c, "seq-desktop-unreachable").await;
+    element_shot(&c, "segment-list", "seq-desktop-unreachable-editor").await;
+
+    // A LIN out of reach (segment 4): named with its type and where on it.
+    type_into(&c, "segment-goal-x-3", "0.3").await;
+    type_into(&c, "segment-goal-z-4", "-0.6").await;
+    click(&c, "sequence-plan").await;
+    wait_until(
+        &c,
+        "return document.querySelector('[data-testid=error]').textContent.includes('In segment 4');",
+        "the LIN's error",
+    )
+    .await;
+    let error = by_test_id(&c, "error").await.text().await.unwrap();
+    assert!(error.contains("In segment 4 (LIN)"), "{error}");
+    type_into(&c, "segment-goal-z-4", "0.3").await;
+
+    // Without acceleration limits (the LWA has none): the error names the page's field.
+    type_into(&c, "acceleration-limits", "").await;
+    click(&c, "sequence-plan").await;
+    wait_until(
+        &c,
+        "return document.querySelector('[data-testid=error]').textContent.includes('/limits/joint_acceleration');",
+        "the missing limits",
+    )
+    .await;
+    let error = by_test_id(&c, "error").await.text().await.unwrap();
+    assert!(
+        error.contains("/limits/joint_acceleration")
+            && error.contains("acceleration limits (deg/s²)"),
+        "{error}"
+    );
+    type_into(&c, "acceleration-limits", "180").await;
+
+    // A blend radius on a LIN and a CIRC are sent as the issue 13 contract has them.
+    js(
+        &c,
+        "window.sentBodies = []; const f = window.fetch; window.fetch = (u, o) => { window.sentBodies.push([u, o && o.body]); return f(u, o); };",
+    )
+    .await;
+    type_into(&c, "segment-blend-1", "0.02").await;
+    click(&c, "segment-add").await;
+    choose(&c, "segment-type-5", "circ").await;
+    type_into(&c, "segment-circ-x-5", "0.35").await;
+    type_into(&c, "segment-circ-y-5", "-0.35").await;
+    type_into(&c, "segment-goal-y-5", "-0.3").await;
+    choose(&c, "segment-circ-kind-5", "center").await;
+    click(&c, "sequence-plan").await;
+    wait_until(
+        &c,
+        "return window.sentBodies.some(([u]) => u === '/v1/trajectories/sequence') && !document.querySelector('[data-testid=\"sequence-plan\"]').disabled;",
+        "the answer to the CIRC",
+    )
+    .await;
+    let sent = js(
+        &c,
+        "return JSON.parse(window.sentBodies.find(([u]) => u === '/v1/trajectories/sequence')[1]);",
+    )
+    .await;
+    assert_eq!(sent["segments"][1]["blend_radius"], json!(0.02), "{sent}");
+    assert_eq!(
+        sent["segments"][5],
+        json!({"type": "circ", "goal": {"position": [0.3, -0.3, 0.3], "quaternion": {"w": 0, "x": 1, "y": 0, "z": 0}},
+               "center": [0.35, -0.35, 0.3]}),
+        "{sent}"
+    );
+
+    let foreign = js(
+        &c,
+        "return performance.getEntriesByType('resource').map(e => e.name).filter(n => !n.startsWith(location.origin + '/'));",
+    )
+    .await;
+    assert_eq!(foreign, json!([]), "loaded from another host");
+    let errors = js(&c, "return window.swivelErrors;").await;
+    assert_eq!(errors, json!([]), "the page met errors");
+    c.close().await.unwrap();
+}

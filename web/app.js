@@ -1,8 +1,9 @@
-// The swivel dashboard: plan a straight line over the trajectory WebSocket and show it as a
-// robotics engineer reads a plan: the arm in 3D at the slider's time, the joints' positions,
-// velocities and accelerations against their limits (one small plot per joint), the arm angle in
-// its feasible band, the elbow and TCP paths; explore the self-motion of one pose; download the
-// plan as JSON, CSV or a ROS JointTrajectory.
+// The swivel dashboard: plan a straight line over the trajectory WebSocket, or a sequence of
+// PTP, LIN and CIRC segments over POST /v1/trajectories/sequence, and show it as a robotics
+// engineer reads a plan: the arm in 3D at the slider's time, the joints' positions, velocities
+// and accelerations against their limits (one small plot per joint, a sequence's segment
+// boundaries marked on each), the arm angle in its feasible band, the elbow and TCP paths;
+// explore the self-motion of one pose; download the plan as JSON, CSV or a ROS JointTrajectory.
 import { Plot, smallMultiples, plotsAsSvg, fmt } from './plot.js';
 import { Arm3D, armAt, compose, quatMatrix, redundancyCircle, sceneExtent } from './arm3d.js';
 
@@ -17,6 +18,10 @@ const WRAP_GAP_DEG = 180;
 // Over the arm angle (1 deg samples) and for psi itself, which may leap by up to 180 deg where
 // the wrist passes over the base (README, "Plans never jump"): any step above a quarter turn.
 const LEAP_GAP_DEG = 90;
+const SEQUENCE = '/v1/trajectories/sequence';
+const LINE = '/v1/trajectories/line';
+// Segment boundaries: solid and grey-violet, unlike the slider's cursor (dashed, black).
+const BOUNDARY_COLOR = '#7c6fa8';
 const byId = (id) => document.getElementById(id);
 const num = (id) => parseFloat(byId(id).value);
 
@@ -67,11 +72,15 @@ function orientationKind(prefix) {
   for (const a of ['qw', 'qx', 'qy', 'qz']) byId(`${prefix}-${a}`).parentElement.hidden = !quaternion;
 }
 
-function configuration() {
-  const v = byId('configuration').value;
+// '+-+' as the API's configuration; undefined for 'auto'.
+function configurationOf(v) {
   if (v === 'auto') return undefined;
   const s = (c) => (c === '+' ? 1 : -1);
   return { shoulder: s(v[0]), elbow: s(v[1]), wrist: s(v[2]) };
+}
+
+function configuration() {
+  return configurationOf(byId('configuration').value);
 }
 
 // --- the request ---------------------------------------------------------------------------
@@ -121,11 +130,14 @@ function startJoints() {
   });
 }
 
-function robotDto() {
+// The robot as the API takes it; with `limits`, the speed and acceleration fields as its own
+// limits (a line's), without them bare (a sequence has the fields as its `limits`).
+function robotDto(limits = true) {
   const urdf = imported();
   const robot = urdf ? { ...urdf } : { model: byId('robot').value };
   const tool = toolFrame();
   if (tool) robot.tool = { position: tool.p, rotation: tool.R };
+  if (!limits) return robot;
   const v = limitList('velocity-limits', 'Speed limits');
   if (v) robot.joint_velocity_limits = v;
   const a = limitList('acceleration-limits', 'Acceleration limits');
@@ -161,17 +173,27 @@ const robots = {};
 let socket = null;
 let reconnectDelay = 500;
 let nextId = 1;
-// The plan being received or shown: {id, request, robot, tool, started, waypoints, arms, summary,
-// warnings}; null when there is none.
+// The plan on view: {id, endpoint, request, robot, tool, base, started, waypoints, arms, summary,
+// warnings, segments (a sequence's), api (the plan as the API sent it), cursor}; null when there
+// is none.
 let plan = null;
 let cursor = 0;
 let playing = null;
 let redrawQueued = false;
 let activeTab = 'plan';
+// Each planning tab's own plan ('plan': the line's, 'seq': the sequence's), the one received last
+// or being received; the plan view shows that of `viewTab` (the planning tab last on view). When
+// a tab has none, why.
+const tabPlan = { plan: null, seq: null };
+const noPlanReason = { plan: 'No plan yet: choose a line and press Plan.', seq: 'No sequence yet: add segments (or the pick and place example) and press "Plan the sequence".' };
+let viewTab = 'plan';
+// The sequence request in flight, to cancel it.
+let sequenceAbort = null;
 // Each tab's status line and error message: one tab's news never shows on the other.
-const tabStatus = { plan: 'no plan yet', self: 'self-motion: open the tab to compute it' };
-const tabError = { plan: null, self: null };
-// The last plan received, as the API sends it (waypoints included); null when there is none.
+const tabStatus = { plan: 'no plan yet', seq: 'no sequence yet', self: 'self-motion: open the tab to compute it' };
+const tabError = { plan: null, seq: null, self: null };
+// The plan on view, as the API sent it (waypoints included): the last one received on its tab
+// (a sequence's after a sequence); null when there is none.
 window.swivelPlan = null;
 
 const jointPlots = smallMultiples(byId('joint-plot'), 7, (j) => ({ title: `q${j + 1}`, xLabel: 't (s)', yLabel: 'deg', height: 170, yAngle: true }));
@@ -226,6 +248,7 @@ function clearError(tab) {
 
 function busy(on) {
   byId('plan').disabled = on;
+  byId('sequence-plan').disabled = on;
   byId('cancel').disabled = !on;
 }
 
@@ -257,8 +280,8 @@ function planLimits(p) {
   return {
     lower: deg(model.joint_limits?.lower),
     upper: deg(model.joint_limits?.upper),
-    velocity: deg(p.request.robot.joint_velocity_limits || model.joint_velocity_limits),
-    acceleration: deg(p.request.robot.joint_acceleration_limits),
+    velocity: deg(p.request.limits?.joint_velocity || p.request.robot.joint_velocity_limits || model.joint_velocity_limits),
+    acceleration: deg(p.request.limits?.joint_acceleration || p.request.robot.joint_acceleration_limits),
   };
 }
 
@@ -275,23 +298,28 @@ function drawPlan() {
   const lim = planLimits(plan);
   const tEnd = wps.length ? Math.max(plan.started?.duration ?? 0, wps[wps.length - 1].t) : 1;
   const names = plan.started?.joint_names || [];
+  // A sequence's segments: a line at each one's start on every time plot.
+  const bounds = plan.segments ? [{
+    name: 'segment-boundaries', legend: undefined, color: BOUNDARY_COLOR, width: 1.2,
+    xs: plan.segments.map((g) => g.start_time), labels: plan.segments.map((_, i) => `${i}`),
+  }] : [];
   for (let j = 0; j < 7; j++) {
     const title = `q${j + 1}${names[j] && names[j] !== `joint_${j + 1}` ? ` (${names[j]})` : ''}`;
     const color = COLORS[j];
     const q = { name: `q${j + 1}`, legend: `q${j + 1}`, color, gap: WRAP_GAP_DEG, points: wps.map((w) => [w.t, w.joints[j] * DEG]) };
     jointPlots[j].options.title = title;
     jointPlots[j].draw({
-      series: [q, ...(lim.lower ? limitLines(j, lim.lower[j], lim.upper[j], [0, tEnd], `limits ${fmt(lim.lower[j])}, ${fmt(lim.upper[j])}`) : [])],
+      series: [...bounds, q, ...(lim.lower ? limitLines(j, lim.lower[j], lim.upper[j], [0, tEnd], `limits ${fmt(lim.lower[j])}, ${fmt(lim.upper[j])}`) : [])],
     });
     const v = lim.velocity?.[j];
     velocityPlots[j].options.title = title;
     velocityPlots[j].draw({
-      series: [{ ...q, gap: undefined, points: wps.map((w) => [w.t, w.velocities[j] * DEG]) }, ...(v ? limitLines(j, -v, v, [0, tEnd], `limit ±${fmt(v)}`) : [])],
+      series: [...bounds, { ...q, gap: undefined, points: wps.map((w) => [w.t, w.velocities[j] * DEG]) }, ...(v ? limitLines(j, -v, v, [0, tEnd], `limit ±${fmt(v)}`) : [])],
     });
     const a = lim.acceleration?.[j];
     accelerationPlots[j].options.title = title;
     accelerationPlots[j].draw({
-      series: [{ ...q, gap: undefined, points: wps.map((w) => [w.t, w.accelerations[j] * DEG]) }, ...(a ? limitLines(j, -a, a, [0, tEnd], `limit ±${fmt(a)}`) : [])],
+      series: [...bounds, { ...q, gap: undefined, points: wps.map((w) => [w.t, w.accelerations[j] * DEG]) }, ...(a ? limitLines(j, -a, a, [0, tEnd], `limit ±${fmt(a)}`) : [])],
     });
   }
   const rects = [];
@@ -300,9 +328,11 @@ function drawPlan() {
     const t1 = k === wps.length - 1 ? w.t : (w.t + wps[k + 1].t) / 2;
     for (const [lo, hi] of w.feasible_intervals || []) rects.push([t0, t1, lo * DEG, hi * DEG]);
   });
+  // A sequence's waypoints carry no feasible intervals: its psi is drawn alone.
+  bandPlot.options.title = plan.segments ? 'Arm angle psi' : 'Arm angle psi in its feasible band';
   bandPlot.draw({
     series: [
-      { name: 'band', legend: 'feasible', color: '#2ca02c', rects },
+      ...(plan.segments ? [{ ...bounds[0], legend: 'segment starts' }] : [{ name: 'band', legend: 'feasible', color: '#2ca02c', rects }]),
       { name: 'arm-angle', legend: 'psi', color: '#111', width: 2, gap: LEAP_GAP_DEG, points: wps.map((w) => [w.t, w.arm_angle * DEG]) },
     ],
   });
@@ -371,9 +401,15 @@ function scheduleRedraw() {
   requestAnimationFrame(() => { redrawQueued = false; if (plan) drawPlan(); });
 }
 
-// No plan to show (none yet, or the last one failed or was cancelled): every view says so and
-// nothing of an older plan stays on the screen.
-function showNoPlan(reason) {
+// The tab has no plan (none yet, or its last one failed or was cancelled); if it is on view, every
+// view says so and nothing of an older plan stays on the screen.
+function showNoPlan(reason, tab = 'plan') {
+  tabPlan[tab] = null;
+  noPlanReason[tab] = reason;
+  if (tab === viewTab) clearViews(reason);
+}
+
+function clearViews(reason) {
   plan = null;
   window.swivelPlan = null;
   cursor = 0;
@@ -390,7 +426,37 @@ function showNoPlan(reason) {
   for (const [, p] of pathPlots) { p.pathSeries = null; p.draw({ series: [], empty: reason }); }
   arm3d.draw(null, reason);
   summaryMessage(reason);
+  byId('segment-summary').hidden = true;
   exportsEnabled(false);
+}
+
+// The plan view shows this planning tab's plan: the whole plan, the one still being received, or
+// why there is none.
+function display(tab) {
+  viewTab = tab;
+  const p = tabPlan[tab];
+  if (!p) {
+    clearViews(noPlanReason[tab]);
+    return;
+  }
+  clearViews(p.summary ? '' : 'Planning…');
+  plan = p;
+  if (p.summary) showPlan();
+  else if (p.waypoints.length) drawPlan();
+}
+
+// The plan on view, received whole: every view, the slider at its last place, the exports.
+function showPlan() {
+  window.swivelPlan = plan.api;
+  const slider = byId('slider');
+  slider.max = plan.waypoints.length - 1;
+  slider.disabled = false;
+  byId('play').disabled = false;
+  cursor = plan.cursor ?? 0;
+  drawPlan();
+  setCursor(cursor);
+  summaryTable();
+  exportsEnabled(true);
 }
 
 function exportsEnabled(on) {
@@ -403,9 +469,12 @@ function summaryTable() {
   const list = (a, unit) => a.map((v) => (v * DEG).toFixed(1)).join(', ') + ` ${unit}`;
   const rows = [
     ['robot', `${plan.robot.name}${plan.request.robot.tool ? ', with a tool' : ''}`],
-    ['configuration', `${plan.configurationText} (signs of q2, q4, q6)`],
+    plan.segments
+      ? ['configuration', `${plan.configurationText} at the end (signs of q2, q4, q6)`]
+      : ['configuration', `${plan.configurationText} (signs of q2, q4, q6)`],
     ['duration', `${plan.started.duration.toFixed(3)} s`],
-    ['waypoints', plan.waypoints.length],
+    ['waypoints', plan.segments ? `${plan.waypoints.length}, every ${plan.request.sample_time ?? 0.004} s` : plan.waypoints.length],
+    ...(plan.segments ? [['segments', `${plan.segments.length}: ${plan.segments.map((g) => g.type.toUpperCase()).join(', ')}`]] : []),
     ['path length', `${s.path_length.toFixed(3)} m`],
     ['max joint step', `${(s.max_joint_step * DEG).toFixed(3)} deg`],
     ['min limit margin', `${(s.min_limit_margin * DEG).toFixed(2)} deg`],
@@ -423,6 +492,14 @@ function summaryTable() {
     tr.insertCell().textContent = k;
     tr.insertCell().textContent = v;
   }
+  const table = byId('segment-summary');
+  table.hidden = !plan.segments;
+  const seg = table.tBodies[0];
+  seg.replaceChildren();
+  for (const [i, g] of (plan.segments || []).entries()) {
+    const tr = seg.insertRow();
+    for (const v of [i, g.type.toUpperCase(), g.start_time.toFixed(3), g.end_time.toFixed(3), configText(g.configuration), g.blend === null || g.blend === undefined ? 'stop' : `${fmt(g.blend)} m`]) tr.insertCell().textContent = v;
+  }
 }
 
 function summaryMessage(text) {
@@ -435,8 +512,10 @@ function setCursor(k) {
   if (!plan || !plan.waypoints.length) return;
   cursor = Math.max(0, Math.min(k, plan.waypoints.length - 1));
   byId('slider').value = cursor;
+  plan.cursor = cursor;
   const w = plan.waypoints[cursor];
-  byId('time-readout').textContent = `t = ${w.t.toFixed(3)} s · s = ${w.s.toFixed(3)} · psi = ${(w.arm_angle * DEG).toFixed(1).replace(/^-0\.0$/, '0.0')} deg`;
+  const segment = w.segment !== undefined ? `segment ${w.segment} (${plan.segments[w.segment].type.toUpperCase()}) · ` : '';
+  byId('time-readout').textContent = `t = ${w.t.toFixed(3)} s · ${segment}s = ${w.s.toFixed(3)} · psi = ${(w.arm_angle * DEG).toFixed(1).replace(/^-0\.0$/, '0.0')} deg`;
   for (const p of timePlots()) p.setCursor(w.t);
   drawPaths(false);
 }
@@ -456,8 +535,8 @@ function connect() {
   });
   socket.addEventListener('close', () => {
     connection('disconnected', 'disconnected');
-    busy(false);
-    if (plan && !plan.summary) {
+    if (tabPlan.plan && !tabPlan.plan.summary) {
+      busy(false);
       showNoPlan('No plan: the connection was lost while planning.');
       setStatus('plan', 'no plan (connection lost)');
     }
@@ -474,57 +553,63 @@ function configText(c) {
 
 // The plan as the API sends it: the `started` and `done` members and the waypoints, without the
 // stream's `type` and `id`.
-function apiPlan() {
-  const { id: _i, type: _t, waypoints: _n, ...started } = plan.started;
-  const { id: _j, type: _u, ...done } = plan.done;
-  return { ...started, ...done, waypoints: plan.waypoints };
+function apiPlan(p) {
+  const { id: _i, type: _t, waypoints: _n, ...started } = p.started;
+  const { id: _j, type: _u, ...done } = p.done;
+  return { ...started, ...done, waypoints: p.waypoints };
 }
+
+// Request members the page fills from one of its fields, by their JSON pointer.
+const POINTER_FIELDS = {
+  '/limits/joint_velocity': 'speed limits (deg/s)',
+  '/limits/joint_acceleration': 'acceleration limits (deg/s²)',
+  '/sample_time': 'sample time (s)',
+};
 
 function problemLines(p) {
   const where = [];
+  if (p.segment !== undefined) where.push(`segment ${p.segment}`);
   if (p.waypoint !== undefined) where.push(`waypoint ${p.waypoint}`);
   if (p.s !== undefined) where.push(`s = ${p.s.toFixed(6)}`);
   if (p.blocking_joints) where.push(`blocking joints: ${p.blocking_joints.map((j) => `q${j}`).join(', ')}`);
   if (p.joints) where.push(`jumping joints: ${p.joints.map((j) => `q${j}`).join(', ')}`);
   if (p.configuration) where.push(`configuration ${configText(p.configuration)}`);
   if (p.minimum_duration !== undefined) where.push(`minimum duration: ${p.minimum_duration.toFixed(3)} s`);
-  const fields = (p.errors || []).map((e) => `${e.pointer}: ${e.message}`);
+  const fields = (p.errors || []).map((e) => `${e.pointer}: ${e.message}${POINTER_FIELDS[e.pointer] ? ` (the page's field "${POINTER_FIELDS[e.pointer]}")` : ''}`);
   return [`${p.title || 'Error'}: ${p.detail || ''}`, where.join(' · '), ...fields];
 }
 
+// A message of the line's stream: it builds the line tab's plan, drawn as it comes when on view.
 function handle(m) {
-  if (m.id !== null && (!plan || m.id !== plan.id)) return;
+  const p = tabPlan.plan;
+  if (m.id !== null && (!p || m.id !== p.id)) return;
+  const onView = plan === p;
   switch (m.type) {
     case 'started':
-      plan.started = m;
-      plan.configurationText = configText(m.configuration);
-      byId('progress').max = Math.max(1, m.waypoints);
+      p.started = m;
+      p.configurationText = configText(m.configuration);
+      if (onView) byId('progress').max = Math.max(1, m.waypoints);
       setStatus('plan', `streaming ${m.waypoints} waypoints`);
       break;
     case 'waypoint': {
       const { id: _i, type: _t, ...w } = m;
-      plan.waypoints.push(w);
-      plan.arms.push(armAt(w, plan.robot.link_lengths, plan.tool, plan.base));
-      byId('progress').value = plan.waypoints.length;
-      scheduleRedraw();
+      p.waypoints.push(w);
+      p.arms.push(armAt(w, p.robot.link_lengths, p.tool, p.base));
+      if (onView) {
+        byId('progress').value = p.waypoints.length;
+        scheduleRedraw();
+      }
       break;
     }
     case 'done': {
-      plan.done = m;
-      plan.summary = m.summary;
-      plan.warnings = m.warnings;
-      window.swivelPlan = apiPlan();
+      p.done = m;
+      p.summary = m.summary;
+      p.warnings = m.warnings;
+      p.api = apiPlan(p);
+      p.cursor = 0;
       busy(false);
-      setStatus('plan', `planned: ${plan.configurationText}, ${plan.started.duration.toFixed(2)} s, ${plan.waypoints.length} waypoints`);
-      const slider = byId('slider');
-      slider.max = plan.waypoints.length - 1;
-      slider.disabled = false;
-      byId('play').disabled = false;
-      cursor = 0;
-      drawPlan();
-      setCursor(0);
-      summaryTable();
-      exportsEnabled(true);
+      setStatus('plan', `planned: ${p.configurationText}, ${p.started.duration.toFixed(2)} s, ${p.waypoints.length} waypoints`);
+      if (onView) showPlan();
       break;
     }
     case 'cancelled':
@@ -534,11 +619,11 @@ function handle(m) {
       break;
     case 'error': {
       busy(false);
-      const p = m.problem || {};
-      showError('plan', problemLines(p));
-      const where = p.s !== undefined ? ` at s = ${p.s.toFixed(4)}` : '';
-      showNoPlan(`No plan: ${(p.code || p.title || 'error').replaceAll('_', ' ')}${where}.`);
-      setStatus('plan', p.code ? `no plan (${p.code})` : 'no plan (error)');
+      const q = m.problem || {};
+      showError('plan', problemLines(q));
+      const where = q.s !== undefined ? ` at s = ${q.s.toFixed(4)}` : '';
+      showNoPlan(`No plan: ${(q.code || q.title || 'error').replaceAll('_', ' ')}${where}.`);
+      setStatus('plan', q.code ? `no plan (${q.code})` : 'no plan (error)');
       break;
     }
     default:
@@ -566,12 +651,295 @@ function startPlan() {
     showError('plan', ['The robot models are not loaded from the server yet.']);
     return;
   }
+  viewTab = 'plan';
   showNoPlan('Planning…');
   const id = `plan-${nextId++}`;
-  plan = { id, request: req, robot: model, tool: toolFrame(), base: frame(imported()?.base), waypoints: [], arms: [], configurationText: '' };
+  plan = { id, endpoint: LINE, request: req, robot: model, tool: toolFrame(), base: frame(imported()?.base), waypoints: [], arms: [], configurationText: '' };
+  tabPlan.plan = plan;
   busy(true);
   setStatus('plan', 'planning…');
   socket.send(JSON.stringify({ type: 'plan', id, request: req }));
+}
+
+// --- the sequence ----------------------------------------------------------------------------
+// The segments as the editor holds them, each field as typed: `type` (ptp, lin, circ), the
+// goal's `position` (m), its `orientation` ('start': the start's, 'rpy': `rpy` in deg,
+// 'quaternion': `quaternion` as w, x, y, z), a PTP's `configuration` ('auto' or '+-+'), a CIRC's
+// `circKind` ('interim' or 'center') and `circ` point (m), a LIN's or CIRC's `blend` radius (m;
+// empty: it stops at its goal). The editor's rows are drawn from this list.
+const segments = [];
+
+function newSegment(type, position) {
+  return {
+    type, position: position.map(String), orientation: 'start', rpy: ['180', '0', '0'], quaternion: ['0', '1', '0', '0'],
+    configuration: 'auto', circKind: 'interim', circ: position.map(String), blend: '',
+  };
+}
+
+const AXES = ['x', 'y', 'z'];
+
+// A labelled input of the editor whose value is kept in `list[k]` as typed (a list's item or an
+// object's member).
+function segmentInput(label, list, k, testid, placeholder) {
+  const l = document.createElement('label');
+  l.append(`${label} `);
+  const input = document.createElement('input');
+  input.type = 'number';
+  input.step = 'any';
+  input.value = list[k];
+  input.dataset.testid = testid;
+  if (placeholder) input.placeholder = placeholder;
+  input.addEventListener('input', () => { list[k] = input.value; });
+  l.appendChild(input);
+  return l;
+}
+
+// A labelled select of the editor; `onChange` gets the value.
+function segmentSelect(label, options, value, testid, onChange) {
+  const l = document.createElement('label');
+  l.append(`${label} `);
+  const select = document.createElement('select');
+  for (const [v, text] of options) {
+    const o = document.createElement('option');
+    o.value = v;
+    o.textContent = text;
+    select.appendChild(o);
+  }
+  select.value = value;
+  select.dataset.testid = testid;
+  select.addEventListener('change', () => onChange(select.value));
+  l.appendChild(select);
+  return l;
+}
+
+function group(text) {
+  const g = document.createElement('span');
+  g.className = 'group';
+  g.textContent = text;
+  return g;
+}
+
+function segmentButton(text, label, testid, disabled, onClick) {
+  const b = document.createElement('button');
+  b.type = 'button';
+  b.textContent = text;
+  b.title = label;
+  b.setAttribute('aria-label', label);
+  b.dataset.testid = testid;
+  b.disabled = disabled;
+  b.addEventListener('click', onClick);
+  return b;
+}
+
+function segmentRow(g, i) {
+  const li = document.createElement('li');
+  li.className = 'segment';
+  li.dataset.type = g.type;
+  li.dataset.index = i;
+  const head = document.createElement('div');
+  head.className = 'head';
+  const index = document.createElement('span');
+  index.className = 'index';
+  index.textContent = `#${i}`;
+  const type = segmentSelect('', [['ptp', 'PTP'], ['lin', 'LIN'], ['circ', 'CIRC']], g.type, `segment-type-${i}`, (v) => { g.type = v; renderSegments(); });
+  const kind = document.createElement('span');
+  kind.className = 'kind';
+  kind.textContent = { ptp: 'joint space', lin: 'line', circ: 'arc' }[g.type];
+  const spacer = document.createElement('span');
+  spacer.className = 'spacer';
+  const move = (k) => () => { [segments[i], segments[k]] = [segments[k], segments[i]]; renderSegments(); };
+  head.append(index, type, kind, spacer,
+    segmentButton('↑', `move segment ${i} up`, `segment-up-${i}`, i === 0, move(i - 1)),
+    segmentButton('↓', `move segment ${i} down`, `segment-down-${i}`, i === segments.length - 1, move(i + 1)),
+    segmentButton('✕', `remove segment ${i}`, `segment-remove-${i}`, false, () => { segments.splice(i, 1); renderSegments(); }));
+  li.appendChild(head);
+  li.appendChild(group('goal, the TCP in the world'));
+  AXES.forEach((a, k) => li.appendChild(segmentInput(`${a} (m)`, g.position, k, `segment-goal-${a}-${i}`)));
+  const orientation = segmentSelect('orientation', [['start', 'as the start'], ['rpy', 'roll/pitch/yaw'], ['quaternion', 'quaternion']], g.orientation, `segment-orientation-${i}`, (v) => { g.orientation = v; renderSegments(); });
+  orientation.querySelector('select').className = 'orientation';
+  li.appendChild(orientation);
+  if (g.orientation === 'rpy') ['roll', 'pitch', 'yaw'].forEach((a, k) => li.appendChild(segmentInput(`${a} (deg)`, g.rpy, k, `segment-${a}-${i}`)));
+  if (g.orientation === 'quaternion') ['w', 'qx', 'qy', 'qz'].forEach((a, k) => li.appendChild(segmentInput(a, g.quaternion, k, `segment-q${a.at(-1)}-${i}`)));
+  if (g.type === 'ptp') {
+    li.appendChild(segmentSelect('configuration', [['auto', 'nearest'], ...CONFIGS.map((c) => [c, c])], g.configuration, `segment-configuration-${i}`, (v) => { g.configuration = v; }));
+  }
+  if (g.type === 'circ') {
+    li.appendChild(segmentSelect('arc by', [['interim', 'a point on it'], ['center', 'its center']], g.circKind, `segment-circ-kind-${i}`, (v) => { g.circKind = v; }));
+    AXES.forEach((a, k) => li.appendChild(segmentInput(`${a} (m)`, g.circ, k, `segment-circ-${a}-${i}`)));
+  }
+  if (g.type !== 'ptp') {
+    const blend = segmentInput('blend radius (m)', g, 'blend', `segment-blend-${i}`, 'stop');
+    blend.querySelector('input').min = '0';
+    li.appendChild(blend);
+  }
+  return li;
+}
+
+function renderSegments() {
+  byId('segment-list').replaceChildren(...segments.map(segmentRow));
+}
+
+// The rows of these segments marked as the ones a problem is in (none: unmarked).
+function markSegments(indices) {
+  for (const li of byId('segment-list').children) li.classList.toggle('bad', !!indices && indices.has(+li.dataset.index));
+}
+
+// Where a new segment goes by default: where the last one ends (the start's position first).
+function lastGoal() {
+  if (segments.length) return segments[segments.length - 1].position.map(Number);
+  if (byId('start-from-joints').checked) return [0.4, 0, 0.4];
+  return AXES.map((a) => num(`start-position-${a}`));
+}
+
+// A pick and place with the tool pointing down: from the start above the table, PTP above the
+// pick, LIN down to it, LIN up, PTP above the place, LIN down to it.
+function pickAndPlaceExample() {
+  byId('start-from-joints').checked = false;
+  startFromJoints();
+  setPose('start', [0.4, -0.3, 0.4], [180, 0, 0]);
+  const steps = [['ptp', [0.5, 0.1, 0.4]], ['lin', [0.5, 0.1, 0.3]], ['lin', [0.5, 0.1, 0.4]], ['ptp', [0.3, -0.4, 0.4]], ['lin', [0.3, -0.4, 0.3]]];
+  segments.splice(0, segments.length, ...steps.map(([t, p]) => newSegment(t, p)));
+  // A time-optimal plan needs both limits: the LWA's own have none.
+  if (!byId('velocity-limits').value.trim()) byId('velocity-limits').value = '90';
+  if (!byId('acceleration-limits').value.trim()) byId('acceleration-limits').value = '180';
+  renderSegments();
+}
+
+// A number typed in the editor, or an InputError that names the segment and the field.
+function segmentNumber(text, what, i) {
+  const v = parseFloat(text);
+  if (!Number.isFinite(v)) throw new InputError(`Segment ${i}: ${what} needs a number (got "${text}").`);
+  return v;
+}
+
+function segmentDto(g, i, startOrientation) {
+  const position = g.position.map((v, k) => segmentNumber(v, `goal ${AXES[k]} (m)`, i));
+  let orientation;
+  if (g.orientation === 'start') orientation = startOrientation;
+  else if (g.orientation === 'rpy') orientation = { rotation: rpyMatrix(...g.rpy.map((v, k) => segmentNumber(v, ['roll', 'pitch', 'yaw'][k] + ' (deg)', i))) };
+  else {
+    const [w, x, y, z] = g.quaternion.map((v, k) => segmentNumber(v, ['w', 'qx', 'qy', 'qz'][k], i));
+    orientation = { quaternion: { w, x, y, z } };
+  }
+  const dto = { type: g.type, goal: { position, ...orientation } };
+  const c = configurationOf(g.configuration);
+  if (g.type === 'ptp' && c) dto.configuration = c;
+  if (g.type === 'circ') dto[g.circKind] = g.circ.map((v, k) => segmentNumber(v, `${g.circKind === 'center' ? 'center' : 'interim point'} ${AXES[k]} (m)`, i));
+  if (g.type !== 'ptp' && g.blend.trim() !== '') {
+    const r = segmentNumber(g.blend, 'blend radius (m)', i);
+    if (!(r >= 0)) throw new InputError(`Segment ${i}: the blend radius is a distance, 0 or more (got ${r} m).`);
+    dto.blend_radius = r;
+  }
+  return dto;
+}
+
+// The request of POST /v1/trajectories/sequence the page's inputs make. A goal with the start's
+// orientation takes the start pose's, or FK's of the start joints.
+async function sequenceRequest() {
+  if (!segments.length) throw new InputError('No segments: add one ("+ segment"), or load the pick and place example.');
+  const robot = robotDto(false);
+  const fromJoints = byId('start-from-joints').checked;
+  const start = fromJoints ? { joints: startJoints() } : pose('start');
+  let startOrientation;
+  if (segments.some((g) => g.orientation === 'start')) {
+    if (fromJoints) startOrientation = { rotation: (await post('/v1/fk', { joints: start.joints, robot })).pose.rotation };
+    else {
+      const { position: _p, ...o } = start;
+      startOrientation = o;
+    }
+  }
+  const req = { robot, start, segments: segments.map((g, i) => segmentDto(g, i, startOrientation)) };
+  const limits = {};
+  const v = limitList('velocity-limits', 'Speed limits');
+  if (v) limits.joint_velocity = v;
+  const a = limitList('acceleration-limits', 'Acceleration limits');
+  if (a) limits.joint_acceleration = a;
+  if (v || a) req.limits = limits;
+  const sampleTime = byId('sequence-sample-time').value.trim();
+  if (sampleTime) {
+    const t = Number(sampleTime);
+    if (!Number.isFinite(t)) throw new InputError(`Sample time: a number of seconds is needed (got "${sampleTime}").`);
+    req.sample_time = t;
+  }
+  return req;
+}
+
+// A 422 of the sequence: the error box names the segment (its index and type) and its row is
+// marked; an invalid member's pointer into /segments/N marks that row too.
+function sequenceProblem(q, req) {
+  const where = new Set();
+  if (q.segment !== undefined) where.add(q.segment);
+  for (const e of q.errors || []) {
+    const m = /^\/segments\/(\d+)/.exec(e.pointer || '');
+    if (m) where.add(+m[1]);
+  }
+  const named = [...where].map((i) => `segment ${i} (${(req.segments[i]?.type || '?').toUpperCase()})`);
+  showError('seq', [named.length ? `In ${named.join(' and ')}:` : '', ...problemLines(q)]);
+  markSegments(where);
+  const code = (q.code || q.title || 'error').replaceAll('_', ' ');
+  showNoPlan(`No sequence: ${code}${q.segment !== undefined ? ` in segment ${q.segment}` : ''}.`, 'seq');
+  setStatus('seq', `no sequence (${q.code || 'error'}${q.segment !== undefined ? `, segment ${q.segment}` : ''})`);
+}
+
+async function startSequence() {
+  clearError('seq');
+  markSegments(null);
+  stopPlaying();
+  const model = robots[byId('robot').value];
+  let req;
+  try {
+    if (!model) throw new InputError('The robot models are not loaded from the server yet.');
+    req = await sequenceRequest();
+  } catch (e) {
+    if (e instanceof InputError) showError('seq', [e.message]);
+    else showError('seq', ["The start joints' orientation (for the goals with the start's):", ...problemLines(e)]);
+    return;
+  }
+  const id = `sequence-${nextId++}`;
+  viewTab = 'seq';
+  showNoPlan('Planning the sequence…', 'seq');
+  const p = { id, endpoint: SEQUENCE, request: req, robot: model, tool: toolFrame(), base: frame(imported()?.base), waypoints: [], arms: [], configurationText: '' };
+  tabPlan.seq = p;
+  plan = p;
+  busy(true);
+  setStatus('seq', 'planning the sequence…');
+  const abort = new AbortController();
+  sequenceAbort = abort;
+  let r;
+  let answer;
+  try {
+    r = await fetch(SEQUENCE, { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(req), signal: abort.signal });
+    answer = await r.json();
+  } catch (e) {
+    if (tabPlan.seq !== p) return;
+    busy(false);
+    sequenceAbort = null;
+    const cancelled = e.name === 'AbortError';
+    if (!cancelled) showError('seq', [`The server did not answer: ${e.message}`]);
+    showNoPlan(cancelled ? 'No sequence: cancelled.' : 'No sequence: the server did not answer.', 'seq');
+    setStatus('seq', cancelled ? 'no sequence (cancelled)' : 'no sequence (no answer)');
+    return;
+  }
+  if (tabPlan.seq !== p) return;
+  busy(false);
+  sequenceAbort = null;
+  if (!r.ok) {
+    sequenceProblem(answer, req);
+    return;
+  }
+  Object.assign(p, {
+    api: answer,
+    started: { duration: answer.duration, joint_names: answer.joint_names },
+    configurationText: configText(answer.configuration),
+    waypoints: answer.waypoints,
+    arms: answer.waypoints.map((w) => armAt(w, model.link_lengths, p.tool, p.base)),
+    summary: answer.summary,
+    warnings: answer.warnings,
+    segments: answer.segments,
+    cursor: 0,
+  });
+  setStatus('seq', `planned: ${answer.segments.length} segments, ${answer.duration.toFixed(2)} s, ${answer.waypoints.length} waypoints`);
+  if (plan === p) showPlan();
 }
 
 function stopPlaying() {
@@ -612,22 +980,25 @@ function download(name, type, text) {
   setTimeout(() => URL.revokeObjectURL(url), 10000);
 }
 
-// CSV and JointTrajectory are the REST endpoint's own formats: the plan's request is sent again
-// (planning is deterministic, so the answer is the plan shown).
+// CSV and JointTrajectory are the REST endpoints' own formats: the plan's request is sent again
+// to its endpoint (planning is deterministic, so the answer is the plan shown).
 async function exportRest(kind) {
   if (!plan?.summary) return;
-  const { include: _i, ...req } = plan.request;
+  const p = plan;
+  const { include: _i, ...req } = p.request;
   const headers = { 'content-type': 'application/json' };
   if (kind === 'csv') headers.accept = 'text/csv';
   else req.format = 'joint_trajectory';
-  const r = await fetch('/v1/trajectories/line', { method: 'POST', headers, body: JSON.stringify(req) });
+  const r = await fetch(p.endpoint, { method: 'POST', headers, body: JSON.stringify(req) });
+  const tab = p.endpoint === SEQUENCE ? 'seq' : 'plan';
   if (!r.ok) {
-    showError('plan', ['Export failed.', ...problemLines(await r.json())]);
+    showError(tab, ['Export failed.', ...problemLines(await r.json())]);
     return;
   }
   const text = await r.text();
-  if (kind === 'csv') download('swivel-plan.csv', 'text/csv', text);
-  else download('swivel-joint-trajectory.json', 'application/json', text);
+  const name = tab === 'seq' ? 'swivel-sequence' : 'swivel-plan';
+  if (kind === 'csv') download(`${name}.csv`, 'text/csv', text);
+  else download(tab === 'seq' ? 'swivel-sequence-joint-trajectory.json' : 'swivel-joint-trajectory.json', 'application/json', text);
 }
 
 // --- self-motion ---------------------------------------------------------------------------
@@ -699,15 +1070,24 @@ async function selfMotion() {
   }
 }
 
-function showTab(selfMotionView) {
-  activeTab = selfMotionView ? 'self' : 'plan';
-  byId('plan-view').hidden = selfMotionView;
-  byId('self-motion-view').hidden = !selfMotionView;
-  byId('plan-tab').classList.toggle('active', !selfMotionView);
-  byId('self-motion-tab').classList.toggle('active', selfMotionView);
+// 'plan' (a line), 'seq' (a sequence) or 'self' (the self-motion). The two planning tabs share
+// the plan view, each showing its own plan; the form shows the tab's own controls.
+function showTab(tab) {
+  activeTab = tab;
+  const self = tab === 'self';
+  document.body.dataset.tab = tab;
+  byId('plan-view').hidden = self;
+  byId('self-motion-view').hidden = !self;
+  byId('plan-tab').classList.toggle('active', tab === 'plan');
+  byId('sequence-tab').classList.toggle('active', tab === 'seq');
+  byId('self-motion-tab').classList.toggle('active', self);
   byId('status').textContent = tabStatus[activeTab];
   renderError();
-  if (selfMotionView) selfMotion();
+  if (self) selfMotion();
+  else if (tab !== viewTab || !plan) {
+    stopPlaying();
+    display(tab);
+  }
 }
 
 // --- wiring --------------------------------------------------------------------------------
@@ -726,13 +1106,27 @@ for (const [key, p] of Object.entries(PRESETS)) {
 }
 byId('fraction-third').addEventListener('click', () => { byId('strategy').value = 'fraction'; byId('fraction').value = (1 / 3).toFixed(4); });
 byId('fraction-two-thirds').addEventListener('click', () => { byId('strategy').value = 'fraction'; byId('fraction').value = (2 / 3).toFixed(4); });
-byId('form').addEventListener('submit', (e) => { e.preventDefault(); startPlan(); });
-byId('cancel').addEventListener('click', () => { if (plan && socket) socket.send(JSON.stringify({ type: 'cancel', id: plan.id })); });
+byId('form').addEventListener('submit', (e) => {
+  e.preventDefault();
+  if (activeTab === 'seq') startSequence();
+  else startPlan();
+});
+byId('cancel').addEventListener('click', () => {
+  if (sequenceAbort) sequenceAbort.abort();
+  const p = tabPlan.plan;
+  if (p && !p.summary && socket) socket.send(JSON.stringify({ type: 'cancel', id: p.id }));
+});
 byId('slider').addEventListener('input', (e) => { stopPlaying(); setCursor(parseInt(e.target.value, 10)); });
 byId('play').addEventListener('click', play);
 byId('arm-3d-reset').addEventListener('click', () => arm3d.reset());
-byId('plan-tab').addEventListener('click', () => showTab(false));
-byId('self-motion-tab').addEventListener('click', () => showTab(true));
+byId('plan-tab').addEventListener('click', () => showTab('plan'));
+byId('sequence-tab').addEventListener('click', () => showTab('seq'));
+byId('self-motion-tab').addEventListener('click', () => showTab('self'));
+byId('segment-add').addEventListener('click', () => {
+  segments.push(newSegment(segments.length ? segments[segments.length - 1].type : 'ptp', lastGoal()));
+  renderSegments();
+});
+byId('sequence-example').addEventListener('click', pickAndPlaceExample);
 for (const prefix of ['start', 'goal']) {
   byId(`${prefix}-orientation`).addEventListener('change', () => orientationKind(prefix));
   orientationKind(prefix);
@@ -789,7 +1183,7 @@ byId('urdf-import').addEventListener('click', async () => {
   if (activeTab === 'self') selfMotion();
 });
 byId('export-json').addEventListener('click', () => {
-  if (window.swivelPlan) download('swivel-plan.json', 'application/json', JSON.stringify(window.swivelPlan, null, 1));
+  if (window.swivelPlan) download(plan.endpoint === SEQUENCE ? 'swivel-sequence.json' : 'swivel-plan.json', 'application/json', JSON.stringify(window.swivelPlan, null, 1));
 });
 byId('export-csv').addEventListener('click', () => exportRest('csv'));
 byId('export-joint-trajectory').addEventListener('click', () => exportRest('joint_trajectory'));
@@ -797,7 +1191,8 @@ byId('export-svg').addEventListener('click', () => download('swivel-plots.svg', 
 byId('export-self-motion-svg').addEventListener('click', () => download('swivel-self-motion.svg', 'image/svg+xml', plotsAsSvg(byId('self-motion-view'))));
 
 startFromJoints();
-showNoPlan('No plan yet: choose a line and press Plan.');
+renderSegments();
+clearViews(noPlanReason.plan);
 selfMotionEmpty('Open this tab to compute the self-motion.');
 fetch('/v1/robots')
   .then((r) => r.json())

@@ -90,7 +90,10 @@ export class Plot {
   }
 
   // series: [{name, color, points: [[x, y]], dash?, width?, gap?, dots?, legend?}
-  //          | {name, color, rects: [[x0, x1, y0, y1]], legend?}]
+  //          | {name, color, rects: [[x0, x1, y0, y1]], legend?}
+  //          | {name, color, xs: [x], labels?: [text], dash?, legend?}]
+  // `xs`: vertical lines across the plot at these x (one path; data-points is their count),
+  // each labelled at the top unless it would run into the label before it.
   // `gap`: a step in y larger than this starts a new piece of the curve (a joint wrapping
   // through +-180 deg is drawn with a gap, never with a line across the plot).
   // markers: [{x, label, color}]; empty: a sentence saying why there is nothing to plot.
@@ -167,6 +170,7 @@ export class Plot {
     for (const s of series) {
       for (const [x, y] of s.points || []) { xs.push(x); ys.push(y); }
       for (const [x0, x1, y0, y1] of s.rects || []) { xs.push(x0, x1); ys.push(y0, y1); }
+      xs.push(...(s.xs || []));
     }
     let [x0, x1] = o.xRange || extent(xs, 0);
     let [y0, y1] = o.yRange || extent(ys);
@@ -197,6 +201,21 @@ export class Plot {
       if (s.rects) {
         const d = s.rects.map(([a, b, c, e]) => `M${X(a)},${Y(c)}H${X(b)}V${Y(e)}H${X(a)}Z`).join('');
         el('path', { d, fill: s.color, 'fill-opacity': s.opacity ?? 0.25, stroke: 'none', 'data-series': s.name, 'data-points': s.rects.length }, body);
+        continue;
+      }
+      if (s.xs) {
+        const d = s.xs.map((x) => `M${X(x).toFixed(1)},${m.t}V${m.t + ph}`).join('');
+        const attrs = { d, fill: 'none', stroke: s.color, 'stroke-width': s.width || 1.2, 'data-series': s.name, 'data-points': s.xs.length };
+        if (s.dash) attrs['stroke-dasharray'] = s.dash;
+        el('path', attrs, body);
+        let last = -Infinity;
+        (s.labels || []).forEach((label, i) => {
+          const px = X(s.xs[i]) + 2;
+          if (px < last + 4) return;
+          // A white halo keeps the label readable over the curves and limit lines under it.
+          el('text', { x: px, y: m.t + 10, 'font-size': 9, 'font-weight': 700, fill: s.color, stroke: '#fff', 'stroke-width': 3, 'paint-order': 'stroke', class: 'vline-label' }, body).textContent = label;
+          last = px + label.length * 5.5;
+        });
         continue;
       }
       const pts = decimate(s.points);
