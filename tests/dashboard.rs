@@ -1325,6 +1325,15 @@ async fn dashboard_edits_plans_and_exports_a_sequence() {
             "{row}"
         );
     }
+    // The goals on the way, in 3D and on the path plots: segment 2 comes back to segment 0's.
+    let vias = js(
+        &c,
+        "return [...document.querySelectorAll('[data-testid=\"arm-3d\"] [data-series=\"segment-goals\"] text')].map(t => t.textContent);",
+    )
+    .await;
+    assert_eq!(vias, json!(["0, 2", "1", "3"]));
+    assert_eq!(points(&arm3d, "segment-goals"), Some(3), "{arm3d:?}");
+    assert_eq!(points(&paths, "segment-goals-xz"), Some(3), "{paths:?}");
     for id in [
         "joint-plot",
         "velocity-plot",
@@ -1343,6 +1352,7 @@ async fn dashboard_edits_plans_and_exports_a_sequence() {
         "band-plot",
         "summary",
         "arm-3d",
+        "path-plot",
     ] {
         element_shot(&c, id, &format!("seq-desktop-{id}")).await;
     }
@@ -1421,6 +1431,77 @@ async fn dashboard_edits_plans_and_exports_a_sequence() {
         scrolled_shot(&c, id, name).await;
     }
     c.set_window_size(1280, 800).await.unwrap();
+
+    // From the robot's joints (the first waypoint's, by "the slider's joints"): the plan starts
+    // at them exactly, and the goals "as the start" take FK's orientation of them.
+    js(
+        &c,
+        "const s = document.getElementById('slider'); s.value = 0; s.dispatchEvent(new Event('input'));",
+    )
+    .await;
+    click(&c, "joints-from-slider").await;
+    js(
+        &c,
+        "window.sentBodies = []; const f = window.fetch; window.fetch = (u, o) => { window.sentBodies.push([u, o && o.body]); return f(u, o); };",
+    )
+    .await;
+    click(&c, "sequence-plan").await;
+    wait_until(
+        &c,
+        "return window.sentBodies.some(([u]) => u === '/v1/trajectories/sequence') && document.getElementById('status').textContent.startsWith('planned');",
+        "the sequence from joints",
+    )
+    .await;
+    let sent = js(
+        &c,
+        "return JSON.parse(window.sentBodies.find(([u]) => u === '/v1/trajectories/sequence')[1]);",
+    )
+    .await;
+    let from_joints = js(&c, "return window.swivelPlan.waypoints[0].joints;").await;
+    assert_eq!(sent["start"]["joints"], from_joints, "{sent}");
+    for (q, w) in from_joints
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(wps[0]["joints"].as_array().unwrap())
+    {
+        assert!(
+            (q.as_f64().unwrap() - w.as_f64().unwrap()).abs() < 1e-7,
+            "{q} against {w}"
+        );
+    }
+    let (_, fk) = common::post(
+        &base,
+        "/v1/fk",
+        &json!({"joints": sent["start"]["joints"], "robot": {"model": "lwa"}}),
+    )
+    .await;
+    for g in sent["segments"].as_array().unwrap() {
+        assert_eq!(
+            difference(&g["goal"]["rotation"], &fk["pose"]["rotation"], ""),
+            None,
+            "{g}"
+        );
+    }
+    js(
+        &c,
+        "const box = document.getElementById('start-from-joints'); box.checked = false; box.dispatchEvent(new Event('change'));",
+    )
+    .await;
+    click(&c, "sequence-plan").await;
+    wait_until(
+        &c,
+        "return window.sentBodies.filter(([u]) => u === '/v1/trajectories/sequence').length === 2 \
+           && !document.querySelector('[data-testid=\"sequence-plan\"]').disabled;",
+        "the sequence from the pose again",
+    )
+    .await;
+    let again = js(&c, "return window.swivelPlan;").await;
+    assert_eq!(
+        difference(&again, &plan, ""),
+        None,
+        "the sequence from the pose again"
+    );
 
     // The line's tab keeps its own (no) plan and status; back on the sequence tab, its plan.
     c.find(Locator::Id("plan-tab"))

@@ -20,8 +20,8 @@ const WRAP_GAP_DEG = 180;
 const LEAP_GAP_DEG = 90;
 const SEQUENCE = '/v1/trajectories/sequence';
 const LINE = '/v1/trajectories/line';
-// Segment boundaries: solid and grey-violet, unlike the slider's cursor (dashed, black).
-const BOUNDARY_COLOR = '#7c6fa8';
+// Segment boundaries and goals: solid and teal, unlike the slider's cursor (dashed, black).
+const BOUNDARY_COLOR = '#0e7490';
 const byId = (id) => document.getElementById(id);
 const num = (id) => parseFloat(byId(id).value);
 
@@ -372,7 +372,9 @@ function drawPaths(full) {
         { name: `elbow-${p}`, legend: 'elbow', color: '#d62728', points: wps.map((w) => axis(w.elbow, p)) },
         { name: `tool-${p}`, legend: 'TCP', color: '#1f77b4', points: wps.map((w) => axis(w.pose.position, p)) },
       ];
+      const vias = segmentGoals();
       plot.ends = [
+        ...(vias.length ? [{ name: `segment-goals-${p}`, legend: 'segment goals', color: BOUNDARY_COLOR, dots: 3.5, line: false, points: vias.map((v) => axis(v.p, p)) }] : []),
         { name: `start-${p}`, legend: 'start', color: '#2ca02c', dots: 4.5, points: [axis(wps[0].pose.position, p)] },
         { name: `goal-${p}`, legend: 'goal', color: '#b42318', dots: 4.5, points: [axis(wps[wps.length - 1].pose.position, p)] },
       ];
@@ -389,10 +391,24 @@ function drawPaths(full) {
     toolPath: wps.map((w) => w.pose.position),
     start: wps[0].pose.position,
     goal: wps[wps.length - 1].pose.position,
+    vias: segmentGoals(),
     extent: ext,
     floor: Math.ceil(Math.max(...ext.lo.slice(0, 2).map(Math.abs), ...ext.hi.slice(0, 2).map(Math.abs)) * 10) / 10 + 0.1,
     frameSize: Math.max(0.04, ext.radius * 0.12),
   });
+}
+
+// A sequence's goals on its way (every segment's but the last's), each labelled with the
+// segments that end there ("0, 2": a pick and place comes back above the pick); none for a line.
+function segmentGoals() {
+  const vias = [];
+  for (const [i, g] of (plan.segments || []).slice(0, -1).entries()) {
+    const p = plan.waypoints[g.last_waypoint].pose.position;
+    const same = vias.find((v) => Math.hypot(...v.p.map((c, k) => c - p[k])) < 1e-3);
+    if (same) same.label += `, ${i}`;
+    else vias.push({ p, label: `${i}` });
+  }
+  return vias;
 }
 
 function scheduleRedraw() {

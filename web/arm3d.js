@@ -6,6 +6,7 @@ import { el, FONT } from './plot.js';
 const DEG = Math.PI / 180;
 const VIEW = { az: 35, el: 22, zoom: 1 };
 const MAX_PATH = 2000;
+const VIA_COLOR = '#0e7490';
 
 const sub = (a, b) => a.map((v, i) => v - b[i]);
 const add = (a, b) => a.map((v, i) => v + b[i]);
@@ -115,8 +116,9 @@ export class Arm3D {
     this.render();
   }
 
-  // scene: {arm: {points, tcp, R}, circle, elbowPath, toolPath, start, goal, frameSize, extent}
-  // (null and a sentence when there is nothing to show).
+  // scene: {arm: {points, tcp, R}, circle, elbowPath, toolPath, start, goal, vias, frameSize,
+  // extent} (null and a sentence when there is nothing to show); `vias`: [{p, label}], the goals
+  // a sequence passes on its way (a dot each, labelled).
   draw(scene, empty) {
     this.scene = scene;
     this.empty = empty;
@@ -197,6 +199,14 @@ export class Arm3D {
       const [x, y] = P(p);
       el('rect', { x: x - 5, y: y - 5, width: 10, height: 10, fill: 'none', stroke: color, 'stroke-width': 2, 'data-series': name, 'data-points': 1 }, svg);
       el('text', { x: x + 8, y: y - 6, fill: color, 'font-size': 10 }, svg).textContent = name;
+    }
+    if (sc.vias?.length) {
+      const vias = el('g', { 'data-series': 'segment-goals', 'data-points': sc.vias.length }, svg);
+      for (const { p, label } of sc.vias) {
+        const [x, y] = P(p);
+        el('circle', { cx: x, cy: y, r: 3.5, fill: VIA_COLOR }, vias);
+        el('text', { x: x + 6, y: y + 13, fill: VIA_COLOR, 'font-size': 10, stroke: '#fff', 'stroke-width': 3, 'paint-order': 'stroke' }, vias).textContent = label;
+      }
     }
     // Legend, one item a line, in the bottom left corner (the arm stands above the floor).
     const legend = [['arm', '#3a3f47', 4, ''], ['elbow path', '#d62728', 2, ''], ['TCP path', '#1f77b4', 2, ''], ['redundancy circle', '#9467bd', 1.5, '5 4']];

@@ -94,6 +94,7 @@ export class Plot {
   //          | {name, color, xs: [x], labels?: [text], dash?, legend?}]
   // `xs`: vertical lines across the plot at these x (one path; data-points is their count),
   // each labelled at the top unless it would run into the label before it.
+  // `line: false`: the points alone (with `dots`), no line between them.
   // `gap`: a step in y larger than this starts a new piece of the curve (a joint wrapping
   // through +-180 deg is drawn with a gap, never with a line across the plot).
   // markers: [{x, label, color}]; empty: a sentence saying why there is nothing to plot.
@@ -222,7 +223,7 @@ export class Plot {
       let d = '';
       pts.forEach(([x, y], i) => {
         const jump = i > 0 && s.gap !== undefined && Math.abs(y - pts[i - 1][1]) > s.gap;
-        d += `${i === 0 || jump ? 'M' : 'L'}${X(x).toFixed(1)},${Y(y).toFixed(1)}`;
+        d += `${i === 0 || jump || s.line === false ? 'M' : 'L'}${X(x).toFixed(1)},${Y(y).toFixed(1)}`;
       });
       const attrs = { d, fill: 'none', stroke: s.color, 'stroke-width': s.width || 1.5, 'stroke-linejoin': 'round', 'data-series': s.name, 'data-points': pts.length };
       if (s.dash) attrs['stroke-dasharray'] = s.dash;
@@ -241,7 +242,7 @@ export class Plot {
       else {
         const sw = { x1: lx, x2: lx + 14, y1: ly, y2: ly, stroke: s.color, 'stroke-width': Math.max(2, s.width || 1.5) };
         if (s.dash) sw['stroke-dasharray'] = '4 2';
-        el('line', sw, this.svg);
+        if (s.line !== false) el('line', sw, this.svg);
         if (s.dots) el('circle', { cx: lx + 7, cy: ly, r: 3, fill: s.color }, this.svg);
       }
       el('text', { x: lx + 18, y: ly + 4, 'font-size': 10, class: 'legend' }, this.svg).textContent = s.legend;
