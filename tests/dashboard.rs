@@ -1611,11 +1611,7 @@ async fn dashboard_edits_plans_and_exports_a_sequence() {
     type_into(&c, "acceleration-limits", "180").await;
 
     // A blend radius on a LIN and a CIRC are sent as the issue 13 contract has them.
-    js(
-        &c,
-        "window.sentBodies = []; const f = window.fetch; window.fetch = (u, o) => { window.sentBodies.push([u, o && o.body]); return f(u, o); };",
-    )
-    .await;
+    js(&c, "window.sentBodies = [];").await;
     type_into(&c, "segment-blend-1", "0.02").await;
     click(&c, "segment-add").await;
     choose(&c, "segment-type-5", "circ").await;
@@ -1642,6 +1638,41 @@ async fn dashboard_edits_plans_and_exports_a_sequence() {
                "center": [0.35, -0.35, 0.3]}),
         "{sent}"
     );
+
+    // The pick and place example: the five segments from a start above the table, planned as
+    // the endpoint plans the request the page sent.
+    click(&c, "sequence-example").await;
+    js(&c, "window.sentBodies = [];").await;
+    click(&c, "sequence-plan").await;
+    wait_until(
+        &c,
+        "return window.sentBodies.length === 1 && !document.querySelector('[data-testid=\"sequence-plan\"]').disabled \
+           && document.getElementById('status').textContent.startsWith('planned');",
+        "the example's plan",
+    )
+    .await;
+    let sent = js(&c, "return JSON.parse(window.sentBodies[0][1]);").await;
+    assert_eq!(sent["start"]["position"], json!([0.4, -0.3, 0.4]), "{sent}");
+    let kinds: Vec<_> = sent["segments"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| {
+            (
+                g["type"].as_str().unwrap().to_string(),
+                g["goal"]["position"].clone(),
+            )
+        })
+        .collect();
+    let expected: Vec<_> = PICK_AND_PLACE
+        .iter()
+        .map(|(k, p)| (k.to_string(), json!(p)))
+        .collect();
+    assert_eq!(kinds, expected);
+    let (status, rest) = common::post(&base, "/v1/trajectories/sequence", &sent).await;
+    assert_eq!(status, 200, "{rest}");
+    let example = js(&c, "return window.swivelPlan;").await;
+    assert_eq!(difference(&example, &rest, ""), None, "the example's plan");
 
     let foreign = js(
         &c,
