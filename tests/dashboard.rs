@@ -1639,6 +1639,38 @@ async fn dashboard_edits_plans_and_exports_a_sequence() {
         "{sent}"
     );
 
+    // Cancel: a sequence whose answer does not come (the page's fetch held back) is cancelled by
+    // the button, and the views say so.
+    js(
+        &c,
+        "window.heldFetch = window.fetch; window.fetch = (u, o) => u === '/v1/trajectories/sequence' \
+           ? new Promise((_, reject) => o.signal.addEventListener('abort', () => reject(new DOMException('aborted', 'AbortError')))) \
+           : window.heldFetch(u, o);",
+    )
+    .await;
+    click(&c, "sequence-plan").await;
+    wait_until(
+        &c,
+        "return document.getElementById('status').textContent === 'planning the sequence…' && !document.querySelector('[data-testid=cancel]').disabled;",
+        "the held sequence",
+    )
+    .await;
+    click(&c, "cancel").await;
+    wait_until(
+        &c,
+        "return document.getElementById('status').textContent === 'no sequence (cancelled)';",
+        "the cancel",
+    )
+    .await;
+    let state = js(
+        &c,
+        "return [window.swivelPlan, document.querySelector('[data-testid=\"joint-plot\"] svg').getAttribute('data-empty'), \
+         document.querySelector('[data-testid=\"sequence-plan\"]').disabled, document.querySelector('[data-testid=error]').hidden];",
+    )
+    .await;
+    assert_eq!(state, json!([null, "No sequence: cancelled.", false, true]));
+    js(&c, "window.fetch = window.heldFetch;").await;
+
     // The pick and place example: the five segments from a start above the table, planned as
     // the endpoint plans the request the page sent.
     click(&c, "sequence-example").await;

@@ -514,8 +514,17 @@ function summaryTable() {
   seg.replaceChildren();
   for (const [i, g] of (plan.segments || []).entries()) {
     const tr = seg.insertRow();
-    for (const v of [i, g.type.toUpperCase(), g.start_time.toFixed(3), g.end_time.toFixed(3), configText(g.configuration), g.blend === null || g.blend === undefined ? 'stop' : `${fmt(g.blend)} m`]) tr.insertCell().textContent = v;
+    for (const v of [i, g.type.toUpperCase(), g.start_time.toFixed(3), g.end_time.toFixed(3), configText(g.configuration), blendText(g.blend)]) tr.insertCell().textContent = v;
   }
+}
+
+// The blend a segment ends with: null today (it stops); a radius in m, or whatever the server
+// says of it once blends are planned.
+function blendText(b) {
+  if (b === null || b === undefined) return 'stop';
+  if (typeof b === 'number') return `${fmt(b)} m`;
+  if (typeof b.radius === 'number') return `${fmt(b.radius)} m`;
+  return JSON.stringify(b);
 }
 
 function summaryMessage(text) {
