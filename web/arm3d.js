@@ -205,7 +205,8 @@ export class Arm3D {
       for (const { p, label } of sc.vias) {
         const [x, y] = P(p);
         el('circle', { cx: x, cy: y, r: 3.5, fill: VIA_COLOR }, vias);
-        el('text', { x: x + 6, y: y + 13, fill: VIA_COLOR, 'font-size': 10, stroke: '#fff', 'stroke-width': 3, 'paint-order': 'stroke' }, vias).textContent = label;
+        // Below and to the left: the start's and goal's labels are above and to the right.
+        el('text', { x: x - 6, y: y + 13, 'text-anchor': 'end', fill: VIA_COLOR, 'font-size': 10, stroke: '#fff', 'stroke-width': 3, 'paint-order': 'stroke' }, vias).textContent = label;
       }
     }
     // Legend, one item a line, in the bottom left corner (the arm stands above the floor).
