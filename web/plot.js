@@ -90,7 +90,11 @@ export class Plot {
   }
 
   // series: [{name, color, points: [[x, y]], dash?, width?, gap?, dots?, legend?}
-  //          | {name, color, rects: [[x0, x1, y0, y1]], legend?}]
+  //          | {name, color, rects: [[x0, x1, y0, y1]], legend?}
+  //          | {name, color, xs: [x], labels?: [text], dash?, legend?}]
+  // `xs`: vertical lines across the plot at these x (one path; data-points is their count),
+  // each labelled at the top unless it would run into the label before it.
+  // `line: false`: the points alone (with `dots`), no line between them.
   // `gap`: a step in y larger than this starts a new piece of the curve (a joint wrapping
   // through +-180 deg is drawn with a gap, never with a line across the plot).
   // markers: [{x, label, color}]; empty: a sentence saying why there is nothing to plot.
@@ -167,6 +171,7 @@ export class Plot {
     for (const s of series) {
       for (const [x, y] of s.points || []) { xs.push(x); ys.push(y); }
       for (const [x0, x1, y0, y1] of s.rects || []) { xs.push(x0, x1); ys.push(y0, y1); }
+      xs.push(...(s.xs || []));
     }
     let [x0, x1] = o.xRange || extent(xs, 0);
     let [y0, y1] = o.yRange || extent(ys);
@@ -199,11 +204,26 @@ export class Plot {
         el('path', { d, fill: s.color, 'fill-opacity': s.opacity ?? 0.25, stroke: 'none', 'data-series': s.name, 'data-points': s.rects.length }, body);
         continue;
       }
+      if (s.xs) {
+        const d = s.xs.map((x) => `M${X(x).toFixed(1)},${m.t}V${m.t + ph}`).join('');
+        const attrs = { d, fill: 'none', stroke: s.color, 'stroke-width': s.width || 1.2, 'data-series': s.name, 'data-points': s.xs.length };
+        if (s.dash) attrs['stroke-dasharray'] = s.dash;
+        el('path', attrs, body);
+        let last = -Infinity;
+        (s.labels || []).forEach((label, i) => {
+          const px = X(s.xs[i]) + 2;
+          if (px < last + 4) return;
+          // A white halo keeps the label readable over the curves and limit lines under it.
+          el('text', { x: px, y: m.t + 10, 'font-size': 9, 'font-weight': 700, fill: s.color, stroke: '#fff', 'stroke-width': 3, 'paint-order': 'stroke', class: 'vline-label' }, body).textContent = label;
+          last = px + label.length * 5.5;
+        });
+        continue;
+      }
       const pts = decimate(s.points);
       let d = '';
       pts.forEach(([x, y], i) => {
         const jump = i > 0 && s.gap !== undefined && Math.abs(y - pts[i - 1][1]) > s.gap;
-        d += `${i === 0 || jump ? 'M' : 'L'}${X(x).toFixed(1)},${Y(y).toFixed(1)}`;
+        d += `${i === 0 || jump || s.line === false ? 'M' : 'L'}${X(x).toFixed(1)},${Y(y).toFixed(1)}`;
       });
       const attrs = { d, fill: 'none', stroke: s.color, 'stroke-width': s.width || 1.5, 'stroke-linejoin': 'round', 'data-series': s.name, 'data-points': pts.length };
       if (s.dash) attrs['stroke-dasharray'] = s.dash;
@@ -222,7 +242,7 @@ export class Plot {
       else {
         const sw = { x1: lx, x2: lx + 14, y1: ly, y2: ly, stroke: s.color, 'stroke-width': Math.max(2, s.width || 1.5) };
         if (s.dash) sw['stroke-dasharray'] = '4 2';
-        el('line', sw, this.svg);
+        if (s.line !== false) el('line', sw, this.svg);
         if (s.dots) el('circle', { cx: lx + 7, cy: ly, r: 3, fill: s.color }, this.svg);
       }
       el('text', { x: lx + 18, y: ly + 4, 'font-size': 10, class: 'legend' }, this.svg).textContent = s.legend;
