@@ -1,9 +1,13 @@
-//! Point-to-point joint moves: every joint on its own trapezoidal (or triangular) velocity
-//! profile under its velocity and acceleration limits, all stretched to the slowest joint's
-//! time so that they start and stop together. No move between the same two joint vectors
-//! under the same limits is shorter: each joint alone needs its own minimum time. Each joint
-//! moves monotonically from its start to its goal, so a move between two joint vectors within
-//! box limits stays within them.
+//! Point-to-point joint moves. Under velocity and acceleration limits: every joint on its own
+//! trapezoidal (or triangular) velocity profile, all stretched to the slowest joint's time so
+//! that they start and stop together. No move between the same two joint vectors under the
+//! same limits is shorter: each joint alone needs its own minimum time. Under a jerk limit as
+//! well: the joints phase-synchronised on the straight line of joint space, its parameter on
+//! the time-optimal rest-to-rest "double S" profile (7 phases of constant jerk: jerk up,
+//! constant acceleration, jerk down, cruise, and mirrored; Biagiotti & Melchiorri 2008,
+//! section 3.4) under the line's own limits, the tightest joint's for each. Either way each
+//! joint moves monotonically from its start to its goal, so a move between two joint vectors
+//! within box limits stays within them.
 
 use super::topp::RateLimits;
 use crate::kinematics::Joints;
@@ -76,13 +80,117 @@ impl Axis {
     }
 }
 
+/// The time-optimal rest-to-rest profile of a scalar over `distance` under a velocity,
+/// acceleration and jerk limit: 7 phases of constant jerk (Biagiotti & Melchiorri 2008,
+/// eqs. (3.30)-(3.31)), the constant-acceleration or cruise phases of zero length where the
+/// acceleration or the velocity limit is not reached.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DoubleS {
+    distance: f64,
+    /// Each phase's duration (s) and jerk.
+    phases: [(f64, f64); 7],
+    /// Position, velocity and acceleration at each phase's start.
+    starts: [(f64, f64, f64); 7],
+    duration: f64,
+}
+
+impl DoubleS {
+    /// The fastest profile over `distance` (>= 0) at most `v`, `a` and `j`.
+    fn fastest(distance: f64, v: f64, a: f64, j: f64) -> Self {
+        let d = distance;
+        // The acceleration phase up to speed vp: jerk ramps of tj, ta in all.
+        let ramp = |vp: f64| {
+            if vp * j >= a * a {
+                (a / j, a / j + vp / a)
+            } else {
+                let tj = (vp / j).sqrt();
+                (tj, 2.0 * tj)
+            }
+        };
+        let (mut tj, mut ta) = ramp(v);
+        // Accelerating and braking cover v ta together; the cruise the rest.
+        let mut tv = d / v - ta;
+        if tv < 0.0 {
+            // The velocity limit is not reached: the peak is where braking must start.
+            tv = 0.0;
+            if d >= 2.0 * a * a * a / (j * j) {
+                // d = a (ta - tj) ta with tj = a / j.
+                tj = a / j;
+                ta = 0.5 * (tj + (tj * tj + 4.0 * d / a).sqrt());
+            } else {
+                // Nor the acceleration limit: d = 2 j tj^3.
+                tj = (d / (2.0 * j)).cbrt();
+                ta = 2.0 * tj;
+            }
+        }
+        let hold = (ta - 2.0 * tj).max(0.0);
+        let phases = [
+            (tj, j),
+            (hold, 0.0),
+            (tj, -j),
+            (tv, 0.0),
+            (tj, -j),
+            (hold, 0.0),
+            (tj, j),
+        ];
+        let mut starts = [(0.0, 0.0, 0.0); 7];
+        for k in 1..7 {
+            starts[k] = Self::advance(starts[k - 1], phases[k - 1]);
+        }
+        DoubleS {
+            distance: d,
+            phases,
+            starts,
+            duration: phases.iter().map(|p| p.0).sum(),
+        }
+    }
+
+    /// The state `tau` into a phase of jerk `jerk` from `(x, v, a)`.
+    fn advance((x, v, a): (f64, f64, f64), (tau, jerk): (f64, f64)) -> (f64, f64, f64) {
+        (
+            x + v * tau + a * tau * tau / 2.0 + jerk * tau * tau * tau / 6.0,
+            v + a * tau + jerk * tau * tau / 2.0,
+            a + jerk * tau,
+        )
+    }
+
+    /// Position, velocity, acceleration and jerk at `t` (the end, at rest, from the duration
+    /// on).
+    fn at(&self, t: f64) -> (f64, f64, f64, f64) {
+        if t >= self.duration {
+            return (self.distance, 0.0, 0.0, 0.0);
+        }
+        let mut begin = 0.0;
+        for (k, &(length, jerk)) in self.phases.iter().enumerate() {
+            if t < begin + length || k == 6 {
+                let (x, v, a) = Self::advance(self.starts[k], (t - begin, jerk));
+                return (x.clamp(0.0, self.distance), v.max(0.0), a, jerk);
+            }
+            begin += length;
+        }
+        unreachable!("the last phase takes every t before the end")
+    }
+}
+
+/// How the joints of a [`JointMove`] move.
+#[derive(Debug, Clone, PartialEq)]
+enum Profile {
+    /// Each joint on its own trapezoid over the move's duration.
+    Trapezoids([Axis; 7]),
+    /// Every joint on the straight line q = start + s (goal - start), s on `law` (from 0 to
+    /// 1) slowed down by `scale` (>= 1): t of the move is t / scale of the law.
+    Line { law: DoubleS, scale: f64 },
+}
+
 /// A synchronised joint move from rest to rest.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JointMove {
     start: Joints,
     goal: Joints,
     duration: f64,
-    axes: [Axis; 7],
+    /// The acceleration limits a trapezoid move is stretched with.
+    acceleration: Joints,
+    profile: Profile,
 }
 
 /// A joint move's state at one instant.
@@ -120,21 +228,101 @@ impl JointMove {
         JointMove::over(start, goal, limits, duration)
     }
 
+    /// The fastest move from `start` to `goal` under `limits` and the joints' `jerk` limits
+    /// (rad/s^3) that keeps the joints phase-synchronised on the straight line between them
+    /// (every joint at the same fraction of its way at every instant, as Ruckig's phase
+    /// synchronisation): the line's parameter on the double S under the tightest joint's
+    /// velocity, acceleration and jerk per unit of the line.
+    ///
+    /// ```
+    /// use swivel::planning::{JointMove, RateLimits};
+    /// let limits = RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] };
+    /// // 1 rad at 1 rad/s, 2 rad/s^2 and 4 rad/s^3: both limits reached, 1 + 0.5 + 0.5 s.
+    /// let m = JointMove::fastest_jerk_limited([0.0; 7], [1.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0], &limits, &[4.0; 7]);
+    /// assert!((m.duration() - 2.0).abs() < 1e-12);
+    /// assert_eq!(m.at(m.duration()).joints[1], 0.5);
+    /// assert!((m.at(0.5 * m.duration()).joints[1] - 0.25).abs() < 1e-12);
+    /// ```
+    pub fn fastest_jerk_limited(
+        start: Joints,
+        goal: Joints,
+        limits: &RateLimits,
+        jerk: &Joints,
+    ) -> Self {
+        // The line's own limits: joint j at rate r_j per unit of s allows s rates up to r_j
+        // over its distance.
+        let tightest = |rates: &Joints| {
+            (0..7)
+                .filter(|&j| goal[j] != start[j])
+                .map(|j| rates[j] / (goal[j] - start[j]).abs())
+                .fold(f64::INFINITY, f64::min)
+        };
+        let v = tightest(&limits.velocity);
+        let law = if v.is_finite() {
+            DoubleS::fastest(
+                1.0,
+                v,
+                tightest(&limits.acceleration),
+                tightest(jerk),
+            )
+        } else {
+            // Nothing moves.
+            DoubleS::fastest(0.0, 1.0, 1.0, 1.0)
+        };
+        JointMove {
+            start,
+            goal,
+            duration: law.duration,
+            acceleration: limits.acceleration,
+            profile: Profile::Line { law, scale: 1.0 },
+        }
+    }
+
     /// The move from `start` to `goal` over `duration` (at least the fastest's), each joint
-    /// at its full acceleration and the cruise speed that ends it then.
+    /// on its trapezoid at its full acceleration and the cruise speed that ends it then.
     pub fn over(start: Joints, goal: Joints, limits: &RateLimits, duration: f64) -> Self {
         JointMove {
             start,
             goal,
             duration,
-            axes: std::array::from_fn(|j| {
+            acceleration: limits.acceleration,
+            profile: Profile::Trapezoids(std::array::from_fn(|j| {
                 Axis::over(
                     start[j],
                     goal[j] - start[j],
                     limits.acceleration[j],
                     duration,
                 )
-            }),
+            })),
+        }
+    }
+
+    /// The same move over `duration` (at least this one's): trapezoids at full acceleration
+    /// with a slower cruise, or the jerk-limited line slowed down uniformly in time (its
+    /// velocities, accelerations and jerks divided by the stretch, its square and cube).
+    pub fn stretched(&self, duration: f64) -> Self {
+        match &self.profile {
+            Profile::Trapezoids(_) => JointMove::over(
+                self.start,
+                self.goal,
+                &RateLimits {
+                    velocity: [f64::INFINITY; 7],
+                    acceleration: self.acceleration,
+                },
+                duration,
+            ),
+            Profile::Line { law, .. } => JointMove {
+                duration,
+                profile: Profile::Line {
+                    law: *law,
+                    scale: if law.duration > 0.0 {
+                        duration / law.duration
+                    } else {
+                        1.0
+                    },
+                },
+                ..self.clone()
+            },
         }
     }
 
@@ -161,8 +349,22 @@ impl JointMove {
             velocities: [0.0; 7],
             accelerations: [0.0; 7],
         };
-        for (j, axis) in self.axes.iter().enumerate() {
-            (out.joints[j], out.velocities[j], out.accelerations[j]) = axis.at(t, self.duration);
+        match &self.profile {
+            Profile::Trapezoids(axes) => {
+                for (j, axis) in axes.iter().enumerate() {
+                    (out.joints[j], out.velocities[j], out.accelerations[j]) =
+                        axis.at(t, self.duration);
+                }
+            }
+            Profile::Line { law, scale } => {
+                let (s, v, a, _) = law.at(t / scale);
+                for j in 0..7 {
+                    let d = self.goal[j] - self.start[j];
+                    out.joints[j] = self.start[j] + s * d;
+                    out.velocities[j] = d * v / scale;
+                    out.accelerations[j] = d * a / (scale * scale);
+                }
+            }
         }
         if t >= self.duration {
             out.joints = self.goal;
@@ -277,5 +479,168 @@ mod tests {
         assert!(
             slow.at(0.5 * slow.duration()).velocities[0] < m.at(0.5 * m.duration()).velocities[0]
         );
+    }
+
+    const JERK: Joints = [6.0, 5.0, 10.0, 12.0, 20.0, 30.0, 40.0];
+
+    /// The fastest rest-to-rest time of a scalar over `distance` under `v`, `a`, `j`, by
+    /// simulation independent of the closed form: the accelerating half is bang-bang in jerk
+    /// (full jerk up, hold at `a` if reached, full jerk down just early enough to level off at
+    /// the peak speed), integrated in steps of `dt`; the peak speed is the highest (at most `v`)
+    /// whose accelerating half covers at most half the distance (by bisection), braking the
+    /// mirror image of it, and a cruise at the peak covers the rest.
+    fn simulated_double_s(distance: f64, v: f64, a: f64, j: f64, dt: f64) -> f64 {
+        let half = |peak: f64| {
+            let (mut x, mut speed, mut acc, mut t) = (0.0, 0.0, 0.0, 0.0);
+            loop {
+                // Levelling off from here takes acc^2 / (2 j) more speed.
+                let jerk = if speed + acc * acc / (2.0 * j) >= peak {
+                    -j
+                } else if acc >= a {
+                    0.0
+                } else {
+                    j
+                };
+                let next = (acc + jerk * dt).min(a);
+                if jerk < 0.0 && next <= 0.0 {
+                    return (x, t);
+                }
+                x += speed * dt + 0.5 * acc * dt * dt;
+                speed += 0.5 * (acc + next) * dt;
+                acc = next;
+                t += dt;
+            }
+        };
+        let (x, t) = half(v);
+        let (peak, x, t) = if 2.0 * x <= distance {
+            (v, x, t)
+        } else {
+            let (mut lo, mut hi) = (0.0, v);
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                if 2.0 * half(mid).0 <= distance {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            let (x, t) = half(lo);
+            (lo, x, t)
+        };
+        2.0 * t + (distance - 2.0 * x) / peak
+    }
+
+    #[test]
+    fn the_double_s_takes_the_simulated_optimum_in_all_four_cases() {
+        // (distance, v, a, j): both limits reached; the velocity limit not reached; the
+        // acceleration limit not reached (v j < a^2); neither.
+        for (d, v, a, j) in [
+            (2.0, 1.0, 2.0, 8.0),
+            (0.3, 1.0, 2.0, 8.0),
+            (2.0, 0.5, 2.0, 4.0),
+            (0.05, 1.0, 2.0, 8.0),
+        ] {
+            let law = DoubleS::fastest(d, v, a, j);
+            let want = simulated_double_s(d, v, a, j, 1e-5);
+            assert!(
+                (law.duration - want).abs() < 1e-3 * want,
+                "{d} {v} {a} {j}: {} against {want}",
+                law.duration
+            );
+            let (end, ..) = law.at(law.duration * (1.0 - 1e-12));
+            assert!((end - d).abs() < 1e-9, "{end} against {d}");
+        }
+        // The cases are what they claim: the hold and cruise phases of zero length or not.
+        let hold = |d, v, a, j| DoubleS::fastest(d, v, a, j).phases[1].0;
+        let cruise = |d, v, a, j| DoubleS::fastest(d, v, a, j).phases[3].0;
+        assert!(hold(2.0, 1.0, 2.0, 8.0) > 0.0 && cruise(2.0, 1.0, 2.0, 8.0) > 0.0);
+        assert!(hold(0.3, 1.0, 2.0, 8.0) > 0.0 && cruise(0.3, 1.0, 2.0, 8.0) == 0.0);
+        assert!(hold(2.0, 0.5, 2.0, 4.0) == 0.0 && cruise(2.0, 0.5, 2.0, 4.0) > 0.0);
+        assert!(hold(0.05, 1.0, 2.0, 8.0) == 0.0 && cruise(0.05, 1.0, 2.0, 8.0) == 0.0);
+    }
+
+    #[test]
+    fn a_jerk_limited_move_is_the_simulated_optimum_of_its_straight_line() {
+        let start = [0.1, -0.4, 0.0, 1.0, 0.2, -0.3, 0.0];
+        for goal in [
+            [1.3, 0.2, 0.05, -0.5, 0.2, 1.6, -2.5],
+            [0.15, -0.38, 0.0, 1.0, 0.2, -0.3, 0.01],
+        ] {
+            let m = JointMove::fastest_jerk_limited(start, goal, &LIMITS, &JERK);
+            // The line's limits per unit of s, the tightest joint's, worked out here again.
+            let per = |rates: &Joints| {
+                (0..7)
+                    .filter(|&j| goal[j] != start[j])
+                    .map(|j| rates[j] / (goal[j] - start[j]).abs())
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let want = simulated_double_s(
+                1.0,
+                per(&LIMITS.velocity),
+                per(&LIMITS.acceleration),
+                per(&JERK),
+                1e-5,
+            );
+            assert!(
+                (m.duration() - want).abs() < 1e-3 * want,
+                "{} against {want}",
+                m.duration()
+            );
+            // Never faster than the velocity and acceleration optimum without jerk.
+            assert!(m.duration() > JointMove::fastest(start, goal, &LIMITS).duration());
+        }
+    }
+
+    #[test]
+    fn a_jerk_limited_move_keeps_every_limit_at_every_sample_by_differences() {
+        let start = [0.1, -0.4, 0.0, 1.0, 0.2, -0.3, 0.0];
+        let goal = [1.3, 0.2, 0.05, -0.5, 0.2, 1.6, -2.5];
+        let fastest = JointMove::fastest_jerk_limited(start, goal, &LIMITS, &JERK);
+        for m in [fastest.clone(), fastest.stretched(1.3 * fastest.duration())] {
+            let dt = 1e-3;
+            let n = (m.duration() / dt).ceil() as usize;
+            let q = |t: f64| m.at(t).joints;
+            let mut most = [0.0f64; 7];
+            for k in 0..=n + 2 {
+                let t = k as f64 * dt;
+                let here = m.at(t);
+                let (before, after) = (q(t - dt), q(t + dt));
+                let further = q(t + 2.0 * dt);
+                for j in 0..7 {
+                    let (lo, hi) = (start[j].min(goal[j]), start[j].max(goal[j]));
+                    assert!(here.joints[j] >= lo - 1e-12 && here.joints[j] <= hi + 1e-12);
+                    assert!(here.velocities[j].abs() <= LIMITS.velocity[j] * (1.0 + 1e-9));
+                    assert!(here.accelerations[j].abs() <= LIMITS.acceleration[j] * (1.0 + 1e-9));
+                    let dv = (after[j] - before[j]) / (2.0 * dt);
+                    let da = (after[j] - 2.0 * here.joints[j] + before[j]) / (dt * dt);
+                    // The third central difference at t + dt / 2.
+                    let dj = (further[j] - 3.0 * after[j] + 3.0 * here.joints[j] - before[j])
+                        / (dt * dt * dt);
+                    assert!(dv.abs() <= LIMITS.velocity[j] * (1.0 + 1e-9), "{t} {j}");
+                    assert!(da.abs() <= LIMITS.acceleration[j] * (1.0 + 1e-6), "{t} {j}");
+                    assert!(dj.abs() <= JERK[j] * (1.0 + 1e-5), "{t} {j}: {dj}");
+                    assert!((dv - here.velocities[j]).abs() < 1e-4, "{t} {j}");
+                    most[j] = most[j].max(dj.abs() / JERK[j]);
+                }
+            }
+            // Somewhere a joint's jerk is at its limit (to the differences' smoothing), when
+            // the move is the fastest.
+            let tightest = most.iter().copied().fold(0.0, f64::max);
+            if m.duration() == fastest.duration() {
+                assert!(tightest > 0.99, "{most:?}");
+            } else {
+                assert!(tightest < 1.0 / 1.3f64.powi(3) * 1.001, "{most:?}");
+            }
+            // Start and stop together: every moving joint moves just after the start and
+            // just before the end, and is at rest at both.
+            let (early, late) = (m.at(dt), m.at(m.duration() - dt));
+            for j in (0..7).filter(|&j| goal[j] != start[j]) {
+                assert!(early.velocities[j].abs() > 0.0 && late.velocities[j].abs() > 0.0);
+            }
+            assert_eq!(m.at(0.0).velocities, [0.0; 7]);
+            assert_eq!(m.at(m.duration()).velocities, [0.0; 7]);
+            assert_eq!(m.at(m.duration()).accelerations, [0.0; 7]);
+            assert_eq!(m.at(m.duration()).joints, goal);
+        }
     }
 }
