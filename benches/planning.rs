@@ -128,6 +128,8 @@ fn sequences(c: &mut Criterion) {
             velocity: [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1],
             acceleration: [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0],
         },
+        jerk: None,
+        cartesian: Default::default(),
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
     };

@@ -55,6 +55,8 @@ fn pick_and_place(sample_time: f64) -> SequenceRequest {
             },
         ],
         limits: LIMITS,
+        jerk: None,
+        cartesian: Default::default(),
         sample_time,
         elbow_constraints: ElbowConstraints::none(),
     }
@@ -253,6 +255,8 @@ fn a_lin_takes_the_phase_plane_optimum_within_two_percent() {
             goal: Target::Pose(goal),
         }],
         limits: LIMITS,
+        jerk: None,
+        cartesian: Default::default(),
         sample_time: 0.001,
         elbow_constraints: ElbowConstraints::none(),
     };
@@ -287,6 +291,8 @@ fn a_ptp_moves_every_joint_together_in_the_slowest_joints_minimum_time() {
             configuration: None,
         }],
         limits: LIMITS,
+        jerk: None,
+        cartesian: Default::default(),
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
     };
@@ -332,6 +338,8 @@ fn a_ptp_to_a_pose_in_another_configuration_gets_there() {
             configuration: Some(wanted),
         }],
         limits: LIMITS,
+        jerk: None,
+        cartesian: Default::default(),
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
     };
@@ -421,6 +429,8 @@ fn a_sequence_over_the_shoulder_singularity_stays_continuous_and_within_limits()
             },
         ],
         limits: LIMITS,
+        jerk: None,
+        cartesian: Default::default(),
         sample_time: dt,
         elbow_constraints: ElbowConstraints::none(),
     };

@@ -84,6 +84,19 @@ pub fn acceleration_limits_schema() -> utoipa::openapi::Array {
     rates_schema("rad/s^2")
 }
 
+/// Schema of optional joint jerk limits: null, or seven numbers in [1e-6, 1e6] rad/s^3.
+pub fn jerk_limits_schema() -> utoipa::openapi::Array {
+    rates_schema("rad/s^3")
+}
+
+/// Schema of the largest joint jerks: seven numbers (rad/s^3).
+pub fn jerks_schema() -> utoipa::openapi::Array {
+    seven(
+        "largest |change of d2q/dt2| between two waypoints over the sample time, per joint (rad/s^3)",
+        Null::Refused,
+    )
+}
+
 /// Schema of optional per-joint rate limits in `unit`: null, or seven numbers in [1e-6, 1e6].
 fn rates_schema(unit: &str) -> utoipa::openapi::Array {
     let within = ObjectBuilder::new()

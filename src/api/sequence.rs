@@ -17,15 +17,15 @@ use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
 use super::formats::{JointTrajectory, JointTrajectoryPoint, RosDuration};
 use super::robot::RobotDto;
-use super::schemas::{accelerations_schema, velocities_schema};
+use super::schemas::{accelerations_schema, jerk_limits_schema, jerks_schema, velocities_schema};
 use super::trajectories::{
     LineEnd, LineEndDto, PlanFormat, SummaryDto, WaypointDto, held_until_sent,
 };
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
-    DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind, SegmentSummary,
-    SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target, sample_sequence,
-    time_sequence,
+    CartesianLimits, DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind,
+    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target,
+    sample_sequence, time_sequence,
 };
 
 /// One segment of a sequence, by its `type`.
@@ -49,7 +49,7 @@ pub enum SegmentDto {
     },
 }
 
-/// Joint velocity and acceleration limits of the sequence.
+/// Joint velocity, acceleration and jerk limits of the sequence, and the TCP's.
 #[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LimitsDto {
@@ -61,6 +61,31 @@ pub struct LimitsDto {
     /// `joint_acceleration_limits`; required if it has none.
     #[schema(schema_with = accelerations_schema)]
     pub joint_acceleration: Option<[f64; 7]>,
+    /// Largest |d3q/dt3| per joint (rad/s^3), within [1e-6, 1e6]. Given, PTP segments move
+    /// on the time-optimal jerk-limited profile of their joint-space straight line, and LIN
+    /// segments on their time-optimal timing smoothed (a moving average of s(t)) and slowed
+    /// down until the jerk holds too. Default: no jerk limit.
+    #[schema(schema_with = jerk_limits_schema)]
+    pub joint_jerk: Option<[f64; 7]>,
+    /// Largest TCP speed on LIN segments (m/s), within [1e-6, 1e6]. Default: none.
+    #[schema(minimum = 1e-6, maximum = 1e6)]
+    pub cartesian_velocity: Option<f64>,
+    /// Largest TCP acceleration on LIN segments (m/s^2), within [1e-6, 1e6]. Default: none.
+    #[schema(minimum = 1e-6, maximum = 1e6)]
+    pub cartesian_acceleration: Option<f64>,
+}
+
+/// Figures of merit of a sequence: the line endpoint's, and the jerk under a jerk limit.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct SequenceSummaryDto {
+    /// The line endpoint's figures of merit.
+    #[serde(flatten)]
+    pub summary: SummaryDto,
+    /// Under `limits.joint_jerk` only: the largest |change of acceleration| between two
+    /// waypoints over `sample_time`, per joint (rad/s^3), within the limit.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(schema_with = jerks_schema)]
+    pub max_joint_jerk: Option<[f64; 7]>,
 }
 
 /// A sequence planning request.
@@ -74,7 +99,7 @@ pub struct SequenceRequestDto {
     pub start: LineEndDto,
     /// The segments, 1 to 100, each from where the last one stopped.
     pub segments: Vec<SegmentDto>,
-    /// Joint velocity and acceleration limits.
+    /// Joint velocity, acceleration and jerk limits, TCP speed and acceleration limits.
     pub limits: Option<LimitsDto>,
     /// Time between waypoints (s), within [0.0001, 1] (default 0.004).
     #[schema(minimum = 0.0001, maximum = 1.0)]
@@ -150,7 +175,7 @@ pub struct SequenceResponse {
     #[schema(value_type = Vec<SequenceWaypointDto>)]
     pub waypoints: SequenceWaypoints,
     /// Figures of merit over all waypoints (`path_length` and `rotation_angle` along them).
-    pub summary: SummaryDto,
+    pub summary: SequenceSummaryDto,
     /// Each segment.
     pub segments: Vec<SegmentSummaryDto>,
 }
@@ -269,6 +294,11 @@ impl SequenceRequestDto {
                 velocity,
                 acceleration,
             },
+            jerk: limits.joint_jerk,
+            cartesian: CartesianLimits {
+                velocity: limits.cartesian_velocity,
+                acceleration: limits.cartesian_acceleration,
+            },
             sample_time: self.sample_time.unwrap_or(DEFAULT_SAMPLE_TIME),
             elbow_constraints,
         };
@@ -355,7 +385,10 @@ pub fn response(
         configuration: plan.configuration.into(),
         duration: plan.duration,
         warnings: warnings(warnings_in),
-        summary: SummaryDto::from(&plan.summary),
+        summary: SequenceSummaryDto {
+            summary: SummaryDto::from(&plan.summary),
+            max_joint_jerk: plan.max_joint_jerk,
+        },
         segments: plan.segments.iter().map(SegmentSummaryDto::from).collect(),
         waypoints: SequenceWaypoints(plan.waypoints),
     }

@@ -58,4 +58,7 @@ pub use sequence::{
     TimedSequence, plan_sequence, sample_sequence, time_sequence,
 };
 pub use time_law::TimeLaw;
-pub use topp::{PathPoint, PathState, RateLimits, Timing, topp};
+pub use topp::{
+    CartesianLimits, PathPoint, PathState, RateLimits, TcpPath, TcpRates, Timing, smooth, topp,
+    topp_jerk_limited, topp_limited,
+};

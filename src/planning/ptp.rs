@@ -259,12 +259,7 @@ impl JointMove {
         };
         let v = tightest(&limits.velocity);
         let law = if v.is_finite() {
-            DoubleS::fastest(
-                1.0,
-                v,
-                tightest(&limits.acceleration),
-                tightest(jerk),
-            )
+            DoubleS::fastest(1.0, v, tightest(&limits.acceleration), tightest(jerk))
         } else {
             // Nothing moves.
             DoubleS::fastest(0.0, 1.0, 1.0, 1.0)

@@ -20,7 +20,10 @@ use super::request::{LineRequest, MAX_WAYPOINTS};
 use super::robot::plan_robot;
 use super::search::singularity_measure;
 use super::time_law::TimeLaw;
-use super::topp::{PathPoint, RateLimits, Timing, topp};
+use super::topp::{
+    CartesianLimits, PathPoint, PathState, RateLimits, TcpPath, TcpRates, Timing,
+    topp_jerk_limited, topp_limited,
+};
 use crate::kinematics::{
     Configuration, ElbowConstraints, JointLimits, Joints, LIMIT_TOLERANCE, NoSolution, Pose, Robot,
     arm_plane_angle, rotation_angle, wrap_to_circle,
@@ -95,6 +98,11 @@ pub struct SequenceRequest {
     pub segments: Vec<Segment>,
     /// The joint velocity and acceleration limits.
     pub limits: RateLimits,
+    /// The joints' jerk limits (rad/s^3), if any: PTP segments then move on the jerk-limited
+    /// double S, LIN segments on a smoothed timing.
+    pub jerk: Option<Joints>,
+    /// The TCP's speed and acceleration limits on LIN segments.
+    pub cartesian: CartesianLimits,
     /// Time between samples (s).
     pub sample_time: f64,
     /// Constraints on the elbow and the links (world frame), kept on every LIN segment as the
@@ -200,6 +208,10 @@ pub struct SequencePlan {
     pub summary: Summary,
     /// Its configuration at the end.
     pub configuration: Configuration,
+    /// Under a jerk limit, the largest |change of acceleration| between two waypoints over
+    /// the sample time, per joint (rad/s^3): the mean jerk over that sample, at most the
+    /// largest jerk.
+    pub max_joint_jerk: Option<Joints>,
 }
 
 /// A segment planned and timed, not yet sampled.
@@ -214,6 +226,8 @@ enum Timed {
         /// timing's s).
         request: Box<LineRequest>,
         timing: Timing,
+        /// The TCP's rates on the timing's grid.
+        tcp: Vec<TcpRates>,
         configuration: Configuration,
     },
 }
@@ -232,6 +246,8 @@ impl Timed {
 pub struct TimedSequence {
     segments: Vec<Timed>,
     limits: RateLimits,
+    jerk: Option<Joints>,
+    cartesian: CartesianLimits,
     sample_time: f64,
 }
 
@@ -303,7 +319,10 @@ impl SequenceRequest {
         for (what, limits) in [
             ("limits/joint_velocity", self.limits.velocity),
             ("limits/joint_acceleration", self.limits.acceleration),
-        ] {
+        ]
+        .into_iter()
+        .chain(self.jerk.map(|j| ("limits/joint_jerk", j)))
+        {
             if let Some(j) = limits
                 .iter()
                 .position(|v| !(super::MIN_RATE..=super::MAX_RATE).contains(v))
@@ -315,6 +334,21 @@ impl SequenceRequest {
                         super::MIN_RATE,
                         super::MAX_RATE,
                         limits[j]
+                    ),
+                );
+            }
+        }
+        for (what, limit) in [
+            ("limits/cartesian_velocity", self.cartesian.velocity),
+            ("limits/cartesian_acceleration", self.cartesian.acceleration),
+        ] {
+            if let Some(v) = limit.filter(|v| !(super::MIN_RATE..=super::MAX_RATE).contains(v)) {
+                return invalid(
+                    what,
+                    format!(
+                        "must be within [{:e}, {:e}], got {v:?}",
+                        super::MIN_RATE,
+                        super::MAX_RATE,
                     ),
                 );
             }
@@ -457,6 +491,19 @@ fn grid(plan: &Plan) -> Vec<PathPoint> {
         .collect()
 }
 
+/// The TCP's rates on a LIN's grid: its position is linear in the line's s (the grid's, see
+/// [`super::LinePath`]), so |dp/ds| is the line's length and d2p/ds2 is 0.
+fn tcp_rates(request: &LineRequest, grid: &[PathPoint]) -> Vec<TcpRates> {
+    let length = (request.goal.position - request.start.position).norm();
+    grid.iter()
+        .map(|p| TcpRates {
+            s: p.s,
+            first: length,
+            second: 0.0,
+        })
+        .collect()
+}
+
 /// Plan each segment of `req` on a grid and time it (the first phase).
 pub fn time_sequence(
     robot: &Robot,
@@ -482,7 +529,10 @@ pub fn time_sequence(
                 };
                 let goal = ptp_goal(robot, i, &goal, configuration, &from)?;
                 let goal = nearest_turn(robot.limits(), &from, &goal);
-                let motion = JointMove::fastest(from, goal, &req.limits);
+                let motion = match &req.jerk {
+                    Some(jerk) => JointMove::fastest_jerk_limited(from, goal, &req.limits, jerk),
+                    None => JointMove::fastest(from, goal, &req.limits),
+                };
                 let timed = Timed::Ptp {
                     motion: Box::new(motion),
                     configuration: configuration_of(robot, &goal),
@@ -494,7 +544,18 @@ pub fn time_sequence(
                 let plan = plan_robot(robot, &request, cancel).map_err(|e| located(i, e))?;
                 // The grid is the line planner's (strictly increasing s): TOPP refuses only a
                 // path that a joint's limits hold still, said of the segment.
-                let timing = topp(&grid(&plan), &req.limits).map_err(|e| match e {
+                let grid = grid(&plan);
+                let tcp = tcp_rates(&request, &grid);
+                let path = TcpPath {
+                    limits: req.cartesian,
+                    rates: &tcp,
+                };
+                let path = req.cartesian.any().then_some(&path);
+                let timing = match &req.jerk {
+                    Some(jerk) => topp_jerk_limited(&grid, &req.limits, jerk, path),
+                    None => topp_limited(&grid, &req.limits, path),
+                }
+                .map_err(|e| match e {
                     PlanError::Invalid { detail, .. } => SequenceError::Invalid {
                         what: format!("segments/{i}"),
                         detail,
@@ -509,6 +570,7 @@ pub fn time_sequence(
                 let timed = Timed::Lin {
                     request: Box::new(request),
                     timing,
+                    tcp,
                     configuration: plan.configuration,
                 };
                 (timed, end)
@@ -520,6 +582,8 @@ pub fn time_sequence(
     let timed = TimedSequence {
         segments,
         limits: req.limits,
+        jerk: req.jerk,
+        cartesian: req.cartesian,
         sample_time: req.sample_time,
     };
     let samples = timed.samples();
@@ -566,15 +630,9 @@ struct Samples {
 }
 
 /// A PTP's samples over `steps` samples of `dt`: the move stretched to end on a sample.
-fn ptp_samples(
-    robot: &Robot,
-    motion: &JointMove,
-    limits: &RateLimits,
-    steps: usize,
-    dt: f64,
-) -> Samples {
+fn ptp_samples(robot: &Robot, motion: &JointMove, steps: usize, dt: f64) -> Samples {
     let duration = steps as f64 * dt;
-    let motion = JointMove::over(*motion.start(), *motion.goal(), limits, duration);
+    let motion = motion.stretched(duration);
     let waypoints = (0..=steps)
         .map(|k| {
             let t = if k == steps { duration } else { k as f64 * dt };
@@ -624,13 +682,23 @@ fn joint_waypoint(
     }
 }
 
+/// The limits a LIN's samples are checked against.
+struct SampleLimits<'a> {
+    rates: &'a RateLimits,
+    jerk: Option<&'a Joints>,
+    cartesian: &'a CartesianLimits,
+    /// The TCP's rates on the line's grid.
+    tcp: &'a [TcpRates],
+}
+
 /// A LIN's samples: the line planned again at the timing's s every `dt`, over `steps`
-/// samples, stretched until no sample exceeds a limit.
+/// samples, stretched until no sample exceeds a limit (a jerk limit by the change of the
+/// samples' accelerations over `dt`, the TCP's by its rates).
 fn lin_samples(
     robot: &Robot,
     request: &LineRequest,
     timing: &Timing,
-    limits: &RateLimits,
+    limits: &SampleLimits,
     dt: f64,
     segment: usize,
     cancel: &AtomicBool,
@@ -671,14 +739,19 @@ fn lin_samples(
             .zip(&states)
             .enumerate()
             .map(|(k, (w, state))| {
-                let state = super::topp::PathState {
+                let state = PathState {
                     s: state.s,
                     speed: state.speed / scale,
                     acceleration: state.acceleration / (scale * scale),
+                    jerk: state.jerk / (scale * scale * scale),
                 };
                 let (velocities, accelerations) =
                     state.joint_rates(&w.velocities, &w.accelerations);
-                excess = excess.max(limits.excess(&velocities, &accelerations));
+                excess = excess.max(limits.rates.excess(&velocities, &accelerations));
+                if limits.cartesian.any() {
+                    let tcp = TcpRates::at(limits.tcp, state.s);
+                    excess = excess.max(limits.cartesian.excess(&tcp, &state));
+                }
                 Waypoint {
                     t: if k == steps { duration } else { k as f64 * dt },
                     velocities,
@@ -687,6 +760,9 @@ fn lin_samples(
                 }
             })
             .collect();
+        if let Some(jerk) = limits.jerk {
+            excess = excess.max(jerk_excess(&waypoints, jerk, dt));
+        }
         if excess <= 1.0 {
             return Ok(Samples {
                 waypoints,
@@ -703,6 +779,30 @@ fn lin_samples(
             "the line's samples exceed the joint limits after {STRETCHES} stretches: its joint path turns faster than its {GRID} grid points resolve"
         ),
     })
+}
+
+/// The largest |change of acceleration| over `dt` between consecutive `waypoints`, per joint.
+fn max_jerks<'a>(waypoints: impl Iterator<Item = &'a Waypoint>, dt: f64) -> Joints {
+    let mut most = [0.0f64; 7];
+    let mut before: Option<&Waypoint> = None;
+    for w in waypoints {
+        if let Some(b) = before {
+            for (j, m) in most.iter_mut().enumerate() {
+                *m = m.max((w.accelerations[j] - b.accelerations[j]).abs() / dt);
+            }
+        }
+        before = Some(w);
+    }
+    most
+}
+
+/// The cube root of the largest ratio of a joint's jerk between `waypoints` (the change of
+/// acceleration over `dt`) to its limit: time stretched by it brings the jerks within.
+fn jerk_excess(waypoints: &[Waypoint], jerk: &Joints, dt: f64) -> f64 {
+    let most = max_jerks(waypoints.iter(), dt);
+    (0..7)
+        .map(|j| (most[j] / jerk[j]).cbrt())
+        .fold(0.0, f64::max)
 }
 
 /// Sample a timed sequence every `sample_time` (the second phase): each segment's duration
@@ -723,10 +823,13 @@ pub fn sample_sequence(
         let samples = match segment {
             Timed::Ptp { motion, .. } => {
                 let steps = steps(motion.duration(), dt);
-                ptp_samples(robot, motion, &timed.limits, steps, dt)
+                ptp_samples(robot, motion, steps, dt)
             }
             Timed::Lin {
-                request, timing, ..
+                request,
+                timing,
+                tcp,
+                ..
             } => {
                 let mut request = LineRequest::clone(request);
                 if let Some(q) = previous_end {
@@ -743,7 +846,13 @@ pub fn sample_sequence(
                         max_orientation_error: 0.0,
                     }
                 } else {
-                    lin_samples(robot, &request, timing, &timed.limits, dt, i, cancel)?
+                    let limits = SampleLimits {
+                        rates: &timed.limits,
+                        jerk: timed.jerk.as_ref(),
+                        cartesian: &timed.cartesian,
+                        tcp,
+                    };
+                    lin_samples(robot, &request, timing, &limits, dt, i, cancel)?
                 }
             }
         };
@@ -783,12 +892,16 @@ pub fn sample_sequence(
     }
     let summary = summary(robot, &waypoints, position_error, orientation_error);
     let configuration = segments[segments.len() - 1].configuration;
+    let max_joint_jerk = timed
+        .jerk
+        .map(|_| max_jerks(waypoints.iter().map(|w| &w.waypoint), dt));
     Ok(SequencePlan {
         duration: start_time,
         waypoints,
         segments,
         summary,
         configuration,
+        max_joint_jerk,
     })
 }
 
@@ -809,6 +922,8 @@ pub fn sample_sequence(
 ///         Segment::Ptp { goal: Target::Joints(start), configuration: None },
 ///     ],
 ///     limits: RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] },
+///     jerk: None,
+///     cartesian: Default::default(),
 ///     sample_time: 0.004,
 ///     elbow_constraints: swivel::kinematics::ElbowConstraints::none(),
 /// };

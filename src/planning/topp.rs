@@ -4,6 +4,14 @@
 //! which the path can still stop at its end), then a forward pass takes the largest path
 //! acceleration that stays in them. Between grid points the path acceleration is constant, so
 //! x is linear in s and s(t) is a parabola: the timing is exact between the grid points.
+//!
+//! TCP speed and acceleration limits join the joints' as constraints of the same form (see
+//! [`TcpPath`]). A jerk limit cannot: the time-optimal path acceleration switches between its
+//! bounds, so the joints' jerk is unbounded there. [`smooth`] averages s(t) over a sliding
+//! window (a moving-average filter, as CNC interpolators smooth their feed), which bounds the
+//! path's jerk by the range of its acceleration over the window's width, then slows the result
+//! down uniformly in time until every joint's velocity, acceleration and jerk (and the TCP's
+//! limits) hold; of the windows it tries it keeps the one with the shortest result.
 
 use super::error::PlanError;
 use crate::kinematics::Joints;
@@ -53,6 +61,77 @@ impl RateLimits {
     }
 }
 
+/// The TCP's rates at one point of the path's grid: the norms of its position's derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TcpRates {
+    /// The path parameter (the grid's).
+    pub s: f64,
+    /// |dp/ds| (m per unit of s).
+    pub first: f64,
+    /// |d2p/ds2|.
+    pub second: f64,
+}
+
+/// TCP speed and acceleration limits, each optional.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CartesianLimits {
+    /// Largest TCP speed |dp/dt| (m/s).
+    pub velocity: Option<f64>,
+    /// Largest TCP acceleration |d2p/dt2| (m/s^2).
+    pub acceleration: Option<f64>,
+}
+
+/// The TCP limits of a path and the TCP's rates at each of its grid points (the same s).
+///
+/// The speed is |p'| ds/dt exactly; the acceleration p' d2s/dt2 + p'' (ds/dt)^2 is bounded
+/// by its conservative linear form |p'| |d2s/dt2| + |p''| (ds/dt)^2 <= a (the triangle
+/// inequality), which is exact on a straight line (p'' = 0) and keeps TOPP's constraints
+/// linear in (x, u) elsewhere.
+#[derive(Debug, Clone, Copy)]
+pub struct TcpPath<'a> {
+    /// The limits.
+    pub limits: CartesianLimits,
+    /// The TCP's rates, one per grid point.
+    pub rates: &'a [TcpRates],
+}
+
+impl TcpRates {
+    /// The rates at `s` on `rates` (sorted by s, at least one), linear between its points.
+    pub fn at(rates: &[TcpRates], s: f64) -> TcpRates {
+        let n = rates.len();
+        if n < 2 {
+            return TcpRates { s, ..rates[0] };
+        }
+        let i = rates.partition_point(|r| r.s <= s).clamp(1, n - 1) - 1;
+        let (a, b) = (&rates[i], &rates[i + 1]);
+        let f = ((s - a.s) / (b.s - a.s)).clamp(0.0, 1.0);
+        TcpRates {
+            s,
+            first: a.first + f * (b.first - a.first),
+            second: a.second + f * (b.second - a.second),
+        }
+    }
+}
+
+impl CartesianLimits {
+    /// Whether any is given.
+    pub fn any(&self) -> bool {
+        self.velocity.is_some() || self.acceleration.is_some()
+    }
+
+    /// The largest ratio of the TCP's speed to its limit and of the square root of its
+    /// acceleration (the conservative form) to its limit's, at `state` where the TCP's rates
+    /// are `tcp`: as [`RateLimits::excess`], time stretched by it brings both within.
+    pub fn excess(&self, tcp: &TcpRates, state: &PathState) -> f64 {
+        let speed = tcp.first * state.speed.abs();
+        let acceleration =
+            tcp.first * state.acceleration.abs() + tcp.second * state.speed * state.speed;
+        let v = self.velocity.map_or(0.0, |v| speed / v);
+        let a = self.acceleration.map_or(0.0, |a| (acceleration / a).sqrt());
+        v.max(a)
+    }
+}
+
 /// Where a timed path is at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PathState {
@@ -62,6 +141,9 @@ pub struct PathState {
     pub speed: f64,
     /// d2s/dt2.
     pub acceleration: f64,
+    /// d3s/dt3: 0 but for a smoothed timing (a time-optimal one's jerk is impulses where its
+    /// acceleration switches).
+    pub jerk: f64,
 }
 
 impl PathState {
@@ -73,6 +155,15 @@ impl PathState {
             first.map(|d| d * v),
             std::array::from_fn(|j| second[j] * v * v + first[j] * self.acceleration),
         )
+    }
+
+    /// The joints' jerks at this state, from the path's rates there (`third`: d3q/ds3):
+    /// d3q/dt3 = q''' (ds/dt)^3 + 3 q'' ds/dt d2s/dt2 + q' d3s/dt3.
+    pub fn joint_jerks(&self, first: &Joints, second: &Joints, third: &Joints) -> Joints {
+        let (v, a) = (self.speed, self.acceleration);
+        std::array::from_fn(|j| {
+            third[j] * v * v * v + 3.0 * second[j] * v * a + first[j] * self.jerk
+        })
     }
 }
 
@@ -87,6 +178,22 @@ pub struct Timing {
     u: Vec<f64>,
     /// The time at each grid point (s).
     t: Vec<f64>,
+    /// The moving average that smooths it, if any.
+    filter: Option<Filter>,
+}
+
+/// A moving average of a timing's s(t) over a window of `width` (in the timing's time), the
+/// result slowed down by `scale`: at time t it is the mean of s over [tau - width, tau] with
+/// tau = t / scale, s at rest at its ends outside [0, duration]. Its speed, acceleration and
+/// jerk are the differences of s, ds/dt and d2s/dt2 across the window over its width (divided
+/// by scale, its square and its cube): the jerk is at most the range of the path acceleration
+/// over the width.
+#[derive(Debug, Clone, PartialEq)]
+struct Filter {
+    width: f64,
+    scale: f64,
+    /// The integral of s over time from 0 to each grid point's time.
+    integral: Vec<f64>,
 }
 
 /// A straight piece of a lower or upper bound on the path acceleration u as a function of the
@@ -117,11 +224,55 @@ impl Bounds {
     /// first-order constraints a u + b x + c in C), and the acceleration bounds at `next` too,
     /// where the same u reaches x + 2 delta u (toppra's "interpolation" discretisation): the
     /// limits then hold to second order in the spacing between the points, not first.
-    fn new(p: &PathPoint, next: &PathPoint, limits: &RateLimits) -> Self {
+    fn new(
+        p: &PathPoint,
+        next: &PathPoint,
+        limits: &RateLimits,
+        tcp: Option<(&CartesianLimits, &TcpRates, &TcpRates)>,
+        cap: f64,
+    ) -> Self {
         let h = 2.0 * (next.s - p.s);
-        let mut x_max = SPEED_CAP;
-        let mut lower = Vec::with_capacity(14);
-        let mut upper = Vec::with_capacity(14);
+        let mut x_max = cap;
+        let mut lower = Vec::with_capacity(16);
+        let mut upper = Vec::with_capacity(16);
+        if let Some((cartesian, here, there)) = tcp {
+            if let Some(v) = cartesian.velocity {
+                if here.first >= STILL {
+                    x_max = x_max.min((v / here.first).powi(2));
+                }
+            }
+            if let Some(a) = cartesian.acceleration {
+                // |p'| |u| + |p''| x <= a at p, and at next, where x is x + h u: there u >= 0
+                // needs (|p'| + |p''| h) u <= a - |p''| x and u < 0 needs (|p'| - |p''| h) (-u)
+                // <= a - |p''| x (when |p'| > |p''| h, as on any grid that resolves the
+                // path; else p's own bound stands for it).
+                for (b, up, down) in [
+                    (here.second, here.first, here.first),
+                    (
+                        there.second,
+                        there.first + there.second * h,
+                        there.first - there.second * h,
+                    ),
+                ] {
+                    if up < STILL {
+                        if b > 0.0 {
+                            x_max = x_max.min(a / b);
+                        }
+                        continue;
+                    }
+                    upper.push(Line {
+                        c: a / up,
+                        d: -b / up,
+                    });
+                    if down >= STILL {
+                        lower.push(Line {
+                            c: -a / down,
+                            d: b / down,
+                        });
+                    }
+                }
+            }
+        }
         for j in 0..7 {
             let d1 = p.first[j];
             if d1.abs() >= STILL {
@@ -207,7 +358,54 @@ impl Bounds {
 /// assert!((timing.duration() - 1.5).abs() < 1e-9);
 /// ```
 pub fn topp(grid: &[PathPoint], limits: &RateLimits) -> Result<Timing, PlanError> {
+    topp_limited(grid, limits, None)
+}
+
+/// [`topp`] under the TCP's limits too, if given: the TCP's rates at the grid's points.
+///
+/// ```
+/// use swivel::planning::{CartesianLimits, PathPoint, RateLimits, TcpPath, TcpRates, topp_limited};
+/// // q1 moves 1 rad along s while the TCP moves 0.5 m; the TCP at most 0.25 m/s: 2 s of
+/// // cruise at 0.5 rad/s, 0.25 s to accelerate to it and as long to stop.
+/// let grid: Vec<PathPoint> = (0..=100)
+///     .map(|i| PathPoint { s: i as f64 / 100.0, first: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], second: [0.0; 7] })
+///     .collect();
+/// let tcp: Vec<TcpRates> = grid.iter().map(|p| TcpRates { s: p.s, first: 0.5, second: 0.0 }).collect();
+/// let limits = RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] };
+/// let path = TcpPath {
+///     limits: CartesianLimits { velocity: Some(0.25), acceleration: None },
+///     rates: &tcp,
+/// };
+/// let timing = topp_limited(&grid, &limits, Some(&path)).unwrap();
+/// assert!((timing.duration() - 2.25).abs() < 1e-6);
+/// ```
+pub fn topp_limited(
+    grid: &[PathPoint],
+    limits: &RateLimits,
+    tcp: Option<&TcpPath>,
+) -> Result<Timing, PlanError> {
+    topp_capped(grid, limits, tcp, None)
+}
+
+/// [`topp_limited`] with the squared path speed at most `caps` at each grid point, if given.
+fn topp_capped(
+    grid: &[PathPoint],
+    limits: &RateLimits,
+    tcp: Option<&TcpPath>,
+    caps: Option<&[f64]>,
+) -> Result<Timing, PlanError> {
     let n = grid.len();
+    if let Some(path) = tcp {
+        if path.rates.len() != n || path.rates.iter().zip(grid).any(|(r, p)| r.s != p.s) {
+            return Err(PlanError::Invalid {
+                what: "grid".into(),
+                detail: format!(
+                    "the TCP's rates need the grid's {n} points, got {}",
+                    path.rates.len()
+                ),
+            });
+        }
+    }
     if n < 2
         || grid
             .windows(2)
@@ -226,11 +424,17 @@ pub fn topp(grid: &[PathPoint], limits: &RateLimits) -> Result<Timing, PlanError
             u: vec![0.0; n - 1],
             t: vec![0.0; n],
             s,
+            filter: None,
         });
     }
     let bounds: Vec<Bounds> = grid
         .windows(2)
-        .map(|w| Bounds::new(&w[0], &w[1], limits))
+        .enumerate()
+        .map(|(i, w)| {
+            let tcp = tcp.map(|p| (&p.limits, &p.rates[i], &p.rates[i + 1]));
+            let cap = caps.map_or(SPEED_CAP, |c| c[i].min(SPEED_CAP));
+            Bounds::new(&w[0], &w[1], limits, tcp, cap)
+        })
         .collect();
     // Backward pass: the controllable sets [0, hi_i], hi at the end 0 (it stops there).
     let mut hi = vec![0.0; n];
@@ -264,43 +468,300 @@ pub fn topp(grid: &[PathPoint], limits: &RateLimits) -> Result<Timing, PlanError
         }
         t[i + 1] = t[i] + 2.0 * (s[i + 1] - s[i]) / (a + b);
     }
-    Ok(Timing { s, x, u, t })
+    Ok(Timing {
+        s,
+        x,
+        u,
+        t,
+        filter: None,
+    })
 }
 
 impl Timing {
     /// The duration (s).
     pub fn duration(&self) -> f64 {
-        self.t[self.t.len() - 1]
+        let optimal = self.t[self.t.len() - 1];
+        match &self.filter {
+            None => optimal,
+            Some(f) => f.scale * (optimal + f.width),
+        }
     }
 
-    /// The squared path speeds at the grid points.
+    /// The squared path speeds at the grid points (of the time-optimal timing, before any
+    /// smoothing).
     pub fn squared_speeds(&self) -> &[f64] {
         &self.x
+    }
+
+    /// Whether it is smoothed (by [`smooth`]).
+    pub fn is_smoothed(&self) -> bool {
+        self.filter.is_some()
     }
 
     /// Where the path is at time `t` (clamped to [0, duration]).
     pub fn at(&self, t: f64) -> PathState {
         let n = self.s.len();
+        let Some(f) = &self.filter else {
+            if t >= self.duration() {
+                // At the end, at rest, with the last interval's deceleration (its limit from
+                // the left).
+                return PathState {
+                    s: self.s[n - 1],
+                    speed: 0.0,
+                    acceleration: self.u[n - 2],
+                    jerk: 0.0,
+                };
+            }
+            let (s, speed, acceleration, _) = self.optimal(t.max(0.0));
+            return PathState {
+                s,
+                speed,
+                acceleration,
+                jerk: 0.0,
+            };
+        };
         if t >= self.duration() {
-            // At the end, at rest, with the last interval's deceleration (its limit from the
-            // left).
             return PathState {
                 s: self.s[n - 1],
                 speed: 0.0,
-                acceleration: self.u[n - 2],
+                acceleration: 0.0,
+                jerk: 0.0,
             };
         }
-        let t = t.max(0.0);
+        let tau = t.max(0.0) / f.scale;
+        let (late, early) = (
+            self.extended(tau, &f.integral),
+            self.extended(tau - f.width, &f.integral),
+        );
+        let w = f.width;
+        PathState {
+            s: ((late.3 - early.3) / w).clamp(self.s[0], self.s[n - 1]),
+            speed: ((late.0 - early.0) / (w * f.scale)).max(0.0),
+            acceleration: (late.1 - early.1) / (w * f.scale * f.scale),
+            jerk: (late.2 - early.2) / (w * f.scale * f.scale * f.scale),
+        }
+    }
+
+    /// The time-optimal s, ds/dt, d2s/dt2 and interval at `t` in [0, its duration).
+    fn optimal(&self, t: f64) -> (f64, f64, f64, usize) {
+        let n = self.s.len();
         let i = self.t.partition_point(|&ti| ti <= t).clamp(1, n - 1) - 1;
         let tau = t - self.t[i];
         let (v0, u) = (self.x[i].sqrt(), self.u[i]);
         let s = (self.s[i] + v0 * tau + 0.5 * u * tau * tau).clamp(self.s[i], self.s[i + 1]);
-        PathState {
-            s,
-            speed: (v0 + u * tau).max(0.0),
-            acceleration: u,
+        (s, (v0 + u * tau).max(0.0), u, i)
+    }
+
+    /// The time-optimal s, ds/dt and d2s/dt2 at any `t`, at rest at its ends before 0 and
+    /// after its duration, and the integral of s from 0 to `t`.
+    fn extended(&self, t: f64, integral: &[f64]) -> (f64, f64, f64, f64) {
+        let n = self.s.len();
+        let end = self.t[n - 1];
+        if t <= 0.0 {
+            return (self.s[0], 0.0, 0.0, self.s[0] * t);
+        }
+        if t >= end {
+            return (
+                self.s[n - 1],
+                0.0,
+                0.0,
+                integral[n - 1] + self.s[n - 1] * (t - end),
+            );
+        }
+        let (s, speed, u, i) = self.optimal(t);
+        let tau = t - self.t[i];
+        let v0 = self.x[i].sqrt();
+        let area = integral[i] + self.s[i] * tau + v0 * tau * tau / 2.0 + u * tau * tau * tau / 6.0;
+        (s, speed, u, area)
+    }
+
+    /// This timing's time-optimal one, averaged over `width` and slowed down by `scale`.
+    fn filtered(&self, width: f64, scale: f64) -> Timing {
+        let mut integral = vec![0.0; self.s.len()];
+        for i in 0..self.s.len() - 1 {
+            let dt = self.t[i + 1] - self.t[i];
+            let v0 = self.x[i].sqrt();
+            integral[i + 1] =
+                integral[i] + self.s[i] * dt + v0 * dt * dt / 2.0 + self.u[i] * dt * dt * dt / 6.0;
+        }
+        Timing {
+            filter: Some(Filter {
+                width,
+                scale,
+                integral,
+            }),
+            ..self.clone()
         }
     }
+}
+
+/// Instants (evenly spread) at which [`smooth`] evaluates the limits of each window it tries.
+const SMOOTH_SAMPLES: usize = 800;
+
+/// Windows [`smooth`] tries, as fractions of the time-optimal duration: geometric from
+/// `1 / WINDOW_RANGE` to 2, then `REFINE - 1` evenly between the best one's neighbours.
+const WINDOWS: usize = 16;
+const REFINE: usize = 8;
+const WINDOW_RANGE: f64 = 1000.0;
+
+/// Relative slack on the slow-down [`smooth`] finds at its instants: between two of them
+/// (an 800th of the duration apart) a joint's jerk moves on by less than this fraction of its
+/// peak on the paths swivel plans; the sampler's own check catches the rest.
+const SMOOTH_SLACK: f64 = 5e-3;
+
+/// The path's rates at s on `grid`: dq/ds and d2q/ds2 linear between its points, d3q/ds3 the
+/// slope of d2q/ds2 between them.
+fn rates_at(grid: &[PathPoint], s: f64) -> (Joints, Joints, Joints) {
+    let n = grid.len();
+    let i = grid.partition_point(|p| p.s <= s).clamp(1, n - 1) - 1;
+    let (a, b) = (&grid[i], &grid[i + 1]);
+    let h = b.s - a.s;
+    let f = ((s - a.s) / h).clamp(0.0, 1.0);
+    (
+        std::array::from_fn(|j| a.first[j] + f * (b.first[j] - a.first[j])),
+        std::array::from_fn(|j| a.second[j] + f * (b.second[j] - a.second[j])),
+        std::array::from_fn(|j| (b.second[j] - a.second[j]) / h),
+    )
+}
+
+/// Shares of the jerk limit [`topp_jerk_limited`] tries to give the path's own third
+/// derivative (the q''' (ds/dt)^3 term), the rest left to the timing's.
+const JERK_SHARES: [f64; 2] = [0.4, 0.7];
+
+/// The fastest timing of the path on `grid` that [`smooth`] finds under `limits`, the joints'
+/// `jerk` limits (rad/s^3) and the TCP's (if `tcp`). A joint path's third derivative makes jerk
+/// at any speed (q''' (ds/dt)^3, the spline arm angle's, for one), which no smoothing of s(t)
+/// takes away: where it is large the path speed is capped first, squared at most
+/// (share J / |q'''|)^(2/3) for a share of the limit, so that only those stretches of the path
+/// slow down, then the capped time-optimal timing is smoothed; of the shares tried (and no
+/// cap) the shortest result.
+///
+/// ```
+/// use swivel::planning::{PathPoint, RateLimits, topp, topp_jerk_limited};
+/// let grid: Vec<PathPoint> = (0..=100)
+///     .map(|i| PathPoint { s: i as f64 / 100.0, first: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], second: [0.0; 7] })
+///     .collect();
+/// let limits = RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] };
+/// let timing = topp_jerk_limited(&grid, &limits, &[4.0; 7], None).unwrap();
+/// // The double S of the same limits takes 2 s; a moving average is a few % slower.
+/// assert!(timing.duration() > 2.0 && timing.duration() < 2.0 * 1.1);
+/// assert!(timing.duration() > topp(&grid, &limits).unwrap().duration());
+/// ```
+pub fn topp_jerk_limited(
+    grid: &[PathPoint],
+    limits: &RateLimits,
+    jerk: &Joints,
+    tcp: Option<&TcpPath>,
+) -> Result<Timing, PlanError> {
+    let free = topp_limited(grid, limits, tcp)?;
+    let mut best = smooth(&free, grid, limits, jerk, tcp);
+    if grid.len() < 2 {
+        return Ok(best);
+    }
+    // The largest |q'''_j| / J_j about each grid point (over its intervals).
+    let n = grid.len();
+    let slope: Vec<f64> = grid
+        .windows(2)
+        .map(|w| {
+            (0..7)
+                .map(|j| (w[1].second[j] - w[0].second[j]).abs() / (w[1].s - w[0].s) / jerk[j])
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let third: Vec<f64> = (0..n)
+        .map(|i| {
+            let before = if i > 0 { slope[i - 1] } else { 0.0 };
+            before.max(slope.get(i).copied().unwrap_or(0.0))
+        })
+        .collect();
+    for share in JERK_SHARES {
+        let caps: Vec<f64> = third
+            .iter()
+            .map(|&r| {
+                if r > 0.0 {
+                    (share / r).powf(2.0 / 3.0)
+                } else {
+                    SPEED_CAP
+                }
+            })
+            .collect();
+        let capped = topp_capped(grid, limits, tcp, Some(&caps))?;
+        let smoothed = smooth(&capped, grid, limits, jerk, tcp);
+        if smoothed.duration() < best.duration() {
+            best = smoothed;
+        }
+    }
+    Ok(best)
+}
+
+/// The time-optimal `timing` of the path on `grid` smoothed so that the joints' jerk stays
+/// within `jerk` (rad/s^3) too: s(t) averaged over a window and slowed down uniformly until
+/// the joints' velocities, accelerations and jerks, and the TCP's speed and acceleration (if
+/// `tcp`), are within their limits at every one of [`SMOOTH_SAMPLES`] instants (with
+/// [`SMOOTH_SLACK`] to spare), of the windows tried the one whose result is shortest. The
+/// result starts and ends at rest with zero acceleration.
+pub fn smooth(
+    timing: &Timing,
+    grid: &[PathPoint],
+    limits: &RateLimits,
+    jerk: &Joints,
+    tcp: Option<&TcpPath>,
+) -> Timing {
+    let optimal = timing.duration();
+    if optimal <= 0.0 || grid.len() < 2 {
+        return timing.clone();
+    }
+    // The slow-down a window needs: its worst excess over the limits, velocities scaling by
+    // 1 / scale, accelerations by its square and jerks by its cube.
+    let needs = |width: f64| {
+        let candidate = timing.filtered(width, 1.0);
+        let span = optimal + width;
+        let mut worst: f64 = 0.0;
+        for k in 1..SMOOTH_SAMPLES {
+            let state = candidate.at(span * k as f64 / SMOOTH_SAMPLES as f64);
+            let (first, second, third) = rates_at(grid, state.s);
+            let (v, a) = state.joint_rates(&first, &second);
+            let jk = state.joint_jerks(&first, &second, &third);
+            worst = worst.max(limits.excess(&v, &a));
+            for j in 0..7 {
+                worst = worst.max((jk[j].abs() / jerk[j]).cbrt());
+            }
+            if let Some(path) = tcp {
+                worst = worst.max(
+                    path.limits
+                        .excess(&TcpRates::at(path.rates, state.s), &state),
+                );
+            }
+        }
+        let scale = worst * (1.0 + SMOOTH_SLACK);
+        (scale * span, scale)
+    };
+    let fraction = |k: usize| 2.0 * (2.0 * WINDOW_RANGE).powf(-(k as f64) / (WINDOWS - 1) as f64);
+    let mut tried: Vec<(f64, f64, f64)> = (0..WINDOWS)
+        .map(|k| {
+            let width = fraction(k) * optimal;
+            let (duration, scale) = needs(width);
+            (duration, width, scale)
+        })
+        .collect();
+    let best = (0..WINDOWS)
+        .min_by(|&a, &b| tried[a].0.total_cmp(&tried[b].0))
+        .expect("windows are tried");
+    // Between the best one's neighbours, evenly.
+    let (wide, narrow) = (
+        fraction(best.saturating_sub(1)) * optimal,
+        fraction((best + 1).min(WINDOWS - 1)) * optimal,
+    );
+    for k in 1..REFINE {
+        let width = narrow + (wide - narrow) * k as f64 / REFINE as f64;
+        let (duration, scale) = needs(width);
+        tried.push((duration, width, scale));
+    }
+    let (_, width, scale) = tried
+        .into_iter()
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .expect("windows are tried");
+    timing.filtered(width, scale)
 }
 
 #[cfg(test)]
@@ -557,5 +1018,171 @@ mod tests {
         }
         assert!(worst < 1.001, "{worst}");
         assert!(worst > 0.99, "the timing is limited somewhere: {worst}");
+    }
+
+    /// The TCP's rates of a straight line of `length` over s.
+    fn tcp_line(grid: &[PathPoint], length: f64) -> Vec<TcpRates> {
+        grid.iter()
+            .map(|p| TcpRates {
+                s: p.s,
+                first: length,
+                second: 0.0,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn tcp_limits_cap_a_straight_path_to_the_hand_worked_trapezoid() {
+        let limits = WAVE_LIMITS;
+        let delta = [0.8, -0.3, 0.0, 1.2, 0.1, -0.6, 0.2];
+        let grid = straight(delta, 201);
+        let length = 0.4;
+        let rates = tcp_line(&grid, length);
+        for (v, a) in [(Some(0.1), Some(0.3)), (Some(0.2), None), (None, Some(0.5))] {
+            let cartesian = CartesianLimits {
+                velocity: v,
+                acceleration: a,
+            };
+            let path = TcpPath {
+                limits: cartesian,
+                rates: &rates,
+            };
+            let timing = topp_limited(&grid, &limits, Some(&path)).unwrap();
+            // The joints' own limits per unit of s, and the TCP's over its length.
+            let mut tighter = limits;
+            for j in 0..7 {
+                if let Some(v) = v {
+                    tighter.velocity[j] = tighter.velocity[j].min(v / length * delta[j].abs());
+                }
+                if let Some(a) = a {
+                    tighter.acceleration[j] =
+                        tighter.acceleration[j].min(a / length * delta[j].abs());
+                }
+            }
+            let want = trapezoid_time(&delta, &tighter);
+            assert!(
+                timing.duration() >= want * (1.0 - 1e-12) && timing.duration() < want * 1.001,
+                "{v:?} {a:?}: {} against {want}",
+                timing.duration()
+            );
+            assert!(timing.duration() > topp(&grid, &limits).unwrap().duration());
+        }
+    }
+
+    #[test]
+    fn a_curved_tcp_path_keeps_its_limits_between_the_grid_points() {
+        // The TCP on a circle of radius 0.3 m turned 2 rad over s: |p'| = 0.6, |p''| = 1.2.
+        let n = 201;
+        let grid: Vec<PathPoint> = (0..n)
+            .map(|i| WAVE.point(i as f64 / (n - 1) as f64))
+            .collect();
+        let rates: Vec<TcpRates> = grid
+            .iter()
+            .map(|p| TcpRates {
+                s: p.s,
+                first: 0.6,
+                second: 1.2,
+            })
+            .collect();
+        let cartesian = CartesianLimits {
+            velocity: Some(0.25),
+            acceleration: Some(0.4),
+        };
+        let path = TcpPath {
+            limits: cartesian,
+            rates: &rates,
+        };
+        let timing = topp_limited(&grid, &WAVE_LIMITS, Some(&path)).unwrap();
+        let (mut worst, mut tcp_worst): (f64, f64) = (0.0, 0.0);
+        let dt = 1e-3;
+        for k in 1..(timing.duration() / dt) as usize {
+            let state = timing.at(k as f64 * dt);
+            let p = WAVE.point(state.s);
+            let (v, a) = state.joint_rates(&p.first, &p.second);
+            worst = worst.max(WAVE_LIMITS.excess(&v, &a));
+            // The TCP's true acceleration on the circle, tangential and normal.
+            let speed = 0.6 * state.speed;
+            let accel = (0.6 * state.acceleration).hypot(1.2 * state.speed * state.speed);
+            tcp_worst = tcp_worst
+                .max(speed / 0.25)
+                .max((accel / 0.4).sqrt())
+                .max(cartesian.excess(&rates[0], &state));
+        }
+        assert!(worst < 1.001, "{worst}");
+        assert!(tcp_worst < 1.001 && tcp_worst > 0.99, "{tcp_worst}");
+    }
+
+    #[test]
+    fn smoothing_a_straight_path_lands_on_the_double_s() {
+        // One joint 1 rad at 1 rad/s, 2 rad/s^2 and 4 rad/s^3: the jerk-limited optimum (both
+        // limits reached) is d / v + v / a + a / j = 2 s, which the moving average of the
+        // trapezoid over a / j is exactly.
+        let limits = RateLimits {
+            velocity: [1.0; 7],
+            acceleration: [2.0; 7],
+        };
+        let grid = straight([1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 201);
+        let jerk = [4.0; 7];
+        let timing = topp_jerk_limited(&grid, &limits, &jerk, None).unwrap();
+        assert!(timing.is_smoothed());
+        let want = 2.0;
+        assert!(
+            timing.duration() >= want * (1.0 - 1e-9) && timing.duration() < want * 1.01,
+            "{} against {want}",
+            timing.duration()
+        );
+        let dt = 1e-3;
+        let s = |t: f64| timing.at(t).s;
+        for k in 0..(timing.duration() / dt) as usize + 2 {
+            let t = k as f64 * dt;
+            let state = timing.at(t);
+            assert!(state.speed <= 1.0 + 1e-9 && state.acceleration.abs() <= 2.0 + 1e-9);
+            assert!(
+                state.jerk.abs() <= 4.0 * (1.0 + 1e-9),
+                "{t}: {}",
+                state.jerk
+            );
+            let third =
+                (s(t + 2.0 * dt) - 3.0 * s(t + dt) + 3.0 * s(t) - s(t - dt)) / (dt * dt * dt);
+            assert!(third.abs() <= 4.0 * (1.0 + 1e-4), "{t}: {third}");
+        }
+        assert_eq!(timing.at(timing.duration()).s, 1.0);
+        assert_eq!(timing.at(0.0).acceleration, 0.0);
+    }
+
+    #[test]
+    fn a_smoothed_curved_path_keeps_every_limit_by_its_exact_rates_and_differences() {
+        let n = 401;
+        let grid: Vec<PathPoint> = (0..n)
+            .map(|i| WAVE.point(i as f64 / (n - 1) as f64))
+            .collect();
+        let jerk = [20.0, 15.0, 25.0, 30.0, 40.0, 50.0, 60.0];
+        let timing = topp_jerk_limited(&grid, &WAVE_LIMITS, &jerk, None).unwrap();
+        let optimal = topp(&grid, &WAVE_LIMITS).unwrap().duration();
+        assert!(timing.duration() > optimal);
+        let (a, w, p) = (WAVE.amplitude, WAVE.frequency, WAVE.phase);
+        let third = |s: f64| -> Joints {
+            std::array::from_fn(|j| -a[j] * w[j].powi(3) * (w[j] * s + p[j]).cos())
+        };
+        let dt = 1e-3;
+        let q = |t: f64| WAVE.joints(timing.at(t).s);
+        let (mut worst, mut jerk_worst, mut difference_worst): (f64, f64, f64) = (0.0, 0.0, 0.0);
+        for k in 0..(timing.duration() / dt) as usize + 2 {
+            let t = k as f64 * dt;
+            let state = timing.at(t);
+            let point = WAVE.point(state.s);
+            let (v, acc) = state.joint_rates(&point.first, &point.second);
+            worst = worst.max(WAVE_LIMITS.excess(&v, &acc));
+            let jk = state.joint_jerks(&point.first, &point.second, &third(state.s));
+            let (qa, qb, qc, qd) = (q(t - dt), q(t), q(t + dt), q(t + 2.0 * dt));
+            for j in 0..7 {
+                jerk_worst = jerk_worst.max(jk[j].abs() / jerk[j]);
+                let d = (qd[j] - 3.0 * qc[j] + 3.0 * qb[j] - qa[j]) / (dt * dt * dt);
+                difference_worst = difference_worst.max(d.abs() / jerk[j]);
+            }
+        }
+        assert!(worst < 1.001, "{worst}");
+        assert!(jerk_worst < 1.01 && jerk_worst > 0.95, "{jerk_worst}");
+        assert!(difference_worst < 1.01, "{difference_worst}");
     }
 }
