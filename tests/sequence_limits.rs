@@ -361,6 +361,39 @@ async fn a_jerk_limited_line_keeps_the_tcp_limits_too() {
 }
 
 #[tokio::test]
+async fn a_ptp_under_tcp_limits_is_slowed_down_until_its_tcp_keeps_them() {
+    let base = start_server().await;
+    let goal = [1.1, 0.5, 0.4, 0.6, -0.3, 1.3, 0.9];
+    let (v, a) = (0.15, 0.6);
+    let body = |limits: Value| {
+        json!({
+            "start": {"joints": HOME},
+            "segments": [{"type": "ptp", "goal": {"joints": goal}}],
+            "limits": limits,
+        })
+    };
+    for jerk in [Value::Null, json!(JERK)] {
+        let free = plan(
+            &base,
+            &body(json!({"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION, "joint_jerk": jerk})),
+        )
+        .await;
+        let (fast, _) = tcp_rates(&positions(&free), DT);
+        assert!(fast > 2.0 * v, "{fast}: the limit binds");
+        let limited = plan(
+            &base,
+            &body(json!({"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION, "joint_jerk": jerk,
+                         "cartesian_velocity": v, "cartesian_acceleration": a})),
+        )
+        .await;
+        let (speed, acceleration) = tcp_rates(&positions(&limited), DT);
+        assert!(speed <= v && speed > 0.95 * v, "{speed}");
+        assert!(acceleration <= a, "{acceleration}");
+        assert_eq!(joints(&limited).last().unwrap().to_vec(), goal.to_vec());
+    }
+}
+
+#[tokio::test]
 async fn the_limits_are_checked_with_pointers() {
     let base = start_server().await;
     let pointer = |p: &Value| p["errors"][0]["pointer"].as_str().unwrap_or("").to_string();

@@ -67,10 +67,12 @@ pub struct LimitsDto {
     /// down until the jerk holds too. Default: no jerk limit.
     #[schema(schema_with = jerk_limits_schema)]
     pub joint_jerk: Option<[f64; 7]>,
-    /// Largest TCP speed on LIN segments (m/s), within [1e-6, 1e6]. Default: none.
+    /// Largest TCP speed (m/s), within [1e-6, 1e6]: a LIN's timing is time-optimal under it,
+    /// a PTP is slowed down uniformly until its TCP keeps it. Default: none.
     #[schema(minimum = 1e-6, maximum = 1e6)]
     pub cartesian_velocity: Option<f64>,
-    /// Largest TCP acceleration on LIN segments (m/s^2), within [1e-6, 1e6]. Default: none.
+    /// Largest TCP acceleration (m/s^2), within [1e-6, 1e6], as `cartesian_velocity` (on a
+    /// LIN the conservative |p'| |s''| + |p''| s'^2, exact on a straight line). Default: none.
     #[schema(minimum = 1e-6, maximum = 1e6)]
     pub cartesian_acceleration: Option<f64>,
 }

@@ -321,6 +321,25 @@ impl JointMove {
         }
     }
 
+    /// The same move slowed down uniformly in time by `factor` (>= 1): at t it is where this
+    /// one is at t / factor, its velocities divided by the factor and its accelerations by
+    /// its square (a trapezoid at a / factor^2 over factor T is this one's trapezoid slowed
+    /// down: its cruise speed comes out v / factor).
+    pub fn slowed(&self, factor: f64) -> Self {
+        match &self.profile {
+            Profile::Trapezoids(_) => JointMove::over(
+                self.start,
+                self.goal,
+                &RateLimits {
+                    velocity: [f64::INFINITY; 7],
+                    acceleration: self.acceleration.map(|a| a / (factor * factor)),
+                },
+                self.duration * factor,
+            ),
+            Profile::Line { .. } => self.stretched(self.duration * factor),
+        }
+    }
+
     /// The duration (s).
     pub fn duration(&self) -> f64 {
         self.duration
@@ -636,6 +655,28 @@ mod tests {
             assert_eq!(m.at(m.duration()).velocities, [0.0; 7]);
             assert_eq!(m.at(m.duration()).accelerations, [0.0; 7]);
             assert_eq!(m.at(m.duration()).joints, goal);
+        }
+    }
+
+    #[test]
+    fn a_slowed_move_is_the_same_move_later() {
+        let start = [0.1, -0.4, 0.0, 1.0, 0.2, -0.3, 0.0];
+        let goal = [1.3, 0.2, 0.05, -0.5, 0.2, 1.6, -2.5];
+        for m in [
+            JointMove::fastest(start, goal, &LIMITS),
+            JointMove::fastest_jerk_limited(start, goal, &LIMITS, &JERK),
+        ] {
+            let slow = m.slowed(1.7);
+            assert!((slow.duration() - 1.7 * m.duration()).abs() < 1e-12);
+            for k in 0..=50 {
+                let t = m.duration() * k as f64 / 50.0;
+                let (a, b) = (m.at(t), slow.at(1.7 * t));
+                for j in 0..7 {
+                    assert!((a.joints[j] - b.joints[j]).abs() < 1e-9, "{t} {j}");
+                    assert!((a.velocities[j] - 1.7 * b.velocities[j]).abs() < 1e-9);
+                    assert!((a.accelerations[j] - 1.7 * 1.7 * b.accelerations[j]).abs() < 1e-6);
+                }
+            }
         }
     }
 }

@@ -126,6 +126,11 @@ impl CartesianLimits {
         let speed = tcp.first * state.speed.abs();
         let acceleration =
             tcp.first * state.acceleration.abs() + tcp.second * state.speed * state.speed;
+        self.excess_of(speed, acceleration)
+    }
+
+    /// The same ratio for a TCP `speed` (m/s) and `acceleration` (m/s^2).
+    pub fn excess_of(&self, speed: f64, acceleration: f64) -> f64 {
         let v = self.velocity.map_or(0.0, |v| speed / v);
         let a = self.acceleration.map_or(0.0, |a| (acceleration / a).sqrt());
         v.max(a)
