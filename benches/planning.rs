@@ -9,8 +9,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{ElbowConstraint, ElbowConstraints, Parts, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    ArmAngleStrategy, LineRequest, PathPoint, RateLimits, Segment, SequenceRequest, Target,
-    TimeLaw, plan_line, plan_sequence, topp,
+    ArmAngleStrategy, CartesianLimits, LineRequest, PathPoint, RateLimits, Segment,
+    SequenceRequest, Target, TimeLaw, plan_line, plan_sequence, topp,
 };
 
 mod common;
@@ -136,6 +136,18 @@ fn sequences(c: &mut Criterion) {
     let cancel = AtomicBool::new(false);
     c.bench_function("sequence_5_stops", |b| {
         b.iter(|| plan_sequence(&robot, black_box(&req), &cancel).unwrap())
+    });
+    // The same under jerk and TCP limits: double-S PTPs, smoothed LIN timings.
+    let limited = SequenceRequest {
+        jerk: Some([15.0, 15.0, 20.0, 25.0, 30.0, 40.0, 40.0]),
+        cartesian: CartesianLimits {
+            velocity: Some(0.25),
+            acceleration: Some(1.0),
+        },
+        ..req.clone()
+    };
+    c.bench_function("sequence_5_jerk", |b| {
+        b.iter(|| plan_sequence(&robot, black_box(&limited), &cancel).unwrap())
     });
 }
 
