@@ -17,9 +17,10 @@
 //! - `plan`: the plan's types, its timing and figures of merit.
 //! - `line`: the planner, on the DH model and the flange.
 //! - `robot`: plans for a [`crate::kinematics::Robot`]: its TCP line in the world, its joints.
-//! - `ptp`: synchronised point-to-point joint moves.
+//! - `ptp`: synchronised point-to-point joint moves (trapezoids, or the jerk-limited double S).
 //! - `sequence`: PTP and LIN segments in a row, timed time-optimally, sampled.
-//! - `topp`: time-optimal timing of a joint path under velocity and acceleration limits.
+//! - `topp`: time-optimal timing of a joint path under velocity and acceleration limits (and
+//!   the TCP's), and its smoothing under jerk limits.
 //! - `error`: [`PlanError`].
 
 mod band;

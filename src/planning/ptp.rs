@@ -9,8 +9,17 @@
 //! joint moves monotonically from its start to its goal, so a move between two joint vectors
 //! within box limits stays within them.
 
-use super::topp::RateLimits;
+use nalgebra::Vector3;
+
+use super::topp::{CartesianLimits, RateLimits};
 use crate::kinematics::Joints;
+
+/// Instants at which a move's TCP speed and acceleration are checked against TCP limits.
+const TCP_SAMPLES: usize = 400;
+
+/// Relative slack on a move's slow-down for TCP limits: between two of its instants (a 400th
+/// of the move apart) the TCP's speed and acceleration change by less than this.
+const TCP_SLACK: f64 = 1e-2;
 
 /// One joint's profile over the move's duration: it accelerates at `acceleration` for
 /// `ramp` seconds, cruises at `cruise`, and decelerates for `ramp` seconds.
@@ -337,6 +346,38 @@ impl JointMove {
                 self.duration * factor,
             ),
             Profile::Line { .. } => self.stretched(self.duration * factor),
+        }
+    }
+
+    /// This move slowed down uniformly until the TCP, at `tcp(q)` (m) for the joints q, keeps
+    /// `limits` (if any): a joint-space move's TCP speed varies along it, so this is the
+    /// fastest move of this shape under them, not the fastest. The TCP's velocity and
+    /// acceleration are central differences of its position over a 10^-4 of the move.
+    pub fn within_tcp_limits(
+        self,
+        tcp: impl Fn(&Joints) -> Vector3<f64>,
+        limits: &CartesianLimits,
+    ) -> Self {
+        let duration = self.duration;
+        if !limits.any() || duration <= 0.0 {
+            return self;
+        }
+        let at = |t: f64| tcp(&self.at(t).joints);
+        let h = duration * 1e-4;
+        let mut excess: f64 = 0.0;
+        for k in 0..=TCP_SAMPLES {
+            let t = duration * k as f64 / TCP_SAMPLES as f64;
+            // The move is at rest, and its TCP still, outside [0, duration].
+            let (before, here, after) = (at(t - h), at(t), at(t + h));
+            excess = excess.max(limits.excess_of(
+                (after - before).norm() / (2.0 * h),
+                (after - 2.0 * here + before).norm() / (h * h),
+            ));
+        }
+        if excess * (1.0 + TCP_SLACK) > 1.0 {
+            self.slowed(excess * (1.0 + TCP_SLACK))
+        } else {
+            self
         }
     }
 
@@ -678,5 +719,48 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_move_within_tcp_limits_keeps_them_by_differences() {
+        // A TCP 0.5 m out on joint 1's arm in the plane: its speed is 0.5 |dq1/dt|.
+        let tcp = |q: &Joints| Vector3::new(0.5 * q[0].cos(), 0.5 * q[0].sin(), 0.0);
+        let limits = CartesianLimits {
+            velocity: Some(0.2),
+            acceleration: Some(0.5),
+        };
+        let (start, goal) = ([0.0; 7], [1.0, 0.3, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        for m in [
+            JointMove::fastest(start, goal, &LIMITS),
+            JointMove::fastest_jerk_limited(start, goal, &LIMITS, &JERK),
+        ] {
+            let slow = m.clone().within_tcp_limits(tcp, &limits);
+            assert!(slow.duration() > m.duration());
+            let dt = 1e-3;
+            let (mut speed, mut accel): (f64, f64) = (0.0, 0.0);
+            for k in 0..=(slow.duration() / dt) as usize {
+                let t = k as f64 * dt;
+                let (a, b, c) = (
+                    tcp(&slow.at(t - dt).joints),
+                    tcp(&slow.at(t).joints),
+                    tcp(&slow.at(t + dt).joints),
+                );
+                speed = speed.max((c - a).norm() / (2.0 * dt));
+                accel = accel.max((c - 2.0 * b + a).norm() / (dt * dt));
+            }
+            assert!(
+                speed <= 0.2 && accel <= 0.5 * (1.0 + 1e-3),
+                "{speed} {accel}"
+            );
+            // One of them binds, to the slack.
+            assert!(speed > 0.2 * 0.98 || accel > 0.5 * 0.95, "{speed} {accel}");
+        }
+        // Without TCP limits the move is unchanged.
+        let m = JointMove::fastest(start, goal, &LIMITS);
+        assert_eq!(
+            m.clone()
+                .within_tcp_limits(tcp, &CartesianLimits::default()),
+            m
+        );
     }
 }

@@ -534,7 +534,8 @@ pub fn time_sequence(
                     Some(jerk) => JointMove::fastest_jerk_limited(from, goal, &req.limits, jerk),
                     None => JointMove::fastest(from, goal, &req.limits),
                 };
-                let motion = within_tcp_limits(robot, motion, &req.cartesian);
+                let motion =
+                    motion.within_tcp_limits(|q| robot.tcp_pose(q).position, &req.cartesian);
                 let timed = Timed::Ptp {
                     motion: Box::new(motion),
                     configuration: configuration_of(robot, &goal),
@@ -596,41 +597,6 @@ pub fn time_sequence(
         });
     }
     Ok(timed)
-}
-
-/// Instants at which a PTP's TCP speed and acceleration are checked against the TCP limits.
-const PTP_TCP_SAMPLES: usize = 400;
-
-/// Relative slack on a PTP's slow-down for the TCP limits: between two of its instants (a
-/// 400th of the move apart) the TCP's speed and acceleration change by less than this.
-const PTP_TCP_SLACK: f64 = 1e-2;
-
-/// `motion` slowed down uniformly until its TCP keeps `limits` (if any): a joint-space move's
-/// TCP speed varies along it, so this is not the fastest move under them, the fastest of
-/// this shape. The TCP's velocity and acceleration are central differences of its position
-/// (forward kinematics) over a 10^-4 of the move.
-fn within_tcp_limits(robot: &Robot, motion: JointMove, limits: &CartesianLimits) -> JointMove {
-    let duration = motion.duration();
-    if !limits.any() || duration <= 0.0 {
-        return motion;
-    }
-    let at = |t: f64| robot.tcp_pose(&motion.at(t).joints).position;
-    let h = duration * 1e-4;
-    let mut excess: f64 = 0.0;
-    for k in 0..=PTP_TCP_SAMPLES {
-        let t = duration * k as f64 / PTP_TCP_SAMPLES as f64;
-        // The move is at rest, and its TCP still, outside [0, duration].
-        let (before, here, after) = (at(t - h), at(t), at(t + h));
-        excess = excess.max(limits.excess_of(
-            (after - before).norm() / (2.0 * h),
-            (after - 2.0 * here + before).norm() / (h * h),
-        ));
-    }
-    if excess * (1.0 + PTP_TCP_SLACK) > 1.0 {
-        motion.slowed(excess * (1.0 + PTP_TCP_SLACK))
-    } else {
-        motion
-    }
 }
 
 /// A segment's line planner failure, located on the segment.
