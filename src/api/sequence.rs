@@ -154,7 +154,8 @@ pub struct SegmentSummaryDto {
     /// Its last waypoint's index.
     pub last_waypoint: usize,
     /// Its time-optimal duration (s), before it is rounded up to whole samples (and, for a
-    /// LIN, stretched if a sample would exceed a limit).
+    /// LIN, stretched if a sample would exceed a limit). Under `joint_jerk`, a LIN's is its
+    /// smoothed timing's; under TCP limits, a PTP's is its slowed-down move's.
     pub optimal_duration: f64,
     /// The blend it ends with: null, every segment stops at its goal at rest.
     #[schema(value_type = Option<f64>)]
