@@ -9,8 +9,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{ElbowConstraint, ElbowConstraints, Parts, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    ArcThrough, ArmAngleStrategy, LineRequest, PathPoint, RateLimits, Segment, SequenceRequest,
-    Target, TimeLaw, plan_line, plan_sequence, topp,
+    ArcThrough, ArmAngleStrategy, CartesianLimits, LineRequest, PathPoint, RateLimits, Segment,
+    SequenceRequest, Target, TimeLaw, plan_line, plan_sequence, topp,
 };
 
 mod common;
@@ -131,6 +131,8 @@ fn sequences(c: &mut Criterion) {
             velocity: [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1],
             acceleration: [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0],
         },
+        jerk: None,
+        cartesian: Default::default(),
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
@@ -169,6 +171,19 @@ fn sequences(c: &mut Criterion) {
     };
     c.bench_function("sequence_5", |b| {
         b.iter(|| plan_sequence(&robot, black_box(&req), &cancel).unwrap())
+    });
+    // The five segments under jerk and TCP limits: double-S PTPs, smoothed timings
+    // along the paths.
+    let limited = SequenceRequest {
+        jerk: Some([15.0, 15.0, 20.0, 25.0, 30.0, 40.0, 40.0]),
+        cartesian: CartesianLimits {
+            velocity: Some(0.25),
+            acceleration: Some(1.0),
+        },
+        ..req.clone()
+    };
+    c.bench_function("sequence_5_jerk", |b| {
+        b.iter(|| plan_sequence(&robot, black_box(&limited), &cancel).unwrap())
     });
 }
 

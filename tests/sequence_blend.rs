@@ -72,6 +72,8 @@ fn blended(sample_time: f64, radius: f64) -> SequenceRequest {
         sample_time,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        jerk: None,
+        cartesian: Default::default(),
     }
 }
 
@@ -270,6 +272,8 @@ fn lone_circ(through: ArcThrough, goal: Pose) -> SequenceRequest {
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        jerk: None,
+        cartesian: Default::default(),
     }
 }
 
@@ -394,6 +398,8 @@ fn blends_that_do_not_fit_are_refused_on_their_segment() {
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        jerk: None,
+        cartesian: Default::default(),
     };
     assert_eq!(curve_error(&req), (1, "blend_overlap", "blend_radius"));
     // Smaller, they fit, and the blended path plans.

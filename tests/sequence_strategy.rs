@@ -53,6 +53,8 @@ fn ptp_to(goal: Pose, strategy: ArmAngleStrategy) -> SequenceRequest {
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: strategy,
+        jerk: None,
+        cartesian: Default::default(),
     }
 }
 

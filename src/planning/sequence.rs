@@ -24,7 +24,10 @@ use super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
 use super::robot::plan_robot;
 use super::search::singularity_measure;
 use super::time_law::TimeLaw;
-use super::topp::{PathPoint, RateLimits, Timing, topp};
+use super::topp::{
+    CartesianLimits, PathPoint, RateLimits, TcpPath, TcpRates, Timing, topp_jerk_limited,
+    topp_limited,
+};
 use crate::kinematics::{
     Configuration, ElbowConstraints, JointLimits, Joints, LIMIT_TOLERANCE, NoSolution, Pose, Robot,
     arm_plane_angle, rotation_angle, wrap_to_circle,
@@ -139,6 +142,12 @@ pub struct SequenceRequest {
     pub segments: Vec<Segment>,
     /// The joint velocity and acceleration limits.
     pub limits: RateLimits,
+    /// The joints' jerk limits (rad/s^3), if any: PTP segments then move on the jerk-limited
+    /// double S, LIN segments on a smoothed timing.
+    pub jerk: Option<Joints>,
+    /// The TCP's speed and acceleration limits: LIN segments are timed under them, PTP
+    /// segments slowed down until they keep them.
+    pub cartesian: CartesianLimits,
     /// Time between samples (s).
     pub sample_time: f64,
     /// Constraints on the elbow and the links (world frame), kept on every LIN segment as the
@@ -262,6 +271,10 @@ pub struct SequencePlan {
     pub summary: Summary,
     /// Its configuration at the end.
     pub configuration: Configuration,
+    /// Under a jerk limit, the largest |change of acceleration| between two waypoints over
+    /// the sample time, per joint (rad/s^3): the mean jerk over that sample, at most the
+    /// largest jerk.
+    pub max_joint_jerk: Option<Joints>,
 }
 
 /// A segment planned and timed, not yet sampled.
@@ -284,6 +297,8 @@ struct TimedPath {
     /// The planned joint path on the timing's grid, interpolated at the samples' s.
     path: JointGrid,
     timing: Timing,
+    /// The TCP's rates on the timing's grid.
+    tcp: Vec<TcpRates>,
     configuration: Configuration,
     /// The segments the path runs through: one, or a run joined by blends.
     legs: Vec<LegSpan>,
@@ -379,6 +394,8 @@ impl Timed {
 pub struct TimedSequence {
     segments: Vec<Timed>,
     limits: RateLimits,
+    jerk: Option<Joints>,
+    cartesian: CartesianLimits,
     sample_time: f64,
 }
 
@@ -487,7 +504,10 @@ impl SequenceRequest {
         for (what, limits) in [
             ("limits/joint_velocity", self.limits.velocity),
             ("limits/joint_acceleration", self.limits.acceleration),
-        ] {
+        ]
+        .into_iter()
+        .chain(self.jerk.map(|j| ("limits/joint_jerk", j)))
+        {
             if let Some(j) = limits
                 .iter()
                 .position(|v| !(super::MIN_RATE..=super::MAX_RATE).contains(v))
@@ -499,6 +519,21 @@ impl SequenceRequest {
                         super::MIN_RATE,
                         super::MAX_RATE,
                         limits[j]
+                    ),
+                );
+            }
+        }
+        for (what, limit) in [
+            ("limits/cartesian_velocity", self.cartesian.velocity),
+            ("limits/cartesian_acceleration", self.cartesian.acceleration),
+        ] {
+            if let Some(v) = limit.filter(|v| !(super::MIN_RATE..=super::MAX_RATE).contains(v)) {
+                return invalid(
+                    what,
+                    format!(
+                        "must be within [{:e}, {:e}], got {v:?}",
+                        super::MIN_RATE,
+                        super::MAX_RATE,
                     ),
                 );
             }
@@ -759,6 +794,34 @@ fn run_curve(
     Ok((Some(curve), spans))
 }
 
+/// Step (in s) of the central differences of the TCP path in [`tcp_rates`]: the path is
+/// analytic in s, so the differences' truncation (~h^2 |p'''|) and rounding (~1e-16 / h^2 of
+/// the position's scale) are both ~1e-8 of the rates.
+const TCP_STEP: f64 = 1e-4;
+
+/// The TCP's rates on a path's grid: |dp/ds| and |d2p/ds2| of the TCP path itself (the line,
+/// arc or blended curve the request's `path()` follows), by central differences of it (at the
+/// ends, at TCP_STEP inside them).
+fn tcp_rates(request: &LineRequest, grid: &[PathPoint]) -> Vec<TcpRates> {
+    let path = request.path();
+    let h = TCP_STEP;
+    grid.iter()
+        .map(|g| {
+            let s = g.s.clamp(h, 1.0 - h);
+            let (before, here, after) = (
+                path.tcp(s - h).position,
+                path.tcp(s).position,
+                path.tcp(s + h).position,
+            );
+            TcpRates {
+                s: g.s,
+                first: ((after - before) / (2.0 * h)).norm(),
+                second: ((after - 2.0 * here + before) / (h * h)).norm(),
+            }
+        })
+        .collect()
+}
+
 /// Plan each segment of `req` on a grid and time it (the first phase).
 pub fn time_sequence(
     robot: &Robot,
@@ -789,7 +852,12 @@ pub fn time_sequence(
                 };
                 let goal = ptp_goal(robot, i, &goal, configuration, &from, req.arm_angle)?;
                 let goal = nearest_turn(robot.limits(), &from, &goal);
-                let motion = JointMove::fastest(from, goal, &req.limits);
+                let motion = match &req.jerk {
+                    Some(jerk) => JointMove::fastest_jerk_limited(from, goal, &req.limits, jerk),
+                    None => JointMove::fastest(from, goal, &req.limits),
+                };
+                let motion =
+                    motion.within_tcp_limits(|q| robot.tcp_pose(q).position, &req.cartesian);
                 let timed = Timed::Ptp {
                     motion: Box::new(motion),
                     configuration: configuration_of(robot, &goal),
@@ -810,7 +878,17 @@ pub fn time_sequence(
                 // The grid is the line planner's (strictly increasing s): TOPP refuses only a
                 // path that a joint's limits hold still, said of the segment.
                 let path = JointGrid::new(&plan);
-                let timing = topp(&path.rates, &req.limits).map_err(|e| match e {
+                let tcp = tcp_rates(&request, &path.rates);
+                let tcp_path = TcpPath {
+                    limits: req.cartesian,
+                    rates: &tcp,
+                };
+                let tcp_path = req.cartesian.any().then_some(&tcp_path);
+                let timing = match &req.jerk {
+                    Some(jerk) => topp_jerk_limited(&path.rates, &req.limits, jerk, tcp_path),
+                    None => topp_limited(&path.rates, &req.limits, tcp_path),
+                }
+                .map_err(|e| match e {
                     PlanError::Invalid { detail, .. } => SequenceError::Invalid {
                         what: format!("segments/{i}"),
                         detail,
@@ -822,6 +900,7 @@ pub fn time_sequence(
                     request,
                     path,
                     timing,
+                    tcp,
                     configuration: plan.configuration,
                     legs,
                 }));
@@ -835,6 +914,8 @@ pub fn time_sequence(
     let timed = TimedSequence {
         segments,
         limits: req.limits,
+        jerk: req.jerk,
+        cartesian: req.cartesian,
         sample_time: req.sample_time,
     };
     let samples = timed.samples();
@@ -920,15 +1001,9 @@ struct Samples {
 }
 
 /// A PTP's samples over `steps` samples of `dt`: the move stretched to end on a sample.
-fn ptp_samples(
-    robot: &Robot,
-    motion: &JointMove,
-    limits: &RateLimits,
-    steps: usize,
-    dt: f64,
-) -> Samples {
+fn ptp_samples(robot: &Robot, motion: &JointMove, steps: usize, dt: f64) -> Samples {
     let duration = steps as f64 * dt;
-    let motion = JointMove::over(*motion.start(), *motion.goal(), limits, duration);
+    let motion = motion.stretched(duration);
     let waypoints = (0..=steps)
         .map(|k| {
             let t = if k == steps { duration } else { k as f64 * dt };
@@ -978,12 +1053,22 @@ fn joint_waypoint(
     }
 }
 
+/// The limits a path's samples are checked against.
+struct SampleLimits<'a> {
+    rates: &'a RateLimits,
+    jerk: Option<&'a Joints>,
+    cartesian: &'a CartesianLimits,
+    /// The TCP's rates on the path's grid.
+    tcp: &'a [TcpRates],
+}
+
 /// A LIN's (or a blended run's) samples: its grid's joint path at the timing's s every `dt`,
-/// over whole samples, stretched until no sample exceeds a limit.
+/// over whole samples, stretched until no sample exceeds a limit (a jerk limit by the change
+/// of the samples' accelerations over `dt`, the TCP's by its rates).
 fn path_samples(
     robot: &Robot,
     timed: &TimedPath,
-    limits: &RateLimits,
+    limits: &SampleLimits,
     dt: f64,
     cancel: &AtomicBool,
 ) -> Result<Samples, SequenceError> {
@@ -1027,15 +1112,23 @@ fn path_samples(
                 s,
                 speed: state.speed / scale,
                 acceleration: state.acceleration / (scale * scale),
+                jerk: state.jerk / (scale * scale * scale),
             };
             let here = path.at(s);
             let (velocities, accelerations) = state.joint_rates(&here.first, &here.second);
-            excess = excess.max(limits.excess(&velocities, &accelerations));
+            excess = excess.max(limits.rates.excess(&velocities, &accelerations));
+            if limits.cartesian.any() {
+                let tcp = TcpRates::at(limits.tcp, state.s);
+                excess = excess.max(limits.cartesian.excess(&tcp, &state));
+            }
             let w = joint_waypoint(robot, &here.joints, velocities, accelerations, t, s);
             let (dp, dr) = w.pose.distance(&tcp_path.tcp(s));
             position_error = position_error.max(dp);
             orientation_error = orientation_error.max(dr);
             waypoints.push(w);
+        }
+        if let Some(jerk) = limits.jerk {
+            excess = excess.max(jerk_excess(&waypoints, jerk, dt));
         }
         if excess <= 1.0 {
             return Ok(Samples {
@@ -1052,6 +1145,30 @@ fn path_samples(
             "the line's samples exceed the joint limits after {STRETCHES} stretches: its joint path turns faster than its {GRID} grid points resolve"
         ),
     })
+}
+
+/// The largest |change of acceleration| over `dt` between consecutive `waypoints`, per joint.
+fn max_jerks<'a>(waypoints: impl Iterator<Item = &'a Waypoint>, dt: f64) -> Joints {
+    let mut most = [0.0f64; 7];
+    let mut before: Option<&Waypoint> = None;
+    for w in waypoints {
+        if let Some(b) = before {
+            for (j, m) in most.iter_mut().enumerate() {
+                *m = m.max((w.accelerations[j] - b.accelerations[j]).abs() / dt);
+            }
+        }
+        before = Some(w);
+    }
+    most
+}
+
+/// The cube root of the largest ratio of a joint's jerk between `waypoints` (the change of
+/// acceleration over `dt`) to its limit: time stretched by it brings the jerks within.
+fn jerk_excess(waypoints: &[Waypoint], jerk: &Joints, dt: f64) -> f64 {
+    let most = max_jerks(waypoints.iter(), dt);
+    (0..7)
+        .map(|j| (most[j] / jerk[j]).cbrt())
+        .fold(0.0, f64::max)
 }
 
 /// Sample a timed sequence every `sample_time` (the second phase): each segment's duration
@@ -1071,7 +1188,7 @@ pub fn sample_sequence(
         let samples = match segment {
             Timed::Ptp { motion, .. } => {
                 let steps = steps(motion.duration(), dt);
-                ptp_samples(robot, motion, &timed.limits, steps, dt)
+                ptp_samples(robot, motion, steps, dt)
             }
             Timed::Path(p) => {
                 if p.timing.duration() == 0.0 {
@@ -1083,7 +1200,13 @@ pub fn sample_sequence(
                         max_orientation_error: 0.0,
                     }
                 } else {
-                    path_samples(robot, p, &timed.limits, dt, cancel)?
+                    let limits = SampleLimits {
+                        rates: &timed.limits,
+                        jerk: timed.jerk.as_ref(),
+                        cartesian: &timed.cartesian,
+                        tcp: &p.tcp,
+                    };
+                    path_samples(robot, p, &limits, dt, cancel)?
                 }
             }
         };
@@ -1169,12 +1292,16 @@ pub fn sample_sequence(
     }
     let summary = summary(robot, &waypoints, position_error, orientation_error);
     let configuration = segments[segments.len() - 1].configuration;
+    let max_joint_jerk = timed
+        .jerk
+        .map(|_| max_jerks(waypoints.iter().map(|w| &w.waypoint), dt));
     Ok(SequencePlan {
         duration: start_time,
         waypoints,
         segments,
         summary,
         configuration,
+        max_joint_jerk,
     })
 }
 
@@ -1197,6 +1324,8 @@ pub fn sample_sequence(
 ///         Segment::Ptp { goal: Target::Joints(start), configuration: None },
 ///     ],
 ///     limits: RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] },
+///     jerk: None,
+///     cartesian: Default::default(),
 ///     sample_time: 0.004,
 ///     elbow_constraints: swivel::kinematics::ElbowConstraints::none(),
 ///     arm_angle: ArmAngleStrategy::default(),
