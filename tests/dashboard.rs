@@ -1103,6 +1103,220 @@ async fn boundaries(c: &Client, id: &str) -> Vec<Vec<f64>> {
     serde_json::from_value(v).unwrap()
 }
 
+/// Plan the sequence on the page (six segments: the pick and place, segment 1 blended into 2 at
+/// 0.02 m, and a CIRC about (0.35, -0.35, 0.3) from the last goal to (0.3, -0.3, 0.3)) and check
+/// it: the endpoint's plan of the request sent; segment 5 a CIRC whose TCP keeps the circle's
+/// radius about its center; a line at each of the six segments' starts and the blend shaded on
+/// every time plot; the blend (its radius and start) in the segment table. The request sent.
+async fn plan_circ(c: &Client, base: &str, name: &str) -> Value {
+    js(c, "window.sentBodies = [];").await;
+    click(c, "sequence-plan").await;
+    wait_until(
+        c,
+        "return window.sentBodies.some(([u]) => u === '/v1/trajectories/sequence') \
+           && !document.querySelector('[data-testid=\"sequence-plan\"]').disabled \
+           && document.getElementById('status').textContent.startsWith('planned');",
+        "the CIRC's plan",
+    )
+    .await;
+    let sent = js(
+        c,
+        "return JSON.parse(window.sentBodies.find(([u]) => u === '/v1/trajectories/sequence')[1]);",
+    )
+    .await;
+    let plan = js(c, "return window.swivelPlan;").await;
+    let (status, rest) = common::post(base, "/v1/trajectories/sequence", &sent).await;
+    assert_eq!(status, 200, "{rest}");
+    assert_eq!(
+        difference(&plan, &rest, ""),
+        None,
+        "{name}: not the API's plan"
+    );
+    let segs = plan["segments"].as_array().unwrap();
+    let kinds: Vec<_> = segs.iter().map(|s| s["type"].as_str().unwrap()).collect();
+    assert_eq!(kinds, ["ptp", "lin", "lin", "ptp", "lin", "circ"], "{name}");
+
+    // Segment 5's TCP on the circle: every waypoint at the start's distance from the center
+    // (the start: segment 4's goal, as typed), in the circle's plane.
+    let center = [0.35, -0.35, 0.3];
+    let radius = (0.05f64 * 0.05 * 2.0).sqrt();
+    let wps = plan["waypoints"].as_array().unwrap();
+    let (first, last) = (
+        segs[5]["first_waypoint"].as_u64().unwrap() as usize,
+        segs[5]["last_waypoint"].as_u64().unwrap() as usize,
+    );
+    assert!(last > first + 20, "{name}: {first}..{last}");
+    let mut worst: f64 = 0.0;
+    for w in &wps[first..=last] {
+        let p: Vec<f64> = serde_json::from_value(w["pose"]["position"].clone()).unwrap();
+        let r = ((p[0] - center[0]).powi(2) + (p[1] - center[1]).powi(2)).sqrt();
+        worst = worst.max((r - radius).abs()).max((p[2] - center[2]).abs());
+    }
+    assert!(
+        worst < 1e-6,
+        "{name}: the arc strays {worst:e} m from the circle"
+    );
+    let end: Vec<f64> = serde_json::from_value(wps[last]["pose"]["position"].clone()).unwrap();
+    assert!(
+        (end[0] - 0.3).abs() < 1e-6 && (end[1] + 0.3).abs() < 1e-6,
+        "{name}: ends at {end:?}"
+    );
+
+    // Segment 1's blend: a radius and a start inside the segment, the rest stop.
+    let blend_start = segs[1]["blend_start_time"].as_f64().unwrap();
+    assert_eq!(segs[1]["blend"], json!(0.02), "{name}");
+    assert!(
+        segs[1]["start_time"].as_f64().unwrap() < blend_start
+            && blend_start < segs[1]["end_time"].as_f64().unwrap(),
+        "{name}: {}",
+        segs[1]
+    );
+    let table = js(
+        c,
+        "return [...document.querySelectorAll('[data-testid=\"segment-summary\"] tbody tr')].map(r => r.cells[5].textContent);",
+    )
+    .await;
+    let mut expected = vec!["stop".to_string(); 6];
+    expected[1] = format!("0.02 m, from {blend_start:.3} s");
+    assert_eq!(table, json!(expected), "{name}");
+
+    // Every time plot: six boundaries at the segments' starts, the blend shaded from its start
+    // to where it joins segment 2.
+    let duration = plan["duration"].as_f64().unwrap();
+    let starts: Vec<f64> = segs
+        .iter()
+        .map(|s| s["start_time"].as_f64().unwrap() / duration)
+        .collect();
+    let span = [
+        blend_start / duration,
+        segs[1]["end_time"].as_f64().unwrap() / duration,
+    ];
+    for plot in [
+        "joint-plot",
+        "velocity-plot",
+        "acceleration-plot",
+        "band-plot",
+    ] {
+        let all = boundaries(c, plot).await;
+        assert_eq!(all.len(), if plot == "band-plot" { 1 } else { 7 }, "{plot}");
+        for xs in all {
+            assert_eq!(xs.len(), 6, "{name}, {plot}: {xs:?}");
+            for (x, s) in xs.iter().zip(&starts) {
+                assert!(
+                    (x - s).abs() < 0.004,
+                    "{plot}: a boundary at {x}, the start at {s}"
+                );
+            }
+        }
+        let spans: Vec<Vec<f64>> = serde_json::from_value(
+            js(
+                c,
+                &format!(
+                    "return [...document.querySelectorAll('[data-testid=\"{plot}\"] svg')].map(svg => {{ \
+                       const f = svg.querySelector('rect.frame'); const b = svg.querySelector('[data-series=\"segment-blends\"]'); \
+                       if (!b) return []; const m = /^M([-\\d.]+),[-\\d.]+H([-\\d.]+)V/.exec(b.getAttribute('d')); \
+                       return [+b.getAttribute('data-points'), ...[m[1], m[2]].map(x => (parseFloat(x) - +f.getAttribute('x')) / +f.getAttribute('width'))]; }});"
+                ),
+            )
+            .await,
+        )
+        .unwrap();
+        for s in spans {
+            assert_eq!(s.len(), 3, "{plot}: no blend shaded");
+            assert_eq!(s[0], 1.0, "{plot}: {s:?}");
+            assert!(
+                (s[1] - span[0]).abs() < 0.004 && (s[2] - span[1]).abs() < 0.004,
+                "{plot}: the blend shaded over {s:?}, it runs over {span:?}"
+            );
+        }
+    }
+    // The goals on the way in the 3D view where they were asked for: segment 1's too, the corner
+    // its blend cuts (the TCP leaves the line before it), not where the blend joins segment 2.
+    let vias = js(
+        c,
+        "const g = document.querySelector('[data-testid=\"arm-3d\"] [data-series=\"segment-goals\"]'); \
+         return [[...g.querySelectorAll('text')].map(t => t.textContent), JSON.parse(g.getAttribute('data-coords'))];",
+    )
+    .await;
+    assert_eq!(vias[0], json!(["0, 2", "1", "3", "4"]), "{name}");
+    let goals = [
+        [0.5, 0.1, 0.4],
+        [0.5, 0.1, 0.3],
+        [0.3, -0.4, 0.4],
+        [0.3, -0.4, 0.3],
+    ];
+    let drawn: Vec<[f64; 3]> = serde_json::from_value(vias[1].clone()).unwrap();
+    assert_eq!(drawn.len(), goals.len(), "{name}: {drawn:?}");
+    for (d, g) in drawn.iter().zip(&goals) {
+        assert!(
+            (0..3).all(|k| (d[k] - g[k]).abs() < 1e-6),
+            "{name}: a goal drawn at {d:?}, asked at {g:?}"
+        );
+    }
+
+    // The read-out at a waypoint inside the blend says it blends into segment 2.
+    let k = segs[1]["last_waypoint"].as_u64().unwrap() - 3;
+    c.execute(
+        "const s = document.getElementById('slider'); s.value = arguments[0]; s.dispatchEvent(new Event('input'));",
+        vec![json!(k)],
+    )
+    .await
+    .unwrap();
+    let readout = js(
+        c,
+        "return document.getElementById('time-readout').textContent;",
+    )
+    .await;
+    assert!(
+        readout
+            .as_str()
+            .unwrap()
+            .contains("segment 1 (LIN, blending into 2)"),
+        "{readout}"
+    );
+    screenshot(c, &format!("circ-{name}")).await;
+    element_shot(c, "segment-summary", &format!("circ-{name}-table")).await;
+    element_shot(c, "joint-plot", &format!("circ-{name}-joints")).await;
+    element_shot(c, "band-plot", &format!("circ-{name}-band")).await;
+    element_shot(c, "path-plot", &format!("circ-{name}-paths")).await;
+    element_shot(c, "arm-3d", &format!("circ-{name}-3d")).await;
+    sent
+}
+
+/// Plan the sequence on the page, which the endpoint refuses with this code in this segment:
+/// the error box names it, its row alone is marked, the status says so.
+async fn sequence_refused(c: &Client, segment: usize, code: &str, named: &str, fields: &[&str]) {
+    js(c, "window.sentBodies = [];").await;
+    click(c, "sequence-plan").await;
+    wait_until(
+        c,
+        "return window.sentBodies.some(([u]) => u === '/v1/trajectories/sequence') \
+           && !document.querySelector('[data-testid=\"sequence-plan\"]').disabled \
+           && document.getElementById('status').textContent.startsWith('no sequence');",
+        code,
+    )
+    .await;
+    let error = by_test_id(c, "error").await.text().await.unwrap();
+    assert!(error.contains(named), "{error}");
+    let state = js(
+        c,
+        "return [window.swivelPlan, document.getElementById('status').textContent, \
+         [...document.querySelectorAll('#segment-list > li')].map(l => l.classList.contains('bad')), \
+         [...document.querySelectorAll('#segment-list input.bad')].map(e => e.dataset.testid)];",
+    )
+    .await;
+    let marked: Vec<bool> = (0..6).map(|i| i == segment).collect();
+    assert_eq!(
+        state,
+        json!([
+            null,
+            format!("no sequence ({code}, segment {segment})"),
+            marked,
+            fields
+        ])
+    );
+}
+
 #[tokio::test]
 #[ignore = "needs chromium and chromedriver; bash .ci/run installs them and runs this test"]
 async fn dashboard_edits_plans_and_exports_a_sequence() {
@@ -1610,8 +1824,8 @@ async fn dashboard_edits_plans_and_exports_a_sequence() {
     );
     type_into(&c, "acceleration-limits", "180").await;
 
-    // A blend radius on a LIN and a CIRC are sent as the issue 13 contract has them.
-    js(&c, "window.sentBodies = [];").await;
+    // A blend radius on a LIN and a CIRC about its center, planned: sent as the contract has
+    // them, shown as the endpoint plans them.
     type_into(&c, "segment-blend-1", "0.02").await;
     click(&c, "segment-add").await;
     choose(&c, "segment-type-5", "circ").await;
@@ -1619,18 +1833,7 @@ async fn dashboard_edits_plans_and_exports_a_sequence() {
     type_into(&c, "segment-circ-y-5", "-0.35").await;
     type_into(&c, "segment-goal-y-5", "-0.3").await;
     choose(&c, "segment-circ-kind-5", "center").await;
-    click(&c, "sequence-plan").await;
-    wait_until(
-        &c,
-        "return window.sentBodies.some(([u]) => u === '/v1/trajectories/sequence') && !document.querySelector('[data-testid=\"sequence-plan\"]').disabled;",
-        "the answer to the CIRC",
-    )
-    .await;
-    let sent = js(
-        &c,
-        "return JSON.parse(window.sentBodies.find(([u]) => u === '/v1/trajectories/sequence')[1]);",
-    )
-    .await;
+    let sent = plan_circ(&c, &base, "center").await;
     assert_eq!(sent["segments"][1]["blend_radius"], json!(0.02), "{sent}");
     assert_eq!(
         sent["segments"][5],
@@ -1638,6 +1841,57 @@ async fn dashboard_edits_plans_and_exports_a_sequence() {
                "center": [0.35, -0.35, 0.3]}),
         "{sent}"
     );
+
+    // The same arc through a point on it: the one halfway round, 0.05 sqrt 2 m from the center.
+    choose(&c, "segment-circ-kind-5", "interim").await;
+    let halfway = 0.35 - 0.05 * std::f64::consts::SQRT_2;
+    type_into(&c, "segment-circ-x-5", &halfway.to_string()).await;
+    let sent = plan_circ(&c, &base, "interim").await;
+    assert_eq!(
+        sent["segments"][5]["interim"],
+        json!([halfway, -0.35, 0.3]),
+        "{sent}"
+    );
+    assert_eq!(sent["segments"][5].get("center"), None, "{sent}");
+
+    // An interim point on the chord: no circle, named in segment 5 and its row marked.
+    type_into(&c, "segment-circ-x-5", "0.3").await;
+    sequence_refused(
+        &c,
+        5,
+        "circle_undefined",
+        "In segment 5 (CIRC)",
+        &["segment-circ-x-5", "segment-circ-y-5", "segment-circ-z-5"],
+    )
+    .await;
+    let error = by_test_id(&c, "error").await.text().await.unwrap();
+    assert!(
+        error.contains("/segments/5/interim") && error.contains("via x, y, z (m)"),
+        "{error}"
+    );
+    screenshot(&c, "circ-undefined").await;
+    type_into(&c, "segment-circ-x-5", &halfway.to_string()).await;
+
+    // A blend larger than half its LIN (0.1 m long): segment 1's blend overlaps.
+    type_into(&c, "segment-blend-1", "0.08").await;
+    sequence_refused(
+        &c,
+        1,
+        "blend_overlap",
+        "In segment 1 (LIN)",
+        &["segment-blend-1"],
+    )
+    .await;
+    let error = by_test_id(&c, "error").await.text().await.unwrap();
+    assert!(
+        error.contains("/segments/1/blend_radius")
+            && error.contains("0.08")
+            && error.contains("segment 1: blend radius (m)"),
+        "{error}"
+    );
+    screenshot(&c, "circ-blend-overlap").await;
+    element_shot(&c, "segment-list", "circ-blend-overlap-editor").await;
+    type_into(&c, "segment-blend-1", "0.02").await;
 
     // Cancel: a sequence whose answer does not come (the page's fetch held back) is cancelled by
     // the button, and the views say so.

@@ -299,9 +299,17 @@ function drawPlan() {
   const tEnd = wps.length ? Math.max(plan.started?.duration ?? 0, wps[wps.length - 1].t) : 1;
   const names = plan.started?.joint_names || [];
   // A sequence's segments: a line at each one's start on every time plot.
-  const bounds = plan.segments ? [{
+  // A blended start is where the blend before it joins this segment without stopping: the blend
+  // (from where the TCP enters its sphere, `blend_start_time`, to where it leaves it, the
+  // segment's end and the next one's start) is shaded across the plot, up to that start's line.
+  const blends = (plan.segments || []).map((g, i) => [g, i]).filter(([g]) => typeof g.blend === 'number' && typeof g.blend_start_time === 'number');
+  const bounds = plan.segments ? [...(blends.length ? [{
+    name: 'segment-blends', legend: undefined, color: BOUNDARY_COLOR, opacity: 0.18,
+    spans: blends.map(([g]) => [g.blend_start_time, g.end_time]),
+  }] : []), {
     name: 'segment-boundaries', legend: undefined, color: BOUNDARY_COLOR, width: 1.2,
-    xs: plan.segments.map((g) => g.start_time), labels: plan.segments.map((_, i) => `${i}`),
+    xs: plan.segments.map((g) => g.start_time),
+    labels: plan.segments.map((_, i) => `${i}`),
   }] : [];
   for (let j = 0; j < 7; j++) {
     const title = `q${j + 1}${names[j] && names[j] !== `joint_${j + 1}` ? ` (${names[j]})` : ''}`;
@@ -332,7 +340,7 @@ function drawPlan() {
   bandPlot.options.title = plan.segments ? 'Arm angle psi' : 'Arm angle psi in its feasible band';
   bandPlot.draw({
     series: [
-      ...(plan.segments ? [{ ...bounds[0], legend: 'segment starts' }] : [{ name: 'band', legend: 'feasible', color: '#2ca02c', rects }]),
+      ...(plan.segments ? bounds.map((b) => ({ ...b, legend: b.spans ? 'blends' : 'segment starts' })) : [{ name: 'band', legend: 'feasible', color: '#2ca02c', rects }]),
       { name: 'arm-angle', legend: 'psi', color: '#111', width: 2, gap: LEAP_GAP_DEG, points: wps.map((w) => [w.t, w.arm_angle * DEG]) },
     ],
   });
@@ -400,10 +408,15 @@ function drawPaths(full) {
 
 // A sequence's goals on its way (every segment's but the last's), each labelled with the
 // segments that end there ("0, 2": a pick and place comes back above the pick); none for a line.
+// A blended segment's goal is the corner its blend cuts: the TCP does not reach it, and its last
+// waypoint is where the blend joins the next segment, so the goal is the one requested (a pose's
+// position; a goal given as joints is left unmarked, the page has no forward kinematics).
 function segmentGoals() {
   const vias = [];
   for (const [i, g] of (plan.segments || []).slice(0, -1).entries()) {
-    const p = plan.waypoints[g.last_waypoint].pose.position;
+    const blended = typeof g.blend === 'number';
+    const p = blended ? plan.request.segments[i]?.goal?.position : plan.waypoints[g.last_waypoint].pose.position;
+    if (!p) continue;
     const same = vias.find((v) => Math.hypot(...v.p.map((c, k) => c - p[k])) < 1e-3);
     if (same) same.label += `, ${i}`;
     else vias.push({ p, label: `${i}` });
@@ -514,17 +527,15 @@ function summaryTable() {
   seg.replaceChildren();
   for (const [i, g] of (plan.segments || []).entries()) {
     const tr = seg.insertRow();
-    for (const v of [i, g.type.toUpperCase(), g.start_time.toFixed(3), g.end_time.toFixed(3), configText(g.configuration), blendText(g.blend)]) tr.insertCell().textContent = v;
+    for (const v of [i, g.type.toUpperCase(), g.start_time.toFixed(3), g.end_time.toFixed(3), configText(g.configuration), blendText(g)]) tr.insertCell().textContent = v;
   }
 }
 
-// The blend a segment ends with: null today (it stops); a radius in m, or whatever the server
-// says of it once blends are planned.
-function blendText(b) {
-  if (b === null || b === undefined) return 'stop';
-  if (typeof b === 'number') return `${fmt(b)} m`;
-  if (typeof b.radius === 'number') return `${fmt(b.radius)} m`;
-  return JSON.stringify(b);
+// The blend a segment ends with: "stop" without one (null), else its radius (m) and when the
+// TCP enters its sphere (`blend_start_time`, s); it joins the next segment at the segment's end.
+function blendText(g) {
+  if (typeof g.blend !== 'number') return 'stop';
+  return `${fmt(g.blend)} m, from ${g.blend_start_time.toFixed(3)} s`;
 }
 
 function summaryMessage(text) {
@@ -539,7 +550,9 @@ function setCursor(k) {
   byId('slider').value = cursor;
   plan.cursor = cursor;
   const w = plan.waypoints[cursor];
-  const segment = w.segment !== undefined ? `segment ${w.segment} (${plan.segments[w.segment].type.toUpperCase()}) · ` : '';
+  const g = w.segment !== undefined ? plan.segments[w.segment] : null;
+  const blending = g && typeof g.blend === 'number' && w.t >= g.blend_start_time - 1e-9 && w.segment + 1 < plan.segments.length;
+  const segment = g ? `segment ${w.segment} (${g.type.toUpperCase()}${blending ? `, blending into ${w.segment + 1}` : ''}) · ` : '';
   byId('time-readout').textContent = `t = ${w.t.toFixed(3)} s · ${segment}s = ${w.s.toFixed(3)} · psi = ${(w.arm_angle * DEG).toFixed(1).replace(/^-0\.0$/, '0.0')} deg`;
   for (const p of timePlots()) p.setCursor(w.t);
   drawPaths(false);
@@ -591,6 +604,23 @@ const POINTER_FIELDS = {
   '/sample_time': 'sample time (s)',
 };
 
+// A segment's member the editor has a field for: its name on the page and its inputs' test ids.
+const SEGMENT_FIELDS = {
+  blend_radius: ['blend radius (m)', ['segment-blend']],
+  interim: ['arc by a point on it: via x, y, z (m)', ['x', 'y', 'z'].map((a) => `segment-circ-${a}`)],
+  center: ['arc by its center: center x, y, z (m)', ['x', 'y', 'z'].map((a) => `segment-circ-${a}`)],
+};
+
+function segmentMember(pointer) {
+  const m = /^\/segments\/(\d+)\/([a-z_]+)$/.exec(pointer || '');
+  return m && SEGMENT_FIELDS[m[2]] ? { index: +m[1], name: SEGMENT_FIELDS[m[2]][0], ids: SEGMENT_FIELDS[m[2]][1].map((t) => `${t}-${m[1]}`) } : null;
+}
+
+function segmentField(pointer) {
+  const f = segmentMember(pointer);
+  return f && `segment ${f.index}: ${f.name}`;
+}
+
 function problemLines(p) {
   const where = [];
   if (p.segment !== undefined) where.push(`segment ${p.segment}`);
@@ -600,7 +630,10 @@ function problemLines(p) {
   if (p.joints) where.push(`jumping joints: ${p.joints.map((j) => `q${j}`).join(', ')}`);
   if (p.configuration) where.push(`configuration ${configText(p.configuration)}`);
   if (p.minimum_duration !== undefined) where.push(`minimum duration: ${p.minimum_duration.toFixed(3)} s`);
-  const fields = (p.errors || []).map((e) => `${e.pointer}: ${e.message}${POINTER_FIELDS[e.pointer] ? ` (the page's field "${POINTER_FIELDS[e.pointer]}")` : ''}`);
+  const fields = (p.errors || []).map((e) => {
+    const field = POINTER_FIELDS[e.pointer] || segmentField(e.pointer);
+    return `${e.pointer}: ${e.message}${field ? ` (the page's field "${field}")` : ''}`;
+  });
   return [`${p.title || 'Error'}: ${p.detail || ''}`, where.join(' · '), ...fields];
 }
 
@@ -789,8 +822,10 @@ function segmentRow(g, i) {
     li.appendChild(segmentSelect('configuration', [['auto', 'nearest'], ...CONFIGS.map((c) => [c, c])], g.configuration, `segment-configuration-${i}`, (v) => { g.configuration = v; }));
   }
   if (g.type === 'circ') {
-    li.appendChild(segmentSelect('arc by', [['interim', 'a point on it'], ['center', 'its center']], g.circKind, `segment-circ-kind-${i}`, (v) => { g.circKind = v; }));
-    AXES.forEach((a, k) => li.appendChild(segmentInput(`${a} (m)`, g.circ, k, `segment-circ-${a}-${i}`)));
+    const by = segmentSelect('arc by', [['interim', 'a point on it'], ['center', 'its center']], g.circKind, `segment-circ-kind-${i}`, (v) => { g.circKind = v; renderSegments(); });
+    by.querySelector('select').classList.add('orientation');
+    li.appendChild(by);
+    AXES.forEach((a, k) => li.appendChild(segmentInput(`${g.circKind === 'center' ? 'center' : 'via'} ${a} (m)`, g.circ, k, `segment-circ-${a}-${i}`)));
   }
   if (g.type !== 'ptp') {
     const blend = segmentInput('blend radius (m)', g, 'blend', `segment-blend-${i}`, 'stop');
@@ -807,6 +842,7 @@ function renderSegments() {
 // The rows of these segments marked as the ones a problem is in (none: unmarked).
 function markSegments(indices) {
   for (const li of byId('segment-list').children) li.classList.toggle('bad', !!indices && indices.has(+li.dataset.index));
+  for (const e of byId('segment-list').querySelectorAll('input.bad')) e.classList.remove('bad');
 }
 
 // Where a new segment goes by default: where the last one ends (the start's position first).
@@ -901,6 +937,10 @@ function sequenceProblem(q, req) {
   const named = [...where].map((i) => `segment ${i} (${(req.segments[i]?.type || '?').toUpperCase()})`);
   showError('seq', [named.length ? `In ${named.join(' and ')}:` : '', ...problemLines(q)]);
   markSegments(where);
+  // The fields the problem points at, marked in their rows.
+  for (const pointer of new Set([q.pointer, ...(q.errors || []).map((e) => e.pointer)])) {
+    for (const id of segmentMember(pointer)?.ids || []) document.querySelector(`[data-testid="${id}"]`)?.classList.add('bad');
+  }
   const code = (q.code || q.title || 'error').replaceAll('_', ' ');
   showNoPlan(`No sequence: ${code}${q.segment !== undefined ? ` in segment ${q.segment}` : ''}.`, 'seq');
   setStatus('seq', `no sequence (${q.code || 'error'}${q.segment !== undefined ? `, segment ${q.segment}` : ''})`);

@@ -201,7 +201,7 @@ export class Arm3D {
       el('text', { x: x + 8, y: y - 6, fill: color, 'font-size': 10 }, svg).textContent = name;
     }
     if (sc.vias?.length) {
-      const vias = el('g', { 'data-series': 'segment-goals', 'data-points': sc.vias.length }, svg);
+      const vias = el('g', { 'data-series': 'segment-goals', 'data-points': sc.vias.length, 'data-coords': JSON.stringify(sc.vias.map(({ p }) => p.map((c) => +c.toFixed(9)))) }, svg);
       for (const { p, label } of sc.vias) {
         const [x, y] = P(p);
         el('circle', { cx: x, cy: y, r: 3.5, fill: VIA_COLOR }, vias);

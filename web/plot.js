@@ -91,7 +91,8 @@ export class Plot {
 
   // series: [{name, color, points: [[x, y]], dash?, width?, gap?, dots?, legend?}
   //          | {name, color, rects: [[x0, x1, y0, y1]], legend?}
-  //          | {name, color, xs: [x], labels?: [text], dash?, legend?}]
+  //          | {name, color, xs: [x], labels?: [text], dash?, legend?}
+  //          | {name, color, spans: [[x0, x1]], opacity?, legend?}]
   // `xs`: vertical lines across the plot at these x (one path; data-points is their count),
   // each labelled at the top unless it would run into the label before it.
   // `line: false`: the points alone (with `dots`), no line between them.
@@ -172,6 +173,7 @@ export class Plot {
       for (const [x, y] of s.points || []) { xs.push(x); ys.push(y); }
       for (const [x0, x1, y0, y1] of s.rects || []) { xs.push(x0, x1); ys.push(y0, y1); }
       xs.push(...(s.xs || []));
+      for (const [a, b] of s.spans || []) xs.push(a, b);
     }
     let [x0, x1] = o.xRange || extent(xs, 0);
     let [y0, y1] = o.yRange || extent(ys);
@@ -202,6 +204,12 @@ export class Plot {
       if (s.rects) {
         const d = s.rects.map(([a, b, c, e]) => `M${X(a)},${Y(c)}H${X(b)}V${Y(e)}H${X(a)}Z`).join('');
         el('path', { d, fill: s.color, 'fill-opacity': s.opacity ?? 0.25, stroke: 'none', 'data-series': s.name, 'data-points': s.rects.length }, body);
+        continue;
+      }
+      if (s.spans) {
+        // Bands across the plot's height between these x (data-points is their count).
+        const d = s.spans.map(([a, b]) => `M${X(a).toFixed(1)},${m.t}H${X(b).toFixed(1)}V${m.t + ph}H${X(a).toFixed(1)}Z`).join('');
+        el('path', { d, fill: s.color, 'fill-opacity': s.opacity ?? 0.25, stroke: 'none', 'data-series': s.name, 'data-points': s.spans.length }, body);
         continue;
       }
       if (s.xs) {
@@ -238,7 +246,7 @@ export class Plot {
     this.cursorLine = el('line', { y1: m.t, y2: m.t + ph, stroke: '#111', 'stroke-dasharray': '3 3', class: 'cursor' }, body);
     this.placeCursor();
     for (const { s, x: lx, y: ly } of items) {
-      if (s.rects) el('rect', { x: lx, y: ly - 5, width: 14, height: 9, fill: s.color, 'fill-opacity': s.opacity ?? 0.25 }, this.svg);
+      if (s.rects || s.spans) el('rect', { x: lx, y: ly - 5, width: 14, height: 9, fill: s.color, 'fill-opacity': s.opacity ?? 0.25 }, this.svg);
       else {
         const sw = { x1: lx, x2: lx + 14, y1: ly, y2: ly, stroke: s.color, 'stroke-width': Math.max(2, s.width || 1.5) };
         if (s.dash) sw['stroke-dasharray'] = '4 2';
