@@ -1,15 +1,19 @@
 //! A plan in the shapes controllers take as is: ROS 2 `trajectory_msgs/msg/JointTrajectory` as
-//! JSON, and CSV (one line per waypoint, shortest round-trip decimals).
+//! JSON, and CSV (one line per waypoint, shortest round-trip decimals), each written out as its
+//! waypoints are built.
 
-use std::fmt::Write;
+use std::io::Write;
 
+use axum::body::Body;
 use axum::http::{HeaderMap, HeaderValue, header};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::schemas::{accelerations_schema, joints_schema, velocities_schema};
+use super::streamed;
 use super::trajectories::Answer;
+use crate::planning::Waypoint;
 
 /// A duration as ROS writes it: whole seconds and nanoseconds in [0, 1e9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
@@ -57,23 +61,29 @@ pub struct JointTrajectory {
     pub points: Vec<JointTrajectoryPoint>,
 }
 
-impl From<&Answer> for JointTrajectory {
-    fn from(a: &Answer) -> Self {
-        JointTrajectory {
-            joint_names: a.joint_names.to_vec(),
-            points: a
-                .plan
-                .waypoints
-                .iter()
-                .map(|w| JointTrajectoryPoint {
-                    positions: w.joints,
-                    velocities: w.velocities,
-                    accelerations: w.accelerations,
-                    time_from_start: RosDuration::from_seconds(w.t),
-                })
-                .collect(),
+impl From<&Waypoint> for JointTrajectoryPoint {
+    fn from(w: &Waypoint) -> Self {
+        JointTrajectoryPoint {
+            positions: w.joints,
+            velocities: w.velocities,
+            accelerations: w.accelerations,
+            time_from_start: RosDuration::from_seconds(w.t),
         }
     }
+}
+
+/// The plan as a [`JointTrajectory`], written out as its waypoints are built.
+pub fn joint_trajectory_body(a: Answer) -> Body {
+    let head = JointTrajectory {
+        joint_names: a.joint_names.to_vec(),
+        points: Vec::new(),
+    };
+    let (head, tail) = streamed::around(&head, "points");
+    streamed::body(a, head, b",", write_point, tail)
+}
+
+fn write_point(out: &mut Vec<u8>, a: &Answer, k: usize) {
+    streamed::write_json(out, &JointTrajectoryPoint::from(&a.plan.waypoint(k)));
 }
 
 /// The CSV header: time, path parameter, joints, velocities, accelerations, the flange
@@ -81,34 +91,26 @@ impl From<&Answer> for JointTrajectory {
 pub const CSV_HEADER: &str = "t,s,q1,q2,q3,q4,q5,q6,q7,dq1,dq2,dq3,dq4,dq5,dq6,dq7,\
 ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7,x,y,z,qw,qx,qy,qz,psi";
 
-/// Bytes of CSV per waypoint, about: to size the answer's buffer once.
-const CSV_BYTES_PER_WAYPOINT: usize = 600;
-
-/// The plan as CSV: the header, then one line per waypoint. Numbers are Rust's shortest
-/// decimals that read back to the same f64.
-pub fn csv(a: &Answer) -> String {
-    let mut out = String::with_capacity(64 + a.plan.waypoints.len() * CSV_BYTES_PER_WAYPOINT);
-    out.push_str(CSV_HEADER);
-    out.push('\n');
-    for w in &a.plan.waypoints {
-        let p = &w.pose.position;
-        let q = super::pose::PoseOut::from(&w.pose).quaternion;
-        let fields = [w.t, w.s]
-            .into_iter()
-            .chain(w.joints)
-            .chain(w.velocities)
-            .chain(w.accelerations)
-            .chain([p.x, p.y, p.z, q.w, q.x, q.y, q.z, w.arm_angle]);
-        for (i, x) in fields.enumerate() {
-            if i > 0 {
-                out.push(',');
-            }
-            // Writing to a String cannot fail.
-            let _ = write!(out, "{x}");
+/// Waypoint `k` of `a` as a CSV line. Numbers are Rust's shortest decimals that read back to
+/// the same f64.
+fn write_csv_line(out: &mut Vec<u8>, a: &Answer, k: usize) {
+    let w = a.plan.waypoint(k);
+    let p = &w.pose.position;
+    let q = super::pose::PoseOut::from(&w.pose).quaternion;
+    let fields = [w.t, w.s]
+        .into_iter()
+        .chain(w.joints)
+        .chain(w.velocities)
+        .chain(w.accelerations)
+        .chain([p.x, p.y, p.z, q.w, q.x, q.y, q.z, w.arm_angle]);
+    for (i, x) in fields.enumerate() {
+        if i > 0 {
+            out.push(b',');
         }
-        out.push('\n');
+        // Writing to a Vec cannot fail.
+        let _ = write!(out, "{x}");
     }
-    out
+    out.push(b'\n');
 }
 
 /// Whether the client prefers CSV: `text/csv` has a higher quality (`q`, default 1) in the
@@ -146,9 +148,11 @@ pub fn wants_csv(headers: &HeaderMap) -> bool {
     }
 }
 
-/// The plan as a `text/csv` response.
-pub fn csv_response(a: &Answer) -> Response {
-    let mut r = csv(a).into_response();
+/// The plan as a `text/csv` response: the header, then one line per waypoint, written out as
+/// they are built.
+pub fn csv_response(a: Answer) -> Response {
+    let head = format!("{CSV_HEADER}\n").into_bytes();
+    let mut r = streamed::body(a, head, b"", write_csv_line, Vec::new()).into_response();
     r.headers_mut().insert(
         header::CONTENT_TYPE,
         HeaderValue::from_static("text/csv; charset=utf-8"),

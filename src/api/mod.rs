@@ -10,7 +10,8 @@
 //!   endpoint group each, with its `router()`; `stream`: the trajectory WebSocket; `web`: the
 //!   dashboard's files.
 //! - `constraints`: the `elbow_constraints` member and its breakdown in answers.
-//! - `budget`: the memory budget that plans and undelivered answers reserve.
+//! - `budget`: the memory budget that plans and undelivered answers reserve; `streamed`:
+//!   answers written out as their waypoints are built.
 //! - `integers`: integer fields that accept `3.0` as JSON Schema does.
 //! - `metrics`: `/metrics` and the middleware that counts requests.
 //! - `openapi`: the generated document.
@@ -36,6 +37,7 @@ pub mod sequence;
 pub mod server;
 pub mod state;
 pub mod stream;
+pub mod streamed;
 pub mod trajectories;
 pub mod urdf;
 pub mod web;

@@ -6,8 +6,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use axum::Router;
 use axum::body::Body;
 use axum::extract::State;
-use axum::http::{HeaderMap, HeaderValue};
-use axum::response::Response;
+use axum::http::{HeaderMap, HeaderValue, header};
+use axum::response::{IntoResponse, Response};
 use axum::routing::post;
 use futures_util::StreamExt;
 use serde::{Deserialize, Serialize};
@@ -19,17 +19,18 @@ use super::arm_angle::pairs;
 use super::budget::{self, Reservation};
 use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, warnings};
-use super::error::{ApiError, ApiJson, Problem, json_response};
+use super::error::{ApiError, ApiJson, Problem};
 use super::formats;
 use super::pose::{PoseIn, QuaternionDto, vec3};
 use super::robot::RobotDto;
 use super::schemas::{
     accelerations_schema, joints_schema, max_accelerations_schema, velocities_schema,
 };
+use super::streamed;
 use crate::kinematics::{CheckedPose, Configuration, IntervalSet, Robot};
 use crate::planning::{
-    ArmAngleStrategy, DurationPolicy, LineRequest, Plan, PlanError, Summary, TimeLaw, Waypoint,
-    plan_robot,
+    ArmAngleStrategy, DurationPolicy, LazyPlan, LineRequest, Plan, PlanError, Summary, TimeLaw,
+    Waypoint, plan_robot_lazy,
 };
 
 /// s(t): `trapezoidal` (default; cruise at 1.5 times the average speed), `quintic` or `linear`.
@@ -300,9 +301,8 @@ pub struct PlanResponse {
     /// What was changed (a projected rotation, a stretched duration).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub warnings: Option<Vec<String>>,
-    /// The waypoints.
-    #[schema(value_type = Vec<WaypointDto>)]
-    pub waypoints: Waypoints,
+    /// The waypoints (written out as they are built: see [`plan_body`]).
+    pub waypoints: Vec<WaypointDto>,
     /// Figures of merit.
     pub summary: SummaryDto,
     /// How far along the line (s) the plan goes: 1.0 for a whole plan, the last waypoint's s
@@ -312,27 +312,6 @@ pub struct PlanResponse {
     /// `waypoint`, `s`, joints and configuration). Absent for a whole plan.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failure: Option<Problem>,
-}
-
-/// A plan's waypoints with their bands if asked for, written out one [`WaypointDto`] at a
-/// time: a 100000-waypoint plan is never held twice.
-#[derive(Debug, Clone)]
-pub struct Waypoints {
-    /// The plan's waypoints.
-    pub waypoints: Vec<Waypoint>,
-    /// The band at each, if asked for.
-    pub bands: Option<Vec<IntervalSet>>,
-}
-
-impl Serialize for Waypoints {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        serializer.collect_seq(
-            self.waypoints
-                .iter()
-                .enumerate()
-                .map(|(k, w)| WaypointDto::new(w, self.bands.as_ref().map(|b| &b[k]))),
-        )
-    }
 }
 
 impl WaypointDto {
@@ -390,12 +369,12 @@ pub struct Prepared {
     pub warnings: Vec<String>,
 }
 
-/// A plan as the API answers it: the planner's plan, the band at each waypoint if asked for,
-/// and the warnings of the request's input.
+/// A plan as the API answers it: the planner's plan (its waypoints built as they are sent),
+/// the band at each waypoint if asked for, and the warnings of the request's input.
 #[derive(Debug)]
 pub struct Answer {
     /// The plan.
-    pub plan: Plan,
+    pub plan: LazyPlan,
     /// The band at each waypoint (`include: ["feasible_intervals"]`).
     pub bands: Option<Vec<IntervalSet>>,
     /// The robot's joint names.
@@ -407,9 +386,9 @@ pub struct Answer {
 }
 
 impl Answer {
-    /// Hold only what the plan needs while it streams: its build is over.
+    /// Hold only what the plan needs while it is sent: its build is over.
     pub fn hold_for_streaming(&mut self) {
-        let bytes = budget::streamed_bytes(self.plan.waypoints.len(), self.bands.is_some());
+        let bytes = budget::streamed_bytes(self.plan.len(), self.bands.is_some());
         if let Some(r) = self.reservation.as_mut() {
             r.shrink_to(bytes);
         }
@@ -656,29 +635,29 @@ impl From<PlanError> for ApiError {
     }
 }
 
-/// The plan as the API's response.
-pub fn response(answer: Answer) -> PlanResponse {
-    let Answer {
-        plan,
-        bands,
-        joint_names,
-        warnings,
-        ..
-    } = answer;
-    let (summary, warnings) = summary(&plan, warnings);
-    PlanResponse {
-        joint_names,
+/// The plan as the API's response, written out as its waypoints are built: the
+/// [`PlanResponse`] it would serialise to, byte for byte.
+pub fn plan_body(answer: Answer) -> Body {
+    let plan = answer.plan.head();
+    let (summary, warnings) = summary(plan, answer.warnings.clone());
+    let head = PlanResponse {
+        joint_names: answer.joint_names.clone(),
         configuration: plan.configuration.into(),
         duration: plan.duration,
         fraction: plan.fraction,
-        failure: failure(&plan),
+        failure: failure(plan),
         warnings,
-        waypoints: Waypoints {
-            waypoints: plan.waypoints,
-            bands,
-        },
+        waypoints: Vec::new(),
         summary,
-    }
+    };
+    let (head, tail) = streamed::around(&head, "waypoints");
+    streamed::body(answer, head, b",", write_waypoint, tail)
+}
+
+/// Waypoint `k` of `a`, as the plan's answer has it.
+fn write_waypoint(out: &mut Vec<u8>, a: &Answer, k: usize) {
+    let w = a.plan.waypoint(k);
+    streamed::write_json(out, &WaypointDto::new(&w, a.bands.as_ref().map(|b| &b[k])));
 }
 
 /// Why a partial plan stops short, as the problem the whole line's request would answer.
@@ -692,9 +671,6 @@ pub fn summary(plan: &Plan, mut warnings_in: Vec<String>) -> (SummaryDto, Option
     (SummaryDto::from(&plan.summary), warnings(warnings_in))
 }
 
-/// Bytes of JSON per waypoint, about: to size the answer's buffer once.
-const JSON_BYTES_PER_WAYPOINT: usize = 450;
-
 /// Waypoints between two looks at the cancel flag while the bands are computed.
 const CANCEL_EVERY: usize = 256;
 
@@ -707,14 +683,14 @@ pub fn plan(prepared: Prepared, cancel: &AtomicBool) -> Result<Answer, PlanError
         joint_names,
         warnings,
     } = prepared;
-    let plan = plan_robot(&robot, &request, cancel)?;
+    let plan = plan_robot_lazy(&robot, &request, cancel)?;
     let bands = if include_bands {
-        let mut bands = Vec::with_capacity(plan.waypoints.len());
-        for (k, w) in plan.waypoints.iter().enumerate() {
+        let mut bands = Vec::with_capacity(plan.len());
+        for (k, w) in plan.waypoints().enumerate() {
             if k % CANCEL_EVERY == 0 && cancel.load(Ordering::Relaxed) {
                 return Err(PlanError::Cancelled);
             }
-            bands.push(plan.band_at(&robot, w));
+            bands.push(plan.head().band_at(&robot, &w));
         }
         Some(bands)
     } else {
@@ -762,22 +738,20 @@ pub async fn line(
     let format = req.format.unwrap_or_default();
     let prepared = req.prepare("")?;
     let mut answer = plan_blocking(&state, prepared).await?;
-    let reservation = answer.reservation.take();
-    let partial = partial_headers(&answer.plan);
+    // The body holds the answer (and its reservation) until it has been written out.
+    answer.hold_for_streaming();
+    let partial = partial_headers(answer.plan.head());
     let mut out = if formats::wants_csv(&headers) {
-        formats::csv_response(&answer)
+        formats::csv_response(answer)
     } else {
-        let capacity = 1024 + answer.plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
         let body = match format {
-            PlanFormat::Plan => LineAnswer::Plan(Box::new(response(answer))),
-            PlanFormat::JointTrajectory => {
-                LineAnswer::JointTrajectory(formats::JointTrajectory::from(&answer))
-            }
+            PlanFormat::Plan => plan_body(answer),
+            PlanFormat::JointTrajectory => formats::joint_trajectory_body(answer),
         };
-        json_response(&body, capacity)
+        ([(header::CONTENT_TYPE, "application/json")], body).into_response()
     };
     out.headers_mut().extend(partial);
-    Ok(held_until_sent(out, reservation))
+    Ok(out)
 }
 
 /// `response` whose body holds `reservation` until it has been written out.
@@ -809,10 +783,11 @@ pub const FRACTION_HEADER: &str = "swivel-fraction";
 /// The header with a partial plan's failure code.
 pub const FAILURE_HEADER: &str = "swivel-failure";
 
-/// The answer's JSON shapes: a plan, or a JointTrajectory.
+/// The answer's JSON shapes: a plan, or a JointTrajectory (the schema of what [`plan_body`]
+/// and [`formats::joint_trajectory_body`] write).
 #[derive(Serialize, ToSchema)]
 #[serde(untagged)]
-enum LineAnswer {
+pub enum LineAnswer {
     /// `format: plan` (default).
     Plan(Box<PlanResponse>),
     /// `format: joint_trajectory`.

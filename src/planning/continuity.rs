@@ -14,11 +14,12 @@
 //! arm angle within millimetres of the base axis, where the arm angle's reference turns by pi):
 //! doubling the waypoints would not halve its steps either.
 
+use std::borrow::Cow;
 use std::rc::Rc;
 
 use super::band::LOCATE_S;
 use super::error::PlanError;
-use super::sample::Sample;
+use super::sample::{Sample, Samples};
 use super::strategies::JointPath;
 use crate::kinematics::Joints;
 
@@ -66,12 +67,13 @@ fn largest_step(a: &Joints, b: &Joints) -> f64 {
     (0..7).map(|j| (a[j] - b[j]).abs()).fold(0.0, f64::max)
 }
 
-/// A sample: a waypoint's, borrowed, or one made between waypoints, shared by the two pieces
-/// it ends (a sample is over a kilobyte: pieces must not copy it).
+/// A sample: a waypoint's, borrowed, or one made here (between waypoints, or a waypoint's
+/// made again where the samples are not kept), shared by the two pieces it ends (a sample is
+/// over a kilobyte: pieces must not copy it).
 #[derive(Clone)]
 enum At<'a> {
     Waypoint(&'a Sample),
-    Between(Rc<Sample>),
+    Made(Rc<Sample>),
 }
 
 impl std::ops::Deref for At<'_> {
@@ -79,7 +81,7 @@ impl std::ops::Deref for At<'_> {
     fn deref(&self) -> &Sample {
         match self {
             At::Waypoint(s) => s,
-            At::Between(s) => s,
+            At::Made(s) => s,
         }
     }
 }
@@ -98,32 +100,30 @@ struct End<'a> {
 /// is asked once per level.
 pub(crate) fn find_jump(
     sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
-    samples: &[Sample],
+    samples: &Samples<'_>,
     middles: &[f64],
     path: &JointPath,
     rule: &Rule<'_>,
     cancelled: &dyn Fn() -> Result<(), PlanError>,
 ) -> Result<Option<Jump>, PlanError> {
     let end = |k: usize| End {
-        sample: At::Waypoint(&samples[k]),
+        sample: match samples.get(k) {
+            Cow::Borrowed(sample) => At::Waypoint(sample),
+            Cow::Owned(sample) => At::Made(Rc::new(sample)),
+        },
         psi: path.psi[k],
         q: path.q[k],
     };
-    // (waypoint after, start, end) of each piece still above the tolerance.
-    let mut pieces: Vec<(usize, End<'_>, End<'_>)> = (1..samples.len())
-        .map(|k| (k, end(k - 1), end(k)))
-        .collect();
-    let mut largest = pieces
-        .iter()
-        .map(|(_, a, b)| largest_step(&a.q, &b.q))
-        .fold(0.0, f64::max);
+    let (n, ss) = (samples.len(), samples.ss());
+    let step = |k: usize| largest_step(&path.q[k - 1], &path.q[k]);
+    let mut largest = (1..n).map(step).fold(0.0, f64::max);
     // Coarse by choice: the waypoints' steps are large on average, not only somewhere (a sweep
     // within a few segments of an otherwise resolved plan is judged at every level).
-    let mean = pieces
-        .iter()
-        .map(|(_, a, b)| largest_step(&a.q, &b.q))
-        .sum::<f64>()
-        / pieces.len().max(1) as f64;
+    let mean = (1..n).map(step).sum::<f64>() / (n - 1).max(1) as f64;
+    // (waypoint after, start, end) of each piece still above the tolerance, below the
+    // waypoints' level (at theirs, the pieces are the segments whose samples are made only
+    // where a segment is judged: most are not).
+    let mut pieces: Vec<(usize, End<'_>, End<'_>)> = Vec::new();
     let coarse = mean > RESOLVED_STEP;
     let mut first = true;
     let mut level = 0;
@@ -134,7 +134,16 @@ pub(crate) fn find_jump(
         cancelled()?;
         let mut next = Vec::with_capacity(2 * pieces.len());
         smooth *= 0.5;
-        for (k, a, b) in pieces {
+        let level_pieces: Box<dyn Iterator<Item = (usize, End<'_>, End<'_>)>> = if first {
+            Box::new(
+                (1..n)
+                    .filter(|&k| step(k) > JUMP_TOLERANCE && ss[k] - ss[k - 1] > LOCATE_S)
+                    .map(|k| (k, end(k - 1), end(k))),
+            )
+        } else {
+            Box::new(std::mem::take(&mut pieces).into_iter())
+        };
+        for (k, a, b) in level_pieces {
             // A piece LOCATE_S long whose step stays above the tolerance without failing the
             // bound is a jump of at most about 2 JUMP_TOLERANCE: let it be.
             if largest_step(&a.q, &b.q) <= JUMP_TOLERANCE || b.sample.s - a.sample.s <= LOCATE_S {
@@ -218,7 +227,7 @@ fn middle<'a>(
     let sample = Rc::new(sample_at(s)?);
     let (psi, q) = rule(&a.sample, a.psi, &sample);
     Ok(End {
-        sample: At::Between(sample),
+        sample: At::Made(sample),
         psi,
         q,
     })

@@ -10,10 +10,10 @@ use super::continuity::{Rule, find_jump};
 use super::error::PlanError;
 use super::explain::explain;
 use super::path::LinePath;
-use super::plan::{Finished, Part, Plan};
+use super::plan::{Finished, LazyPlan, Part, Plan};
 use super::rates::{CHECKED_TIMES, rates, rates_at_times};
 use super::request::{ArmAngleStrategy, LineRequest};
-use super::sample::Sample;
+use super::sample::{Sample, Samples};
 use super::search::{Ends, Found, SearchFailure};
 use super::strategies::{
     Context, Failure, Grid, JointPath, continuous, fixed, fraction, max_margin,
@@ -64,6 +64,15 @@ pub fn plan_line(
     req: &LineRequest,
     cancel: &AtomicBool,
 ) -> Result<Plan, PlanError> {
+    plan_line_lazy(robot, req, cancel).map(LazyPlan::into_plan)
+}
+
+/// [`plan_line`] with the waypoints built when asked for.
+pub(crate) fn plan_line_lazy(
+    robot: &SrsRobot,
+    req: &LineRequest,
+    cancel: &AtomicBool,
+) -> Result<LazyPlan, PlanError> {
     req.validate()?;
     let whole = Part::whole(req);
     let failure = match plan_part(robot, req, &whole, cancel) {
@@ -90,7 +99,7 @@ fn plan_partial(
     whole: &Part,
     failure: PlanError,
     cancel: &AtomicBool,
-) -> Result<Plan, PlanError> {
+) -> Result<LazyPlan, PlanError> {
     let Some((failed, configuration)) = failure.location() else {
         return Err(failure);
     };
@@ -121,7 +130,8 @@ fn plan_partial(
             None => Some(to_there),
         };
         match plan_part(robot, &part_req, &part, cancel) {
-            Ok(mut plan) => {
+            Ok(mut lazy) => {
+                let plan = lazy.head_mut();
                 plan.warnings.push(format!(
                     "partial plan: the line fails at s = {:.6} ({}); the plan goes to s = {:.6} (waypoint {last}){}",
                     failure.location_s().unwrap_or(f64::NAN),
@@ -134,7 +144,7 @@ fn plan_partial(
                     },
                 ));
                 plan.failure = Some(failure);
-                return Ok(plan);
+                return Ok(lazy);
             }
             Err(e) if e.location().is_some() => {}
             Err(e) => return Err(e),
@@ -149,7 +159,7 @@ fn plan_part(
     req: &LineRequest,
     part: &Part,
     cancel: &AtomicBool,
-) -> Result<Plan, PlanError> {
+) -> Result<LazyPlan, PlanError> {
     let start_end = req
         .start_joints
         .map(|q| JointEnd::new(robot, q, "start", &req.start, &req.tool))
@@ -160,16 +170,15 @@ fn plan_part(
         .transpose()?;
     let path = LinePath::with_tool(req.start, req.goal, &req.tool).until(part.reach);
     let ss = &part.ss;
-    let sample_at = |s: f64, waypoint: usize| Sample::at(robot, &path, s, waypoint);
-    let mut samples = Vec::with_capacity(ss.len());
-    for (k, &s) in ss.iter().enumerate() {
+    let samples = Samples::new(robot, &path, ss, &|k| {
         if k % CANCEL_EVERY == 0 {
-            check(cancel)?;
+            check(cancel)
+        } else {
+            Ok(())
         }
-        samples.push(sample_at(s, k)?);
-    }
-    let start_end = start_end.map(|e| e.seen_by(&samples[0]));
-    let goal_end = goal_end.map(|e| e.seen_by(&samples[samples.len() - 1]));
+    })?;
+    let start_end = start_end.map(|e| e.seen_by(&samples.get(0)));
+    let goal_end = goal_end.map(|e| e.seen_by(&samples.get(samples.len() - 1)));
     let limits = robot.limits();
     // Given joints fix the configuration: one for the whole plan.
     let mut pinned: Option<(&'static str, Configuration)> =
@@ -365,11 +374,11 @@ fn plan_part(
     .plan()?;
     // The plan begins and ends at the given joints exactly (the solver reproduces them to
     // rounding; another strategy may not choose them at all).
-    for (end, k) in [(&start_end, 0), (&goal_end, plan.waypoints.len() - 1)] {
+    for (end, k) in [(&start_end, 0), (&goal_end, plan.len() - 1)] {
         if let Some(end) = end {
-            let w = &mut plan.waypoints[k];
+            let planned = plan.planned_joints(k);
             let off = (0..7)
-                .map(|j| wrap_to_circle(w.joints[j] - end.q[j]).abs())
+                .map(|j| wrap_to_circle(planned[j] - end.q[j]).abs())
                 .fold(0.0, f64::max);
             if off > END_TOLERANCE {
                 return Err(match req.strategy {
@@ -388,7 +397,7 @@ fn plan_part(
                     },
                 });
             }
-            w.joints = end.q;
+            plan.give_end(k, end.q);
         }
     }
     Ok(plan)

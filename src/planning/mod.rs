@@ -6,15 +6,17 @@
 //! - `request`: what a plan is asked for ([`LineRequest`], strategies, policies) and its checks.
 //! - `path`: the line (linear position, slerp orientation).
 //! - `time_law`: s(t).
-//! - `sample`: the path sampled, and the arm-plane transport that joins samples across the
-//!   arm angle's own singularity.
+//! - `sample`: the path sampled (the waypoints' solvers kept for short plans, made again for
+//!   long ones), and the arm-plane transport that joins samples across the arm angle's own
+//!   singularity.
 //! - `band`: the planner's guarded limits, what is admissible (limits and elbow constraints, the
 //!   one test every strategy asks), arcs of the band, and where a band closes.
 //! - `search`: the continuous strategy's grid search over all 8 configurations.
 //! - `strategies`: continuous, fraction, max-margin and fixed arm angles.
 //! - `continuity`: the one check every plan passes: no joint jumps.
 //! - `explain`: why no plan exists.
-//! - `plan`: the plan's types, its timing and figures of merit.
+//! - `plan`: the plan's types (a [`LazyPlan`] builds its waypoints when asked for), its timing
+//!   and figures of merit.
 //! - `line`: the planner, on the DH model and the flange.
 //! - `robot`: plans for a [`crate::kinematics::Robot`]: its TCP line in the world, its joints.
 //! - `ptp`: synchronised point-to-point joint moves.
@@ -45,13 +47,13 @@ pub use continuity::JUMP_TOLERANCE;
 pub use error::PlanError;
 pub use line::plan_line;
 pub use path::LinePath;
-pub use plan::{Plan, Summary, Waypoint};
+pub use plan::{LazyPlan, Plan, Summary, Waypoint};
 pub use ptp::{JointMove, JointState};
 pub use request::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_RATE, MAX_WAYPOINTS,
     MIN_DURATION, MIN_RATE, SpeedLimits,
 };
-pub use robot::plan_robot;
+pub use robot::{plan_robot, plan_robot_lazy};
 pub use sequence::{
     DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
     SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target,

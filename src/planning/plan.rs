@@ -1,5 +1,5 @@
 //! What a line plan is: its waypoints, its figures of merit, and the timing that builds them
-//! from a joint path.
+//! from a joint path; a [`LazyPlan`] builds its waypoints only when they are asked for.
 
 use nalgebra::Vector3;
 
@@ -7,7 +7,8 @@ use super::error::PlanError;
 use super::path::LinePath;
 use super::rates::Rates;
 use super::request::{DurationPolicy, LineRequest};
-use super::sample::Sample;
+use super::robot::waypoint_in_robot;
+use super::sample::Samples;
 use super::search::singularity_measure;
 use super::strategies::JointPath;
 use super::time_law::TimeLaw;
@@ -123,13 +124,133 @@ impl Plan {
     }
 }
 
+/// A plan whose waypoints are built when they are asked for, from what the planner keeps of
+/// each: its joints, arm angle, elbow and rates in s (about 230 bytes, where a [`Waypoint`] is
+/// 320 and its JSON 700), the pose made again from the line. Its figures, duration and
+/// failure are known: only the waypoints are not built. A 100 000-waypoint plan is so written
+/// out, or streamed, without being held whole; [`LazyPlan::into_plan`] builds them all.
+#[derive(Debug, Clone)]
+pub struct LazyPlan {
+    /// The plan without its waypoints (`waypoints` is empty).
+    head: Plan,
+    source: Source,
+}
+
+/// What each waypoint of a [`LazyPlan`] is built from.
+#[derive(Debug, Clone)]
+struct Source {
+    /// The line planned (the part of it the plan covers), in the model's base frame.
+    path: LinePath,
+    law: TimeLaw,
+    /// Each waypoint's s and time (its `middles` are not kept).
+    part: Part,
+    duration: f64,
+    joints: JointPath,
+    /// dq/ds and d2q/ds2 at each waypoint.
+    rates: Vec<Rates>,
+    elbows: Vec<Vector3<f64>>,
+    /// The joints the first and the last waypoint have exactly (given joints, the model's).
+    model_ends: [Option<Joints>; 2],
+    /// The robot whose terms the waypoints are in, with the joints its ends have exactly (its
+    /// own); None for the model's.
+    robot: Option<(Robot, [Option<Joints>; 2])>,
+}
+
+impl LazyPlan {
+    /// The plan without its waypoints (its `waypoints` is empty).
+    pub fn head(&self) -> &Plan {
+        &self.head
+    }
+
+    pub(crate) fn head_mut(&mut self) -> &mut Plan {
+        &mut self.head
+    }
+
+    /// How many waypoints.
+    pub fn len(&self) -> usize {
+        self.source.joints.q.len()
+    }
+
+    /// Whether there are none (never: a plan has at least 2 waypoints).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Waypoint `k`'s time (s).
+    pub fn t(&self, k: usize) -> f64 {
+        self.source.part.t(k, self.source.duration)
+    }
+
+    /// Waypoint `k` (below [`LazyPlan::len`]), built: the same as [`LazyPlan::into_plan`]'s.
+    pub fn waypoint(&self, k: usize) -> Waypoint {
+        let src = &self.source;
+        let last = self.len() - 1;
+        let end = |ends: &[Option<Joints>; 2]| match k {
+            0 => ends[0],
+            k if k == last => ends[1],
+            _ => None,
+        };
+        let (velocities, accelerations) =
+            tau_rates(src.law, src.part.tau(k), &src.rates[k]).over(src.duration);
+        let mut w = Waypoint {
+            index: k,
+            t: src.part.t(k, src.duration),
+            s: src.part.line_s[k],
+            pose: src.path.pose(src.part.ss[k]),
+            arm_angle: src.joints.psi[k],
+            joints: end(&src.model_ends).unwrap_or(src.joints.q[k]),
+            elbow: src.elbows[k],
+            velocities,
+            accelerations,
+        };
+        if let Some((robot, ends)) = &src.robot {
+            waypoint_in_robot(robot, &mut w);
+            if let Some(q) = end(ends) {
+                w.joints = q;
+            }
+        }
+        w
+    }
+
+    /// The waypoints in order, each built as it is taken.
+    pub fn waypoints(&self) -> impl Iterator<Item = Waypoint> + '_ {
+        (0..self.len()).map(|k| self.waypoint(k))
+    }
+
+    /// The plan with all its waypoints built.
+    pub fn into_plan(self) -> Plan {
+        let waypoints = self.waypoints().collect();
+        Plan {
+            waypoints,
+            ..self.head
+        }
+    }
+
+    /// Waypoint `k`'s joints as the strategy planned them (the model's, before given ends).
+    pub(crate) fn planned_joints(&self, k: usize) -> Joints {
+        self.source.joints.q[k]
+    }
+
+    /// The first (`k` = 0) or last waypoint has the model's joints `q` exactly.
+    pub(crate) fn give_end(&mut self, k: usize, q: Joints) {
+        self.source.model_ends[usize::from(k != 0)] = Some(q);
+    }
+
+    /// The plan in `robot`'s terms (its poses and elbows in the world, its joints, rates and
+    /// configuration; the model's plan in), its first and last waypoints with `ends` exactly.
+    pub(crate) fn in_robot(mut self, robot: Robot, ends: [Option<Joints>; 2]) -> Self {
+        self.source.robot = Some((robot, ends));
+        self
+    }
+}
+
 /// Where the plan's figures and timing come from.
 pub(crate) struct Finished<'a> {
     pub req: &'a LineRequest,
     pub path: &'a LinePath,
     pub robot: &'a SrsRobot,
     pub configuration: Configuration,
-    pub samples: &'a [Sample],
+    pub samples: &'a Samples<'a>,
     pub joints: JointPath,
     /// dq/ds and d2q/ds2 at each waypoint.
     pub rates: Vec<Rates>,
@@ -248,7 +369,7 @@ fn tau_rates(law: TimeLaw, tau: f64, r: &Rates) -> TauRates {
 
 /// The shortest duration (s) at which the velocities and accelerations at the waypoints stay
 /// within the request's limits; 0 without limits.
-fn minimum_duration<'a>(req: &LineRequest, tau: impl Iterator<Item = &'a TauRates>) -> f64 {
+fn minimum_duration(req: &LineRequest, tau: impl Iterator<Item = TauRates>) -> f64 {
     let mut minimum: f64 = 0.0;
     for r in tau {
         if let Some(v) = req.speed.velocity {
@@ -266,8 +387,8 @@ fn minimum_duration<'a>(req: &LineRequest, tau: impl Iterator<Item = &'a TauRate
 }
 
 impl Finished<'_> {
-    /// Time the joint path, check its speeds and build the plan.
-    pub fn plan(self) -> Result<Plan, PlanError> {
+    /// Time the joint path, check its speeds and build the plan (its waypoints when asked for).
+    pub fn plan(self) -> Result<LazyPlan, PlanError> {
         let Finished {
             req,
             path,
@@ -289,16 +410,14 @@ impl Finished<'_> {
                 step[j] = step[j].max((q[k][j] - q[k - 1][j]).abs());
             }
         }
-        let tau: Vec<TauRates> = rates
-            .iter()
-            .enumerate()
-            .map(|(k, r)| tau_rates(req.time_law, part.tau(k), r))
-            .collect();
-        let between: Vec<TauRates> = checked_times
-            .iter()
-            .map(|(t, r)| tau_rates(req.time_law, *t, r))
-            .collect();
-        let minimum = minimum_duration(req, tau.iter().chain(&between));
+        // In normalised time, at the waypoints and the checked times: made when used, not kept.
+        let tau = |k: usize| tau_rates(req.time_law, part.tau(k), &rates[k]);
+        let between = || {
+            checked_times
+                .iter()
+                .map(|(t, r)| tau_rates(req.time_law, *t, r))
+        };
+        let minimum = minimum_duration(req, (0..n).map(tau).chain(between()));
         let limited = req.speed.velocity.is_some() || req.speed.acceleration.is_some();
         let mut warnings = Vec::new();
         let duration = match req.duration {
@@ -333,9 +452,9 @@ impl Finished<'_> {
             max_joint_velocity: [0.0; 7],
             max_joint_acceleration: req.time_law.starts_at_rest().then_some([0.0; 7]),
         };
-        let mut waypoints = Vec::with_capacity(n);
+        let mut elbows = Vec::with_capacity(n);
         // Too few waypoints to see the fastest instant: the maxima include the checked times.
-        for r in &between {
+        for r in between() {
             let (velocity, acceleration) = r.over(duration);
             summary.take_rates(&velocity, &acceleration);
         }
@@ -349,7 +468,7 @@ impl Finished<'_> {
         }
         for (k, sample) in samples.iter().enumerate() {
             let (qk, psi) = (q[k], joints.psi[k]);
-            let (velocity, acceleration) = tau[k].over(duration);
+            let (velocity, acceleration) = tau(k).over(duration);
             summary.take_rates(&velocity, &acceleration);
             let (dp, dr) = flange_pose(robot, &qk).distance(&sample.pose);
             summary.max_position_error = summary.max_position_error.max(dp);
@@ -363,33 +482,42 @@ impl Finished<'_> {
                     .max_arm_angle_step
                     .max(wrap_to_circle(psi - joints.psi[k - 1]).abs());
             }
-            waypoints.push(Waypoint {
-                index: k,
-                t: part.t(k, duration),
-                s: part.line_s[k],
-                pose: sample.pose,
-                arm_angle: psi,
-                joints: qk,
-                elbow: sample.ik.elbow(psi),
-                velocities: velocity,
-                accelerations: acceleration,
-            });
+            elbows.push(sample.ik.elbow(psi));
         }
         // A joint at its limit to rounding (a fraction of 0 or 1 puts the arm angle on the band's
         // edge) is within the limits: its margin is 0, not -1e-16.
         if summary.min_limit_margin > -LIMIT_TOLERANCE {
             summary.min_limit_margin = summary.min_limit_margin.max(0.0);
         }
-        Ok(Plan {
-            configuration,
-            duration,
-            warnings,
-            waypoints,
-            summary,
-            band_limits,
-            fraction: part.reach,
-            failure: None,
-            band_constraints,
+        Ok(LazyPlan {
+            head: Plan {
+                configuration,
+                duration,
+                warnings,
+                waypoints: Vec::new(),
+                summary,
+                band_limits,
+                fraction: part.reach,
+                failure: None,
+                band_constraints,
+            },
+            source: Source {
+                path: *path,
+                law: req.time_law,
+                part: Part {
+                    reach: part.reach,
+                    ss: part.ss.clone(),
+                    line_s: part.line_s.clone(),
+                    taus: part.taus.clone(),
+                    middles: Vec::new(),
+                },
+                duration,
+                joints,
+                rates,
+                elbows,
+                model_ends: [None, None],
+                robot: None,
+            },
         })
     }
 }

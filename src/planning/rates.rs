@@ -3,7 +3,7 @@
 //! number of waypoints does. The time law turns them into velocities and accelerations.
 
 use super::continuity::Rule;
-use super::sample::Sample;
+use super::sample::{Sample, Samples};
 use super::strategies::JointPath;
 use super::time_law::TimeLaw;
 use crate::kinematics::{Joints, wrap_to_circle};
@@ -26,14 +26,14 @@ pub(crate) struct Rates {
 /// gives; `sample_at` makes the samples in between (None out of reach).
 pub(crate) fn rates(
     sample_at: &dyn Fn(f64) -> Option<Sample>,
-    samples: &[Sample],
+    samples: &Samples<'_>,
     path: &JointPath,
     rule: &Rule<'_>,
 ) -> Vec<Rates> {
     samples
         .iter()
         .enumerate()
-        .map(|(k, sample)| at(sample_at, sample, path.psi[k], &path.q[k], rule))
+        .map(|(k, sample)| at(sample_at, &sample, path.psi[k], &path.q[k], rule))
         .collect()
 }
 
@@ -47,7 +47,7 @@ pub(crate) const CHECKED_TIMES: usize = 65;
 /// are left out).
 pub(crate) fn rates_at_times(
     sample_at: &dyn Fn(f64) -> Option<Sample>,
-    samples: &[Sample],
+    samples: &Samples<'_>,
     path: &JointPath,
     rule: &Rule<'_>,
     law: TimeLaw,
@@ -57,9 +57,9 @@ pub(crate) fn rates_at_times(
         .filter_map(|i| {
             let tau = i as f64 / (count - 1) as f64;
             let s = law.s(tau);
-            let k = samples.partition_point(|w| w.s <= s).saturating_sub(1);
+            let k = samples.ss().partition_point(|&w| w <= s).saturating_sub(1);
             let here = sample_at(s)?;
-            let (psi, q) = rule(&samples[k], path.psi[k], &here);
+            let (psi, q) = rule(&samples.get(k), path.psi[k], &here);
             Some((tau, at(sample_at, &here, psi, &q, rule)))
         })
         .collect()

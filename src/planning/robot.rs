@@ -5,8 +5,8 @@
 use std::sync::atomic::AtomicBool;
 
 use super::error::PlanError;
-use super::line::{outside_limits, plan_line};
-use super::plan::Plan;
+use super::line::{outside_limits, plan_line_lazy};
+use super::plan::{LazyPlan, Plan, Waypoint};
 use super::request::LineRequest;
 use crate::kinematics::Robot;
 
@@ -32,6 +32,32 @@ pub fn plan_robot(
     req: &LineRequest,
     cancel: &AtomicBool,
 ) -> Result<Plan, PlanError> {
+    plan_robot_lazy(robot, req, cancel).map(LazyPlan::into_plan)
+}
+
+/// [`plan_robot`] with the waypoints built when asked for: what an answer written out as it is
+/// built, or a stream, holds.
+///
+/// ```
+/// use std::sync::atomic::AtomicBool;
+/// use nalgebra::{Matrix3, Vector3};
+/// use swivel::kinematics::{Pose, model};
+/// use swivel::planning::{LineRequest, plan_robot, plan_robot_lazy};
+/// let iiwa = model("iiwa7").unwrap().robot();
+/// let start = Pose::new(Matrix3::identity(), Vector3::new(0.3, -0.5, 0.4));
+/// let goal = Pose::new(Matrix3::identity(), Vector3::new(-0.3, -0.5, 0.4));
+/// let req = LineRequest::new(start, goal);
+/// let lazy = plan_robot_lazy(&iiwa, &req, &AtomicBool::new(false)).unwrap();
+/// let plan = plan_robot(&iiwa, &req, &AtomicBool::new(false)).unwrap();
+/// assert_eq!(lazy.len(), plan.waypoints.len());
+/// assert_eq!(lazy.waypoint(50), plan.waypoints[50]);
+/// assert_eq!(lazy.head().summary, plan.summary);
+/// ```
+pub fn plan_robot_lazy(
+    robot: &Robot,
+    req: &LineRequest,
+    cancel: &AtomicBool,
+) -> Result<LazyPlan, PlanError> {
     let mut model_req = req.clone();
     model_req.start = robot.tcp_in_base(&req.start);
     model_req.goal = robot.tcp_in_base(&req.goal);
@@ -52,30 +78,28 @@ pub fn plan_robot(
     }
     model_req.start_joints = req.start_joints.map(|q| robot.to_model_joints(&q));
     model_req.goal_joints = req.goal_joints.map(|q| robot.to_model_joints(&q));
-    let mut plan =
-        plan_line(robot.model(), &model_req, cancel).map_err(|e| robot_error(robot, e))?;
+    let mut lazy =
+        plan_line_lazy(robot.model(), &model_req, cancel).map_err(|e| robot_error(robot, e))?;
+    let plan = lazy.head_mut();
     plan.configuration = robot.configuration(plan.configuration);
-    plan.failure = plan.failure.map(|e| robot_error(robot, e));
-    let directions = robot.joint_map().directions.map(|d| d.value());
-    for w in plan.waypoints.iter_mut() {
-        w.pose = robot.tcp_in_world(&w.pose);
-        w.joints = robot.from_model_joints(&w.joints);
-        w.elbow = robot.point_in_world(&w.elbow);
-        for (j, d) in directions.iter().enumerate() {
-            w.velocities[j] *= d;
-            w.accelerations[j] *= d;
-        }
-    }
+    plan.failure = plan.failure.take().map(|e| robot_error(robot, e));
     // Given joints come back exactly as given (not through the offsets' rounding).
     // (A partial plan stops short of the goal.)
-    let last = plan.waypoints.len() - 1;
     let goal_joints = req.goal_joints.filter(|_| plan.failure.is_none());
-    for (k, q) in [(0, req.start_joints), (last, goal_joints)] {
-        if let Some(q) = q {
-            plan.waypoints[k].joints = q;
-        }
+    Ok(lazy.in_robot(*robot, [req.start_joints, goal_joints]))
+}
+
+/// The model's waypoint `w` in `robot`'s terms: the TCP pose and the elbow in the world, the
+/// robot's joints and their rates.
+pub(crate) fn waypoint_in_robot(robot: &Robot, w: &mut Waypoint) {
+    let directions = robot.joint_map().directions.map(|d| d.value());
+    w.pose = robot.tcp_in_world(&w.pose);
+    w.joints = robot.from_model_joints(&w.joints);
+    w.elbow = robot.point_in_world(&w.elbow);
+    for (j, d) in directions.iter().enumerate() {
+        w.velocities[j] *= d;
+        w.accelerations[j] *= d;
     }
-    Ok(plan)
 }
 
 /// A failure in the robot's terms: its configurations, and joint 4's limits its own.

@@ -1,5 +1,5 @@
-//! The path sampled: the pose and its closed-form solver at a path parameter, and the
-//! transport of arm planes from one sample to the next.
+//! The path sampled: the pose and its closed-form solver at a path parameter, the waypoints'
+//! samples ([`Samples`]), and the transport of arm planes from one sample to the next.
 //!
 //! The thesis' arm angle is measured from the reference elbow of the arm with q3 = 0, whose
 //! plane turns with q1' = atan2(Wy, Wx): where the wrist point passes over (or near) the base z
@@ -8,9 +8,18 @@
 //! angle here names the plane that arm angle 0 named at another sample, and [`offsets`] turns
 //! that into a coordinate phi = psi + offset that is continuous along the path.
 
+use std::borrow::Cow;
+
 use super::error::PlanError;
 use super::path::LinePath;
 use crate::kinematics::{ArmAngleIk, Pose, SrsRobot};
+
+/// Plans of up to this many waypoints keep every waypoint's sample (4.6 MB of solvers at
+/// 1.1 KB each); longer ones make a sample again each time it is used. A solver costs about
+/// 0.4 us to make (a few 3x3 products), a small part of what the search does with it, but the
+/// search visits each waypoint several times: at `line_100` sizes keeping them is what the
+/// benches measure, at 100 000 waypoints keeping them would be 110 MB.
+pub(crate) const KEEP_SOLVERS: usize = 4096;
 
 /// One point of the path: its parameter, the pose there and the pose's solver.
 #[derive(Debug, Clone, Copy)]
@@ -49,6 +58,70 @@ impl Sample {
     pub fn transport(&self, from: &Sample) -> f64 {
         let normal = from.ik.reference().plane_normal();
         self.ik.reference().arm_angle_of_plane(&normal)
+    }
+}
+
+/// The samples of a plan's waypoints, at `ss` along a path: held for up to [`KEEP_SOLVERS`]
+/// waypoints, made again from the pose when asked for beyond that (the same sample, bit for
+/// bit: [`Sample::at`] is a function of the path and s).
+pub(crate) struct Samples<'a> {
+    robot: &'a SrsRobot,
+    path: &'a LinePath,
+    ss: &'a [f64],
+    /// Every waypoint's sample, or none.
+    kept: Vec<Sample>,
+}
+
+impl<'a> Samples<'a> {
+    /// The samples of `path` at `ss` for `robot`, each made once to find the first waypoint
+    /// out of reach (the error); `check(k)` is asked before waypoint k (a cancel flag).
+    pub fn new(
+        robot: &'a SrsRobot,
+        path: &'a LinePath,
+        ss: &'a [f64],
+        check: &dyn Fn(usize) -> Result<(), PlanError>,
+    ) -> Result<Self, PlanError> {
+        let keep = ss.len() <= KEEP_SOLVERS;
+        let mut kept = Vec::with_capacity(if keep { ss.len() } else { 0 });
+        for (k, &s) in ss.iter().enumerate() {
+            check(k)?;
+            let sample = Sample::at(robot, path, s, k)?;
+            if keep {
+                kept.push(sample);
+            }
+        }
+        Ok(Samples {
+            robot,
+            path,
+            ss,
+            kept,
+        })
+    }
+
+    /// How many waypoints.
+    pub fn len(&self) -> usize {
+        self.ss.len()
+    }
+
+    /// Waypoint `k`'s sample.
+    pub fn get(&self, k: usize) -> Cow<'_, Sample> {
+        match self.kept.get(k) {
+            Some(sample) => Cow::Borrowed(sample),
+            None => Cow::Owned(
+                Sample::at(self.robot, self.path, self.ss[k], k)
+                    .expect("every waypoint was within reach when the samples were made"),
+            ),
+        }
+    }
+
+    /// The samples in order.
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = Cow<'_, Sample>> + '_ {
+        (0..self.len()).map(|k| self.get(k))
+    }
+
+    /// Each waypoint's s.
+    pub fn ss(&self) -> &[f64] {
+        self.ss
     }
 }
 

@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 use super::band::{Admissible, Band, Closure, GuardedLimits, continuation, track};
 use super::continuity::Rule;
 use super::error::PlanError;
-use super::sample::{Sample, offsets};
+use super::sample::{Sample, Samples, offsets};
 use super::spline::Spline;
 use std::borrow::Cow;
 
@@ -103,7 +103,7 @@ pub(crate) struct Context<'a> {
     /// The sample at any s of the path (None where out of reach).
     pub sample_at: &'a dyn Fn(f64) -> Option<Sample>,
     /// The waypoints.
-    pub samples: &'a [Sample],
+    pub samples: &'a Samples<'a>,
     /// The robot's limits.
     pub limits: &'a JointLimits,
     /// The planner's guarded limits.
@@ -154,7 +154,7 @@ pub(crate) fn fixed<'a>(cx: &Context<'_>, c: Configuration, value: f64) -> Attem
     let mut path = JointPath::with_capacity(cx.samples.len());
     for (k, sample) in cx.samples.iter().enumerate() {
         let q = sample.ik.solve(value, c);
-        if let Some((joints, constraints)) = cx.violations(sample, value, &q) {
+        if let Some((joints, constraints)) = cx.violations(&sample, value, &q) {
             return Err(Failure::Fixed {
                 waypoint: k,
                 joints,
@@ -266,19 +266,20 @@ fn best_in(
 /// this one, None at the first); the first waypoint takes the arc `start` says, each later one the arc that
 /// continues the previous one through the arm plane (tracked in between where the band moved
 /// past its own width).
-pub(crate) fn follow(
+pub(crate) fn follow<'s>(
     cx: &Context<'_>,
-    samples: &[Sample],
+    samples: impl ExactSizeIterator<Item = Cow<'s, Sample>>,
     band: &Band<'_>,
     start: Start,
     pick: &Pick<'_>,
 ) -> Result<JointPath, Failure> {
     let mut path = JointPath::with_capacity(samples.len());
-    let mut previous: Option<(Arc, f64)> = None;
-    for (k, sample) in samples.iter().enumerate() {
+    // The previous waypoint's arc, arm angle and sample (the only one a step looks back at).
+    let mut previous: Option<(Arc, f64, Cow<'s, Sample>)> = None;
+    for sample in samples {
         let (limits, c) = (band.limits, band.configuration);
-        let here = band.at(sample);
-        let arc = match previous {
+        let here = band.at(&sample);
+        let arc = match &previous {
             None => match start {
                 // The arc holding the lowest feasible arm angle: the one through -pi if any.
                 Start::Lowest => here
@@ -302,13 +303,12 @@ pub(crate) fn follow(
                         .map(|(a, _)| a)
                 }
             },
-            Some((arc, psi)) => {
-                let before = &samples[k - 1];
+            Some((arc, psi, before)) => {
                 let delta = sample.transport(before);
                 let turned = arc.turned(delta);
                 match continuation(&here, turned, Some(wrap_to_circle(psi + delta))) {
                     Some(a) => Some(a),
-                    None => match track(cx.sample_at, band, before, arc, sample) {
+                    None => match track(cx.sample_at, band, before, *arc, &sample) {
                         Ok(a) => Some(a),
                         Err(closure) => return Err(Failure::Closed(Some(closure), sample.s)),
                     },
@@ -318,16 +318,16 @@ pub(crate) fn follow(
         let Some(arc) = arc else {
             return Err(Failure::Closed(None, sample.s));
         };
-        let psi = match (&start, previous) {
+        let psi = match (&start, &previous) {
             (Start::At(v), None) => *v,
-            (_, None) => wrap_to_circle(pick(sample, arc, None)),
-            (_, Some((_, psi))) => {
-                let continued = wrap_to_circle(psi + sample.transport(&samples[k - 1]));
-                wrap_to_circle(pick(sample, arc, Some(continued)))
+            (_, None) => wrap_to_circle(pick(&sample, arc, None)),
+            (_, Some((_, psi, before))) => {
+                let continued = wrap_to_circle(psi + sample.transport(before));
+                wrap_to_circle(pick(&sample, arc, Some(continued)))
             }
         };
         path.push(psi, sample.ik.solve(psi, c));
-        previous = Some((arc, psi));
+        previous = Some((arc, psi, sample));
     }
     Ok(path)
 }
@@ -352,7 +352,7 @@ fn follow_step(band: &Band<'_>, pick: &Pick<'_>, from: &Sample, psi: f64, to: &S
 pub(crate) fn fraction<'a>(cx: &Context<'a>, c: Configuration, f: f64) -> Attempt<'a> {
     let pick = move |_: &Sample, arc: Arc, _: Option<f64>| arc.at(f);
     let band = cx.band(cx.limits, c);
-    let path = follow(cx, cx.samples, &band, Start::Lowest, &pick)?;
+    let path = follow(cx, cx.samples.iter(), &band, Start::Lowest, &pick)?;
     Ok((
         path,
         Box::new(move |from, psi, to| {
@@ -373,7 +373,7 @@ pub(crate) fn max_margin<'a>(cx: &Context<'a>, c: Configuration) -> Attempt<'a> 
         best_in(&sample.ik.joint_forms(c), &margins, &at, arc).0
     };
     let band = cx.band(limits, c);
-    let path = follow(cx, cx.samples, &band, Start::BestMargin, &pick)?;
+    let path = follow(cx, cx.samples.iter(), &band, Start::BestMargin, &pick)?;
     Ok((
         path,
         Box::new(move |from, psi, to| {
@@ -534,8 +534,8 @@ pub(crate) fn continuous<'a>(
     let last = cx.samples.len() - 1;
     for (k, v) in [(0, ends.start), (last, ends.goal)] {
         if let Some(v) = v {
-            let sample = &cx.samples[k];
-            if let Some((joints, constraints)) = cx.violations(sample, v, &sample.ik.solve(v, c)) {
+            let sample = cx.samples.get(k);
+            if let Some((joints, constraints)) = cx.violations(&sample, v, &sample.ik.solve(v, c)) {
                 return Ok(Err(Failure::Fixed {
                     waypoint: k,
                     joints,
@@ -583,7 +583,8 @@ pub(crate) fn continuous<'a>(
                 (None, None) => Start::BestMargin,
             };
             let band = cx.band(guard, c);
-            let followed = follow(cx, &dense, &band, begin, &|sample, arc, continued| {
+            let knots = dense.iter().map(Cow::Borrowed);
+            let followed = follow(cx, knots, &band, begin, &|sample, arc, continued| {
                 steer.pick(sample, arc, continued)
             });
             match followed {
@@ -628,7 +629,7 @@ pub(crate) fn continuous<'a>(
         };
         let (p, q) = match fixed {
             Some(v) => (v, sample.ik.solve(v, c)),
-            None => match corridor.psi_at(sample) {
+            None => match corridor.psi_at(&sample) {
                 Some(found) => found,
                 None => return Ok(Err(Failure::Closed(None, sample.s))),
             },

@@ -139,12 +139,12 @@ impl Session {
         };
         match planned {
             Ok(answer) => {
-                let plan = &answer.plan;
+                let plan = answer.plan.head();
                 turn.send.push(ServerMessage::Started {
                     id: id.clone(),
                     configuration: plan.configuration.into(),
                     duration: plan.duration,
-                    waypoints: plan.waypoints.len(),
+                    waypoints: answer.plan.len(),
                     joint_names: answer.joint_names.clone(),
                     fraction: plan.fraction,
                     failure: failure(plan),
@@ -174,7 +174,11 @@ impl Session {
             Pace::Immediate => Due::Now,
             Pace::Realtime => {
                 let plan = &s.answer.plan;
-                let t = plan.waypoints.get(s.next).map_or(plan.duration, |w| w.t);
+                let t = if s.next < plan.len() {
+                    plan.t(s.next)
+                } else {
+                    plan.head().duration
+                };
                 Due::At(s.started + Duration::from_secs_f64(t))
             }
         })
@@ -187,7 +191,7 @@ impl Session {
         let Some(s) = self.streaming.as_mut() else {
             return turn;
         };
-        let total = s.answer.plan.waypoints.len();
+        let total = s.answer.plan.len();
         if s.next < total {
             let batch = match s.pace {
                 Pace::Immediate => STREAM_BATCH,
@@ -198,17 +202,18 @@ impl Session {
             turn.send
                 .extend((s.next..end).map(|k| ServerMessage::Waypoint {
                     id: s.id.clone(),
-                    waypoint: WaypointDto::new(&s.answer.plan.waypoints[k], bands.map(|b| &b[k])),
+                    waypoint: WaypointDto::new(&s.answer.plan.waypoint(k), bands.map(|b| &b[k])),
                 }));
             s.next = end;
         } else if let Some(s) = self.streaming.take() {
-            let (summary, warnings) = summary(&s.answer.plan, s.answer.warnings);
+            let plan = s.answer.plan.head();
+            let (summary, warnings) = summary(plan, s.answer.warnings);
             turn.send.push(ServerMessage::Done {
                 id: s.id,
                 summary,
                 warnings,
-                fraction: s.answer.plan.fraction,
-                failure: failure(&s.answer.plan),
+                fraction: plan.fraction,
+                failure: failure(plan),
             });
             self.advance(&mut turn);
         }
@@ -616,8 +621,8 @@ mod tests {
         let Ok(answer) = run(prepared) else {
             panic!("planned")
         };
-        let times: Vec<f64> = answer.plan.waypoints.iter().map(|w| w.t).collect();
-        let duration = answer.plan.duration;
+        let times: Vec<f64> = answer.plan.waypoints().map(|w| w.t).collect();
+        let duration = answer.plan.head().duration;
         s.on_planned(Ok(answer), t0);
         for t in times {
             assert_eq!(s.due(), Some(Due::At(t0 + Duration::from_secs_f64(t))));

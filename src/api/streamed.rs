@@ -1,0 +1,93 @@
+//! Answers written out as their waypoints are built: a head, the waypoints a chunk at a time,
+//! a tail. A plan's answer is never held whole (a 100 000-waypoint plan's JSON is 73 MB): the
+//! body holds the [`Answer`] (its [`crate::planning::LazyPlan`]) and the chunk being sent.
+
+use std::convert::Infallible;
+
+use axum::body::Body;
+use serde::Serialize;
+
+use super::trajectories::Answer;
+
+/// Waypoints written to one chunk of a body: about 180 KB of JSON, 0.3 ms of work between two
+/// looks of the runtime at its other tasks.
+const WAYPOINTS_PER_CHUNK: usize = 256;
+
+/// How one waypoint is written: into the chunk, given the answer and the waypoint's index.
+pub type WriteWaypoint = fn(&mut Vec<u8>, &Answer, usize);
+
+/// The body `head`, then each waypoint of `answer` by `write` (with `separator` before each
+/// but the first), then `tail`. `answer`, and the memory budget it holds, is dropped when the
+/// body is: sent, or given up by the client.
+pub fn body(
+    answer: Answer,
+    head: Vec<u8>,
+    separator: &'static [u8],
+    write: WriteWaypoint,
+    tail: Vec<u8>,
+) -> Body {
+    let n = answer.plan.len();
+    let chunks = (0..n).step_by(WAYPOINTS_PER_CHUNK).map(move |from| {
+        let mut out = Vec::new();
+        for k in from..(from + WAYPOINTS_PER_CHUNK).min(n) {
+            if k > 0 {
+                out.extend_from_slice(separator);
+            }
+            write(&mut out, &answer, k);
+        }
+        out
+    });
+    let all = std::iter::once(head)
+        .chain(chunks)
+        .chain(std::iter::once(tail));
+    Body::from_stream(futures_util::stream::iter(all.map(Ok::<_, Infallible>)))
+}
+
+/// The JSON of `value`, whose member `key` is an empty array, split where that array's elements
+/// go: (all up to and including its `[`, the rest from its `]`). Serialised whole with the
+/// elements in place, the value's text is the first part, the elements joined by commas, the
+/// second part: serde_json writes members one after the other with nothing between them but
+/// `,` and no whitespace.
+pub fn around(value: &impl Serialize, key: &str) -> (Vec<u8>, Vec<u8>) {
+    let mut whole = serde_json::to_vec(value).expect("an answer's head is JSON");
+    // The first occurrence is the member: a quote inside a string value is escaped, so the text
+    // `"key":[]` can only be a member's name and value.
+    let member = format!("\"{key}\":[]");
+    let at = whole
+        .windows(member.len())
+        .position(|w| w == member.as_bytes())
+        .expect("the member is in the answer");
+    let tail = whole.split_off(at + member.len() - 1);
+    (whole, tail)
+}
+
+/// A waypoint's JSON, as `value` would be written inside an answer.
+pub fn write_json(out: &mut Vec<u8>, value: &impl Serialize) {
+    serde_json::to_writer(out, value).expect("a waypoint is JSON");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn around_splits_where_the_elements_go() {
+        #[derive(Serialize)]
+        struct Answer {
+            names: Vec<String>,
+            items: Vec<u32>,
+            after: f64,
+        }
+        let with = |items: Vec<u32>| Answer {
+            names: vec!["a\"items\":[]".into()],
+            items,
+            after: 0.5,
+        };
+        let (head, tail) = around(&with(Vec::new()), "items");
+        let mut joined = head.clone();
+        joined.extend_from_slice(b"1,2,3");
+        joined.extend_from_slice(&tail);
+        assert_eq!(joined, serde_json::to_vec(&with(vec![1, 2, 3])).unwrap());
+        assert_eq!(tail, br#"],"after":0.5}"#);
+    }
+}
