@@ -7,7 +7,7 @@
 use std::time::Duration;
 
 use serde_json::{Value, json};
-use swivel::api::budget::{plan_bytes, streamed_bytes};
+use swivel::api::budget::{line_plan_bytes, streamed_bytes};
 use swivel::api::{AppState, Settings};
 
 mod common;
@@ -53,10 +53,10 @@ async fn a_plan_larger_than_the_whole_budget_is_refused_with_503() {
 #[tokio::test]
 async fn a_plan_that_does_not_fit_waits_for_room_and_the_queue_is_bounded() {
     let n = 4000;
-    let budget = plan_bytes(n) + 4 * MIB;
+    let budget = line_plan_bytes(n, false) + 4 * MIB;
     let (base, state) = server(budget).await;
     // Hold all but 4 MiB of the budget, as other plans would.
-    let held = state.reserve(plan_bytes(n)).await.unwrap();
+    let held = state.reserve(line_plan_bytes(n, false)).await.unwrap();
     assert_eq!(
         metric(&base, "swivel_memory_budget_bytes_in_use").await,
         held.bytes() as f64
@@ -82,9 +82,9 @@ async fn a_plan_that_does_not_fit_waits_for_room_and_the_queue_is_bounded() {
 }
 
 #[tokio::test]
-async fn a_stream_holds_its_waypoints_only_and_gives_them_back() {
+async fn a_stream_holds_what_it_has_not_sent_and_gives_the_rest_back() {
     let n = 20_000;
-    let (base, state) = server(plan_bytes(n) + MIB).await;
+    let (base, state) = server(line_plan_bytes(n, false) + MIB).await;
     let mut ws = connect(&base).await;
     send(
         &mut ws,
@@ -93,10 +93,13 @@ async fn a_stream_holds_its_waypoints_only_and_gives_them_back() {
     .await;
     let started = next(&mut ws).await;
     assert_eq!(started["type"], "started", "{started}");
-    // Built: it holds what streaming needs, less than what building took.
+    // Built: it holds at most what streaming needs (less by what it has already sent), less
+    // than what building took.
     let streaming = state.memory_in_use();
     assert!(
-        streaming >= streamed_bytes(n, false) && streaming < plan_bytes(n),
+        streaming >= streamed_bytes(0, 0)
+            && streaming <= streamed_bytes(n, 0)
+            && streaming < line_plan_bytes(n, false),
         "{streaming}"
     );
     let mut count = 0;
@@ -106,6 +109,15 @@ async fn a_stream_holds_its_waypoints_only_and_gives_them_back() {
             break;
         }
         count += 1;
+        // Halfway, what has been read has been sent, and what is sent is given back (in
+        // chunks of 1024 waypoints).
+        if count == n / 2 {
+            let halfway = state.memory_in_use();
+            assert!(
+                halfway <= streamed_bytes(n - count + 1024, 0),
+                "{halfway} bytes held halfway, {streaming} at the start"
+            );
+        }
     }
     assert_eq!(count, n);
     // The answer is gone once it has been delivered.

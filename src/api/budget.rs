@@ -8,26 +8,43 @@ use std::sync::Arc;
 use prometheus_client::metrics::gauge::Gauge;
 use tokio::sync::{OwnedSemaphorePermit, Semaphore};
 
+use crate::kinematics::IntervalSet;
+use crate::planning::{KEEP_SOLVERS, SEED_BYTES};
+
 /// The unit of the budget's count: a reservation is a whole number of these.
 const UNIT: usize = 1024;
 
 /// The default budget: 512 MiB.
 pub const DEFAULT_BUDGET: usize = 512 << 20;
 
-/// Bytes a line plan of `waypoints` holds at most while it is built: a solver (about 1.1 KB)
-/// and a waypoint per waypoint during the search, then the plan and its JSON answer (about 725
-/// bytes a waypoint) together. Measured on the release server: a 100 000-waypoint plan's peak
-/// is 1.84 KB a waypoint above the idle process, a 1000-waypoint one's 3.4 MB; this is 2 KiB a
-/// waypoint and 2 MiB more.
+/// Bytes a plan of `waypoints` built whole holds at most (a sequence's: its segments' plans and
+/// its samples as [`crate::planning::Plan`]s), from the line planner's measure before it built
+/// its waypoints when asked for: a 100 000-waypoint line peaked 1.84 KB a waypoint above the
+/// idle process, a 1000-waypoint one 3.4 MB; this is 2 KiB a waypoint and 2 MiB more.
 pub fn plan_bytes(waypoints: usize) -> usize {
     (2 << 20) + waypoints.saturating_mul(2 * UNIT)
 }
 
-/// Bytes a finished plan holds while it streams: its waypoints (about 330 bytes each), their
-/// bands if asked for, and a message being written.
-pub fn streamed_bytes(waypoints: usize, bands: bool) -> usize {
-    let per_waypoint = if bands { 640 } else { 512 };
-    (1 << 20) + waypoints.saturating_mul(per_waypoint)
+/// Bytes a line plan of `waypoints` (with their bands if `bands`) holds at most while it is
+/// built and its answer written: the solvers of up to KEEP_SOLVERS waypoints (1.1 KB each,
+/// taken as 1.25 KiB), about 260 bytes a waypoint for the search's joint path, its rates and
+/// the plan's seeds (320 with bands), and the answer's chunk. Measured by `tests/plan_memory.rs`'s
+/// way (the peak resident memory above the idle process, VmHWM after a reset, one plan per
+/// process, continuous unless said): 1000 waypoints 1.2 MB, 10 000 4.6 MB, 50 000 13.1 MB,
+/// 100 000 25.5 MB (max_margin 26.2, fixed 26.7, fraction with bands 34.9), 4096 (the most solvers kept) 5.6 MB; this is 2 MiB,
+/// 1.25 KiB a kept solver, and 320 bytes a waypoint (400 with bands).
+pub fn line_plan_bytes(waypoints: usize, bands: bool) -> usize {
+    let per_waypoint = if bands { 400 } else { 320 };
+    (2 << 20)
+        + waypoints.min(KEEP_SOLVERS).saturating_mul(1280)
+        + waypoints.saturating_mul(per_waypoint)
+}
+
+/// Bytes a finished line plan holds while it is sent with `held` waypoints not yet released
+/// (their seeds, [`SEED_BYTES`] each) and `bands` bands (they are held until the end): the
+/// sizes of the types themselves, and 1 MiB for the messages or the chunk being written.
+pub fn streamed_bytes(held: usize, bands: usize) -> usize {
+    (1 << 20) + held.saturating_mul(SEED_BYTES) + bands.saturating_mul(size_of::<IntervalSet>())
 }
 
 /// The budget and what is reserved of it.

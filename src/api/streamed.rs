@@ -17,10 +17,10 @@ const WAYPOINTS_PER_CHUNK: usize = 256;
 pub type WriteWaypoint = fn(&mut Vec<u8>, &Answer, usize);
 
 /// The body `head`, then each waypoint of `answer` by `write` (with `separator` before each
-/// but the first), then `tail`. `answer`, and the memory budget it holds, is dropped when the
-/// body is: sent, or given up by the client.
+/// but the first), then `tail`. What is written is released from the plan, with its share of
+/// the memory budget; the rest goes when the body is dropped: sent, or given up by the client.
 pub fn body(
-    answer: Answer,
+    mut answer: Answer,
     head: Vec<u8>,
     separator: &'static [u8],
     write: WriteWaypoint,
@@ -28,6 +28,8 @@ pub fn body(
 ) -> Body {
     let n = answer.plan.len();
     let chunks = (0..n).step_by(WAYPOINTS_PER_CHUNK).map(move |from| {
+        answer.plan.release_before(from);
+        answer.hold_for_streaming();
         let mut out = Vec::new();
         for k in from..(from + WAYPOINTS_PER_CHUNK).min(n) {
             if k > 0 {

@@ -386,9 +386,11 @@ pub struct Answer {
 }
 
 impl Answer {
-    /// Hold only what the plan needs while it is sent: its build is over.
+    /// Hold only what the plan needs while it is sent: its build is over, and what it has
+    /// released is sent.
     pub fn hold_for_streaming(&mut self) {
-        let bytes = budget::streamed_bytes(self.plan.len(), self.bands.is_some());
+        let bands = self.bands.as_ref().map_or(0, Vec::len);
+        let bytes = budget::streamed_bytes(self.plan.held(), bands);
         if let Some(r) = self.reservation.as_mut() {
             r.shrink_to(bytes);
         }
@@ -710,7 +712,10 @@ pub fn plan(prepared: Prepared, cancel: &AtomicBool) -> Result<Answer, PlanError
 /// dropped).
 pub async fn plan_blocking(state: &AppState, prepared: Prepared) -> Result<Answer, ApiError> {
     let reservation = state
-        .reserve(budget::plan_bytes(prepared.request.waypoints))
+        .reserve(budget::line_plan_bytes(
+            prepared.request.waypoints,
+            prepared.include_bands,
+        ))
         .await?;
     let mut answer = state
         .blocking(move |cancel| plan(prepared, cancel))

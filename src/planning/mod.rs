@@ -47,13 +47,14 @@ pub use continuity::JUMP_TOLERANCE;
 pub use error::PlanError;
 pub use line::plan_line;
 pub use path::LinePath;
-pub use plan::{LazyPlan, Plan, Summary, Waypoint};
+pub use plan::{LazyPlan, Plan, SEED_BYTES, Summary, Waypoint};
 pub use ptp::{JointMove, JointState};
 pub use request::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_RATE, MAX_WAYPOINTS,
     MIN_DURATION, MIN_RATE, SpeedLimits,
 };
 pub use robot::{plan_robot, plan_robot_lazy};
+pub use sample::KEEP_SOLVERS;
 pub use sequence::{
     DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
     SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target,

@@ -1,6 +1,8 @@
 //! What a line plan is: its waypoints, its figures of merit, and the timing that builds them
 //! from a joint path; a [`LazyPlan`] builds its waypoints only when they are asked for.
 
+use std::collections::VecDeque;
+
 use nalgebra::Vector3;
 
 use super::error::PlanError;
@@ -125,10 +127,11 @@ impl Plan {
 }
 
 /// A plan whose waypoints are built when they are asked for, from what the planner keeps of
-/// each: its joints, arm angle, elbow and rates in s (about 230 bytes, where a [`Waypoint`] is
-/// 320 and its JSON 700), the pose made again from the line. Its figures, duration and
-/// failure are known: only the waypoints are not built. A 100 000-waypoint plan is so written
-/// out, or streamed, without being held whole; [`LazyPlan::into_plan`] builds them all.
+/// each: its s, time, joints, arm angle, elbow and rates in s (a [`Seed`], 232 bytes, where a
+/// [`Waypoint`] is 320 and its JSON 700), the pose made again from the line. Its figures,
+/// duration and failure are known: only the waypoints are not built. A 100 000-waypoint plan
+/// is so written out, or streamed, without being held whole, and a stream gives back what it
+/// has sent ([`LazyPlan::release_before`]); [`LazyPlan::into_plan`] builds them all.
 #[derive(Debug, Clone)]
 pub struct LazyPlan {
     /// The plan without its waypoints (`waypoints` is empty).
@@ -136,24 +139,110 @@ pub struct LazyPlan {
     source: Source,
 }
 
-/// What each waypoint of a [`LazyPlan`] is built from.
+/// Bytes a [`LazyPlan`] holds per waypoint not yet released.
+pub const SEED_BYTES: usize = size_of::<Seed>();
+
+/// Waypoints to a chunk of a [`LazyPlan`]'s seeds: what a stream gives back at once (about
+/// 240 KB).
+const CHUNK: usize = 1024;
+
+/// What one waypoint is built from.
+#[derive(Debug, Clone, Copy)]
+struct Seed {
+    /// s on the part of the line planned (the pose's).
+    s: f64,
+    /// s on the whole line (the waypoint's).
+    line_s: f64,
+    /// Time (s).
+    t: f64,
+    /// Normalised time t / duration.
+    tau: f64,
+    psi: f64,
+    q: Joints,
+    /// dq/ds and d2q/ds2.
+    rates: Rates,
+    elbow: Vector3<f64>,
+}
+
+/// What the waypoints of a [`LazyPlan`] are built from.
 #[derive(Debug, Clone)]
 struct Source {
     /// The line planned (the part of it the plan covers), in the model's base frame.
     path: LinePath,
     law: TimeLaw,
-    /// Each waypoint's s and time (its `middles` are not kept).
-    part: Part,
     duration: f64,
-    joints: JointPath,
-    /// dq/ds and d2q/ds2 at each waypoint.
-    rates: Vec<Rates>,
-    elbows: Vec<Vector3<f64>>,
+    /// How many waypoints.
+    len: usize,
+    /// The seeds in chunks of CHUNK, from chunk `released` on (those before are given back).
+    chunks: VecDeque<Box<[Seed]>>,
+    released: usize,
     /// The joints the first and the last waypoint have exactly (given joints, the model's).
     model_ends: [Option<Joints>; 2],
     /// The robot whose terms the waypoints are in, with the joints its ends have exactly (its
     /// own); None for the model's.
     robot: Option<(Robot, [Option<Joints>; 2])>,
+}
+
+/// `v` without its items from `from` on, the memory they took given back.
+fn cut<T>(v: &mut Vec<T>, from: usize) {
+    v.truncate(from);
+    v.shrink_to_fit();
+}
+
+impl Source {
+    /// The seeds of the waypoints at `part`, with `joints`, `rates` and `elbows`, timed by
+    /// `law` over `duration`: built chunk by chunk from the last, each taken off the ends of
+    /// the vectors it comes from, so that the two are never held whole together.
+    fn new(
+        path: LinePath,
+        law: TimeLaw,
+        duration: f64,
+        part: &Part,
+        joints: JointPath,
+        mut rates: Vec<Rates>,
+        mut elbows: Vec<Vector3<f64>>,
+    ) -> Self {
+        let len = joints.q.len();
+        let JointPath { mut psi, mut q } = joints;
+        let mut chunks = VecDeque::with_capacity(len.div_ceil(CHUNK));
+        for from in (0..len).step_by(CHUNK).rev() {
+            let to = (from + CHUNK).min(len);
+            let chunk: Box<[Seed]> = (from..to)
+                .map(|k| Seed {
+                    s: part.ss[k],
+                    line_s: part.line_s[k],
+                    t: part.t(k, duration),
+                    tau: part.tau(k),
+                    psi: psi[k],
+                    q: q[k],
+                    rates: rates[k],
+                    elbow: elbows[k],
+                })
+                .collect();
+            cut(&mut psi, from);
+            cut(&mut q, from);
+            cut(&mut rates, from);
+            cut(&mut elbows, from);
+            chunks.push_front(chunk);
+        }
+        Source {
+            path,
+            law,
+            duration,
+            len,
+            chunks,
+            released: 0,
+            model_ends: [None, None],
+            robot: None,
+        }
+    }
+
+    fn seed(&self, k: usize) -> &Seed {
+        let chunk = (k / CHUNK)
+            .checked_sub(self.released)
+            .expect("a waypoint not yet released");
+        &self.chunks[chunk][k % CHUNK]
+    }
 }
 
 impl LazyPlan {
@@ -168,7 +257,7 @@ impl LazyPlan {
 
     /// How many waypoints.
     pub fn len(&self) -> usize {
-        self.source.joints.q.len()
+        self.source.len
     }
 
     /// Whether there are none (never: a plan has at least 2 waypoints).
@@ -176,14 +265,30 @@ impl LazyPlan {
         self.len() == 0
     }
 
-    /// Waypoint `k`'s time (s).
-    pub fn t(&self, k: usize) -> f64 {
-        self.source.part.t(k, self.source.duration)
+    /// How many waypoints' seeds are held: all but those released.
+    pub fn held(&self) -> usize {
+        self.len().saturating_sub(self.source.released * CHUNK)
     }
 
-    /// Waypoint `k` (below [`LazyPlan::len`]), built: the same as [`LazyPlan::into_plan`]'s.
+    /// Waypoint `k`'s time (s); `k` not released.
+    pub fn t(&self, k: usize) -> f64 {
+        self.source.seed(k).t
+    }
+
+    /// Give back the seeds of the waypoints before `k` (whole chunks of them): they can no
+    /// longer be built. A stream calls this as it sends.
+    pub fn release_before(&mut self, k: usize) {
+        let src = &mut self.source;
+        while (src.released + 1) * CHUNK <= k && src.chunks.pop_front().is_some() {
+            src.released += 1;
+        }
+    }
+
+    /// Waypoint `k` (below [`LazyPlan::len`], not released), built: the same as
+    /// [`LazyPlan::into_plan`]'s.
     pub fn waypoint(&self, k: usize) -> Waypoint {
         let src = &self.source;
+        let seed = src.seed(k);
         let last = self.len() - 1;
         let end = |ends: &[Option<Joints>; 2]| match k {
             0 => ends[0],
@@ -191,15 +296,15 @@ impl LazyPlan {
             _ => None,
         };
         let (velocities, accelerations) =
-            tau_rates(src.law, src.part.tau(k), &src.rates[k]).over(src.duration);
+            tau_rates(src.law, seed.tau, &seed.rates).over(src.duration);
         let mut w = Waypoint {
             index: k,
-            t: src.part.t(k, src.duration),
-            s: src.part.line_s[k],
-            pose: src.path.pose(src.part.ss[k]),
-            arm_angle: src.joints.psi[k],
-            joints: end(&src.model_ends).unwrap_or(src.joints.q[k]),
-            elbow: src.elbows[k],
+            t: seed.t,
+            s: seed.line_s,
+            pose: src.path.pose(seed.s),
+            arm_angle: seed.psi,
+            joints: end(&src.model_ends).unwrap_or(seed.q),
+            elbow: seed.elbow,
             velocities,
             accelerations,
         };
@@ -212,12 +317,12 @@ impl LazyPlan {
         w
     }
 
-    /// The waypoints in order, each built as it is taken.
+    /// The waypoints in order, each built as it is taken (none released).
     pub fn waypoints(&self) -> impl Iterator<Item = Waypoint> + '_ {
         (0..self.len()).map(|k| self.waypoint(k))
     }
 
-    /// The plan with all its waypoints built.
+    /// The plan with all its waypoints built (none released).
     pub fn into_plan(self) -> Plan {
         let waypoints = self.waypoints().collect();
         Plan {
@@ -228,7 +333,7 @@ impl LazyPlan {
 
     /// Waypoint `k`'s joints as the strategy planned them (the model's, before given ends).
     pub(crate) fn planned_joints(&self, k: usize) -> Joints {
-        self.source.joints.q[k]
+        self.source.seed(k).q
     }
 
     /// The first (`k` = 0) or last waypoint has the model's joints `q` exactly.
@@ -501,23 +606,53 @@ impl Finished<'_> {
                 failure: None,
                 band_constraints,
             },
-            source: Source {
-                path: *path,
-                law: req.time_law,
-                part: Part {
-                    reach: part.reach,
-                    ss: part.ss.clone(),
-                    line_s: part.line_s.clone(),
-                    taus: part.taus.clone(),
-                    middles: Vec::new(),
-                },
-                duration,
-                joints,
-                rates,
-                elbows,
-                model_ends: [None, None],
-                robot: None,
-            },
+            source: Source::new(*path, req.time_law, duration, part, joints, rates, elbows),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::AtomicBool;
+
+    use nalgebra::{Matrix3, Vector3};
+
+    use super::super::line::plan_line_lazy;
+    use super::super::request::LineRequest;
+    use super::*;
+
+    /// The X line in `n` waypoints.
+    fn x_line(n: usize) -> LazyPlan {
+        let at = |x: f64| Pose::new(Matrix3::identity(), Vector3::new(x, -0.6, 0.3));
+        let mut req = LineRequest::new(at(0.2), at(-0.2));
+        req.waypoints = n;
+        plan_line_lazy(&SrsRobot::LWA, &req, &AtomicBool::new(false)).unwrap()
+    }
+
+    #[test]
+    fn released_waypoints_are_given_back_in_whole_chunks() {
+        let n = 2 * CHUNK + CHUNK / 2;
+        let mut lazy = x_line(n);
+        let whole = lazy.clone().into_plan();
+        assert_eq!(whole.waypoints.len(), n);
+        assert_eq!(lazy.held(), n);
+        // Up to a waypoint inside the second chunk: the first chunk goes, the rest is built as
+        // it was.
+        lazy.release_before(CHUNK + 10);
+        assert_eq!(lazy.held(), n - CHUNK);
+        for k in [CHUNK, CHUNK + 10, n - 1] {
+            assert_eq!(lazy.waypoint(k), whole.waypoints[k]);
+        }
+        lazy.release_before(n);
+        assert_eq!(lazy.held(), n - 2 * CHUNK);
+        assert_eq!(lazy.waypoint(n - 1), whole.waypoints[n - 1]);
+    }
+
+    #[test]
+    #[should_panic(expected = "a waypoint not yet released")]
+    fn a_released_waypoint_cannot_be_built() {
+        let mut lazy = x_line(CHUNK + 2);
+        lazy.release_before(CHUNK);
+        lazy.waypoint(CHUNK - 1);
     }
 }

@@ -19,7 +19,7 @@ use crate::kinematics::{ArmAngleIk, Pose, SrsRobot};
 /// 0.4 us to make (a few 3x3 products), a small part of what the search does with it, but the
 /// search visits each waypoint several times: at `line_100` sizes keeping them is what the
 /// benches measure, at 100 000 waypoints keeping them would be 110 MB.
-pub(crate) const KEEP_SOLVERS: usize = 4096;
+pub const KEEP_SOLVERS: usize = 4096;
 
 /// One point of the path: its parameter, the pose there and the pose's solver.
 #[derive(Debug, Clone, Copy)]

@@ -205,6 +205,9 @@ impl Session {
                     waypoint: WaypointDto::new(&s.answer.plan.waypoint(k), bands.map(|b| &b[k])),
                 }));
             s.next = end;
+            // What is sent is not held: its seeds and their share of the memory budget go.
+            s.answer.plan.release_before(end);
+            s.answer.hold_for_streaming();
         } else if let Some(s) = self.streaming.take() {
             let plan = s.answer.plan.head();
             let (summary, warnings) = summary(plan, s.answer.warnings);
