@@ -78,9 +78,22 @@ async fn rest(client: reqwest::Client, base: String, waypoints: usize) -> Outcom
     };
     match r.status().as_u16() {
         503 => Outcome::Refused,
-        200 => match r.json::<Value>().await {
-            Ok(v) if v["waypoints"].as_array().map(Vec::len) == Some(waypoints) => Outcome::Whole,
-            _ => Outcome::Other,
+        // Parsed off the runtime: 16 answers of 73 MB parsed on it would stall this process's
+        // own /healthz poller for seconds, which would count as the server's failures.
+        200 => match r.bytes().await {
+            Ok(body) => {
+                let parsed = tokio::task::spawn_blocking(move || {
+                    serde_json::from_slice::<Value>(&body)
+                        .is_ok_and(|v| v["waypoints"].as_array().map(Vec::len) == Some(waypoints))
+                })
+                .await;
+                if parsed.unwrap_or(false) {
+                    Outcome::Whole
+                } else {
+                    Outcome::Other
+                }
+            }
+            Err(_) => Outcome::Other,
         },
         _ => Outcome::Other,
     }

@@ -28,11 +28,12 @@ pub fn plan_bytes(waypoints: usize) -> usize {
 /// Bytes a line plan of `waypoints` (with their bands if `bands`) holds at most while it is
 /// built and its answer written: the solvers of up to KEEP_SOLVERS waypoints (1.1 KB each,
 /// taken as 1.25 KiB), about 260 bytes a waypoint for the search's joint path, its rates and
-/// the plan's seeds (320 with bands), and the answer's chunk. Measured by `tests/plan_memory.rs`'s
-/// way (the peak resident memory above the idle process, VmHWM after a reset, one plan per
-/// process, continuous unless said): 1000 waypoints 1.2 MB, 10 000 4.6 MB, 50 000 13.1 MB,
-/// 100 000 25.5 MB (max_margin 26.2, fixed 26.7, fraction with bands 34.9), 4096 (the most solvers kept) 5.6 MB; this is 2 MiB,
-/// 1.25 KiB a kept solver, and 320 bytes a waypoint (400 with bands).
+/// the plan's seeds (350 with bands), and the answer's chunk. Measured as `tests/plan_memory.rs`
+/// measures (the peak resident memory above the idle process, VmHWM after a reset, one plan per
+/// process, the continuous strategy unless said): 1000 waypoints 1.2 MB, 4096 (the most whose
+/// solvers are kept) 5.6 MB, 10 000 4.6 MB, 50 000 13.1 MB, 100 000 25.5 MB (max_margin 26.2,
+/// fixed 26.7, fraction with bands 34.9); this is 2 MiB, 1.25 KiB a kept solver and 320 bytes
+/// a waypoint (400 with bands).
 pub fn line_plan_bytes(waypoints: usize, bands: bool) -> usize {
     let per_waypoint = if bands { 400 } else { 320 };
     (2 << 20)

@@ -5,6 +5,7 @@
 use std::convert::Infallible;
 
 use axum::body::Body;
+use futures_util::StreamExt;
 use serde::Serialize;
 
 use super::trajectories::Answer;
@@ -42,7 +43,14 @@ pub fn body(
     let all = std::iter::once(head)
         .chain(chunks)
         .chain(std::iter::once(tail));
-    Body::from_stream(futures_util::stream::iter(all.map(Ok::<_, Infallible>)))
+    let chunks = futures_util::stream::iter(all).then(|chunk| async {
+        // Let the runtime's other tasks (a /healthz, another answer) run between chunks: to a
+        // client that reads as fast as the loopback lets it, the connection would otherwise
+        // write a whole answer, a quarter of a second of work, in one poll.
+        tokio::task::yield_now().await;
+        Ok::<_, Infallible>(chunk)
+    });
+    Body::from_stream(chunks)
 }
 
 /// The JSON of `value`, whose member `key` is an empty array, split where that array's elements

@@ -14,12 +14,11 @@
 //! arm angle within millimetres of the base axis, where the arm angle's reference turns by pi):
 //! doubling the waypoints would not halve its steps either.
 
-use std::borrow::Cow;
 use std::rc::Rc;
 
 use super::band::LOCATE_S;
 use super::error::PlanError;
-use super::sample::{Sample, Samples};
+use super::sample::{Sample, SampleRef, Samples};
 use super::strategies::JointPath;
 use crate::kinematics::Joints;
 
@@ -108,8 +107,8 @@ pub(crate) fn find_jump(
 ) -> Result<Option<Jump>, PlanError> {
     let end = |k: usize| End {
         sample: match samples.get(k) {
-            Cow::Borrowed(sample) => At::Waypoint(sample),
-            Cow::Owned(sample) => At::Made(Rc::new(sample)),
+            SampleRef::Kept(sample) => At::Waypoint(sample),
+            SampleRef::Made(sample) => At::Made(Rc::from(sample)),
         },
         psi: path.psi[k],
         q: path.q[k],

@@ -8,7 +8,7 @@
 //! angle here names the plane that arm angle 0 named at another sample, and [`offsets`] turns
 //! that into a coordinate phi = psi + offset that is continuous along the path.
 
-use std::borrow::Cow;
+use std::ops::Deref;
 
 use super::error::PlanError;
 use super::path::LinePath;
@@ -104,24 +104,41 @@ impl<'a> Samples<'a> {
     }
 
     /// Waypoint `k`'s sample.
-    pub fn get(&self, k: usize) -> Cow<'_, Sample> {
+    pub fn get(&self, k: usize) -> SampleRef<'_> {
         match self.kept.get(k) {
-            Some(sample) => Cow::Borrowed(sample),
-            None => Cow::Owned(
+            Some(sample) => SampleRef::Kept(sample),
+            None => SampleRef::Made(Box::new(
                 Sample::at(self.robot, self.path, self.ss[k], k)
                     .expect("every waypoint was within reach when the samples were made"),
-            ),
+            )),
         }
     }
 
     /// The samples in order.
-    pub fn iter(&self) -> impl ExactSizeIterator<Item = Cow<'_, Sample>> + '_ {
+    pub fn iter(&self) -> impl ExactSizeIterator<Item = SampleRef<'_>> + '_ {
         (0..self.len()).map(|k| self.get(k))
     }
 
     /// Each waypoint's s.
     pub fn ss(&self) -> &[f64] {
         self.ss
+    }
+}
+
+/// A waypoint's sample: one of those kept, or one made again, boxed (a sample is over a
+/// kilobyte, and the search moves these from step to step).
+pub(crate) enum SampleRef<'a> {
+    Kept(&'a Sample),
+    Made(Box<Sample>),
+}
+
+impl Deref for SampleRef<'_> {
+    type Target = Sample;
+    fn deref(&self) -> &Sample {
+        match self {
+            SampleRef::Kept(sample) => sample,
+            SampleRef::Made(sample) => sample,
+        }
     }
 }
 

@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 use super::band::{Admissible, Band, Closure, GuardedLimits, continuation, track};
 use super::continuity::Rule;
 use super::error::PlanError;
-use super::sample::{Sample, Samples, offsets};
+use super::sample::{Sample, SampleRef, Samples, offsets};
 use super::spline::Spline;
 use std::borrow::Cow;
 
@@ -268,14 +268,14 @@ fn best_in(
 /// past its own width).
 pub(crate) fn follow<'s>(
     cx: &Context<'_>,
-    samples: impl ExactSizeIterator<Item = Cow<'s, Sample>>,
+    samples: impl ExactSizeIterator<Item = SampleRef<'s>>,
     band: &Band<'_>,
     start: Start,
     pick: &Pick<'_>,
 ) -> Result<JointPath, Failure> {
     let mut path = JointPath::with_capacity(samples.len());
     // The previous waypoint's arc, arm angle and sample (the only one a step looks back at).
-    let mut previous: Option<(Arc, f64, Cow<'s, Sample>)> = None;
+    let mut previous: Option<(Arc, f64, SampleRef<'s>)> = None;
     for sample in samples {
         let (limits, c) = (band.limits, band.configuration);
         let here = band.at(&sample);
@@ -583,7 +583,7 @@ pub(crate) fn continuous<'a>(
                 (None, None) => Start::BestMargin,
             };
             let band = cx.band(guard, c);
-            let knots = dense.iter().map(Cow::Borrowed);
+            let knots = dense.iter().map(SampleRef::Kept);
             let followed = follow(cx, knots, &band, begin, &|sample, arc, continued| {
                 steer.pick(sample, arc, continued)
             });

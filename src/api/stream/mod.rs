@@ -1,8 +1,9 @@
 //! `GET /v1/trajectories/stream`: the trajectory planner over a WebSocket. Plans run in order;
 //! each streams `started`, its waypoints (exactly those of the REST endpoint) and `done`, or
 //! `error`; `cancel` stops one. The server pings, closes idle clients, closes with 1009 on a
-//! message over 1 MiB, and never holds more than the plan being sent: a client that does not
-//! read is closed after the send timeout.
+//! message over 1 MiB, and holds no more than what is not yet sent of the plan being sent (its
+//! waypoints are built as they go out, and given back in chunks once sent): a client that does
+//! not read is closed after the send timeout.
 //!
 //! Layout: `messages` (what travels, and its schemas), `session` (the protocol as a state
 //! machine, without the socket); here, the route, the upgrade and the loop that feeds the
