@@ -301,7 +301,8 @@ pub struct PlanResponse {
     /// What was changed (a projected rotation, a stretched duration).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub warnings: Option<Vec<String>>,
-    /// The waypoints (written out as they are built: see [`plan_body`]).
+    // Written out as they are built: see `plan_body`.
+    /// The waypoints.
     pub waypoints: Vec<WaypointDto>,
     /// Figures of merit.
     pub summary: SummaryDto,
@@ -788,8 +789,8 @@ pub const FRACTION_HEADER: &str = "swivel-fraction";
 /// The header with a partial plan's failure code.
 pub const FAILURE_HEADER: &str = "swivel-failure";
 
-/// The answer's JSON shapes: a plan, or a JointTrajectory (the schema of what [`plan_body`]
-/// and [`formats::joint_trajectory_body`] write).
+// The schema of what `plan_body` and `formats::joint_trajectory_body` write.
+/// The answer's JSON shapes: a plan, or a JointTrajectory.
 #[derive(Serialize, ToSchema)]
 #[serde(untagged)]
 pub enum LineAnswer {
