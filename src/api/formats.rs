@@ -1,14 +1,17 @@
 //! A plan in the shapes controllers take as is: ROS 2 `trajectory_msgs/msg/JointTrajectory` as
-//! JSON, and CSV (one line per waypoint, shortest round-trip decimals).
+//! JSON, and CSV (one line per waypoint, shortest round-trip decimals), each written out as its
+//! waypoints are built.
 
-use std::fmt::Write;
+use std::io::Write;
 
+use axum::body::Body;
 use axum::http::{HeaderMap, HeaderValue, header};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::schemas::{accelerations_schema, joints_schema, velocities_schema};
+use super::streamed;
 use super::trajectories::Answer;
 use crate::planning::Waypoint;
 
@@ -58,23 +61,29 @@ pub struct JointTrajectory {
     pub points: Vec<JointTrajectoryPoint>,
 }
 
-impl From<&Answer> for JointTrajectory {
-    fn from(a: &Answer) -> Self {
-        JointTrajectory {
-            joint_names: a.joint_names.to_vec(),
-            points: a
-                .plan
-                .waypoints
-                .iter()
-                .map(|w| JointTrajectoryPoint {
-                    positions: w.joints,
-                    velocities: w.velocities,
-                    accelerations: w.accelerations,
-                    time_from_start: RosDuration::from_seconds(w.t),
-                })
-                .collect(),
+impl From<&Waypoint> for JointTrajectoryPoint {
+    fn from(w: &Waypoint) -> Self {
+        JointTrajectoryPoint {
+            positions: w.joints,
+            velocities: w.velocities,
+            accelerations: w.accelerations,
+            time_from_start: RosDuration::from_seconds(w.t),
         }
     }
+}
+
+/// The plan as a [`JointTrajectory`], written out as its waypoints are built.
+pub fn joint_trajectory_body(a: Answer) -> Body {
+    let head = JointTrajectory {
+        joint_names: a.joint_names.to_vec(),
+        points: Vec::new(),
+    };
+    let (head, tail) = streamed::around(&head, "points");
+    streamed::body(a, head, b",", write_point, tail)
+}
+
+fn write_point(out: &mut Vec<u8>, a: &Answer, k: usize) {
+    streamed::write_json(out, &JointTrajectoryPoint::from(&a.plan.waypoint(k)));
 }
 
 /// The CSV header: time, path parameter, joints, velocities, accelerations, the flange
@@ -82,24 +91,18 @@ impl From<&Answer> for JointTrajectory {
 pub const CSV_HEADER: &str = "t,s,q1,q2,q3,q4,q5,q6,q7,dq1,dq2,dq3,dq4,dq5,dq6,dq7,\
 ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7,x,y,z,qw,qx,qy,qz,psi";
 
-/// Bytes of CSV per waypoint, about: to size the answer's buffer once.
+/// Bytes of CSV per waypoint, about: to size an answer's buffer once.
 pub const CSV_BYTES_PER_WAYPOINT: usize = 600;
 
-/// The plan as CSV: the header, then one line per waypoint. Numbers are Rust's shortest
-/// decimals that read back to the same f64.
-pub fn csv(a: &Answer) -> String {
-    let mut out = String::with_capacity(64 + a.plan.waypoints.len() * CSV_BYTES_PER_WAYPOINT);
-    out.push_str(CSV_HEADER);
-    out.push('\n');
-    for w in &a.plan.waypoints {
-        csv_fields(&mut out, w);
-        out.push('\n');
-    }
-    out
+/// Waypoint `k` of `a` as a CSV line.
+fn write_csv_line(out: &mut Vec<u8>, a: &Answer, k: usize) {
+    csv_fields(out, &a.plan.waypoint(k));
+    out.push(b'\n');
 }
 
 /// One waypoint's fields in [`CSV_HEADER`]'s order, comma-separated, without the line's end.
-pub fn csv_fields(out: &mut String, w: &Waypoint) {
+/// Numbers are Rust's shortest decimals that read back to the same f64.
+pub fn csv_fields(out: &mut Vec<u8>, w: &Waypoint) {
     let p = &w.pose.position;
     let q = super::pose::PoseOut::from(&w.pose).quaternion;
     let fields = [w.t, w.s]
@@ -110,9 +113,9 @@ pub fn csv_fields(out: &mut String, w: &Waypoint) {
         .chain([p.x, p.y, p.z, q.w, q.x, q.y, q.z, w.arm_angle]);
     for (i, x) in fields.enumerate() {
         if i > 0 {
-            out.push(',');
+            out.push(b',');
         }
-        // Writing to a String cannot fail.
+        // Writing to a Vec cannot fail.
         let _ = write!(out, "{x}");
     }
 }
@@ -152,14 +155,20 @@ pub fn wants_csv(headers: &HeaderMap) -> bool {
     }
 }
 
-/// The plan as a `text/csv` response.
-pub fn csv_response(a: &Answer) -> Response {
-    text_csv(csv(a))
+/// The plan as a `text/csv` response: the header, then one line per waypoint, written out as
+/// they are built.
+pub fn csv_response(a: Answer) -> Response {
+    let head = format!("{CSV_HEADER}\n").into_bytes();
+    as_csv(streamed::body(a, head, b"", write_csv_line, Vec::new()).into_response())
 }
 
 /// `body` as a `text/csv` response.
-pub fn text_csv(body: String) -> Response {
-    let mut r = body.into_response();
+pub fn text_csv(body: Vec<u8>) -> Response {
+    as_csv(body.into_response())
+}
+
+/// `r` with the CSV content type.
+fn as_csv(mut r: Response) -> Response {
     r.headers_mut().insert(
         header::CONTENT_TYPE,
         HeaderValue::from_static("text/csv; charset=utf-8"),

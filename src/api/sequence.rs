@@ -3,6 +3,8 @@
 //! every `sample_time`. The plan has the line endpoint's shape, each waypoint naming its
 //! segment, and a summary per segment.
 
+use std::io::Write;
+
 use axum::Router;
 use axum::extract::State;
 use axum::http::HeaderMap;
@@ -530,15 +532,14 @@ pub fn joint_trajectory(plan: &SequencePlan, joint_names: [String; 7]) -> JointT
 
 /// The plan as CSV: the line endpoint's columns and the waypoint's `segment`, one line per
 /// waypoint (`s` is the segment's own path parameter, as in the JSON).
-pub fn csv(plan: &SequencePlan) -> String {
-    let mut out = String::with_capacity(64 + plan.waypoints.len() * CSV_BYTES_PER_WAYPOINT);
-    out.push_str(CSV_HEADER);
-    out.push_str(",segment\n");
+pub fn csv(plan: &SequencePlan) -> Vec<u8> {
+    let mut out = Vec::with_capacity(64 + plan.waypoints.len() * CSV_BYTES_PER_WAYPOINT);
+    out.extend_from_slice(CSV_HEADER.as_bytes());
+    out.extend_from_slice(b",segment\n");
     for sw in &plan.waypoints {
         csv_fields(&mut out, &sw.waypoint);
-        out.push(',');
-        out.push_str(&sw.segment.to_string());
-        out.push('\n');
+        // Writing to a Vec cannot fail.
+        let _ = writeln!(out, ",{}", sw.segment);
     }
     out
 }

@@ -1,5 +1,7 @@
 //! What a line plan is: its waypoints, its figures of merit, and the timing that builds them
-//! from a joint path.
+//! from a joint path; a [`LazyPlan`] builds its waypoints only when they are asked for.
+
+use std::collections::VecDeque;
 
 use nalgebra::Vector3;
 
@@ -7,7 +9,8 @@ use super::error::PlanError;
 use super::path::LinePath;
 use super::rates::Rates;
 use super::request::{DurationPolicy, LineRequest};
-use super::sample::Sample;
+use super::robot::waypoint_in_robot;
+use super::sample::Samples;
 use super::search::singularity_measure;
 use super::strategies::JointPath;
 use super::time_law::TimeLaw;
@@ -123,13 +126,236 @@ impl Plan {
     }
 }
 
+/// A plan whose waypoints are built when they are asked for, from what the planner keeps of
+/// each: its s, time, joints, arm angle, elbow and rates in s (a [`Seed`], 232 bytes, where a
+/// [`Waypoint`] is 320 and its JSON 700), the pose made again from the line. Its figures,
+/// duration and failure are known: only the waypoints are not built. A 100 000-waypoint plan
+/// is so written out, or streamed, without being held whole, and a stream gives back what it
+/// has sent ([`LazyPlan::release_before`]); [`LazyPlan::into_plan`] builds them all.
+#[derive(Debug, Clone)]
+pub struct LazyPlan {
+    /// The plan without its waypoints (`waypoints` is empty).
+    head: Plan,
+    source: Source,
+}
+
+/// Bytes a [`LazyPlan`] holds per waypoint not yet released.
+pub const SEED_BYTES: usize = size_of::<Seed>();
+
+/// Waypoints to a chunk of a [`LazyPlan`]'s seeds: what a stream gives back at once (about
+/// 240 KB).
+const CHUNK: usize = 1024;
+
+/// What one waypoint is built from.
+#[derive(Debug, Clone, Copy)]
+struct Seed {
+    /// s on the part of the line planned (the pose's).
+    s: f64,
+    /// s on the whole line (the waypoint's).
+    line_s: f64,
+    /// Time (s).
+    t: f64,
+    /// Normalised time t / duration.
+    tau: f64,
+    psi: f64,
+    q: Joints,
+    /// dq/ds and d2q/ds2.
+    rates: Rates,
+    elbow: Vector3<f64>,
+}
+
+/// What the waypoints of a [`LazyPlan`] are built from.
+#[derive(Debug, Clone)]
+struct Source {
+    /// The line planned (the part of it the plan covers), in the model's base frame.
+    path: LinePath,
+    law: TimeLaw,
+    duration: f64,
+    /// How many waypoints.
+    len: usize,
+    /// The seeds in chunks of CHUNK, from chunk `released` on (those before are given back).
+    chunks: VecDeque<Box<[Seed]>>,
+    released: usize,
+    /// The joints the first and the last waypoint have exactly (given joints, the model's).
+    model_ends: [Option<Joints>; 2],
+    /// The robot whose terms the waypoints are in, with the joints its ends have exactly (its
+    /// own); None for the model's.
+    robot: Option<(Robot, [Option<Joints>; 2])>,
+}
+
+/// `v` without its items from `from` on, the memory they took given back.
+fn cut<T>(v: &mut Vec<T>, from: usize) {
+    v.truncate(from);
+    v.shrink_to_fit();
+}
+
+impl Source {
+    /// The seeds of the waypoints at `part`, with `joints`, `rates` and `elbows`, timed by
+    /// `law` over `duration`: built chunk by chunk from the last, each taken off the ends of
+    /// the vectors it comes from, so that the two are never held whole together.
+    fn new(
+        path: LinePath,
+        law: TimeLaw,
+        duration: f64,
+        part: &Part,
+        joints: JointPath,
+        mut rates: Vec<Rates>,
+        mut elbows: Vec<Vector3<f64>>,
+    ) -> Self {
+        let len = joints.q.len();
+        let JointPath { mut psi, mut q } = joints;
+        let mut chunks = VecDeque::with_capacity(len.div_ceil(CHUNK));
+        for from in (0..len).step_by(CHUNK).rev() {
+            let to = (from + CHUNK).min(len);
+            let chunk: Box<[Seed]> = (from..to)
+                .map(|k| Seed {
+                    s: part.ss[k],
+                    line_s: part.line_s[k],
+                    t: part.t(k, duration),
+                    tau: part.tau(k),
+                    psi: psi[k],
+                    q: q[k],
+                    rates: rates[k],
+                    elbow: elbows[k],
+                })
+                .collect();
+            cut(&mut psi, from);
+            cut(&mut q, from);
+            cut(&mut rates, from);
+            cut(&mut elbows, from);
+            chunks.push_front(chunk);
+        }
+        Source {
+            path,
+            law,
+            duration,
+            len,
+            chunks,
+            released: 0,
+            model_ends: [None, None],
+            robot: None,
+        }
+    }
+
+    fn seed(&self, k: usize) -> &Seed {
+        let chunk = (k / CHUNK)
+            .checked_sub(self.released)
+            .expect("a waypoint not yet released");
+        &self.chunks[chunk][k % CHUNK]
+    }
+}
+
+impl LazyPlan {
+    /// The plan without its waypoints (its `waypoints` is empty).
+    pub fn head(&self) -> &Plan {
+        &self.head
+    }
+
+    pub(crate) fn head_mut(&mut self) -> &mut Plan {
+        &mut self.head
+    }
+
+    /// How many waypoints.
+    pub fn len(&self) -> usize {
+        self.source.len
+    }
+
+    /// Whether there are none (never: a plan has at least 2 waypoints).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// How many waypoints' seeds are held: all but those released.
+    pub fn held(&self) -> usize {
+        self.len().saturating_sub(self.source.released * CHUNK)
+    }
+
+    /// Waypoint `k`'s time (s); `k` not released.
+    pub fn t(&self, k: usize) -> f64 {
+        self.source.seed(k).t
+    }
+
+    /// Give back the seeds of the waypoints before `k` (whole chunks of them): they can no
+    /// longer be built. A stream calls this as it sends.
+    pub fn release_before(&mut self, k: usize) {
+        let src = &mut self.source;
+        while (src.released + 1) * CHUNK <= k && src.chunks.pop_front().is_some() {
+            src.released += 1;
+        }
+    }
+
+    /// Waypoint `k` (below [`LazyPlan::len`], not released), built: the same as
+    /// [`LazyPlan::into_plan`]'s.
+    pub fn waypoint(&self, k: usize) -> Waypoint {
+        let src = &self.source;
+        let seed = src.seed(k);
+        let last = self.len() - 1;
+        let end = |ends: &[Option<Joints>; 2]| match k {
+            0 => ends[0],
+            k if k == last => ends[1],
+            _ => None,
+        };
+        let (velocities, accelerations) =
+            tau_rates(src.law, seed.tau, &seed.rates).over(src.duration);
+        let mut w = Waypoint {
+            index: k,
+            t: seed.t,
+            s: seed.line_s,
+            pose: src.path.pose(seed.s),
+            arm_angle: seed.psi,
+            joints: end(&src.model_ends).unwrap_or(seed.q),
+            elbow: seed.elbow,
+            velocities,
+            accelerations,
+        };
+        if let Some((robot, ends)) = &src.robot {
+            waypoint_in_robot(robot, &mut w);
+            if let Some(q) = end(ends) {
+                w.joints = q;
+            }
+        }
+        w
+    }
+
+    /// The waypoints in order, each built as it is taken (none released).
+    pub fn waypoints(&self) -> impl Iterator<Item = Waypoint> + '_ {
+        (0..self.len()).map(|k| self.waypoint(k))
+    }
+
+    /// The plan with all its waypoints built (none released).
+    pub fn into_plan(self) -> Plan {
+        let waypoints = self.waypoints().collect();
+        Plan {
+            waypoints,
+            ..self.head
+        }
+    }
+
+    /// Waypoint `k`'s joints as the strategy planned them (the model's, before given ends).
+    pub(crate) fn planned_joints(&self, k: usize) -> Joints {
+        self.source.seed(k).q
+    }
+
+    /// The first (`k` = 0) or last waypoint has the model's joints `q` exactly.
+    pub(crate) fn give_end(&mut self, k: usize, q: Joints) {
+        self.source.model_ends[usize::from(k != 0)] = Some(q);
+    }
+
+    /// The plan in `robot`'s terms (its poses and elbows in the world, its joints, rates and
+    /// configuration; the model's plan in), its first and last waypoints with `ends` exactly.
+    pub(crate) fn in_robot(mut self, robot: Robot, ends: [Option<Joints>; 2]) -> Self {
+        self.source.robot = Some((robot, ends));
+        self
+    }
+}
+
 /// Where the plan's figures and timing come from.
 pub(crate) struct Finished<'a> {
     pub req: &'a LineRequest,
     pub path: &'a LinePath,
     pub robot: &'a SrsRobot,
     pub configuration: Configuration,
-    pub samples: &'a [Sample],
+    pub samples: &'a Samples<'a>,
     pub joints: JointPath,
     /// dq/ds and d2q/ds2 at each waypoint.
     pub rates: Vec<Rates>,
@@ -248,7 +474,7 @@ fn tau_rates(law: TimeLaw, tau: f64, r: &Rates) -> TauRates {
 
 /// The shortest duration (s) at which the velocities and accelerations at the waypoints stay
 /// within the request's limits; 0 without limits.
-fn minimum_duration<'a>(req: &LineRequest, tau: impl Iterator<Item = &'a TauRates>) -> f64 {
+fn minimum_duration(req: &LineRequest, tau: impl Iterator<Item = TauRates>) -> f64 {
     let mut minimum: f64 = 0.0;
     for r in tau {
         if let Some(v) = req.speed.velocity {
@@ -266,8 +492,8 @@ fn minimum_duration<'a>(req: &LineRequest, tau: impl Iterator<Item = &'a TauRate
 }
 
 impl Finished<'_> {
-    /// Time the joint path, check its speeds and build the plan.
-    pub fn plan(self) -> Result<Plan, PlanError> {
+    /// Time the joint path, check its speeds and build the plan (its waypoints when asked for).
+    pub fn plan(self) -> Result<LazyPlan, PlanError> {
         let Finished {
             req,
             path,
@@ -289,16 +515,14 @@ impl Finished<'_> {
                 step[j] = step[j].max((q[k][j] - q[k - 1][j]).abs());
             }
         }
-        let tau: Vec<TauRates> = rates
-            .iter()
-            .enumerate()
-            .map(|(k, r)| tau_rates(req.time_law, part.tau(k), r))
-            .collect();
-        let between: Vec<TauRates> = checked_times
-            .iter()
-            .map(|(t, r)| tau_rates(req.time_law, *t, r))
-            .collect();
-        let minimum = minimum_duration(req, tau.iter().chain(&between));
+        // In normalised time, at the waypoints and the checked times: made when used, not kept.
+        let tau = |k: usize| tau_rates(req.time_law, part.tau(k), &rates[k]);
+        let between = || {
+            checked_times
+                .iter()
+                .map(|(t, r)| tau_rates(req.time_law, *t, r))
+        };
+        let minimum = minimum_duration(req, (0..n).map(tau).chain(between()));
         let limited = req.speed.velocity.is_some() || req.speed.acceleration.is_some();
         let mut warnings = Vec::new();
         let duration = match req.duration {
@@ -333,9 +557,9 @@ impl Finished<'_> {
             max_joint_velocity: [0.0; 7],
             max_joint_acceleration: req.time_law.starts_at_rest().then_some([0.0; 7]),
         };
-        let mut waypoints = Vec::with_capacity(n);
+        let mut elbows = Vec::with_capacity(n);
         // Too few waypoints to see the fastest instant: the maxima include the checked times.
-        for r in &between {
+        for r in between() {
             let (velocity, acceleration) = r.over(duration);
             summary.take_rates(&velocity, &acceleration);
         }
@@ -349,7 +573,7 @@ impl Finished<'_> {
         }
         for (k, sample) in samples.iter().enumerate() {
             let (qk, psi) = (q[k], joints.psi[k]);
-            let (velocity, acceleration) = tau[k].over(duration);
+            let (velocity, acceleration) = tau(k).over(duration);
             summary.take_rates(&velocity, &acceleration);
             let (dp, dr) = flange_pose(robot, &qk).distance(&sample.pose);
             summary.max_position_error = summary.max_position_error.max(dp);
@@ -363,33 +587,80 @@ impl Finished<'_> {
                     .max_arm_angle_step
                     .max(wrap_to_circle(psi - joints.psi[k - 1]).abs());
             }
-            waypoints.push(Waypoint {
-                index: k,
-                t: part.t(k, duration),
-                s: part.line_s[k],
-                pose: sample.pose,
-                arm_angle: psi,
-                joints: qk,
-                elbow: sample.ik.elbow(psi),
-                velocities: velocity,
-                accelerations: acceleration,
-            });
+            elbows.push(sample.ik.elbow(psi));
         }
         // A joint at its limit to rounding (a fraction of 0 or 1 puts the arm angle on the band's
         // edge) is within the limits: its margin is 0, not -1e-16.
         if summary.min_limit_margin > -LIMIT_TOLERANCE {
             summary.min_limit_margin = summary.min_limit_margin.max(0.0);
         }
-        Ok(Plan {
-            configuration,
-            duration,
-            warnings,
-            waypoints,
-            summary,
-            band_limits,
-            fraction: part.reach,
-            failure: None,
-            band_constraints,
+        Ok(LazyPlan {
+            head: Plan {
+                configuration,
+                duration,
+                warnings,
+                waypoints: Vec::new(),
+                summary,
+                band_limits,
+                fraction: part.reach,
+                failure: None,
+                band_constraints,
+            },
+            source: Source::new(
+                path.clone(),
+                req.time_law,
+                duration,
+                part,
+                joints,
+                rates,
+                elbows,
+            ),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::atomic::AtomicBool;
+
+    use nalgebra::{Matrix3, Vector3};
+
+    use super::super::line::plan_line_lazy;
+    use super::super::request::LineRequest;
+    use super::*;
+
+    /// The X line in `n` waypoints.
+    fn x_line(n: usize) -> LazyPlan {
+        let at = |x: f64| Pose::new(Matrix3::identity(), Vector3::new(x, -0.6, 0.3));
+        let mut req = LineRequest::new(at(0.2), at(-0.2));
+        req.waypoints = n;
+        plan_line_lazy(&SrsRobot::LWA, &req, &AtomicBool::new(false)).unwrap()
+    }
+
+    #[test]
+    fn released_waypoints_are_given_back_in_whole_chunks() {
+        let n = 2 * CHUNK + CHUNK / 2;
+        let mut lazy = x_line(n);
+        let whole = lazy.clone().into_plan();
+        assert_eq!(whole.waypoints.len(), n);
+        assert_eq!(lazy.held(), n);
+        // Up to a waypoint inside the second chunk: the first chunk goes, the rest is built as
+        // it was.
+        lazy.release_before(CHUNK + 10);
+        assert_eq!(lazy.held(), n - CHUNK);
+        for k in [CHUNK, CHUNK + 10, n - 1] {
+            assert_eq!(lazy.waypoint(k), whole.waypoints[k]);
+        }
+        lazy.release_before(n);
+        assert_eq!(lazy.held(), n - 2 * CHUNK);
+        assert_eq!(lazy.waypoint(n - 1), whole.waypoints[n - 1]);
+    }
+
+    #[test]
+    #[should_panic(expected = "a waypoint not yet released")]
+    fn a_released_waypoint_cannot_be_built() {
+        let mut lazy = x_line(CHUNK + 2);
+        lazy.release_before(CHUNK);
+        lazy.waypoint(CHUNK - 1);
     }
 }
