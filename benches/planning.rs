@@ -136,6 +136,7 @@ fn sequences(c: &mut Criterion) {
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        allow_partial: false,
     };
     let cancel = AtomicBool::new(false);
     c.bench_function("sequence_5_stops", |b| {

@@ -72,6 +72,7 @@ fn blended(sample_time: f64, radius: f64) -> SequenceRequest {
         sample_time,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        allow_partial: false,
         jerk: None,
         cartesian: Default::default(),
     }
@@ -272,6 +273,7 @@ fn lone_circ(through: ArcThrough, goal: Pose) -> SequenceRequest {
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        allow_partial: false,
         jerk: None,
         cartesian: Default::default(),
     }
@@ -398,6 +400,7 @@ fn blends_that_do_not_fit_are_refused_on_their_segment() {
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        allow_partial: false,
         jerk: None,
         cartesian: Default::default(),
     };

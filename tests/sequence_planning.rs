@@ -64,6 +64,7 @@ fn pick_and_place(sample_time: f64) -> SequenceRequest {
         sample_time,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        allow_partial: false,
     }
 }
 
@@ -266,6 +267,7 @@ fn a_lin_takes_the_phase_plane_optimum_within_two_percent() {
         sample_time: 0.001,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        allow_partial: false,
     };
     let plan = plan(&req).unwrap();
     assert_within_limits(&plan, 0.001);
@@ -303,6 +305,7 @@ fn a_ptp_moves_every_joint_together_in_the_slowest_joints_minimum_time() {
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        allow_partial: false,
     };
     let plan = plan(&req).unwrap();
     assert_within_limits(&plan, 0.004);
@@ -351,6 +354,7 @@ fn a_ptp_to_a_pose_in_another_configuration_gets_there() {
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        allow_partial: false,
     };
     let plan = plan(&req).unwrap();
     let last = &plan.waypoints[plan.waypoints.len() - 1].waypoint;
@@ -447,6 +451,7 @@ fn a_sequence_over_the_shoulder_singularity_stays_continuous_and_within_limits()
         sample_time: dt,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
+        allow_partial: false,
     };
     let coarse = plan(&req(0.004)).unwrap();
     let fine = plan(&req(0.002)).unwrap();

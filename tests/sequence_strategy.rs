@@ -53,6 +53,7 @@ fn ptp_to(goal: Pose, strategy: ArmAngleStrategy) -> SequenceRequest {
         sample_time: 0.004,
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: strategy,
+        allow_partial: false,
         jerk: None,
         cartesian: Default::default(),
     }

@@ -8,7 +8,7 @@ use std::io::Write;
 use axum::Router;
 use axum::extract::State;
 use axum::http::HeaderMap;
-use axum::response::Response;
+use axum::response::{IntoResponse, Response};
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
@@ -27,8 +27,8 @@ use super::pose::PoseIn;
 use super::robot::RobotDto;
 use super::schemas::{accelerations_schema, jerk_limits_schema, jerks_schema, velocities_schema};
 use super::trajectories::{
-    ArmAngleDto, LineEnd, LineEndDto, PlanFormat, SummaryDto, WaypointDto, held_until_sent,
-    strategy,
+    ArmAngleDto, LineEnd, LineEndDto, PlanFormat, SummaryDto, WaypointDto, fraction_headers,
+    held_until_sent, strategy,
 };
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
@@ -156,6 +156,14 @@ pub struct SequenceRequestDto {
     /// interval, each in the configuration required, else that of the solution nearest the
     /// PTP's start (for the start pose: the configuration of largest margin there).
     pub arm_angle: Option<ArmAngleDto>,
+    /// When a segment fails (a LIN's or CIRC's line planner problem, a PTP's goal pose out of
+    /// reach), answer the plan as far as it goes (200, with `fraction` < 1 and `failure`: the
+    /// problem the whole sequence fails with) instead of the 422: the segments before it,
+    /// and of a failing LIN or CIRC (or blended run) its path up to the line planner's last
+    /// good waypoint, stopping there at rest. A failure with nothing before it to plan stays
+    /// the 422, as do invalid requests (`circle_undefined`, `blend_overlap`, ...). Default
+    /// false.
+    pub allow_partial: Option<bool>,
 }
 
 /// One waypoint of a sequence: a line waypoint and its segment.
@@ -227,8 +235,16 @@ pub struct SequenceResponse {
     pub waypoints: SequenceWaypoints,
     /// Figures of merit over all waypoints (`path_length` and `rotation_angle` along them).
     pub summary: SequenceSummaryDto,
-    /// Each segment.
+    /// Each segment planned (a partial plan's up to the one it stops in).
     pub segments: Vec<SegmentSummaryDto>,
+    /// How far the plan goes: 1.0 for the whole sequence; for a partial one (`allow_partial`)
+    /// (i + f) / n: i of the n segments planned whole, and f of the failing one's path
+    /// parameter (0 for a PTP).
+    pub fraction: f64,
+    /// Why a partial plan stops short: the problem the whole sequence fails with, with its
+    /// `segment`. Absent for a whole plan.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<Problem>,
 }
 
 /// A sequence's waypoints, written out one at a time.
@@ -387,6 +403,7 @@ impl SequenceRequestDto {
                 .map(|a| strategy(a, "/arm_angle"))
                 .transpose()?
                 .unwrap_or_default(),
+            allow_partial: self.allow_partial.unwrap_or(false),
         };
         request.validate()?;
         Ok(PreparedSequence {
@@ -494,8 +511,15 @@ impl From<SequenceError> for ApiError {
 pub fn response(
     plan: SequencePlan,
     joint_names: [String; 7],
-    warnings_in: Vec<String>,
+    mut warnings_in: Vec<String>,
 ) -> SequenceResponse {
+    let failure = plan.failure.clone().map(|e| ApiError::from(e).problem());
+    warnings_in.extend(plan.failure.as_ref().map(|e| {
+        format!(
+            "partial plan: {e}; the plan goes to fraction {:.6} and stops there at rest",
+            plan.fraction
+        )
+    }));
     SequenceResponse {
         joint_names,
         configuration: plan.configuration.into(),
@@ -507,6 +531,8 @@ pub fn response(
         },
         segments: plan.segments.iter().map(SegmentSummaryDto::from).collect(),
         waypoints: SequenceWaypoints(plan.waypoints),
+        fraction: plan.fraction,
+        failure,
     }
 }
 
@@ -601,8 +627,10 @@ pub async fn sequence(
     let prepared = req.prepare()?;
     let (joint_names, warnings) = (prepared.joint_names.clone(), prepared.warnings.clone());
     let (plan, reservation) = plan_blocking(&state, prepared).await?;
+    let partial = fraction_headers(plan.fraction, plan.failure.as_ref().map(|e| e.code()));
     if wants_csv(&headers) {
-        return Ok(held_until_sent(text_csv(csv(&plan)), Some(reservation)));
+        let answer = held_until_sent(text_csv(csv(&plan)), Some(reservation));
+        return Ok((partial, answer).into_response());
     }
     let capacity = 1024 + plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
     let body = match req.format.unwrap_or_default() {
@@ -611,10 +639,8 @@ pub async fn sequence(
             SequenceAnswer::JointTrajectory(joint_trajectory(&plan, joint_names))
         }
     };
-    Ok(held_until_sent(
-        json_response(&body, capacity),
-        Some(reservation),
-    ))
+    let answer = held_until_sent(json_response(&body, capacity), Some(reservation));
+    Ok((partial, answer).into_response())
 }
 
 /// The sequence route.

@@ -773,13 +773,18 @@ pub(crate) fn held_until_sent(response: Response, reservation: Option<Reservatio
 /// `Swivel-Fraction` on every plan and `Swivel-Failure` (the failure's code) on a partial one:
 /// how far a CSV or JointTrajectory answer, which have no member for it, goes.
 fn partial_headers(plan: &Plan) -> HeaderMap {
+    fraction_headers(plan.fraction, plan.failure.as_ref().map(PlanError::code))
+}
+
+/// The `Swivel-Fraction` header, and `Swivel-Failure` with `failure` if given.
+pub(super) fn fraction_headers(fraction: f64, failure: Option<&'static str>) -> HeaderMap {
     let mut out = HeaderMap::new();
     out.insert(
         FRACTION_HEADER,
-        HeaderValue::from_str(&plan.fraction.to_string()).expect("a number is a header value"),
+        HeaderValue::from_str(&fraction.to_string()).expect("a number is a header value"),
     );
-    if let Some(e) = &plan.failure {
-        out.insert(FAILURE_HEADER, HeaderValue::from_static(e.code()));
+    if let Some(code) = failure {
+        out.insert(FAILURE_HEADER, HeaderValue::from_static(code));
     }
     out
 }

@@ -161,6 +161,9 @@ pub struct SequenceRequest {
     /// angle they name in the feasible set of the configuration (a PTP goal's: the one
     /// required, else that of the solution nearest its start).
     pub arm_angle: ArmAngleStrategy,
+    /// Whether a sequence that fails part way is planned as far as it goes (see
+    /// [`SequencePlan::fraction`]) instead of failing.
+    pub allow_partial: bool,
 }
 
 /// Why a sequence cannot be planned.
@@ -211,6 +214,16 @@ pub enum SequenceError {
 }
 
 impl SequenceError {
+    /// Whether a partial plan (`allow_partial`) stops before the segment that fails with this:
+    /// a failure to plan it, not a request that is invalid, too long or cancelled.
+    fn stops_a_partial_plan(&self) -> bool {
+        match self {
+            SequenceError::GoalUnreachable { .. } => true,
+            SequenceError::Segment { error, .. } => !matches!(error, PlanError::Invalid { .. }),
+            _ => false,
+        }
+    }
+
     /// The machine-readable code.
     pub fn code(&self) -> &'static str {
         match self {
@@ -275,6 +288,13 @@ pub struct SequencePlan {
     /// the sample time, per joint (rad/s^3): the mean jerk over that sample, at most the
     /// largest jerk.
     pub max_joint_jerk: Option<Joints>,
+    /// How far the plan goes: 1 for the whole sequence; for a partial one (with
+    /// [`SequenceRequest::allow_partial`]) (i + f) / n, i segments of n planned whole and f of
+    /// the failing segment's path parameter (0 for a PTP, which plans whole or not at all),
+    /// where the plan stops at rest.
+    pub fraction: f64,
+    /// Why a partial plan stops short: the problem the whole sequence fails with.
+    pub failure: Option<SequenceError>,
 }
 
 /// A segment planned and timed, not yet sampled.
@@ -300,8 +320,11 @@ struct TimedPath {
     /// The TCP's rates on the timing's grid.
     tcp: Vec<TcpRates>,
     configuration: Configuration,
-    /// The segments the path runs through: one, or a run joined by blends.
+    /// The segments the path runs through: one, or a run joined by blends (for a partial
+    /// path, those it reaches).
     legs: Vec<LegSpan>,
+    /// The s it ends at: 1, or less for a partial path.
+    reach: f64,
 }
 
 /// A joint path on a grid of s: the joints, dq/ds and d2q/ds2 at each point (the line
@@ -393,6 +416,9 @@ impl Timed {
 #[derive(Debug, Clone)]
 pub struct TimedSequence {
     segments: Vec<Timed>,
+    /// How far it goes, and why it stops short ([`SequencePlan::fraction`] and `failure`).
+    fraction: f64,
+    failure: Option<SequenceError>,
     limits: RateLimits,
     jerk: Option<Joints>,
     cartesian: CartesianLimits,
@@ -837,82 +863,41 @@ pub fn time_sequence(
         Target::Pose(_) if req.arm_angle == ArmAngleStrategy::Continuous { start: None } => {}
         Target::Pose(p) => at = Target::Joints(start_joints(robot, &p, req.arm_angle)?),
     }
-    let mut segments = Vec::with_capacity(req.segments.len());
+    let n = req.segments.len();
+    let mut segments = Vec::with_capacity(n);
+    let (mut fraction, mut failure) = (1.0, None);
     let mut i = 0;
-    while i < req.segments.len() {
+    while i < n {
         check(cancel)?;
-        let (timed, end, last) = match req.segments[i] {
+        let step = match req.segments[i] {
             Segment::Ptp {
                 goal,
                 configuration,
-            } => {
-                let from = match at {
-                    Target::Joints(q) => q,
-                    Target::Pose(p) => start_joints(robot, &p, req.arm_angle)?,
-                };
-                let goal = ptp_goal(robot, i, &goal, configuration, &from, req.arm_angle)?;
-                let goal = nearest_turn(robot.limits(), &from, &goal);
-                let motion = match &req.jerk {
-                    Some(jerk) => JointMove::fastest_jerk_limited(from, goal, &req.limits, jerk),
-                    None => JointMove::fastest(from, goal, &req.limits),
-                };
-                let motion =
-                    motion.within_tcp_limits(|q| robot.tcp_pose(q).position, &req.cartesian);
-                let timed = Timed::Ptp {
-                    motion: Box::new(motion),
-                    configuration: configuration_of(robot, &goal),
-                };
-                (timed, goal, i)
-            }
-            Segment::Lin { .. } | Segment::Circ { .. } => {
-                let last = run_end(&req.segments, i);
-                let (curve, legs) = run_curve(robot, &at, &req.segments, i, last)?;
-                let goal = match req.segments[last] {
-                    Segment::Lin { goal, .. } => goal,
-                    Segment::Circ { goal, .. } => Target::Pose(goal),
-                    Segment::Ptp { .. } => unreachable!("a run ends with a LIN or a CIRC"),
-                };
-                let request = line_request(robot, at, &goal, curve, &req.elbow_constraints);
-                let located = |e| located_on(&legs, e);
-                let plan = plan_robot(robot, &request, cancel).map_err(located)?;
-                // The grid is the line planner's (strictly increasing s): TOPP refuses only a
-                // path that a joint's limits hold still, said of the segment.
-                let path = JointGrid::new(&plan);
-                let tcp = tcp_rates(&request, &path.rates);
-                let tcp_path = TcpPath {
-                    limits: req.cartesian,
-                    rates: &tcp,
-                };
-                let tcp_path = req.cartesian.any().then_some(&tcp_path);
-                let timing = match &req.jerk {
-                    Some(jerk) => topp_jerk_limited(&path.rates, &req.limits, jerk, tcp_path),
-                    None => topp_limited(&path.rates, &req.limits, tcp_path),
-                }
-                .map_err(|e| match e {
-                    PlanError::Invalid { detail, .. } => SequenceError::Invalid {
-                        what: format!("segments/{i}"),
-                        detail,
-                    },
-                    e => located(e),
-                })?;
-                let end = plan.waypoints[plan.waypoints.len() - 1].joints;
-                let timed = Timed::Path(Box::new(TimedPath {
-                    request,
-                    path,
-                    timing,
-                    tcp,
-                    configuration: plan.configuration,
-                    legs,
-                }));
-                (timed, end, last)
-            }
+            } => time_ptp(robot, req, i, &at, &goal, configuration),
+            Segment::Lin { .. } | Segment::Circ { .. } => time_run(robot, req, i, at, cancel),
         };
-        segments.push(timed);
-        at = Target::Joints(end);
-        i = last + 1;
+        match step {
+            Ok(step) => {
+                segments.push(step.timed);
+                if let Some((reached, why)) = step.stop {
+                    (fraction, failure) = (reached, Some(why));
+                    break;
+                }
+                at = Target::Joints(step.end);
+                i = step.last + 1;
+            }
+            // What is planned up to segment i stops at rest at its end: the plan goes there.
+            Err(e) if req.allow_partial && i > 0 && e.stops_a_partial_plan() => {
+                (fraction, failure) = (i as f64 / n as f64, Some(e));
+                break;
+            }
+            Err(e) => return Err(e),
+        }
     }
     let timed = TimedSequence {
         segments,
+        fraction,
+        failure,
         limits: req.limits,
         jerk: req.jerk,
         cartesian: req.cartesian,
@@ -926,6 +911,122 @@ pub fn time_sequence(
         });
     }
     Ok(timed)
+}
+
+/// A segment, or a run of them, timed: where it ends, its last segment, and for a partial plan
+/// (with `allow_partial`) the plan's fraction and failure: the sequence stops there.
+struct Step {
+    timed: Timed,
+    end: Joints,
+    last: usize,
+    stop: Option<(f64, SequenceError)>,
+}
+
+/// Time PTP segment `i` of `req` from `at` to `goal`.
+fn time_ptp(
+    robot: &Robot,
+    req: &SequenceRequest,
+    i: usize,
+    at: &Target,
+    goal: &Target,
+    configuration: Option<Configuration>,
+) -> Result<Step, SequenceError> {
+    let from = match *at {
+        Target::Joints(q) => q,
+        Target::Pose(p) => start_joints(robot, &p, req.arm_angle)?,
+    };
+    let goal = ptp_goal(robot, i, goal, configuration, &from, req.arm_angle)?;
+    let goal = nearest_turn(robot.limits(), &from, &goal);
+    let motion = match &req.jerk {
+        Some(jerk) => JointMove::fastest_jerk_limited(from, goal, &req.limits, jerk),
+        None => JointMove::fastest(from, goal, &req.limits),
+    };
+    let motion = motion.within_tcp_limits(|q| robot.tcp_pose(q).position, &req.cartesian);
+    Ok(Step {
+        timed: Timed::Ptp {
+            motion: Box::new(motion),
+            configuration: configuration_of(robot, &goal),
+        },
+        end: goal,
+        last: i,
+        stop: None,
+    })
+}
+
+/// Plan and time the run of LIN and CIRC segments of `req` from segment `i`, starting at `at`:
+/// under `allow_partial`, as far as the line planner gets along it.
+fn time_run(
+    robot: &Robot,
+    req: &SequenceRequest,
+    i: usize,
+    at: Target,
+    cancel: &AtomicBool,
+) -> Result<Step, SequenceError> {
+    let last = run_end(&req.segments, i);
+    let (curve, mut legs) = run_curve(robot, &at, &req.segments, i, last)?;
+    let goal = match req.segments[last] {
+        Segment::Lin { goal, .. } => goal,
+        Segment::Circ { goal, .. } => Target::Pose(goal),
+        Segment::Ptp { .. } => unreachable!("a run ends with a LIN or a CIRC"),
+    };
+    let mut request = line_request(robot, at, &goal, curve, &req.elbow_constraints);
+    request.allow_partial = req.allow_partial;
+    let plan = plan_robot(robot, &request, cancel).map_err(|e| located_on(&legs, e))?;
+    let reach = plan.fraction;
+    let stop = plan.failure.clone().map(|why| {
+        let why = located_on(&legs, why);
+        // The plan stops at rest in the leg it reaches, which has no blend then, and the legs
+        // after it are not reached.
+        let reached = legs
+            .iter()
+            .position(|l| reach <= l.end)
+            .unwrap_or(legs.len() - 1);
+        legs.truncate(reached + 1);
+        let leg_start = reached.checked_sub(1).map_or(0.0, |k| legs[k].end);
+        let leg = &mut legs[reached];
+        leg.blend = None;
+        let along = ((reach - leg_start) / (leg.end - leg_start)).clamp(0.0, 1.0);
+        (
+            (leg.segment as f64 + along) / req.segments.len() as f64,
+            why,
+        )
+    });
+    // The grid is the line planner's (strictly increasing s): TOPP refuses only a path that a
+    // joint's limits hold still, said of the segment.
+    let path = JointGrid::new(&plan);
+    let tcp = tcp_rates(&request, &path.rates);
+    let tcp_path = TcpPath {
+        limits: req.cartesian,
+        rates: &tcp,
+    };
+    let tcp_path = req.cartesian.any().then_some(&tcp_path);
+    let timing = match &req.jerk {
+        Some(jerk) => topp_jerk_limited(&path.rates, &req.limits, jerk, tcp_path),
+        None => topp_limited(&path.rates, &req.limits, tcp_path),
+    }
+    .map_err(|e| match e {
+        PlanError::Invalid { detail, .. } => SequenceError::Invalid {
+            what: format!("segments/{i}"),
+            detail,
+        },
+        e => located_on(&legs, e),
+    })?;
+    let end = plan.waypoints[plan.waypoints.len() - 1].joints;
+    let timed = Timed::Path(Box::new(TimedPath {
+        request,
+        path,
+        timing,
+        tcp,
+        configuration: plan.configuration,
+        legs,
+        reach,
+    }));
+    Ok(Step {
+        timed,
+        end,
+        last,
+        stop,
+    })
 }
 
 /// The segment of `legs` (a timed path's) at its s: the first that ends at or after it.
@@ -1097,7 +1198,7 @@ fn path_samples(
             let state = timing.at(if k == steps { optimal } else { t / scale });
             let s = match k {
                 0 => 0.0,
-                _ if k == steps => 1.0,
+                _ if k == steps => timed.reach,
                 _ => state.s,
             };
             if k > 0 && s <= waypoints[k - 1].s {
@@ -1195,7 +1296,9 @@ pub fn sample_sequence(
                     // A line that does not move: its one sample.
                     let q = p.path.joints[0];
                     Samples {
-                        waypoints: vec![joint_waypoint(robot, &q, [0.0; 7], [0.0; 7], 0.0, 1.0)],
+                        waypoints: vec![joint_waypoint(
+                            robot, &q, [0.0; 7], [0.0; 7], 0.0, p.reach,
+                        )],
                         max_position_error: 0.0,
                         max_orientation_error: 0.0,
                     }
@@ -1302,6 +1405,8 @@ pub fn sample_sequence(
         summary,
         configuration,
         max_joint_jerk,
+        fraction: timed.fraction,
+        failure: timed.failure.clone(),
     })
 }
 
@@ -1329,6 +1434,7 @@ pub fn sample_sequence(
 ///     sample_time: 0.004,
 ///     elbow_constraints: swivel::kinematics::ElbowConstraints::none(),
 ///     arm_angle: ArmAngleStrategy::default(),
+///     allow_partial: false,
 /// };
 /// let plan = plan_sequence(&robot, &req, &AtomicBool::new(false)).unwrap();
 /// assert_eq!(plan.waypoints[0].waypoint.joints, start);
