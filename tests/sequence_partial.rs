@@ -143,8 +143,8 @@ fn a_lin_out_of_reach_is_planned_as_far_as_the_arm_reaches() {
 
     // The LIN's samples are on its line, and it stops where the arm still reaches: the inverse
     // kinematics reach the last pose, and not the pose where the whole line fails, a grid step
-    // (1e-3 of the line) farther, or one more where the line planner backs off by its first
-    // BACKOFF (1e-3) to steer into the end.
+    // of the sequence's timing farther (or a little more where the line planner backs off to
+    // steer into the end): within 1 cm of the 2 m line.
     let robot = robot();
     let line_start = moved(&robot.tcp_pose(&HOME), 0.0, 0.0, -0.12).position;
     let direction = Vector3::new(1.0, 0.0, 0.0);
@@ -165,7 +165,7 @@ fn a_lin_out_of_reach_is_planned_as_far_as_the_arm_reaches() {
     };
     let failed_at = error.location_s().unwrap();
     assert!(
-        failed_at > along && failed_at - along <= 2.5e-3,
+        failed_at > along && failed_at - along <= 5e-3,
         "{failed_at} {along}"
     );
     assert!(robot.ik(&at(failed_at)).is_err());

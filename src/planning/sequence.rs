@@ -35,9 +35,12 @@ use crate::kinematics::{
 
 /// Grid points of a LIN segment's timing. The continuous strategy's arm angle is a spline
 /// through its 49 knots whose second derivative swings with the knots' spacing (1/48 of the
-/// line), and d2q/ds2 with it; 20 grid points a swing keep the limits between grid points to
-/// a few 1e-3 (101 points, half a swing apart, missed its peaks by 30 %).
-const GRID: usize = 1001;
+/// line), and d2q/ds2 with it; 12 grid points a swing keep the samples between grid points
+/// within the limits to a few 1e-3 (the samples' stretch takes up the rest: STRETCH_SLACKS),
+/// where 101 points, half a swing apart, missed its peaks by 30 %. Over the sequence tests the
+/// samples' first excess was at most 0.8 % (90th percentile 0.4 %) with 601 points, 0.7 %
+/// (0.05 %) with 1001 at 1.7 times the cost.
+const GRID: usize = 601;
 
 /// Shortest sample time accepted (s): 0.1 ms, beyond any controller's cycle.
 pub const MIN_SAMPLE_TIME: f64 = 1e-4;
@@ -48,14 +51,16 @@ pub const DEFAULT_SAMPLE_TIME: f64 = 0.004;
 /// Most segments of one sequence.
 pub const MAX_SEGMENTS: usize = 100;
 
-/// Relative slack added to a LIN segment's stretch when its samples exceed a limit: stretched,
-/// the samples fall at other s, where the limits hold to the grid's few 1e-3 (see GRID); a
-/// stretch by the samples' own excess plus this keeps the next samples within them.
-const STRETCH_SLACK: f64 = 5e-3;
+/// Relative slack added to a LIN segment's stretch when its samples exceed a limit, for each
+/// stretch in turn: stretched, the samples fall at other s, where the limits hold to the grid's
+/// resolution (see GRID) but not to the sample's own excess; a stretch by that excess plus a
+/// slack keeps the next samples within them. The first slack is small, so that a plan whose
+/// samples exceed a limit by a hair is not slowed down by more than a hair.
+const STRETCH_SLACKS: [f64; 4] = [1e-4, 1e-3, 5e-3, 2e-2];
 
 /// How many times a LIN segment's samples are taken (stretched after the first) before it
-/// gives up: one stretch by the excess and the slack is enough.
-const STRETCHES: usize = 3;
+/// gives up: once more than there are slacks.
+const STRETCHES: usize = STRETCH_SLACKS.len() + 1;
 
 /// A segment's goal, or the sequence's start: a TCP pose in the world or the robot's joints.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -1184,7 +1189,7 @@ fn path_samples(
     let optimal = timing.duration();
     let tcp_path = request.path();
     let mut stretch = 1.0;
-    for _ in 0..STRETCHES {
+    for attempt in 0..STRETCHES {
         check(cancel)?;
         let steps = steps(optimal * stretch, dt).max(1);
         let duration = steps as f64 * dt;
@@ -1238,7 +1243,10 @@ fn path_samples(
                 max_orientation_error: orientation_error,
             });
         }
-        stretch = scale * excess * (1.0 + STRETCH_SLACK);
+        let Some(slack) = STRETCH_SLACKS.get(attempt) else {
+            break;
+        };
+        stretch = scale * excess * (1.0 + slack);
     }
     Err(SequenceError::Invalid {
         what: format!("segments/{segment}"),
