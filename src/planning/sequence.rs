@@ -275,6 +275,11 @@ pub struct SequencePlan {
     /// the sample time, per joint (rad/s^3): the mean jerk over that sample, at most the
     /// largest jerk.
     pub max_joint_jerk: Option<Joints>,
+    /// How far the plan goes: 1 for a whole plan.
+    pub fraction: f64,
+    /// Why a partial plan stops: the error the whole sequence fails with. None for a whole
+    /// plan.
+    pub failure: Option<SequenceError>,
 }
 
 /// A segment planned and timed, not yet sampled.
@@ -1302,6 +1307,8 @@ pub fn sample_sequence(
         summary,
         configuration,
         max_joint_jerk,
+        fraction: 1.0,
+        failure: None,
     })
 }
 
