@@ -166,7 +166,8 @@ impl ApiError {
     }
 
     /// The same error found in the member at `pointer`: its field errors' pointers (relative
-    /// to that member) are prefixed with it.
+    /// to that member) are prefixed with it, and so are those of an unprocessable request
+    /// located like one (a `pointer` member, and an `errors` member of field errors).
     pub fn under(self, pointer: &str) -> Self {
         match self {
             ApiError::Invalid(errors) => ApiError::Invalid(
@@ -178,6 +179,30 @@ impl ApiError {
                     })
                     .collect(),
             ),
+            ApiError::Unprocessable {
+                code,
+                title,
+                detail,
+                mut extensions,
+            } => {
+                let prefix = |member: Option<&mut Value>| {
+                    if let Some(Value::String(p)) = member {
+                        p.insert_str(0, pointer);
+                    }
+                };
+                prefix(extensions.get_mut("pointer"));
+                if let Some(Value::Array(errors)) = extensions.get_mut("errors") {
+                    for e in errors {
+                        prefix(e.get_mut("pointer"));
+                    }
+                }
+                ApiError::Unprocessable {
+                    code,
+                    title,
+                    detail,
+                    extensions,
+                }
+            }
             other => other,
         }
     }
@@ -502,6 +527,33 @@ mod tests {
             errors[0].message.contains("got -1.0"),
             "{}",
             errors[0].message
+        );
+    }
+
+    #[test]
+    fn a_located_unprocessable_request_moves_under_a_member() {
+        let mut extensions = Map::new();
+        extensions.insert("segment".into(), Value::from(3));
+        extensions.insert("pointer".into(), Value::from("/segments/3/interim"));
+        extensions.insert(
+            "errors".into(),
+            serde_json::json!([{"pointer": "/segments/3/interim", "message": "on a line"}]),
+        );
+        let e = ApiError::Unprocessable {
+            code: "circle_undefined",
+            title: "The CIRC's circle is not defined",
+            detail: "segment 3: on a line".into(),
+            extensions,
+        };
+        let p = e.under("/request").problem();
+        assert_eq!(p.extensions["pointer"], "/request/segments/3/interim");
+        assert_eq!(
+            p.extensions["errors"][0]["pointer"],
+            "/request/segments/3/interim"
+        );
+        assert_eq!(
+            (p.extensions["segment"].as_u64(), p.detail.as_str()),
+            (Some(3), "segment 3: on a line")
         );
     }
 
