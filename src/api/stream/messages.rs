@@ -5,12 +5,13 @@ use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use utoipa::openapi::RefOr;
-use utoipa::openapi::schema::{ObjectBuilder, OneOfBuilder, Schema, Type};
+use utoipa::openapi::schema::{ObjectBuilder, OneOfBuilder, Ref, Schema, Type};
 use utoipa::{PartialSchema, ToSchema};
 
 use super::super::dto::ConfigurationDto;
 use super::super::error::{ApiError, Problem, parse_json};
-use super::super::trajectories::{LineRequestDto, SummaryDto, WaypointDto};
+use super::super::sequence::{SegmentSummaryDto, SequenceRequestDto, SequenceSummaryDto};
+use super::super::trajectories::{LineRequestDto, WaypointDto};
 
 /// How fast waypoints are sent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
@@ -23,11 +24,23 @@ pub enum Pace {
     Realtime,
 }
 
-/// Any message a client sends (JSON text).
-#[derive(Debug, Clone, Deserialize, Serialize)]
+/// The REST endpoint whose body a plan's `request` is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum Endpoint {
+    /// `POST /v1/trajectories/line` (default).
+    #[default]
+    Line,
+    /// `POST /v1/trajectories/sequence`.
+    Sequence,
+}
+
+/// Any message a client sends (JSON text). It is read by [`ClientMessage::parse`]: how a
+/// plan's `request` is read depends on its `endpoint`.
+#[derive(Debug, Clone, Serialize)]
 #[serde(tag = "type", rename_all = "snake_case")]
 pub enum ClientMessage {
-    /// `plan`: plan a line.
+    /// `plan`: plan a line or a sequence.
     Plan(Box<PlanMessage>),
     /// `cancel`: cancel a plan.
     Cancel(CancelMessage),
@@ -38,17 +51,57 @@ const PLAN: &str = "plan";
 /// The `type` of a [`ClientMessage::Cancel`].
 const CANCEL: &str = "cancel";
 
-/// Client `plan`: plan a line. (`type` is [`ClientMessage`]'s tag.)
-#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+/// Client `plan`: plan a line or a sequence. (`type` is [`ClientMessage`]'s tag.)
+#[derive(Debug, Clone, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PlanMessage {
     /// Any string; every answer about this plan carries it. Unique among the socket's plans
     /// still queued, planning or streaming.
     pub id: String,
-    /// The same body as `POST /v1/trajectories/line`.
-    pub request: LineRequestDto,
+    /// `line` (default) or `sequence`: the endpoint whose body `request` is. The waypoint
+    /// messages of a sequence carry their `segment`, and its `done` the `segments`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub endpoint: Option<Endpoint>,
+    /// The body of the endpoint: as `endpoint` says ([`ClientMessage::parse`] reads it so).
+    #[schema(schema_with = plan_request_schema)]
+    pub request: PlanRequest,
     /// `immediate` (default) or `realtime`.
     pub pace: Option<Pace>,
+}
+
+/// A plan's request: the body of `POST /v1/trajectories/line` or of
+/// `POST /v1/trajectories/sequence`.
+#[derive(Debug, Clone, Serialize)]
+#[serde(untagged)]
+pub enum PlanRequest {
+    /// A line's.
+    Line(LineRequestDto),
+    /// A sequence's.
+    Sequence(SequenceRequestDto),
+}
+
+impl From<LineRequestDto> for PlanRequest {
+    fn from(request: LineRequestDto) -> Self {
+        PlanRequest::Line(request)
+    }
+}
+
+impl From<SequenceRequestDto> for PlanRequest {
+    fn from(request: SequenceRequestDto) -> Self {
+        PlanRequest::Sequence(request)
+    }
+}
+
+/// The schema of a plan's `request`: either body (each denies members of the other).
+fn plan_request_schema() -> RefOr<Schema> {
+    OneOfBuilder::new()
+        .item(Ref::from_schema_name(LineRequestDto::name()))
+        .item(Ref::from_schema_name(SequenceRequestDto::name()))
+        .description(Some(
+            "The body of `POST /v1/trajectories/line` with `endpoint` `line` (or none), of \
+             `POST /v1/trajectories/sequence` with `endpoint` `sequence`.",
+        ))
+        .into()
 }
 
 /// Client `cancel`: cancel a plan (queued, being planned or streaming).
@@ -57,6 +110,46 @@ pub struct PlanMessage {
 pub struct CancelMessage {
     /// The plan's id.
     pub id: String,
+}
+
+/// A client message as read when a plan's request is an `R`: [`ClientMessage`] on the wire.
+#[derive(Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+enum Wire<R> {
+    Plan(Box<PlanWire<R>>),
+    Cancel(CancelMessage),
+}
+
+/// A [`PlanMessage`] on the wire, its request an `R`.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlanWire<R> {
+    id: String,
+    endpoint: Option<Endpoint>,
+    request: R,
+    pace: Option<Pace>,
+}
+
+impl<R: Into<PlanRequest>> From<Wire<R>> for ClientMessage {
+    fn from(wire: Wire<R>) -> Self {
+        match wire {
+            Wire::Plan(plan) => {
+                let PlanWire {
+                    id,
+                    endpoint,
+                    request,
+                    pace,
+                } = *plan;
+                ClientMessage::Plan(Box::new(PlanMessage {
+                    id,
+                    endpoint,
+                    request: request.into(),
+                    pace,
+                }))
+            }
+            Wire::Cancel(cancel) => ClientMessage::Cancel(cancel),
+        }
+    }
 }
 
 /// A client message the server does not take: the problem, and the plan id it named, if any.
@@ -69,20 +162,32 @@ pub struct Refusal {
 }
 
 impl ClientMessage {
-    /// Parse one message. A message that is taken is parsed once; one that is refused is looked
-    /// at again, to say which member is wrong: serde loses the path into an internally tagged
-    /// enum's fields, so the JSON pointer comes from parsing its variant's members alone.
+    /// Parse one message. A message that is taken is parsed once (after a look at its
+    /// `endpoint`, which says what its request is); one that is refused is looked at again, to
+    /// say which member is wrong: serde loses the path into an internally tagged enum's
+    /// fields, so the JSON pointer comes from parsing its variant's members alone.
     pub fn parse(raw: &str) -> Result<Self, Refusal> {
         // serde would also take an internally tagged enum from a JSON array whose first element
         // is the tag; a message is an object.
         let object = raw.trim_start().starts_with('{');
-        let parsed = if object {
-            parse_json(raw.as_bytes())
-        } else {
+        let parsed = if !object {
             Err(needs_type())
+        } else if named_endpoint(raw) == Some(Endpoint::Sequence) {
+            parse_json::<Wire<SequenceRequestDto>>(raw.as_bytes()).map(ClientMessage::from)
+        } else {
+            parse_json::<Wire<LineRequestDto>>(raw.as_bytes()).map(ClientMessage::from)
         };
         parsed.map_err(|tagged| refusal(raw, tagged))
     }
+}
+
+/// The endpoint `raw` names, if it is an object that names a known one.
+fn named_endpoint(raw: &str) -> Option<Endpoint> {
+    #[derive(Deserialize)]
+    struct Named {
+        endpoint: Option<Endpoint>,
+    }
+    serde_json::from_str::<Named>(raw).ok()?.endpoint
 }
 
 fn needs_type() -> ApiError {
@@ -99,7 +204,29 @@ fn refusal(raw: &str, tagged: ApiError) -> Refusal {
     };
     let id = value.get("id").and_then(Value::as_str).map(str::to_owned);
     let members = match value.get("type").and_then(Value::as_str) {
-        Some(PLAN) => members_error::<PlanMessage>(value),
+        Some(PLAN) => {
+            let endpoint = value.get("endpoint").map(Option::<Endpoint>::deserialize);
+            match endpoint {
+                None | Some(Ok(None | Some(Endpoint::Line))) => {
+                    members_error::<PlanWire<LineRequestDto>>(value)
+                }
+                Some(Ok(Some(Endpoint::Sequence))) => {
+                    members_error::<PlanWire<SequenceRequestDto>>(value)
+                }
+                // Said first, whatever else is wrong: the request's errors would be those of
+                // a guess.
+                Some(Err(_)) => {
+                    let error = ApiError::invalid(
+                        "/endpoint",
+                        format!(
+                            "unknown endpoint {}; expected line or sequence",
+                            value["endpoint"]
+                        ),
+                    );
+                    return Refusal { id, error };
+                }
+            }
+        }
         Some(CANCEL) => members_error::<CancelMessage>(value),
         Some(other) => {
             let error = ApiError::invalid(
@@ -173,7 +300,7 @@ pub enum ServerMessage {
     Started {
         /// The plan's id.
         id: String,
-        /// Its configuration.
+        /// Its configuration (a sequence's: at its end).
         configuration: ConfigurationDto,
         /// Its duration (s).
         duration: f64,
@@ -182,26 +309,32 @@ pub enum ServerMessage {
         /// The robot's joint names, in the order of every joint vector.
         joint_names: [String; 7],
         /// How far along the line (s) the plan goes: 1.0, or less for a partial plan
-        /// (`allow_partial`).
+        /// (`allow_partial`); a sequence's `fraction`, as REST's.
         fraction: f64,
-        /// Why a partial plan stops short (the problem the whole line fails with).
+        /// Why a partial plan stops short (the problem the whole line, or sequence, fails
+        /// with; a sequence's pointers into `/request`).
         #[serde(skip_serializing_if = "Option::is_none")]
         failure: Option<Problem>,
     },
-    /// One waypoint (the members of a REST waypoint, with `type` and `id`).
+    /// One waypoint (the members of a REST waypoint, with `type` and `id`): a line's, or a
+    /// sequence's with its `segment`.
     Waypoint {
         /// The plan's id.
         id: String,
         /// The waypoint.
         #[serde(flatten)]
         waypoint: WaypointDto,
+        /// A sequence's only: the index of the segment it belongs to, as in REST's waypoint.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        segment: Option<usize>,
     },
     /// Every waypoint was sent.
     Done {
         /// The plan's id.
         id: String,
-        /// Figures of merit.
-        summary: SummaryDto,
+        /// Figures of merit, as REST's `summary` (a sequence's has `max_joint_jerk` under a
+        /// jerk limit).
+        summary: SequenceSummaryDto,
         /// What was changed.
         #[serde(skip_serializing_if = "Option::is_none")]
         warnings: Option<Vec<String>>,
@@ -210,6 +343,9 @@ pub enum ServerMessage {
         /// Why a partial plan stopped short (as in `started`).
         #[serde(skip_serializing_if = "Option::is_none")]
         failure: Option<Problem>,
+        /// A sequence's only: each segment, as REST's `segments`.
+        #[serde(skip_serializing_if = "Option::is_none")]
+        segments: Option<Vec<SegmentSummaryDto>>,
     },
     /// A plan failed (nothing more comes for it), or a message was refused (`id` null).
     Error {
@@ -286,7 +422,8 @@ mod tests {
     fn the_schema_tags_are_the_ones_serde_writes() {
         let plan = ClientMessage::Plan(Box::new(PlanMessage {
             id: "a".into(),
-            request: serde_json::from_value(x_line()).unwrap(),
+            endpoint: None,
+            request: PlanRequest::Line(serde_json::from_value(x_line()).unwrap()),
             pace: None,
         }));
         let cancel = ClientMessage::Cancel(CancelMessage { id: "a".into() });
@@ -323,6 +460,87 @@ mod tests {
         let r = refusal_of(json!({"type": "cancel", "id": 5}));
         assert_eq!((r.id.as_deref(), pointer(&r).as_str()), (None, "/id"));
         assert_eq!(r.error.status(), 422);
+    }
+
+    fn x_sequence() -> Value {
+        let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        json!({"start": {"position": [0.2, -0.6, 0.3], "rotation": i},
+               "segments": [{"type": "lin", "goal": {"position": [-0.2, -0.6, 0.3], "rotation": i}}],
+               "limits": {"joint_velocity": ([1.0; 7]), "joint_acceleration": ([2.0; 7])}})
+    }
+
+    #[test]
+    fn the_endpoint_says_what_the_request_is() {
+        let parsed = |message: Value| match ClientMessage::parse(&message.to_string()) {
+            Ok(ClientMessage::Plan(p)) => p,
+            other => panic!("a plan, not {other:?}"),
+        };
+        let p = parsed(
+            json!({"type": "plan", "id": "s", "request": x_sequence(), "endpoint": "sequence"}),
+        );
+        assert!(matches!(
+            (p.endpoint, &p.request),
+            (Some(Endpoint::Sequence), PlanRequest::Sequence(_))
+        ));
+        for endpoint in [json!("line"), Value::Null] {
+            let p = parsed(
+                json!({"type": "plan", "id": "l", "endpoint": endpoint, "request": x_line()}),
+            );
+            assert!(matches!(p.request, PlanRequest::Line(_)), "{endpoint}");
+        }
+        // Each body is refused as the other endpoint's, at a member the other lacks.
+        let r = refusal_of(json!({"type": "plan", "id": "l", "request": x_sequence()}));
+        assert_eq!(r.id.as_deref(), Some("l"));
+        assert!(
+            ["/request/limits", "/request/segments"].contains(&pointer(&r).as_str()),
+            "{}",
+            pointer(&r)
+        );
+        let r = refusal_of(
+            json!({"type": "plan", "id": "s", "endpoint": "sequence", "request": x_line()}),
+        );
+        assert_eq!(r.id.as_deref(), Some("s"));
+        assert!(
+            ["/request/goal", "/request/waypoints"].contains(&pointer(&r).as_str()),
+            "{}",
+            pointer(&r)
+        );
+    }
+
+    #[test]
+    fn an_unknown_endpoint_is_refused_before_the_request_is_read() {
+        for endpoint in [json!("arc"), json!(3), json!({"line": true})] {
+            // The request is neither endpoint's: the endpoint is what is wrong first.
+            let r = refusal_of(
+                json!({"type": "plan", "id": "e", "request": {"x": 1}, "endpoint": endpoint}),
+            );
+            assert_eq!(
+                (r.id.as_deref(), pointer(&r).as_str()),
+                (Some("e"), "/endpoint"),
+                "{endpoint}"
+            );
+            assert!(r.error.problem().detail.contains(&endpoint.to_string()));
+        }
+        let r = refusal_of(json!({"type": "cancel", "id": "c", "endpoint": "sequence"}));
+        assert_eq!(pointer(&r), "/endpoint");
+    }
+
+    #[test]
+    fn a_sequence_request_is_refused_where_rest_refuses_it() {
+        let mut bad = x_sequence();
+        bad["segments"][0]["type"] = json!("spline");
+        let rest = parse_json::<SequenceRequestDto>(bad.to_string().as_bytes())
+            .expect_err("REST refuses it")
+            .problem();
+        let r =
+            refusal_of(json!({"type": "plan", "id": "s", "endpoint": "sequence", "request": bad}));
+        let stream = r.error.problem();
+        assert_eq!(stream.errors.len(), 1);
+        assert_eq!(
+            stream.errors[0].pointer,
+            format!("/request{}", rest.errors[0].pointer)
+        );
+        assert_eq!(stream.errors[0].message, rest.errors[0].message);
     }
 
     #[test]

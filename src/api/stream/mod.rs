@@ -1,15 +1,19 @@
-//! `GET /v1/trajectories/stream`: the trajectory planner over a WebSocket. Plans run in order;
-//! each streams `started`, its waypoints (exactly those of the REST endpoint) and `done`, or
-//! `error`; `cancel` stops one. The server pings, closes idle clients, closes with 1009 on a
-//! message over 1 MiB, and holds no more than what is not yet sent of the plan being sent (its
-//! waypoints are built as they go out, and given back in chunks once sent): a client that does
-//! not read is closed after the send timeout.
+//! `GET /v1/trajectories/stream`: the trajectory planner over a WebSocket. Plans (of a line, or
+//! of a sequence with `endpoint: sequence`) run in order; each streams `started`, its waypoints
+//! (exactly those of the REST endpoint) and `done`, or `error`; `cancel` stops one. The server
+//! pings, closes idle clients, closes with 1009 on a message over 1 MiB, and holds no more than
+//! what is not yet sent of the plan being sent (a line's waypoints are built as they go out,
+//! and given back in chunks once sent; a sequence's, built together, are held until its
+//! `done`, with their share of the memory budget): a client that does not read is closed after
+//! the send timeout.
 //!
-//! Layout: `messages` (what travels, and its schemas), `session` (the protocol as a state
-//! machine, without the socket); here, the route, the upgrade and the loop that feeds the
-//! session the socket's messages, the planner's results and the timers, and sends its answers.
+//! Layout: `messages` (what travels, and its schemas), `plans` (lines and sequences validated,
+//! planned and written out as messages), `session` (the protocol as a state machine, without
+//! the socket); here, the route, the upgrade and the loop that feeds the session the socket's
+//! messages, the planner's results and the timers, and sends its answers.
 
 mod messages;
+mod plans;
 mod session;
 
 use std::future::Future;
@@ -30,10 +34,12 @@ use tokio::time::Instant;
 use tungstenite::error::{CapacityError, Error as WsError};
 
 use super::error::{ApiError, Problem};
-use super::trajectories::plan_blocking;
 use super::{AppState, SessionGuard};
 
-pub use messages::{CancelMessage, ClientMessage, Pace, PlanMessage, Refusal, ServerMessage};
+pub use messages::{
+    CancelMessage, ClientMessage, Endpoint, Pace, PlanMessage, PlanRequest, Refusal, ServerMessage,
+};
+pub use plans::{Answer, Prepared, SequenceAnswer};
 pub use session::{Due, Planned, Planner, Session, Turn};
 
 /// Largest inbound message (bytes).
@@ -117,10 +123,12 @@ enum Step {
 /// The plan being planned, on the blocking pool; dropping it sets the planner's cancel flag.
 type Planning = Pin<Box<dyn Future<Output = Planned> + Send>>;
 
-/// Plan lines over a WebSocket.
+/// Plan lines and sequences over a WebSocket.
 #[utoipa::path(get, path = "/v1/trajectories/stream", tag = "trajectories",
-    description = "WebSocket. Client messages: `ClientMessage` (`plan`, `cancel`). Server messages: `ServerMessage` \
-                   (`started`, then one `waypoint` per waypoint, then `done`; or `error`; `cancelled`). Plans on one \
+    description = "WebSocket. Client messages: `ClientMessage` (`plan`, of a line or with `endpoint: sequence` of a \
+                   sequence; `cancel`). Server messages: `ServerMessage` (`started`, then one `waypoint` per waypoint, \
+                   then `done`; or `error`; `cancelled`): a sequence's waypoints carry their `segment`, its `done` the \
+                   `segments`, as REST answers them. Plans on one \
                    socket run in order; a `plan` with the id of one still open is refused (`duplicate_id`). Inbound \
                    messages are limited to 1 MiB (close 1009).",
     responses(
@@ -283,11 +291,9 @@ async fn run(socket: WebSocket, state: AppState, _counted: SessionGuard) {
             Planner::Stop => planning = None,
             Planner::Start(prepared) => {
                 let state = state.clone();
-                planning = Some(Box::pin(async move {
-                    let mut answer = plan_blocking(&state, *prepared).await?;
-                    answer.hold_for_streaming();
-                    Ok(answer)
-                }));
+                planning = Some(Box::pin(
+                    async move { plans::plan(&state, *prepared).await },
+                ));
             }
         }
         if !send.is_empty() {

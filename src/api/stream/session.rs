@@ -8,14 +8,14 @@ use std::time::{Duration, Instant};
 use serde_json::{Map, Value};
 
 use super::super::error::ApiError;
-use super::super::trajectories::{Answer, PlanFormat, Prepared, WaypointDto, failure, summary};
 use super::messages::{CancelMessage, ClientMessage, Pace, PlanMessage, Refusal, ServerMessage};
+use super::plans::{Answer, Prepared};
 
 /// Waypoint messages sent per turn at immediate pace: between batches the loop looks at the
 /// client's messages, so a cancel takes effect at once.
 const STREAM_BATCH: usize = 64;
 
-/// What planning a line ends with: the answer, or the problem.
+/// What planning ends with: the answer, or the problem.
 pub type Planned = Result<Answer, ApiError>;
 
 /// What to do with the planner after an event.
@@ -139,16 +139,7 @@ impl Session {
         };
         match planned {
             Ok(answer) => {
-                let plan = answer.plan.head();
-                turn.send.push(ServerMessage::Started {
-                    id: id.clone(),
-                    configuration: plan.configuration.into(),
-                    duration: plan.duration,
-                    waypoints: answer.plan.len(),
-                    joint_names: answer.joint_names.clone(),
-                    fraction: plan.fraction,
-                    failure: failure(plan),
-                });
+                turn.send.push(answer.started(id.clone()));
                 self.streaming = Some(Streaming {
                     id,
                     answer,
@@ -173,11 +164,10 @@ impl Session {
         Some(match s.pace {
             Pace::Immediate => Due::Now,
             Pace::Realtime => {
-                let plan = &s.answer.plan;
-                let t = if s.next < plan.len() {
-                    plan.t(s.next)
+                let t = if s.next < s.answer.waypoints() {
+                    s.answer.t(s.next)
                 } else {
-                    plan.head().duration
+                    s.answer.duration()
                 };
                 Due::At(s.started + Duration::from_secs_f64(t))
             }
@@ -191,33 +181,21 @@ impl Session {
         let Some(s) = self.streaming.as_mut() else {
             return turn;
         };
-        let total = s.answer.plan.len();
+        let total = s.answer.waypoints();
         if s.next < total {
             let batch = match s.pace {
                 Pace::Immediate => STREAM_BATCH,
                 Pace::Realtime => 1,
             };
             let end = (s.next + batch).min(total);
-            let bands = s.answer.bands.as_ref();
             turn.send
-                .extend((s.next..end).map(|k| ServerMessage::Waypoint {
-                    id: s.id.clone(),
-                    waypoint: WaypointDto::new(&s.answer.plan.waypoint(k), bands.map(|b| &b[k])),
-                }));
+                .extend((s.next..end).map(|k| s.answer.waypoint(&s.id, k)));
             s.next = end;
-            // What is sent is not held: its seeds and their share of the memory budget go.
-            s.answer.plan.release_before(end);
-            s.answer.hold_for_streaming();
+            // What is sent is given back where it can be: a line's seeds, with their share of
+            // the memory budget.
+            s.answer.sent_before(end);
         } else if let Some(s) = self.streaming.take() {
-            let plan = s.answer.plan.head();
-            let (summary, warnings) = summary(plan, s.answer.warnings);
-            turn.send.push(ServerMessage::Done {
-                id: s.id,
-                summary,
-                warnings,
-                fraction: plan.fraction,
-                failure: failure(plan),
-            });
+            turn.send.push(s.answer.done(s.id));
             self.advance(&mut turn);
         }
         turn
@@ -273,16 +251,11 @@ impl Session {
         if self.planning.is_some() || self.streaming.is_some() {
             return;
         }
-        while let Some(PlanMessage { id, request, pace }) = self.queue.pop_front() {
-            let prepared = match request.format {
-                Some(PlanFormat::JointTrajectory) => Err(ApiError::invalid(
-                    "/request/format",
-                    "the stream sends waypoint messages (with velocities and accelerations): \
-                     joint_trajectory is a format of POST /v1/trajectories/line",
-                )),
-                _ => request.prepare("/request"),
-            };
-            match prepared {
+        while let Some(PlanMessage {
+            id, request, pace, ..
+        }) = self.queue.pop_front()
+        {
+            match Prepared::new(&request) {
                 Ok(prepared) => {
                     self.planning = Some(Planning {
                         id,
@@ -330,7 +303,10 @@ mod tests {
 
     use serde_json::{Value, json};
 
+    use crate::api::sequence::PreparedSequence;
+    use crate::api::stream::SequenceAnswer;
     use crate::api::trajectories;
+    use crate::planning::{sample_sequence, time_sequence};
 
     fn x_line(waypoints: usize) -> Value {
         let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
@@ -346,9 +322,39 @@ mod tests {
         json!({"type": "cancel", "id": id}).to_string()
     }
 
+    /// The X line there and back as a sequence of two LINs, `sample_time` 0.02 s.
+    fn x_sequence(id: &str) -> Value {
+        let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+        let at = |x: f64| json!({"position": [x, -0.6, 0.3], "rotation": i});
+        json!({"type": "plan", "id": id, "endpoint": "sequence", "request": {
+            "start": at(0.2),
+            "segments": [{"type": "lin", "goal": at(-0.2)}, {"type": "lin", "goal": at(0.2)}],
+            "limits": {"joint_velocity": ([1.5; 7]), "joint_acceleration": ([3.0; 7])},
+            "sample_time": 0.02,
+        }})
+    }
+
     /// What the planner answers for a started plan, planned here on this thread.
-    fn run(prepared: Box<Prepared>) -> Planned {
-        Ok(trajectories::plan(*prepared, &AtomicBool::new(false))?)
+    fn run(prepared: Prepared) -> Planned {
+        let cancel = AtomicBool::new(false);
+        Ok(match prepared {
+            Prepared::Line(p) => Answer::Line(Box::new(trajectories::plan(*p, &cancel)?)),
+            Prepared::Sequence(p) => {
+                let PreparedSequence {
+                    robot,
+                    request,
+                    joint_names,
+                    warnings,
+                } = *p;
+                let timed = time_sequence(&robot, &request, &cancel)?;
+                Answer::Sequence(Box::new(SequenceAnswer {
+                    plan: sample_sequence(&robot, &timed, &cancel)?,
+                    joint_names,
+                    warnings,
+                    reservation: None,
+                }))
+            }
+        })
     }
 
     /// The messages as (type, id) pairs, waypoints as ("waypoint", index).
@@ -382,7 +388,7 @@ mod tests {
         loop {
             sent.append(&mut turn.send);
             turn = match std::mem::replace(&mut turn.planner, Planner::Keep) {
-                Planner::Start(prepared) => session.on_planned(run(prepared), Instant::now()),
+                Planner::Start(prepared) => session.on_planned(run(*prepared), Instant::now()),
                 Planner::Keep | Planner::Stop if session.due().is_some() => session.on_send_slot(),
                 Planner::Keep | Planner::Stop => return sent,
             };
@@ -429,7 +435,7 @@ mod tests {
         let Planner::Start(prepared) = s.on_text(&plan("a", 150)).planner else {
             panic!("started")
         };
-        s.on_planned(run(prepared), Instant::now());
+        s.on_planned(run(*prepared), Instant::now());
         let sizes: Vec<usize> = (0..4).map(|_| s.on_send_slot().waypoints()).collect();
         assert_eq!(
             sizes,
@@ -492,7 +498,7 @@ mod tests {
         assert!(matches!(t.planner, Planner::Stop));
         // A result that comes in anyway is stale: nothing is sent for a.
         assert!(
-            s.on_planned(run(prepared_a), Instant::now())
+            s.on_planned(run(*prepared_a), Instant::now())
                 .send
                 .is_empty()
         );
@@ -518,7 +524,7 @@ mod tests {
             panic!("a starts")
         };
         s.on_text(&plan("b", 2));
-        s.on_planned(run(prepared), Instant::now());
+        s.on_planned(run(*prepared), Instant::now());
         assert_eq!(s.on_send_slot().waypoints(), STREAM_BATCH);
         let t = s.on_text(&cancel("a"));
         assert_eq!(kinds(&t.send), pairs(&[("cancelled", "a")]));
@@ -585,7 +591,7 @@ mod tests {
         };
         refused(&mut s, "a", "being planned");
         refused(&mut s, "q", "queued");
-        s.on_planned(run(prepared), Instant::now());
+        s.on_planned(run(*prepared), Instant::now());
         refused(&mut s, "a", "streaming");
         // The refusals queued nothing: a, then q, once each.
         let sent = drain(&mut s, Turn::new());
@@ -621,11 +627,11 @@ mod tests {
             panic!("r starts")
         };
         let t0 = Instant::now();
-        let Ok(answer) = run(prepared) else {
+        let Ok(answer) = run(*prepared) else {
             panic!("planned")
         };
-        let times: Vec<f64> = answer.plan.waypoints().map(|w| w.t).collect();
-        let duration = answer.plan.head().duration;
+        let times: Vec<f64> = (0..answer.waypoints()).map(|k| answer.t(k)).collect();
+        let duration = answer.duration();
         s.on_planned(Ok(answer), t0);
         for t in times {
             assert_eq!(s.due(), Some(Due::At(t0 + Duration::from_secs_f64(t))));
@@ -636,5 +642,96 @@ mod tests {
             Some(Due::At(t0 + Duration::from_secs_f64(duration)))
         );
         assert_eq!(kinds(&s.on_send_slot().send), pairs(&[("done", "r")]));
+    }
+
+    #[test]
+    fn a_sequence_streams_its_waypoints_with_their_segments_then_its_segments() {
+        let mut s = Session::default();
+        let first = s.on_text(&x_sequence("q").to_string());
+        assert!(
+            matches!(&first.planner, Planner::Start(p) if matches!(**p, Prepared::Sequence(_)))
+        );
+        s.on_text(&plan("l", 2));
+        let sent: Vec<Value> = drain(&mut s, first)
+            .iter()
+            .map(|m| serde_json::to_value(m).unwrap())
+            .collect();
+        let n = sent[0]["waypoints"].as_u64().unwrap() as usize;
+        assert_eq!(sent[0]["type"], "started");
+        let (waypoints, rest) = sent[1..].split_at(n);
+        let segments: Vec<u64> = waypoints
+            .iter()
+            .map(|w| w["segment"].as_u64().expect("a segment"))
+            .collect();
+        assert!(segments.windows(2).all(|p| p[0] <= p[1]), "{segments:?}");
+        assert_eq!((segments[0], segments[n - 1]), (0, 1));
+        let done = &rest[0];
+        assert_eq!(done["type"], "done");
+        assert_eq!(done["segments"].as_array().map(Vec::len), Some(2));
+        assert_eq!(done["segments"][1]["last_waypoint"], n - 1);
+        // The line after it is written as before: no segment, no segments.
+        assert_eq!(rest[1]["id"], "l");
+        assert!(rest[2].get("segment").is_none() && rest[4].get("segments").is_none());
+    }
+
+    #[test]
+    fn a_sequence_that_does_not_validate_points_into_its_request() {
+        let mut s = Session::default();
+        let mut both = x_sequence("c");
+        both["request"]["segments"][0] = json!({"type": "circ",
+            "goal": both["request"]["segments"][0]["goal"], "interim": [0.0, -0.7, 0.3],
+            "center": [0.0, -0.6, 0.3]});
+        let mut ros = x_sequence("r");
+        ros["request"]["format"] = json!("joint_trajectory");
+        for (message, pointer) in [
+            (both, "/request/segments/0/interim"),
+            (ros, "/request/format"),
+        ] {
+            let t = s.on_text(&message.to_string());
+            assert!(matches!(t.planner, Planner::Keep));
+            let [
+                ServerMessage::Error {
+                    id: Some(_),
+                    problem,
+                },
+            ] = &t.send[..]
+            else {
+                panic!("one error about the plan")
+            };
+            assert_eq!(problem.errors[0].pointer, pointer);
+        }
+        assert!(s.due().is_none());
+    }
+
+    #[test]
+    fn a_lines_messages_are_written_as_before_sequences_came() {
+        let mut s = Session::default();
+        let Planner::Start(prepared) = s.on_text(&plan("a", 3)).planner else {
+            panic!("a starts")
+        };
+        let Ok(Answer::Line(answer)) = run(*prepared) else {
+            panic!("a line")
+        };
+        // The line's own DTOs, with the message's `type` and `id` before their members.
+        let waypoint = serde_json::to_string(&trajectories::WaypointDto::new(
+            &answer.plan.waypoint(1),
+            None,
+        ))
+        .unwrap();
+        let (summary, _) = trajectories::summary(answer.plan.head(), Vec::new());
+        let summary = serde_json::to_string(&summary).unwrap();
+        s.on_planned(Ok(Answer::Line(answer)), Instant::now());
+        let sent: Vec<String> = drain(&mut s, Turn::new())
+            .iter()
+            .map(ServerMessage::to_json)
+            .collect();
+        assert_eq!(
+            sent[1],
+            format!(r#"{{"type":"waypoint","id":"a",{}"#, &waypoint[1..])
+        );
+        assert_eq!(
+            sent[3],
+            format!(r#"{{"type":"done","id":"a","summary":{summary},"fraction":1.0}}"#)
+        );
     }
 }
