@@ -507,6 +507,16 @@ impl From<SequenceError> for ApiError {
     }
 }
 
+/// What a partial plan warns of: where the sequence fails and how far the plan goes.
+pub fn partial_warning(plan: &SequencePlan) -> Option<String> {
+    plan.failure.as_ref().map(|e| {
+        format!(
+            "partial plan: {e}; the plan goes to fraction {:.6} and stops there at rest",
+            plan.fraction
+        )
+    })
+}
+
 /// The plan as the API's response.
 pub fn response(
     plan: SequencePlan,
@@ -514,12 +524,7 @@ pub fn response(
     mut warnings_in: Vec<String>,
 ) -> SequenceResponse {
     let failure = plan.failure.clone().map(|e| ApiError::from(e).problem());
-    warnings_in.extend(plan.failure.as_ref().map(|e| {
-        format!(
-            "partial plan: {e}; the plan goes to fraction {:.6} and stops there at rest",
-            plan.fraction
-        )
-    }));
+    warnings_in.extend(partial_warning(&plan));
     SequenceResponse {
         joint_names,
         configuration: plan.configuration.into(),
