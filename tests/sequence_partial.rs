@@ -332,3 +332,36 @@ async fn over_http_a_partial_sequence_answers_its_fraction_and_failure() {
     assert_eq!(whole["fraction"], 1.0);
     assert!(whole.get("failure").is_none());
 }
+
+/// A run that leaves the reach inside its blend stops there: the segment it stops in keeps
+/// its blend in the summary (started before the stop), and its last samples are off its line,
+/// on the blend.
+#[test]
+fn a_run_leaving_the_reach_inside_its_blend_stops_in_the_blend() {
+    let pick = robot().tcp_pose(&HOME);
+    let corner = moved(&pick, 0.1, 0.0, -0.12);
+    let mut req = out_of_reach(true);
+    req.segments = vec![
+        lin(moved(&pick, 0.0, 0.0, -0.12), None),
+        lin(corner, Some(0.04)),
+        lin(moved(&corner, 2.0, 0.3, 0.0), None),
+    ];
+    let partial = plan(&req).unwrap();
+    assert!(
+        matches!(partial.failure, Some(SequenceError::Segment { .. })),
+        "{:?}",
+        partial.failure
+    );
+    assert_within_limits_and_stopped(&partial);
+    let last = &partial.waypoints[partial.waypoints.len() - 1];
+    let summary = &partial.segments[partial.segments.len() - 1];
+    assert_eq!(summary.last_waypoint, partial.waypoints.len() - 1);
+    // Off the first line (x from the pick down): it stops on the blend, past the corner's x
+    // less the radius.
+    let off = last.waypoint.pose.position - moved(&pick, 0.0, 0.0, -0.12).position;
+    assert_eq!(last.segment, 1, "it stops in the corner's segment");
+    let blend = summary.blend.expect("it stops in the blend: the blend is kept");
+    assert!(blend.start_time <= last.waypoint.t);
+    assert!(off.x > 0.1 - 0.04 && off.y.abs() > 1e-6, "{off:?}");
+    assert!(partial.fraction > 1.0 / 3.0 && partial.fraction < 2.0 / 3.0);
+}

@@ -20,8 +20,8 @@ use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
 use super::formats::{
-    CSV_BYTES_PER_WAYPOINT, CSV_HEADER, JointTrajectory, JointTrajectoryPoint, RosDuration,
-    csv_fields, text_csv, wants_csv,
+    CSV_BYTES_PER_WAYPOINT, CSV_HEADER, JointTrajectory, JointTrajectoryPoint, csv_fields,
+    text_csv, wants_csv,
 };
 use super::pose::PoseIn;
 use super::robot::RobotDto;
@@ -238,8 +238,10 @@ pub struct SequenceResponse {
     /// Each segment planned (a partial plan's up to the one it stops in).
     pub segments: Vec<SegmentSummaryDto>,
     /// How far the plan goes: 1.0 for the whole sequence; for a partial one (`allow_partial`)
-    /// (i + f) / n: i of the n segments planned whole, and f of the failing one's path
-    /// parameter (0 for a PTP).
+    /// (i + f) / n: i of the n segments planned whole, and f of the path parameter of the one
+    /// it stops in (0 after a PTP whose goal is out of reach; a blended run's s is by arc
+    /// length, its blends included). The failure's `waypoint` and `s` are those of the line
+    /// planner's grid along the failing run, not of `waypoints`.
     pub fraction: f64,
     /// Why a partial plan stops short: the problem the whole sequence fails with, with its
     /// `segment`. Absent for a whole plan.
@@ -548,15 +550,7 @@ pub fn joint_trajectory(plan: &SequencePlan, joint_names: [String; 7]) -> JointT
         points: plan
             .waypoints
             .iter()
-            .map(|sw| {
-                let w = &sw.waypoint;
-                JointTrajectoryPoint {
-                    positions: w.joints,
-                    velocities: w.velocities,
-                    accelerations: w.accelerations,
-                    time_from_start: RosDuration::from_seconds(w.t),
-                }
-            })
+            .map(|sw| JointTrajectoryPoint::from(&sw.waypoint))
             .collect(),
     }
 }
@@ -616,13 +610,13 @@ pub async fn plan_blocking(
 /// Plan a sequence of PTP, LIN and CIRC segments, LIN and CIRC blended where asked.
 #[utoipa::path(post, path = "/v1/trajectories/sequence", tag = "trajectories", request_body = SequenceRequestDto,
     responses(
-        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal or blending into the next; `segments` says when each starts and ends and the blend it ends with. With `format: joint_trajectory` a ROS 2 JointTrajectory. With `Accept: text/csv` (preferred over JSON) CSV: the header `t,s,q1,...,q7,dq1,...,dq7,ddq1,...,ddq7,x,y,z,qw,qx,qy,qz,psi,segment` and a line per waypoint, shortest round-trip decimals", content(
+        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal or blending into the next; `segments` says when each starts and ends and the blend it ends with. With `allow_partial`, a sequence that fails part way: the plan as far as it goes, stopping at rest, with `fraction` < 1 and `failure`. Every answer has the header `Swivel-Fraction` (the fraction), and a partial one `Swivel-Failure` (the failure's code), for the CSV and JointTrajectory answers, which have no member for them. With `format: joint_trajectory` a ROS 2 JointTrajectory. With `Accept: text/csv` (preferred over JSON) CSV: the header `t,s,q1,...,q7,dq1,...,dq7,ddq1,...,ddq7,x,y,z,qw,qx,qy,qz,psi,segment` and a line per waypoint, shortest round-trip decimals", content(
             (SequenceAnswer = "application/json"),
             (String = "text/csv"),
         )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid request (a pointer into it), or no plan: the line endpoint's located problems of a LIN (out_of_reach, elbow_limit, band_closed, discontinuous, configuration_mismatch, ...) with `segment`, `goal_unreachable` (a PTP's goal pose has no joints within the limits) with `segment`, `circle_undefined` and `blend_overlap` with `segment` and `pointer`, `too_many_samples`", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request (a pointer into it), or no plan (with `allow_partial`, only when nothing before the failure can be planned): the line endpoint's located problems of a LIN (out_of_reach, elbow_limit, band_closed, discontinuous, configuration_mismatch, ...) with `segment`, `goal_unreachable` (a PTP's goal pose has no joints within the limits) with `segment`, `circle_undefined` and `blend_overlap` with `segment` and `pointer`, `too_many_samples`", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn sequence(
     State(state): State<AppState>,

@@ -209,6 +209,29 @@ pub fn forward(robot: &SrsRobot, q: &Joints) -> Result<ForwardSolution, Kinemati
     })
 }
 
+/// What forward kinematics shows of one joint vector without the Jacobian: the flange pose, the
+/// arm's points and the arm angle (as in [`ForwardSolution`]), at the cost of the frames alone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmState {
+    /// The flange pose.
+    pub pose: Pose,
+    /// The arm's points.
+    pub points: ArmPoints,
+    /// The arm angle; `None` when the arm is stretched.
+    pub arm_angle: Option<f64>,
+}
+
+/// The [`ArmState`] of `q`: the same numbers as [`forward`]'s for finite joints.
+pub fn arm_state(robot: &SrsRobot, q: &Joints) -> ArmState {
+    let frames = Frames::new(robot, q);
+    let (pose, points) = (frames.pose(), frames.points());
+    ArmState {
+        pose,
+        points,
+        arm_angle: arm_angle_of_points(robot, &pose, &points, q),
+    }
+}
+
 /// The arm angle of joint vector `q` (the inverse map of inverse kinematics), or `None` when
 /// the arm is stretched.
 pub fn arm_angle(robot: &SrsRobot, q: &Joints) -> Option<f64> {

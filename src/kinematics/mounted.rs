@@ -16,7 +16,7 @@ use super::feasible::{
     ConstrainedSet, Extreme, FeasibleSet, NoSolution, best_arm_angle, best_arm_angle_within,
     feasible_set, feasible_set_within, no_solution_reason,
 };
-use super::forward::{ForwardSolution, flange_pose, forward};
+use super::forward::{ArmPoints, ArmState, ForwardSolution, arm_state, flange_pose, forward};
 use super::inverse::ArmAngleIk;
 use super::pose::Pose;
 use super::reference::OutOfReach;
@@ -245,6 +245,27 @@ impl Robot {
         self.tcp_in_world(&flange_pose(&self.model, &self.to_model_joints(q)))
     }
 
+    /// The TCP pose, the arm's points (in the world) and the arm angle of the robot's `q`,
+    /// without the Jacobian: the same numbers as [`Robot::forward`]'s.
+    pub fn arm_state(&self, q: &Joints) -> ArmState {
+        let model = arm_state(&self.model, &self.to_model_joints(q));
+        ArmState {
+            pose: self.tcp_in_world(&model.pose),
+            points: self.points_in_world(&model.points),
+            arm_angle: model.arm_angle,
+        }
+    }
+
+    /// The arm's points of the model (base frame) in the world.
+    fn points_in_world(&self, p: &ArmPoints) -> ArmPoints {
+        ArmPoints {
+            shoulder: self.point_in_world(&p.shoulder),
+            elbow: self.point_in_world(&p.elbow),
+            wrist: self.point_in_world(&p.wrist),
+            flange: self.point_in_world(&p.flange),
+        }
+    }
+
     /// Position (m) and orientation (rad) residual of the robot's `q` against a TCP pose in
     /// the world.
     pub fn residual(&self, tcp: &Pose, q: &Joints) -> (f64, f64) {
@@ -274,15 +295,9 @@ impl Robot {
             jacobian.fixed_view_mut::<3, 1>(3, i).copy_from(&w_tcp);
         }
         let jjt: Matrix6<f64> = jacobian * jacobian.transpose();
-        let world = |p: &Vector3<f64>| self.point_in_world(p);
         Ok(ForwardSolution {
             pose: self.tcp_in_world(&fk.pose),
-            points: super::forward::ArmPoints {
-                shoulder: world(&fk.points.shoulder),
-                elbow: world(&fk.points.elbow),
-                wrist: world(&fk.points.wrist),
-                flange: world(&fk.points.flange),
-            },
+            points: self.points_in_world(&fk.points),
             arm_angle: fk.arm_angle,
             configuration: self.configuration(fk.configuration),
             limit_violations: self.limits.violations(q),
@@ -484,6 +499,23 @@ mod tests {
 
     fn mapped() -> Robot {
         mapped_robot(tool(), base())
+    }
+
+    #[test]
+    fn the_arm_state_is_what_forward_kinematics_shows() {
+        let robot = mapped();
+        for q in [
+            [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1],
+            [-2.0, -0.4, 1.1, -0.7, 2.5, -1.2, 3.0],
+            // Stretched: no arm angle.
+            [0.0, 0.5, 0.0, 0.0, 0.0, 0.3, 0.0],
+        ] {
+            let fk = robot.forward(&q).unwrap();
+            let state = robot.arm_state(&q);
+            assert_eq!(state.pose, fk.pose);
+            assert_eq!(state.points, fk.points);
+            assert_eq!(state.arm_angle, fk.arm_angle);
+        }
     }
 
     #[test]

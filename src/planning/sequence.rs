@@ -295,8 +295,8 @@ pub struct SequencePlan {
     pub max_joint_jerk: Option<Joints>,
     /// How far the plan goes: 1 for the whole sequence; for a partial one (with
     /// [`SequenceRequest::allow_partial`]) (i + f) / n, i segments of n planned whole and f of
-    /// the failing segment's path parameter (0 for a PTP, which plans whole or not at all),
-    /// where the plan stops at rest.
+    /// the path parameter of the segment the plan stops in, at rest (0 after a PTP, which
+    /// plans whole or not at all; a blended run's s is by arc length, blends included).
     pub fraction: f64,
     /// Why a partial plan stops short: the problem the whole sequence fails with.
     pub failure: Option<SequenceError>,
@@ -322,7 +322,7 @@ struct TimedPath {
     /// The planned joint path on the timing's grid, interpolated at the samples' s.
     path: JointGrid,
     timing: Timing,
-    /// The TCP's rates on the timing's grid.
+    /// The TCP's rates on the timing's grid, under the TCP's limits (else empty).
     tcp: Vec<TcpRates>,
     configuration: Configuration,
     /// The segments the path runs through: one, or a run joined by blends (for a partial
@@ -335,7 +335,7 @@ struct TimedPath {
 /// A joint path on a grid of s: the joints, dq/ds and d2q/ds2 at each point (the line
 /// planner's plan under the linear law over 1 s), interpolated between them by the quintic
 /// Hermite polynomial that matches all three at both ends of each interval: C2 in s, and off
-/// the joint path by at most h^6 max|q^(6)| / 46080 (6! 4^3; h = 1e-3: far below 1e-9 rad).
+/// the joint path by at most h^6 max|q^(6)| / 46080 (6! 4^3; h = 1/600: far below 1e-9 rad).
 #[derive(Debug, Clone)]
 struct JointGrid {
     rates: Vec<PathPoint>,
@@ -980,8 +980,8 @@ fn time_run(
     let reach = plan.fraction;
     let stop = plan.failure.clone().map(|why| {
         let why = located_on(&legs, why);
-        // The plan stops at rest in the leg it reaches, which has no blend then, and the legs
-        // after it are not reached.
+        // The plan stops at rest in the leg it reaches (inside its blend, if it gets that far:
+        // the blend stays in its summary), and the legs after it are not reached.
         let reached = legs
             .iter()
             .position(|l| reach <= l.end)
@@ -989,7 +989,9 @@ fn time_run(
         legs.truncate(reached + 1);
         let leg_start = reached.checked_sub(1).map_or(0.0, |k| legs[k].end);
         let leg = &mut legs[reached];
-        leg.blend = None;
+        if leg.blend.is_some_and(|(_, start)| reach <= start) {
+            leg.blend = None;
+        }
         let along = ((reach - leg_start) / (leg.end - leg_start)).clamp(0.0, 1.0);
         (
             (leg.segment as f64 + along) / req.segments.len() as f64,
@@ -999,7 +1001,12 @@ fn time_run(
     // The grid is the line planner's (strictly increasing s): TOPP refuses only a path that a
     // joint's limits hold still, said of the segment.
     let path = JointGrid::new(&plan);
-    let tcp = tcp_rates(&request, &path.rates);
+    // The TCP's rates are only needed under its limits.
+    let tcp = if req.cartesian.any() {
+        tcp_rates(&request, &path.rates)
+    } else {
+        Vec::new()
+    };
     let tcp_path = TcpPath {
         limits: req.cartesian,
         rates: &tcp,
@@ -1141,7 +1148,7 @@ fn joint_waypoint(
     s: f64,
 ) -> Waypoint {
     let model = robot.to_model_joints(q);
-    let fk = robot.forward(q).expect("planned joints are finite");
+    let fk = robot.arm_state(q);
     Waypoint {
         index: 0,
         t,
@@ -1189,6 +1196,7 @@ fn path_samples(
     let optimal = timing.duration();
     let tcp_path = request.path();
     let mut stretch = 1.0;
+    let mut last_excess = 1.0;
     for attempt in 0..STRETCHES {
         check(cancel)?;
         let steps = steps(optimal * stretch, dt).max(1);
@@ -1243,6 +1251,7 @@ fn path_samples(
                 max_orientation_error: orientation_error,
             });
         }
+        last_excess = excess;
         let Some(slack) = STRETCH_SLACKS.get(attempt) else {
             break;
         };
@@ -1251,7 +1260,9 @@ fn path_samples(
     Err(SequenceError::Invalid {
         what: format!("segments/{segment}"),
         detail: format!(
-            "the line's samples exceed the joint limits after {STRETCHES} stretches: its joint path turns faster than its {GRID} grid points resolve"
+            "the line's samples exceed a joint, jerk or TCP limit (by {:.4} %) after {} stretches: its joint path turns faster than its {GRID} grid points resolve",
+            100.0 * (last_excess - 1.0),
+            STRETCH_SLACKS.len()
         ),
     })
 }
