@@ -205,7 +205,7 @@ async fn joint_trajectory_format_carries_the_same_waypoints() {
 }
 
 #[tokio::test]
-async fn lin_segments_keep_the_elbow_constraints_and_ptp_ones_are_refused() {
+async fn lin_and_ptp_segments_keep_the_elbow_constraints() {
     // The X line there and back, its elbow kept out of a ball that the unconstrained line's
     // elbow passes through (the line endpoint's README example, elbow only).
     let base = start_server().await;
@@ -240,14 +240,120 @@ async fn lin_segments_keep_the_elbow_constraints_and_ptp_ones_are_refused() {
     let (status, kept) = post(&base, "/v1/trajectories/sequence", &body).await;
     assert_eq!(status, 200, "{kept}");
     assert!(closest(&kept) >= 0.06 - 1e-9, "{}", closest(&kept));
-    // A PTP's joint-space path is not checked against them: refused, not ignored.
+    // A PTP back keeps them too: its goal within them, its path checked all along.
     body["segments"][1] = json!({"type": "ptp", "goal": at(0.2)});
+    let (status, back) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{back}");
+    assert!(closest(&back) >= 0.06 - 1e-9, "{}", closest(&back));
+    // An arm-angle range has no meaning along a joint-space path near the shoulder
+    // singularity: refused with a PTP, pointing at it.
+    body["elbow_constraints"] = json!([{"type": "arm_angle", "min": -1.0, "max": 1.0}]);
     let (status, e) = post(&base, "/v1/trajectories/sequence", &body).await;
     assert_eq!(status, 422, "{e}");
-    assert_eq!(e["errors"][0]["pointer"], "/elbow_constraints");
+    assert_eq!(e["errors"][0]["pointer"], "/elbow_constraints/0");
     body["segments"][1] = json!({"type": "lin", "goal": at(0.2)});
     body["elbow_constraints"] = json!([{"type": "sphere", "center": centre, "radius": -1}]);
     let (status, e) = post(&base, "/v1/trajectories/sequence", &body).await;
     assert_eq!(status, 422, "{e}");
     assert_eq!(e["errors"][0]["pointer"], "/elbow_constraints/0/radius");
+}
+
+/// A PTP whose joint-space path goes through a ball about its own elbow's path: `ptp_blocked`,
+/// located on the segment no later than the unconstrained plan's first waypoint inside the
+/// ball (the check is certified between the instants it looks at, not sampled); with
+/// `allow_partial`, the plan up to the segment before it.
+#[tokio::test]
+async fn a_ptp_through_an_elbow_constraint_is_blocked_where_it_meets_it() {
+    let base = start_server().await;
+    let (p, q) = home_pose(&base).await;
+    let goal = [-1.0, 0.6, 0.4, 1.4, 0.2, 0.7, 0.0];
+    let mut body = json!({
+        "start": {"joints": HOME},
+        "segments": [
+            {"type": "lin", "goal": pose(&p, &q, 0.0, 0.0, -0.05)},
+            {"type": "ptp", "goal": {"joints": goal}},
+        ],
+        "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+    });
+    let (status, free) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{free}");
+    let segment = &free["segments"][1];
+    let (first, last) = (
+        segment["first_waypoint"].as_u64().unwrap() as usize,
+        segment["last_waypoint"].as_u64().unwrap() as usize,
+    );
+    let waypoints = free["waypoints"].as_array().unwrap();
+    let centre = numbers(&waypoints[(first + last) / 2]["elbow"]);
+    let radius = 0.05;
+    let inside = |w: &Value| {
+        let e = numbers(&w["elbow"]);
+        (0..3)
+            .map(|i| (e[i] - centre[i]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+            < radius
+    };
+    let entering = waypoints[first..=last]
+        .iter()
+        .find(|w| inside(w))
+        .expect("the free PTP's elbow passes through the ball");
+    let entering_t = entering["t"].as_f64().unwrap() - segment["start_time"].as_f64().unwrap();
+    body["elbow_constraints"] = json!([{"type": "sphere", "center": centre, "radius": radius}]);
+    let (status, e) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{e}");
+    assert_eq!(e["code"], "ptp_blocked");
+    assert_eq!(e["segment"], 1);
+    assert_eq!(e["constraint"], 0);
+    let t = e["t"].as_f64().unwrap();
+    assert!(t > 0.0 && t <= entering_t, "{t} against {entering_t}");
+    assert!(e["clearance"].as_f64().unwrap() < 1e-5);
+    assert_eq!(numbers(&e["joints"]).len(), 7);
+    body["allow_partial"] = json!(true);
+    let (status, partial) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{partial}");
+    assert_eq!(partial["fraction"], 0.5);
+    assert_eq!(partial["failure"], e);
+    assert_eq!(partial["segments"].as_array().unwrap().len(), 1);
+}
+
+/// A PTP to a pose whose nearest solution puts the elbow in a ball goes to the nearest one
+/// that keeps it out: the same TCP pose, the elbow outside the ball at every waypoint.
+#[tokio::test]
+async fn a_ptp_goal_pose_is_the_nearest_solution_within_the_elbow_constraints() {
+    let base = start_server().await;
+    let (p, q) = home_pose(&base).await;
+    let mut body = json!({
+        "start": {"joints": HOME},
+        "segments": [{"type": "ptp", "goal": pose(&p, &q, -0.25, 0.1, 0.0)}],
+        "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+    });
+    let (status, free) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{free}");
+    let free_last = free["waypoints"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .clone();
+    let centre = numbers(&free_last["elbow"]);
+    let radius = 0.05;
+    body["elbow_constraints"] = json!([{"type": "sphere", "center": centre, "radius": radius}]);
+    let (status, kept) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{kept}");
+    let waypoints = kept["waypoints"].as_array().unwrap();
+    for w in waypoints {
+        let e = numbers(&w["elbow"]);
+        let d = (0..3)
+            .map(|i| (e[i] - centre[i]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        assert!(d >= radius - 1e-9, "{d}");
+    }
+    let last = waypoints.last().unwrap();
+    let (a, b) = (
+        numbers(&last["pose"]["position"]),
+        numbers(&free_last["pose"]["position"]),
+    );
+    assert!((0..3).all(|i| (a[i] - b[i]).abs() < 1e-9), "{a:?} {b:?}");
+    assert_ne!(last["arm_angle"], free_last["arm_angle"]);
 }

@@ -360,7 +360,9 @@ fn a_run_leaving_the_reach_inside_its_blend_stops_in_the_blend() {
     // less the radius.
     let off = last.waypoint.pose.position - moved(&pick, 0.0, 0.0, -0.12).position;
     assert_eq!(last.segment, 1, "it stops in the corner's segment");
-    let blend = summary.blend.expect("it stops in the blend: the blend is kept");
+    let blend = summary
+        .blend
+        .expect("it stops in the blend: the blend is kept");
     assert!(blend.start_time <= last.waypoint.t);
     assert!(off.x > 0.1 - 0.04 && off.y.abs() > 1e-6, "{off:?}");
     assert!(partial.fraction > 1.0 / 3.0 && partial.fraction < 2.0 / 3.0);

@@ -143,8 +143,12 @@ pub struct SequenceRequestDto {
     /// `time_from_start`).
     pub format: Option<PlanFormat>,
     /// At most 64 constraints on the elbow and the links (world frame), as on the line
-    /// endpoint: every LIN segment keeps them. A PTP segment's joint-space path is not checked
-    /// against them yet, so a sequence with both is refused (422 at `/elbow_constraints`).
+    /// endpoint: every LIN and CIRC segment keeps them, and every PTP: its goal pose goes to
+    /// the nearest solution within them, and its whole joint-space path is checked against the
+    /// spheres and half-spaces (certified between the instants checked, by the points' speed
+    /// bound; `ptp_blocked` with `segment`, `t`, `constraint`, `clearance` and `joints` where
+    /// it meets one). Arm-angle constraints with a PTP are refused (422 at
+    /// `/elbow_constraints/k`).
     #[schema(max_items = 64)]
     pub elbow_constraints: Option<Vec<ElbowConstraintDto>>,
     /// How the arm angle is chosen where the sequence is free to choose it: the joints of a
@@ -372,18 +376,20 @@ impl SequenceRequestDto {
         }
         warnings.extend(circ_warnings);
         let elbow_constraints = to_constraints(&self.elbow_constraints, "/elbow_constraints")?;
-        if !elbow_constraints.is_empty() {
-            if let Some(i) = segments
-                .iter()
-                .position(|s| matches!(s, Segment::Ptp { .. }))
-            {
-                return Err(ApiError::invalid(
-                    "/elbow_constraints",
-                    format!(
-                        "elbow constraints are kept on LIN segments only: segment {i} is a PTP, whose joint-space path is not checked against them yet (use LIN segments, or plan the PTP without constraints)"
-                    ),
-                ));
-            }
+        let ptp = segments
+            .iter()
+            .position(|s| matches!(s, Segment::Ptp { .. }));
+        let arm_angle = elbow_constraints
+            .items()
+            .iter()
+            .position(|c| !c.is_region());
+        if let (Some(i), Some(k)) = (ptp, arm_angle) {
+            return Err(ApiError::invalid(
+                format!("/elbow_constraints/{k}"),
+                format!(
+                    "an arm-angle constraint is kept on LIN and CIRC segments only: segment {i} is a PTP, whose joint-space path has no arm angle to keep in a range near the shoulder singularity (use spheres and half-spaces, or LIN segments)"
+                ),
+            ));
         }
         let request = SequenceRequest {
             start,
@@ -493,6 +499,27 @@ impl From<SequenceError> for ApiError {
                 segment,
                 e.to_string(),
             ),
+            SequenceError::PtpBlocked {
+                segment,
+                t,
+                constraint,
+                clearance,
+                joints,
+            } => {
+                let mut error = located(
+                    "ptp_blocked",
+                    "A PTP's path meets an elbow constraint",
+                    segment,
+                    e.to_string(),
+                );
+                if let ApiError::Unprocessable { extensions, .. } = &mut error {
+                    extensions.insert("t".into(), json!(t));
+                    extensions.insert("constraint".into(), json!(constraint));
+                    extensions.insert("clearance".into(), json!(clearance));
+                    extensions.insert("joints".into(), json!(joints));
+                }
+                error
+            }
             SequenceError::TooManySamples { duration, samples } => {
                 let mut extensions = serde_json::Map::new();
                 extensions.insert("duration".into(), json!(duration));
@@ -616,7 +643,7 @@ pub async fn plan_blocking(
         )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "Invalid request (a pointer into it), or no plan (with `allow_partial`, only when nothing before the failure can be planned): the line endpoint's located problems of a LIN (out_of_reach, elbow_limit, band_closed, discontinuous, configuration_mismatch, ...) with `segment`, `goal_unreachable` (a PTP's goal pose has no joints within the limits) with `segment`, `circle_undefined` and `blend_overlap` with `segment` and `pointer`, `too_many_samples`", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid request (a pointer into it), or no plan (with `allow_partial`, only when nothing before the failure can be planned): the line endpoint's located problems of a LIN (out_of_reach, elbow_limit, band_closed, discontinuous, configuration_mismatch, ...) with `segment`, `goal_unreachable` (a PTP's goal pose has no joints within the limits and the elbow constraints) with `segment`, `ptp_blocked` (a PTP's joint-space path meets an elbow constraint) with `segment`, `t`, `constraint`, `clearance`, `joints`, `circle_undefined` and `blend_overlap` with `segment` and `pointer`, `too_many_samples`", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn sequence(
     State(state): State<AppState>,

@@ -31,6 +31,7 @@ mod continuity;
 mod curve;
 mod error;
 mod explain;
+mod joint_path;
 mod line;
 mod path;
 mod plan;

@@ -18,6 +18,7 @@ use thiserror::Error;
 
 use super::curve::{ArcThrough, Curve, CurveError, Leg, Shape};
 use super::error::PlanError;
+use super::joint_path::first_block;
 use super::plan::{Plan, Summary, Waypoint};
 use super::ptp::JointMove;
 use super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
@@ -203,6 +204,22 @@ pub enum SequenceError {
         /// Why.
         reason: String,
     },
+    /// A PTP's joint-space path comes within a region of the elbow constraints.
+    #[error(
+        "segment {segment}: the PTP's joint-space path meets elbow constraint {constraint} at t = {t:.6} s (clearance {clearance:.6} m): plan it as LIN segments, or via a PTP goal clear of it"
+    )]
+    PtpBlocked {
+        /// The segment's index.
+        segment: usize,
+        /// When, from the segment's start (s).
+        t: f64,
+        /// The constraint's index.
+        constraint: usize,
+        /// Its clearance there (m; negative inside it).
+        clearance: f64,
+        /// The robot's joints there.
+        joints: Joints,
+    },
     /// More samples than a plan holds.
     #[error(
         "the sequence takes {duration:.3} s: {samples} samples at this sample time, more than {MAX_WAYPOINTS}"
@@ -223,7 +240,7 @@ impl SequenceError {
     /// a failure to plan it, not a request that is invalid, too long or cancelled.
     fn stops_a_partial_plan(&self) -> bool {
         match self {
-            SequenceError::GoalUnreachable { .. } => true,
+            SequenceError::GoalUnreachable { .. } | SequenceError::PtpBlocked { .. } => true,
             SequenceError::Segment { error, .. } => !matches!(error, PlanError::Invalid { .. }),
             _ => false,
         }
@@ -236,6 +253,7 @@ impl SequenceError {
             SequenceError::Curve(error) => error.code(),
             SequenceError::Segment { error, .. } => error.code(),
             SequenceError::GoalUnreachable { .. } => "goal_unreachable",
+            SequenceError::PtpBlocked { .. } => "ptp_blocked",
             SequenceError::TooManySamples { .. } => "too_many_samples",
             SequenceError::Cancelled => "cancelled",
         }
@@ -613,8 +631,9 @@ fn ptp_goal(
     goal: &Target,
     configuration: Option<Configuration>,
     from: &Joints,
-    strategy: ArmAngleStrategy,
+    req: &SequenceRequest,
 ) -> Result<Joints, SequenceError> {
+    let strategy = req.arm_angle;
     let configs: Vec<Configuration> = match configuration {
         Some(c) => vec![c],
         None => Configuration::ALL.to_vec(),
@@ -636,16 +655,31 @@ fn ptp_goal(
             let ik = robot
                 .ik(pose)
                 .map_err(|e| unreachable(reason(&NoSolution::OutOfReach(e))))?;
-            let nearest = robot.nearest(&ik, from, &configs);
+            // The goal keeps the elbow constraints (those in the robot's base frame, where
+            // its inverse kinematics are).
+            let constraints = robot.constraints_in_base(&req.elbow_constraints);
+            let allowed = constraints.at(&ik);
+            let nearest = robot.nearest_within(&ik, from, &configs, allowed.intervals());
             let Some(n) = nearest.first() else {
-                return Err(unreachable(reason(
-                    &robot.no_solution_reason(&ik, &configs),
-                )));
+                let why = if constraints.is_empty() {
+                    reason(&robot.no_solution_reason(&ik, &configs))
+                } else {
+                    reason(&robot.no_solution_reason_within(&ik, &configs, &allowed))
+                };
+                return Err(unreachable(why));
             };
             if let ArmAngleStrategy::Continuous { .. } = strategy {
                 return Ok(n.joints);
             }
-            chosen(robot, &ik, n.configuration, strategy).map_err(unreachable)
+            let q = chosen(robot, &ik, n.configuration, strategy).map_err(unreachable)?;
+            let psi = robot.arm_state(&q).arm_angle;
+            if let Some(psi) = psi.filter(|psi| !allowed.intervals().contains(*psi)) {
+                return Err(unreachable(format!(
+                    "the arm angle {psi} rad the strategy names is outside the elbow constraints' set {:?}",
+                    allowed.intervals().intervals()
+                )));
+            }
+            Ok(q)
         }
     }
 }
@@ -878,7 +912,7 @@ pub fn time_sequence(
             Segment::Ptp {
                 goal,
                 configuration,
-            } => time_ptp(robot, req, i, &at, &goal, configuration),
+            } => time_ptp(robot, req, i, &at, &goal, configuration, cancel),
             Segment::Lin { .. } | Segment::Circ { .. } => time_run(robot, req, i, at, cancel),
         };
         match step {
@@ -935,18 +969,30 @@ fn time_ptp(
     at: &Target,
     goal: &Target,
     configuration: Option<Configuration>,
+    cancel: &AtomicBool,
 ) -> Result<Step, SequenceError> {
     let from = match *at {
         Target::Joints(q) => q,
         Target::Pose(p) => start_joints(robot, &p, req.arm_angle)?,
     };
-    let goal = ptp_goal(robot, i, goal, configuration, &from, req.arm_angle)?;
+    let goal = ptp_goal(robot, i, goal, configuration, &from, req)?;
     let goal = nearest_turn(robot.limits(), &from, &goal);
     let motion = match &req.jerk {
         Some(jerk) => JointMove::fastest_jerk_limited(from, goal, &req.limits, jerk),
         None => JointMove::fastest(from, goal, &req.limits),
     };
     let motion = motion.within_tcp_limits(|q| robot.tcp_pose(q).position, &req.cartesian);
+    let constraints = &req.elbow_constraints;
+    if let Some(b) = first_block(robot, constraints, &motion, &req.limits.velocity, cancel) {
+        return Err(SequenceError::PtpBlocked {
+            segment: i,
+            t: b.t,
+            constraint: b.constraint,
+            clearance: b.clearance,
+            joints: b.joints,
+        });
+    }
+    check(cancel)?;
     Ok(Step {
         timed: Timed::Ptp {
             motion: Box::new(motion),
