@@ -357,3 +357,49 @@ async fn a_ptp_goal_pose_is_the_nearest_solution_within_the_elbow_constraints() 
     assert!((0..3).all(|i| (a[i] - b[i]).abs() < 1e-9), "{a:?} {b:?}");
     assert_ne!(last["arm_angle"], free_last["arm_angle"]);
 }
+
+/// A LIN refuses to start at the +-180 deg wrap: the pointer names where its start joints
+/// came from (the sequence's start, or the goal before it), not a member that does not exist.
+#[tokio::test]
+async fn a_lins_start_at_the_wrap_points_where_its_joints_came_from() {
+    let base = start_server().await;
+    let (p, q) = home_pose(&base).await;
+    let mut wrapped = HOME;
+    wrapped[0] = std::f64::consts::PI;
+    let lin = json!({"type": "lin", "goal": pose(&p, &q, 0.0, 0.0, -0.05)});
+    let limits = json!({"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION});
+    let body = json!({"start": {"joints": wrapped}, "segments": [lin], "limits": limits});
+    let (status, e) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{e}");
+    assert_eq!(e["errors"][0]["pointer"], "/start/joints");
+    let body = json!({
+        "start": {"joints": HOME},
+        "segments": [{"type": "ptp", "goal": {"joints": wrapped}}, lin],
+        "limits": limits,
+    });
+    let (status, e) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{e}");
+    assert_eq!(e["errors"][0]["pointer"], "/segments/0/goal/joints");
+}
+
+/// A CIRC's interim point and center are points like any other: within 1e6 m, pointed at.
+#[tokio::test]
+async fn a_circs_points_are_bounded_like_positions() {
+    let base = start_server().await;
+    let (p, q) = home_pose(&base).await;
+    for (member, point) in [("interim", [1e308, 0.0, 0.0]), ("center", [0.0, -2e6, 0.0])] {
+        let body = json!({
+            "start": {"joints": HOME},
+            "segments": [{"type": "circ", "goal": pose(&p, &q, 0.1, 0.0, 0.0), member: point}],
+            "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+            "allow_partial": true,
+        });
+        let (status, e) = post(&base, "/v1/trajectories/sequence", &body).await;
+        assert_eq!(status, 422, "{e}");
+        let k = if member == "interim" { 0 } else { 1 };
+        assert_eq!(
+            e["errors"][0]["pointer"],
+            format!("/segments/0/{member}/{k}")
+        );
+    }
+}

@@ -514,3 +514,43 @@ fn a_line_at_given_path_parameters_has_the_joints_and_rates_of_the_line_there() 
         ));
     }
 }
+
+#[test]
+fn a_lin_to_where_the_robot_is_stays_still() {
+    let robot = robot();
+    let here = robot.tcp_pose(&HOME);
+    let mut req = pick_and_place(0.004);
+    let down = Segment::Lin {
+        goal: Target::Pose(moved(&here, 0.0, 0.0, -0.12)),
+        blend_radius: None,
+    };
+    req.segments = vec![
+        Segment::Lin {
+            goal: Target::Joints(HOME),
+            blend_radius: None,
+        },
+        Segment::Lin {
+            goal: Target::Pose(here),
+            blend_radius: None,
+        },
+        down,
+    ];
+    let still = plan(&req).unwrap();
+    req.segments = vec![down];
+    let moving = plan(&req).unwrap();
+    assert_eq!(still.duration, moving.duration);
+    for s in &still.segments[..2] {
+        assert_eq!(s.kind, SegmentKind::Lin);
+        assert_eq!(s.end_time, 0.0);
+        for w in &still.waypoints[s.first_waypoint..=s.last_waypoint] {
+            assert_eq!(w.waypoint.joints, HOME);
+            assert_eq!(w.waypoint.velocities, [0.0; 7]);
+        }
+    }
+    let n = still.waypoints.len();
+    assert_eq!(n, moving.waypoints.len());
+    assert_eq!(
+        still.waypoints[n - 1].waypoint.joints,
+        moving.waypoints[n - 1].waypoint.joints
+    );
+}

@@ -23,9 +23,11 @@ use super::formats::{
     CSV_BYTES_PER_WAYPOINT, CSV_HEADER, JointTrajectory, JointTrajectoryPoint, csv_fields,
     text_csv, wants_csv,
 };
-use super::pose::PoseIn;
+use super::pose::{MAX_COORDINATE, PoseIn};
 use super::robot::RobotDto;
-use super::schemas::{accelerations_schema, jerk_limits_schema, jerks_schema, velocities_schema};
+use super::schemas::{
+    accelerations_schema, jerk_limits_schema, jerks_schema, numbers_schema, velocities_schema,
+};
 use super::trajectories::{
     ArmAngleDto, LineEnd, LineEndDto, PlanFormat, SummaryDto, WaypointDto, fraction_headers,
     held_until_sent, strategy,
@@ -71,14 +73,35 @@ pub enum SegmentDto {
     Circ {
         /// The TCP pose in the world.
         goal: PoseIn,
-        /// A point on the arc between the start and the goal [x, y, z] (m, world).
+        /// A point on the arc between the start and the goal [x, y, z] (m, world; each within
+        /// +-1e6).
+        #[schema(schema_with = interim_schema)]
         interim: Option<[f64; 3]>,
-        /// The circle's center [x, y, z] (m, world).
+        /// The circle's center [x, y, z] (m, world; each within +-1e6).
+        #[schema(schema_with = center_schema)]
         center: Option<[f64; 3]>,
         /// The radius (m) of the blend into the next segment, as a LIN's.
         #[schema(exclusive_minimum = 0.0)]
         blend_radius: Option<f64>,
     },
+}
+
+/// A CIRC's interim point: [x, y, z], each coordinate within +-MAX_COORDINATE.
+fn interim_schema() -> utoipa::openapi::Array {
+    numbers_schema(
+        3,
+        MAX_COORDINATE,
+        "A point on the arc between the start and the goal [x, y, z] (m, world).",
+    )
+}
+
+/// A CIRC's center: [x, y, z], each coordinate within +-MAX_COORDINATE.
+fn center_schema() -> utoipa::openapi::Array {
+    numbers_schema(
+        3,
+        MAX_COORDINATE,
+        "The circle's center [x, y, z] (m, world).",
+    )
 }
 
 /// Joint velocity, acceleration and jerk limits of the sequence, and the TCP's.
@@ -356,9 +379,21 @@ impl SequenceRequestDto {
                 } => {
                     let pose = goal.to_pose(&format!("{at}/goal"))?;
                     circ_warnings.extend(pose.warning.as_ref().map(|w| format!("{at}/goal: {w}")));
+                    let point = |p: &[f64; 3], member: &str| {
+                        match p.iter().position(|x| x.abs() > MAX_COORDINATE) {
+                            Some(k) => Err(ApiError::invalid(
+                                format!("{at}/{member}/{k}"),
+                                format!(
+                                    "must be within [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}] m, got {:?}",
+                                    p[k]
+                                ),
+                            )),
+                            None => Ok(nalgebra::Vector3::from(*p)),
+                        }
+                    };
                     let through = match (interim, center) {
-                        (Some(p), None) => ArcThrough::Interim((*p).into()),
-                        (None, Some(c)) => ArcThrough::Center((*c).into()),
+                        (Some(p), None) => ArcThrough::Interim(point(p, "interim")?),
+                        (None, Some(c)) => ArcThrough::Center(point(c, "center")?),
                         _ => {
                             return Err(ApiError::invalid(
                                 format!("{at}/interim"),
@@ -472,7 +507,16 @@ impl From<SequenceError> for ApiError {
             SequenceError::Segment {
                 segment,
                 error: PlanError::Invalid { what, detail },
-            } => ApiError::invalid(format!("/segments/{segment}/{what}"), detail),
+            } => {
+                // A segment's start is where the one before it ended: the sequence's start, or
+                // the goal before it.
+                let pointer = match what.strip_prefix("start/") {
+                    Some(rest) if segment == 0 => format!("/start/{rest}"),
+                    Some(rest) => format!("/segments/{}/goal/{rest}", segment - 1),
+                    None => format!("/segments/{segment}/{what}"),
+                };
+                ApiError::invalid(pointer, detail)
+            }
             SequenceError::Segment { segment, error } => {
                 let detail = format!("segment {segment}: {error}");
                 match ApiError::from(error) {

@@ -323,9 +323,11 @@ pub struct SequencePlan {
 /// A segment planned and timed, not yet sampled.
 #[derive(Debug, Clone)]
 enum Timed {
+    /// A joint move: a PTP, or a LIN that does not move (it stays where it is).
     Ptp {
         motion: Box<JointMove>,
         configuration: Configuration,
+        kind: SegmentKind,
     },
     /// A LIN, a CIRC, or a blended run of them.
     Path(Box<TimedPath>),
@@ -997,11 +999,31 @@ fn time_ptp(
         timed: Timed::Ptp {
             motion: Box::new(motion),
             configuration: configuration_of(robot, &goal),
+            kind: SegmentKind::Ptp,
         },
         end: goal,
         last: i,
         stop: None,
     })
+}
+
+/// Distance (m, and rad) below which a LIN's goal pose is where the robot's TCP is.
+const SAME_POSE: f64 = 1e-9;
+
+/// The joints `at`, if `segment` is a LIN whose goal is where they are: the same joints, or
+/// their TCP pose to SAME_POSE.
+fn still(robot: &Robot, at: &Target, segment: &Segment) -> Option<Joints> {
+    let (Target::Joints(q), Segment::Lin { goal, .. }) = (at, segment) else {
+        return None;
+    };
+    let here = match goal {
+        Target::Joints(g) => g == q,
+        Target::Pose(p) => {
+            let (dp, dr) = robot.tcp_pose(q).distance(p);
+            dp < SAME_POSE && dr < SAME_POSE
+        }
+    };
+    here.then_some(*q)
 }
 
 /// Plan and time the run of LIN and CIRC segments of `req` from segment `i`, starting at `at`:
@@ -1014,6 +1036,20 @@ fn time_run(
     cancel: &AtomicBool,
 ) -> Result<Step, SequenceError> {
     let last = run_end(&req.segments, i);
+    if let Some(q) = still(robot, &at, &req.segments[i]).filter(|_| last == i) {
+        // A lone LIN to where the robot is: it stays there, as a PTP to its joints would
+        // (the line planner would be free to swing the elbow about a TCP that stays still).
+        return Ok(Step {
+            timed: Timed::Ptp {
+                motion: Box::new(JointMove::fastest(q, q, &req.limits)),
+                configuration: configuration_of(robot, &q),
+                kind: SegmentKind::Lin,
+            },
+            end: q,
+            last: i,
+            stop: None,
+        });
+    }
     let (curve, mut legs) = run_curve(robot, &at, &req.segments, i, last)?;
     let goal = match req.segments[last] {
         Segment::Lin { goal, .. } => goal,
@@ -1383,10 +1419,14 @@ pub fn sample_sequence(
         let last = samples.waypoints.len() - 1;
         let end_time = start_time + samples.waypoints[last].t;
         let (legs, configuration) = match segment {
-            Timed::Ptp { configuration, .. } => (
+            Timed::Ptp {
+                configuration,
+                kind,
+                ..
+            } => (
                 vec![LegSpan {
                     segment: segments.len(),
-                    kind: SegmentKind::Ptp,
+                    kind: *kind,
                     end: 1.0,
                     blend: None,
                 }],
