@@ -403,3 +403,28 @@ async fn a_circs_points_are_bounded_like_positions() {
         );
     }
 }
+
+/// Start joints whose elbow is inside a constraint: the problem names the start's own arm
+/// angle (not NaN) and the constraint.
+#[tokio::test]
+async fn start_joints_inside_a_constraint_name_their_arm_angle() {
+    let base = start_server().await;
+    let (status, fk) = post(&base, "/v1/fk", &json!({"joints": HOME})).await;
+    assert_eq!(status, 200, "{fk}");
+    let (p, q) = home_pose(&base).await;
+    let body = json!({
+        "start": {"joints": HOME},
+        "segments": [{"type": "lin", "goal": pose(&p, &q, 0.0, 0.0, -0.05)}],
+        "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+        "elbow_constraints": [{"type": "sphere", "center": fk["points"]["elbow"], "radius": 0.05}],
+    });
+    let (status, e) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{e}");
+    assert_eq!(e["blocking_constraints"], json!([0]));
+    let psi = fk["arm_angle"].as_f64().unwrap();
+    let detail = e["detail"].as_str().unwrap();
+    assert!(
+        detail.contains(&format!("arm angle {psi:.6} rad")),
+        "{detail}"
+    );
+}

@@ -3,7 +3,6 @@
 
 use super::band::{Band, blocking, locate_closure};
 use super::error::PlanError;
-use super::request::ArmAngleStrategy;
 use super::sample::Sample;
 use super::strategies::Failure;
 use crate::kinematics::{Configuration, ElbowConstraints, JointLimits};
@@ -18,7 +17,6 @@ pub(crate) fn explain(
     limits: &JointLimits,
     constraints: &ElbowConstraints,
     ss: &[f64],
-    strategy: ArmAngleStrategy,
 ) -> PlanError {
     let first_waypoint = |s: f64| {
         ss.iter()
@@ -33,22 +31,17 @@ pub(crate) fn explain(
     match failure {
         Failure::Fixed {
             waypoint,
+            arm_angle,
             joints,
             constraints,
-        } => {
-            let arm_angle = match strategy {
-                ArmAngleStrategy::Fixed(v) | ArmAngleStrategy::Continuous { start: Some(v) } => v,
-                _ => f64::NAN,
-            };
-            PlanError::FixedArmAngleInfeasible {
-                waypoint,
-                s: ss[waypoint],
-                arm_angle,
-                joints,
-                constraints,
-                configuration,
-            }
-        }
+        } => PlanError::FixedArmAngleInfeasible {
+            waypoint,
+            s: ss[waypoint],
+            arm_angle,
+            joints,
+            constraints,
+            configuration,
+        },
         Failure::Goal => PlanError::GoalArmAngleUnreachable {
             waypoint: ss.len() - 1,
             s: 1.0,

@@ -334,7 +334,6 @@ fn plan_part(
             band_limits,
             &req.elbow_constraints,
             ss,
-            req.strategy,
         ));
     };
     check(cancel)?;

@@ -76,6 +76,8 @@ pub(crate) enum Failure {
     /// A fixed arm angle leaves the limits, or violates constraints, at `waypoint`.
     Fixed {
         waypoint: usize,
+        /// The arm angle held there (the strategy's value, or a given end's).
+        arm_angle: f64,
         joints: Vec<usize>,
         constraints: Vec<usize>,
     },
@@ -157,6 +159,7 @@ pub(crate) fn fixed<'a>(cx: &Context<'_>, c: Configuration, value: f64) -> Attem
         if let Some((joints, constraints)) = cx.violations(&sample, value, &q) {
             return Err(Failure::Fixed {
                 waypoint: k,
+                arm_angle: value,
                 joints,
                 constraints,
             });
@@ -538,6 +541,7 @@ pub(crate) fn continuous<'a>(
             if let Some((joints, constraints)) = cx.violations(&sample, v, &sample.ik.solve(v, c)) {
                 return Ok(Err(Failure::Fixed {
                     waypoint: k,
+                    arm_angle: v,
                     joints,
                     constraints,
                 }));
