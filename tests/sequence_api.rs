@@ -428,3 +428,33 @@ async fn start_joints_inside_a_constraint_name_their_arm_angle() {
         "{detail}"
     );
 }
+
+/// A blend radius with no LIN or CIRC after it is ignored, and the answer says so.
+#[tokio::test]
+async fn a_blend_radius_without_a_segment_to_blend_into_is_a_warning() {
+    let base = start_server().await;
+    let (p, q) = home_pose(&base).await;
+    let body = json!({
+        "start": {"joints": HOME},
+        "segments": [
+            {"type": "lin", "goal": pose(&p, &q, 0.0, 0.0, -0.1), "blend_radius": 0.02},
+            {"type": "ptp", "goal": {"joints": HOME}},
+            {"type": "lin", "goal": pose(&p, &q, 0.0, 0.0, -0.1), "blend_radius": 0.02},
+        ],
+        "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+    });
+    let (status, plan) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{plan}");
+    let warnings: Vec<&str> = plan["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|w| w.as_str().unwrap())
+        .collect();
+    assert_eq!(warnings.len(), 2, "{warnings:?}");
+    assert!(warnings[0].starts_with("/segments/0/blend_radius: 0.02 m ignored, a PTP follows"));
+    assert!(warnings[1].starts_with("/segments/2/blend_radius: 0.02 m ignored, it is the last"));
+    for s in plan["segments"].as_array().unwrap() {
+        assert!(s["blend"].is_null());
+    }
+}

@@ -410,6 +410,26 @@ impl SequenceRequestDto {
             });
         }
         warnings.extend(circ_warnings);
+        // A blend needs a LIN or CIRC on both sides: say so where one is asked without.
+        for (i, s) in segments.iter().enumerate() {
+            let radius = match s {
+                Segment::Lin { blend_radius, .. } | Segment::Circ { blend_radius, .. } => {
+                    *blend_radius
+                }
+                Segment::Ptp { .. } => None,
+            };
+            let next = segments.get(i + 1);
+            let alone = match next {
+                None => Some("it is the last segment"),
+                Some(Segment::Ptp { .. }) => Some("a PTP follows"),
+                Some(_) => None,
+            };
+            if let (Some(r), Some(why)) = (radius, alone) {
+                warnings.push(format!(
+                    "/segments/{i}/blend_radius: {r} m ignored, {why}: the segment stops at its goal"
+                ));
+            }
+        }
         let elbow_constraints = to_constraints(&self.elbow_constraints, "/elbow_constraints")?;
         let ptp = segments
             .iter()
