@@ -169,22 +169,23 @@ pub fn vec3(v: &Vector3<f64>) -> [f64; 3] {
     [v.x, v.y, v.z]
 }
 
+/// The first coordinate of point `p` (m) past MAX_COORDINATE, as an error at `pointer_at(i)`.
+pub fn far(p: [f64; 3], pointer_at: &dyn Fn(usize) -> String) -> Option<ApiError> {
+    p.iter().position(|x| x.abs() > MAX_COORDINATE).map(|i| {
+        ApiError::invalid(
+            pointer_at(i),
+            format!(
+                "must be within [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}] m, got {:?}",
+                p[i]
+            ),
+        )
+    })
+}
+
 impl PoseIn {
     /// The validated pose; errors point below `at` (e.g. `/pose`).
     pub fn to_pose(&self, at: &str) -> Result<CheckedPose, ApiError> {
         let pointer = |field: &str| format!("{at}/{field}");
-        // A coordinate past the bound, as an error at `pointer_at(i)`.
-        let far = |p: [f64; 3], pointer_at: &dyn Fn(usize) -> String| {
-            p.iter().position(|x| x.abs() > MAX_COORDINATE).map(|i| {
-                ApiError::invalid(
-                    pointer_at(i),
-                    format!(
-                        "must be within [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}] m, got {:?}",
-                        p[i]
-                    ),
-                )
-            })
-        };
         let position_far = self
             .position
             .and_then(|p| far(p, &|i| format!("{}/{i}", pointer("position"))));

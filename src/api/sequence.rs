@@ -23,7 +23,7 @@ use super::formats::{
     CSV_BYTES_PER_WAYPOINT, CSV_HEADER, JointTrajectory, JointTrajectoryPoint, csv_fields,
     text_csv, wants_csv,
 };
-use super::pose::{MAX_COORDINATE, PoseIn};
+use super::pose::{MAX_COORDINATE, PoseIn, far};
 use super::robot::RobotDto;
 use super::schemas::{
     accelerations_schema, jerk_limits_schema, jerks_schema, numbers_schema, velocities_schema,
@@ -379,17 +379,11 @@ impl SequenceRequestDto {
                 } => {
                     let pose = goal.to_pose(&format!("{at}/goal"))?;
                     circ_warnings.extend(pose.warning.as_ref().map(|w| format!("{at}/goal: {w}")));
-                    let point = |p: &[f64; 3], member: &str| {
-                        match p.iter().position(|x| x.abs() > MAX_COORDINATE) {
-                            Some(k) => Err(ApiError::invalid(
-                                format!("{at}/{member}/{k}"),
-                                format!(
-                                    "must be within [-{MAX_COORDINATE:e}, {MAX_COORDINATE:e}] m, got {:?}",
-                                    p[k]
-                                ),
-                            )),
-                            None => Ok(nalgebra::Vector3::from(*p)),
-                        }
+                    let point = |p: &[f64; 3], member: &str| match far(*p, &|k| {
+                        format!("{at}/{member}/{k}")
+                    }) {
+                        Some(e) => Err(e),
+                        None => Ok(nalgebra::Vector3::from(*p)),
                     };
                     let through = match (interim, center) {
                         (Some(p), None) => ArcThrough::Interim(point(p, "interim")?),
@@ -600,34 +594,46 @@ impl From<SequenceError> for ApiError {
     }
 }
 
-/// What a partial plan warns of: where the sequence fails and how far the plan goes.
-pub fn partial_warning(plan: &SequencePlan) -> Option<String> {
-    plan.failure.as_ref().map(|e| {
+/// The answer's warnings: those of the input conversion, and a partial plan's (where the
+/// sequence fails and how far the plan goes); None if there are none.
+pub fn plan_warnings(plan: &SequencePlan, mut warnings_in: Vec<String>) -> Option<Vec<String>> {
+    warnings_in.extend(plan.failure.as_ref().map(|e| {
         format!(
             "partial plan: {e}; the plan goes to fraction {:.6} and stops there at rest",
             plan.fraction
         )
-    })
+    }));
+    warnings(warnings_in)
+}
+
+impl From<&SequencePlan> for SequenceSummaryDto {
+    fn from(plan: &SequencePlan) -> Self {
+        SequenceSummaryDto {
+            summary: SummaryDto::from(&plan.summary),
+            max_joint_jerk: plan.max_joint_jerk,
+        }
+    }
+}
+
+/// Each segment's summary.
+pub fn segments(plan: &SequencePlan) -> Vec<SegmentSummaryDto> {
+    plan.segments.iter().map(SegmentSummaryDto::from).collect()
 }
 
 /// The plan as the API's response.
 pub fn response(
     plan: SequencePlan,
     joint_names: [String; 7],
-    mut warnings_in: Vec<String>,
+    warnings_in: Vec<String>,
 ) -> SequenceResponse {
     let failure = plan.failure.clone().map(|e| ApiError::from(e).problem());
-    warnings_in.extend(partial_warning(&plan));
     SequenceResponse {
         joint_names,
         configuration: plan.configuration.into(),
         duration: plan.duration,
-        warnings: warnings(warnings_in),
-        summary: SequenceSummaryDto {
-            summary: SummaryDto::from(&plan.summary),
-            max_joint_jerk: plan.max_joint_jerk,
-        },
-        segments: plan.segments.iter().map(SegmentSummaryDto::from).collect(),
+        warnings: plan_warnings(&plan, warnings_in),
+        summary: SequenceSummaryDto::from(&plan),
+        segments: segments(&plan),
         waypoints: SequenceWaypoints(plan.waypoints),
         fraction: plan.fraction,
         failure,

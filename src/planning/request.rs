@@ -44,6 +44,28 @@ pub enum ArmAngleStrategy {
     Fixed(f64),
 }
 
+impl ArmAngleStrategy {
+    /// The member (below the request: `arm_angle/fraction` or `arm_angle/value`) whose number
+    /// is out of its range, and why; None if both are in range.
+    pub(crate) fn out_of_range(&self) -> Option<(&'static str, String)> {
+        match *self {
+            ArmAngleStrategy::Fraction(f) if !(0.0..=1.0).contains(&f) => Some((
+                "arm_angle/fraction",
+                format!("must be within [0, 1], got {f:?}"),
+            )),
+            ArmAngleStrategy::Fixed(v) | ArmAngleStrategy::Continuous { start: Some(v) }
+                if !(-PI..=PI).contains(&v) =>
+            {
+                Some((
+                    "arm_angle/value",
+                    format!("must be within [-pi, pi], got {v:?}"),
+                ))
+            }
+            _ => None,
+        }
+    }
+}
+
 impl Default for ArmAngleStrategy {
     /// Continuous, its start free.
     fn default() -> Self {
@@ -289,22 +311,8 @@ impl LineRequest {
                     .to_string(),
             );
         }
-        match self.strategy {
-            ArmAngleStrategy::Fraction(f) if !(0.0..=1.0).contains(&f) => {
-                return invalid(
-                    "arm_angle/fraction",
-                    format!("must be within [0, 1], got {f:?}"),
-                );
-            }
-            ArmAngleStrategy::Fixed(v) | ArmAngleStrategy::Continuous { start: Some(v) }
-                if !(-PI..=PI).contains(&v) =>
-            {
-                return invalid(
-                    "arm_angle/value",
-                    format!("must be within [-pi, pi], got {v:?}"),
-                );
-            }
-            _ => {}
+        if let Some((what, detail)) = self.strategy.out_of_range() {
+            return invalid(what, detail);
         }
         self.speed.validate().map_err(|e| match e {
             PlanError::Invalid { what, detail } => PlanError::Invalid {

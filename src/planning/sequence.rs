@@ -10,7 +10,7 @@
 //! sample count the first finds: [`time_sequence`] plans each segment's path on a grid and
 //! times it; [`sample_sequence`] samples the timed paths.
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::TAU;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
@@ -525,22 +525,8 @@ impl SequenceRequest {
                 ),
             );
         }
-        match self.arm_angle {
-            ArmAngleStrategy::Fraction(f) if !(0.0..=1.0).contains(&f) => {
-                return invalid(
-                    "arm_angle/fraction",
-                    format!("must be within [0, 1], got {f:?}"),
-                );
-            }
-            ArmAngleStrategy::Fixed(v) | ArmAngleStrategy::Continuous { start: Some(v) }
-                if !(-PI..=PI).contains(&v) =>
-            {
-                return invalid(
-                    "arm_angle/value",
-                    format!("must be within [-pi, pi], got {v:?}"),
-                );
-            }
-            _ => {}
+        if let Some((what, detail)) = self.arm_angle.out_of_range() {
+            return invalid(what, detail);
         }
         for (i, segment) in self.segments.iter().enumerate() {
             if let Some(r) = segment.blend_radius() {
@@ -1064,10 +1050,7 @@ fn time_run(
         let why = located_on(&legs, why);
         // The plan stops at rest in the leg it reaches (inside its blend, if it gets that far:
         // the blend stays in its summary), and the legs after it are not reached.
-        let reached = legs
-            .iter()
-            .position(|l| reach <= l.end)
-            .unwrap_or(legs.len() - 1);
+        let reached = leg_index(&legs, reach);
         legs.truncate(reached + 1);
         let leg_start = reached.checked_sub(1).map_or(0.0, |k| legs[k].end);
         let leg = &mut legs[reached];
@@ -1125,10 +1108,14 @@ fn time_run(
 
 /// The segment of `legs` (a timed path's) at its s: the first that ends at or after it.
 fn leg_at(legs: &[LegSpan], s: f64) -> usize {
+    legs[leg_index(legs, s)].segment
+}
+
+/// The index in `legs` of the leg at s: the first that ends at or after it (else the last).
+fn leg_index(legs: &[LegSpan], s: f64) -> usize {
     legs.iter()
-        .find(|l| s <= l.end)
-        .unwrap_or(&legs[legs.len() - 1])
-        .segment
+        .position(|l| s <= l.end)
+        .unwrap_or(legs.len() - 1)
 }
 
 /// A path's line planner failure, located on the segment where it happens (its first if the

@@ -4,14 +4,9 @@
 
 use super::super::AppState;
 use super::super::budget::Reservation;
-use super::super::dto::warnings;
 use super::super::error::{ApiError, Problem};
-use super::super::sequence::{
-    self, PreparedSequence, SegmentSummaryDto, SequenceRequestDto, SequenceSummaryDto,
-};
-use super::super::trajectories::{
-    self, LineRequestDto, PlanFormat, SummaryDto, WaypointDto, failure, summary,
-};
+use super::super::sequence::{self, PreparedSequence, SequenceRequestDto, SequenceSummaryDto};
+use super::super::trajectories::{self, LineRequestDto, PlanFormat, WaypointDto, failure, summary};
 use super::messages::{PlanRequest, ServerMessage};
 use crate::planning::SequencePlan;
 
@@ -210,20 +205,16 @@ impl Answer {
                     segments: None,
                 }
             }
-            Answer::Sequence(mut a) => {
+            Answer::Sequence(a) => {
                 let failure = a.failure();
-                a.warnings.extend(sequence::partial_warning(&a.plan));
                 let plan = &a.plan;
                 ServerMessage::Done {
                     id,
-                    summary: SequenceSummaryDto {
-                        summary: SummaryDto::from(&plan.summary),
-                        max_joint_jerk: plan.max_joint_jerk,
-                    },
-                    warnings: warnings(a.warnings),
+                    summary: SequenceSummaryDto::from(plan),
+                    warnings: sequence::plan_warnings(plan, a.warnings),
                     fraction: plan.fraction,
                     failure,
-                    segments: Some(plan.segments.iter().map(SegmentSummaryDto::from).collect()),
+                    segments: Some(sequence::segments(plan)),
                 }
             }
         }
