@@ -14,6 +14,9 @@ use swivel::planning::{
     SequenceRequest, Target, plan_sequence,
 };
 
+mod common;
+use common::assert_sequence_within_limits;
+
 const LIMITS: RateLimits = RateLimits {
     velocity: [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1],
     acceleration: [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0],
@@ -78,51 +81,6 @@ fn blended(sample_time: f64, radius: f64) -> SequenceRequest {
     }
 }
 
-/// Every sample within the limits: the returned velocities and accelerations, and the
-/// central differences of the joints (to 1e-6 relative, as the stopping sequences).
-fn assert_within_limits(plan: &SequencePlan, dt: f64) {
-    let w = &plan.waypoints;
-    for (k, sw) in w.iter().enumerate() {
-        let p = &sw.waypoint;
-        for j in 0..7 {
-            assert!(
-                p.velocities[j].abs() <= LIMITS.velocity[j] * (1.0 + 1e-12),
-                "sample {k} joint {j}: velocity {}",
-                p.velocities[j]
-            );
-            assert!(
-                p.accelerations[j].abs() <= LIMITS.acceleration[j] * (1.0 + 1e-12),
-                "sample {k} joint {j}: acceleration {}",
-                p.accelerations[j]
-            );
-        }
-    }
-    for k in 1..w.len() - 1 {
-        let (a, b, c) = (
-            &w[k - 1].waypoint.joints,
-            &w[k].waypoint.joints,
-            &w[k + 1].waypoint.joints,
-        );
-        for j in 0..7 {
-            let v = (c[j] - a[j]) / (2.0 * dt);
-            let acc = (c[j] - 2.0 * b[j] + a[j]) / (dt * dt);
-            assert!(
-                v.abs() <= LIMITS.velocity[j] * (1.0 + 1e-6),
-                "sample {k} joint {j}: central velocity {v}"
-            );
-            assert!(
-                acc.abs() <= LIMITS.acceleration[j] * (1.0 + 1e-6),
-                "sample {k} joint {j}: central acceleration {acc}"
-            );
-            assert!(
-                (v - w[k].waypoint.velocities[j]).abs() < 0.02,
-                "sample {k} joint {j}: {v} against {}",
-                w[k].waypoint.velocities[j]
-            );
-        }
-    }
-}
-
 fn max_joint_step(plan: &SequencePlan) -> f64 {
     plan.waypoints
         .windows(2)
@@ -136,7 +94,7 @@ fn max_joint_step(plan: &SequencePlan) -> f64 {
 fn a_blended_pick_and_place_respects_every_limit_and_never_stops_in_a_blend() {
     let (dt, radius) = (0.004, 0.05);
     let plan = plan(&blended(dt, radius)).unwrap();
-    assert_within_limits(&plan, dt);
+    assert_sequence_within_limits(&plan, &LIMITS, dt);
     let w = &plan.waypoints;
     assert_eq!(w[0].waypoint.joints, HOME);
     for (k, pair) in w.windows(2).enumerate() {
@@ -301,7 +259,7 @@ fn a_circ_moves_the_tcp_on_the_circle_through_its_interim() {
         Vector3::new(0.3, -0.4, 0.4),
     );
     let plan = plan(&lone_circ(ArcThrough::Interim(m), down(b.x, b.y, b.z))).unwrap();
-    assert_within_limits(&plan, 0.004);
+    assert_sequence_within_limits(&plan, &LIMITS, 0.004);
     let (center, radius) = circumcircle(a, m, b);
     let normal = (m - a).cross(&(b - a)).normalize();
     let mut nearest_interim = f64::INFINITY;
@@ -325,7 +283,7 @@ fn a_circ_about_a_center_takes_the_shorter_arc() {
     let center = Vector3::new(0.5, -0.05, 0.4);
     let goal = down(0.35, -0.05, 0.4);
     let plan = plan(&lone_circ(ArcThrough::Center(center), goal)).unwrap();
-    assert_within_limits(&plan, 0.004);
+    assert_sequence_within_limits(&plan, &LIMITS, 0.004);
     for (k, sw) in plan.waypoints.iter().enumerate() {
         let p = sw.waypoint.pose.position;
         assert!(((p - center).norm() - 0.15).abs() < 1e-6, "sample {k}");
@@ -412,7 +370,7 @@ fn blends_that_do_not_fit_are_refused_on_their_segment() {
     };
     req.segments[1] = arc(0.05);
     let plan = plan(&req).unwrap();
-    assert_within_limits(&plan, 0.004);
+    assert_sequence_within_limits(&plan, &LIMITS, 0.004);
     assert!(plan.segments[0].blend.is_some() && plan.segments[1].blend.is_some());
 }
 

@@ -65,36 +65,10 @@ fn plan(req: &SequenceRequest) -> Result<SequencePlan, SequenceError> {
 }
 
 /// Every sample within the limits (its velocities and accelerations, and the joints' central
-/// differences), and the plan's last sample at rest.
+/// differences), evenly spaced, and the plan's last sample at rest.
 fn assert_within_limits_and_stopped(plan: &SequencePlan) {
+    common::assert_sequence_within_limits(plan, &LIMITS, DT);
     let w = &plan.waypoints;
-    for (k, sw) in w.iter().enumerate() {
-        for j in 0..7 {
-            assert!(sw.waypoint.velocities[j].abs() <= LIMITS.velocity[j] * (1.0 + 1e-12));
-            assert!(
-                sw.waypoint.accelerations[j].abs() <= LIMITS.acceleration[j] * (1.0 + 1e-12),
-                "sample {k} joint {j}: {}",
-                sw.waypoint.accelerations[j]
-            );
-        }
-    }
-    for k in 1..w.len() - 1 {
-        let (a, b, c) = (
-            &w[k - 1].waypoint.joints,
-            &w[k].waypoint.joints,
-            &w[k + 1].waypoint.joints,
-        );
-        for j in 0..7 {
-            let v = (c[j] - a[j]) / (2.0 * DT);
-            let acc = (c[j] - 2.0 * b[j] + a[j]) / (DT * DT);
-            assert!(v.abs() <= LIMITS.velocity[j] * (1.0 + 1e-6), "{k} {j}: {v}");
-            assert!(
-                acc.abs() <= LIMITS.acceleration[j] * (1.0 + 1e-6),
-                "{k} {j}: {acc}"
-            );
-            assert!((v - w[k].waypoint.velocities[j]).abs() < 0.02, "{k} {j}");
-        }
-    }
     let last = &w[w.len() - 1].waypoint;
     assert!(last.velocities.iter().all(|v| v.abs() < 1e-9), "{last:?}");
     for pair in w.windows(2) {

@@ -14,6 +14,9 @@ use swivel::planning::{
     SequencePlan, SequenceRequest, Target, TimeLaw, plan_robot, plan_sequence,
 };
 
+mod common;
+use common::assert_sequence_within_limits;
+
 const LIMITS: RateLimits = RateLimits {
     velocity: [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1],
     acceleration: [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0],
@@ -72,58 +75,11 @@ fn plan(req: &SequenceRequest) -> Result<SequencePlan, SequenceError> {
     plan_sequence(&robot(), req, &AtomicBool::new(false))
 }
 
-/// Every sample within the limits: the returned velocities and accelerations exactly, and the
-/// central differences of the joints (to 1e-6 relative: the limits hold between samples to
-/// the timing's resolution).
-fn assert_within_limits(plan: &SequencePlan, dt: f64) {
-    let w = &plan.waypoints;
-    for (k, sw) in w.iter().enumerate() {
-        let p = &sw.waypoint;
-        for j in 0..7 {
-            assert!(
-                p.velocities[j].abs() <= LIMITS.velocity[j] * (1.0 + 1e-12),
-                "sample {k} joint {j}: velocity {}",
-                p.velocities[j]
-            );
-            assert!(
-                p.accelerations[j].abs() <= LIMITS.acceleration[j] * (1.0 + 1e-12),
-                "sample {k} joint {j}: acceleration {}",
-                p.accelerations[j]
-            );
-        }
-    }
-    for k in 1..w.len() - 1 {
-        let (a, b, c) = (
-            &w[k - 1].waypoint.joints,
-            &w[k].waypoint.joints,
-            &w[k + 1].waypoint.joints,
-        );
-        for j in 0..7 {
-            let v = (c[j] - a[j]) / (2.0 * dt);
-            let acc = (c[j] - 2.0 * b[j] + a[j]) / (dt * dt);
-            assert!(
-                v.abs() <= LIMITS.velocity[j] * (1.0 + 1e-6),
-                "sample {k} joint {j}: central velocity {v}"
-            );
-            assert!(
-                acc.abs() <= LIMITS.acceleration[j] * (1.0 + 1e-6),
-                "sample {k} joint {j}: central acceleration {acc}"
-            );
-            // The returned velocity is the derivative of the joints (O(dt^2) off).
-            assert!(
-                (v - w[k].waypoint.velocities[j]).abs() < 0.02,
-                "sample {k} joint {j}: {v} against {}",
-                w[k].waypoint.velocities[j]
-            );
-        }
-    }
-}
-
 #[test]
 fn pick_and_place_respects_every_limit_at_every_sample() {
     let dt = 0.004;
     let plan = plan(&pick_and_place(dt)).unwrap();
-    assert_within_limits(&plan, dt);
+    assert_sequence_within_limits(&plan, &LIMITS, dt);
     let w = &plan.waypoints;
     assert_eq!(w[0].waypoint.joints, HOME);
     // Evenly spaced, strictly increasing times; segments in order, each ending at rest.
@@ -178,7 +134,7 @@ fn doubling_the_sampling_rate_halves_the_joint_steps() {
     let fine = plan(&pick_and_place(0.002)).unwrap();
     let (a, b) = (coarse.summary.max_joint_step, fine.summary.max_joint_step);
     assert!(b < 0.55 * a && b > 0.45 * a, "{a} then {b}");
-    assert_within_limits(&fine, 0.002);
+    assert_sequence_within_limits(&fine, &LIMITS, 0.002);
     // The same motion: the durations agree to the rounding of whole samples.
     assert!((coarse.duration - fine.duration).abs() < 5.0 * 0.004);
 }
@@ -270,7 +226,7 @@ fn a_lin_takes_the_phase_plane_optimum_within_two_percent() {
         allow_partial: false,
     };
     let plan = plan(&req).unwrap();
-    assert_within_limits(&plan, 0.001);
+    assert_sequence_within_limits(&plan, &LIMITS, 0.001);
     let reference = reference_duration(HOME, &goal);
     let optimal = plan.segments[0].optimal_duration;
     assert!(
@@ -308,7 +264,7 @@ fn a_ptp_moves_every_joint_together_in_the_slowest_joints_minimum_time() {
         allow_partial: false,
     };
     let plan = plan(&req).unwrap();
-    assert_within_limits(&plan, 0.004);
+    assert_sequence_within_limits(&plan, &LIMITS, 0.004);
     let w = &plan.waypoints;
     let slowest = (0..7)
         .map(|j| {
@@ -362,7 +318,7 @@ fn a_ptp_to_a_pose_in_another_configuration_gets_there() {
     assert!(dp < 1e-9 && dr < 1e-9, "{dp} {dr}");
     assert_eq!(Configuration::of(&last.joints), wanted);
     assert_eq!(plan.segments[0].configuration, wanted);
-    assert_within_limits(&plan, 0.004);
+    assert_sequence_within_limits(&plan, &LIMITS, 0.004);
 }
 
 #[test]
@@ -455,8 +411,8 @@ fn a_sequence_over_the_shoulder_singularity_stays_continuous_and_within_limits()
     };
     let coarse = plan(&req(0.004)).unwrap();
     let fine = plan(&req(0.002)).unwrap();
-    assert_within_limits(&coarse, 0.004);
-    assert_within_limits(&fine, 0.002);
+    assert_sequence_within_limits(&coarse, &LIMITS, 0.004);
+    assert_sequence_within_limits(&fine, &LIMITS, 0.002);
     let (x, y) = (coarse.summary.max_joint_step, fine.summary.max_joint_step);
     assert!(y < 0.55 * x, "{x} then {y}");
     let robot = robot();

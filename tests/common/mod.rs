@@ -237,3 +237,54 @@ pub async fn next(ws: &mut Socket) -> Value {
         }
     }
 }
+
+/// Every sample of a sequence within `limits`: the returned velocities and accelerations (to
+/// 1e-12 relative), the central differences of the joints over `dt` (to 1e-6: the limits hold
+/// between samples to the timing's resolution), and the returned velocities the derivative of
+/// the joints (O(dt^2) off).
+pub fn assert_sequence_within_limits(
+    plan: &swivel::planning::SequencePlan,
+    limits: &swivel::planning::RateLimits,
+    dt: f64,
+) {
+    let w = &plan.waypoints;
+    for (k, sw) in w.iter().enumerate() {
+        let p = &sw.waypoint;
+        for j in 0..7 {
+            assert!(
+                p.velocities[j].abs() <= limits.velocity[j] * (1.0 + 1e-12),
+                "sample {k} joint {j}: velocity {}",
+                p.velocities[j]
+            );
+            assert!(
+                p.accelerations[j].abs() <= limits.acceleration[j] * (1.0 + 1e-12),
+                "sample {k} joint {j}: acceleration {}",
+                p.accelerations[j]
+            );
+        }
+    }
+    for k in 1..w.len() - 1 {
+        let (a, b, c) = (
+            &w[k - 1].waypoint.joints,
+            &w[k].waypoint.joints,
+            &w[k + 1].waypoint.joints,
+        );
+        for j in 0..7 {
+            let v = (c[j] - a[j]) / (2.0 * dt);
+            let acc = (c[j] - 2.0 * b[j] + a[j]) / (dt * dt);
+            assert!(
+                v.abs() <= limits.velocity[j] * (1.0 + 1e-6),
+                "sample {k} joint {j}: central velocity {v}"
+            );
+            assert!(
+                acc.abs() <= limits.acceleration[j] * (1.0 + 1e-6),
+                "sample {k} joint {j}: central acceleration {acc}"
+            );
+            assert!(
+                (v - w[k].waypoint.velocities[j]).abs() < 0.02,
+                "sample {k} joint {j}: {v} against {}",
+                w[k].waypoint.velocities[j]
+            );
+        }
+    }
+}
