@@ -1216,7 +1216,6 @@ fn joint_waypoint(
     t: f64,
     s: f64,
 ) -> Waypoint {
-    let model = robot.to_model_joints(q);
     let fk = robot.arm_state(q);
     Waypoint {
         index: 0,
@@ -1226,7 +1225,7 @@ fn joint_waypoint(
         // A stretched arm's elbow names no plane; its joint-4 axis does.
         arm_angle: fk
             .arm_angle
-            .or_else(|| arm_plane_angle(robot.model(), &model))
+            .or_else(|| arm_plane_angle(robot.model(), &robot.to_model_joints(q)))
             .unwrap_or(0.0),
         joints: *q,
         elbow: fk.points.elbow,
