@@ -27,6 +27,7 @@ pub mod fk;
 pub mod formats;
 pub mod ik;
 pub mod integers;
+pub mod limits;
 pub mod metrics;
 pub mod openapi;
 pub mod pose;

@@ -9,13 +9,13 @@ use std::f64::consts::PI;
 use super::error::ApiError;
 use super::pose::PoseIn;
 use super::schemas::{
-    acceleration_limits_schema, directions_schema, joints_schema, model_schema, names_schema,
-    offsets_schema, velocity_limits_schema,
+    acceleration_limits_schema, directions_schema, jerk_limits_schema, joints_schema, model_schema,
+    names_schema, offsets_schema, velocity_limits_schema,
 };
 use crate::kinematics::{
     JointLimits, JointMap, LinkLengths, MODELS, Model, Pose, Robot, Sign, SrsRobot, model,
 };
-use crate::planning::SpeedLimits;
+use crate::planning::RobotRates;
 
 /// Longest link accepted (m): beyond it squared distances lose their digits.
 pub const MAX_LINK: f64 = 100.0;
@@ -64,13 +64,19 @@ pub struct RobotDto {
     pub link_lengths: Option<LinkLengthsDto>,
     /// Joint limits (the robot's own angles) replacing the model's.
     pub joint_limits: Option<JointLimitsDto>,
-    /// Largest joint speeds (rad/s, each > 0), used by the trajectory planner. Default: the
-    /// model's (`GET /v1/robots`), none for the LWA.
+    /// Largest joint speeds (rad/s, each > 0): the robot's own, which no plan exceeds (a
+    /// request's `limits` above them are held to them), and the default of
+    /// `limits.joint_velocity`. Default: the model's (`GET /v1/robots`), none for the LWA.
     #[schema(schema_with = velocity_limits_schema)]
     pub joint_velocity_limits: Option<[f64; 7]>,
-    /// Largest joint accelerations (rad/s^2, each > 0), used by the trajectory planner.
+    /// Largest joint accelerations (rad/s^2, each > 0), as `joint_velocity_limits`. Default:
+    /// the model's (the iiwa's), none for the LWA.
     #[schema(schema_with = acceleration_limits_schema)]
     pub joint_acceleration_limits: Option<[f64; 7]>,
+    /// Largest joint jerks (rad/s^3, each > 0), as `joint_velocity_limits`. Default: the
+    /// model's (none for the built-in models).
+    #[schema(schema_with = jerk_limits_schema)]
+    pub joint_jerk_limits: Option<[f64; 7]>,
     /// Per joint 1 (turns as the DH model's joint) or -1 (the other way round), replacing the
     /// model's (the iiwa's joint 4 is -1).
     #[schema(schema_with = directions_schema)]
@@ -113,27 +119,30 @@ impl RobotDto {
         m.joint_names.map(String::from)
     }
 
-    /// The joint speed limits of an optional `robot` member (the model's velocity limits
-    /// unless the request gives its own), checked by the planner's rule (errors point below
-    /// `at`, where the member is).
-    pub fn speed_limits(dto: &Option<RobotDto>, at: &str) -> Result<SpeedLimits, ApiError> {
-        dto.as_ref()
-            .map_or(Ok(SpeedLimits::default()), |d| d.own_speed_limits(at))
+    /// The robot's own joint rate limits of an optional `robot` member (each its own, else
+    /// its model's), checked by the planner's rule (errors point below `at`, where the member
+    /// is).
+    pub fn rates(dto: &Option<RobotDto>, at: &str) -> Result<RobotRates, ApiError> {
+        match dto {
+            Some(d) => d.own_rates(at),
+            None => Ok(model_rates(&MODELS[0])),
+        }
     }
 
-    /// This robot's joint speed limits, as [`RobotDto::speed_limits`].
-    fn own_speed_limits(&self, at: &str) -> Result<SpeedLimits, ApiError> {
-        let model_velocity = self
+    /// This robot's own joint rate limits, as [`RobotDto::rates`].
+    fn own_rates(&self, at: &str) -> Result<RobotRates, ApiError> {
+        let model = self
             .model
             .as_deref()
             .and_then(model)
-            .and_then(|m| m.velocity_limits);
-        let limits = SpeedLimits {
-            velocity: self.joint_velocity_limits.or(model_velocity),
-            acceleration: self.joint_acceleration_limits,
+            .map_or_else(RobotRates::default, model_rates);
+        let rates = RobotRates {
+            velocity: self.joint_velocity_limits.or(model.velocity),
+            acceleration: self.joint_acceleration_limits.or(model.acceleration),
+            jerk: self.joint_jerk_limits.or(model.jerk),
         };
-        limits.validate().map_err(|e| ApiError::from(e).under(at))?;
-        Ok(limits)
+        rates.validate().map_err(|e| ApiError::from(e).under(at))?;
+        Ok(rates)
     }
 
     /// The model this description starts from; errors point below `at`.
@@ -150,7 +159,7 @@ impl RobotDto {
 
     /// The validated robot; errors point below `at`.
     pub fn to_robot(&self, at: &str) -> Result<Robot, ApiError> {
-        self.own_speed_limits(at)?;
+        self.own_rates(at)?;
         let base_model = self.base_model(at)?;
         let mut links = base_model.links;
         if let Some(l) = &self.link_lengths {
@@ -237,6 +246,15 @@ impl RobotDto {
     }
 }
 
+/// A built-in model's own joint rate limits.
+fn model_rates(m: &Model) -> RobotRates {
+    RobotRates {
+        velocity: m.velocity_limits,
+        acceleration: m.acceleration_limits,
+        jerk: m.jerk_limits,
+    }
+}
+
 /// Longest joint name accepted (characters).
 pub const MAX_NAME: usize = 64;
 
@@ -261,6 +279,12 @@ pub struct RobotOut {
     /// Largest joint speeds (rad/s), the default of `robot.joint_velocity_limits`; null when
     /// the model has none.
     pub joint_velocity_limits: Option<[f64; 7]>,
+    /// Largest joint accelerations (rad/s^2), the default of
+    /// `robot.joint_acceleration_limits`; null when the model has none.
+    pub joint_acceleration_limits: Option<[f64; 7]>,
+    /// Largest joint jerks (rad/s^3), the default of `robot.joint_jerk_limits`; null when the
+    /// model has none.
+    pub joint_jerk_limits: Option<[f64; 7]>,
 }
 
 /// Link lengths in a response (m).
@@ -301,6 +325,8 @@ impl From<&Model> for RobotOut {
             joint_offsets: [0.0; 7],
             joint_names: r.joint_names.map(String::from),
             joint_velocity_limits: r.velocity_limits,
+            joint_acceleration_limits: r.acceleration_limits,
+            joint_jerk_limits: r.jerk_limits,
         }
     }
 }

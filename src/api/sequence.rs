@@ -23,20 +23,19 @@ use super::formats::{
     CSV_BYTES_PER_WAYPOINT, CSV_HEADER, JointTrajectory, JointTrajectoryPoint, csv_fields,
     text_csv, wants_csv,
 };
+use super::limits::{LimitsDto, resolve};
 use super::pose::{MAX_COORDINATE, PoseIn, far};
 use super::robot::RobotDto;
-use super::schemas::{
-    accelerations_schema, jerk_limits_schema, jerks_schema, numbers_schema, velocities_schema,
-};
+use super::schemas::{jerks_schema, numbers_schema};
 use super::trajectories::{
     ArmAngleDto, LineEnd, LineEndDto, PlanFormat, SummaryDto, WaypointDto, fraction_headers,
     held_until_sent, strategy,
 };
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
-    ArcThrough, CartesianLimits, DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind,
-    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target,
-    sample_sequence, time_sequence,
+    ArcThrough, DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind, SegmentSummary,
+    SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target, sample_sequence,
+    time_sequence,
 };
 
 /// One segment of a sequence, by its `type`.
@@ -102,34 +101,6 @@ fn center_schema() -> utoipa::openapi::Array {
         MAX_COORDINATE,
         "The circle's center [x, y, z] (m, world).",
     )
-}
-
-/// Joint velocity, acceleration and jerk limits of the sequence, and the TCP's.
-#[derive(Debug, Clone, Default, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
-pub struct LimitsDto {
-    /// Largest |dq/dt| per joint (rad/s). Default: the robot's `joint_velocity_limits`, or its
-    /// model's.
-    #[schema(schema_with = velocities_schema)]
-    pub joint_velocity: Option<[f64; 7]>,
-    /// Largest |d2q/dt2| per joint (rad/s^2). Default: the robot's
-    /// `joint_acceleration_limits`; required if it has none.
-    #[schema(schema_with = accelerations_schema)]
-    pub joint_acceleration: Option<[f64; 7]>,
-    /// Largest |d3q/dt3| per joint (rad/s^3), within [1e-6, 1e6]. Given, PTP segments move
-    /// on the time-optimal jerk-limited profile of their joint-space straight line, and LIN
-    /// segments on their time-optimal timing smoothed (a moving average of s(t)) and slowed
-    /// down until the jerk holds too. Default: no jerk limit.
-    #[schema(schema_with = jerk_limits_schema)]
-    pub joint_jerk: Option<[f64; 7]>,
-    /// Largest TCP speed (m/s), within [1e-6, 1e6]: a LIN's timing is time-optimal under it,
-    /// a PTP is slowed down uniformly until its TCP keeps it. Default: none.
-    #[schema(minimum = 1e-6, maximum = 1e6)]
-    pub cartesian_velocity: Option<f64>,
-    /// Largest TCP acceleration (m/s^2), within [1e-6, 1e6], as `cartesian_velocity` (on a
-    /// LIN the conservative |p'| |s''| + |p''| s'^2, exact on a straight line). Default: none.
-    #[schema(minimum = 1e-6, maximum = 1e6)]
-    pub cartesian_acceleration: Option<f64>,
 }
 
 /// Figures of merit of a sequence: the line endpoint's, and the jerk under a jerk limit.
@@ -328,21 +299,19 @@ impl SequenceRequestDto {
             None => Robot::from(SrsRobot::LWA),
             Some(r) => r.to_robot("/robot")?,
         };
-        let own = RobotDto::speed_limits(&self.robot, "/robot")?;
-        let limits = self.limits.clone().unwrap_or_default();
-        let velocity = limits.joint_velocity.or(own.velocity).ok_or_else(|| {
+        let resolved = resolve(&self.limits, &self.robot, "")?;
+        let need = |what: &str| {
             ApiError::invalid(
-                "/limits/joint_velocity",
-                "a time-optimal plan needs joint velocity limits: give them here or as the robot's joint_velocity_limits",
+                format!("/limits/joint_{what}"),
+                format!(
+                    "a time-optimal plan needs joint {what} limits: give them here or as the robot's joint_{what}_limits"
+                ),
             )
-        })?;
-        let acceleration = limits.joint_acceleration.or(own.acceleration).ok_or_else(|| {
-            ApiError::invalid(
-                "/limits/joint_acceleration",
-                "a time-optimal plan needs joint acceleration limits: give them here or as the robot's joint_acceleration_limits",
-            )
-        })?;
-        let mut warnings = Vec::new();
+        };
+        let limits = resolved.limits;
+        let velocity = limits.velocity.ok_or_else(|| need("velocity"))?;
+        let acceleration = limits.acceleration.ok_or_else(|| need("acceleration"))?;
+        let mut warnings = resolved.warnings;
         let mut target = |end: &LineEndDto, at: &str| -> Result<Target, ApiError> {
             Ok(match end.resolve(at)? {
                 LineEnd::Pose(p) => {
@@ -447,11 +416,8 @@ impl SequenceRequestDto {
                 velocity,
                 acceleration,
             },
-            jerk: limits.joint_jerk,
-            cartesian: CartesianLimits {
-                velocity: limits.cartesian_velocity,
-                acceleration: limits.cartesian_acceleration,
-            },
+            jerk: limits.jerk,
+            cartesian: limits.cartesian,
             sample_time: self.sample_time.unwrap_or(DEFAULT_SAMPLE_TIME),
             elbow_constraints,
             arm_angle: self

@@ -21,6 +21,7 @@ use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem};
 use super::formats;
+use super::limits::{LimitsDto, resolve};
 use super::pose::{PoseIn, QuaternionDto, vec3};
 use super::robot::RobotDto;
 use super::schemas::{
@@ -29,8 +30,8 @@ use super::schemas::{
 use super::streamed;
 use crate::kinematics::{CheckedPose, Configuration, IntervalSet, Robot};
 use crate::planning::{
-    ArmAngleStrategy, DurationPolicy, LazyPlan, LineRequest, Plan, PlanError, Summary, TimeLaw,
-    Waypoint, plan_robot_lazy,
+    ArmAngleStrategy, DurationPolicy, LazyPlan, Limits, LineRequest, Plan, PlanError, Requested,
+    Resolved, SpeedLimits, Summary, TimeLaw, Waypoint, plan_robot_lazy,
 };
 
 /// s(t): `trapezoidal` (default; cruise at 1.5 times the average speed), `quintic` or `linear`.
@@ -43,6 +44,11 @@ pub enum TimeScaling {
     Quintic,
     /// s = t / duration.
     Linear,
+    /// The fastest timing along the path under `limits` (joints' velocity, acceleration and
+    /// jerk, the TCP's): the line planned and timed as a sequence of one LIN, its waypoints
+    /// evenly spaced in time over that duration (`duration` and `duration_policy` do not
+    /// apply).
+    TimeOptimal,
 }
 
 /// What to do when joint speed limits need more time: `stretch` (default) or `strict`.
@@ -204,8 +210,14 @@ pub struct LineRequestDto {
     pub configuration: Option<ConfigurationDto>,
     /// The arm-angle strategy (default continuous).
     pub arm_angle: Option<ArmAngleDto>,
-    /// The robot, with optional `joint_velocity_limits` and `joint_acceleration_limits`.
+    /// The robot (default lwa); its `joint_velocity_limits`, `joint_acceleration_limits` and
+    /// `joint_jerk_limits` (or its model's) are the ceilings of `limits` and their defaults.
     pub robot: Option<RobotDto>,
+    /// The joints' and the TCP's limits, as on the sequence endpoint: held to the robot's own.
+    /// The thesis' time laws (`trapezoidal`, `quintic`, `linear`) keep the joints' velocity and
+    /// acceleration limits by stretching the duration; the jerk and TCP limits are kept by
+    /// `time_optimal` only.
+    pub limits: Option<LimitsDto>,
     /// Extra per-waypoint members.
     pub include: Option<Vec<Include>>,
     /// `plan` (default) or `joint_trajectory` (REST only; `Accept: text/csv` answers CSV).
@@ -405,7 +417,6 @@ impl LineRequestDto {
             None => Robot::from(crate::kinematics::SrsRobot::LWA),
             Some(r) => r.to_robot(&format!("{at}/robot"))?,
         };
-        let speed = RobotDto::speed_limits(&self.robot, &format!("{at}/robot"))?;
         let start = self.start.resolve(&format!("{at}/start"))?;
         let goal = self.goal.resolve(&format!("{at}/goal"))?;
         let mut warnings = Vec::new();
@@ -431,11 +442,23 @@ impl LineRequestDto {
             request.goal_joints = Some(q);
         }
         request.waypoints = waypoints;
-        request.time_law = match self.time_scaling.unwrap_or(TimeScaling::Trapezoidal) {
-            TimeScaling::Trapezoidal => TimeLaw::Trapezoidal,
+        let scaling = self.time_scaling.unwrap_or(TimeScaling::Trapezoidal);
+        let Resolved {
+            limits,
+            requested,
+            warnings: held,
+        } = resolve(&self.limits, &self.robot, at)?;
+        warnings.extend(held);
+        request.time_law = match scaling {
+            TimeScaling::Trapezoidal | TimeScaling::TimeOptimal => TimeLaw::Trapezoidal,
             TimeScaling::Quintic => TimeLaw::Quintic,
             TimeScaling::Linear => TimeLaw::Linear,
         };
+        if scaling == TimeScaling::TimeOptimal {
+            request.optimal = Some(limits);
+        } else {
+            request.speed = law_limits(&limits, requested, request.time_law, at, &mut warnings)?;
+        }
         request.duration = self.duration;
         request.duration_policy = match self.duration_policy.unwrap_or(DurationPolicyDto::Stretch) {
             DurationPolicyDto::Stretch => DurationPolicy::Stretch,
@@ -446,7 +469,6 @@ impl LineRequestDto {
             .map(|c| c.to_configuration(&format!("{at}/configuration")))
             .transpose()?;
         request.strategy = strategy;
-        request.speed = speed;
         request.allow_partial = self.allow_partial.unwrap_or(false);
         request.elbow_constraints =
             to_constraints(&self.elbow_constraints, &format!("{at}/elbow_constraints"))?;
@@ -466,6 +488,62 @@ impl LineRequestDto {
             warnings,
         })
     }
+}
+
+/// The joint limits a thesis time law keeps (velocity and acceleration, by stretching the
+/// duration), from the limits in force: a jerk or TCP limit the request asks for is refused
+/// (only `time_optimal` keeps them), the robot's own jerk limit is said not to be kept, and
+/// under `linear`, whose velocity steps at its ends are unbounded accelerations, an
+/// acceleration limit the request asks for is refused and the robot's own is said not to be
+/// kept (pointers below `at`).
+fn law_limits(
+    limits: &Limits,
+    requested: Requested,
+    law: TimeLaw,
+    at: &str,
+    warnings: &mut Vec<String>,
+) -> Result<SpeedLimits, ApiError> {
+    let only_optimal = |member: &str, what: &str| {
+        ApiError::invalid(
+            format!("{at}/limits/{member}"),
+            format!(
+                "{what} is kept by `time_scaling: time_optimal` only (the thesis' time laws are stretched to the joints' velocity and acceleration limits)"
+            ),
+        )
+    };
+    if limits.cartesian.velocity.is_some() {
+        return Err(only_optimal("cartesian_velocity", "a TCP speed limit"));
+    }
+    if limits.cartesian.acceleration.is_some() {
+        return Err(only_optimal(
+            "cartesian_acceleration",
+            "a TCP acceleration limit",
+        ));
+    }
+    if limits.jerk.is_some() {
+        if requested.jerk {
+            return Err(only_optimal("joint_jerk", "a jerk limit"));
+        }
+        warnings.push(
+            "the robot's joint_jerk_limits are not kept by this time law: use `time_scaling: time_optimal` to keep them"
+                .into(),
+        );
+    }
+    let mut acceleration = limits.acceleration;
+    if !law.starts_at_rest() && acceleration.is_some() {
+        if requested.acceleration {
+            return Err(ApiError::invalid(
+                format!("{at}/time_scaling"),
+                "the linear time law starts and stops with a velocity step, an unbounded acceleration: it cannot respect limits.joint_acceleration (use trapezoidal, quintic or time_optimal)",
+            ));
+        }
+        // The planner's own warning says the ends' accelerations are unbounded.
+        acceleration = None;
+    }
+    Ok(SpeedLimits {
+        velocity: limits.velocity,
+        acceleration,
+    })
 }
 
 pub(super) fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, ApiError> {

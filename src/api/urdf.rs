@@ -211,6 +211,7 @@ fn description(srs: &SrsChain) -> RobotDto {
         }),
         joint_velocity_limits: srs.velocity_limits,
         joint_acceleration_limits: None,
+        joint_jerk_limits: None,
         joint_directions: Some(srs.joints.directions.map(Sign::value)),
         joint_offsets: Some(srs.joints.offsets),
         joint_names: Some(srs.names.clone()),

@@ -1,5 +1,5 @@
 //! The robot models known by name: the arms of the thesis and the KUKA LBR iiwa 7 and 14, with
-//! the controller's own joint angles, names and speed limits.
+//! the controller's own joint angles, names, speed and acceleration limits.
 
 use std::f64::consts::PI;
 
@@ -24,6 +24,11 @@ pub struct Model {
     pub joint_names: [&'static str; 7],
     /// Its largest joint speeds (rad/s), the default of a request's velocity limits.
     pub velocity_limits: Option<Joints>,
+    /// Its largest joint accelerations (rad/s^2), the default of a request's acceleration
+    /// limits and their ceiling.
+    pub acceleration_limits: Option<Joints>,
+    /// Its largest joint jerks (rad/s^3), the default of a request's jerk limits.
+    pub jerk_limits: Option<Joints>,
 }
 
 impl Model {
@@ -86,6 +91,13 @@ const IIWA_DIRECTIONS: [Sign; 7] = [
     Sign::Positive,
 ];
 
+/// The iiwa's joint accelerations (rad/s^2): KUKA publishes none. These are the values of a
+/// well-known public configuration of the arm, the MoveIt configurations of the LBR FRI ROS 2
+/// stack (lbr_fri_ros2_stack, `lbr_moveit_config/iiwa7_moveit_config` and
+/// `iiwa14_moveit_config`, `config/joint_limits.yaml`: 10 rad/s^2 on every joint), whose speeds
+/// are the ones below. A user who knows their arm's payload should set their own.
+const IIWA_ACCELERATIONS: Joints = [10.0; 7];
+
 const IIWA_NAMES: [&str; 7] = ["A1", "A2", "A3", "A4", "A5", "A6", "A7"];
 const LWA_NAMES: [&str; 7] = [
     "joint_1", "joint_2", "joint_3", "joint_4", "joint_5", "joint_6", "joint_7",
@@ -101,6 +113,8 @@ pub const MODELS: [Model; 4] = [
         directions: [Sign::Positive; 7],
         joint_names: LWA_NAMES,
         velocity_limits: None,
+        acceleration_limits: None,
+        jerk_limits: None,
     },
     Model {
         name: "lwa-strict",
@@ -110,6 +124,8 @@ pub const MODELS: [Model; 4] = [
         directions: [Sign::Positive; 7],
         joint_names: LWA_NAMES,
         velocity_limits: None,
+        acceleration_limits: None,
+        jerk_limits: None,
     },
     Model {
         name: "iiwa7",
@@ -124,6 +140,8 @@ pub const MODELS: [Model; 4] = [
         directions: IIWA_DIRECTIONS,
         joint_names: IIWA_NAMES,
         velocity_limits: Some(speeds([98.0, 98.0, 100.0, 130.0, 140.0, 180.0, 180.0])),
+        acceleration_limits: Some(IIWA_ACCELERATIONS),
+        jerk_limits: None,
     },
     Model {
         name: "iiwa14",
@@ -138,6 +156,8 @@ pub const MODELS: [Model; 4] = [
         directions: IIWA_DIRECTIONS,
         joint_names: IIWA_NAMES,
         velocity_limits: Some(speeds([85.0, 85.0, 100.0, 75.0, 130.0, 135.0, 135.0])),
+        acceleration_limits: Some(IIWA_ACCELERATIONS),
+        jerk_limits: None,
     },
 ];
 

@@ -3,6 +3,7 @@
 //! jump, and a time law that slows down to respect joint speed limits. Uses
 //! [`crate::kinematics`]; no web.
 //!
+//! - `limits`: the limits a plan keeps, a request's held to its robot's own ([`Limits`]).
 //! - `request`: what a plan is asked for ([`LineRequest`], strategies, policies) and its checks.
 //! - `path`: the TCP's path: the line (linear position, slerp orientation) or a curve.
 //! - `curve`: arcs and chains of lines and arcs joined by blends, by arc length.
@@ -18,6 +19,7 @@
 //! - `explain`: why no plan exists.
 //! - `plan`: the plan's types (a [`LazyPlan`] builds its waypoints when asked for), its timing
 //!   and figures of merit.
+//! - `optimal`: a time-optimal line, planned and timed as a sequence of one LIN.
 //! - `line`: the planner, on the DH model and the flange.
 //! - `robot`: plans for a [`crate::kinematics::Robot`]: its TCP line in the world, its joints.
 //! - `ptp`: synchronised point-to-point joint moves (trapezoids, or the jerk-limited double S).
@@ -32,7 +34,9 @@ mod curve;
 mod error;
 mod explain;
 mod joint_path;
+mod limits;
 mod line;
+mod optimal;
 mod path;
 mod plan;
 mod ptp;
@@ -50,6 +54,7 @@ mod topp;
 pub use continuity::JUMP_TOLERANCE;
 pub use curve::{ArcThrough, BlendSpan, CIRCLE_TOLERANCE, Curve, CurveError, Leg, Shape};
 pub use error::PlanError;
+pub use limits::{Limits, LimitsRequest, Requested, Resolved, RobotRates};
 pub use line::plan_line;
 pub use path::LinePath;
 pub use plan::{LazyPlan, Plan, SEED_BYTES, Summary, Waypoint};

@@ -164,6 +164,15 @@ struct Seed {
     elbow: Vector3<f64>,
 }
 
+/// CHUNK waypoints' worth (the last chunk fewer) of what a [`LazyPlan`] builds them from: their
+/// seeds, or the waypoints themselves where another planner built them (a time-optimal line's,
+/// sampled by the sequence planner, in the robot's terms already).
+#[derive(Debug, Clone)]
+enum Chunk {
+    Seeds(Box<[Seed]>),
+    Built(Box<[Waypoint]>),
+}
+
 /// What the waypoints of a [`LazyPlan`] are built from.
 #[derive(Debug, Clone)]
 struct Source {
@@ -174,7 +183,7 @@ struct Source {
     /// How many waypoints.
     len: usize,
     /// The seeds in chunks of CHUNK, from chunk `released` on (those before are given back).
-    chunks: VecDeque<Box<[Seed]>>,
+    chunks: VecDeque<Chunk>,
     released: usize,
     /// The joints the first and the last waypoint have exactly (given joints, the model's).
     model_ends: [Option<Joints>; 2],
@@ -223,7 +232,7 @@ impl Source {
             cut(&mut q, from);
             cut(&mut rates, from);
             cut(&mut elbows, from);
-            chunks.push_front(chunk);
+            chunks.push_front(Chunk::Seeds(chunk));
         }
         Source {
             path,
@@ -237,11 +246,19 @@ impl Source {
         }
     }
 
-    fn seed(&self, k: usize) -> &Seed {
+    fn chunk(&self, k: usize) -> &Chunk {
         let chunk = (k / CHUNK)
             .checked_sub(self.released)
             .expect("a waypoint not yet released");
-        &self.chunks[chunk][k % CHUNK]
+        &self.chunks[chunk]
+    }
+
+    /// Waypoint `k`'s seed (None for a waypoint built by another planner).
+    fn seed(&self, k: usize) -> Option<&Seed> {
+        match self.chunk(k) {
+            Chunk::Seeds(seeds) => Some(&seeds[k % CHUNK]),
+            Chunk::Built(_) => None,
+        }
     }
 }
 
@@ -272,7 +289,38 @@ impl LazyPlan {
 
     /// Waypoint `k`'s time (s); `k` not released.
     pub fn t(&self, k: usize) -> f64 {
-        self.source.seed(k).t
+        match self.source.chunk(k) {
+            Chunk::Seeds(seeds) => seeds[k % CHUNK].t,
+            Chunk::Built(built) => built[k % CHUNK].t,
+        }
+    }
+
+    /// A plan whose waypoints another planner has built (in the terms they are answered in):
+    /// `head` without waypoints, and them.
+    pub(crate) fn built(head: Plan, waypoints: Vec<Waypoint>) -> Self {
+        let len = waypoints.len();
+        let mut chunks = VecDeque::with_capacity(len.div_ceil(CHUNK));
+        let mut rest = waypoints.into_iter();
+        loop {
+            let chunk: Box<[Waypoint]> = rest.by_ref().take(CHUNK).collect();
+            if chunk.is_empty() {
+                break;
+            }
+            chunks.push_back(Chunk::Built(chunk));
+        }
+        LazyPlan {
+            head,
+            source: Source {
+                path: LinePath::with_tool(Pose::identity(), Pose::identity(), &Pose::identity()),
+                law: TimeLaw::Linear,
+                duration: 0.0,
+                len,
+                chunks,
+                released: 0,
+                model_ends: [None, None],
+                robot: None,
+            },
+        }
     }
 
     /// Give back the seeds of the waypoints before `k` (whole chunks of them): they can no
@@ -288,7 +336,10 @@ impl LazyPlan {
     /// [`LazyPlan::into_plan`]'s.
     pub fn waypoint(&self, k: usize) -> Waypoint {
         let src = &self.source;
-        let seed = src.seed(k);
+        let seed = match src.chunk(k) {
+            Chunk::Seeds(seeds) => &seeds[k % CHUNK],
+            Chunk::Built(built) => return built[k % CHUNK].clone(),
+        };
         let last = self.len() - 1;
         let end = |ends: &[Option<Joints>; 2]| match k {
             0 => ends[0],
@@ -333,7 +384,10 @@ impl LazyPlan {
 
     /// Waypoint `k`'s joints as the strategy planned them (the model's, before given ends).
     pub(crate) fn planned_joints(&self, k: usize) -> Joints {
-        self.source.seed(k).q
+        self.source
+            .seed(k)
+            .expect("the line planner's own waypoints have seeds")
+            .q
     }
 
     /// The first (`k` = 0) or last waypoint has the model's joints `q` exactly.
@@ -472,9 +526,17 @@ fn tau_rates(law: TimeLaw, tau: f64, r: &Rates) -> TauRates {
     }
 }
 
-/// The shortest duration (s) at which the velocities and accelerations at the waypoints stay
-/// within the request's limits; 0 without limits.
-fn minimum_duration(req: &LineRequest, tau: impl Iterator<Item = TauRates>) -> f64 {
+/// The shortest duration (s) at which the velocities and accelerations at the waypoints (and
+/// the checked times between them) stay within the request's limits, and so do every chord
+/// |q[k+1] - q[k]| / (t[k+1] - t[k]) between two waypoints (the speed a controller
+/// interpolating them runs at, the mean of the path's between them) and every second
+/// difference of three (the mean acceleration a controller sees over them); 0 without limits.
+/// In normalised time a chord scales as 1/T and a second difference as 1/T^2.
+fn minimum_duration(
+    req: &LineRequest,
+    tau: impl Iterator<Item = TauRates>,
+    chords: impl Iterator<Item = (f64, Joints)> + Clone,
+) -> f64 {
     let mut minimum: f64 = 0.0;
     for r in tau {
         if let Some(v) = req.speed.velocity {
@@ -485,6 +547,21 @@ fn minimum_duration(req: &LineRequest, tau: impl Iterator<Item = TauRates>) -> f
         if let Some(a) = req.speed.acceleration {
             for (rate, limit) in r.second.iter().zip(a) {
                 minimum = minimum.max((rate.abs() / limit).sqrt());
+            }
+        }
+    }
+    if let Some(v) = req.speed.velocity {
+        for (dtau, step) in chords.clone() {
+            for (dq, limit) in step.iter().zip(v) {
+                minimum = minimum.max(dq.abs() / (dtau * limit));
+            }
+        }
+    }
+    if let Some(a) = req.speed.acceleration {
+        for ((h0, d0), (h1, d1)) in chords.clone().zip(chords.skip(1)) {
+            for j in 0..7 {
+                let second = 2.0 * (d1[j] / h1 - d0[j] / h0) / (h0 + h1);
+                minimum = minimum.max((second.abs() / a[j]).sqrt());
             }
         }
     }
@@ -522,7 +599,14 @@ impl Finished<'_> {
                 .iter()
                 .map(|(t, r)| tau_rates(req.time_law, *t, r))
         };
-        let minimum = minimum_duration(req, (0..n).map(tau).chain(between()));
+        // Each chord in normalised time: the step between two waypoints over their tau apart.
+        let chords = (1..n).map(|k| {
+            (
+                part.tau(k) - part.tau(k - 1),
+                std::array::from_fn(|j| q[k][j] - q[k - 1][j]),
+            )
+        });
+        let minimum = minimum_duration(req, (0..n).map(tau).chain(between()), chords);
         let limited = req.speed.velocity.is_some() || req.speed.acceleration.is_some();
         let mut warnings = Vec::new();
         let duration = match req.duration {
@@ -562,6 +646,14 @@ impl Finished<'_> {
         for r in between() {
             let (velocity, acceleration) = r.over(duration);
             summary.take_rates(&velocity, &acceleration);
+        }
+        if req.time_law.starts_at_rest() && req.speed.acceleration.is_none() {
+            warnings.push(
+                "no joint acceleration limit bounds this plan: its accelerations are the time \
+                 law's over the duration (give limits.joint_acceleration, or the robot's \
+                 joint_acceleration_limits)"
+                    .to_string(),
+            );
         }
         if !req.time_law.starts_at_rest() {
             warnings.push(

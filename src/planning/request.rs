@@ -5,6 +5,7 @@ use std::sync::Arc;
 
 use super::curve::Curve;
 use super::error::PlanError;
+use super::limits::Limits;
 use super::path::LinePath;
 use super::time_law::TimeLaw;
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, SrsRobot, flange_pose};
@@ -162,6 +163,10 @@ pub struct LineRequest {
     /// The curve the TCP follows from `start` to `goal` (its ends), when not the straight line
     /// between them: an arc, or a chain of lines and arcs joined by blends (a sequence's).
     pub curve: Option<Arc<Curve>>,
+    /// When given, the line is timed time-optimally under these limits, as a sequence of one
+    /// LIN ([`crate::planning::plan_robot`] plans it so), its waypoints evenly spaced in time;
+    /// `time_law`, `duration`, `duration_policy` and `speed` then do not apply.
+    pub optimal: Option<Limits>,
 }
 
 impl LineRequest {
@@ -184,6 +189,7 @@ impl LineRequest {
             elbow_constraints: ElbowConstraints::none(),
             path_parameters: None,
             curve: None,
+            optimal: None,
         }
     }
 
@@ -313,6 +319,35 @@ impl LineRequest {
         }
         if let Some((what, detail)) = self.strategy.out_of_range() {
             return invalid(what, detail);
+        }
+        if self.optimal.is_some() {
+            if self.duration.is_some() {
+                return invalid(
+                    "duration",
+                    "a time-optimal line takes the shortest duration its limits allow: give no duration"
+                        .into(),
+                );
+            }
+            if !matches!(self.strategy, ArmAngleStrategy::Continuous { start: None }) {
+                return invalid(
+                    "arm_angle/strategy",
+                    "a time-optimal line is planned as a sequence's LIN, on the continuous strategy from its start"
+                        .into(),
+                );
+            }
+            if self.configuration.is_some() && self.start_joints.is_none() {
+                return invalid(
+                    "configuration",
+                    "a time-optimal line from a pose chooses its configuration as a sequence's first LIN does: give start joints in the configuration wanted"
+                        .into(),
+                );
+            }
+            if self.path_parameters.is_some() || self.curve.is_some() {
+                return invalid(
+                    "time_scaling",
+                    "a time-optimal line is a straight line sampled evenly in time".into(),
+                );
+            }
         }
         self.speed.validate().map_err(|e| match e {
             PlanError::Invalid { what, detail } => PlanError::Invalid {

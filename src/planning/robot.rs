@@ -6,6 +6,7 @@ use std::sync::atomic::AtomicBool;
 
 use super::error::PlanError;
 use super::line::{outside_limits, plan_line_lazy};
+use super::optimal::plan_time_optimal;
 use super::plan::{LazyPlan, Plan, Waypoint};
 use super::request::LineRequest;
 use crate::kinematics::Robot;
@@ -58,6 +59,10 @@ pub fn plan_robot_lazy(
     req: &LineRequest,
     cancel: &AtomicBool,
 ) -> Result<LazyPlan, PlanError> {
+    if let Some(limits) = &req.optimal {
+        req.validate()?;
+        return plan_time_optimal(robot, req, limits, cancel);
+    }
     let mut model_req = req.clone();
     model_req.start = robot.tcp_in_base(&req.start);
     model_req.goal = robot.tcp_in_base(&req.goal);

@@ -448,9 +448,26 @@ pub struct TimedSequence {
     jerk: Option<Joints>,
     cartesian: CartesianLimits,
     sample_time: f64,
+    /// The number of samples after the first of a sequence of one path sampled evenly over
+    /// its duration (a time-optimal line's waypoints), instead of every `sample_time`.
+    steps: Option<usize>,
 }
 
 impl TimedSequence {
+    /// This sequence of one LIN (or CIRC, or blended run) sampled at `waypoints` (at least 2)
+    /// evenly spaced times over its duration, rather than every `sample_time`.
+    pub(crate) fn evenly(self, waypoints: usize) -> Self {
+        TimedSequence {
+            steps: Some(waypoints.max(2) - 1),
+            ..self
+        }
+    }
+
+    /// Its time-optimal duration (s): the sum of its segments' optima.
+    pub(crate) fn optimal_duration(&self) -> f64 {
+        self.segments.iter().map(Timed::optimal_duration).sum()
+    }
+
     /// How many line waypoints' worth of memory it holds: every path's joint grid and timing,
     /// counted as in [`SequenceRequest::grid_waypoints`]; [`sample_sequence`] holds it besides
     /// its samples.
@@ -929,6 +946,7 @@ pub fn time_sequence(
         jerk: req.jerk,
         cartesian: req.cartesian,
         sample_time: req.sample_time,
+        steps: None,
     };
     let samples = timed.samples();
     if samples > MAX_WAYPOINTS {
@@ -1244,13 +1262,16 @@ struct SampleLimits<'a> {
 }
 
 /// A LIN's (or a blended run's) samples: its grid's joint path at the timing's s every `dt`,
-/// over whole samples, stretched until no sample exceeds a limit (a jerk limit by the change
-/// of the samples' accelerations over `dt`, the TCP's by its rates).
+/// over whole samples (or, with `fixed`, at that many steps over its duration), stretched
+/// until no sample exceeds a limit (a jerk limit by the change of the samples' accelerations
+/// over `dt`, the TCP's by its rates) and no chord between two samples exceeds a joint's
+/// speed limit (what a controller interpolating the samples runs at).
 fn path_samples(
     robot: &Robot,
     timed: &TimedPath,
     limits: &SampleLimits,
     dt: f64,
+    fixed: Option<usize>,
     cancel: &AtomicBool,
 ) -> Result<Samples, SequenceError> {
     let TimedPath {
@@ -1267,7 +1288,10 @@ fn path_samples(
     let mut last_excess = 1.0;
     for attempt in 0..STRETCHES {
         check(cancel)?;
-        let steps = steps(optimal * stretch, dt).max(1);
+        let (steps, dt) = match fixed {
+            Some(n) => (n, optimal * stretch / n as f64),
+            None => (steps(optimal * stretch, dt).max(1), dt),
+        };
         let duration = steps as f64 * dt;
         // Time t of the stretched segment is time t / scale of the optimal timing.
         let scale = duration / optimal;
@@ -1302,6 +1326,9 @@ fn path_samples(
             if limits.cartesian.any() {
                 let tcp = TcpRates::at(limits.tcp, state.s);
                 excess = excess.max(limits.cartesian.excess(&tcp, &state));
+            }
+            if let Some(before) = waypoints.last() {
+                excess = excess.max(limits.rates.chord_excess(&before.joints, &here.joints, dt));
             }
             let w = joint_waypoint(robot, &here.joints, velocities, accelerations, t, s);
             let (dp, dr) = w.pose.distance(&tcp_path.tcp(s));
@@ -1396,7 +1423,7 @@ pub fn sample_sequence(
                         cartesian: &timed.cartesian,
                         tcp: &p.tcp,
                     };
-                    path_samples(robot, p, &limits, dt, cancel)?
+                    path_samples(robot, p, &limits, dt, timed.steps, cancel)?
                 }
             }
         };

@@ -59,6 +59,15 @@ impl RateLimits {
             })
             .fold(0.0, f64::max)
     }
+
+    /// The largest ratio, over the joints, of the chord |b - a| / dt between two samples
+    /// `dt` apart to the velocity limit: the mean speed between them, which a controller
+    /// interpolating the samples runs at.
+    pub fn chord_excess(&self, a: &Joints, b: &Joints, dt: f64) -> f64 {
+        (0..7)
+            .map(|j| (b[j] - a[j]).abs() / dt / self.velocity[j])
+            .fold(0.0, f64::max)
+    }
 }
 
 /// The TCP's rates at one point of the path's grid: the norms of its position's derivatives.

@@ -718,8 +718,11 @@ mod tests {
             None,
         ))
         .unwrap();
-        let (summary, _) = trajectories::summary(answer.plan.head(), Vec::new());
+        let (summary, warnings) = trajectories::summary(answer.plan.head(), Vec::new());
         let summary = serde_json::to_string(&summary).unwrap();
+        // The LWA has no acceleration limits: the plan says so.
+        let warnings =
+            serde_json::to_string(&warnings.expect("the unbounded-acceleration warning")).unwrap();
         s.on_planned(Ok(Answer::Line(answer)), Instant::now());
         let sent: Vec<String> = drain(&mut s, Turn::new())
             .iter()
@@ -731,7 +734,9 @@ mod tests {
         );
         assert_eq!(
             sent[3],
-            format!(r#"{{"type":"done","id":"a","summary":{summary},"fraction":1.0}}"#)
+            format!(
+                r#"{{"type":"done","id":"a","summary":{summary},"warnings":{warnings},"fraction":1.0}}"#
+            )
         );
     }
 }

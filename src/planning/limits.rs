@@ -1,0 +1,277 @@
+//! The limits a plan keeps: what a request asks for (or its robot's own by default), scaled,
+//! and held to what the robot allows, joint by joint. One set of limits for every plan, line or
+//! sequence, checked once.
+
+use super::error::PlanError;
+use super::request::{MAX_RATE, MIN_RATE};
+use super::topp::CartesianLimits;
+use crate::kinematics::Joints;
+
+/// A robot's own joint rate limits: the ceilings no plan exceeds, and the defaults of a
+/// request's limits. Each optional (the thesis' LWA has none; a URDF carries only speeds).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RobotRates {
+    /// Largest |dq/dt| per joint (rad/s).
+    pub velocity: Option<Joints>,
+    /// Largest |d2q/dt2| per joint (rad/s^2).
+    pub acceleration: Option<Joints>,
+    /// Largest |d3q/dt3| per joint (rad/s^3).
+    pub jerk: Option<Joints>,
+}
+
+/// The limits a request asks for: each joint's and the TCP's, every one optional (the robot's
+/// own by default), and factors in (0, 1] that scale the joints' velocity and acceleration
+/// limits in force (MoveIt's and Pilz' `velocity_scaling` and `acceleration_scaling`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct LimitsRequest {
+    /// Largest |dq/dt| per joint (rad/s).
+    pub joint_velocity: Option<Joints>,
+    /// Largest |d2q/dt2| per joint (rad/s^2).
+    pub joint_acceleration: Option<Joints>,
+    /// Largest |d3q/dt3| per joint (rad/s^3).
+    pub joint_jerk: Option<Joints>,
+    /// The TCP's speed and acceleration limits.
+    pub cartesian: CartesianLimits,
+    /// The share of the joint velocity limits a plan may use, in (0, 1].
+    pub velocity_scaling: Option<f64>,
+    /// The share of the joint acceleration limits a plan may use, in (0, 1].
+    pub acceleration_scaling: Option<f64>,
+}
+
+/// The limits in force for one plan: within the robot's own, joint by joint.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Limits {
+    /// Largest |dq/dt| per joint (rad/s), if any.
+    pub velocity: Option<Joints>,
+    /// Largest |d2q/dt2| per joint (rad/s^2), if any.
+    pub acceleration: Option<Joints>,
+    /// Largest |d3q/dt3| per joint (rad/s^3), if any.
+    pub jerk: Option<Joints>,
+    /// The TCP's.
+    pub cartesian: CartesianLimits,
+}
+
+/// Limits resolved for a plan, and what the resolution changed (a request above the robot's
+/// own limits, held to them).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Resolved {
+    /// The limits in force.
+    pub limits: Limits,
+    /// Which of them come from the request (the others are the robot's own, or none).
+    pub requested: Requested,
+    /// What was held to the robot's limits, in words with the joints and numbers.
+    pub warnings: Vec<String>,
+}
+
+/// Which joint limits in force a request asked for itself.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Requested {
+    /// `joint_velocity` (or `velocity_scaling`).
+    pub velocity: bool,
+    /// `joint_acceleration` (or `acceleration_scaling`).
+    pub acceleration: bool,
+    /// `joint_jerk`.
+    pub jerk: bool,
+}
+
+/// `limits` (per joint) within [MIN_RATE, MAX_RATE]; the error names `what/j`.
+fn check_rates(what: &str, limits: Option<Joints>) -> Result<(), PlanError> {
+    let Some(l) = limits else { return Ok(()) };
+    match l.iter().position(|v| !(MIN_RATE..=MAX_RATE).contains(v)) {
+        Some(j) => Err(PlanError::Invalid {
+            what: format!("{what}/{j}"),
+            detail: format!(
+                "must be within [{MIN_RATE:e}, {MAX_RATE:e}], got {:?}",
+                l[j]
+            ),
+        }),
+        None => Ok(()),
+    }
+}
+
+impl RobotRates {
+    /// Check every limit is within [MIN_RATE, MAX_RATE]; the error names the robot
+    /// description's member (`joint_velocity_limits/3`: the fourth joint's).
+    pub fn validate(&self) -> Result<(), PlanError> {
+        check_rates("joint_velocity_limits", self.velocity)?;
+        check_rates("joint_acceleration_limits", self.acceleration)?;
+        check_rates("joint_jerk_limits", self.jerk)
+    }
+}
+
+impl LimitsRequest {
+    /// Check every limit is within [MIN_RATE, MAX_RATE] and each scaling factor within
+    /// (0, 1]; the error names the member below the request's `limits`
+    /// (`limits/joint_velocity/3`).
+    pub fn validate(&self) -> Result<(), PlanError> {
+        check_rates("limits/joint_velocity", self.joint_velocity)?;
+        check_rates("limits/joint_acceleration", self.joint_acceleration)?;
+        check_rates("limits/joint_jerk", self.joint_jerk)?;
+        for (what, limit) in [
+            ("limits/cartesian_velocity", self.cartesian.velocity),
+            ("limits/cartesian_acceleration", self.cartesian.acceleration),
+        ] {
+            if let Some(v) = limit.filter(|v| !(MIN_RATE..=MAX_RATE).contains(v)) {
+                return Err(PlanError::Invalid {
+                    what: what.into(),
+                    detail: format!("must be within [{MIN_RATE:e}, {MAX_RATE:e}], got {v:?}"),
+                });
+            }
+        }
+        for (what, factor) in [
+            ("limits/velocity_scaling", self.velocity_scaling),
+            ("limits/acceleration_scaling", self.acceleration_scaling),
+        ] {
+            if let Some(f) = factor.filter(|f| !(*f > 0.0 && *f <= 1.0)) {
+                return Err(PlanError::Invalid {
+                    what: what.into(),
+                    detail: format!("must be within (0, 1], got {f:?}"),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The limits in force for `robot`: each the request's, held to the robot's own joint by
+    /// joint (with a warning naming the joints), or the robot's own; the joints' velocity and
+    /// acceleration limits then scaled. A scaling factor needs a limit to scale (else the
+    /// error names it).
+    pub fn held_to(&self, robot: &RobotRates) -> Result<Resolved, PlanError> {
+        self.validate()?;
+        let mut warnings = Vec::new();
+        let mut hold = |what: &str, unit: &str, asked: Option<Joints>, own: Option<Joints>| {
+            let (Some(asked), Some(own)) = (asked, own) else {
+                return asked.or(own);
+            };
+            let above: Vec<usize> = (0..7).filter(|&j| asked[j] > own[j]).collect();
+            if !above.is_empty() {
+                let named: Vec<String> = above
+                    .iter()
+                    .map(|&j| format!("joint {} {:.4} > {:.4}", j + 1, asked[j], own[j]))
+                    .collect();
+                warnings.push(format!(
+                    "limits/{what} is above the robot's own limit on {} ({unit}): held to the robot's",
+                    named.join(", ")
+                ));
+            }
+            Some(std::array::from_fn(|j| asked[j].min(own[j])))
+        };
+        let velocity = hold(
+            "joint_velocity",
+            "rad/s",
+            self.joint_velocity,
+            robot.velocity,
+        );
+        let acceleration = hold(
+            "joint_acceleration",
+            "rad/s^2",
+            self.joint_acceleration,
+            robot.acceleration,
+        );
+        let jerk = hold("joint_jerk", "rad/s^3", self.joint_jerk, robot.jerk);
+        let scaled = |what: &str, limits: Option<Joints>, factor: Option<f64>| match factor {
+            None => Ok(limits),
+            Some(f) => match limits {
+                Some(l) => Ok(Some(l.map(|x| x * f))),
+                None => Err(PlanError::Invalid {
+                    what: format!("limits/{what}_scaling"),
+                    detail: format!(
+                        "scales the joint {what} limits, and neither the request nor the robot has any: give limits.joint_{what}"
+                    ),
+                }),
+            },
+        };
+        Ok(Resolved {
+            limits: Limits {
+                velocity: scaled("velocity", velocity, self.velocity_scaling)?,
+                acceleration: scaled("acceleration", acceleration, self.acceleration_scaling)?,
+                jerk,
+                cartesian: self.cartesian,
+            },
+            requested: Requested {
+                velocity: self.joint_velocity.is_some() || self.velocity_scaling.is_some(),
+                acceleration: self.joint_acceleration.is_some()
+                    || self.acceleration_scaling.is_some(),
+                jerk: self.joint_jerk.is_some(),
+            },
+            warnings,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const OWN: Joints = [1.0, 1.0, 2.0, 2.0, 3.0, 3.0, 3.0];
+
+    #[test]
+    fn a_request_above_the_robot_is_held_to_it_joint_by_joint() {
+        let asked = LimitsRequest {
+            joint_velocity: Some([1.5; 7]),
+            ..LimitsRequest::default()
+        };
+        let robot = RobotRates {
+            velocity: Some(OWN),
+            ..RobotRates::default()
+        };
+        let r = asked.held_to(&robot).unwrap();
+        assert_eq!(r.limits.velocity, Some([1.0, 1.0, 1.5, 1.5, 1.5, 1.5, 1.5]));
+        assert_eq!(r.warnings.len(), 1);
+        assert!(r.warnings[0].contains("limit"), "{}", r.warnings[0]);
+        assert!(r.warnings[0].contains("joint 1") && r.warnings[0].contains("joint 2"));
+        assert!(!r.warnings[0].contains("joint 3"));
+        assert!(r.requested.velocity && !r.requested.acceleration);
+    }
+
+    #[test]
+    fn the_robots_own_limits_are_the_default_and_scale() {
+        let robot = RobotRates {
+            velocity: Some(OWN),
+            acceleration: Some([10.0; 7]),
+            jerk: None,
+        };
+        let asked = LimitsRequest {
+            velocity_scaling: Some(0.5),
+            acceleration_scaling: Some(0.25),
+            ..LimitsRequest::default()
+        };
+        let r = asked.held_to(&robot).unwrap();
+        assert_eq!(r.limits.velocity, Some(OWN.map(|v| v * 0.5)));
+        assert_eq!(r.limits.acceleration, Some([2.5; 7]));
+        assert!(r.warnings.is_empty());
+        let none = LimitsRequest::default().held_to(&robot).unwrap();
+        assert_eq!(none.limits.velocity, Some(OWN));
+        assert_eq!(none.requested, Requested::default());
+    }
+
+    #[test]
+    fn scaling_nothing_and_bad_factors_are_refused_at_their_member() {
+        let asked = LimitsRequest {
+            acceleration_scaling: Some(0.5),
+            ..LimitsRequest::default()
+        };
+        match asked.held_to(&RobotRates::default()) {
+            Err(PlanError::Invalid { what, .. }) => assert_eq!(what, "limits/acceleration_scaling"),
+            other => panic!("{other:?}"),
+        }
+        for bad in [0.0, -0.1, 1.5, f64::NAN] {
+            let asked = LimitsRequest {
+                velocity_scaling: Some(bad),
+                ..LimitsRequest::default()
+            };
+            match asked.validate() {
+                Err(PlanError::Invalid { what, .. }) => assert_eq!(what, "limits/velocity_scaling"),
+                other => panic!("{bad}: {other:?}"),
+            }
+        }
+        let asked = LimitsRequest {
+            joint_jerk: Some([1.0, 1.0, 0.0, 1.0, 1.0, 1.0, 1.0]),
+            ..LimitsRequest::default()
+        };
+        match asked.validate() {
+            Err(PlanError::Invalid { what, .. }) => assert_eq!(what, "limits/joint_jerk/2"),
+            other => panic!("{other:?}"),
+        }
+    }
+}
