@@ -3,9 +3,14 @@
 //! sequence, checked once.
 
 use super::error::PlanError;
-use super::request::{MAX_RATE, MIN_RATE};
 use super::topp::CartesianLimits;
 use crate::kinematics::Joints;
+
+/// Smallest joint velocity (rad/s), acceleration (rad/s^2) or jerk (rad/s^3) limit, or TCP
+/// limit, accepted.
+pub const MIN_RATE: f64 = 1e-6;
+/// Largest such limit accepted.
+pub const MAX_RATE: f64 = 1e6;
 
 /// A robot's own joint rate limits: the ceilings no plan exceeds, and the defaults of a
 /// request's limits. Each optional (the thesis' LWA has none; a URDF carries only speeds).
@@ -75,7 +80,7 @@ pub struct Requested {
 }
 
 /// `limits` (per joint) within [MIN_RATE, MAX_RATE]; the error names `what/j`.
-fn check_rates(what: &str, limits: Option<Joints>) -> Result<(), PlanError> {
+pub(crate) fn check_rates(what: &str, limits: Option<Joints>) -> Result<(), PlanError> {
     let Some(l) = limits else { return Ok(()) };
     match l.iter().position(|v| !(MIN_RATE..=MAX_RATE).contains(v)) {
         Some(j) => Err(PlanError::Invalid {

@@ -54,14 +54,14 @@ mod topp;
 pub use continuity::JUMP_TOLERANCE;
 pub use curve::{ArcThrough, BlendSpan, CIRCLE_TOLERANCE, Curve, CurveError, Leg, Shape};
 pub use error::PlanError;
-pub use limits::{Limits, LimitsRequest, Requested, Resolved, RobotRates};
+pub use limits::{Limits, LimitsRequest, MAX_RATE, MIN_RATE, Requested, Resolved, RobotRates};
 pub use line::plan_line;
 pub use path::LinePath;
 pub use plan::{LazyPlan, Plan, SEED_BYTES, Summary, Waypoint};
 pub use ptp::{JointMove, JointState};
 pub use request::{
-    ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_RATE, MAX_WAYPOINTS,
-    MIN_DURATION, MIN_RATE, SpeedLimits,
+    ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_WAYPOINTS, MIN_DURATION,
+    SpeedLimits,
 };
 pub use robot::{plan_robot, plan_robot_lazy};
 pub use sample::KEEP_SOLVERS;

@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use super::curve::Curve;
 use super::error::PlanError;
-use super::limits::Limits;
+use super::limits::{Limits, check_rates};
 use super::path::LinePath;
 use super::time_law::TimeLaw;
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, SrsRobot, flange_pose};
@@ -16,10 +16,6 @@ pub const MAX_WAYPOINTS: usize = 100_000;
 pub const MIN_DURATION: f64 = 1e-3;
 /// Longest duration accepted (s): eleven and a half days.
 pub const MAX_DURATION: f64 = 1e6;
-/// Smallest joint velocity (rad/s) or acceleration (rad/s^2) limit accepted.
-pub const MIN_RATE: f64 = 1e-6;
-/// Largest joint velocity or acceleration limit accepted.
-pub const MAX_RATE: f64 = 1e6;
 
 /// How the arm angle is chosen along the path.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,23 +93,8 @@ impl SpeedLimits {
     /// Check every limit is within [MIN_RATE, MAX_RATE]; the error names the member
     /// (`joint_velocity_limits/3`: the fourth joint's).
     pub fn validate(&self) -> Result<(), PlanError> {
-        for (what, limits) in [
-            ("joint_velocity_limits", self.velocity),
-            ("joint_acceleration_limits", self.acceleration),
-        ] {
-            if let Some(l) = limits {
-                if let Some(j) = l.iter().position(|v| !(MIN_RATE..=MAX_RATE).contains(v)) {
-                    return Err(PlanError::Invalid {
-                        what: format!("{what}/{j}"),
-                        detail: format!(
-                            "must be within [{MIN_RATE:e}, {MAX_RATE:e}], got {:?}",
-                            l[j]
-                        ),
-                    });
-                }
-            }
-        }
-        Ok(())
+        check_rates("joint_velocity_limits", self.velocity)?;
+        check_rates("joint_acceleration_limits", self.acceleration)
     }
 }
 

@@ -18,6 +18,7 @@ use thiserror::Error;
 
 use super::curve::{ArcThrough, Curve, CurveError, Leg, Shape};
 use super::error::PlanError;
+use super::limits::LimitsRequest;
 use super::joint_path::first_block;
 use super::plan::{Plan, Summary, Waypoint};
 use super::ptp::JointMove;
@@ -555,43 +556,23 @@ impl SequenceRequest {
                 }
             }
         }
-        for (what, limits) in [
-            ("limits/joint_velocity", self.limits.velocity),
-            ("limits/joint_acceleration", self.limits.acceleration),
-        ]
-        .into_iter()
-        .chain(self.jerk.map(|j| ("limits/joint_jerk", j)))
-        {
-            if let Some(j) = limits
-                .iter()
-                .position(|v| !(super::MIN_RATE..=super::MAX_RATE).contains(v))
-            {
-                return invalid(
-                    &format!("{what}/{j}"),
-                    format!(
-                        "must be within [{:e}, {:e}], got {:?}",
-                        super::MIN_RATE,
-                        super::MAX_RATE,
-                        limits[j]
-                    ),
-                );
-            }
+        // The limits' own check, the one every plan request passes.
+        LimitsRequest {
+            joint_velocity: Some(self.limits.velocity),
+            joint_acceleration: Some(self.limits.acceleration),
+            joint_jerk: self.jerk,
+            cartesian: self.cartesian,
+            velocity_scaling: None,
+            acceleration_scaling: None,
         }
-        for (what, limit) in [
-            ("limits/cartesian_velocity", self.cartesian.velocity),
-            ("limits/cartesian_acceleration", self.cartesian.acceleration),
-        ] {
-            if let Some(v) = limit.filter(|v| !(super::MIN_RATE..=super::MAX_RATE).contains(v)) {
-                return invalid(
-                    what,
-                    format!(
-                        "must be within [{:e}, {:e}], got {v:?}",
-                        super::MIN_RATE,
-                        super::MAX_RATE,
-                    ),
-                );
-            }
-        }
+        .validate()
+        .map_err(|e| match e {
+            PlanError::Invalid { what, detail } => SequenceError::Invalid { what, detail },
+            other => SequenceError::Segment {
+                segment: 0,
+                error: other,
+            },
+        })?;
         Ok(())
     }
 }
