@@ -18,8 +18,8 @@ use thiserror::Error;
 
 use super::curve::{ArcThrough, Curve, CurveError, Leg, Shape};
 use super::error::PlanError;
-use super::limits::LimitsRequest;
 use super::joint_path::first_block;
+use super::limits::LimitsRequest;
 use super::plan::{Plan, Summary, Waypoint};
 use super::ptp::JointMove;
 use super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
