@@ -12,12 +12,12 @@ use super::AppState;
 use super::constraints::{
     ConstraintFeasibilityDto, ElbowConstraintDto, RemovedDto, breakdown, to_constraints,
 };
-use super::dto::{ConfigurationDto, ReasonDto, check_range, configurations, warnings};
+use super::dto::{ConfigurationDto, ReasonDto, check_range, configurations, pairs, warnings};
 use super::error::{ApiError, ApiJson, Problem};
 use super::pose::{PoseIn, vec3};
 use super::robot::RobotDto;
 use super::schemas::joints_list_schema;
-use crate::kinematics::{Configuration, Extreme, IntervalSet, JointKind, Joints, Profile};
+use crate::kinematics::{Configuration, Extreme, JointKind, Joints, Profile};
 
 /// Feasible arm angles of a pose.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
@@ -119,11 +119,6 @@ pub struct FeasibleResponse {
     /// What was changed in the input.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub warnings: Option<Vec<String>>,
-}
-
-/// Intervals as JSON pairs.
-pub fn pairs(set: &IntervalSet) -> Vec<[f64; 2]> {
-    set.intervals().iter().map(|&(lo, hi)| [lo, hi]).collect()
 }
 
 fn kind_name(k: JointKind) -> &'static str {

@@ -179,7 +179,7 @@ pub fn breakdown(sets: &[IntervalSet]) -> Vec<ConstraintFeasibilityDto> {
         .enumerate()
         .map(|(i, s)| ConstraintFeasibilityDto {
             constraint: i,
-            intervals: super::arm_angle::pairs(s),
+            intervals: super::dto::pairs(s),
         })
         .collect()
 }

@@ -204,6 +204,11 @@ pub fn batch<T, R>(
         .collect()
 }
 
+/// Intervals as JSON pairs.
+pub fn pairs(set: &kinematics::IntervalSet) -> Vec<[f64; 2]> {
+    set.intervals().iter().map(|&(lo, hi)| [lo, hi]).collect()
+}
+
 /// Optional warnings: `None` when there are none, so the member is left out.
 pub fn warnings(list: Vec<String>) -> Option<Vec<String>> {
     (!list.is_empty()).then_some(list)

@@ -10,9 +10,9 @@ use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use super::answer::Answer;
 use super::schemas::{accelerations_schema, joints_schema, velocities_schema};
 use super::streamed;
-use super::trajectories::Answer;
 use crate::planning::Waypoint;
 
 /// A duration as ROS writes it: whole seconds and nanoseconds in [0, 1e9).

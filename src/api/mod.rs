@@ -9,7 +9,10 @@
 //! - `fk`, `ik`, `arm_angle`, `workspace`, `robots`, `urdf`, `trajectories`, `sequence`: one
 //!   endpoint group each, with its `router()`; `stream`: the trajectory WebSocket; `web`: the
 //!   dashboard's files.
-//! - `constraints`: the `elbow_constraints` member and its breakdown in answers.
+//! - `constraints`: the `elbow_constraints` member and its breakdown in answers; `limits`: the
+//!   `limits` member of every plan request.
+//! - `answer`: a line's plan as it is answered; `plan_error`: a planning failure as a 422
+//!   problem, for every plan endpoint and the stream.
 //! - `budget`: the memory budget that plans and undelivered answers reserve; `streamed`:
 //!   answers written out as their waypoints are built.
 //! - `integers`: integer fields that accept `3.0` as JSON Schema does.
@@ -18,6 +21,7 @@
 //! - `state`: [`Settings`] and the [`AppState`] built from them; `server`: the routes with
 //!   their middleware, and serving them.
 
+pub mod answer;
 pub mod arm_angle;
 pub mod budget;
 pub mod constraints;
@@ -30,6 +34,7 @@ pub mod integers;
 pub mod limits;
 pub mod metrics;
 pub mod openapi;
+pub mod plan_error;
 pub mod pose;
 pub mod robot;
 pub mod robots;

@@ -8,7 +8,7 @@ use axum::body::Body;
 use futures_util::StreamExt;
 use serde::Serialize;
 
-use super::trajectories::Answer;
+use super::answer::Answer;
 
 /// Waypoints written to one chunk of a body: about 180 KB of JSON, 0.3 ms of work between two
 /// looks of the runtime at its other tasks.

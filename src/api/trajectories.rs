@@ -11,27 +11,27 @@ use axum::response::{IntoResponse, Response};
 use axum::routing::post;
 use futures_util::StreamExt;
 use serde::{Deserialize, Serialize};
-use serde_json::{Map, Value, json};
 use utoipa::ToSchema;
 
 use super::AppState;
-use super::arm_angle::pairs;
+pub use super::answer::Answer;
 use super::budget::{self, Reservation};
 use super::constraints::{ElbowConstraintDto, to_constraints};
-use super::dto::{ConfigurationDto, warnings};
+use super::dto::{ConfigurationDto, pairs, warnings};
 use super::error::{ApiError, ApiJson, Problem};
 use super::formats;
 use super::limits::{LimitsDto, resolve};
+use super::plan_error::plan_error;
 use super::pose::{PoseIn, QuaternionDto, vec3};
 use super::robot::RobotDto;
 use super::schemas::{
     accelerations_schema, joints_schema, max_accelerations_schema, velocities_schema,
 };
 use super::streamed;
-use crate::kinematics::{CheckedPose, Configuration, IntervalSet, Robot};
+use crate::kinematics::{CheckedPose, IntervalSet, Robot};
 use crate::planning::{
-    ArmAngleStrategy, DurationPolicy, LazyPlan, Limits, LineRequest, Plan, PlanError, Requested,
-    Resolved, SpeedLimits, Summary, TimeLaw, Waypoint, plan_robot_lazy,
+    ArmAngleStrategy, DurationPolicy, Limits, LineRequest, Plan, PlanError, Requested, Resolved,
+    SpeedLimits, Summary, TimeLaw, Waypoint, plan_robot_lazy,
 };
 
 /// s(t): `trapezoidal` (default; cruise at 1.5 times the average speed), `quintic` or `linear`.
@@ -382,34 +382,6 @@ pub struct Prepared {
     pub warnings: Vec<String>,
 }
 
-/// A plan as the API answers it: the planner's plan (its waypoints built as they are sent),
-/// the band at each waypoint if asked for, and the warnings of the request's input.
-#[derive(Debug)]
-pub struct Answer {
-    /// The plan.
-    pub plan: LazyPlan,
-    /// The band at each waypoint (`include: ["feasible_intervals"]`).
-    pub bands: Option<Vec<IntervalSet>>,
-    /// The robot's joint names.
-    pub joint_names: [String; 7],
-    /// What the input conversion changed.
-    pub warnings: Vec<String>,
-    /// The bytes of the memory budget it holds until it is delivered (None outside a server).
-    pub reservation: Option<Reservation>,
-}
-
-impl Answer {
-    /// Hold only what the plan needs while it is sent: its build is over, and what it has
-    /// released is sent.
-    pub fn hold_for_streaming(&mut self) {
-        let bands = self.bands.as_ref().map_or(0, Vec::len);
-        let bytes = budget::streamed_bytes(self.plan.held(), bands);
-        if let Some(r) = self.reservation.as_mut() {
-            r.shrink_to(bytes);
-        }
-    }
-}
-
 impl LineRequestDto {
     /// Validate and convert; errors point into the request (below `at`).
     pub fn prepare(&self, at: &str) -> Result<Prepared, ApiError> {
@@ -582,137 +554,6 @@ pub(super) fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, Ap
             })?;
             Ok(ArmAngleStrategy::Fixed(v))
         }
-    }
-}
-
-/// The members of a failure located at a waypoint in one configuration, with the joints it
-/// names under `name`.
-fn located(
-    ext: &mut Map<String, Value>,
-    waypoint: usize,
-    s: f64,
-    name: &str,
-    joints: &[usize],
-    configuration: Configuration,
-) {
-    ext.insert("waypoint".into(), json!(waypoint));
-    ext.insert("s".into(), json!(s));
-    ext.insert(name.into(), json!(joints));
-    ext.insert(
-        "configuration".into(),
-        json!(ConfigurationDto::from(configuration)),
-    );
-}
-
-/// A planning failure as a 422 problem whose extension members say where and why.
-fn plan_error(e: &PlanError) -> ApiError {
-    let mut ext = Map::new();
-    let title = match e {
-        PlanError::Invalid { what, detail } => {
-            return ApiError::invalid(format!("/{what}"), detail.clone());
-        }
-        PlanError::OutOfReach { waypoint, s, .. } => {
-            ext.insert("waypoint".into(), json!(waypoint));
-            ext.insert("s".into(), json!(s));
-            "Waypoint out of reach"
-        }
-        PlanError::ElbowLimit { waypoint, s, .. } => {
-            ext.insert("waypoint".into(), json!(waypoint));
-            ext.insert("s".into(), json!(s));
-            "Elbow joint out of its limits"
-        }
-        PlanError::BandClosed {
-            waypoint,
-            s,
-            joints,
-            constraints,
-            configuration,
-        } => {
-            located(
-                &mut ext,
-                *waypoint,
-                *s,
-                "blocking_joints",
-                joints,
-                *configuration,
-            );
-            ext.insert("blocking_constraints".into(), json!(constraints));
-            "The feasible arm-angle band closes"
-        }
-        PlanError::Discontinuous {
-            waypoint,
-            s,
-            joints,
-            configuration,
-        } => {
-            located(&mut ext, *waypoint, *s, "joints", joints, *configuration);
-            "The joints would jump"
-        }
-        PlanError::FixedArmAngleInfeasible {
-            waypoint,
-            s,
-            joints,
-            constraints,
-            configuration,
-            ..
-        } => {
-            located(
-                &mut ext,
-                *waypoint,
-                *s,
-                "blocking_joints",
-                joints,
-                *configuration,
-            );
-            ext.insert("blocking_constraints".into(), json!(constraints));
-            "The fixed arm angle leaves the joint limits"
-        }
-        PlanError::TooFast {
-            minimum_duration, ..
-        } => {
-            ext.insert("minimum_duration".into(), json!(minimum_duration));
-            "Too fast for the joint velocity and acceleration limits"
-        }
-        PlanError::GoalArmAngleUnreachable {
-            waypoint,
-            s,
-            configuration,
-        } => {
-            located(
-                &mut ext,
-                *waypoint,
-                *s,
-                "blocking_joints",
-                &[],
-                *configuration,
-            );
-            "The goal joints' arm angle is not reached"
-        }
-        PlanError::ConfigurationMismatch {
-            first_what,
-            first,
-            second_what,
-            second,
-        } => {
-            // Both configurations, named by what has them.
-            let key = |what: &str| what.replace(' ', "_");
-            ext.insert(key(first_what), json!(ConfigurationDto::from(*first)));
-            ext.insert(key(second_what), json!(ConfigurationDto::from(*second)));
-            "The given joints are in different configurations"
-        }
-        PlanError::Cancelled => return ApiError::Internal("planning cancelled".into()),
-    };
-    ApiError::Unprocessable {
-        code: e.code(),
-        title,
-        detail: e.to_string(),
-        extensions: ext,
-    }
-}
-
-impl From<PlanError> for ApiError {
-    fn from(e: PlanError) -> Self {
-        plan_error(&e)
     }
 }
 

@@ -19,7 +19,7 @@ use std::rc::Rc;
 use super::band::LOCATE_S;
 use super::error::PlanError;
 use super::sample::{Sample, SampleRef, Samples};
-use super::strategies::JointPath;
+use super::trajectory::JointPath;
 use crate::kinematics::Joints;
 
 /// A joint step (rad) that is never taken for a jump.

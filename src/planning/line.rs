@@ -14,9 +14,8 @@ use super::rates::{CHECKED_TIMES, rates, rates_at_times};
 use super::request::{ArmAngleStrategy, LineRequest};
 use super::sample::{Sample, Samples};
 use super::search::{Ends, Found, SearchFailure};
-use super::strategies::{
-    Context, Failure, Grid, JointPath, continuous, fixed, fraction, max_margin,
-};
+use super::strategies::{Context, Failure, Grid, continuous, fixed, fraction, max_margin};
+use super::trajectory::JointPath;
 use nalgebra::Vector3;
 
 use crate::kinematics::{

@@ -4,6 +4,8 @@
 //! [`crate::kinematics`]; no web.
 //!
 //! - `limits`: the limits a plan keeps, a request's held to its robot's own ([`Limits`]).
+//! - `trajectory`: what every plan shares: [`Waypoint`], [`Summary`], a joint path along
+//!   waypoints, the singularity measure.
 //! - `request`: what a plan is asked for ([`LineRequest`], strategies, policies) and its checks.
 //! - `path`: the TCP's path: the line (linear position, slerp orientation) or a curve.
 //! - `curve`: arcs and chains of lines and arcs joined by blends, by arc length.
@@ -21,6 +23,7 @@
 //!   and figures of merit.
 //! - `optimal`: a time-optimal line, planned and timed as a sequence of one LIN.
 //! - `line`: the planner, on the DH model and the flange.
+//! - `planner`: [`plan_robot`], the entry: a line on the line planner or a time-optimal one.
 //! - `robot`: plans for a [`crate::kinematics::Robot`]: its TCP line in the world, its joints.
 //! - `ptp`: synchronised point-to-point joint moves (trapezoids, or the jerk-limited double S).
 //! - `sequence`: PTP and LIN segments in a row, timed time-optimally, sampled.
@@ -39,6 +42,7 @@ mod line;
 mod optimal;
 mod path;
 mod plan;
+mod planner;
 mod ptp;
 mod rates;
 mod request;
@@ -50,6 +54,7 @@ mod spline;
 mod strategies;
 mod time_law;
 mod topp;
+mod trajectory;
 
 pub use continuity::JUMP_TOLERANCE;
 pub use curve::{ArcThrough, BlendSpan, CIRCLE_TOLERANCE, Curve, CurveError, Leg, Shape};
@@ -57,13 +62,13 @@ pub use error::PlanError;
 pub use limits::{Limits, LimitsRequest, MAX_RATE, MIN_RATE, Requested, Resolved, RobotRates};
 pub use line::plan_line;
 pub use path::LinePath;
-pub use plan::{LazyPlan, Plan, SEED_BYTES, Summary, Waypoint};
+pub use plan::{LazyPlan, Plan, SEED_BYTES};
+pub use planner::{plan_robot, plan_robot_lazy};
 pub use ptp::{JointMove, JointState};
 pub use request::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_WAYPOINTS, MIN_DURATION,
     SpeedLimits,
 };
-pub use robot::{plan_robot, plan_robot_lazy};
 pub use sample::KEEP_SOLVERS;
 pub use sequence::{
     DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
@@ -75,3 +80,4 @@ pub use topp::{
     CartesianLimits, PathPoint, PathState, RateLimits, TcpPath, TcpRates, Timing, smooth, topp,
     topp_jerk_limited, topp_limited,
 };
+pub use trajectory::{Summary, Waypoint};

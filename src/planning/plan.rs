@@ -9,11 +9,9 @@ use super::error::PlanError;
 use super::path::LinePath;
 use super::rates::Rates;
 use super::request::{DurationPolicy, LineRequest};
-use super::robot::waypoint_in_robot;
 use super::sample::Samples;
-use super::search::singularity_measure;
-use super::strategies::JointPath;
 use super::time_law::TimeLaw;
+use super::trajectory::{JointPath, Summary, Waypoint, in_robot, singularity_measure};
 use crate::kinematics::{
     Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose,
     Robot, SrsRobot, feasible_intervals, flange_pose, wrap_to_circle,
@@ -22,61 +20,6 @@ use crate::kinematics::{
 /// Relative slack on the stretched duration, so the speeds at it are within the limits after
 /// rounding.
 const DURATION_SLACK: f64 = 1e-12;
-
-/// One waypoint of a plan.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Waypoint {
-    /// 0-based index.
-    pub index: usize,
-    /// Time from the start (s).
-    pub t: f64,
-    /// Path parameter.
-    pub s: f64,
-    /// The planned pose: the flange in the base frame from [`crate::planning::plan_line`], the
-    /// TCP in the world from [`crate::planning::plan_robot`].
-    pub pose: Pose,
-    /// The arm angle (rad, in [-pi, pi]). It is the thesis' arm angle, measured from a
-    /// reference that turns with the wrist point's azimuth: where the wrist passes over the
-    /// base axis it may leap while the arm itself moves continuously.
-    pub arm_angle: f64,
-    /// The joints (the DH model's from `plan_line`, the robot's from `plan_robot`).
-    pub joints: Joints,
-    /// The elbow point (m; in the world from `plan_robot`).
-    pub elbow: Vector3<f64>,
-    /// dq/dt (rad/s): the joint path's derivative in s (from the closed forms) times ds/dt.
-    pub velocities: Joints,
-    /// d2q/dt2 (rad/s^2): d2q/ds2 (ds/dt)^2 + dq/ds d2s/dt2. Under the linear time law the
-    /// ends' values are those just after the start and just before the stop: the velocity
-    /// steps there are not in them.
-    pub accelerations: Joints,
-}
-
-/// Figures of merit of a plan.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Summary {
-    /// Length of the position path (m).
-    pub path_length: f64,
-    /// Orientation change (rad).
-    pub rotation_angle: f64,
-    /// Largest |fk(joints) - planned position| (m).
-    pub max_position_error: f64,
-    /// Largest angle between fk(joints) and the planned orientation (rad).
-    pub max_orientation_error: f64,
-    /// Largest |q_j(k+1) - q_j(k)| (rad).
-    pub max_joint_step: f64,
-    /// Largest arm-angle step between waypoints (rad).
-    pub max_arm_angle_step: f64,
-    /// Smallest distance of any joint to its nearer limit (rad).
-    pub min_limit_margin: f64,
-    /// Smallest singularity measure min(|sin q2|, |sin q4|, |sin q6|) along the plan: 0 at a
-    /// shoulder, elbow (stretched) or wrist singularity.
-    pub min_singularity_measure: f64,
-    /// Largest |dq/dt| per joint over the waypoints' velocities (rad/s).
-    pub max_joint_velocity: Joints,
-    /// Largest |d2q/dt2| per joint over the waypoints' accelerations (rad/s^2); None under the
-    /// linear time law, whose velocity steps at the ends are unbounded accelerations.
-    pub max_joint_acceleration: Option<Joints>,
-}
 
 /// A feasible plan.
 #[derive(Debug, Clone, PartialEq)]
@@ -360,7 +303,7 @@ impl LazyPlan {
             accelerations,
         };
         if let Some((robot, ends)) = &src.robot {
-            waypoint_in_robot(robot, &mut w);
+            in_robot(robot, &mut w);
             if let Some(q) = end(ends) {
                 w.joints = q;
             }

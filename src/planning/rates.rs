@@ -4,8 +4,8 @@
 
 use super::continuity::Rule;
 use super::sample::{Sample, Samples};
-use super::strategies::JointPath;
 use super::time_law::TimeLaw;
+use super::trajectory::JointPath;
 use crate::kinematics::{Joints, wrap_to_circle};
 
 /// Step in s of the difference quotients: small against the path's curvature (errors of order

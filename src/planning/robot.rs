@@ -6,63 +6,17 @@ use std::sync::atomic::AtomicBool;
 
 use super::error::PlanError;
 use super::line::{outside_limits, plan_line_lazy};
-use super::optimal::plan_time_optimal;
-use super::plan::{LazyPlan, Plan, Waypoint};
+use super::plan::LazyPlan;
 use super::request::LineRequest;
 use crate::kinematics::Robot;
 
-/// Plan the straight TCP line of `req` for `robot`: `req.start` and `req.goal` are TCP poses in
-/// the world and `req.configuration` is in the robot's joints (`req.tool` is replaced by the
-/// robot's tool). The plan's waypoints carry the TCP poses, the elbow points in the world and
-/// the robot's joints; its configuration and those of its failures are the robot's.
-///
-/// ```
-/// use std::sync::atomic::AtomicBool;
-/// use nalgebra::{Matrix3, Vector3};
-/// use swivel::kinematics::{Pose, model};
-/// use swivel::planning::{LineRequest, plan_robot};
-/// let iiwa = model("iiwa7").unwrap().robot();
-/// let start = Pose::new(Matrix3::identity(), Vector3::new(0.3, -0.5, 0.4));
-/// let goal = Pose::new(Matrix3::identity(), Vector3::new(-0.3, -0.5, 0.4));
-/// let plan = plan_robot(&iiwa, &LineRequest::new(start, goal), &AtomicBool::new(false)).unwrap();
-/// let middle = &plan.waypoints[50];
-/// assert!((iiwa.tcp_pose(&middle.joints).position - middle.pose.position).norm() < 1e-9);
-/// ```
-pub fn plan_robot(
-    robot: &Robot,
-    req: &LineRequest,
-    cancel: &AtomicBool,
-) -> Result<Plan, PlanError> {
-    plan_robot_lazy(robot, req, cancel).map(LazyPlan::into_plan)
-}
-
-/// [`plan_robot`] with the waypoints built when asked for: what an answer written out as it is
-/// built, or a stream, holds.
-///
-/// ```
-/// use std::sync::atomic::AtomicBool;
-/// use nalgebra::{Matrix3, Vector3};
-/// use swivel::kinematics::{Pose, model};
-/// use swivel::planning::{LineRequest, plan_robot, plan_robot_lazy};
-/// let iiwa = model("iiwa7").unwrap().robot();
-/// let start = Pose::new(Matrix3::identity(), Vector3::new(0.3, -0.5, 0.4));
-/// let goal = Pose::new(Matrix3::identity(), Vector3::new(-0.3, -0.5, 0.4));
-/// let req = LineRequest::new(start, goal);
-/// let lazy = plan_robot_lazy(&iiwa, &req, &AtomicBool::new(false)).unwrap();
-/// let plan = plan_robot(&iiwa, &req, &AtomicBool::new(false)).unwrap();
-/// assert_eq!(lazy.len(), plan.waypoints.len());
-/// assert_eq!(lazy.waypoint(50), plan.waypoints[50]);
-/// assert_eq!(lazy.head().summary, plan.summary);
-/// ```
-pub fn plan_robot_lazy(
+/// Plan the line of `req` for `robot` on the line planner, in the robot's terms (see
+/// [`crate::planning::plan_robot_lazy`], which also plans a time-optimal line).
+pub(crate) fn plan_in_robot(
     robot: &Robot,
     req: &LineRequest,
     cancel: &AtomicBool,
 ) -> Result<LazyPlan, PlanError> {
-    if let Some(limits) = &req.optimal {
-        req.validate()?;
-        return plan_time_optimal(robot, req, limits, cancel);
-    }
     let mut model_req = req.clone();
     model_req.start = robot.tcp_in_base(&req.start);
     model_req.goal = robot.tcp_in_base(&req.goal);
@@ -97,19 +51,6 @@ pub fn plan_robot_lazy(
     // (A partial plan stops short of the goal.)
     let goal_joints = req.goal_joints.filter(|_| plan.failure.is_none());
     Ok(lazy.in_robot(*robot, [req.start_joints, goal_joints]))
-}
-
-/// The model's waypoint `w` in `robot`'s terms: the TCP pose and the elbow in the world, the
-/// robot's joints and their rates.
-pub(crate) fn waypoint_in_robot(robot: &Robot, w: &mut Waypoint) {
-    let directions = robot.joint_map().directions.map(|d| d.value());
-    w.pose = robot.tcp_in_world(&w.pose);
-    w.joints = robot.from_model_joints(&w.joints);
-    w.elbow = robot.point_in_world(&w.elbow);
-    for (j, d) in directions.iter().enumerate() {
-        w.velocities[j] *= d;
-        w.accelerations[j] *= d;
-    }
 }
 
 /// A failure in the robot's terms: its configurations, and joint 4's limits its own.

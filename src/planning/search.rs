@@ -14,6 +14,7 @@ use std::f64::consts::PI;
 use std::sync::LazyLock;
 
 use super::band::Admissible;
+use super::trajectory::singularity_measure;
 use crate::kinematics::{ArmAngleIk, J2, J6, JointLimits, Joints, wrap_to_circle};
 
 /// Knots along the path, evenly spaced in s whatever the number of waypoints; KNOTS - 1 is a
@@ -104,12 +105,6 @@ impl Resolution {
 pub static FINE: LazyLock<Resolution> = LazyLock::new(|| Resolution::new(360));
 /// The coarse grid: 6 deg.
 pub static COARSE: LazyLock<Resolution> = LazyLock::new(|| Resolution::new(60));
-
-/// The measure of the shoulder and wrist singularities: min(|sin q2|, |sin q6|), 0 where axes
-/// 1 and 3 (or 5 and 7) line up.
-pub fn singularity_measure(q: &Joints) -> f64 {
-    q[J2].sin().abs().min(q[J6].sin().abs())
-}
 
 /// What a knot costs for nearness to the limits (margin `m`) and to a singularity (`sing`).
 fn node_cost(m: f64, sing: f64) -> f64 {

@@ -20,16 +20,16 @@ use super::curve::{ArcThrough, Curve, CurveError, Leg, Shape};
 use super::error::PlanError;
 use super::joint_path::first_block;
 use super::limits::LimitsRequest;
-use super::plan::{Plan, Summary, Waypoint};
+use super::plan::{LazyPlan, Plan};
 use super::ptp::JointMove;
 use super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
-use super::robot::plan_robot;
-use super::search::singularity_measure;
+use super::robot::plan_in_robot;
 use super::time_law::TimeLaw;
 use super::topp::{
     CartesianLimits, PathPoint, RateLimits, TcpPath, TcpRates, Timing, topp_jerk_limited,
     topp_limited,
 };
+use super::trajectory::{Summary, Waypoint, singularity_measure};
 use crate::kinematics::{
     Configuration, ElbowConstraints, JointLimits, Joints, LIMIT_TOLERANCE, NoSolution, Pose, Robot,
     arm_plane_angle, rotation_angle, wrap_to_circle,
@@ -1043,7 +1043,9 @@ fn time_run(
     };
     let mut request = line_request(robot, at, &goal, curve, &req.elbow_constraints);
     request.allow_partial = req.allow_partial;
-    let plan = plan_robot(robot, &request, cancel).map_err(|e| located_on(&legs, e))?;
+    let plan = plan_in_robot(robot, &request, cancel)
+        .map(LazyPlan::into_plan)
+        .map_err(|e| located_on(&legs, e))?;
     let reach = plan.fraction;
     let stop = plan.failure.clone().map(|why| {
         let why = located_on(&legs, why);

@@ -10,6 +10,7 @@ use super::continuity::Rule;
 use super::error::PlanError;
 use super::sample::{Sample, SampleRef, Samples, offsets};
 use super::spline::Spline;
+use super::trajectory::JointPath;
 use std::borrow::Cow;
 
 use super::search::{
@@ -35,37 +36,6 @@ const FALLBACK_INSET: f64 = 0.02;
 const MAX_NUDGE: f64 = 0.05;
 /// How far inside the band (rad) a moved arm angle lands.
 const NUDGE_INSET: f64 = 1e-9;
-
-/// An arm angle and a joint vector per waypoint.
-#[derive(Debug, Clone, PartialEq)]
-pub(crate) struct JointPath {
-    /// The arm angle of each waypoint (rad, in [-pi, pi]).
-    pub psi: Vec<f64>,
-    /// The joints of each waypoint.
-    pub q: Vec<Joints>,
-}
-
-impl JointPath {
-    fn with_capacity(n: usize) -> Self {
-        JointPath {
-            psi: Vec::with_capacity(n),
-            q: Vec::with_capacity(n),
-        }
-    }
-
-    fn push(&mut self, psi: f64, q: Joints) {
-        self.psi.push(psi);
-        self.q.push(q);
-    }
-
-    /// The smallest limit margin along the path.
-    pub fn margin(&self, limits: &JointLimits) -> f64 {
-        self.q
-            .iter()
-            .map(|q| limits.min_margin(q))
-            .fold(f64::INFINITY, f64::min)
-    }
-}
 
 /// Why one configuration has no path.
 #[derive(Debug, Clone)]

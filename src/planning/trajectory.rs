@@ -1,0 +1,112 @@
+//! The vocabulary every plan shares, line or sequence: a waypoint, the figures of merit of a
+//! plan, a joint path along waypoints, the singularity measure, and a waypoint in a robot's
+//! terms.
+
+use nalgebra::Vector3;
+
+use crate::kinematics::{J2, J6, JointLimits, Joints, Pose, Robot};
+
+/// One waypoint of a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Waypoint {
+    /// 0-based index.
+    pub index: usize,
+    /// Time from the start (s).
+    pub t: f64,
+    /// Path parameter.
+    pub s: f64,
+    /// The planned pose: the flange in the base frame from [`crate::planning::plan_line`], the
+    /// TCP in the world from [`crate::planning::plan_robot`].
+    pub pose: Pose,
+    /// The arm angle (rad, in [-pi, pi]). It is the thesis' arm angle, measured from a
+    /// reference that turns with the wrist point's azimuth: where the wrist passes over the
+    /// base axis it may leap while the arm itself moves continuously.
+    pub arm_angle: f64,
+    /// The joints (the DH model's from `plan_line`, the robot's from `plan_robot`).
+    pub joints: Joints,
+    /// The elbow point (m; in the world from `plan_robot`).
+    pub elbow: Vector3<f64>,
+    /// dq/dt (rad/s): the joint path's derivative in s (from the closed forms) times ds/dt.
+    pub velocities: Joints,
+    /// d2q/dt2 (rad/s^2): d2q/ds2 (ds/dt)^2 + dq/ds d2s/dt2. Under the linear time law the
+    /// ends' values are those just after the start and just before the stop: the velocity
+    /// steps there are not in them.
+    pub accelerations: Joints,
+}
+
+/// Figures of merit of a plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Summary {
+    /// Length of the position path (m).
+    pub path_length: f64,
+    /// Orientation change (rad).
+    pub rotation_angle: f64,
+    /// Largest |fk(joints) - planned position| (m).
+    pub max_position_error: f64,
+    /// Largest angle between fk(joints) and the planned orientation (rad).
+    pub max_orientation_error: f64,
+    /// Largest |q_j(k+1) - q_j(k)| (rad).
+    pub max_joint_step: f64,
+    /// Largest arm-angle step between waypoints (rad).
+    pub max_arm_angle_step: f64,
+    /// Smallest distance of any joint to its nearer limit (rad).
+    pub min_limit_margin: f64,
+    /// Smallest singularity measure min(|sin q2|, |sin q4|, |sin q6|) along the plan: 0 at a
+    /// shoulder, elbow (stretched) or wrist singularity.
+    pub min_singularity_measure: f64,
+    /// Largest |dq/dt| per joint over the waypoints' velocities (rad/s).
+    pub max_joint_velocity: Joints,
+    /// Largest |d2q/dt2| per joint over the waypoints' accelerations (rad/s^2); None under the
+    /// linear time law, whose velocity steps at the ends are unbounded accelerations.
+    pub max_joint_acceleration: Option<Joints>,
+}
+
+/// An arm angle and a joint vector per waypoint.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct JointPath {
+    /// The arm angle of each waypoint (rad, in [-pi, pi]).
+    pub psi: Vec<f64>,
+    /// The joints of each waypoint.
+    pub q: Vec<Joints>,
+}
+
+impl JointPath {
+    pub(crate) fn with_capacity(n: usize) -> Self {
+        JointPath {
+            psi: Vec::with_capacity(n),
+            q: Vec::with_capacity(n),
+        }
+    }
+
+    pub(crate) fn push(&mut self, psi: f64, q: Joints) {
+        self.psi.push(psi);
+        self.q.push(q);
+    }
+
+    /// The smallest limit margin along the path.
+    pub fn margin(&self, limits: &JointLimits) -> f64 {
+        self.q
+            .iter()
+            .map(|q| limits.min_margin(q))
+            .fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The measure of the shoulder and wrist singularities: min(|sin q2|, |sin q6|), 0 where axes
+/// 1 and 3 (or 5 and 7) line up.
+pub fn singularity_measure(q: &Joints) -> f64 {
+    q[J2].sin().abs().min(q[J6].sin().abs())
+}
+
+/// The model's waypoint `w` in `robot`'s terms: the TCP pose and the elbow in the world, the
+/// robot's joints and their rates.
+pub(crate) fn in_robot(robot: &Robot, w: &mut Waypoint) {
+    let directions = robot.joint_map().directions.map(|d| d.value());
+    w.pose = robot.tcp_in_world(&w.pose);
+    w.joints = robot.from_model_joints(&w.joints);
+    w.elbow = robot.point_in_world(&w.elbow);
+    for (j, d) in directions.iter().enumerate() {
+        w.velocities[j] *= d;
+        w.accelerations[j] *= d;
+    }
+}
