@@ -75,20 +75,20 @@ pub struct PlanMessage {
 #[serde(untagged)]
 pub enum PlanRequest {
     /// A line's.
-    Line(LineRequestDto),
+    Line(Box<LineRequestDto>),
     /// A sequence's.
-    Sequence(SequenceRequestDto),
+    Sequence(Box<SequenceRequestDto>),
 }
 
 impl From<LineRequestDto> for PlanRequest {
     fn from(request: LineRequestDto) -> Self {
-        PlanRequest::Line(request)
+        PlanRequest::Line(Box::new(request))
     }
 }
 
 impl From<SequenceRequestDto> for PlanRequest {
     fn from(request: SequenceRequestDto) -> Self {
-        PlanRequest::Sequence(request)
+        PlanRequest::Sequence(Box::new(request))
     }
 }
 
@@ -423,7 +423,7 @@ mod tests {
         let plan = ClientMessage::Plan(Box::new(PlanMessage {
             id: "a".into(),
             endpoint: None,
-            request: PlanRequest::Line(serde_json::from_value(x_line()).unwrap()),
+            request: PlanRequest::Line(Box::new(serde_json::from_value(x_line()).unwrap())),
             pace: None,
         }));
         let cancel = ClientMessage::Cancel(CancelMessage { id: "a".into() });

@@ -5,8 +5,8 @@
 use super::super::AppState;
 use super::super::budget::Reservation;
 use super::super::error::{ApiError, Problem};
-use super::super::sequence::{self, PreparedSequence, SequenceRequestDto, SequenceSummaryDto};
-use super::super::trajectories::{self, LineRequestDto, PlanFormat, WaypointDto, failure, summary};
+use super::super::sequence::{self, PreparedSequence, SequenceSummaryDto};
+use super::super::trajectories::{self, PlanFormat, WaypointDto, failure, summary};
 use super::messages::{PlanRequest, ServerMessage};
 use crate::planning::SequencePlan;
 
@@ -56,15 +56,13 @@ impl Prepared {
     /// Validate `request`; errors point into the message (`/request/...`).
     pub fn new(request: &PlanRequest) -> Result<Self, ApiError> {
         match request {
-            PlanRequest::Line(LineRequestDto {
-                format: Some(PlanFormat::JointTrajectory),
-                ..
-            }) => Err(joint_trajectory_refused("line")),
+            PlanRequest::Line(r) if r.format == Some(PlanFormat::JointTrajectory) => {
+                Err(joint_trajectory_refused("line"))
+            }
             PlanRequest::Line(r) => Ok(Prepared::Line(Box::new(r.prepare("/request")?))),
-            PlanRequest::Sequence(SequenceRequestDto {
-                format: Some(PlanFormat::JointTrajectory),
-                ..
-            }) => Err(joint_trajectory_refused("sequence")),
+            PlanRequest::Sequence(r) if r.format == Some(PlanFormat::JointTrajectory) => {
+                Err(joint_trajectory_refused("sequence"))
+            }
             PlanRequest::Sequence(r) => Ok(Prepared::Sequence(Box::new(
                 r.prepare().map_err(|e| e.under("/request"))?,
             ))),

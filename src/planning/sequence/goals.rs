@@ -1,0 +1,213 @@
+//! Where a sequence's joints are free to choose: the joints of a start pose and of a PTP's goal
+//! pose, within the limits and the elbow constraints.
+
+use std::f64::consts::TAU;
+
+use super::super::request::ArmAngleStrategy;
+use super::types::{SequenceError, SequenceRequest, Target};
+use crate::kinematics::{
+    Configuration, JointLimits, Joints, NoSolution, Pose, Robot, wrap_to_circle,
+};
+
+/// Joints `q` given for `what`, checked against the robot's limits.
+pub(super) fn within_limits(robot: &Robot, q: &Joints, what: String) -> Result<(), SequenceError> {
+    let outside = robot.limits().violations(q);
+    if outside.is_empty() {
+        Ok(())
+    } else {
+        Err(SequenceError::Invalid {
+            what,
+            detail: super::super::line::outside_limits(&outside),
+        })
+    }
+}
+
+/// Each joint of `goal` turned by whole turns to the value nearest `from` within `limits`:
+/// the same pose, and the shortest way there that the limits allow (a joint with more than a
+/// turn of range would otherwise go the long way round). A straight move between two
+/// within-limits values stays within box limits.
+pub(super) fn nearest_turn(limits: &JointLimits, from: &Joints, goal: &Joints) -> Joints {
+    std::array::from_fn(|j| {
+        (-2..=2)
+            .map(|k| goal[j] + f64::from(k) * TAU)
+            .filter(|&v| limits.contains(j, v))
+            .min_by(|a, b| (a - from[j]).abs().total_cmp(&(b - from[j]).abs()))
+            .unwrap_or(goal[j])
+    })
+}
+
+/// The robot's configuration at its joints `q`.
+pub(super) fn configuration_of(robot: &Robot, q: &Joints) -> Configuration {
+    robot.configuration(Configuration::of(&robot.to_model_joints(q)))
+}
+
+/// A PTP goal's joints: given, or for a pose the within-limits IK solution nearest `from`
+/// (in `configuration` if given), at the arm angle `strategy` chooses in that configuration.
+pub(super) fn ptp_goal(
+    robot: &Robot,
+    segment: usize,
+    goal: &Target,
+    configuration: Option<Configuration>,
+    from: &Joints,
+    req: &SequenceRequest,
+) -> Result<Joints, SequenceError> {
+    let strategy = req.arm_angle;
+    let configs: Vec<Configuration> = match configuration {
+        Some(c) => vec![c],
+        None => Configuration::ALL.to_vec(),
+    };
+    match goal {
+        Target::Joints(q) => {
+            within_limits(robot, q, format!("segments/{segment}/goal/joints"))?;
+            let c = configuration_of(robot, q);
+            if configuration.is_some_and(|want| want != c) {
+                return Err(SequenceError::Invalid {
+                    what: format!("segments/{segment}/configuration"),
+                    detail: format!("the goal joints are in configuration {c}"),
+                });
+            }
+            Ok(*q)
+        }
+        Target::Pose(pose) => {
+            let unreachable = |reason: String| SequenceError::GoalUnreachable { segment, reason };
+            let ik = robot
+                .ik(pose)
+                .map_err(|e| unreachable(reason(&NoSolution::OutOfReach(e))))?;
+            // The goal keeps the elbow constraints (those in the robot's base frame, where
+            // its inverse kinematics are).
+            let constraints = robot.constraints_in_base(&req.elbow_constraints);
+            let allowed = constraints.at(&ik);
+            let nearest = robot.nearest_within(&ik, from, &configs, allowed.intervals());
+            let Some(n) = nearest.first() else {
+                let why = if constraints.is_empty() {
+                    reason(&robot.no_solution_reason(&ik, &configs))
+                } else {
+                    reason(&robot.no_solution_reason_within(&ik, &configs, &allowed))
+                };
+                return Err(unreachable(why));
+            };
+            if let ArmAngleStrategy::Continuous { .. } = strategy {
+                return Ok(n.joints);
+            }
+            let q = chosen(robot, &ik, n.configuration, strategy).map_err(unreachable)?;
+            let psi = robot.arm_state(&q).arm_angle;
+            if let Some(psi) = psi.filter(|psi| !allowed.intervals().contains(*psi)) {
+                return Err(unreachable(format!(
+                    "the arm angle {psi} rad the strategy names is outside the elbow constraints' set {:?}",
+                    allowed.intervals().intervals()
+                )));
+            }
+            Ok(q)
+        }
+    }
+}
+
+/// The joints at the arm angle `strategy` names in configuration `c`'s feasible set at the
+/// pose of `ik`: the largest margin's for `MaxMargin` (and `Continuous`), `psi` for
+/// `Fixed(psi)`, lo + f (hi - lo) of the lowest feasible arc for `Fraction(f)` (the thesis'
+/// eq. 5.4, as the line planner starts it). Why not, in words, if that arm angle is not
+/// feasible.
+pub(super) fn chosen(
+    robot: &Robot,
+    ik: &crate::kinematics::ArmAngleIk,
+    c: Configuration,
+    strategy: ArmAngleStrategy,
+) -> Result<Joints, String> {
+    let set = robot.feasible_set(ik, c);
+    let psi = match strategy {
+        ArmAngleStrategy::Fixed(psi) | ArmAngleStrategy::Continuous { start: Some(psi) } => {
+            if !set.intervals.contains(psi) {
+                return Err(format!(
+                    "the arm angle {psi} rad is outside configuration {c}'s feasible set {:?}",
+                    set.intervals.intervals()
+                ));
+            }
+            psi
+        }
+        ArmAngleStrategy::Fraction(f) => {
+            let lowest = set
+                .intervals
+                .arcs()
+                .into_iter()
+                .min_by(|a, b| a.lo.total_cmp(&b.lo))
+                .ok_or_else(|| reason(&robot.no_solution_reason(ik, &[c])))?;
+            wrap_to_circle(lowest.at(f))
+        }
+        ArmAngleStrategy::MaxMargin | ArmAngleStrategy::Continuous { start: None } => {
+            return robot
+                .best_solution(ik, &set)
+                .map(|(_, _, q)| q)
+                .ok_or_else(|| reason(&robot.no_solution_reason(ik, &[c])));
+        }
+    };
+    Ok(robot.solve(ik, psi, c))
+}
+
+/// Why a pose has no joints, in words with the numbers.
+pub(super) fn reason(why: &NoSolution) -> String {
+    match why {
+        NoSolution::OutOfReach(o) => format!(
+            "the wrist point is {:.6} m from the shoulder, the arm reaches {:.6} to {:.6} m",
+            o.distance, o.inner, o.outer
+        ),
+        NoSolution::ElbowLimit {
+            elbow_angle,
+            lower,
+            upper,
+        } => format!(
+            "it needs |q4| = {elbow_angle:.6} rad, outside joint 4's limits [{lower:.6}, {upper:.6}]"
+        ),
+        NoSolution::JointLimits => "no arm angle keeps every joint within its limits".to_string(),
+        NoSolution::Constraints => {
+            "no arm angle within the joint limits keeps the elbow constraints".to_string()
+        }
+    }
+}
+
+/// The TCP pose of a target.
+pub(super) fn pose_of(robot: &Robot, target: &Target) -> Pose {
+    match target {
+        Target::Pose(p) => *p,
+        Target::Joints(q) => robot.tcp_pose(q),
+    }
+}
+
+/// The joints a sequence that starts at a pose starts from, where the line planner does not
+/// choose them: in the configuration whose joints at the strategy's arm angle have the largest
+/// limit margin (for `Continuous` without a start and `MaxMargin`: the largest margin of all).
+pub(super) fn start_joints(
+    robot: &Robot,
+    pose: &Pose,
+    strategy: ArmAngleStrategy,
+) -> Result<Joints, SequenceError> {
+    let unreachable = |reason: String| SequenceError::Invalid {
+        what: "start".into(),
+        detail: format!("no joints within the limits reach the start pose: {reason}"),
+    };
+    let ik = robot
+        .ik(pose)
+        .map_err(|e| unreachable(reason(&NoSolution::OutOfReach(e))))?;
+    let mut why = None;
+    let limits = robot.limits();
+    Configuration::ALL
+        .iter()
+        .filter_map(|&c| match chosen(robot, &ik, c, strategy) {
+            Ok(q) => Some(q),
+            Err(e) => {
+                why.get_or_insert(e);
+                None
+            }
+        })
+        .max_by(|a, b| limits.min_margin(a).total_cmp(&limits.min_margin(b)))
+        .ok_or_else(|| {
+            unreachable(match strategy {
+                ArmAngleStrategy::Fixed(_) | ArmAngleStrategy::Continuous { start: Some(_) } => {
+                    format!(
+                        "no configuration's feasible set holds the arm angle ({})",
+                        why.unwrap_or_default()
+                    )
+                }
+                _ => reason(&robot.no_solution_reason(&ik, &Configuration::ALL)),
+            })
+        })
+}

@@ -1,0 +1,457 @@
+//! The first phase: each segment planned on a grid and timed (a PTP's joint move, a run of
+//! LIN and CIRC segments' path under TOPP-RA), as far as it goes.
+
+use std::sync::atomic::AtomicBool;
+
+use super::super::curve::{Curve, Leg, Shape};
+use super::super::error::PlanError;
+use super::super::joint_path::first_block;
+use super::super::plan::LazyPlan;
+use super::super::ptp::JointMove;
+use super::super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
+use super::super::robot::plan_in_robot;
+use super::super::topp::{
+    CartesianLimits, RateLimits, TcpPath, TcpRates, Timing, topp_jerk_limited, topp_limited,
+};
+use super::goals::{
+    configuration_of, nearest_turn, pose_of, ptp_goal, start_joints, within_limits,
+};
+use super::grid::{JointGrid, line_request, tcp_rates};
+use super::types::{
+    GRID, Segment, SegmentKind, SequenceError, SequenceRequest, Target, check, steps,
+};
+use crate::kinematics::{Configuration, Joints, Robot};
+
+/// A segment planned and timed, not yet sampled.
+#[derive(Debug, Clone)]
+pub(super) enum Timed {
+    /// A joint move: a PTP, or a LIN that does not move (it stays where it is).
+    Ptp {
+        motion: Box<JointMove>,
+        configuration: Configuration,
+        kind: SegmentKind,
+    },
+    /// A LIN, a CIRC, or a blended run of them.
+    Path(Box<TimedPath>),
+}
+
+/// A LIN's (or CIRC's, or blended run's) path planned on a grid and timed.
+#[derive(Debug, Clone)]
+pub(super) struct TimedPath {
+    /// Its line request (from the segment's start joints): the TCP path, which the samples'
+    /// poses are measured against.
+    pub(super) request: LineRequest,
+    /// The planned joint path on the timing's grid, interpolated at the samples' s.
+    pub(super) path: JointGrid,
+    pub(super) timing: Timing,
+    /// The TCP's rates on the timing's grid, under the TCP's limits (else empty).
+    pub(super) tcp: Vec<TcpRates>,
+    pub(super) configuration: Configuration,
+    /// The segments the path runs through: one, or a run joined by blends (for a partial
+    /// path, those it reaches).
+    pub(super) legs: Vec<LegSpan>,
+    /// The s it ends at: 1, or less for a partial path.
+    pub(super) reach: f64,
+}
+
+/// One segment of a timed path: its index, kind, where it ends in the path's s, and the blend
+/// it ends with (its radius, and where it starts in s).
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LegSpan {
+    pub(super) segment: usize,
+    pub(super) kind: SegmentKind,
+    pub(super) end: f64,
+    pub(super) blend: Option<(f64, f64)>,
+}
+
+impl Timed {
+    pub(super) fn optimal_duration(&self) -> f64 {
+        match self {
+            Timed::Ptp { motion, .. } => motion.duration(),
+            Timed::Path(p) => p.timing.duration(),
+        }
+    }
+}
+
+/// A sequence whose segments are planned and timed: [`sample_sequence`] samples it.
+#[derive(Debug, Clone)]
+pub struct TimedSequence {
+    pub(super) segments: Vec<Timed>,
+    /// How far it goes, and why it stops short ([`SequencePlan::fraction`] and `failure`).
+    pub(super) fraction: f64,
+    pub(super) failure: Option<SequenceError>,
+    pub(super) limits: RateLimits,
+    pub(super) jerk: Option<Joints>,
+    pub(super) cartesian: CartesianLimits,
+    pub(super) sample_time: f64,
+    /// The number of samples after the first of a sequence of one path sampled evenly over
+    /// its duration (a time-optimal line's waypoints), instead of every `sample_time`.
+    pub(super) steps: Option<usize>,
+}
+
+impl TimedSequence {
+    /// This sequence of one LIN (or CIRC, or blended run) sampled at `waypoints` (at least 2)
+    /// evenly spaced times over its duration, rather than every `sample_time`.
+    pub(crate) fn evenly(self, waypoints: usize) -> Self {
+        TimedSequence {
+            steps: Some(waypoints.max(2) - 1),
+            ..self
+        }
+    }
+
+    /// Its time-optimal duration (s): the sum of its segments' optima.
+    pub(crate) fn optimal_duration(&self) -> f64 {
+        self.segments.iter().map(Timed::optimal_duration).sum()
+    }
+
+    /// How many line waypoints' worth of memory it holds: every path's joint grid and timing,
+    /// counted as in [`SequenceRequest::grid_waypoints`]; [`sample_sequence`] holds it besides
+    /// its samples.
+    pub fn held_waypoints(&self) -> usize {
+        let paths = self
+            .segments
+            .iter()
+            .filter(|s| matches!(s, Timed::Path(_)))
+            .count();
+        paths * (GRID + GRID.div_ceil(32))
+    }
+
+    /// How many samples it will have (LIN segments may stretch by a hair more, see
+    /// [`sample_sequence`]).
+    pub fn samples(&self) -> usize {
+        1 + self
+            .segments
+            .iter()
+            .map(|s| steps(s.optimal_duration(), self.sample_time))
+            .sum::<usize>()
+    }
+}
+
+/// The last segment of the run of LIN and CIRC segments from `first`: a segment with a blend
+/// radius runs on into the next if that is a LIN or a CIRC.
+pub(super) fn run_end(segments: &[Segment], first: usize) -> usize {
+    let mut last = first;
+    while last + 1 < segments.len()
+        && segments[last].blend_radius().is_some()
+        && segments[last + 1].is_cartesian()
+    {
+        last += 1;
+    }
+    last
+}
+
+/// The run of segments `first..=last` (LIN and CIRC) from `from` as one curve, and its legs;
+/// None for a lone LIN, which is the line planner's straight line.
+pub(super) fn run_curve(
+    robot: &Robot,
+    from: &Target,
+    segments: &[Segment],
+    first: usize,
+    last: usize,
+) -> Result<(Option<Curve>, Vec<LegSpan>), SequenceError> {
+    let legs: Vec<Leg> = (first..=last)
+        .map(|i| {
+            let blend_radius = segments[i].blend_radius().filter(|_| i < last);
+            match segments[i] {
+                Segment::Circ { goal, through, .. } => Leg {
+                    goal,
+                    shape: Shape::Arc(through),
+                    blend_radius,
+                },
+                Segment::Lin { goal, .. } => Leg {
+                    goal: pose_of(robot, &goal),
+                    shape: Shape::Line,
+                    blend_radius,
+                },
+                Segment::Ptp { .. } => unreachable!("a run holds LIN and CIRC segments only"),
+            }
+        })
+        .collect();
+    let kind = |i: usize| match segments[i] {
+        Segment::Circ { .. } => SegmentKind::Circ,
+        _ => SegmentKind::Lin,
+    };
+    if first == last && kind(first) == SegmentKind::Lin {
+        let leg = LegSpan {
+            segment: first,
+            kind: SegmentKind::Lin,
+            end: 1.0,
+            blend: None,
+        };
+        return Ok((None, vec![leg]));
+    }
+    let curve = Curve::chain(pose_of(robot, from), &legs)
+        .map_err(|e| SequenceError::Curve(e.offset(first)))?;
+    let spans = (first..=last)
+        .map(|i| LegSpan {
+            segment: i,
+            kind: kind(i),
+            end: curve.leg_ends()[i - first],
+            blend: curve.blends().get(i - first).map(|b| (b.radius, b.start)),
+        })
+        .collect();
+    Ok((Some(curve), spans))
+}
+
+/// Plan each segment of `req` on a grid and time it (the first phase).
+pub fn time_sequence(
+    robot: &Robot,
+    req: &SequenceRequest,
+    cancel: &AtomicBool,
+) -> Result<TimedSequence, SequenceError> {
+    req.validate()?;
+    let mut at = req.start;
+    match req.start {
+        Target::Joints(q) => within_limits(robot, &q, "start/joints".into())?,
+        // The line planner chooses a first LIN's start itself only for this strategy; every
+        // other starts from the strategy's joints, as a first PTP does.
+        Target::Pose(_) if req.arm_angle == ArmAngleStrategy::Continuous { start: None } => {}
+        Target::Pose(p) => at = Target::Joints(start_joints(robot, &p, req.arm_angle)?),
+    }
+    let n = req.segments.len();
+    let mut segments = Vec::with_capacity(n);
+    let (mut fraction, mut failure) = (1.0, None);
+    let mut i = 0;
+    while i < n {
+        check(cancel)?;
+        let step = match req.segments[i] {
+            Segment::Ptp {
+                goal,
+                configuration,
+            } => time_ptp(robot, req, i, &at, &goal, configuration, cancel),
+            Segment::Lin { .. } | Segment::Circ { .. } => time_run(robot, req, i, at, cancel),
+        };
+        match step {
+            Ok(step) => {
+                segments.push(step.timed);
+                if let Some((reached, why)) = step.stop {
+                    (fraction, failure) = (reached, Some(why));
+                    break;
+                }
+                at = Target::Joints(step.end);
+                i = step.last + 1;
+            }
+            // What is planned up to segment i stops at rest at its end: the plan goes there.
+            Err(e) if req.allow_partial && i > 0 && e.stops_a_partial_plan() => {
+                (fraction, failure) = (i as f64 / n as f64, Some(e));
+                break;
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    let timed = TimedSequence {
+        segments,
+        fraction,
+        failure,
+        limits: req.limits,
+        jerk: req.jerk,
+        cartesian: req.cartesian,
+        sample_time: req.sample_time,
+        steps: None,
+    };
+    let samples = timed.samples();
+    if samples > MAX_WAYPOINTS {
+        return Err(SequenceError::TooManySamples {
+            duration: (samples - 1) as f64 * req.sample_time,
+            samples,
+        });
+    }
+    Ok(timed)
+}
+
+/// A segment, or a run of them, timed: where it ends, its last segment, and for a partial plan
+/// (with `allow_partial`) the plan's fraction and failure: the sequence stops there.
+pub(super) struct Step {
+    pub(super) timed: Timed,
+    pub(super) end: Joints,
+    pub(super) last: usize,
+    pub(super) stop: Option<(f64, SequenceError)>,
+}
+
+/// Time PTP segment `i` of `req` from `at` to `goal`.
+pub(super) fn time_ptp(
+    robot: &Robot,
+    req: &SequenceRequest,
+    i: usize,
+    at: &Target,
+    goal: &Target,
+    configuration: Option<Configuration>,
+    cancel: &AtomicBool,
+) -> Result<Step, SequenceError> {
+    let from = match *at {
+        Target::Joints(q) => q,
+        Target::Pose(p) => start_joints(robot, &p, req.arm_angle)?,
+    };
+    let goal = ptp_goal(robot, i, goal, configuration, &from, req)?;
+    let goal = nearest_turn(robot.limits(), &from, &goal);
+    let motion = match &req.jerk {
+        Some(jerk) => JointMove::fastest_jerk_limited(from, goal, &req.limits, jerk),
+        None => JointMove::fastest(from, goal, &req.limits),
+    };
+    let motion = motion.within_tcp_limits(|q| robot.tcp_pose(q).position, &req.cartesian);
+    let constraints = &req.elbow_constraints;
+    if let Some(b) = first_block(robot, constraints, &motion, &req.limits.velocity, cancel) {
+        return Err(SequenceError::PtpBlocked {
+            segment: i,
+            t: b.t,
+            constraint: b.constraint,
+            clearance: b.clearance,
+            joints: b.joints,
+        });
+    }
+    check(cancel)?;
+    Ok(Step {
+        timed: Timed::Ptp {
+            motion: Box::new(motion),
+            configuration: configuration_of(robot, &goal),
+            kind: SegmentKind::Ptp,
+        },
+        end: goal,
+        last: i,
+        stop: None,
+    })
+}
+
+/// Distance (m, and rad) below which a LIN's goal pose is where the robot's TCP is.
+pub(super) const SAME_POSE: f64 = 1e-9;
+
+/// The joints `at`, if `segment` is a LIN whose goal is where they are: the same joints, or
+/// their TCP pose to SAME_POSE.
+pub(super) fn still(robot: &Robot, at: &Target, segment: &Segment) -> Option<Joints> {
+    let (Target::Joints(q), Segment::Lin { goal, .. }) = (at, segment) else {
+        return None;
+    };
+    let here = match goal {
+        Target::Joints(g) => g == q,
+        Target::Pose(p) => {
+            let (dp, dr) = robot.tcp_pose(q).distance(p);
+            dp < SAME_POSE && dr < SAME_POSE
+        }
+    };
+    here.then_some(*q)
+}
+
+/// Plan and time the run of LIN and CIRC segments of `req` from segment `i`, starting at `at`:
+/// under `allow_partial`, as far as the line planner gets along it.
+pub(super) fn time_run(
+    robot: &Robot,
+    req: &SequenceRequest,
+    i: usize,
+    at: Target,
+    cancel: &AtomicBool,
+) -> Result<Step, SequenceError> {
+    let last = run_end(&req.segments, i);
+    if let Some(q) = still(robot, &at, &req.segments[i]).filter(|_| last == i) {
+        // A lone LIN to where the robot is: it stays there, as a PTP to its joints would
+        // (the line planner would be free to swing the elbow about a TCP that stays still).
+        return Ok(Step {
+            timed: Timed::Ptp {
+                motion: Box::new(JointMove::fastest(q, q, &req.limits)),
+                configuration: configuration_of(robot, &q),
+                kind: SegmentKind::Lin,
+            },
+            end: q,
+            last: i,
+            stop: None,
+        });
+    }
+    let (curve, mut legs) = run_curve(robot, &at, &req.segments, i, last)?;
+    let goal = match req.segments[last] {
+        Segment::Lin { goal, .. } => goal,
+        Segment::Circ { goal, .. } => Target::Pose(goal),
+        Segment::Ptp { .. } => unreachable!("a run ends with a LIN or a CIRC"),
+    };
+    let mut request = line_request(robot, at, &goal, curve, &req.elbow_constraints);
+    request.allow_partial = req.allow_partial;
+    let plan = plan_in_robot(robot, &request, cancel)
+        .map(LazyPlan::into_plan)
+        .map_err(|e| located_on(&legs, e))?;
+    let reach = plan.fraction;
+    let stop = plan.failure.clone().map(|why| {
+        let why = located_on(&legs, why);
+        // The plan stops at rest in the leg it reaches (inside its blend, if it gets that far:
+        // the blend stays in its summary), and the legs after it are not reached.
+        let reached = leg_index(&legs, reach);
+        legs.truncate(reached + 1);
+        let leg_start = reached.checked_sub(1).map_or(0.0, |k| legs[k].end);
+        let leg = &mut legs[reached];
+        if leg.blend.is_some_and(|(_, start)| reach <= start) {
+            leg.blend = None;
+        }
+        let along = ((reach - leg_start) / (leg.end - leg_start)).clamp(0.0, 1.0);
+        (
+            (leg.segment as f64 + along) / req.segments.len() as f64,
+            why,
+        )
+    });
+    // The grid is the line planner's (strictly increasing s): TOPP refuses only a path that a
+    // joint's limits hold still, said of the segment.
+    let path = JointGrid::new(&plan);
+    // The TCP's rates are only needed under its limits.
+    let tcp = if req.cartesian.any() {
+        tcp_rates(&request, &path.rates)
+    } else {
+        Vec::new()
+    };
+    let tcp_path = TcpPath {
+        limits: req.cartesian,
+        rates: &tcp,
+    };
+    let tcp_path = req.cartesian.any().then_some(&tcp_path);
+    let timing = match &req.jerk {
+        Some(jerk) => topp_jerk_limited(&path.rates, &req.limits, jerk, tcp_path),
+        None => topp_limited(&path.rates, &req.limits, tcp_path),
+    }
+    .map_err(|e| match e {
+        PlanError::Invalid { detail, .. } => SequenceError::Invalid {
+            what: format!("segments/{i}"),
+            detail,
+        },
+        e => located_on(&legs, e),
+    })?;
+    let end = plan.waypoints[plan.waypoints.len() - 1].joints;
+    let timed = Timed::Path(Box::new(TimedPath {
+        request,
+        path,
+        timing,
+        tcp,
+        configuration: plan.configuration,
+        legs,
+        reach,
+    }));
+    Ok(Step {
+        timed,
+        end,
+        last,
+        stop,
+    })
+}
+
+/// The segment of `legs` (a timed path's) at its s: the first that ends at or after it.
+pub(super) fn leg_at(legs: &[LegSpan], s: f64) -> usize {
+    legs[leg_index(legs, s)].segment
+}
+
+/// The index in `legs` of the leg at s: the first that ends at or after it (else the last).
+pub(super) fn leg_index(legs: &[LegSpan], s: f64) -> usize {
+    legs.iter()
+        .position(|l| s <= l.end)
+        .unwrap_or(legs.len() - 1)
+}
+
+/// A path's line planner failure, located on the segment where it happens (its first if the
+/// failure has no place on the path).
+pub(super) fn located_on(legs: &[LegSpan], error: PlanError) -> SequenceError {
+    let segment = error
+        .location_s()
+        .map_or(legs[0].segment, |s| leg_at(legs, s));
+    located(segment, error)
+}
+
+/// A segment's line planner failure, located on the segment.
+pub(super) fn located(segment: usize, error: PlanError) -> SequenceError {
+    match error {
+        PlanError::Cancelled => SequenceError::Cancelled,
+        error => SequenceError::Segment { segment, error },
+    }
+}
