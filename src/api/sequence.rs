@@ -373,42 +373,7 @@ impl SequenceRequestDto {
             });
         }
         warnings.extend(circ_warnings);
-        // A blend needs a LIN or CIRC on both sides: say so where one is asked without.
-        for (i, s) in segments.iter().enumerate() {
-            let radius = match s {
-                Segment::Lin { blend_radius, .. } | Segment::Circ { blend_radius, .. } => {
-                    *blend_radius
-                }
-                Segment::Ptp { .. } => None,
-            };
-            let next = segments.get(i + 1);
-            let alone = match next {
-                None => Some("it is the last segment"),
-                Some(Segment::Ptp { .. }) => Some("a PTP follows"),
-                Some(_) => None,
-            };
-            if let (Some(r), Some(why)) = (radius, alone) {
-                warnings.push(format!(
-                    "/segments/{i}/blend_radius: {r} m ignored, {why}: the segment stops at its goal"
-                ));
-            }
-        }
         let elbow_constraints = to_constraints(&self.elbow_constraints, "/elbow_constraints")?;
-        let ptp = segments
-            .iter()
-            .position(|s| matches!(s, Segment::Ptp { .. }));
-        let arm_angle = elbow_constraints
-            .items()
-            .iter()
-            .position(|c| !c.is_region());
-        if let (Some(i), Some(k)) = (ptp, arm_angle) {
-            return Err(ApiError::invalid(
-                format!("/elbow_constraints/{k}"),
-                format!(
-                    "an arm-angle constraint is kept on LIN and CIRC segments only: segment {i} is a PTP, whose joint-space path has no arm angle to keep in a range near the shoulder singularity (use spheres and half-spaces, or LIN segments)"
-                ),
-            ));
-        }
         let request = SequenceRequest {
             start,
             segments,
@@ -563,6 +528,7 @@ impl From<SequenceError> for ApiError {
 /// The answer's warnings: those of the input conversion, and a partial plan's (where the
 /// sequence fails and how far the plan goes); None if there are none.
 pub fn plan_warnings(plan: &SequencePlan, mut warnings_in: Vec<String>) -> Option<Vec<String>> {
+    warnings_in.extend(plan.warnings.iter().cloned());
     warnings_in.extend(plan.failure.as_ref().map(|e| {
         format!(
             "partial plan: {e}; the plan goes to fraction {:.6} and stops there at rest",

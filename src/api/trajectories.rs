@@ -465,9 +465,8 @@ impl LineRequestDto {
 /// The joint limits a thesis time law keeps (velocity and acceleration, by stretching the
 /// duration), from the limits in force: a jerk or TCP limit the request asks for is refused
 /// (only `time_optimal` keeps them), the robot's own jerk limit is said not to be kept, and
-/// under `linear`, whose velocity steps at its ends are unbounded accelerations, an
-/// acceleration limit the request asks for is refused and the robot's own is said not to be
-/// kept (pointers below `at`).
+/// `linear`, whose velocity steps at its ends are unbounded accelerations, is refused under any
+/// acceleration limit, the request's or the robot's own (pointers below `at`).
 fn law_limits(
     limits: &Limits,
     requested: Requested,
@@ -501,20 +500,22 @@ fn law_limits(
                 .into(),
         );
     }
-    let mut acceleration = limits.acceleration;
-    if !law.starts_at_rest() && acceleration.is_some() {
-        if requested.acceleration {
-            return Err(ApiError::invalid(
-                format!("{at}/time_scaling"),
-                "the linear time law starts and stops with a velocity step, an unbounded acceleration: it cannot respect limits.joint_acceleration (use trapezoidal, quintic or time_optimal)",
-            ));
-        }
-        // The planner's own warning says the ends' accelerations are unbounded.
-        acceleration = None;
+    if !law.starts_at_rest() && limits.acceleration.is_some() {
+        let whose = if requested.acceleration {
+            "limits.joint_acceleration"
+        } else {
+            "the robot's own joint acceleration limits"
+        };
+        return Err(ApiError::invalid(
+            format!("{at}/time_scaling"),
+            format!(
+                "the linear time law starts and stops with a velocity step, an unbounded acceleration: it cannot respect {whose} (use trapezoidal, quintic or time_optimal)"
+            ),
+        ));
     }
     Ok(SpeedLimits {
         velocity: limits.velocity,
-        acceleration,
+        acceleration: limits.acceleration,
     })
 }
 

@@ -347,6 +347,7 @@ pub fn sample_sequence(
         max_joint_jerk,
         fraction: timed.fraction,
         failure: timed.failure.clone(),
+        warnings: timed.warnings.clone(),
     })
 }
 

@@ -87,6 +87,8 @@ pub struct TimedSequence {
     /// The number of samples after the first of a sequence of one path sampled evenly over
     /// its duration (a time-optimal line's waypoints), instead of every `sample_time`.
     pub(super) steps: Option<usize>,
+    /// What the request asks for that the plan does not do ([`SequenceRequest::warnings`]).
+    pub(super) warnings: Vec<String>,
 }
 
 impl TimedSequence {
@@ -248,6 +250,7 @@ pub fn time_sequence(
         cartesian: req.cartesian,
         sample_time: req.sample_time,
         steps: None,
+        warnings: req.warnings(),
     };
     let samples = timed.samples();
     if samples > MAX_WAYPOINTS {

@@ -297,6 +297,9 @@ pub struct SequencePlan {
     pub fraction: f64,
     /// Why a partial plan stops short: the problem the whole sequence fails with.
     pub failure: Option<SequenceError>,
+    /// What the request asks for that the plan does not do (a blend radius with no LIN or
+    /// CIRC after it).
+    pub warnings: Vec<String>,
 }
 
 /// Whole samples of `dt` that `duration` takes (rounded up: a segment ends on a sample, and is
@@ -324,6 +327,26 @@ impl SequenceRequest {
         GRID + paths * (GRID + GRID.div_ceil(32))
     }
 
+    /// What the request asks for that a plan of it does not do: a blend radius on a segment
+    /// with no LIN or CIRC after it (the last, or one before a PTP) is ignored, the segment
+    /// stops at its goal. Each names the member, as a path in the request.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for (i, s) in self.segments.iter().enumerate() {
+            let why = match self.segments.get(i + 1) {
+                None => "it is the last segment",
+                Some(Segment::Ptp { .. }) => "a PTP follows",
+                Some(_) => continue,
+            };
+            if let Some(r) = s.blend_radius() {
+                out.push(format!(
+                    "/segments/{i}/blend_radius: {r} m ignored, {why}: the segment stops at its goal"
+                ));
+            }
+        }
+        out
+    }
+
     /// Check what the planner needs; the error names the member.
     pub fn validate(&self) -> Result<(), SequenceError> {
         let invalid = |what: &str, detail: String| {
@@ -332,6 +355,23 @@ impl SequenceRequest {
                 detail,
             })
         };
+        let ptp = self
+            .segments
+            .iter()
+            .position(|s| matches!(s, Segment::Ptp { .. }));
+        let arm_angle = self
+            .elbow_constraints
+            .items()
+            .iter()
+            .position(|c| !c.is_region());
+        if let (Some(i), Some(k)) = (ptp, arm_angle) {
+            return invalid(
+                &format!("elbow_constraints/{k}"),
+                format!(
+                    "an arm-angle constraint is kept on LIN and CIRC segments only: segment {i} is a PTP, whose joint-space path has no arm angle to keep in a range near the shoulder singularity (use spheres and half-spaces, or LIN segments)"
+                ),
+            );
+        }
         if !(MIN_SAMPLE_TIME..=MAX_SAMPLE_TIME).contains(&self.sample_time) {
             return invalid(
                 "sample_time",
