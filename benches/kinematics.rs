@@ -11,7 +11,8 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use swivel::kinematics::{
     ArmAngleIk, Configuration, ElbowConstraint, ElbowConstraints, Joints, Parts, Pose, SrsRobot,
-    best_arm_angle, feasible_intervals, feasible_set, feasible_set_within, flange_pose, residual,
+    best_arm_angle, feasible_intervals, feasible_intervals_all, feasible_set, feasible_set_within,
+    feasible_sets_all, flange_pose, residual,
 };
 
 mod common;
@@ -84,13 +85,27 @@ fn ours(c: &mut Criterion) {
                 .map(|ik| feasible_set(&ik, &limits, Configuration::PPP))
         })
     });
+    // All 8 at once, each joint's roots shared by the configurations whose form it is.
     c.bench_function("feasible_all8", |b| {
+        b.iter(|| {
+            ArmAngleIk::new(&robot, black_box(&inp.poses[next()]))
+                .map(|ik| feasible_sets_all(&ik, &limits))
+        })
+    });
+    c.bench_function("feasible_intervals_all8", |b| {
+        b.iter(|| {
+            ArmAngleIk::new(&robot, black_box(&inp.poses[next()]))
+                .map(|ik| feasible_intervals_all(&ik, &limits))
+        })
+    });
+    // The same, one configuration at a time (what a caller of `feasible_set` pays for 8).
+    c.bench_function("feasible_all8_each", |b| {
         b.iter(|| {
             ArmAngleIk::new(&robot, black_box(&inp.poses[next()]))
                 .map(|ik| Configuration::ALL.map(|c| feasible_set(&ik, &limits, c)))
         })
     });
-    c.bench_function("feasible_intervals_all8", |b| {
+    c.bench_function("feasible_intervals_all8_each", |b| {
         b.iter(|| {
             ArmAngleIk::new(&robot, black_box(&inp.poses[next()]))
                 .map(|ik| Configuration::ALL.map(|c| feasible_intervals(&ik, &limits, c)))

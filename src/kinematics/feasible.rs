@@ -11,9 +11,11 @@
 
 use std::f64::consts::PI;
 
+use smallvec::SmallVec;
+
 use super::constraints::ConstraintsAt;
-use super::intervals::{Interval, IntervalSet, TrigForm};
-use super::inverse::{ArmAngleIk, JointForm};
+use super::intervals::{Interval, IntervalSet, TrigForm, sort_few};
+use super::inverse::{ArmAngleIk, JointForm, opposite};
 use super::reference::OutOfReach;
 use super::robot::{Configuration, J4, JointLimits, Joints};
 use super::trig;
@@ -177,148 +179,261 @@ pub(crate) fn joint_intervals(form: &JointForm, j: usize, limits: &JointLimits) 
     if limits.is_unbounded(j) {
         return IntervalSet::full();
     }
-    let (lower, upper) = (limits.lower[j], limits.upper[j]);
-    let mut breaks = [0.0; 10];
-    let mut n = 0;
-    let mut push = |roots: &[f64]| {
-        for &r in roots {
-            breaks[n] = r;
-            n += 1;
-        }
-    };
+    if let JointForm::Constant(v) = form {
+        return whole_or_none(limits.contains(j, *v));
+    }
+    JointArcs::new(form, j, limits).set(form, j, limits, false)
+}
+
+/// The circle if `inside`, else nothing.
+pub(crate) fn whole_or_none(inside: bool) -> IntervalSet {
+    if inside {
+        IntervalSet::full()
+    } else {
+        IntervalSet::empty()
+    }
+}
+
+/// The joint's value for the form turned by pi (tan joints, and the constant first joint of a
+/// singular spherical pair: `num` and `den` negated) or negated (cos joints: the other sign),
+/// from its value `v` for the form as it is. Flipping a configuration's shoulder or wrist does
+/// one or the other to each of its joints (see [`super::symmetry`]).
+pub(crate) fn turned(form: &JointForm, v: f64) -> f64 {
     match form {
-        JointForm::Constant(v) => {
-            return if limits.contains(j, *v) {
-                IntervalSet::full()
-            } else {
-                IntervalSet::empty()
-            };
-        }
-        JointForm::Tan { num, den } => {
-            for lim in [lower, upper] {
-                if lim.abs() < PI {
-                    push(num.rotated_against(den, lim).roots().as_slice());
+        JointForm::Cos { .. } => -v,
+        _ => opposite(v),
+    }
+}
+
+/// A bounded joint's boundary arm angles and its value inside each arc between them: all that
+/// its own set needs, and the same for the form as it is and turned (the roots of
+/// `n cos(lim) - d sin(lim)` are those of its negation, and `c(psi) = cos(lim)` holds for both
+/// signs of a cos joint), so one computation serves every configuration that shares the form.
+pub(crate) struct JointArcs {
+    /// Sorted, from -pi to pi.
+    breaks: [f64; 10],
+    /// The joint at the middle of each arc (NaN for an empty arc).
+    values: [f64; 9],
+    len: usize,
+}
+
+impl JointArcs {
+    /// The arcs of a bounded joint that depends on psi (not a [`JointForm::Constant`]).
+    pub(crate) fn new(form: &JointForm, j: usize, limits: &JointLimits) -> Self {
+        let (lower, upper) = (limits.lower[j], limits.upper[j]);
+        let mut breaks = [0.0; 10];
+        let mut n = 0;
+        let mut push = |roots: &[f64]| {
+            for &r in roots {
+                breaks[n] = r;
+                n += 1;
+            }
+        };
+        match form {
+            JointForm::Constant(_) => {}
+            JointForm::Tan { num, den } => {
+                for lim in [lower, upper] {
+                    if lim.abs() < PI {
+                        push(num.rotated_against(den, lim).roots().as_slice());
+                    }
+                }
+                if lower <= -PI || upper >= PI {
+                    // One-sided limits: the atan2 wrap from pi to -pi is itself a boundary.
+                    push(num.roots().as_slice());
                 }
             }
-            if lower <= -PI || upper >= PI {
-                // One-sided limits: the atan2 wrap from pi to -pi is itself a boundary.
-                push(num.roots().as_slice());
-            }
-        }
-        JointForm::Cos { cos, .. } => {
-            for lim in [lower, upper] {
-                if lim.abs() < PI {
-                    push(cos.shifted(lim.cos()).roots().as_slice());
+            JointForm::Cos { cos, .. } => {
+                for lim in [lower, upper] {
+                    if lim.abs() < PI {
+                        push(cos.shifted(lim.cos()).roots().as_slice());
+                    }
                 }
             }
+        }
+        breaks[n] = -PI;
+        breaks[n + 1] = PI;
+        let len = n + 2;
+        sort_few(&mut breaks[..len]);
+        let mut values = [f64::NAN; 9];
+        for k in 0..len - 1 {
+            let (lo, hi) = (breaks[k], breaks[k + 1]);
+            if hi > lo {
+                values[k] = form.value(0.5 * (lo + hi));
+            }
+        }
+        JointArcs {
+            breaks,
+            values,
+            len,
         }
     }
-    breaks[n] = -PI;
-    breaks[n + 1] = PI;
-    let breaks = &mut breaks[..n + 2];
-    breaks.sort_unstable_by(f64::total_cmp);
-    IntervalSet::from_arcs(breaks, |lo, hi| {
-        limits.contains(j, form.value(0.5 * (lo + hi)))
-    })
+
+    /// The joint's own set for `form` (the one these arcs were built from) as it is, or turned.
+    pub(crate) fn set(
+        &self,
+        form: &JointForm,
+        j: usize,
+        limits: &JointLimits,
+        turn: bool,
+    ) -> IntervalSet {
+        IntervalSet::from_arc_values(&self.breaks[..self.len], &self.values, |v| {
+            limits.contains(j, if turn { turned(form, v) } else { v })
+        })
+    }
 }
 
 fn analyse(form: &JointForm, j: usize, limits: &JointLimits) -> JointFeasibility {
-    let intervals = joint_intervals(form, j, limits);
-    let joint = j + 1;
-    match *form {
-        JointForm::Constant(value) => {
+    Analysis::new(form, j, limits).feasibility(form, j, limits, false)
+}
+
+/// One joint's analysis, shared by its form as it is and turned (see [`turned`]): its arcs,
+/// profile and singular arm angles are the same for both, and its extremes are at the same arm
+/// angles with turned values, except where a tan joint wraps through +-pi (its numerator's
+/// roots where the denominator is negative; positive for the turned form).
+pub(crate) struct Analysis {
+    /// `None` for a joint without limits or independent of psi.
+    arcs: Option<JointArcs>,
+    kind: JointKind,
+    profile: Profile,
+    /// Arm angles of extremes other than a wrap, with the form's values there.
+    candidates: SmallVec<[(f64, f64); 4]>,
+    /// A tan joint's numerator roots, with the denominator there.
+    wraps: SmallVec<[(f64, f64); 2]>,
+    singular_arm_angles: Vec<f64>,
+}
+
+impl Analysis {
+    pub(crate) fn new(form: &JointForm, j: usize, limits: &JointLimits) -> Self {
+        let arcs = (!limits.is_unbounded(j) && !matches!(form, JointForm::Constant(_)))
+            .then(|| JointArcs::new(form, j, limits));
+        let mut candidates = SmallVec::new();
+        let mut wraps = SmallVec::new();
+        let mut singular_arm_angles = Vec::new();
+        let (kind, profile) = match *form {
+            JointForm::Constant(_) => (JointKind::Constant, Profile::Constant),
+            JointForm::Tan { num, den } => {
+                // eqs. (4.48)-(4.50): d theta / d psi has the sign of x sin psi + y cos psi + z.
+                let x = den.b * num.c - num.b * den.c;
+                let y = num.a * den.c - den.a * num.c;
+                let z = num.a * den.b - den.a * num.b;
+                let discriminant = x * x + y * y - z * z;
+                let scale = (x * x + y * y + z * z).max(f64::MIN_POSITIVE);
+                let profile = if discriminant.abs() <= DISCRIMINANT_ZERO * scale {
+                    // eq. (4.62): the critical angles merge at the arm angle where n = d = 0.
+                    let psi_t = super::angle::wrap_to_circle(
+                        trig::atan2(x, y) + if z > 0.0 { PI } else { 0.0 },
+                    );
+                    singular_arm_angles.push(psi_t);
+                    for side in [-SINGULAR_SIDE, SINGULAR_SIDE] {
+                        candidates.push((psi_t + side, form.value(psi_t + side)));
+                    }
+                    Profile::Singular
+                } else if discriminant > 0.0 {
+                    Profile::Cyclic
+                } else {
+                    Profile::Monotonic
+                };
+                if profile != Profile::Singular {
+                    for &psi in TrigForm::new(x, y, z).roots().as_slice() {
+                        candidates.push((psi, form.value(psi)));
+                    }
+                }
+                for &psi in num.roots().as_slice() {
+                    wraps.push((psi, den.eval(psi)));
+                }
+                (JointKind::Tan, profile)
+            }
+            JointForm::Cos { cos, .. } => {
+                let r = cos.amplitude();
+                let phi = trig::atan2(cos.a, cos.b);
+                let opposite = super::angle::wrap_to_circle(phi + PI);
+                candidates.push((phi, form.value(phi)));
+                candidates.push((opposite, form.value(opposite)));
+                if cos.c + r >= 1.0 - COS_SINGULAR {
+                    singular_arm_angles.push(phi);
+                }
+                if cos.c - r <= -1.0 + COS_SINGULAR {
+                    singular_arm_angles.push(opposite);
+                }
+                let profile = if !singular_arm_angles.is_empty() {
+                    Profile::Singular
+                } else if r < CONSTANT_AMPLITUDE {
+                    Profile::Constant
+                } else {
+                    Profile::Cyclic
+                };
+                (JointKind::Cos, profile)
+            }
+        };
+        Analysis {
+            arcs,
+            kind,
+            profile,
+            candidates,
+            wraps,
+            singular_arm_angles,
+        }
+    }
+
+    /// The joint's own set for `form` (the one analysed) as it is, or turned.
+    pub(crate) fn intervals(
+        &self,
+        form: &JointForm,
+        j: usize,
+        limits: &JointLimits,
+        turn: bool,
+    ) -> IntervalSet {
+        match (&self.arcs, form) {
+            (Some(arcs), _) => arcs.set(form, j, limits, turn),
+            (None, JointForm::Constant(v)) if !limits.is_unbounded(j) => {
+                whole_or_none(limits.contains(j, if turn { turned(form, *v) } else { *v }))
+            }
+            (None, _) => IntervalSet::full(),
+        }
+    }
+
+    /// The analysis of `form` (the one analysed) as it is, or turned.
+    pub(crate) fn feasibility(
+        &self,
+        form: &JointForm,
+        j: usize,
+        limits: &JointLimits,
+        turn: bool,
+    ) -> JointFeasibility {
+        let value = |v: f64| if turn { turned(form, v) } else { v };
+        let intervals = self.intervals(form, j, limits, turn);
+        let (min, max) = if let JointForm::Constant(v) = form {
             let e = Extreme {
                 arm_angle: None,
-                value,
+                value: value(*v),
             };
-            JointFeasibility {
-                joint,
-                kind: JointKind::Constant,
-                profile: Profile::Constant,
-                intervals,
-                min: e,
-                max: e,
-                singular_arm_angles: Vec::new(),
-            }
-        }
-        JointForm::Tan { num, den } => {
-            // eqs. (4.48)-(4.50): d theta / d psi has the sign of x sin psi + y cos psi + z.
-            let x = den.b * num.c - num.b * den.c;
-            let y = num.a * den.c - den.a * num.c;
-            let z = num.a * den.b - den.a * num.b;
-            let discriminant = x * x + y * y - z * z;
-            let scale = (x * x + y * y + z * z).max(f64::MIN_POSITIVE);
-            let mut candidates: smallvec::SmallVec<[(f64, f64); 8]> = smallvec::SmallVec::new();
-            let mut singular_arm_angles = Vec::new();
-            let profile = if discriminant.abs() <= DISCRIMINANT_ZERO * scale {
-                // eq. (4.62): the critical angles merge at the arm angle where n = d = 0.
-                let psi_t = super::angle::wrap_to_circle(
-                    trig::atan2(x, y) + if z > 0.0 { PI } else { 0.0 },
-                );
-                singular_arm_angles.push(psi_t);
-                for side in [-SINGULAR_SIDE, SINGULAR_SIDE] {
-                    candidates.push((psi_t + side, form.value(psi_t + side)));
-                }
-                Profile::Singular
-            } else if discriminant > 0.0 {
-                Profile::Cyclic
-            } else {
-                Profile::Monotonic
-            };
-            if profile != Profile::Singular {
-                for &psi in TrigForm::new(x, y, z).roots().as_slice() {
-                    candidates.push((psi, form.value(psi)));
-                }
-            }
-            for &psi in num.roots().as_slice() {
-                if den.eval(psi) < 0.0 {
+            (e, e)
+        } else {
+            let mut candidates: SmallVec<[(f64, f64); 8]> = self
+                .candidates
+                .iter()
+                .map(|&(psi, v)| (psi, value(v)))
+                .collect();
+            for &(psi, d) in &self.wraps {
+                let wraps = if turn { d > 0.0 } else { d < 0.0 };
+                if wraps {
                     candidates.push((psi, PI));
                     candidates.push((psi, -PI));
                 }
             }
             if candidates.is_empty() {
-                candidates.push((-PI, form.value(-PI)));
+                candidates.push((-PI, value(form.value(-PI))));
             }
-            let (min, max) = extremes(&candidates);
-            JointFeasibility {
-                joint,
-                kind: JointKind::Tan,
-                profile,
-                intervals,
-                min,
-                max,
-                singular_arm_angles,
-            }
-        }
-        JointForm::Cos { cos, .. } => {
-            let r = cos.amplitude();
-            let phi = trig::atan2(cos.a, cos.b);
-            let opposite = super::angle::wrap_to_circle(phi + PI);
-            let candidates = [(phi, form.value(phi)), (opposite, form.value(opposite))];
-            let (min, max) = extremes(&candidates);
-            let mut singular_arm_angles = Vec::new();
-            if cos.c + r >= 1.0 - COS_SINGULAR {
-                singular_arm_angles.push(phi);
-            }
-            if cos.c - r <= -1.0 + COS_SINGULAR {
-                singular_arm_angles.push(opposite);
-            }
-            let profile = if !singular_arm_angles.is_empty() {
-                Profile::Singular
-            } else if r < CONSTANT_AMPLITUDE {
-                Profile::Constant
-            } else {
-                Profile::Cyclic
-            };
-            JointFeasibility {
-                joint,
-                kind: JointKind::Cos,
-                profile,
-                intervals,
-                min,
-                max,
-                singular_arm_angles,
-            }
+            extremes(&candidates)
+        };
+        JointFeasibility {
+            joint: j + 1,
+            kind: self.kind,
+            profile: self.profile,
+            intervals,
+            min,
+            max,
+            singular_arm_angles: self.singular_arm_angles.clone(),
         }
     }
 }
@@ -346,17 +461,26 @@ pub fn feasible_set(
     configuration: Configuration,
 ) -> FeasibleSet {
     let forms = ik.joint_forms(configuration);
-    let joints: [JointFeasibility; 7] = std::array::from_fn(|j| analyse(&forms[j], j, limits));
-    let mut intervals = IntervalSet::full();
-    for jf in &joints {
-        if !jf.intervals.is_full() {
-            intervals = intervals.intersect(&jf.intervals);
-        }
-    }
-    FeasibleSet {
+    FeasibleSet::from_joints(
         configuration,
-        intervals,
-        joints,
+        std::array::from_fn(|j| analyse(&forms[j], j, limits)),
+    )
+}
+
+impl FeasibleSet {
+    /// The set of `configuration` whose joints' own analyses are `joints`.
+    pub(crate) fn from_joints(configuration: Configuration, joints: [JointFeasibility; 7]) -> Self {
+        let mut intervals = IntervalSet::full();
+        for jf in &joints {
+            if !jf.intervals.is_full() {
+                intervals = intervals.intersect(&jf.intervals);
+            }
+        }
+        FeasibleSet {
+            configuration,
+            intervals,
+            joints,
+        }
     }
 }
 

@@ -90,6 +90,20 @@ impl TrigForm {
     }
 }
 
+/// Sorts a few arm angles (a joint's or a branch's breaks, tens at most) by insertion, in the
+/// order of `f64::total_cmp`: for so few, cheaper than the standard library's general sort.
+pub(crate) fn sort_few(v: &mut [f64]) {
+    for i in 1..v.len() {
+        let x = v[i];
+        let mut k = i;
+        while k > 0 && x.total_cmp(&v[k - 1]).is_lt() {
+            v[k] = v[k - 1];
+            k -= 1;
+        }
+        v[k] = x;
+    }
+}
+
 /// Up to two roots on the circle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Roots {
@@ -167,10 +181,25 @@ impl IntervalSet {
     /// The set of arcs between consecutive `breaks` (sorted, within [-pi, pi], starting at -pi
     /// and ending at pi) for which `keep` holds, adjacent kept arcs merged.
     pub fn from_arcs(breaks: &[f64], mut keep: impl FnMut(f64, f64) -> bool) -> Self {
+        Self::from_numbered_arcs(breaks, |_, lo, hi| keep(lo, hi))
+    }
+
+    /// [`IntervalSet::from_arcs`] with a value given for each arc: `values[k]` belongs to the
+    /// arc from `breaks[k]` to `breaks[k + 1]`, which is kept where `keep` holds for it.
+    pub(crate) fn from_arc_values(
+        breaks: &[f64],
+        values: &[f64],
+        keep: impl Fn(f64) -> bool,
+    ) -> Self {
+        Self::from_numbered_arcs(breaks, |k, _, _| keep(values[k]))
+    }
+
+    /// [`IntervalSet::from_arcs`], `keep` told each arc's index too.
+    fn from_numbered_arcs(breaks: &[f64], mut keep: impl FnMut(usize, f64, f64) -> bool) -> Self {
         let mut intervals: SmallVec<[Interval; 4]> = SmallVec::new();
-        for w in breaks.windows(2) {
+        for (k, w) in breaks.windows(2).enumerate() {
             let (lo, hi) = (w[0], w[1]);
-            if hi <= lo || !keep(lo, hi) {
+            if hi <= lo || !keep(k, lo, hi) {
                 continue;
             }
             match intervals.last_mut() {
@@ -308,6 +337,15 @@ impl Arc {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sort_few_orders_as_total_cmp() {
+        let mut v = [3.0, -0.0, 0.0, -PI, 1.5, -2.0, 0.0, PI, -0.0, 1.5];
+        let mut w = v;
+        sort_few(&mut v);
+        w.sort_by(f64::total_cmp);
+        assert_eq!(v.map(f64::to_bits), w.map(f64::to_bits));
+    }
 
     #[test]
     fn roots_solve_the_form() {

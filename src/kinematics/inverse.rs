@@ -387,7 +387,7 @@ fn base_solution(b: &Branch, s: f64, c: f64) -> Joints {
 /// `q + pi` wrapped into (-pi, pi]. A tiny positive `q` minus pi rounds to -pi, which is
 /// the same angle as pi: it comes out as pi.
 #[inline]
-fn opposite(q: f64) -> f64 {
+pub(crate) fn opposite(q: f64) -> f64 {
     half_open(if q > 0.0 { q - PI } else { q + PI })
 }
 

@@ -16,6 +16,7 @@ mod nearest;
 mod pose;
 mod reference;
 mod robot;
+mod symmetry;
 mod trig;
 mod workspace;
 
@@ -53,4 +54,5 @@ pub use robot::{
     Configuration, J1, J2, J3, J4, J5, J6, J7, JointLimits, Joints, LIMIT_TOLERANCE,
     LimitViolation, LinkLengths, Sign, SrsRobot,
 };
+pub use symmetry::{feasible_intervals_all, feasible_sets_all};
 pub use workspace::{Workspace, workspace, workspace_until};

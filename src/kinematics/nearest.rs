@@ -17,14 +17,16 @@
 //! cosine c it is c cos s_j + sign sqrt(1 - c^2) sin s_j. The largest distance is the smallest
 //! cosine.
 
+use std::cell::OnceCell;
+
 use smallvec::SmallVec;
 
 use super::angle::wrap_to_circle;
-use super::feasible::feasible_intervals;
-use super::intervals::{IntervalSet, TrigForm};
+use super::intervals::{IntervalSet, TrigForm, sort_few};
 use super::inverse::{ArmAngleIk, JointForm};
 use super::mounted::Robot;
 use super::robot::{Configuration, J4, JointLimits, Joints, Sign};
+use super::symmetry::JointSets;
 use super::trig;
 
 /// Width (rad of arm angle) of a crossing's bracket at which its refinement stops: a few ulps
@@ -98,6 +100,11 @@ impl Robot {
         let seed_dh = self.to_model_joints(seed);
         let limits = self.model().limits();
         let mut out = Vec::with_capacity(configurations.len());
+        let elbows: SmallVec<[Sign; 8]> = configurations
+            .iter()
+            .map(|&c| self.configuration(c).elbow)
+            .collect();
+        let sets = JointSets::new(ik, limits, &elbows);
         for elbow in [Sign::Positive, Sign::Negative] {
             let wanted: SmallVec<[(Configuration, Configuration); 4]> = configurations
                 .iter()
@@ -109,7 +116,7 @@ impl Robot {
             }
             let mut branch: Option<Branch> = None;
             for (c, model) in wanted {
-                let mut set = feasible_intervals(ik, limits, model);
+                let mut set = sets.intervals(model);
                 if !allowed.is_full() {
                     set = set.intersect(allowed);
                 }
@@ -239,8 +246,9 @@ struct Branch {
     seed_dh: Joints,
     /// (sin, cos) of each seed joint.
     seed: [(f64, f64); 7],
-    /// Sorted breaks in [-pi, pi), with their parts.
-    breaks: SmallVec<[(f64, Parts); 32]>,
+    /// Sorted breaks in [-pi, pi), with their parts, evaluated only where some feasible
+    /// interval of the branch holds the break.
+    breaks: SmallVec<[(f64, OnceCell<Parts>); 32]>,
 }
 
 impl Branch {
@@ -273,16 +281,14 @@ impl Branch {
                 _ => {}
             }
         }
-        psis.sort_unstable_by(f64::total_cmp);
+        sort_few(&mut psis);
         psis.dedup();
-        let mut branch = Branch {
+        Branch {
             forms,
             seed_dh: *seed,
             seed: sines,
-            breaks: SmallVec::new(),
-        };
-        branch.breaks = psis.iter().map(|&psi| (psi, branch.parts(psi))).collect();
-        branch
+            breaks: psis.iter().map(|&psi| (psi, OnceCell::new())).collect(),
+        }
     }
 
     /// The parts of cos(q_j - s_j) at `psi`.
@@ -292,26 +298,49 @@ impl Branch {
         let mut b = [0.0; 7];
         let mut singular = false;
         for j in (0..7).filter(|&j| j != J4) {
-            let (ss, cs) = self.seed[j];
-            match &self.forms[j] {
-                JointForm::Tan { num, den } => {
-                    let (n, d) = (num.eval_sc(s, c), den.eval_sc(s, c));
-                    let r = (n * n + d * d).sqrt();
-                    singular |= r < SINGULAR_NORM;
-                    p[j] = if r > 0.0 { (d * cs + n * ss) / r } else { cs };
-                }
-                JointForm::Cos { cos, .. } => {
-                    let k = cos.eval_sc(s, c).clamp(-1.0, 1.0);
-                    p[j] = k * cs;
-                    b[j] = (1.0 - k * k).sqrt() * ss;
-                }
-                JointForm::Constant(v) => {
-                    let (sv, cv) = trig::sin_cos(*v);
-                    p[j] = cv * cs + sv * ss;
-                }
-            }
+            let (pj, bj, sj) = self.joint_parts(j, s, c);
+            (p[j], b[j]) = (pj, bj);
+            singular |= sj;
         }
         Parts { p, b, singular }
+    }
+
+    /// Joint `j`'s parts of cos(q_j - s_j) from sin psi and cos psi, and whether it is a
+    /// singular tan joint there.
+    #[inline]
+    fn joint_parts(&self, j: usize, s: f64, c: f64) -> (f64, f64, bool) {
+        let (ss, cs) = self.seed[j];
+        match &self.forms[j] {
+            JointForm::Tan { num, den } => {
+                let (n, d) = (num.eval_sc(s, c), den.eval_sc(s, c));
+                let r = (n * n + d * d).sqrt();
+                let p = if r > 0.0 { (d * cs + n * ss) / r } else { cs };
+                (p, 0.0, r < SINGULAR_NORM)
+            }
+            JointForm::Cos { cos, .. } => {
+                let k = cos.eval_sc(s, c).clamp(-1.0, 1.0);
+                (k * cs, (1.0 - k * k).sqrt() * ss, false)
+            }
+            JointForm::Constant(v) => {
+                let (sv, cv) = trig::sin_cos(*v);
+                (cv * cs + sv * ss, 0.0, false)
+            }
+        }
+    }
+
+    /// [`Parts::cosines`] at `psi` of the joints in `active` only, the others +infinity.
+    fn active_cosines(&self, psi: f64, signs: &Signs, active: &[bool; 7]) -> [f64; 7] {
+        let (s, c) = trig::sin_cos(psi);
+        let mut cos = [f64::INFINITY; 7];
+        for j in (0..7).filter(|&j| active[j]) {
+            cos[j] = if j == J4 {
+                1.0
+            } else {
+                let (p, b, _) = self.joint_parts(j, s, c);
+                signs.flip[j] * p + signs.sign[j] * b
+            };
+        }
+        cos
     }
 
     /// The arm angle in [lo, hi] (a feasible interval) nearest the seed, with its cosine.
@@ -371,7 +400,7 @@ impl Branch {
         push(&mut ends, lo, &self.parts(lo));
         for (psi, parts) in &self.breaks {
             if *psi > lo && *psi < hi {
-                push(&mut ends, *psi, parts);
+                push(&mut ends, *psi, parts.get_or_init(|| self.parts(*psi)));
             }
         }
         if hi > lo {
@@ -431,7 +460,7 @@ impl Branch {
             if !(x > a && x < b) {
                 x = 0.5 * (a + b);
             }
-            let cos = self.parts(x).cosines(signs);
+            let cos = self.active_cosines(x, signs, &env.active);
             let (inc, dec) = env.split(&cos);
             let m = inc.min(dec);
             if m > best.cos {
@@ -463,16 +492,39 @@ impl Branch {
     }
 }
 
-/// Which joints' cosines increase over a piece (their distances decrease) and which decrease.
+/// Which joints' cosines increase over a piece (their distances decrease) and which decrease,
+/// and which can be the smallest of either kind somewhere on the piece.
 struct Envelope {
     increasing: [bool; 7],
+    /// A joint is inactive where its cosine stays above another of its kind over the whole
+    /// piece (its smallest value, at one end, above the other's largest, at the other end): it
+    /// is never the smallest, so the piece's envelopes, and the refinement's every step, are
+    /// the same without it, and it is not evaluated.
+    active: [bool; 7],
 }
 
 impl Envelope {
     fn new(left: &End, right: &End) -> Self {
-        Envelope {
-            increasing: std::array::from_fn(|j| right.cos[j] > left.cos[j]),
+        let increasing: [bool; 7] = std::array::from_fn(|j| right.cos[j] > left.cos[j]);
+        // The largest value of the smallest increasing cosine (at the right end), and of the
+        // smallest decreasing one (at the left end).
+        let (mut cap_inc, mut cap_dec) = (f64::INFINITY, f64::INFINITY);
+        for j in 0..7 {
+            if increasing[j] {
+                cap_inc = cap_inc.min(right.cos[j]);
+            } else {
+                cap_dec = cap_dec.min(left.cos[j]);
+            }
         }
+        // COS_TOLERANCE keeps a joint that rounding could make the smallest.
+        let active = std::array::from_fn(|j| {
+            if increasing[j] {
+                left.cos[j] <= cap_inc + COS_TOLERANCE
+            } else {
+                right.cos[j] <= cap_dec + COS_TOLERANCE
+            }
+        });
+        Envelope { increasing, active }
     }
 
     /// The smallest increasing and the smallest decreasing cosine of `cos`.
