@@ -469,6 +469,7 @@ pub fn feasible_set(
 
 impl FeasibleSet {
     /// The set of `configuration` whose joints' own analyses are `joints`.
+    #[inline(always)]
     pub(crate) fn from_joints(configuration: Configuration, joints: [JointFeasibility; 7]) -> Self {
         let mut intervals = IntervalSet::full();
         for jf in &joints {

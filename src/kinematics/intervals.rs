@@ -143,11 +143,21 @@ pub type Interval = (f64, f64);
 /// A set of arm angles: sorted, disjoint, closed intervals within [-pi, pi]. A set that wraps
 /// through +-pi is two pieces, one ending at pi and one starting at -pi; the circle is
 /// `[(-pi, pi)]`.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, PartialEq, Default)]
 pub struct IntervalSet {
     // Inline up to 4 pieces: sets are built at every waypoint of a plan, and a joint's own set
     // has at most 3.
     intervals: SmallVec<[Interval; 4]>,
+}
+
+// By hand: the derived clone extends the copy item by item; the pieces are `Copy`, so one copy
+// of the slice does (the 56 per-joint sets of all 8 configurations are cloned from 22).
+impl Clone for IntervalSet {
+    fn clone(&self) -> Self {
+        IntervalSet {
+            intervals: SmallVec::from_slice(&self.intervals),
+        }
+    }
 }
 
 impl IntervalSet {

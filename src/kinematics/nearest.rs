@@ -398,10 +398,9 @@ impl Branch {
             }
         };
         push(&mut ends, lo, &self.parts(lo));
-        for (psi, parts) in &self.breaks {
-            if *psi > lo && *psi < hi {
-                push(&mut ends, *psi, parts.get_or_init(|| self.parts(*psi)));
-            }
+        let first = self.breaks.partition_point(|(psi, _)| *psi <= lo);
+        for (psi, parts) in self.breaks[first..].iter().take_while(|(psi, _)| *psi < hi) {
+            push(&mut ends, *psi, parts.get_or_init(|| self.parts(*psi)));
         }
         if hi > lo {
             push(&mut ends, hi, &self.parts(hi));
@@ -509,8 +508,8 @@ impl Envelope {
         // The largest value of the smallest increasing cosine (at the right end), and of the
         // smallest decreasing one (at the left end).
         let (mut cap_inc, mut cap_dec) = (f64::INFINITY, f64::INFINITY);
-        for j in 0..7 {
-            if increasing[j] {
+        for (j, &up) in increasing.iter().enumerate() {
+            if up {
                 cap_inc = cap_inc.min(right.cos[j]);
             } else {
                 cap_dec = cap_dec.min(left.cos[j]);
