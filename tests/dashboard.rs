@@ -1,8 +1,10 @@
 //! The dashboard in a real headless Chromium (WebDriver through chromedriver) against the real
 //! server: plan the thesis' X line and look at every view (the 3D arm, positions, velocities,
 //! accelerations, paths), rotate the 3D view, download the exports, plan on an iiwa 7 and from
-//! start joints, an unreachable goal, the self-motion view; screenshots of each go to
-//! /tmp/dash-*.png (desktop and phone width).
+//! start joints, an unreachable goal, the self-motion view; edit, plan and export a sequence;
+//! keep the iiwa 14 within its own limits (the pick and place example on the model's defaults,
+//! a "one for all" 200 deg/s held to them, a scaling factor, a time-optimal line); screenshots
+//! of each go to /tmp/dash-*.png (desktop and phone width).
 //!
 //! Ignored by default because it needs Debian's `chromium` and `chromium-driver`; `.ci/run`
 //! installs both and runs it with `--include-ignored`. It fails, never skips, when they are
@@ -1966,6 +1968,344 @@ async fn dashboard_edits_plans_and_exports_a_sequence() {
     )
     .await;
     assert_eq!(foreign, json!([]), "loaded from another host");
+    let errors = js(&c, "return window.swivelErrors;").await;
+    assert_eq!(errors, json!([]), "the page met errors");
+    c.close().await.unwrap();
+}
+
+/// A robot's own joint velocity and acceleration limits (rad/s, rad/s^2), as
+/// `GET /v1/robots/{name}` answers them.
+async fn own_rates(base: &str, name: &str) -> (Vec<f64>, Vec<f64>) {
+    let r: Value = reqwest::get(format!("{base}/v1/robots/{name}"))
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let rates = |k: &str| -> Vec<f64> {
+        serde_json::from_value(r[k].clone()).unwrap_or_else(|_| panic!("{name} has no {k}: {r}"))
+    };
+    (
+        rates("joint_velocity_limits"),
+        rates("joint_acceleration_limits"),
+    )
+}
+
+/// Limits as the page lists them in deg/s or deg/s^2, to 0.1: "573 deg/s² on every joint" when
+/// they are all one.
+fn listed(limits: &[f64], unit: &str) -> String {
+    let deg: Vec<f64> = limits
+        .iter()
+        .map(|v| (v.to_degrees() * 10.0).round() / 10.0)
+        .collect();
+    if deg.iter().all(|&d| d == deg[0]) {
+        format!("{} {unit} on every joint", deg[0])
+    } else {
+        let texts: Vec<String> = deg.iter().map(f64::to_string).collect();
+        format!("{} {unit}", texts.join(", "))
+    }
+}
+
+/// A plan as the API sent it (`window.swivelPlan`) within these limits: every waypoint's
+/// velocities and accelerations, and every chord |q[k+1] - q[k]| / (t[k+1] - t[k]) (the speed a
+/// controller interpolating the waypoints sees), to 1e-9 relative. Returns the largest share of
+/// the velocity limits a waypoint uses.
+fn assert_within(plan: &Value, velocity: &[f64], acceleration: &[f64], what: &str) -> f64 {
+    let wps = plan["waypoints"]
+        .as_array()
+        .unwrap_or_else(|| panic!("{what}: no waypoints in {plan}"));
+    assert!(wps.len() > 2, "{what}: {} waypoints", wps.len());
+    let member = |w: &Value, k: &str| -> Vec<f64> { serde_json::from_value(w[k].clone()).unwrap() };
+    let mut most = 0.0f64;
+    for (k, w) in wps.iter().enumerate() {
+        let (v, a) = (member(w, "velocities"), member(w, "accelerations"));
+        for j in 0..7 {
+            assert!(
+                v[j].abs() <= velocity[j] * (1.0 + 1e-9),
+                "{what}: waypoint {k}, joint {}: velocity {} above {}",
+                j + 1,
+                v[j],
+                velocity[j]
+            );
+            assert!(
+                a[j].abs() <= acceleration[j] * (1.0 + 1e-9),
+                "{what}: waypoint {k}, joint {}: acceleration {} above {}",
+                j + 1,
+                a[j],
+                acceleration[j]
+            );
+            most = most.max(v[j].abs() / velocity[j]);
+        }
+    }
+    for (k, pair) in wps.windows(2).enumerate() {
+        let dt = pair[1]["t"].as_f64().unwrap() - pair[0]["t"].as_f64().unwrap();
+        assert!(dt > 0.0, "{what}: waypoints {k} and {} at one time", k + 1);
+        let (q0, q1) = (member(&pair[0], "joints"), member(&pair[1], "joints"));
+        for j in 0..7 {
+            let chord = (q1[j] - q0[j]).abs() / dt;
+            assert!(
+                chord <= velocity[j] * (1.0 + 1e-9),
+                "{what}: chord {k}-{}, joint {}: {chord} above {}",
+                k + 1,
+                j + 1,
+                velocity[j]
+            );
+        }
+    }
+    most
+}
+
+/// The text of the summary's row with this test id (its two cells), or "" when there is none.
+async fn summary_row(c: &Client, id: &str) -> String {
+    js(
+        c,
+        &format!(
+            "const r = document.querySelector('[data-testid=\"{id}\"]'); return r ? r.cells[1].textContent : '';"
+        ),
+    )
+    .await
+    .as_str()
+    .unwrap()
+    .to_string()
+}
+
+/// The summary's "% of the speed limit", the number.
+async fn speed_share(c: &Client) -> f64 {
+    let text = summary_row(c, "summary-speed-share").await;
+    text.split(' ')
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no share of the speed limit: {text:?}"))
+}
+
+/// Plan the sequence on the page and wait for it; the request the page sent and the plan.
+async fn plan_sequence(c: &Client, what: &str) -> (Value, Value) {
+    js(c, "window.sentBodies = [];").await;
+    click(c, "sequence-plan").await;
+    wait_until(
+        c,
+        "return window.sentBodies.some(([u]) => u === '/v1/trajectories/sequence') \
+           && !document.querySelector('[data-testid=\"sequence-plan\"]').disabled \
+           && document.getElementById('status').textContent.startsWith('planned');",
+        what,
+    )
+    .await;
+    let sent = js(
+        c,
+        "return JSON.parse(window.sentBodies.find(([u]) => u === '/v1/trajectories/sequence')[1]);",
+    )
+    .await;
+    (sent, js(c, "return window.swivelPlan;").await)
+}
+
+/// The warnings of a plan (none: empty).
+fn warnings(plan: &Value) -> Vec<String> {
+    plan["warnings"]
+        .as_array()
+        .map(|w| w.iter().map(|x| x.as_str().unwrap().to_string()).collect())
+        .unwrap_or_default()
+}
+
+#[tokio::test]
+#[ignore = "needs chromium and chromedriver; bash .ci/run installs them and runs this test"]
+async fn dashboard_keeps_the_iiwa14_within_its_own_limits() {
+    let base = start_server().await;
+    let (_driver, c) = browser().await;
+    c.goto(&format!("{base}/")).await.unwrap();
+    wait_until(
+        &c,
+        "return document.getElementById('connection').dataset.state === 'connected' && document.querySelector('#robot-facts').textContent !== '';",
+        "the WebSocket and the robots",
+    )
+    .await;
+    let (velocity, acceleration) = own_rates(&base, "iiwa14").await;
+    js(
+        &c,
+        "window.sentBodies = []; const f = window.fetch; window.fetch = (u, o) => { window.sentBodies.push([u, o && o.body]); return f(u, o); }; \
+         window.sentMessages = []; const send = WebSocket.prototype.send; \
+         WebSocket.prototype.send = function (d) { window.sentMessages.push(JSON.parse(d)); return send.call(this, d); }; \
+         const s = document.querySelector('[data-testid=\"robot-select\"]'); s.value = 'iiwa14'; s.dispatchEvent(new Event('change'));",
+    )
+    .await;
+    // The limits box lists the model's own limits, in deg/s and deg/s^2.
+    let defaults = by_test_id(&c, "limits-defaults")
+        .await
+        .text()
+        .await
+        .unwrap();
+    let (speeds, accelerations) = (listed(&velocity, "deg/s"), listed(&acceleration, "deg/s²"));
+    assert!(
+        defaults.contains(&speeds) && defaults.contains(&accelerations),
+        "{defaults} (the iiwa14's own: {speeds}; {accelerations})"
+    );
+
+    // A "one for all" 200 deg/s and 1000 deg/s^2 left in the fields: the example empties them,
+    // it plans on the robot's own limits.
+    type_into(&c, "velocity-limits", "200").await;
+    type_into(&c, "acceleration-limits", "1000").await;
+    click(&c, "sequence-tab").await;
+    click(&c, "sequence-example").await;
+    let fields = js(
+        &c,
+        "return ['velocity-limits', 'acceleration-limits'].map(id => document.getElementById(id).value);",
+    )
+    .await;
+    assert_eq!(fields, json!(["", ""]), "the example keeps the robot's own");
+    let (sent, plan) = plan_sequence(&c, "the example on the iiwa14").await;
+    assert_eq!(sent["robot"], json!({"model": "iiwa14"}), "{sent}");
+    assert!(sent.get("limits").is_none(), "{sent}");
+    let most = assert_within(&plan, &velocity, &acceleration, "the example");
+    assert!(
+        warnings(&plan).iter().all(|w| !w.contains("limit")),
+        "{plan:?}"
+    );
+    let source = summary_row(&c, "summary-velocity-limits").await;
+    assert_eq!(source, format!("the model's defaults: {speeds}"));
+    let source = summary_row(&c, "summary-acceleration-limits").await;
+    assert_eq!(source, format!("the model's defaults: {accelerations}"));
+    let share = speed_share(&c).await;
+    assert_eq!(
+        share,
+        (most * 100.0).round(),
+        "the summary's share of the limit"
+    );
+    assert!(share <= 100.0);
+    let drawn = series(&c, "velocity-plot").await;
+    for j in 1..=7 {
+        assert_eq!(points(&drawn, &format!("q{j}-upper-limit")), Some(2));
+        assert_eq!(
+            points(&drawn, &format!("q{j}-upper-own")),
+            None,
+            "{drawn:?}"
+        );
+    }
+    let default_duration = plan["duration"].as_f64().unwrap();
+    element_shot(&c, "limits", "iiwa14-example-limits").await;
+    element_shot(&c, "summary", "iiwa14-example-summary").await;
+
+    // "One for all" 200 deg/s, above every joint's own: held to the robot's, the server's
+    // warning shown, the plan the one on the robot's own limits.
+    type_into(&c, "velocity-limits", "200").await;
+    let (sent, plan) = plan_sequence(&c, "200 deg/s on the iiwa14").await;
+    let asked: Vec<f64> = serde_json::from_value(sent["limits"]["joint_velocity"].clone()).unwrap();
+    assert!(
+        asked.len() == 7
+            && asked
+                .iter()
+                .all(|v| (v - 200f64.to_radians()).abs() < 1e-12),
+        "{sent}"
+    );
+    assert!(
+        sent["robot"].get("joint_velocity_limits").is_none(),
+        "{sent}"
+    );
+    assert_within(&plan, &velocity, &acceleration, "200 deg/s");
+    assert_eq!(plan["duration"].as_f64().unwrap(), default_duration);
+    let held: Vec<String> = warnings(&plan)
+        .into_iter()
+        .filter(|w| w.contains("limit"))
+        .collect();
+    assert_eq!(held.len(), 1, "{plan:?}");
+    let shown = js(
+        &c,
+        "return [...document.querySelectorAll('[data-testid=\"summary-warning\"]')].map(r => r.cells[1].textContent);",
+    )
+    .await;
+    assert!(
+        shown
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|w| w == &json!(held[0])),
+        "the page shows {shown}, the server warned {held:?}"
+    );
+    let source = summary_row(&c, "summary-velocity-limits").await;
+    assert!(
+        source.starts_with("your limits: 200 deg/s on every joint, held to the model's")
+            && source.contains(&speeds),
+        "{source}"
+    );
+    assert!(speed_share(&c).await <= 100.0);
+    element_shot(&c, "summary", "iiwa14-held-summary").await;
+    full_page(&c, 1280, "iiwa14-held-desktop").await;
+    c.set_window_size(390, 844).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    element_shot(&c, "limits", "iiwa14-held-phone-limits").await;
+    element_shot(&c, "summary", "iiwa14-held-phone-summary").await;
+    element_shot(&c, "velocity-plot", "iiwa14-held-phone-velocity-plot").await;
+    c.set_window_size(1280, 800).await.unwrap();
+
+    // A speed scaling of 50 %: half the robot's own, which the summary's share is against; the
+    // plots draw the half as the limit and the robot's own beside it.
+    type_into(&c, "velocity-limits", "").await;
+    type_into(&c, "velocity-scaling", "50").await;
+    let (sent, plan) = plan_sequence(&c, "50 % of the iiwa14's speed").await;
+    assert_eq!(sent["limits"], json!({"velocity_scaling": 0.5}), "{sent}");
+    let half: Vec<f64> = velocity.iter().map(|v| v * 0.5).collect();
+    let most = assert_within(&plan, &half, &acceleration, "50 %");
+    assert_eq!(speed_share(&c).await, (most * 100.0).round());
+    let source = summary_row(&c, "summary-velocity-limits").await;
+    assert!(
+        source.starts_with("the model's defaults")
+            && source.contains("50 %")
+            && source.ends_with(&format!("in force: {}", listed(&half, "deg/s"))),
+        "{source}"
+    );
+    let drawn = series(&c, "velocity-plot").await;
+    for j in 1..=7 {
+        assert_eq!(
+            points(&drawn, &format!("q{j}-upper-own")),
+            Some(2),
+            "{drawn:?}"
+        );
+    }
+    element_shot(&c, "velocity-plot", "iiwa14-scaled-velocity-plot").await;
+    type_into(&c, "velocity-scaling", "").await;
+
+    // A time-optimal line over the WebSocket with 200 deg/s: sent as the request's limits, held.
+    js(&c, "document.getElementById('plan-tab').click();").await;
+    js(
+        &c,
+        "for (const [p, z] of [['start', '0.4'], ['goal', '0.3']]) { \
+           document.getElementById(p + '-position-x').value = '0.5'; document.getElementById(p + '-position-y').value = '0.1'; \
+           document.getElementById(p + '-position-z').value = z; document.getElementById(p + '-roll').value = '180'; }",
+    )
+    .await;
+    choose(&c, "time-law", "time_optimal").await;
+    type_into(&c, "velocity-limits", "200").await;
+    js(&c, "window.sentMessages = [];").await;
+    plan_and_wait(&c, "the time-optimal line").await;
+    let sent = js(
+        &c,
+        "return window.sentMessages.find(m => m.type === 'plan').request;",
+    )
+    .await;
+    assert_eq!(sent["time_scaling"], "time_optimal", "{sent}");
+    assert!(
+        sent["robot"].get("joint_velocity_limits").is_none(),
+        "{sent}"
+    );
+    assert!(sent["limits"]["joint_velocity"].is_array(), "{sent}");
+    let plan = js(&c, "return window.swivelPlan;").await;
+    assert_within(&plan, &velocity, &acceleration, "the time-optimal line");
+    assert!(
+        warnings(&plan).iter().any(|w| w.contains("limit")),
+        "{plan:?}"
+    );
+    assert!(
+        summary_row(&c, "summary-velocity-limits")
+            .await
+            .contains("held to the model's"),
+    );
+    assert!(
+        !summary_row(&c, "summary-warning").await.is_empty(),
+        "the warning is shown"
+    );
+    assert!(speed_share(&c).await <= 100.0);
+    full_page(&c, 1280, "iiwa14-line-desktop").await;
+    full_page(&c, 390, "iiwa14-line-phone").await;
+    c.set_window_size(1280, 800).await.unwrap();
+
     let errors = js(&c, "return window.swivelErrors;").await;
     assert_eq!(errors, json!([]), "the page met errors");
     c.close().await.unwrap();

@@ -10,6 +10,8 @@ import { Arm3D, armAt, compose, quatMatrix, redundancyCircle, sceneExtent } from
 const DEG = 180 / Math.PI;
 const COLORS = ['#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b', '#e377c2'];
 const LIMIT_COLOR = '#b42318';
+// The robot's own rate limits where the plan keeps lower ones: grey, dotted.
+const OWN_COLOR = '#6b7280';
 const CONFIGS = ['+++', '++-', '+-+', '+--', '-++', '-+-', '--+', '---'];
 // A step larger than this between two points of one joint's curve is a wrap through +-180 deg
 // (or, over psi, a leap of the profile), drawn as a gap: no joint moves a half turn between two
@@ -130,19 +132,38 @@ function startJoints() {
   });
 }
 
-// The robot as the API takes it; with `limits`, the speed and acceleration fields as its own
-// limits (a line's), without them bare (a sequence has the fields as its `limits`).
-function robotDto(limits = true) {
+// The robot as the API takes it: the model (or the imported URDF) with the tool typed in. Its
+// own limits stay its own: the fields are the request's `limits`, which the server holds to them.
+function robotDto() {
   const urdf = imported();
   const robot = urdf ? { ...urdf } : { model: byId('robot').value };
   const tool = toolFrame();
   if (tool) robot.tool = { position: tool.p, rotation: tool.R };
-  if (!limits) return robot;
-  const v = limitList('velocity-limits', 'Speed limits');
-  if (v) robot.joint_velocity_limits = v;
-  const a = limitList('acceleration-limits', 'Acceleration limits');
-  if (a) robot.joint_acceleration_limits = a;
   return robot;
+}
+
+// A scaling field (%) as the API's factor in (0, 1]; undefined when empty.
+function scalingFactor(id, what) {
+  const text = byId(id).value.trim();
+  if (!text) return undefined;
+  const v = Number(text);
+  if (!(v > 0 && v <= 100)) throw new InputError(`${what}: a share of the limits in force, in %, above 0 and at most 100 (got "${text}").`);
+  return v / 100;
+}
+
+// The request's `limits` (a line's and a sequence's alike) from the limit and scaling fields;
+// undefined when all are empty, so that the plan keeps the robot's own limits.
+function limitsDto() {
+  const limits = {};
+  const v = limitList('velocity-limits', 'Speed limits');
+  if (v) limits.joint_velocity = v;
+  const a = limitList('acceleration-limits', 'Acceleration limits');
+  if (a) limits.joint_acceleration = a;
+  const vs = scalingFactor('velocity-scaling', 'Speed scaling');
+  if (vs !== undefined) limits.velocity_scaling = vs;
+  const as = scalingFactor('acceleration-scaling', 'Acceleration scaling');
+  if (as !== undefined) limits.acceleration_scaling = as;
+  return Object.keys(limits).length ? limits : undefined;
 }
 
 function request() {
@@ -165,6 +186,8 @@ function request() {
   if (Number.isFinite(duration)) req.duration = duration;
   const c = configuration();
   if (c) req.configuration = c;
+  const limits = limitsDto();
+  if (limits) req.limits = limits;
   return req;
 }
 
@@ -261,10 +284,23 @@ function robotFacts() {
   const l = r.link_lengths;
   byId('robot-facts').textContent = `${r.description}. Links ${l.base_shoulder}, ${l.shoulder_elbow}, ${l.elbow_wrist}, ${l.wrist_tool} m; `
     + `joints ${r.joint_names.join(', ')}, limits (deg) ${Array.from({ length: 7 }, (_, j) => range(j)).join(' ')}; speed limits ${speeds}.`;
+  limitsDefaults(r);
   r.joint_names.forEach((name, j) => {
     const unit = byId('start-joint-unit').value;
     document.querySelector(`.joint-label[data-joint="${j + 1}"]`).textContent = `q${j + 1} ${name === `joint_${j + 1}` ? '' : `${name} `}(${unit})`;
   });
+}
+
+// The limits box says what empty fields stand for: the model's own limits, the ceilings of any
+// typed in; a field the model has no limit for says "none".
+function limitsDefaults(r) {
+  const own = (a, unit) => (a ? degList(a, unit) : 'none');
+  const v = r.joint_velocity_limits;
+  const a = r.joint_acceleration_limits;
+  byId('limits-defaults').textContent = `The model's defaults (empty fields): speed ${own(v, 'deg/s')}; acceleration ${own(a, 'deg/s²')}. `
+    + (v || a ? 'Limits typed in are held to these, joint by joint.' : 'This model has none of its own: a sequence or a time-optimal line needs both typed in.');
+  byId('velocity-limits').placeholder = v ? "the model's" : 'none';
+  byId('acceleration-limits').placeholder = a ? "the model's" : 'none';
 }
 
 // --- drawing -------------------------------------------------------------------------------
@@ -273,16 +309,72 @@ function axis(point, plane) {
   return [point[i[plane[0]]], point[i[plane[1]]]];
 }
 
-// The limits a plan was made with, in the page's units (deg, deg/s, deg/s^2; null when none).
+// One joint rate limit of a plan (`kind` velocity or acceleration), by the server's rule
+// (planning/limits.rs): the request's limit held to the robot's own joint by joint, or the
+// robot's own, times the request's scaling factor. In rad/s or rad/s^2: `own` (the robot's,
+// null when it has none), `asked` (the request's), `held` (some joint asked above its own),
+// `factor` and `inForce` (null when nothing bounds it).
+function rateLimit(p, kind) {
+  const own = p.robot[`joint_${kind}_limits`] || null;
+  const asked = p.request.limits?.[`joint_${kind}`] || null;
+  const factor = p.request.limits?.[`${kind}_scaling`] ?? 1;
+  const base = asked && own ? asked.map((a, j) => Math.min(a, own[j])) : asked || own;
+  const held = !!(asked && own && asked.some((a, j) => a > own[j]));
+  return { own, asked, held, factor, inForce: base ? base.map((v) => v * factor) : null };
+}
+
+// The limits a plan was made with, in the page's units (deg, deg/s, deg/s^2; null when none):
+// the joints' ranges, the rate limits in force (never above the robot's own) and the robot's
+// own. The linear time law keeps no acceleration limit (its ends are velocity steps).
 function planLimits(p) {
   const model = p.robot;
   const deg = (a) => (a ? a.map((v) => v * DEG) : null);
+  const velocity = rateLimit(p, 'velocity');
+  const acceleration = rateLimit(p, 'acceleration');
+  const linear = p.endpoint === LINE && p.request.time_scaling === 'linear';
   return {
     lower: deg(model.joint_limits?.lower),
     upper: deg(model.joint_limits?.upper),
-    velocity: deg(p.request.limits?.joint_velocity || p.request.robot.joint_velocity_limits || model.joint_velocity_limits),
-    acceleration: deg(p.request.limits?.joint_acceleration || p.request.robot.joint_acceleration_limits),
+    velocity: deg(velocity.inForce),
+    acceleration: linear ? null : deg(acceleration.inForce),
+    ownVelocity: deg(velocity.own),
+    ownAcceleration: deg(acceleration.own),
+    rates: { velocity, acceleration: { ...acceleration, linear } },
   };
+}
+
+// The robot's own limit of one joint as dotted lines, when it is not the limit in force (a
+// request's lower limit, or a scaling factor, made the plan keep less).
+function ownLines(j, own, inForce, [x0, x1]) {
+  if (!own || (inForce && Math.abs(own - inForce) <= 1e-9 * own)) return [];
+  const legend = `robot's ±${fmt(own)}`;
+  return [
+    { name: `q${j + 1}-lower-own`, legend, color: OWN_COLOR, dash: '2 3', width: 1, points: [[x0, -own], [x1, -own]] },
+    { name: `q${j + 1}-upper-own`, color: OWN_COLOR, dash: '2 3', width: 1, points: [[x0, own], [x1, own]] },
+  ];
+}
+
+// Values in the page's unit, "85 deg/s on every joint" when they are all one.
+function degList(a, unit) {
+  const v = a.map((x) => +(x * DEG).toFixed(1));
+  return v.every((x) => x === v[0]) ? `${v[0]} ${unit} on every joint` : `${v.join(', ')} ${unit}`;
+}
+
+// Where one of a plan's rate limits came from, in words: the model's defaults or the user's
+// limits (held to the model's, the server's warning then in the summary), and the scaling.
+function limitSource(r, unit, what) {
+  if (r.linear && !(r.asked || r.factor !== 1)) return `none: the linear time law's velocity steps at its ends are unbounded accelerations${r.own ? ` (the model's ${degList(r.own, unit)} not kept)` : ''}`;
+  if (!r.inForce) return `none: the model has no ${what} limits and none were given`;
+  let text;
+  if (!r.asked) text = `the model's defaults: ${degList(r.own, unit)}`;
+  else if (!r.own) text = `your limits: ${degList(r.asked, unit)} (the model has none)`;
+  else if (r.held) text = `your limits: ${degList(r.asked, unit)}, held to the model's ${degList(r.own, unit)} (the server's warning below)`;
+  else text = `your limits: ${degList(r.asked, unit)}, within the model's ${degList(r.own, unit)}`;
+  if (r.factor !== 1) text += `; scaled to ${+(r.factor * 100).toFixed(2)} %`;
+  // The limits in force are worth listing when they are neither the asked nor the model's.
+  const partly = r.held && r.asked.some((a, j) => a < r.own[j]);
+  if (partly || r.factor !== 1) text += `; in force: ${degList(r.inForce, unit)}`;
+  return text;
 }
 
 // A joint's two limits as dashed lines over [x0, x1], one legend for both.
@@ -322,12 +414,12 @@ function drawPlan() {
     const v = lim.velocity?.[j];
     velocityPlots[j].options.title = title;
     velocityPlots[j].draw({
-      series: [...bounds, { ...q, gap: undefined, points: wps.map((w) => [w.t, w.velocities[j] * DEG]) }, ...(v ? limitLines(j, -v, v, [0, tEnd], `limit ±${fmt(v)}`) : [])],
+      series: [...bounds, { ...q, gap: undefined, points: wps.map((w) => [w.t, w.velocities[j] * DEG]) }, ...(v ? limitLines(j, -v, v, [0, tEnd], `limit ±${fmt(v)}`) : []), ...ownLines(j, lim.ownVelocity?.[j], v, [0, tEnd])],
     });
     const a = lim.acceleration?.[j];
     accelerationPlots[j].options.title = title;
     accelerationPlots[j].draw({
-      series: [...bounds, { ...q, gap: undefined, points: wps.map((w) => [w.t, w.accelerations[j] * DEG]) }, ...(a ? limitLines(j, -a, a, [0, tEnd], `limit ±${fmt(a)}`) : [])],
+      series: [...bounds, { ...q, gap: undefined, points: wps.map((w) => [w.t, w.accelerations[j] * DEG]) }, ...(a ? limitLines(j, -a, a, [0, tEnd], `limit ±${fmt(a)}`) : []), ...ownLines(j, lim.ownAcceleration?.[j], a, [0, tEnd])],
     });
   }
   const rects = [];
@@ -508,16 +600,23 @@ function summaryTable() {
     ['max joint step', `${(s.max_joint_step * DEG).toFixed(3)} deg`],
     ['min limit margin', `${(s.min_limit_margin * DEG).toFixed(2)} deg`],
     ['min singularity measure', s.min_singularity_measure.toFixed(3)],
+    ['speed limits', limitSource(lim.rates.velocity, 'deg/s', 'speed'), 'summary-velocity-limits'],
+    ['acceleration limits', limitSource(lim.rates.acceleration, 'deg/s²', 'acceleration'), 'summary-acceleration-limits'],
     ['max joint velocity', list(s.max_joint_velocity, 'deg/s')],
   ];
-  if (lim.velocity) rows.push(['of the speed limit', `${Math.max(...s.max_joint_velocity.map((v, j) => (v * DEG) / lim.velocity[j] * 100)).toFixed(0)} % at most`]);
+  // Against the limits in force, never above the robot's own: 100 % is the most the plan may use.
+  const share = (max, limit) => `${Math.max(...max.map((v, j) => (v * DEG) / limit[j] * 100)).toFixed(0)} % at most`;
+  if (lim.velocity) rows.push(['of the speed limit', share(s.max_joint_velocity, lim.velocity), 'summary-speed-share']);
   rows.push(['max joint acceleration', s.max_joint_acceleration ? list(s.max_joint_acceleration, 'deg/s²') : 'unbounded (linear time law)']);
+  if (lim.acceleration && s.max_joint_acceleration) rows.push(['of the acceleration limit', share(s.max_joint_acceleration, lim.acceleration), 'summary-acceleration-share']);
   rows.push(['max position error', `${s.max_position_error.toExponential(1)} m`]);
-  for (const w of plan.warnings || []) rows.push(['warning', w]);
+  for (const w of plan.warnings || []) rows.push(['warning', w, 'summary-warning']);
   const body = byId('summary').tBodies[0];
   body.replaceChildren();
-  for (const [k, v] of rows) {
+  for (const [k, v, testid] of rows) {
     const tr = body.insertRow();
+    if (testid) tr.dataset.testid = testid;
+    if (testid === 'summary-warning') tr.className = 'warning';
     tr.insertCell().textContent = k;
     tr.insertCell().textContent = v;
   }
@@ -597,12 +696,21 @@ function apiPlan(p) {
   return { ...started, ...done, waypoints: p.waypoints };
 }
 
-// Request members the page fills from one of its fields, by their JSON pointer.
+// Request members the page fills from one of its fields, by their JSON pointer (a joint's
+// index, or the stream's "/request", around it).
 const POINTER_FIELDS = {
   '/limits/joint_velocity': 'speed limits (deg/s)',
   '/limits/joint_acceleration': 'acceleration limits (deg/s²)',
+  '/limits/velocity_scaling': 'speed scaling (%)',
+  '/limits/acceleration_scaling': 'acceleration scaling (%)',
   '/sample_time': 'sample time (s)',
+  '/time_scaling': 'time law',
 };
+
+function pointerField(pointer) {
+  const bare = (pointer || '').replace(/^\/request(?=\/)/, '').replace(/\/\d+$/, '');
+  return POINTER_FIELDS[bare];
+}
 
 // A segment's member the editor has a field for: its name on the page and its inputs' test ids.
 const SEGMENT_FIELDS = {
@@ -631,7 +739,7 @@ function problemLines(p) {
   if (p.configuration) where.push(`configuration ${configText(p.configuration)}`);
   if (p.minimum_duration !== undefined) where.push(`minimum duration: ${p.minimum_duration.toFixed(3)} s`);
   const fields = (p.errors || []).map((e) => {
-    const field = POINTER_FIELDS[e.pointer] || segmentField(e.pointer);
+    const field = pointerField(e.pointer) || segmentField(e.pointer);
     return `${e.pointer}: ${e.message}${field ? ` (the page's field "${field}")` : ''}`;
   });
   return [`${p.title || 'Error'}: ${p.detail || ''}`, where.join(' · '), ...fields];
@@ -860,9 +968,14 @@ function pickAndPlaceExample() {
   setPose('start', [0.4, -0.3, 0.4], [180, 0, 0]);
   const steps = [['ptp', [0.5, 0.1, 0.4]], ['lin', [0.5, 0.1, 0.3]], ['lin', [0.5, 0.1, 0.4]], ['ptp', [0.3, -0.4, 0.4]], ['lin', [0.3, -0.4, 0.3]]];
   segments.splice(0, segments.length, ...steps.map(([t, p]) => newSegment(t, p)));
-  // A time-optimal plan needs both limits: the LWA's own have none.
-  if (!byId('velocity-limits').value.trim()) byId('velocity-limits').value = '90';
-  if (!byId('acceleration-limits').value.trim()) byId('acceleration-limits').value = '180';
+  // A time-optimal plan needs both limits. A robot's own are the ones to keep (the fields are
+  // emptied); only where the model has none (the LWA) are limits filled in, if none are typed.
+  const model = robots[byId('robot').value];
+  for (const [id, own, fill] of [['velocity-limits', model?.joint_velocity_limits, '90'], ['acceleration-limits', model?.joint_acceleration_limits, '180']]) {
+    const field = byId(id);
+    if (own) field.value = '';
+    else if (!field.value.trim()) field.value = fill;
+  }
   renderSegments();
 }
 
@@ -898,7 +1011,7 @@ function segmentDto(g, i, startOrientation) {
 // orientation takes the start pose's, or FK's of the start joints.
 async function sequenceRequest() {
   if (!segments.length) throw new InputError('No segments: add one ("+ segment"), or load the pick and place example.');
-  const robot = robotDto(false);
+  const robot = robotDto();
   const fromJoints = byId('start-from-joints').checked;
   const start = fromJoints ? { joints: startJoints() } : pose('start');
   let startOrientation;
@@ -910,12 +1023,8 @@ async function sequenceRequest() {
     }
   }
   const req = { robot, start, segments: segments.map((g, i) => segmentDto(g, i, startOrientation)) };
-  const limits = {};
-  const v = limitList('velocity-limits', 'Speed limits');
-  if (v) limits.joint_velocity = v;
-  const a = limitList('acceleration-limits', 'Acceleration limits');
-  if (a) limits.joint_acceleration = a;
-  if (v || a) req.limits = limits;
+  const limits = limitsDto();
+  if (limits) req.limits = limits;
   const sampleTime = byId('sequence-sample-time').value.trim();
   if (sampleTime) {
     const t = Number(sampleTime);
