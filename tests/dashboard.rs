@@ -2119,6 +2119,12 @@ async fn dashboard_keeps_the_iiwa14_within_its_own_limits() {
     )
     .await;
     let (velocity, acceleration) = own_rates(&base, "iiwa14").await;
+    let limit_fields = "return ['velocity-limits', 'acceleration-limits'].map(id => document.getElementById(id).value);";
+    // On the LWA, which has no limits of its own, the example fills in stand-ins; choosing the
+    // iiwa14 then empties them, as it has its own.
+    click(&c, "sequence-tab").await;
+    click(&c, "sequence-example").await;
+    assert_eq!(js(&c, limit_fields).await, json!(["90", "180"]));
     js(
         &c,
         "window.sentBodies = []; const f = window.fetch; window.fetch = (u, o) => { window.sentBodies.push([u, o && o.body]); return f(u, o); }; \
@@ -2127,6 +2133,7 @@ async fn dashboard_keeps_the_iiwa14_within_its_own_limits() {
          const s = document.querySelector('[data-testid=\"robot-select\"]'); s.value = 'iiwa14'; s.dispatchEvent(new Event('change'));",
     )
     .await;
+    assert_eq!(js(&c, limit_fields).await, json!(["", ""]));
     // The limits box lists the model's own limits, in deg/s and deg/s^2.
     let defaults = by_test_id(&c, "limits-defaults")
         .await
@@ -2143,14 +2150,12 @@ async fn dashboard_keeps_the_iiwa14_within_its_own_limits() {
     // it plans on the robot's own limits.
     type_into(&c, "velocity-limits", "200").await;
     type_into(&c, "acceleration-limits", "1000").await;
-    click(&c, "sequence-tab").await;
     click(&c, "sequence-example").await;
-    let fields = js(
-        &c,
-        "return ['velocity-limits', 'acceleration-limits'].map(id => document.getElementById(id).value);",
-    )
-    .await;
-    assert_eq!(fields, json!(["", ""]), "the example keeps the robot's own");
+    assert_eq!(
+        js(&c, limit_fields).await,
+        json!(["", ""]),
+        "the example keeps the robot's own"
+    );
     let (sent, plan) = plan_sequence(&c, "the example on the iiwa14").await;
     assert_eq!(sent["robot"], json!({"model": "iiwa14"}), "{sent}");
     assert!(sent.get("limits").is_none(), "{sent}");

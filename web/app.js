@@ -960,6 +960,10 @@ function lastGoal() {
   return AXES.map((a) => num(`start-position-${a}`));
 }
 
+// The limits the pick and place example filled in for a model without its own (field id ->
+// value), emptied again when a model with its own is chosen while they are still as filled.
+const exampleLimits = {};
+
 // A pick and place with the tool pointing down: from the start above the table, PTP above the
 // pick, LIN down to it, LIN up, PTP above the place, LIN down to it.
 function pickAndPlaceExample() {
@@ -973,10 +977,23 @@ function pickAndPlaceExample() {
   const model = robots[byId('robot').value];
   for (const [id, own, fill] of [['velocity-limits', model?.joint_velocity_limits, '90'], ['acceleration-limits', model?.joint_acceleration_limits, '180']]) {
     const field = byId(id);
+    delete exampleLimits[id];
     if (own) field.value = '';
-    else if (!field.value.trim()) field.value = fill;
+    else if (!field.value.trim()) {
+      field.value = fill;
+      exampleLimits[id] = fill;
+    }
   }
   renderSegments();
+}
+
+// A model with its own limits chosen: the example's stand-ins for the LWA's missing ones go.
+function dropExampleLimits() {
+  const model = robots[byId('robot').value];
+  for (const [id, own] of [['velocity-limits', model?.joint_velocity_limits], ['acceleration-limits', model?.joint_acceleration_limits]]) {
+    if (own && id in exampleLimits && byId(id).value === exampleLimits[id]) byId(id).value = '';
+    if (own) delete exampleLimits[id];
+  }
 }
 
 // A number typed in the editor, or an InputError that names the segment and the field.
@@ -1305,7 +1322,7 @@ for (const prefix of ['start', 'goal']) {
   byId(`${prefix}-orientation`).addEventListener('change', () => orientationKind(prefix));
   orientationKind(prefix);
 }
-byId('robot').addEventListener('change', () => { robotFacts(); if (activeTab === 'self') selfMotion(); });
+byId('robot').addEventListener('change', () => { robotFacts(); dropExampleLimits(); if (activeTab === 'self') selfMotion(); });
 function startFromJoints() {
   const on = byId('start-from-joints').checked;
   byId('start-pose').disabled = on;
