@@ -215,7 +215,11 @@ async fn joint_trajectory_is_the_ros_message_of_the_same_plan() {
     let (s, jt) = post(&base, "/v1/trajectories/line", &body).await;
     assert_eq!(s, 200, "{jt}");
     let keys: Vec<&String> = jt.as_object().unwrap().keys().collect();
-    assert_eq!(keys, ["joint_names", "points"], "no pose members");
+    assert_eq!(keys, ["header", "joint_names", "points"], "no pose members");
+    assert_eq!(
+        jt["header"],
+        json!({"stamp": {"sec": 0, "nanosec": 0}, "frame_id": "base"})
+    );
     assert_eq!(jt["joint_names"], plan["joint_names"]);
     let (points, waypoints) = (
         jt["points"].as_array().unwrap(),

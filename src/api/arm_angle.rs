@@ -144,7 +144,7 @@ fn profile_name(p: Profile) -> &'static str {
 }
 
 /// The feasible arm-angle set of each configuration.
-#[utoipa::path(post, path = "/v1/arm-angle/feasible", tag = "arm angle", request_body = FeasibleRequest,
+#[utoipa::path(post, path = "/v1/arm-angle/feasible", tag = "arm angle", request_body(content = FeasibleRequest, example = super::examples::feasible),
     responses(
         (status = 200, description = "Exact feasible intervals per configuration, with per-joint analysis", body = FeasibleResponse),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -272,7 +272,7 @@ pub struct ProfileResponse {
 }
 
 /// The self-motion profile of one configuration.
-#[utoipa::path(post, path = "/v1/arm-angle/profile", tag = "arm angle", request_body = ProfileRequest,
+#[utoipa::path(post, path = "/v1/arm-angle/profile", tag = "arm angle", request_body(content = ProfileRequest, example = super::examples::profile),
     responses(
         (status = 200, description = "Joints, elbow points and feasibility over the arm angles", body = ProfileResponse),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),

@@ -24,8 +24,9 @@ pub struct FieldError {
     pub message: String,
 }
 
-/// An RFC 9457 problem document.
-#[derive(Debug, Clone, Serialize, ToSchema)]
+/// An RFC 9457 problem document (its schema, with the extension members declared, is in
+/// `schemas.rs`).
+#[derive(Debug, Clone, Serialize)]
 pub struct Problem {
     /// A URI naming the problem type.
     #[serde(rename = "type")]
@@ -41,7 +42,6 @@ pub struct Problem {
     pub errors: Vec<FieldError>,
     /// Extension members (for planning failures: `code`, `waypoint`, `s`, ...).
     #[serde(flatten)]
-    #[schema(value_type = Object)]
     pub extensions: Map<String, Value>,
 }
 

@@ -10,7 +10,7 @@ use super::dto::{ConfigurationDto, LimitViolationDto, batch};
 use super::error::{ApiError, ApiJson, Problem};
 use super::pose::{PoseOut, vec3};
 use super::robot::RobotDto;
-use super::schemas::{joints_list_schema, joints_schema};
+use super::schemas::{joints_batch_schema, joints_schema};
 use crate::kinematics::{self, Joints, Robot};
 
 /// Forward kinematics of one joint vector.
@@ -29,7 +29,7 @@ pub struct FkRequest {
 #[serde(deny_unknown_fields)]
 pub struct FkBatchRequest {
     /// At most 10000 joint vectors.
-    #[schema(schema_with = joints_list_schema, max_items = 10000)]
+    #[schema(schema_with = joints_batch_schema)]
     pub items: Vec<Joints>,
     /// The robot (default: the LWA).
     pub robot: Option<RobotDto>,
@@ -135,7 +135,7 @@ fn fk_one(robot: &Robot, q: &Joints) -> Result<FkResponse, kinematics::Kinematic
 }
 
 /// Forward kinematics of one joint vector.
-#[utoipa::path(post, path = "/v1/fk", tag = "kinematics", request_body = FkRequest,
+#[utoipa::path(post, path = "/v1/fk", tag = "kinematics", request_body(content = FkRequest, example = super::examples::fk),
     responses(
         (status = 200, description = "Pose, points, arm angle, Jacobian and singularity measures", body = FkResponse),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -150,7 +150,7 @@ pub async fn fk(ApiJson(req): ApiJson<FkRequest>) -> Result<ApiJson<FkResponse>,
 }
 
 /// Forward kinematics of up to 10000 joint vectors; an invalid item fails the whole request.
-#[utoipa::path(post, path = "/v1/fk/batch", tag = "kinematics", request_body = FkBatchRequest,
+#[utoipa::path(post, path = "/v1/fk/batch", tag = "kinematics", request_body(content = FkBatchRequest, example = super::examples::fk_batch),
     responses(
         (status = 200, description = "One result per item", body = FkBatchResponse),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),

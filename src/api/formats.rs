@@ -10,6 +10,7 @@ use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use super::robot::RobotDto;
 use super::schemas::{accelerations_schema, joints_schema, velocities_schema};
 use super::streamed;
 use super::trajectories::Answer;
@@ -36,6 +37,47 @@ impl RosDuration {
     }
 }
 
+/// A time as ROS writes it (`builtin_interfaces/msg/Time`): seconds and nanoseconds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+pub struct RosTime {
+    /// Seconds.
+    pub sec: i32,
+    /// Nanoseconds, in [0, 999999999].
+    #[schema(minimum = 0, maximum = 999_999_999)]
+    pub nanosec: u32,
+}
+
+/// A ROS `std_msgs/msg/Header`.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+pub struct Header {
+    /// Zero: a controller starts a trajectory stamped zero as soon as it has it.
+    pub stamp: RosTime,
+    /// The frame of the plan's poses: `base` (the robot's base frame) when the request's robot
+    /// has no `base`, else `world` (the frame its `base` is given in). Rename it to the TF frame
+    /// of yours it stands for.
+    #[schema(example = "base")]
+    pub frame_id: String,
+}
+
+/// The frame a plan's poses are in, for the robot of a request: `world` when it has a
+/// `base`, else `base`.
+pub fn frame_id(robot: &Option<RobotDto>) -> &'static str {
+    match robot {
+        Some(RobotDto { base: Some(_), .. }) => "world",
+        _ => "base",
+    }
+}
+
+impl Header {
+    /// The header of a plan whose poses are in `frame_id`, stamped zero.
+    pub fn new(frame_id: &str) -> Self {
+        Header {
+            stamp: RosTime { sec: 0, nanosec: 0 },
+            frame_id: frame_id.into(),
+        }
+    }
+}
+
 /// One point of a JointTrajectory.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct JointTrajectoryPoint {
@@ -52,9 +94,11 @@ pub struct JointTrajectoryPoint {
     pub time_from_start: RosDuration,
 }
 
-/// A plan as ROS 2 `trajectory_msgs/msg/JointTrajectory` (without the header).
+/// A plan as ROS 2 `trajectory_msgs/msg/JointTrajectory`.
 #[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
 pub struct JointTrajectory {
+    /// Stamped zero, in the frame of the plan's poses.
+    pub header: Header,
     /// The robot's joint names, in order.
     pub joint_names: Vec<String>,
     /// One point per waypoint.
@@ -72,9 +116,11 @@ impl From<&Waypoint> for JointTrajectoryPoint {
     }
 }
 
-/// The plan as a [`JointTrajectory`], written out as its waypoints are built.
-pub fn joint_trajectory_body(a: Answer) -> Body {
+/// The plan as a [`JointTrajectory`] whose poses are in `frame_id`, written out as its
+/// waypoints are built.
+pub fn joint_trajectory_body(a: Answer, frame_id: &str) -> Body {
     let head = JointTrajectory {
+        header: Header::new(frame_id),
         joint_names: a.joint_names.to_vec(),
         points: Vec::new(),
     };

@@ -241,7 +241,7 @@ fn answer(
 }
 
 /// Inverse kinematics of one pose.
-#[utoipa::path(post, path = "/v1/ik", tag = "kinematics", request_body = IkRequest,
+#[utoipa::path(post, path = "/v1/ik", tag = "kinematics", request_body(content = IkRequest, example = super::examples::ik),
     responses(
         (status = 200, description = "Solutions, or none with a reason (out_of_reach, elbow_limit, joint_limits)", body = IkResponse),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -262,7 +262,7 @@ pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<ApiJson<IkResponse>,
 }
 
 /// Inverse kinematics of up to 10000 poses; an invalid item fails the whole request.
-#[utoipa::path(post, path = "/v1/ik/batch", tag = "kinematics", request_body = IkBatchRequest,
+#[utoipa::path(post, path = "/v1/ik/batch", tag = "kinematics", request_body(content = IkBatchRequest, example = super::examples::ik_batch),
     responses(
         (status = 200, description = "One response per item", body = IkBatchResponse),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),

@@ -14,7 +14,7 @@
 //!   answers written out as their waypoints are built.
 //! - `integers`: integer fields that accept `3.0` as JSON Schema does.
 //! - `metrics`: `/metrics` and the middleware that counts requests.
-//! - `openapi`: the generated document.
+//! - `openapi`: the generated document; `examples`: its request and answer examples.
 //! - `state`: [`Settings`] and the [`AppState`] built from them; `server`: the routes with
 //!   their middleware, and serving them.
 
@@ -23,6 +23,7 @@ pub mod budget;
 pub mod constraints;
 pub mod dto;
 pub mod error;
+pub mod examples;
 pub mod fk;
 pub mod formats;
 pub mod ik;

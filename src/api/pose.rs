@@ -10,8 +10,13 @@ use super::error::ApiError;
 use super::schemas::{matrix_schema, numbers_schema};
 use crate::kinematics::{CheckedPose, KinematicsError, Pose};
 
-/// Largest flange coordinate accepted in a pose (m).
+/// Largest coordinate accepted in a pose (m).
 pub const MAX_COORDINATE: f64 = 1e6;
+/// How far apart (largest difference of their matrices' entries) a pose's `rotation` and
+/// `quaternion` may be when both are given. A response's pose carries both, computed from one
+/// rotation, so they agree to rounding (~1e-16); 1e-9 is the projection tolerance, below which a
+/// rotation counts as exact, so both name the same orientation as far as the planner can tell.
+pub const ORIENTATION_AGREEMENT: f64 = 1e-9;
 /// A unit quaternion.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
@@ -26,15 +31,16 @@ pub struct QuaternionDto {
     pub z: f64,
 }
 
-/// A pose (of the TCP in the world, or a tool or base frame). Give `position` with either `rotation` (row-major 3x3) or `quaternion`, or
-/// give `matrix` alone (row-major homogeneous 4x4, last row 0 0 0 1). A rotation off by more
+/// A pose (of the TCP in the world, or a tool or base frame). Give `position` with `rotation`
+/// (row-major 3x3), `quaternion`, or both when they agree to [`ORIENTATION_AGREEMENT`] (a
+/// response's pose pasted as it is), or give `matrix` alone (row-major homogeneous 4x4, last row 0 0 0 1). A rotation off by more
 /// than 1e-3 (max|R^T R - I| or |det R - 1|) is refused; between 1e-9 and 1e-3 it is projected
 /// to the nearest rotation with a warning. A quaternion's norm may be off 1 by at most 1e-3.
 /// (`null` counts as absent.) Its schema, by hand below, is the `oneOf` of the three forms.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseIn {
-    /// Flange position [x, y, z] (m).
+    /// Position [x, y, z] (m): a target's is the TCP's, in the world.
     pub position: Option<[f64; 3]>,
     /// Rotation matrix, row-major.
     pub rotation: Option<[[f64; 3]; 3]>,
@@ -46,7 +52,13 @@ pub struct PoseIn {
 
 impl utoipa::PartialSchema for PoseIn {
     fn schema() -> RefOr<Schema> {
-        let position = || numbers_schema(3, MAX_COORDINATE, "Flange position [x, y, z] (m).");
+        let position = || {
+            numbers_schema(
+                3,
+                MAX_COORDINATE,
+                "Position [x, y, z] (m): a target's is the TCP's, in the world.",
+            )
+        };
         let rotation = || {
             matrix_schema(
                 3,
@@ -54,15 +66,15 @@ impl utoipa::PartialSchema for PoseIn {
                 "Rotation matrix, row-major (orthonormal, det 1).",
             )
         };
+        // Rows as `items` with exact counts, the form generators read (tuple schemas with
+        // `prefixItems` are not); the last row's 0 0 0 1 is in the description and checked.
         let matrix = || {
-            let row = || Schema::Array(numbers_schema(4, MAX_COORDINATE, "a row"));
-            let last = ObjectBuilder::new()
-                .schema_type(Type::Array)
-                .enum_values(Some([serde_json::json!([0, 0, 0, 1])]))
-                .description(Some("the last row, 0 0 0 1"));
             ArrayBuilder::new()
-                .prefix_items([row(), row(), row(), Schema::Object(last.build())])
-                .items(utoipa::openapi::schema::ArrayItems::False)
+                .items(RefOr::T(Schema::Array(numbers_schema(
+                    4,
+                    MAX_COORDINATE,
+                    "a row",
+                ))))
                 .min_items(Some(4))
                 .max_items(Some(4))
                 .description(Some(
@@ -93,8 +105,8 @@ impl utoipa::PartialSchema for PoseIn {
         let array = |a: utoipa::openapi::Array| RefOr::T(Schema::Array(a));
         utoipa::openapi::OneOfBuilder::new()
             .description(Some(
-                "A pose: `position` with `rotation` or with `quaternion`, or `matrix` alone. \
-                 A rotation off by more than 1e-3 (max|R^T R - I| or |det R - 1|) is refused; \
+                "A pose: `position` with `rotation`, with `quaternion` or with both (they must \
+                 agree to 1e-9, as a response's pose does), or `matrix` alone. A rotation off by more than 1e-3 (max|R^T R - I| or |det R - 1|) is refused; \
                  between 1e-9 and 1e-3 it is projected to the nearest rotation with a warning. \
                  A quaternion's norm may be off 1 by at most 1e-3.",
             ))
@@ -113,6 +125,15 @@ impl utoipa::PartialSchema for PoseIn {
                     ("quaternion", quaternion()),
                 ],
                 &["rotation", "matrix"],
+            ))
+            .item(form(
+                "position, rotation and quaternion",
+                vec![
+                    ("position", array(position())),
+                    ("rotation", array(rotation())),
+                    ("quaternion", quaternion()),
+                ],
+                &["matrix"],
             ))
             .item(form(
                 "homogeneous matrix",
@@ -219,10 +240,24 @@ impl PoseIn {
                 at,
                 "a pose with `position` needs `rotation` or `quaternion`",
             )),
-            (Some(_), Some(_), Some(_), None) => Err(ApiError::invalid(
-                pointer("quaternion"),
-                "give `rotation` or `quaternion`, not both",
-            )),
+            (Some(p), Some(r), Some(q), None) => {
+                let by_rotation =
+                    Pose::from_rotation_matrix(p, r).map_err(|e| map(e, "rotation"))?;
+                let by_quaternion = Pose::from_quaternion(p, [q.w, q.x, q.y, q.z])
+                    .map_err(|e| map(e, "quaternion"))?;
+                let difference = (by_rotation.pose.rotation - by_quaternion.pose.rotation).amax();
+                if difference > ORIENTATION_AGREEMENT {
+                    return Err(ApiError::invalid(
+                        pointer("quaternion"),
+                        format!(
+                            "`rotation` and `quaternion` disagree: their matrices differ by up to \
+                             {difference:.3e}, more than {ORIENTATION_AGREEMENT:e} (give one, or both as a \
+                             response's pose has them)"
+                        ),
+                    ));
+                }
+                Ok(by_rotation)
+            }
         }
     }
 }

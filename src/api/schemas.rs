@@ -191,6 +191,14 @@ pub fn joints_list_schema() -> impl Into<RefOr<Schema>> {
     ArrayBuilder::new().items(RefOr::T(Schema::Array(joints_schema())))
 }
 
+/// Schema of a batch of joint vectors: at most [`super::MAX_BATCH`].
+pub fn joints_batch_schema() -> impl Into<RefOr<Schema>> {
+    ArrayBuilder::new()
+        .items(RefOr::T(Schema::Array(joints_schema())))
+        .max_items(Some(super::MAX_BATCH))
+        .description(Some("At most 10000 joint vectors."))
+}
+
 /// Schema of `n` numbers exactly, each within [-bound, bound].
 pub fn numbers_schema(n: usize, bound: f64, description: &str) -> utoipa::openapi::Array {
     ArrayBuilder::new()
@@ -214,4 +222,191 @@ pub fn matrix_schema(n: usize, bound: f64, description: &str) -> utoipa::openapi
         .max_items(Some(n))
         .description(Some(description))
         .build()
+}
+
+/// A problem's extension member: its name and schema.
+fn member(schema_type: Type, description: &str) -> ObjectBuilder {
+    ObjectBuilder::new()
+        .schema_type(schema_type)
+        .description(Some(description))
+}
+
+/// An array of `items` described by `description`.
+fn list_of(items: ObjectBuilder, description: &str) -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .items(items)
+        .description(Some(description))
+        .build()
+}
+
+/// The problem document's schema, its extension members declared (a generated client reads
+/// them as fields) and further members allowed, since a problem may gain members.
+impl utoipa::PartialSchema for super::error::Problem {
+    fn schema() -> RefOr<Schema> {
+        let index = || {
+            ObjectBuilder::new()
+                .schema_type(Type::Integer)
+                .minimum(Some(0))
+        };
+        let configuration = |description: &str| {
+            RefOr::Ref(
+                utoipa::openapi::schema::RefBuilder::new()
+                    .ref_location_from_schema_name("ConfigurationDto")
+                    .description(Some(description))
+                    .build(),
+            )
+        };
+        let field_errors = ArrayBuilder::new()
+            .items(RefOr::Ref(utoipa::openapi::Ref::from_schema_name(
+                "FieldError",
+            )))
+            .description(Some(
+                "The offending parts of the request, when known (a 422 `invalid-request` always has one).",
+            ));
+        let o = ObjectBuilder::new()
+            .description(Some(
+                "An RFC 9457 problem document. Besides the standard members, a refusal carries \
+                 extension members saying where and why; which ones depends on its `code` (see \
+                 each operation's 422).",
+            ))
+            .property(
+                "type",
+                member(Type::String, "A URI naming the problem type (`urn:swivel:problem:<slug>`)."),
+            )
+            .required("type")
+            .property("title", member(Type::String, "Short summary of the problem type."))
+            .required("title")
+            .property(
+                "status",
+                ObjectBuilder::new()
+                    .schema_type(Type::Integer)
+                    .minimum(Some(400))
+                    .maximum(Some(599))
+                    .description(Some("The HTTP status.")),
+            )
+            .required("status")
+            .property("detail", member(Type::String, "What went wrong in this request."))
+            .required("detail")
+            .property("errors", field_errors)
+            .property(
+                "code",
+                member(
+                    Type::String,
+                    "A 422's machine-readable cause, snake_case (out_of_reach, band_closed, \
+                     discontinuous, not_srs, ptp_blocked, ...); its `type` is the same in kebab-case.",
+                ),
+            )
+            .property(
+                "waypoint",
+                index().description(Some("The first waypoint at or after the failure.")),
+            )
+            .property(
+                "s",
+                member(Type::Number, "Where along the line (or the segment) it fails, in [0, 1]."),
+            )
+            .property(
+                "segment",
+                index().description(Some("A sequence's failing segment (0-based).")),
+            )
+            .property(
+                "configuration",
+                configuration("The configuration that went farthest, or the one asked for."),
+            )
+            .property(
+                "blocking_joints",
+                list_of(index(), "The joints (1-based) whose limits stop it."),
+            )
+            .property(
+                "blocking_constraints",
+                list_of(
+                    index(),
+                    "The elbow constraints (indices in the request's list) that stop it.",
+                ),
+            )
+            .property(
+                "joints",
+                list_of(
+                    ObjectBuilder::new().schema_type(Type::Number),
+                    "`discontinuous`: the joints (1-based) that would jump; `ptp_blocked`: the \
+                     robot's joints where the path meets the constraint (rad).",
+                ),
+            )
+            .property(
+                "start_joints",
+                configuration("`configuration_mismatch`: the start joints' configuration."),
+            )
+            .property(
+                "goal_joints",
+                configuration("`configuration_mismatch`: the goal joints' configuration."),
+            )
+            .property(
+                "minimum_duration",
+                member(Type::Number, "`too_fast`: the shortest duration the limits allow (s)."),
+            )
+            .property(
+                "t",
+                member(Type::Number, "`ptp_blocked`: when, from the segment's start (s)."),
+            )
+            .property(
+                "constraint",
+                index().description(Some("`ptp_blocked`: the constraint's index.")),
+            )
+            .property(
+                "clearance",
+                member(Type::Number, "`ptp_blocked`: its clearance there (m; negative inside it)."),
+            )
+            .property(
+                "duration",
+                member(Type::Number, "`too_many_samples`: the sequence's duration (s)."),
+            )
+            .property(
+                "samples",
+                index().description(Some("`too_many_samples`: how many samples it would take.")),
+            )
+            .property(
+                "pointer",
+                member(
+                    Type::String,
+                    "`circle_undefined`, `blend_overlap`: the JSON pointer of the member at fault.",
+                ),
+            )
+            .property(
+                "joint",
+                member(Type::String, "`not_srs`: the URDF joint at fault, by name."),
+            )
+            .property(
+                "misses",
+                member(
+                    Type::String,
+                    "`not_srs`: what its axis misses (`shoulder`, `elbow`, `wrist` or `axis of joint <name>`).",
+                ),
+            )
+            .property(
+                "offset",
+                member(Type::Number, "`not_srs`: by how much (m)."),
+            )
+            .property(
+                "previous",
+                member(Type::String, "`not_srs`: the joint before it, by name."),
+            )
+            .property(
+                "angle",
+                member(Type::Number, "`not_srs`: the angle between their axes (rad)."),
+            )
+            .property(
+                "id",
+                member(Type::String, "On the WebSocket: the plan's id."),
+            )
+            .additional_properties(Some(
+                utoipa::openapi::schema::AdditionalProperties::FreeForm(true),
+            ));
+        RefOr::T(Schema::Object(o.build()))
+    }
+}
+
+impl utoipa::ToSchema for super::error::Problem {
+    fn schemas(schemas: &mut Vec<(String, RefOr<Schema>)>) {
+        use utoipa::PartialSchema;
+        schemas.push(("FieldError".into(), super::error::FieldError::schema()));
+    }
 }

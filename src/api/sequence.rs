@@ -20,8 +20,8 @@ use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, warnings};
 use super::error::{ApiError, ApiJson, Problem, json_response};
 use super::formats::{
-    CSV_BYTES_PER_WAYPOINT, CSV_HEADER, JointTrajectory, JointTrajectoryPoint, csv_fields,
-    text_csv, wants_csv,
+    self, CSV_BYTES_PER_WAYPOINT, CSV_HEADER, Header, JointTrajectory, JointTrajectoryPoint,
+    csv_fields, text_csv, wants_csv,
 };
 use super::pose::{MAX_COORDINATE, PoseIn, far};
 use super::robot::RobotDto;
@@ -155,6 +155,7 @@ pub struct SequenceRequestDto {
     /// waypoint's joints are then these exactly).
     pub start: LineEndDto,
     /// The segments, 1 to 100, each from where the last one ended (or blended).
+    #[schema(min_items = 1, max_items = 100)]
     pub segments: Vec<SegmentDto>,
     /// Joint velocity, acceleration and jerk limits, TCP speed and acceleration limits.
     pub limits: Option<LimitsDto>,
@@ -640,9 +641,14 @@ pub fn response(
     }
 }
 
-/// The plan as a ROS 2 JointTrajectory: one point per waypoint.
-pub fn joint_trajectory(plan: &SequencePlan, joint_names: [String; 7]) -> JointTrajectory {
+/// The plan as a ROS 2 JointTrajectory in `frame_id`: one point per waypoint.
+pub fn joint_trajectory(
+    plan: &SequencePlan,
+    joint_names: [String; 7],
+    frame_id: &str,
+) -> JointTrajectory {
     JointTrajectory {
+        header: Header::new(frame_id),
         joint_names: joint_names.to_vec(),
         points: plan
             .waypoints
@@ -705,10 +711,10 @@ pub async fn plan_blocking(
 }
 
 /// Plan a sequence of PTP, LIN and CIRC segments, LIN and CIRC blended where asked.
-#[utoipa::path(post, path = "/v1/trajectories/sequence", tag = "trajectories", request_body = SequenceRequestDto,
+#[utoipa::path(post, path = "/v1/trajectories/sequence", tag = "trajectories", request_body(content = SequenceRequestDto, example = super::examples::sequence),
     responses(
         (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal or blending into the next; `segments` says when each starts and ends and the blend it ends with. With `allow_partial`, a sequence that fails part way: the plan as far as it goes, stopping at rest, with `fraction` < 1 and `failure`. Every answer has the header `Swivel-Fraction` (the fraction), and a partial one `Swivel-Failure` (the failure's code), for the CSV and JointTrajectory answers, which have no member for them. With `format: joint_trajectory` a ROS 2 JointTrajectory. With `Accept: text/csv` (preferred over JSON) CSV: the header `t,s,q1,...,q7,dq1,...,dq7,ddq1,...,ddq7,x,y,z,qw,qx,qy,qz,psi,segment` and a line per waypoint, shortest round-trip decimals", content(
-            (SequenceAnswer = "application/json"),
+            (SequenceAnswer = "application/json", example = super::examples::sequence_answer),
             (String = "text/csv"),
         )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -731,9 +737,11 @@ pub async fn sequence(
     let capacity = 1024 + plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
     let body = match req.format.unwrap_or_default() {
         PlanFormat::Plan => SequenceAnswer::Plan(Box::new(response(plan, joint_names, warnings))),
-        PlanFormat::JointTrajectory => {
-            SequenceAnswer::JointTrajectory(joint_trajectory(&plan, joint_names))
-        }
+        PlanFormat::JointTrajectory => SequenceAnswer::JointTrajectory(joint_trajectory(
+            &plan,
+            joint_names,
+            formats::frame_id(&req.robot),
+        )),
     };
     let answer = held_until_sent(json_response(&body, capacity), Some(reservation));
     Ok((partial, answer).into_response())

@@ -726,10 +726,10 @@ pub async fn plan_blocking(state: &AppState, prepared: Prepared) -> Result<Answe
 }
 
 /// Plan a straight line from `start` to `goal`.
-#[utoipa::path(post, path = "/v1/trajectories/line", tag = "trajectories", request_body = LineRequestDto,
+#[utoipa::path(post, path = "/v1/trajectories/line", tag = "trajectories", request_body(content = LineRequestDto, example = super::examples::line),
     responses(
         (status = 200, description = "The plan: one configuration, every waypoint within limits, joints that never jump; with `format: joint_trajectory` a ROS 2 JointTrajectory; with `Accept: text/csv` one CSV line per waypoint (header `t,s,q1..q7,dq1..dq7,ddq1..ddq7,x,y,z,qw,qx,qy,qz,psi`)", content(
-            (LineAnswer = "application/json"),
+            (LineAnswer = "application/json", example = super::examples::line_answer),
             (String = "text/csv"),
         )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -742,6 +742,7 @@ pub async fn line(
     ApiJson(req): ApiJson<LineRequestDto>,
 ) -> Result<Response, ApiError> {
     let format = req.format.unwrap_or_default();
+    let frame = formats::frame_id(&req.robot);
     let prepared = req.prepare("")?;
     let mut answer = plan_blocking(&state, prepared).await?;
     // The body holds the answer (and its reservation) until it has been written out.
@@ -752,7 +753,7 @@ pub async fn line(
     } else {
         let body = match format {
             PlanFormat::Plan => plan_body(answer),
-            PlanFormat::JointTrajectory => formats::joint_trajectory_body(answer),
+            PlanFormat::JointTrajectory => formats::joint_trajectory_body(answer, frame),
         };
         ([(header::CONTENT_TYPE, "application/json")], body).into_response()
     };

@@ -67,7 +67,7 @@ pub struct WorkspaceResponse {
 }
 
 /// Sample the workspace (section 5.2).
-#[utoipa::path(post, path = "/v1/workspace", tag = "workspace", request_body = WorkspaceRequest,
+#[utoipa::path(post, path = "/v1/workspace", tag = "workspace", request_body(content = WorkspaceRequest, example = super::examples::workspace),
     responses(
         (status = 200, description = "Bounds, reach and sample points", body = WorkspaceResponse),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
