@@ -17,8 +17,11 @@ use super::AppState;
 #[openapi(
     info(
         title = "swivel",
-        description = "Closed-form arm-angle kinematics for 7-axis SRS arms (Schunk LWA). Radians, metres, JSON. \
-                       Errors are RFC 9457 problem+json.",
+        description = "Planning for 7-axis SRS arms (the Schunk LWA, the KUKA LBR iiwa 7 and 14, any SRS arm \
+                       described or imported from URDF): closed-form inverse kinematics as a function of the arm \
+                       angle, feasible arm-angle sets, straight lines and sequences of PTP, LIN and CIRC segments \
+                       (over REST and a WebSocket), as plans, ROS 2 JointTrajectories or CSV. Radians, metres, \
+                       seconds, JSON. Errors are RFC 9457 problem+json.",
         license(name = "MIT OR Apache-2.0")
     ),
     paths(
@@ -52,7 +55,7 @@ use super::AppState;
         (name = "kinematics", description = "Forward and inverse kinematics"),
         (name = "arm angle", description = "Feasible arm-angle sets and self-motion"),
         (name = "workspace", description = "Monte Carlo workspace"),
-        (name = "trajectories", description = "Straight-line plans inside the feasible arm-angle band, over REST and WebSocket, and sequences of PTP and LIN segments"),
+        (name = "trajectories", description = "Straight-line plans inside the feasible arm-angle band, over REST and WebSocket, and sequences of PTP, LIN and CIRC segments"),
     )
 )]
 pub struct ApiDoc;

@@ -103,12 +103,12 @@ pub enum PlanFormat {
     JointTrajectory,
 }
 
-/// A line's start or goal: a flange pose (in any of the pose forms), or the robot's joints
+/// A line's start or goal: the TCP's pose in the world (in any of the pose forms), or the robot's joints
 /// `{"joints": [7]}` (rad).
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct LineEndDto {
-    /// Flange position [x, y, z] (m).
+    /// TCP position [x, y, z] (m).
     pub position: Option<[f64; 3]>,
     /// Rotation matrix, row-major.
     pub rotation: Option<[[f64; 3]; 3]>,
@@ -133,7 +133,7 @@ impl utoipa::PartialSchema for LineEndDto {
         OneOfBuilder::new()
             .item(utoipa::openapi::Ref::from_schema_name("PoseIn"))
             .item(joints)
-            .description(Some("A flange pose, or the robot's joints."))
+            .description(Some("The TCP's pose in the world, or the robot's joints."))
             .into()
     }
 }
