@@ -141,3 +141,21 @@ async fn xacro_is_told_to_run_xacro_first() {
         );
     }
 }
+
+#[tokio::test]
+async fn limits_the_model_refuses_name_the_joint() {
+    let base = common::start_server().await;
+    let at = IIWA14.find("<joint name=\"A3\"").unwrap();
+    let limit = at + IIWA14[at..].find("<limit").unwrap();
+    let end = limit + IIWA14[limit..].find("/>").unwrap() + 2;
+    let document = format!(
+        "{}<limit lower=\"0\" upper=\"0\" effort=\"1\" velocity=\"1\"/>{}",
+        &IIWA14[..limit],
+        &IIWA14[end..]
+    );
+    let (status, problem) = import(&base, &document).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(problem["code"], "invalid_limits", "{problem}");
+    assert_eq!(problem["joint"], "A3", "{problem}");
+    assert_eq!(problem["title"], "A joint's limits are refused");
+}

@@ -320,6 +320,24 @@ impl From<ChainError> for ApiError {
             ChainError::NoAxis { joint } => {
                 extensions.insert("joint".into(), json!(joint));
             }
+            // An SRS arm whose numbers the model refuses: not a question of its shape.
+            ChainError::Limits { joint, .. } => {
+                extensions.insert("joint".into(), json!(joint));
+                return ApiError::Unprocessable {
+                    code: "invalid_limits",
+                    title: "A joint's limits are refused",
+                    detail: e.to_string(),
+                    extensions,
+                };
+            }
+            ChainError::Model(_) => {
+                return ApiError::Unprocessable {
+                    code: "invalid_robot",
+                    title: "The robot the document describes is refused",
+                    detail: e.to_string(),
+                    extensions,
+                };
+            }
             _ => {}
         }
         ApiError::Unprocessable {
@@ -379,7 +397,7 @@ fn description(srs: &SrsChain) -> RobotDto {
         (status = 200, description = "The robot description (link lengths, joint directions and offsets, limits, speed limits, names, tool and base frames)", body = RobotDto),
         (status = 400, description = "`malformed-document`: not well-formed XML (the line and column where it breaks), not URDF (the root is not `<robot>`), a xacro file (expand it first), a revolute or prismatic joint without `<limit>` (named), a joint naming a link no `<link>` declares (named)", body = Problem, content_type = "application/problem+json"),
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
-        (status = 422, description = "No such tip, or the chain is not an SRS arm: `code` `not_srs` with the `joint`, what its axis `misses` and the `offset` (m), or the `angle` (rad) to the `previous` joint's axis", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "No such tip, or the chain is not an SRS arm: `code` `not_srs` with the `joint`, what its axis `misses` and the `offset` (m), or the `angle` (rad) to the `previous` joint's axis; `invalid_limits` with the `joint` whose `<limit>` is not finite or not lower below upper; `invalid_robot` for other numbers the model refuses", body = Problem, content_type = "application/problem+json"),
     ))]
 pub async fn import(
     query: Result<Query<UrdfQuery>, QueryRejection>,

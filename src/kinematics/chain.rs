@@ -135,6 +135,19 @@ pub enum ChainError {
         /// The joint's name.
         joint: String,
     },
+    /// A joint whose position limits no robot takes: not finite, or the lower not below the
+    /// upper (a `<limit>` with neither, read as zeros, is one).
+    #[error(
+        "joint {joint}'s limits [{lower}, {upper}] rad are refused: both finite, the lower below the upper"
+    )]
+    Limits {
+        /// The joint's name.
+        joint: String,
+        /// Its lower limit (rad).
+        lower: f64,
+        /// Its upper limit (rad).
+        upper: f64,
+    },
     /// The robot the chain describes is refused (limits, offsets).
     #[error(transparent)]
     Model(#[from] KinematicsError),
@@ -328,6 +341,18 @@ pub fn srs_from_chain(chain: &Chain) -> Result<SrsChain, ChainError> {
         r *= dh_step(q, ALPHA_SIGN[i]);
     }
     let flange = Pose::new(r, wrist + axes[6] * along7);
+    // Named here, where the joint's name is known; the model would say only its number.
+    for j in &chain.joints {
+        if let Some((lower, upper)) = j.limits {
+            if !(lower.is_finite() && upper.is_finite() && lower < upper) {
+                return Err(ChainError::Limits {
+                    joint: j.name.clone(),
+                    lower,
+                    upper,
+                });
+            }
+        }
+    }
     let limits = JointLimits {
         lower: std::array::from_fn(|k| chain.joints[k].limits.map_or(-PI, |l| l.0)),
         upper: std::array::from_fn(|k| chain.joints[k].limits.map_or(PI, |l| l.1)),
