@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -124,7 +125,7 @@ class IkResult:
     def __len__(self) -> int:
         return len(self.solutions)
 
-    def __iter__(self):  # type: ignore[no-untyped-def]
+    def __iter__(self) -> Iterator[IkSolution]:
         return iter(self.solutions)
 
     def __getitem__(self, i: int) -> IkSolution:
