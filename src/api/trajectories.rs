@@ -109,12 +109,12 @@ pub enum PlanFormat {
     JointTrajectory,
 }
 
-/// A line's start or goal: a flange pose (in any of the pose forms), or the robot's joints
+/// A line's start or goal: the TCP's pose in the world (in any of the pose forms), or the robot's joints
 /// `{"joints": [7]}` (rad).
 #[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct LineEndDto {
-    /// Flange position [x, y, z] (m).
+    /// TCP position [x, y, z] (m).
     pub position: Option<[f64; 3]>,
     /// Rotation matrix, row-major.
     pub rotation: Option<[[f64; 3]; 3]>,
@@ -139,7 +139,7 @@ impl utoipa::PartialSchema for LineEndDto {
         OneOfBuilder::new()
             .item(utoipa::openapi::Ref::from_schema_name("PoseIn"))
             .item(joints)
-            .description(Some("A flange pose, or the robot's joints."))
+            .description(Some("The TCP's pose in the world, or the robot's joints."))
             .into()
     }
 }
@@ -646,10 +646,10 @@ pub async fn plan_blocking(state: &AppState, prepared: Prepared) -> Result<Answe
 }
 
 /// Plan a straight line from `start` to `goal`.
-#[utoipa::path(post, path = "/v1/trajectories/line", tag = "trajectories", request_body = LineRequestDto,
+#[utoipa::path(post, path = "/v1/trajectories/line", tag = "trajectories", request_body(content = LineRequestDto, example = super::examples::line),
     responses(
         (status = 200, description = "The plan: one configuration, every waypoint within limits, joints that never jump; with `format: joint_trajectory` a ROS 2 JointTrajectory; with `Accept: text/csv` one CSV line per waypoint (header `t,s,q1..q7,dq1..dq7,ddq1..ddq7,x,y,z,qw,qx,qy,qz,psi`)", content(
-            (LineAnswer = "application/json"),
+            (LineAnswer = "application/json", example = super::examples::line_answer),
             (String = "text/csv"),
         )),
         (status = 400, description = "Malformed JSON", body = Problem, content_type = "application/problem+json"),
@@ -662,6 +662,7 @@ pub async fn line(
     ApiJson(req): ApiJson<LineRequestDto>,
 ) -> Result<Response, ApiError> {
     let format = req.format.unwrap_or_default();
+    let frame = formats::frame_id(&req.robot);
     let prepared = req.prepare("")?;
     let mut answer = plan_blocking(&state, prepared).await?;
     // The body holds the answer (and its reservation) until it has been written out.
@@ -672,7 +673,7 @@ pub async fn line(
     } else {
         let body = match format {
             PlanFormat::Plan => plan_body(answer),
-            PlanFormat::JointTrajectory => formats::joint_trajectory_body(answer),
+            PlanFormat::JointTrajectory => formats::joint_trajectory_body(answer, frame),
         };
         ([(header::CONTENT_TYPE, "application/json")], body).into_response()
     };
