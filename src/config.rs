@@ -20,7 +20,7 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Serve the HTTP API (the default).
-    Serve(ServeArgs),
+    Serve(Box<ServeArgs>),
     /// Print the OpenAPI document.
     Openapi,
 }
@@ -38,6 +38,10 @@ pub struct ServeArgs {
     /// Seconds a connection gets to send a whole request head before it is closed.
     #[arg(long, env = "SWIVEL_HEADER_TIMEOUT", default_value = "10", value_parser = seconds)]
     pub header_timeout: Duration,
+    /// Address of a second listener for /metrics, /healthz and /readyz (outside the concurrency
+    /// limit); when set, /metrics is not served on --addr.
+    #[arg(long, env = "SWIVEL_METRICS_ADDR")]
+    pub metrics_addr: Option<SocketAddr>,
     /// Requests in flight at once; more get 503 with Retry-After.
     #[arg(long, env = "SWIVEL_CONCURRENCY_LIMIT", default_value_t = 256,
           value_parser = clap::value_parser!(u32).range(1..))]
@@ -46,12 +50,23 @@ pub struct ServeArgs {
     /// of cores].
     #[arg(long, env = "SWIVEL_BLOCKING_LIMIT", value_parser = clap::value_parser!(u32).range(1..))]
     pub blocking_limit: Option<u32>,
-    /// CPU-heavy jobs that may wait for a slot; more get 503 [default: 8 x the blocking limit].
+    /// CPU-heavy jobs that may wait for a slot; more get 503 [default: 32 x the blocking limit].
     #[arg(long, env = "SWIVEL_BLOCKING_QUEUE")]
     pub blocking_queue: Option<u32>,
-    /// Seconds that requests in flight and WebSockets get to finish after SIGTERM or Ctrl+C.
+    /// Seconds after SIGTERM or Ctrl+C during which /readyz answers 503 and everything is still
+    /// served, so that load balancers stop sending work before the server stops accepting (0:
+    /// stop at once).
+    #[arg(long, env = "SWIVEL_DRAIN", default_value = "5", value_parser = seconds_or_zero)]
+    pub drain: Duration,
+    /// Seconds that requests in flight and WebSocket plans already started get to finish once
+    /// the server stops accepting (after the drain); a plan still streaming then gets an error
+    /// before its WebSocket closes with 1001.
     #[arg(long, env = "SWIVEL_SHUTDOWN_GRACE", default_value = "30", value_parser = seconds)]
     pub shutdown_grace: Duration,
+    /// Seconds a client may take no byte of a REST answer before the answer is aborted and what
+    /// it holds of the memory budget given back.
+    #[arg(long, env = "SWIVEL_WRITE_TIMEOUT", default_value = "10", value_parser = seconds)]
+    pub write_timeout: Duration,
     /// WebSocket sessions open at once; more get 503 before the upgrade.
     #[arg(long, env = "SWIVEL_MAX_SESSIONS", default_value_t = 1024,
           value_parser = clap::value_parser!(u32).range(1..))]
@@ -89,6 +104,14 @@ fn seconds(raw: &str) -> Result<Duration, String> {
         Ok(Duration::from_secs_f64(s))
     } else {
         Err(format!("must be within (0, 86400] seconds, got {raw}"))
+    }
+}
+
+/// A finite number of seconds, 0 allowed.
+fn seconds_or_zero(raw: &str) -> Result<Duration, String> {
+    match raw.trim().parse::<f64>() {
+        Ok(0.0) => Ok(Duration::ZERO),
+        _ => seconds(raw),
     }
 }
 
@@ -131,7 +154,9 @@ impl ServeArgs {
             blocking_queue: self
                 .blocking_queue
                 .map_or(Settings::queue_for(blocking_limit), |n| n as usize),
+            drain: self.drain,
             shutdown_grace: self.shutdown_grace,
+            write_timeout: self.write_timeout,
             max_sessions: self.max_sessions as usize,
             allowed_origins: self
                 .allowed_origins
@@ -141,6 +166,7 @@ impl ServeArgs {
                 .collect(),
             stream: defaults.stream,
             memory_budget: self.memory_budget,
+            metrics_apart: self.metrics_addr.is_some(),
         }
     }
 }
@@ -165,7 +191,7 @@ mod tests {
 
     fn parse(args: &[&str]) -> Result<ServeArgs, clap::Error> {
         Cli::try_parse_from(args).map(|cli| match cli.command {
-            Some(Command::Serve(a)) => a,
+            Some(Command::Serve(a)) => *a,
             other => panic!("not serve: {other:?}"),
         })
     }
@@ -177,7 +203,9 @@ mod tests {
         assert_eq!(s.header_timeout, Duration::from_secs(10));
         assert_eq!(s.concurrency_limit, 256);
         assert_eq!(s.shutdown_grace, Duration::from_secs(30));
-        assert_eq!(s.blocking_queue, 8 * s.blocking_limit);
+        assert_eq!(s.blocking_queue, 32 * s.blocking_limit);
+        assert_eq!(s.drain, Duration::from_secs(5));
+        assert_eq!(s.write_timeout, Duration::from_secs(10));
         assert!(s.allowed_origins.is_empty());
         assert_eq!(s.memory_budget, 512 << 20);
     }
@@ -199,13 +227,21 @@ mod tests {
             "http://a.example, https://b.example:8443/",
             "--memory-budget",
             "256MiB",
+            "--drain",
+            "0",
+            "--write-timeout",
+            "2",
         ])
         .unwrap();
         assert_eq!(a.log_format, LogFormat::Json);
         let s = a.settings();
         assert_eq!(s.request_timeout, Duration::from_millis(2500));
         assert_eq!((s.concurrency_limit, s.blocking_limit), (3, 1));
-        assert_eq!(s.blocking_queue, 8);
+        assert_eq!(s.blocking_queue, 32);
+        assert_eq!(
+            (s.drain, s.write_timeout),
+            (Duration::ZERO, Duration::from_secs(2))
+        );
         assert_eq!(s.memory_budget, 256 << 20);
         assert_eq!(bytes("3GiB"), Ok(3 << 30));
         assert_eq!(bytes("2097152"), Ok(2 << 20));
@@ -227,6 +263,8 @@ mod tests {
             &["swivel", "serve", "--memory-budget", "512MB"],
             &["swivel", "serve", "--memory-budget", "1000"],
             &["swivel", "serve", "--memory-budget=-1MiB"],
+            &["swivel", "serve", "--drain=-1"],
+            &["swivel", "serve", "--write-timeout", "0"],
         ] {
             let e = parse(bad).unwrap_err().to_string();
             assert!(e.contains("invalid value"), "{bad:?}: {e}");

@@ -1,11 +1,16 @@
 //! The `swivel` binary: parse the settings, then serve the API or print its OpenAPI document.
 
+use std::future::IntoFuture;
 use std::io::{IsTerminal, Write};
 
 use clap::Parser;
 use swivel::api::{self, AppState};
 use swivel::config::{Cli, Command, LogFormat, ServeArgs};
 use tokio::net::TcpListener;
+
+/// mimalloc returns freed memory to the system after a short delay (see Cargo.toml).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 #[tokio::main]
 async fn main() -> std::io::Result<()> {
@@ -15,7 +20,7 @@ async fn main() -> std::io::Result<()> {
             print!("{}", api::openapi::document());
             return Ok(());
         }
-        Some(Command::Serve(args)) => args,
+        Some(Command::Serve(args)) => *args,
         None => ServeArgs::from_env(),
     };
     let filter =
@@ -25,15 +30,29 @@ async fn main() -> std::io::Result<()> {
         .with_env_filter(filter)
         .with_ansi(std::io::stderr().is_terminal())
         .with_writer(std::io::stderr);
+    // Each line carries its own fields: the request line has its request id, so no span is
+    // repeated on every line.
     match args.log_format {
         LogFormat::Text => logs.init(),
-        LogFormat::Json => logs.json().init(),
+        LogFormat::Json => logs
+            .json()
+            .flatten_event(true)
+            .with_current_span(false)
+            .with_span_list(false)
+            .init(),
     }
     let listener = TcpListener::bind(args.addr).await?;
     let mut out = std::io::stdout();
     writeln!(out, "listening on http://{}", listener.local_addr()?)?;
     out.flush()?;
     let state = AppState::new(args.settings());
+    if let Some(addr) = args.metrics_addr {
+        let admin = TcpListener::bind(addr).await?;
+        writeln!(out, "metrics on http://{}", admin.local_addr()?)?;
+        out.flush()?;
+        // Served until the process exits, so that /readyz answers 503 through the drain.
+        tokio::spawn(axum::serve(admin, api::admin(state.clone())).into_future());
+    }
     api::serve(listener, state, shutdown_signal()).await
 }
 

@@ -1,11 +1,15 @@
-//! The `swivel` binary as an operator runs it: flags and environment, JSON logs with request
-//! ids, and SIGTERM ending in a clean exit.
+//! The `swivel` binary as an operator runs it: flags and environment, compact JSON logs with
+//! request ids, and SIGTERM draining (`/readyz` 503) with a WebSocket plan in flight before a
+//! clean exit.
 
 use std::io::{BufRead, BufReader, Read};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use serde_json::Value;
+use futures_util::{SinkExt, StreamExt};
+use serde_json::{Value, json};
+use tokio_tungstenite::tungstenite::Message;
+use tokio_tungstenite::tungstenite::protocol::frame::coding::CloseCode;
 
 const SWIVEL: &str = env!("CARGO_BIN_EXE_swivel");
 
@@ -25,6 +29,8 @@ fn help_documents_every_setting_with_its_variable() {
         ("--blocking-limit", "SWIVEL_BLOCKING_LIMIT"),
         ("--blocking-queue", "SWIVEL_BLOCKING_QUEUE"),
         ("--shutdown-grace", "SWIVEL_SHUTDOWN_GRACE"),
+        ("--drain", "SWIVEL_DRAIN"),
+        ("--write-timeout", "SWIVEL_WRITE_TIMEOUT"),
         ("--max-sessions", "SWIVEL_MAX_SESSIONS"),
         ("--log-format", "SWIVEL_LOG_FORMAT"),
         ("--allowed-origins", "SWIVEL_ALLOWED_ORIGINS"),
@@ -52,10 +58,12 @@ fn a_bad_setting_is_refused_before_serving() {
     );
 }
 
-#[test]
-fn json_logs_carry_request_ids_and_sigterm_exits_0() {
+/// The binary serving on a free port with `args` and JSON logs at `RUST_LOG=info`: the child
+/// and its base URL.
+fn spawn(args: &[&str]) -> (std::process::Child, String) {
     let mut child = Command::new(SWIVEL)
         .args(["serve", "--addr", "127.0.0.1:0"])
+        .args(args)
         .env("SWIVEL_LOG_FORMAT", "json")
         .env("RUST_LOG", "info")
         .stdout(Stdio::piped())
@@ -70,32 +78,46 @@ fn json_logs_carry_request_ids_and_sigterm_exits_0() {
         .strip_prefix("listening on ")
         .unwrap_or_else(|| panic!("{line:?}"))
         .to_string();
-    let addr = base.trim_start_matches("http://").to_string();
-    // A plain HTTP/1.1 request over std, so this test needs no runtime.
-    let mut tcp = std::net::TcpStream::connect(&addr).unwrap();
+    (child, base)
+}
+
+/// A plain HTTP/1.1 GET over std: the status line and the rest.
+fn get(base: &str, path: &str, headers: &str) -> String {
     use std::io::Write;
+    let addr = base.trim_start_matches("http://");
+    let mut tcp = std::net::TcpStream::connect(addr).unwrap();
     write!(
         tcp,
-        "GET /healthz HTTP/1.1\r\nHost: {addr}\r\nx-request-id: trace-me-42\r\nConnection: close\r\n\r\n"
+        "GET {path} HTTP/1.1\r\nHost: {addr}\r\n{headers}Connection: close\r\n\r\n"
     )
     .unwrap();
     let mut answer = String::new();
     tcp.read_to_string(&mut answer).unwrap();
-    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+    answer
+}
+
+/// SIGTERM, then the exit status (within 60 s) and every log line, parsed.
+fn terminate(mut child: std::process::Child) -> (std::process::ExitStatus, Vec<Value>, String) {
     let status = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
         .status()
         .unwrap();
     assert!(status.success());
-    let deadline = Instant::now() + Duration::from_secs(20);
+    wait_and_read(child.id(), &mut child)
+}
+
+fn wait_and_read(
+    pid: u32,
+    child: &mut std::process::Child,
+) -> (std::process::ExitStatus, Vec<Value>, String) {
+    let deadline = Instant::now() + Duration::from_secs(60);
     let exit = loop {
         if let Some(s) = child.try_wait().unwrap() {
             break s;
         }
-        assert!(Instant::now() < deadline, "no exit after SIGTERM");
+        assert!(Instant::now() < deadline, "{pid}: no exit after SIGTERM");
         std::thread::sleep(Duration::from_millis(20));
     };
-    assert!(exit.success(), "{exit:?}");
     let mut logs = String::new();
     child
         .stderr
@@ -103,21 +125,157 @@ fn json_logs_carry_request_ids_and_sigterm_exits_0() {
         .unwrap()
         .read_to_string(&mut logs)
         .unwrap();
-    let lines: Vec<Value> = logs
+    let lines = logs
         .lines()
         .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("not JSON ({e}): {l}")))
         .collect();
+    (exit, lines, logs)
+}
+
+#[test]
+fn json_logs_are_one_compact_line_per_request_and_sigterm_exits_0() {
+    let (child, base) = spawn(&["--drain", "0", "--max-sessions", "1"]);
+    let answer = get(&base, "/v1/robots", "x-request-id: trace-me-42\r\n");
+    assert!(answer.starts_with("HTTP/1.1 200"), "{answer}");
+    for probe in ["/healthz", "/readyz", "/metrics"] {
+        assert!(get(&base, probe, "").starts_with("HTTP/1.1 200"), "{probe}");
+    }
+    // One session is the limit: a second is shed with 503 (a raw upgrade request).
+    let upgrade = "Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Version: 13\r\nSec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n";
+    let addr = base.trim_start_matches("http://").to_string();
+    let mut first = std::net::TcpStream::connect(&addr).unwrap();
+    {
+        use std::io::Write;
+        write!(
+            first,
+            "GET /v1/trajectories/stream HTTP/1.1\r\nHost: {addr}\r\n{upgrade}\r\n"
+        )
+        .unwrap();
+        let mut head = [0u8; 12];
+        first.read_exact(&mut head).unwrap();
+        assert_eq!(&head, b"HTTP/1.1 101");
+    }
+    let shed = get(&base, "/v1/trajectories/stream", upgrade);
+    assert!(shed.starts_with("HTTP/1.1 503"), "{shed}");
+    drop(first);
+    let (exit, lines, logs) = terminate(child);
+    assert!(exit.success(), "{exit:?}");
+    let requests: Vec<&Value> = lines.iter().filter(|l| l.get("method").is_some()).collect();
+    // The request line: flat, with its id and a latency in (fractional) milliseconds, and no
+    // span repeated on it.
+    let robots = requests
+        .iter()
+        .find(|l| l["request_id"] == "trace-me-42")
+        .unwrap_or_else(|| panic!("no line with the request id:\n{logs}"));
+    assert_eq!(
+        (&robots["status"], &robots["level"]),
+        (&json!(200), &json!("INFO"))
+    );
+    assert!(robots["latency_ms"].is_f64(), "{robots}");
+    assert!(
+        robots.get("span").is_none() && robots.get("spans").is_none(),
+        "{robots}"
+    );
+    // Probes and scrapes are below INFO.
+    assert!(
+        !requests.iter().any(|l| ["/healthz", "/readyz", "/metrics"]
+            .contains(&l["uri"].as_str().unwrap_or(""))),
+        "{logs}"
+    );
+    // The shed upgrade: one WARN line, naming its problem type; nothing is an ERROR.
+    let warned: Vec<&&Value> = requests.iter().filter(|l| l["status"] == 503).collect();
+    assert_eq!(warned.len(), 1, "{logs}");
+    assert_eq!(warned[0]["level"], "WARN");
+    assert_eq!(warned[0]["problem"], "urn:swivel:problem:overloaded");
+    assert!(!lines.iter().any(|l| l["level"] == "ERROR"), "{logs}");
+    assert!(
+        lines.iter().any(|l| l["message"]
+            .as_str()
+            .unwrap_or("")
+            .contains("stopped accepting")),
+        "{logs}"
+    );
+}
+
+#[tokio::test]
+async fn sigterm_drains_then_lets_the_streamed_plan_end_with_done_then_1001() {
+    let (child, base) = spawn(&["--drain", "0.5", "--shutdown-grace", "30"]);
+    let url = format!(
+        "{}/v1/trajectories/stream",
+        base.replace("http://", "ws://")
+    );
+    let (mut ws, _) = tokio_tungstenite::connect_async(url).await.unwrap();
+    // A 3 s realtime line: it starts before SIGTERM and ends long after the drain.
+    let request = json!({"start": {"position": [0.2, -0.6, 0.3], "rotation": [[1,0,0],[0,1,0],[0,0,1]]},
+        "goal": {"position": [-0.2, -0.6, 0.3], "rotation": [[1,0,0],[0,1,0],[0,0,1]]},
+        "waypoints": 30, "duration": 3.0});
+    ws.send(Message::Text(
+        json!({"type": "plan", "id": "a", "request": request, "pace": "realtime"})
+            .to_string()
+            .into(),
+    ))
+    .await
+    .unwrap();
+    let started = ws.next().await.unwrap().unwrap();
+    assert!(
+        started.to_text().unwrap().contains("\"started\""),
+        "{started}"
+    );
+    let pid = child.id();
+    let kill = Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    // Not ready from SIGTERM on, while still serving.
+    let deadline = Instant::now() + Duration::from_secs(10);
+    let ready_base = base.clone();
+    let draining = tokio::task::spawn_blocking(move || {
+        loop {
+            let answer = get(&ready_base, "/readyz", "");
+            if answer.starts_with("HTTP/1.1 503") {
+                return answer;
+            }
+            assert!(Instant::now() < deadline, "still ready: {answer}");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    })
+    .await
+    .unwrap();
+    assert!(draining.contains("draining"), "{draining}");
+    let (mut waypoints, mut done) = (0, false);
+    let code = loop {
+        match tokio::time::timeout(Duration::from_secs(30), ws.next())
+            .await
+            .expect("the server acts")
+        {
+            Some(Ok(Message::Text(t))) => {
+                let m: Value = serde_json::from_str(&t).unwrap();
+                match m["type"].as_str() {
+                    Some("waypoint") => waypoints += 1,
+                    Some("done") => done = true,
+                    other => panic!("unexpected {other:?}: {m}"),
+                }
+            }
+            Some(Ok(Message::Close(frame))) => break frame.map(|f| f.code),
+            Some(Ok(_)) => {}
+            other => panic!("expected a close frame, got {other:?}"),
+        }
+    };
+    assert!(
+        done && waypoints == 30,
+        "{waypoints} waypoints, done: {done}"
+    );
+    assert_eq!(code, Some(CloseCode::Away));
+    let mut child = child;
+    let (exit, lines, logs) = tokio::task::spawn_blocking(move || wait_and_read(pid, &mut child))
+        .await
+        .unwrap();
+    assert!(exit.success(), "{exit:?}");
     assert!(
         lines
             .iter()
-            .any(|l| l["span"]["request_id"] == "trace-me-42" && l["fields"]["status"] == 200),
-        "no response line with the request id:\n{logs}"
-    );
-    assert!(
-        lines.iter().any(|l| l["fields"]["message"]
-            .as_str()
-            .unwrap_or("")
-            .contains("shutting down")),
+            .any(|l| l["message"] == "closing a WebSocket" && l["code"] == 1001),
         "{logs}"
     );
 }

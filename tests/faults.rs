@@ -231,10 +231,22 @@ async fn overload_is_shed_with_503_and_retry_after_and_the_server_recovers() {
         }
     }
     assert!(ok >= 1 && shed >= 1, "{ok} answered, {shed} shed");
-    assert_eq!(
-        metric(&base, "swivel_http_requests_shed_total").await,
-        shed as f64
-    );
+    // Each refusal counted once, under the bound that refused it.
+    let text = reqwest::get(format!("{base}/metrics"))
+        .await
+        .unwrap()
+        .text()
+        .await
+        .unwrap();
+    let counted: f64 = ["concurrency", "blocking_queue"]
+        .iter()
+        .filter_map(|reason| {
+            let series = format!("swivel_http_requests_shed_total{{reason=\"{reason}\"}} ");
+            text.lines()
+                .find_map(|l| l.strip_prefix(&series)?.parse::<f64>().ok())
+        })
+        .sum();
+    assert_eq!(counted, shed as f64, "{text}");
     // Recovered: the same request is answered once the load is gone.
     let r = client
         .post(format!("{base}/v1/workspace"))
@@ -372,13 +384,30 @@ async fn metrics_count_requests_by_route_and_status() {
         .send()
         .await
         .unwrap();
-    let r = client.get(format!("{base}/metrics")).send().await.unwrap();
+    // Prometheus text 0.0.4 unless OpenMetrics is asked for.
+    let r = client
+        .get(format!("{base}/metrics"))
+        .header("accept", "application/openmetrics-text; version=1.0.0")
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), 200);
     assert!(
         r.headers()["content-type"]
             .to_str()
             .unwrap()
             .starts_with("application/openmetrics-text")
+    );
+    assert!(r.text().await.unwrap().ends_with("# EOF\n"));
+    let r = client
+        .get(format!("{base}/metrics"))
+        .header("accept", "text/plain")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(
+        r.headers()["content-type"],
+        "text/plain; version=0.0.4; charset=utf-8"
     );
     let text = r.text().await.unwrap();
     let count = |labels: &str| {
@@ -411,5 +440,5 @@ async fn metrics_count_requests_by_route_and_status() {
         "{text}"
     );
     assert!(text.contains("swivel_websocket_sessions_open 0"), "{text}");
-    assert!(text.ends_with("# EOF\n"));
+    assert!(!text.contains("# EOF"));
 }

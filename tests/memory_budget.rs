@@ -1,6 +1,6 @@
 //! The memory budget against the real server: a plan reserves its bytes before it is built,
-//! waits for room within the queue bound or is refused with 503, holds only its waypoints while
-//! it streams, and gives everything back when it is delivered. The budget is held from the test
+//! waits for room within the queue bound or is refused with 503 (422 `too_large` when it could
+//! never fit), holds only its waypoints while it streams, and gives everything back when it is delivered. The budget is held from the test
 //! itself (through the server's own state) so that every case is decided by the budget, never by
 //! how fast this machine plans.
 
@@ -8,6 +8,7 @@ use std::time::Duration;
 
 use serde_json::{Value, json};
 use swivel::api::budget::{line_plan_bytes, streamed_bytes};
+use swivel::api::state::SESSION_BYTES;
 use swivel::api::{AppState, Settings};
 
 mod common;
@@ -26,20 +27,37 @@ async fn server(budget: usize) -> (String, AppState) {
 }
 
 #[tokio::test]
-async fn a_plan_larger_than_the_whole_budget_is_refused_with_503() {
+async fn a_plan_larger_than_the_whole_budget_is_a_permanent_422_too_large() {
     let (base, _) = server(16 * MIB).await;
-    let r = reqwest::Client::new()
-        .post(format!("{base}/v1/trajectories/line"))
-        .json(&x_line(100_000))
-        .send()
-        .await
-        .unwrap();
-    assert_eq!(r.status(), 503);
-    assert_eq!(r.headers()["retry-after"], "1");
-    let p: Value = r.json().await.unwrap();
-    assert_eq!(p["type"], "urn:swivel:problem:overloaded");
-    let detail = p["detail"].as_str().unwrap();
-    assert!(detail.contains("memory budget of 16.0 MiB"), "{detail}");
+    let client = reqwest::Client::new();
+    // The same answer every time, and none says to retry.
+    for _ in 0..2 {
+        let r = client
+            .post(format!("{base}/v1/trajectories/line"))
+            .json(&x_line(100_000))
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), 422);
+        assert!(r.headers().get("retry-after").is_none());
+        let p: Value = r.json().await.unwrap();
+        assert_eq!(p["type"], "urn:swivel:problem:too-large");
+        assert_eq!(p["code"], "too_large");
+        assert_eq!(p["bound"], "memory_budget");
+        assert_eq!(p["limit"], (16 * MIB) as f64);
+        assert_eq!(p["needed"], line_plan_bytes(100_000, false) as f64);
+        let detail = p["detail"].as_str().unwrap();
+        assert!(detail.contains("memory budget of 16.0 MiB"), "{detail}");
+    }
+    // A sequence whose samples can never fit is refused the same way, once its timing says
+    // how many there are.
+    let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let at = |x: f64| json!({"position": [x, -0.6, 0.3], "rotation": i});
+    let sequence = json!({"start": at(0.2), "segments": [{"type": "lin", "goal": at(-0.2)}],
+        "limits": {"joint_velocity": ([0.2; 7]), "joint_acceleration": ([0.5; 7])},
+        "sample_time": 0.0001});
+    let (status, p) = post(&base, "/v1/trajectories/sequence", &sequence).await;
+    assert_eq!((status, &p["code"]), (422, &json!("too_large")), "{p}");
     // A plan that fits is answered in full, and gives its bytes back.
     let (status, plan) = post(&base, "/v1/trajectories/line", &x_line(2000)).await;
     assert_eq!(status, 200);
@@ -95,7 +113,8 @@ async fn a_stream_holds_what_it_has_not_sent_and_gives_the_rest_back() {
     assert_eq!(started["type"], "started", "{started}");
     // Built: it holds at most what streaming needs (less by what it has already sent), less
     // than what building took.
-    let streaming = state.memory_in_use();
+    // The session holds its own share while it is open.
+    let streaming = state.memory_in_use() - SESSION_BYTES;
     assert!(
         streaming >= streamed_bytes(0, 0)
             && streaming <= streamed_bytes(n, 0)
@@ -112,7 +131,7 @@ async fn a_stream_holds_what_it_has_not_sent_and_gives_the_rest_back() {
         // Halfway, what has been read has been sent, and what is sent is given back (in
         // chunks of 1024 waypoints).
         if count == n / 2 {
-            let halfway = state.memory_in_use();
+            let halfway = state.memory_in_use() - SESSION_BYTES;
             assert!(
                 halfway <= streamed_bytes(n - count + 1024, 0),
                 "{halfway} bytes held halfway, {streaming} at the start"
@@ -123,15 +142,15 @@ async fn a_stream_holds_what_it_has_not_sent_and_gives_the_rest_back() {
     // The answer is gone once it has been delivered.
     let mut left = state.memory_in_use();
     for _ in 0..100 {
-        if left == 0 {
+        if left == SESSION_BYTES {
             break;
         }
         tokio::time::sleep(Duration::from_millis(10)).await;
         left = state.memory_in_use();
     }
-    assert_eq!(left, 0);
-    // A stream plan larger than the budget is an error message with the 503 problem, and the
-    // socket stays open.
+    assert_eq!(left, SESSION_BYTES);
+    // A stream plan larger than the budget is an error message with the 422 too_large problem,
+    // and the socket stays open.
     send(
         &mut ws,
         json!({"type": "plan", "id": "b", "request": x_line(100_000)}),
@@ -140,7 +159,8 @@ async fn a_stream_holds_what_it_has_not_sent_and_gives_the_rest_back() {
     let e = next(&mut ws).await;
     assert_eq!(e["type"], "error", "{e}");
     assert_eq!(e["id"], "b");
-    assert_eq!(e["problem"]["status"], 503);
+    assert_eq!(e["problem"]["status"], 422);
+    assert_eq!(e["problem"]["code"], "too_large");
     send(
         &mut ws,
         json!({"type": "plan", "id": "c", "request": x_line(10)}),

@@ -121,7 +121,7 @@ async fn hostile_numbers_are_refused_not_crashed_on() {
 }
 
 #[tokio::test]
-async fn a_sequence_whose_samples_exceed_the_budget_is_refused_with_503() {
+async fn a_sequence_whose_samples_exceed_the_budget_is_a_422_too_large() {
     let state = AppState::new(Settings {
         memory_budget: 16 << 20,
         blocking_queue: 1,
@@ -139,8 +139,8 @@ async fn a_sequence_whose_samples_exceed_the_budget_is_refused_with_503() {
         })
     };
     let (status, problem) = post(&base, "/v1/trajectories/sequence", &body(0.0001)).await;
-    assert_eq!(status, 503, "{problem}");
-    assert_eq!(problem["type"], "urn:swivel:problem:overloaded");
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(problem["type"], "urn:swivel:problem:too-large");
     // The same at 10 ms fits, and gives its bytes back once delivered.
     let (status, plan) = post(&base, "/v1/trajectories/sequence", &body(0.01)).await;
     assert_eq!(status, 200, "{plan}");

@@ -392,26 +392,32 @@ async fn a_streamed_sequence_holds_its_samples_of_the_budget_until_done() {
         }
     }
     assert_eq!(next(&mut ws).await["type"], "done");
+    // What is left is the open session's own share.
+    let session = swivel::api::state::SESSION_BYTES;
     let mut left = state.memory_in_use();
     for _ in 0..100 {
-        if left == 0 {
+        if left == session {
             break;
         }
         tokio::time::sleep(Duration::from_millis(10)).await;
         left = state.memory_in_use();
     }
-    assert_eq!(left, 0);
+    assert_eq!(left, session);
 }
 
 #[tokio::test]
-async fn a_sequence_over_the_memory_budget_is_the_rest_503() {
+async fn a_sequence_over_the_memory_budget_is_the_rest_422_too_large() {
     let base = start_server_with(AppState::new(Settings {
         memory_budget: 1 << 20,
         ..Settings::with_blocking_limit(2)
     }))
     .await;
     let (status, rest) = post(&base, SEQUENCE, &short()).await;
-    assert_eq!(status, 503, "{rest}");
+    assert_eq!(
+        (status, &rest["code"]),
+        (422, &json!("too_large")),
+        "{rest}"
+    );
     let mut ws = connect(&base).await;
     send(&mut ws, plan("big", short())).await;
     let e = next(&mut ws).await;

@@ -83,6 +83,9 @@ pub enum ApiError {
     },
     /// The request ran past the request timeout, in seconds (503); its work was cancelled.
     Timeout(f64),
+    /// The server is shutting down and takes no new work, or cut this work at the end of its
+    /// grace (503, with `Retry-After`: another replica can take it).
+    ShuttingDown(String),
     /// A failure of ours (500); the detail is logged, never sent.
     Internal(String),
 }
@@ -145,6 +148,11 @@ const TIMEOUT: ProblemType = kind(
     "Request timed out",
     StatusCode::SERVICE_UNAVAILABLE,
 );
+const SHUTTING_DOWN: ProblemType = kind(
+    "shutting-down",
+    "Server shutting down",
+    StatusCode::SERVICE_UNAVAILABLE,
+);
 const INTERNAL: ProblemType = kind(
     "internal",
     "Internal server error",
@@ -156,6 +164,14 @@ const INTERNAL: ProblemType = kind(
 #[derive(Debug, Clone)]
 pub struct InternalDetail(pub String);
 
+/// The problem type of an error response (its `type` URN), as the response carries it to the
+/// request log, which names it for a 5xx.
+#[derive(Debug, Clone)]
+pub struct ProblemKind(pub String);
+
+/// The `code` of a plan that can never fit the whole memory budget (422, binding).
+pub const TOO_LARGE: &str = "too_large";
+
 impl ApiError {
     /// A 422 with one field error.
     pub fn invalid(pointer: impl Into<String>, message: impl Into<String>) -> Self {
@@ -163,6 +179,23 @@ impl ApiError {
             pointer: pointer.into(),
             message: message.into(),
         }])
+    }
+
+    /// A request whose work can never fit the server's bound on it (`bound`, e.g. the whole
+    /// memory budget): 422 `too_large` with the numbers (`needed`, `limit`, in `unit`), since a
+    /// retry cannot help. `detail` says what to do instead.
+    pub fn too_large(bound: &str, needed: f64, limit: f64, unit: &str, detail: String) -> Self {
+        let mut extensions = Map::new();
+        extensions.insert("bound".into(), Value::from(bound));
+        extensions.insert("needed".into(), Value::from(needed));
+        extensions.insert("limit".into(), Value::from(limit));
+        extensions.insert("unit".into(), Value::from(unit));
+        ApiError::Unprocessable {
+            code: TOO_LARGE,
+            title: "Too large for this server",
+            detail,
+            extensions,
+        }
     }
 
     /// The same error found in the member at `pointer`: its field errors' pointers (relative
@@ -223,6 +256,7 @@ impl ApiError {
             ApiError::Forbidden(_) => FORBIDDEN,
             ApiError::Overloaded { .. } => OVERLOADED,
             ApiError::Timeout(_) => TIMEOUT,
+            ApiError::ShuttingDown(_) => SHUTTING_DOWN,
             ApiError::Internal(_) => INTERNAL,
         }
     }
@@ -239,6 +273,7 @@ impl ApiError {
             | ApiError::MalformedDocument(d)
             | ApiError::NotFound(d)
             | ApiError::Forbidden(d)
+            | ApiError::ShuttingDown(d)
             | ApiError::Unprocessable { detail: d, .. } => d.clone(),
             ApiError::Invalid(errors) => errors
                 .iter()
@@ -297,9 +332,11 @@ impl ApiError {
 
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
-        let mut response = problem_response(self.status(), &self.problem());
+        let problem = self.problem();
+        let mut response = problem_response(self.status(), &problem);
+        response.extensions_mut().insert(ProblemKind(problem.kind));
         match self {
-            ApiError::Overloaded { .. } => {
+            ApiError::Overloaded { .. } | ApiError::ShuttingDown(_) => {
                 response
                     .headers_mut()
                     .insert(header::RETRY_AFTER, HeaderValue::from(RETRY_AFTER_SECONDS));

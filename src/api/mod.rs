@@ -13,11 +13,15 @@
 //! - `budget`: the memory budget that plans and undelivered answers reserve; `streamed`:
 //!   answers written out as their waypoints are built.
 //! - `integers`: integer fields that accept `3.0` as JSON Schema does.
-//! - `metrics`: `/metrics` and the middleware that counts requests.
+//! - `metrics`: `/metrics` in both text formats; `process`: the process's own metrics;
+//!   `access`: the middleware that counts and logs each request at its last byte.
+//! - `readiness`: `/readyz`, 503 from the start of shutdown; `write_timeout`: a connection's
+//!   socket whose writes fail after the write timeout without progress.
 //! - `openapi`: the generated document.
 //! - `state`: [`Settings`] and the [`AppState`] built from them; `server`: the routes with
 //!   their middleware, and serving them.
 
+pub mod access;
 pub mod arm_angle;
 pub mod budget;
 pub mod constraints;
@@ -30,6 +34,8 @@ pub mod integers;
 pub mod metrics;
 pub mod openapi;
 pub mod pose;
+pub mod process;
+pub mod readiness;
 pub mod robot;
 pub mod robots;
 pub mod schemas;
@@ -42,10 +48,11 @@ pub mod trajectories;
 pub mod urdf;
 pub mod web;
 pub mod workspace;
+pub mod write_timeout;
 
 pub use error::{ApiError, ApiJson, FieldError, Problem};
-pub use server::{app, layered, routes, serve, serve_router};
-pub use state::{AppState, SessionGuard, Settings};
+pub use server::{admin, app, layered, routes, serve, serve_router};
+pub use state::{AppState, Phase, SessionGuard, Settings};
 
 /// Largest request body (bytes): 4 MiB.
 pub const BODY_LIMIT: usize = 4 * 1024 * 1024;

@@ -23,6 +23,7 @@ use super::AppState;
     ),
     paths(
         super::robots::healthz,
+        super::readiness::readyz,
         super::robots::list,
         super::robots::one,
         super::urdf::import,

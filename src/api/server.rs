@@ -1,43 +1,76 @@
 //! The server: the routes with their middleware, and serving them on a listener with a
-//! graceful shutdown.
+//! drain and a graceful shutdown.
 
 use std::any::Any;
 use std::future::Future;
+use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use axum::Router;
 use axum::error_handling::HandleErrorLayer;
-use axum::extract::{DefaultBodyLimit, Request};
+use axum::extract::DefaultBodyLimit;
 use axum::http::{StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use hyper_util::rt::{TokioIo, TokioTimer};
 use hyper_util::service::TowerToHyperService;
 use tokio::net::TcpListener;
 use tokio::sync::watch;
+use tokio::time::Instant;
 use tower::limit::GlobalConcurrencyLimitLayer;
 use tower::load_shed::LoadShedLayer;
 use tower::{BoxError, ServiceBuilder};
 use tower_http::catch_panic::CatchPanicLayer;
 use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
-use tower_http::trace::{DefaultOnResponse, TraceLayer};
 
-use super::error::{self, ApiError};
-use super::state::AppState;
+use super::error::ApiError;
+use super::metrics::ShedReason;
+use super::state::{AppState, Phase};
+use super::write_timeout::WriteTimeout;
 use super::{
-    BODY_LIMIT, arm_angle, fk, ik, metrics, openapi, robots, sequence, stream, trajectories, urdf,
-    web, workspace,
+    BODY_LIMIT, access, arm_angle, fk, ik, metrics, openapi, readiness, robots, sequence, stream,
+    trajectories, urdf, web, workspace,
 };
 
-/// The whole application: what `main` serves and the tests call.
+/// The whole application: what `main` serves and the tests call. With
+/// [`Settings::metrics_apart`](super::Settings) `/metrics` is not among its routes: it is on
+/// the [`admin`] listener.
 pub fn app(state: AppState) -> Router {
-    layered(routes(), state)
+    let public = if state.settings().metrics_apart {
+        api_routes()
+    } else {
+        routes()
+    };
+    layered(public, state)
+}
+
+/// What the metrics port (`--metrics-addr`) serves: `/metrics`, `/healthz` and `/readyz`,
+/// logged and counted like every request but outside the public port's concurrency limit and
+/// timeout, so that a probe or a scrape of an overloaded server is still answered.
+pub fn admin(state: AppState) -> Router {
+    let metrics = state.metrics().clone();
+    Router::new()
+        .merge(metrics::router())
+        .route("/healthz", axum::routing::get(robots::healthz))
+        .merge(readiness::router())
+        .fallback(|| async { ApiError::NotFound("no such path on the metrics port".into()) })
+        .layer(axum::middleware::from_fn_with_state(
+            metrics,
+            access::observe,
+        ))
+        .with_state(state)
 }
 
 /// Every route, without the middleware.
 pub fn routes() -> Router<AppState> {
+    api_routes().merge(metrics::router())
+}
+
+/// Every route but `/metrics`.
+fn api_routes() -> Router<AppState> {
     Router::new()
         .merge(robots::router())
+        .merge(readiness::router())
         .merge(urdf::router())
         .merge(fk::router())
         .merge(ik::router())
@@ -47,16 +80,16 @@ pub fn routes() -> Router<AppState> {
         .merge(sequence::router())
         .merge(stream::router())
         .merge(web::router())
-        .merge(metrics::router())
         .merge(openapi::router())
         .fallback(|| async { ApiError::NotFound("no such path".into()) })
         .method_not_allowed_fallback(|| async { ApiError::MethodNotAllowed })
 }
 
 /// `routes` with the middleware, outermost first: request ids (`x-request-id`, generated
-/// unless the client sent one, and echoed), tracing, metrics, panics as a 500 problem without
-/// their text, load shedding at the concurrency limit (503 with `Retry-After`), the request
-/// timeout (503), and the 4 MiB body limit (413, whether or not the body declares its length).
+/// unless the client sent one, and echoed), the request log and metrics (taken at the last
+/// byte), panics as a 500 problem without their text, load shedding at the concurrency limit
+/// (503 with `Retry-After`), the request timeout (503), and the 4 MiB body limit (413, whether
+/// or not the body declares its length).
 pub fn layered(routes: Router<AppState>, state: AppState) -> Router {
     let timeout = state.settings().request_timeout;
     let concurrency_limit = state.settings().concurrency_limit;
@@ -73,16 +106,10 @@ pub fn layered(routes: Router<AppState>, state: AppState) -> Router {
         .layer(
             ServiceBuilder::new()
                 .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
-                .layer(
-                    TraceLayer::new_for_http()
-                        .make_span_with(request_span)
-                        .on_response(DefaultOnResponse::new().level(tracing::Level::INFO)),
-                )
                 .layer(PropagateRequestIdLayer::x_request_id())
-                .layer(axum::middleware::map_response(log_server_error))
                 .layer(axum::middleware::from_fn_with_state(
                     metrics.clone(),
-                    metrics::record,
+                    access::observe,
                 ))
                 .layer(CatchPanicLayer::custom(panic_response))
                 .layer(HandleErrorLayer::new(on_error))
@@ -95,19 +122,10 @@ pub fn layered(routes: Router<AppState>, state: AppState) -> Router {
         .with_state(state)
 }
 
-fn request_span(req: &Request) -> tracing::Span {
-    let id = req
-        .headers()
-        .get("x-request-id")
-        .and_then(|v| v.to_str().ok())
-        .unwrap_or("-");
-    tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
-}
-
 /// The answer to a load-shedding or timeout error of the tower layers.
 fn tower_error(metrics: &metrics::Metrics, timeout: Duration, err: BoxError) -> Response {
     if err.is::<tower::load_shed::error::Overloaded>() {
-        metrics.count_shed();
+        metrics.count_shed(ShedReason::Concurrency);
         ApiError::Overloaded {
             detail: "too many requests in flight".into(),
         }
@@ -118,21 +136,6 @@ fn tower_error(metrics: &metrics::Metrics, timeout: Duration, err: BoxError) -> 
     } else {
         ApiError::Internal(format!("middleware: {err}")).into_response()
     }
-}
-
-/// Every 5xx answer is logged once, here, in the request's span: a 500 with the detail its
-/// error carried (which the client is not told), a 503 as a warning.
-async fn log_server_error<B>(response: axum::http::Response<B>) -> axum::http::Response<B> {
-    let status = response.status();
-    if status.is_server_error() {
-        match response.extensions().get::<error::InternalDetail>() {
-            Some(error::InternalDetail(detail)) => {
-                tracing::error!(status = status.as_u16(), %detail, "internal error")
-            }
-            None => tracing::warn!(status = status.as_u16(), "server error"),
-        }
-    }
-    response
 }
 
 /// `RequestBodyLimitLayer` refuses a declared length over the limit with a plain-text 413; say
@@ -162,10 +165,8 @@ fn panic_response(panic: Box<dyn Any + Send + 'static>) -> Response {
     ApiError::Internal(format!("panic: {detail}")).into_response()
 }
 
-/// Serve `app(state)` on an already-bound listener until `shutdown` completes: then stop
-/// accepting, let requests in flight finish, close WebSockets with 1001, and return, all
-/// within the shutdown grace. Connections that do not send a whole request head within the
-/// header timeout are closed (hyper's HTTP/1 server with a timer; `axum::serve` sets none).
+/// Serve `app(state)` on an already-bound listener until `shutdown` completes, then drain and
+/// stop (see [`serve_router`]).
 pub async fn serve(
     listener: TcpListener,
     state: AppState,
@@ -175,18 +176,30 @@ pub async fn serve(
     serve_router(listener, state, app, shutdown).await
 }
 
+/// After the grace, how long cut WebSocket sessions get to send their `error` and close frame
+/// before the server returns.
+const CUT_WAIT: Duration = Duration::from_secs(1);
+
 /// [`serve`] for another router built on `state` (with [`layered`]), e.g. one with extra routes.
+///
+/// When `shutdown` completes the server drains: `/readyz` answers 503 and everything is served
+/// for `drain`; then it stops accepting, lets requests in flight and WebSocket plans already
+/// started finish within `shutdown_grace` (each WebSocket closes with 1001 once its plan is
+/// done), cuts what is left (a WebSocket plan gets an `error` before the close), and returns.
+/// Connections that do not send a whole request head within the header timeout are closed
+/// (hyper's HTTP/1 server with a timer; `axum::serve` sets none), and so are those whose
+/// client takes no byte of its answer for the write timeout.
 pub async fn serve_router(
     listener: TcpListener,
     state: AppState,
     app: Router,
     shutdown: impl Future<Output = ()> + Send + 'static,
 ) -> std::io::Result<()> {
-    let header_timeout = state.settings().header_timeout;
-    let shutdown_grace = state.settings().shutdown_grace;
+    let settings = state.settings().clone();
     let (closing_tx, closing_rx) = watch::channel(false);
     let (open_tx, open_rx) = watch::channel(());
     let mut shutdown = std::pin::pin!(shutdown);
+    let mut drain_until: Option<Instant> = None;
     loop {
         let stream = tokio::select! {
             accepted = listener.accept() => match accepted {
@@ -198,51 +211,84 @@ pub async fn serve_router(
                     continue;
                 }
             },
-            () = &mut shutdown => break,
+            () = &mut shutdown, if drain_until.is_none() => {
+                state.enter(Phase::Draining);
+                tracing::info!(
+                    drain_s = settings.drain.as_secs_f64(),
+                    "shutdown begun: /readyz answers 503; serving on for the drain"
+                );
+                drain_until = Some(Instant::now() + settings.drain);
+                continue;
+            }
+            () = tokio::time::sleep_until(drain_until.unwrap_or_else(Instant::now)),
+                if drain_until.is_some() => break,
         };
         let _ = stream.set_nodelay(true);
+        let (io, watch) = WriteTimeout::new(stream, settings.write_timeout);
         let service = TowerToHyperService::new(app.clone());
         let mut builder = hyper::server::conn::http1::Builder::new();
         builder
             .timer(TokioTimer::new())
-            .header_read_timeout(header_timeout);
+            .header_read_timeout(settings.header_timeout);
         let mut closing = closing_rx.clone();
         let open = open_rx.clone();
         tokio::spawn(async move {
             let _open = open;
             let conn = builder
-                .serve_connection(TokioIo::new(stream), service)
+                .serve_connection(TokioIo::new(io), service)
                 .with_upgrades();
             let mut conn = std::pin::pin!(conn);
-            tokio::select! {
-                result = conn.as_mut() => {
-                    if let Err(e) = result {
-                        tracing::debug!(error = %e, "connection ended with an error");
-                    }
-                    return;
+            let result = tokio::select! {
+                result = conn.as_mut() => Some(result),
+                _ = closing.wait_for(|c| *c) => None,
+            };
+            let result = match result {
+                Some(result) => result,
+                None => {
+                    conn.as_mut().graceful_shutdown();
+                    conn.await
                 }
-                _ = closing.wait_for(|c| *c) => conn.as_mut().graceful_shutdown(),
-            }
-            if let Err(e) = conn.await {
+            };
+            // Served, or upgraded: a WebSocket bounds its writes itself, with a close frame.
+            watch.enabled.store(false, Ordering::Relaxed);
+            if watch.fired.load(Ordering::Relaxed) {
+                tracing::info!(
+                    write_timeout_s = settings.write_timeout.as_secs_f64(),
+                    "closed a connection whose client took no byte of its answer for the write timeout"
+                );
+            } else if let Err(e) = result {
                 tracing::debug!(error = %e, "connection ended with an error");
             }
         });
     }
     drop(listener);
-    tracing::info!("shutting down: no new connections; finishing requests in flight");
-    state.begin_shutdown();
+    state.enter(Phase::Closing);
+    tracing::info!(
+        grace_s = settings.shutdown_grace.as_secs_f64(),
+        "stopped accepting: finishing requests in flight and WebSocket plans already started"
+    );
     closing_tx.send_replace(true);
     drop(open_rx);
-    let deadline = tokio::time::Instant::now() + shutdown_grace;
-    if tokio::time::timeout_at(deadline, open_tx.closed())
+    let deadline = Instant::now() + settings.shutdown_grace;
+    let connections_closed = tokio::time::timeout_at(deadline, open_tx.closed())
         .await
-        .is_err()
-    {
-        tracing::warn!("shutdown grace over with connections still open");
-    }
+        .is_ok();
     // Upgraded connections are not the server's to wait for: give the sessions the rest.
-    while state.open_sessions() > 0 && tokio::time::Instant::now() < deadline {
+    while state.open_sessions() > 0 && Instant::now() < deadline {
         tokio::time::sleep(Duration::from_millis(20)).await;
     }
+    let sessions = state.open_sessions();
+    if !connections_closed || sessions > 0 {
+        tracing::warn!(
+            sessions,
+            "shutdown grace over: cutting what is still running"
+        );
+        state.enter(Phase::Cut);
+        let cut = Instant::now() + CUT_WAIT;
+        while state.open_sessions() > 0 && Instant::now() < cut {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+    tracing::info!("stopped");
     Ok(())
 }

@@ -9,8 +9,27 @@ use tokio::sync::{Semaphore, watch};
 
 use super::budget::{self, MemoryBudget, Reservation, TooLarge};
 use super::error::ApiError;
-use super::metrics;
+use super::metrics::{self, ShedReason};
 use super::stream;
+
+/// Where the server is in its life: each phase follows the one before, never the other way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Phase {
+    /// Taking work: `/readyz` answers 200.
+    Serving,
+    /// Shutdown has begun: `/readyz` answers 503 so that load balancers stop sending work, and
+    /// everything is still served (for `--drain`).
+    Draining,
+    /// No longer accepting: requests in flight and WebSocket plans already started finish
+    /// (within `--shutdown-grace`); WebSockets close with 1001 once their plan is done.
+    Closing,
+    /// The grace is over: what is still running is cut, a WebSocket plan with an `error`.
+    Cut,
+}
+
+/// Bytes of the memory budget an open WebSocket session holds while it is open (its socket's
+/// buffers, the reader's channel and the session's state; see the README's WebSocket section).
+pub const SESSION_BYTES: usize = 64 << 10;
 
 /// How the server bounds its work: the operator's settings (see `swivel serve --help`).
 #[derive(Debug, Clone)]
@@ -25,8 +44,15 @@ pub struct Settings {
     pub blocking_limit: usize,
     /// Jobs that may wait for a blocking slot; more are refused with 503.
     pub blocking_queue: usize,
-    /// After shutdown begins, how long requests in flight and WebSockets get to finish.
+    /// After shutdown begins, how long `/readyz` answers 503 while everything is still served,
+    /// so that load balancers see the server leave before it stops accepting.
+    pub drain: Duration,
+    /// Once the server stops accepting, how long requests in flight and WebSocket plans get to
+    /// finish.
     pub shutdown_grace: Duration,
+    /// A response whose client takes no byte for this long is aborted, and what it held given
+    /// back.
+    pub write_timeout: Duration,
     /// WebSocket sessions open at once; more are refused with 503 before the upgrade.
     pub max_sessions: usize,
     /// Origins (`scheme://host[:port]`) allowed to open the WebSocket besides the server's own;
@@ -34,6 +60,9 @@ pub struct Settings {
     pub allowed_origins: Vec<String>,
     /// WebSocket keep-alive and flow control.
     pub stream: stream::StreamSettings,
+    /// Whether `/metrics` is served apart, on the [`super::admin`] listener, instead of on the
+    /// public one.
+    pub metrics_apart: bool,
     /// Bytes that plans being built and answers not yet delivered may hold at once, across
     /// every request and session; a plan that would not fit waits (within `blocking_queue`) or
     /// is refused with 503.
@@ -41,9 +70,12 @@ pub struct Settings {
 }
 
 impl Settings {
-    /// The default `blocking_queue` for a blocking limit: 8 waiting per slot.
+    /// The default `blocking_queue` for a blocking limit: 32 waiting per slot. Waiting is
+    /// preferred to refusing while the wait is short: a 100-waypoint line is a few
+    /// milliseconds of work, so a full queue is tens of milliseconds behind, and a refused
+    /// request that is retried at once costs more than it saves (BENCHMARKS.md, load).
     pub fn queue_for(blocking_limit: usize) -> usize {
-        8 * blocking_limit.max(1)
+        32 * blocking_limit.max(1)
     }
 
     /// The default settings with `blocking_limit` CPU-heavy jobs at once (and its default
@@ -66,11 +98,14 @@ impl Default for Settings {
             concurrency_limit: 256,
             blocking_limit: cores,
             blocking_queue: Settings::queue_for(cores),
+            drain: Duration::from_secs(5),
             shutdown_grace: Duration::from_secs(30),
+            write_timeout: Duration::from_secs(10),
             max_sessions: 1024,
             allowed_origins: Vec::new(),
             stream: stream::StreamSettings::default(),
             memory_budget: budget::DEFAULT_BUDGET,
+            metrics_apart: false,
         }
     }
 }
@@ -82,7 +117,7 @@ pub struct AppState {
     blocking: Arc<Semaphore>,
     waiting: Arc<AtomicUsize>,
     sessions: Arc<AtomicUsize>,
-    shutdown: Arc<watch::Sender<bool>>,
+    phase: Arc<watch::Sender<Phase>>,
     metrics: Arc<metrics::Metrics>,
     memory: MemoryBudget,
     memory_waiting: Arc<AtomicUsize>,
@@ -105,7 +140,7 @@ impl AppState {
             memory: MemoryBudget::new(settings.memory_budget, metrics.memory_in_use()),
             memory_waiting: Arc::new(AtomicUsize::new(0)),
             settings: Arc::new(settings),
-            shutdown: Arc::new(watch::channel(false).0),
+            phase: Arc::new(watch::channel(Phase::Serving).0),
             metrics: Arc::new(metrics),
         }
     }
@@ -120,28 +155,55 @@ impl AppState {
         &self.metrics
     }
 
-    /// Tell every WebSocket session that the server is going away (they close with 1001).
+    /// Move on to `phase` (nothing happens if the server is already there or past it).
+    pub fn enter(&self, phase: Phase) {
+        self.phase.send_if_modified(|now| {
+            let later = phase > *now;
+            if later {
+                *now = phase;
+            }
+            later
+        });
+    }
+
+    /// Tell every WebSocket session that the server stops accepting (they finish the plan
+    /// they are sending, then close with 1001).
     pub fn begin_shutdown(&self) {
-        self.shutdown.send_replace(true);
+        self.enter(Phase::Closing);
     }
 
-    /// A receiver that changes when shutdown begins.
-    pub fn shutdown_signal(&self) -> watch::Receiver<bool> {
-        self.shutdown.subscribe()
+    /// The phase now.
+    pub fn phase(&self) -> Phase {
+        *self.phase.borrow()
     }
 
-    /// Count a WebSocket session for as long as the guard lives, or refuse it (503) when
-    /// `max_sessions` are open.
+    /// A receiver that changes with the phase.
+    pub fn phase_signal(&self) -> watch::Receiver<Phase> {
+        self.phase.subscribe()
+    }
+
+    /// Count a WebSocket session for as long as the guard lives, with [`SESSION_BYTES`] of the
+    /// memory budget, or refuse it (503) when `max_sessions` are open or the budget has no room.
     pub fn session(&self) -> Result<SessionGuard, ApiError> {
         let max = self.settings.max_sessions;
         let Some(slot) = CountGuard::enter(&self.sessions, max) else {
-            self.metrics.count_shed();
+            self.metrics.count_shed(ShedReason::Sessions);
             return Err(ApiError::Overloaded {
                 detail: format!("{max} WebSocket sessions are open, the most this server takes"),
             });
         };
+        let Ok(Some(memory)) = self.memory.try_reserve(SESSION_BYTES) else {
+            self.metrics.count_shed(ShedReason::Memory);
+            return Err(ApiError::Overloaded {
+                detail: format!(
+                    "the memory budget of {:.1} MiB has no room for another WebSocket session",
+                    self.memory.total() as f64 / f64::from(1 << 20)
+                ),
+            });
+        };
         Ok(SessionGuard {
             _slot: slot,
+            _memory: memory,
             _gauge: self.metrics.session(),
         })
     }
@@ -163,22 +225,28 @@ impl AppState {
 
     /// `bytes` of the memory budget, held until the reservation is dropped: at once if they
     /// are free, else after waiting for them with at most `blocking_queue` others (beyond
-    /// that: 503); more than the whole budget is 503 at once.
+    /// that: 503); more than the whole budget can never fit: 422 `too_large`, at once.
     pub async fn reserve(&self, bytes: usize) -> Result<Reservation, ApiError> {
         let mib = |b: usize| b as f64 / f64::from(1 << 20);
-        let too_large = |e: TooLarge| ApiError::Overloaded {
-            detail: format!(
-                "this plan needs about {:.1} MiB, more than the server's whole memory budget of {:.1} MiB (--memory-budget): ask for fewer waypoints",
-                mib(e.bytes),
-                mib(e.budget)
-            ),
+        let too_large = |e: TooLarge| {
+            ApiError::too_large(
+                "memory_budget",
+                e.bytes as f64,
+                e.budget as f64,
+                "bytes",
+                format!(
+                    "this plan needs about {:.1} MiB, more than the server's whole memory budget of {:.1} MiB (--memory-budget), so no retry can succeed: ask for fewer waypoints (or a longer sample_time)",
+                    mib(e.bytes),
+                    mib(e.budget)
+                ),
+            )
         };
         if let Some(held) = self.memory.try_reserve(bytes).map_err(too_large)? {
             return Ok(held);
         }
         let Some(_waiting) = CountGuard::enter(&self.memory_waiting, self.settings.blocking_queue)
         else {
-            self.metrics.count_shed();
+            self.metrics.count_shed(ShedReason::Memory);
             return Err(ApiError::Overloaded {
                 detail: format!(
                     "the memory budget of {:.1} MiB has {:.1} MiB in use, this plan needs about {:.1} MiB, and {} requests are waiting for room",
@@ -189,6 +257,7 @@ impl AppState {
                 ),
             });
         };
+        let _counted = self.metrics.memory_wait();
         self.memory.reserve(bytes).await.map_err(too_large)
     }
 
@@ -204,7 +273,7 @@ impl AppState {
             Err(_) => {
                 let Some(_waiting) = CountGuard::enter(&self.waiting, self.settings.blocking_queue)
                 else {
-                    self.metrics.count_shed();
+                    self.metrics.count_shed(ShedReason::BlockingQueue);
                     return Err(ApiError::Overloaded {
                         detail: format!(
                             "all {} slots for CPU-heavy work are busy and {} requests are waiting",
@@ -212,6 +281,7 @@ impl AppState {
                         ),
                     });
                 };
+                let _counted = self.metrics.blocking_wait();
                 self.blocking
                     .clone()
                     .acquire_owned()
@@ -258,6 +328,7 @@ impl Drop for CancelOnDrop {
 #[derive(Debug)]
 pub struct SessionGuard {
     _slot: CountGuard,
+    _memory: Reservation,
     _gauge: metrics::GaugeGuard,
 }
 

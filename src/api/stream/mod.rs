@@ -34,6 +34,8 @@ use tokio::time::Instant;
 use tungstenite::error::{CapacityError, Error as WsError};
 
 use super::error::{ApiError, Problem};
+use super::metrics::CloseReason;
+use super::state::Phase;
 use super::{AppState, SessionGuard};
 
 pub use messages::{
@@ -66,27 +68,44 @@ impl Default for StreamSettings {
     }
 }
 
-/// Why the server closes a socket: the close frame's code and reason.
+/// Bytes the socket buffers for reading and, before it writes them out, for writing. A client
+/// is slow when the socket takes none of the next [`WRITE_BUFFER`] bytes within the send
+/// timeout: a reader that takes 16 KiB (about 30 waypoint messages) every 10 s is never cut.
+/// They are also what an idle session holds, with tungstenite's defaults of 128 KiB each.
+const READ_BUFFER: usize = 16 << 10;
+const WRITE_BUFFER: usize = 16 << 10;
+
+/// Why the server closes a socket: the close frame's code and reason, and the metric's label.
 #[derive(Debug, Clone, Copy)]
 struct Close {
     code: u16,
     reason: &'static str,
+    why: CloseReason,
 }
 
 /// An inbound message over [`MAX_MESSAGE`].
 const TOO_BIG: Close = Close {
     code: close_code::SIZE,
     reason: "message too big: the limit is 1 MiB",
+    why: CloseReason::TooBig,
 };
 /// The server is stopping.
 const SHUTTING_DOWN: Close = Close {
     code: close_code::AWAY,
     reason: "server shutting down",
+    why: CloseReason::Shutdown,
 };
 /// The client was silent for the idle timeout.
 const IDLE: Close = Close {
     code: close_code::NORMAL,
     reason: "idle timeout",
+    why: CloseReason::Idle,
+};
+/// The client did not read for the send timeout.
+const SLOW: Close = Close {
+    code: close_code::POLICY,
+    reason: "slow reader: the socket took none of the next 16 KiB within the send timeout",
+    why: CloseReason::SlowReader,
 };
 
 /// What the reader task hands the loop.
@@ -149,6 +168,8 @@ pub async fn stream(
     Ok(upgrade
         .max_message_size(MAX_MESSAGE)
         .max_frame_size(MAX_MESSAGE)
+        .read_buffer_size(READ_BUFFER)
+        .write_buffer_size(WRITE_BUFFER)
         .on_upgrade(move |socket| run(socket, state, counted)))
 }
 
@@ -185,19 +206,45 @@ fn check_origin(headers: &HeaderMap, allowed: &[String]) -> Result<(), ApiError>
     }
 }
 
-/// Send messages and flush once, giving up after `timeout`; whether they went.
+/// How a delivery ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Delivery {
+    /// Every message went to the socket.
+    Sent,
+    /// The socket took none of the next [`WRITE_BUFFER`] bytes within the timeout.
+    Slow,
+    /// The connection is gone.
+    Gone,
+}
+
+/// Send messages and flush once. Each step (a message into the write buffer, which writes the
+/// buffer out once it holds [`WRITE_BUFFER`] bytes; the last flush) gets `timeout`, so the
+/// whole may take longer for a reader that keeps taking bytes.
 async fn deliver(
     tx: &mut SplitSink<WebSocket, Message>,
     timeout: Duration,
     msgs: Vec<Message>,
-) -> bool {
-    let all = async {
-        for m in msgs {
-            tx.feed(m).await?;
-        }
-        tx.flush().await
+) -> Delivery {
+    let step = |r: Result<Result<(), axum::Error>, tokio::time::error::Elapsed>| match r {
+        Ok(Ok(())) => None,
+        Ok(Err(_)) => Some(Delivery::Gone),
+        Err(_) => Some(Delivery::Slow),
     };
-    matches!(tokio::time::timeout(timeout, all).await, Ok(Ok(())))
+    for m in msgs {
+        if let Some(failed) = step(tokio::time::timeout(timeout, tx.feed(m)).await) {
+            return failed;
+        }
+    }
+    step(tokio::time::timeout(timeout, tx.flush()).await).unwrap_or(Delivery::Sent)
+}
+
+/// The close for a delivery that did not go through: a slow reader is told why; a connection
+/// that is gone gets nothing.
+fn undelivered(delivery: Delivery) -> Option<Close> {
+    match delivery {
+        Delivery::Slow => Some(SLOW),
+        Delivery::Sent | Delivery::Gone => None,
+    }
 }
 
 /// Read the socket into a channel, so that the loop can wait on it beside its timers.
@@ -227,7 +274,9 @@ fn read(
 /// One socket: every event goes to the [`Session`]; what it answers is sent, and its planner
 /// orders carried out.
 async fn run(socket: WebSocket, state: AppState, _counted: SessionGuard) {
-    let mut shutdown = state.shutdown_signal();
+    let mut phase = state.phase_signal();
+    // A session that opens while the server is already closing learns it on the first turn.
+    phase.mark_changed();
     let settings = state.stream_settings();
     let (mut tx, rx) = socket.split();
     let (mut in_rx, reader) = read(rx);
@@ -261,7 +310,17 @@ async fn run(socket: WebSocket, state: AppState, _counted: SessionGuard) {
                 planning = None;
                 Step::Answer(session.on_planned(planned, std::time::Instant::now()))
             },
-            _ = shutdown.wait_for(|&going| going) => break Some(SHUTTING_DOWN),
+            changed = phase.changed() => {
+                if changed.is_err() {
+                    break Some(SHUTTING_DOWN);
+                }
+                let now = *phase.borrow_and_update();
+                match now {
+                    Phase::Serving | Phase::Draining => continue,
+                    Phase::Closing => Step::Answer(session.on_closing()),
+                    Phase::Cut => Step::Answer(session.on_cut()),
+                }
+            },
             // Due now: no timer (a timer's millisecond tick would cap the stream near 1000
             // messages a second).
             _ = async {
@@ -279,10 +338,10 @@ async fn run(socket: WebSocket, state: AppState, _counted: SessionGuard) {
         let Step::Answer(turn) = step else {
             // A ping proves nothing about the client: it does not count as seen.
             let ping = vec![Message::Ping(Vec::new().into())];
-            if !deliver(&mut tx, settings.send_timeout, ping).await {
-                break None;
+            match deliver(&mut tx, settings.send_timeout, ping).await {
+                Delivery::Sent => continue,
+                failed => break undelivered(failed),
             }
-            continue;
         };
         let waypoints = turn.waypoints();
         let Turn { send, planner } = turn;
@@ -301,15 +360,38 @@ async fn run(socket: WebSocket, state: AppState, _counted: SessionGuard) {
                 .iter()
                 .map(|m| Message::Text(m.to_json().into()))
                 .collect();
-            if !deliver(&mut tx, settings.send_timeout, messages).await {
-                break None;
+            let delivered = deliver(&mut tx, settings.send_timeout, messages).await;
+            if delivered != Delivery::Sent {
+                break undelivered(delivered);
             }
             state.metrics().count_waypoints(waypoints);
             // A client that takes the plan it asked for is not idle.
             last_seen = Instant::now();
         }
+        if session.is_finished() {
+            break Some(SHUTTING_DOWN);
+        }
     };
-    if let Some(Close { code, reason }) = close {
+    if let Some(Close { code, reason, why }) = close {
+        state.metrics().count_closed(why);
+        match why {
+            CloseReason::SlowReader | CloseReason::TooBig => {
+                tracing::warn!(
+                    code,
+                    reason = why.as_str(),
+                    detail = reason,
+                    "closing a WebSocket"
+                )
+            }
+            CloseReason::Shutdown | CloseReason::Idle => {
+                tracing::info!(
+                    code,
+                    reason = why.as_str(),
+                    detail = reason,
+                    "closing a WebSocket"
+                )
+            }
+        }
         let frame = CloseFrame {
             code,
             reason: reason.into(),

@@ -97,12 +97,21 @@ impl Stage {
 }
 
 /// One socket's plans. At most one is planned and one streamed at a time, and not both: the
-/// next plan is planned once the previous one has been sent.
+/// next plan is planned once the previous one has been sent. Once the server stops accepting,
+/// the session is closing: the plan started goes on, and no other starts.
 #[derive(Default)]
 pub struct Session {
     queue: VecDeque<PlanMessage>,
     planning: Option<Planning>,
     streaming: Option<Streaming>,
+    closing: bool,
+}
+
+/// The refusal of a plan that has not started when the server stops accepting.
+fn not_started(id: &str) -> ApiError {
+    ApiError::ShuttingDown(format!(
+        "the server is shutting down and starts no new plan: plan {id:?} on another connection"
+    ))
 }
 
 impl Session {
@@ -201,9 +210,61 @@ impl Session {
         turn
     }
 
+    /// The server stops accepting: the plans queued are refused (`error`, 503
+    /// `shutting-down`), the one planning or streaming goes on, and no other is taken.
+    pub fn on_closing(&mut self) -> Turn {
+        self.closing = true;
+        let mut turn = Turn::new();
+        for plan in self.queue.drain(..) {
+            turn.send.push(ServerMessage::error(
+                Some(plan.id.clone()),
+                &not_started(&plan.id),
+            ));
+        }
+        turn
+    }
+
+    /// The shutdown grace is over: the plan planning or streaming is cut, with an `error`
+    /// saying how far it got.
+    pub fn on_cut(&mut self) -> Turn {
+        let mut turn = self.on_closing();
+        if self.planning.is_some() {
+            turn.planner = Planner::Stop;
+        }
+        if let Some(Planning { id, .. }) = self.planning.take() {
+            let e = ApiError::ShuttingDown(format!(
+                "the server shut down before plan {id:?} was planned"
+            ));
+            turn.send.push(ServerMessage::error(Some(id), &e));
+        }
+        if let Some(s) = self.streaming.take() {
+            let e = ApiError::ShuttingDown(format!(
+                "the server shut down before plan {:?} was sent whole: {} of its {} waypoints were sent",
+                s.id,
+                s.next,
+                s.answer.waypoints()
+            ));
+            turn.send.push(ServerMessage::error(Some(s.id), &e));
+        }
+        turn
+    }
+
+    /// Whether the server stops accepting and this session has nothing left to send.
+    pub fn is_finished(&self) -> bool {
+        self.closing && self.queue.is_empty() && self.planning.is_none() && self.streaming.is_none()
+    }
+
     fn on_plan(&mut self, plan: PlanMessage) -> Turn {
         if let Some(stage) = self.stage_of(&plan.id) {
             return refused(duplicate(&plan.id, stage));
+        }
+        if self.closing {
+            let mut turn = Turn::new();
+            turn.send.push(ServerMessage::error(
+                Some(plan.id.clone()),
+                &not_started(&plan.id),
+            ));
+            return turn;
         }
         self.queue.push_back(plan);
         let mut turn = Turn::new();
@@ -617,6 +678,71 @@ mod tests {
             s.on_text(&plan("a", 2)).planner,
             Planner::Start(_)
         ));
+    }
+
+    #[test]
+    fn closing_lets_the_started_plan_finish_and_refuses_the_rest() {
+        let mut s = Session::default();
+        let first = s.on_text(&plan("a", 100));
+        s.on_text(&plan("b", 2));
+        let t = s.on_closing();
+        let [
+            ServerMessage::Error {
+                id: Some(b),
+                problem,
+            },
+        ] = &t.send[..]
+        else {
+            panic!("b refused")
+        };
+        assert_eq!((b.as_str(), problem.status), ("b", 503));
+        assert_eq!(problem.kind, "urn:swivel:problem:shutting-down");
+        assert!(!s.is_finished(), "a is still being planned");
+        let late = s.on_text(&plan("c", 2));
+        assert_eq!(kinds(&late.send), pairs(&[("error", "c")]));
+        let sent = drain(&mut s, first);
+        let ends: Vec<_> = kinds(&sent)
+            .into_iter()
+            .filter(|(tag, _)| tag != "waypoint")
+            .collect();
+        assert_eq!(ends, pairs(&[("started", "a"), ("done", "a")]));
+        assert!(s.is_finished());
+    }
+
+    #[test]
+    fn a_cut_plan_gets_an_error_saying_how_far_it_got() {
+        let mut s = Session::default();
+        let Planner::Start(prepared) = s.on_text(&plan("a", 200)).planner else {
+            panic!("a starts")
+        };
+        s.on_planned(run(*prepared), Instant::now());
+        assert_eq!(s.on_send_slot().waypoints(), STREAM_BATCH);
+        s.on_closing();
+        let t = s.on_cut();
+        let [
+            ServerMessage::Error {
+                id: Some(a),
+                problem,
+            },
+        ] = &t.send[..]
+        else {
+            panic!("a cut")
+        };
+        assert_eq!((a.as_str(), problem.status), ("a", 503));
+        assert!(
+            problem
+                .detail
+                .contains(&format!("{STREAM_BATCH} of its 200 waypoints")),
+            "{}",
+            problem.detail
+        );
+        assert!(s.is_finished() && s.due().is_none());
+        // Cut while planning: the planner is stopped.
+        let mut s = Session::default();
+        s.on_text(&plan("p", 2));
+        let t = s.on_cut();
+        assert!(matches!(t.planner, Planner::Stop));
+        assert_eq!(kinds(&t.send), pairs(&[("error", "p")]));
     }
 
     #[test]
