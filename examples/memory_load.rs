@@ -132,6 +132,51 @@ async fn main() {
     let sessions: usize = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(32);
     let rests: usize = args.get(4).and_then(|s| s.parse().ok()).unwrap_or(16);
     let waypoints: usize = args.get(5).and_then(|s| s.parse().ok()).unwrap_or(100_000);
+    let idle_sessions: usize = args.get(6).and_then(|s| s.parse().ok()).unwrap_or(0);
+    if idle_sessions > 0 {
+        // Idle sessions first, measured alone: each holds its socket's buffers and state.
+        let before = rss_kib(pid);
+        let url = format!(
+            "{}/v1/trajectories/stream",
+            base.replace("http://", "ws://")
+        );
+        let mut open = Vec::with_capacity(idle_sessions);
+        for _ in 0..idle_sessions {
+            match tokio_tungstenite::connect_async(url.as_str()).await {
+                Ok((ws, _)) => open.push(ws),
+                Err(e) => {
+                    println!("idle session {} refused: {e}", open.len());
+                    break;
+                }
+            }
+        }
+        tokio::time::sleep(Duration::from_secs(1)).await;
+        let with = rss_kib(pid);
+        println!(
+            "{} idle WebSocket sessions: resident {:.1} MB, {:.1} MB above the {:.1} MB before ({:.1} KB a session)",
+            open.len(),
+            with as f64 / 1024.0,
+            with.saturating_sub(before) as f64 / 1024.0,
+            before as f64 / 1024.0,
+            with.saturating_sub(before) as f64 / open.len().max(1) as f64
+        );
+        drop(open);
+        // The load's sessions would be refused at --max-sessions while these are still open.
+        let client = reqwest::Client::new();
+        loop {
+            let text = match client.get(format!("{base}/metrics")).send().await {
+                Ok(r) => r.text().await.unwrap_or_default(),
+                Err(_) => String::new(),
+            };
+            if text
+                .lines()
+                .any(|l| l == "swivel_websocket_sessions_open 0")
+            {
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
     let done = Arc::new(AtomicBool::new(false));
     let peak = Arc::new(AtomicU64::new(0));
     let health_failures = Arc::new(AtomicU64::new(0));
@@ -181,6 +226,7 @@ async fn main() {
     }
     done.store(true, Ordering::Relaxed);
     let _ = (sampler.await, health.await);
+    let ended = Instant::now();
     println!(
         "{sessions} WebSocket + {rests} REST plans of {waypoints} waypoints in {:.1} s",
         start.elapsed().as_secs_f64()
@@ -196,4 +242,13 @@ async fn main() {
         "/healthz failures: {}",
         health_failures.load(Ordering::Relaxed)
     );
+    // After the load: does the resident memory come back down?
+    for after in [5, 10, 20, 30] {
+        tokio::time::sleep_until((ended + Duration::from_secs(after)).into()).await;
+        println!(
+            "{after} s after the load: resident {:.0} MB ({:+.0} MB from idle)",
+            rss_kib(pid) as f64 / 1024.0,
+            (rss_kib(pid) as f64 - idle as f64) / 1024.0
+        );
+    }
 }

@@ -279,3 +279,56 @@ async fn sigterm_drains_then_lets_the_streamed_plan_end_with_done_then_1001() {
         "{logs}"
     );
 }
+
+#[test]
+fn with_a_metrics_address_metrics_and_probes_are_served_there_and_not_on_the_public_port() {
+    let mut child = Command::new(SWIVEL)
+        .args(["serve", "--addr", "127.0.0.1:0", "--drain", "0"])
+        .env("SWIVEL_METRICS_ADDR", "127.0.0.1:0")
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut stdout = BufReader::new(child.stdout.take().unwrap());
+    let mut address = |prefix: &str| {
+        let mut line = String::new();
+        stdout.read_line(&mut line).unwrap();
+        line.trim()
+            .strip_prefix(prefix)
+            .unwrap_or_else(|| panic!("{line:?}"))
+            .to_string()
+    };
+    let public = address("listening on ");
+    let metrics = address("metrics on ");
+    assert!(get(&public, "/metrics", "").starts_with("HTTP/1.1 404"));
+    assert!(get(&public, "/v1/robots", "").starts_with("HTTP/1.1 200"));
+    let scrape = get(&metrics, "/metrics", "");
+    assert!(scrape.starts_with("HTTP/1.1 200"), "{scrape}");
+    assert!(
+        scrape.contains("swivel_http_requests_total{route=\"/v1/robots\""),
+        "{scrape}"
+    );
+    for probe in ["/healthz", "/readyz"] {
+        assert!(
+            get(&metrics, probe, "").starts_with("HTTP/1.1 200"),
+            "{probe}"
+        );
+    }
+    assert!(get(&metrics, "/v1/robots", "").starts_with("HTTP/1.1 404"));
+    let (exit, _, _) = {
+        let status = Command::new("kill")
+            .args(["-TERM", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            if let Some(s) = child.try_wait().unwrap() {
+                break (s, (), ());
+            }
+            assert!(Instant::now() < deadline, "no exit after SIGTERM");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    };
+    assert!(exit.success(), "{exit:?}");
+}
