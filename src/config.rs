@@ -73,7 +73,8 @@ pub struct ServeArgs {
     pub max_sessions: u32,
     /// Bytes that plans being built and answers not yet delivered may hold at once, across all
     /// requests and WebSocket sessions (a number of bytes, or with KiB, MiB, GiB); a plan that
-    /// would not fit waits within the blocking queue or gets 503.
+    /// would not fit waits within the blocking queue or gets 503; one that could never fit gets
+    /// 422 too_large.
     #[arg(long, env = "SWIVEL_MEMORY_BUDGET", default_value = "512MiB", value_parser = bytes)]
     pub memory_budget: usize,
     /// Log lines as human-readable text or as one JSON object each (filter with RUST_LOG).

@@ -1,7 +1,8 @@
 //! The memory budget: one count of the bytes held by plans being built and by answers not yet
 //! delivered, across every request and WebSocket session. A plan reserves what it will hold
 //! before it starts and gives it back as it is delivered; one that does not fit waits (within
-//! the blocking queue's bound) or is refused with 503, so the process never grows past it.
+//! the blocking queue's bound) or is refused with 503, so the process never grows past it, and
+//! one larger than the whole budget is refused for good (422 `too_large`).
 
 use std::sync::Arc;
 

@@ -65,7 +65,7 @@ pub struct Settings {
     pub metrics_apart: bool,
     /// Bytes that plans being built and answers not yet delivered may hold at once, across
     /// every request and session; a plan that would not fit waits (within `blocking_queue`) or
-    /// is refused with 503.
+    /// is refused with 503, and one larger than the whole budget with 422 `too_large`.
     pub memory_budget: usize,
 }
 

@@ -4,8 +4,10 @@
 //! pings, closes idle clients, closes with 1009 on a message over 1 MiB, and holds no more than
 //! what is not yet sent of the plan being sent (a line's waypoints are built as they go out,
 //! and given back in chunks once sent; a sequence's, built together, are held until its
-//! `done`, with their share of the memory budget): a client that does not read is closed after
-//! the send timeout.
+//! `done`, with their share of the memory budget). A slow reader, whose socket takes none of the
+//! next 16 KiB within the send timeout, is closed with 1008 and a reason; once the server stops
+//! accepting, the plan being sent goes on to its `done` (or, cut at the end of the grace, an
+//! `error`) before the close 1001. Every close by the server is logged and counted.
 //!
 //! Layout: `messages` (what travels, and its schemas), `plans` (lines and sequences validated,
 //! planned and written out as messages), `session` (the protocol as a state machine, without
