@@ -3,9 +3,10 @@
 //! partial plans, elbow constraints, a robot with a tool and a base, the JointTrajectory and
 //! CSV formats, 3 to 100 000 waypoints), recorded with the build before that change, are
 //! compared by their length and FNV-1a hash. Re-recorded when one set of limits came: the
-//! plans without an acceleration limit gained its warning and the iiwa7's plan is held to its
-//! new limits between waypoints (1.678217 s to 1.678238 s), every other byte as before
-//! (compared member for member against the build before).
+//! plans without an acceleration limit gained its warning, the iiwa7's plan is held to its
+//! new limits between waypoints (1.678217 s to 1.678238 s) and the JointTrajectory gained its
+//! `header`, every other byte as before (compared member for member against the build
+//! before).
 
 use serde_json::Value;
 
