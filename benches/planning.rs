@@ -10,7 +10,7 @@ use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{ElbowConstraint, ElbowConstraints, Parts, Pose, Robot, SrsRobot};
 use swivel::planning::{
     ArcThrough, ArmAngleStrategy, CartesianLimits, LineRequest, PathPoint, RateLimits, Segment,
-    SequenceRequest, Target, TimeLaw, plan_line, plan_sequence, topp,
+    SequenceRequest, StopMargin, Target, TimeLaw, plan_line, plan_sequence, topp,
 };
 
 mod common;
@@ -137,6 +137,7 @@ fn sequences(c: &mut Criterion) {
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
         allow_partial: false,
+        stop_margin: StopMargin::default(),
     };
     let cancel = AtomicBool::new(false);
     c.bench_function("sequence_5_stops", |b| {

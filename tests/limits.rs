@@ -2,7 +2,9 @@
 //! limits given) and the iiwa14 (its own by default) keep the joints' velocity and acceleration
 //! limits at the waypoints and between them (the chords |q[k+1] - q[k]| / dt, and the second
 //! differences), a request above the robot's own limits is held to them with a warning, a plan
-//! that no acceleration limit bounds says so, and a time-optimal line is the one-LIN sequence.
+//! that no acceleration limit bounds says so, and a time-optimal line is the one-LIN sequence;
+//! a line's joint travel is reported and a long way round said, and a PTP's goal keeps its
+//! stop margin from the joint limits and the elbow constraints.
 //! Random lines and sequences come from a fixed seed, so every machine plans the same cases.
 
 mod common;
@@ -403,4 +405,184 @@ async fn a_time_optimal_line_is_the_one_lin_sequence() {
         let v8: Vec<f64> = v.iter().map(|x| x * 0.8).collect();
         assert!(assert_within(&line, &v8, &a, robot) > 0.99);
     }
+}
+
+#[tokio::test]
+async fn a_line_that_takes_the_long_way_round_says_why() {
+    let base = start_server().await;
+    let home = [0.0, 30.0 * DEG, 0.0, -60.0 * DEG, 0.0, 45.0 * DEG, 0.0];
+    let toward_base = {
+        let mut goal = moved(&base, "iiwa14", &home, [0.0; 3]).await;
+        goal["position"][0] = json!(0.4);
+        goal
+    };
+    let (status, plan) = post(
+        &base,
+        "/v1/trajectories/line",
+        &json!({"start": {"joints": home}, "goal": toward_base, "robot": {"model": "iiwa14"}}),
+    )
+    .await;
+    assert_eq!(status, 200, "{plan}");
+    // The travel is the sum of the steps, by the waypoints themselves.
+    let w = plan["waypoints"].as_array().unwrap();
+    let travel = numbers(&plan["summary"]["joint_travel"]);
+    for j in 0..7 {
+        let summed: f64 = w
+            .windows(2)
+            .map(|p| (numbers(&p[1]["joints"])[j] - numbers(&p[0]["joints"])[j]).abs())
+            .sum();
+        assert!(
+            (summed - travel[j]).abs() < 1e-9,
+            "joint {j}: {summed} against {}",
+            travel[j]
+        );
+    }
+    // A1 and A3 turn round where the goal has joints next to the start's (A2 may not pass 0).
+    assert!(
+        travel[0] > 90.0 * DEG && travel[2] > 90.0 * DEG,
+        "{travel:?}"
+    );
+    let warnings = plan["warnings"].to_string();
+    assert!(
+        warnings.contains("long way")
+            && warnings.contains("joint 1")
+            && warnings.contains("joint 3"),
+        "{warnings}"
+    );
+    // The thesis' X line bends its elbow and stretches it again: no such warning.
+    let (status, plan) = post(&base, "/v1/trajectories/line", &common::x_line(100)).await;
+    assert_eq!(status, 200, "{plan}");
+    assert!(
+        !plan["warnings"].to_string().contains("long way"),
+        "{}",
+        plan["warnings"]
+    );
+}
+
+/// A pose's joints' smallest distance to a joint limit, over the iiwa14's limits (rad).
+fn margin(q: &[f64], lower: &[f64], upper: &[f64]) -> f64 {
+    (0..7)
+        .map(|j| (q[j] - lower[j]).min(upper[j] - q[j]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[tokio::test]
+async fn a_ptp_goal_keeps_its_stop_margin_from_the_limits_and_the_constraints() {
+    let base = start_server().await;
+    let robot: Value = reqwest::get(format!("{base}/v1/robots/iiwa14"))
+        .await
+        .unwrap()
+        .json()
+        .await
+        .unwrap();
+    let (lower, upper) = (
+        numbers(&robot["joint_limits"]["lower"]),
+        numbers(&robot["joint_limits"]["upper"]),
+    );
+    // A goal whose nearest solution puts A6 on its limit (-120 deg).
+    let on_limit = [0.3, 0.5, 0.2, -1.2, 0.4, -120.0 * DEG, 0.3];
+    let goal = moved(&base, "iiwa14", &on_limit, [0.0; 3]).await;
+    let start = [0.3, 0.6, 0.2, -1.2, 0.5, -2.05, 0.3];
+    let body = |margin: Value| {
+        json!({"robot": {"model": "iiwa14"}, "start": {"joints": start},
+               "segments": [{"type": "ptp", "goal": goal}], "stop_margin": margin})
+    };
+    for (asked, wanted) in [(json!(null), 1.0 * DEG), (json!({"joints": 0.1}), 0.1)] {
+        let (status, plan) = post(&base, "/v1/trajectories/sequence", &body(asked.clone())).await;
+        assert_eq!(status, 200, "{plan}");
+        let last = plan["waypoints"]
+            .as_array()
+            .unwrap()
+            .last()
+            .unwrap()
+            .clone();
+        let q = numbers(&last["joints"]);
+        assert!(
+            margin(&q, &lower, &upper) >= wanted - 1e-9,
+            "{asked}: margin {} of {wanted}",
+            margin(&q, &lower, &upper)
+        );
+        // Still the goal pose: its FK is the goal.
+        let (_, fk) = post(
+            &base,
+            "/v1/fk",
+            &json!({"joints": q, "robot": {"model": "iiwa14"}}),
+        )
+        .await;
+        let (p, g) = (numbers(&fk["pose"]["position"]), numbers(&goal["position"]));
+        assert!(
+            (0..3).all(|i| (p[i] - g[i]).abs() < 1e-9),
+            "{p:?} against {g:?}"
+        );
+    }
+    // Without a margin it stops on the limit, the nearest solution.
+    let (status, plan) = post(
+        &base,
+        "/v1/trajectories/sequence",
+        &body(json!({"joints": 0.0, "constraints": 0.0})),
+    )
+    .await;
+    assert_eq!(status, 200, "{plan}");
+    let last = plan["waypoints"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .clone();
+    let bare = margin(&numbers(&last["joints"]), &lower, &upper);
+    assert!(
+        bare < 1.0 * DEG,
+        "the nearest goal is {bare} rad off its limits"
+    );
+    // A half-space 5 mm beyond that goal's elbow, the start on its free side: the margin
+    // (1 cm) moves the goal's elbow off it.
+    let goal_y = numbers(&last["elbow"])[1];
+    let (_, fk) = post(
+        &base,
+        "/v1/fk",
+        &json!({"joints": start, "robot": {"model": "iiwa14"}}),
+    )
+    .await;
+    let side = if numbers(&fk["points"]["elbow"])[1] < goal_y {
+        -1.0
+    } else {
+        1.0
+    };
+    // side * y >= offset: the goal's elbow 5 mm inside the free side.
+    let offset = side * goal_y - 0.005;
+    let mut constrained = body(json!({"joints": 0.0}));
+    constrained["elbow_constraints"] =
+        json!([{"type": "half_space", "normal": [0.0, side, 0.0], "offset": offset}]);
+    let (status, plan) = post(&base, "/v1/trajectories/sequence", &constrained).await;
+    assert_eq!(status, 200, "{plan}");
+    for w in plan["waypoints"].as_array().unwrap() {
+        assert!(
+            side * numbers(&w["elbow"])[1] >= offset - 1e-9,
+            "{}",
+            w["elbow"]
+        );
+    }
+    let last = plan["waypoints"]
+        .as_array()
+        .unwrap()
+        .last()
+        .unwrap()
+        .clone();
+    let clear = side * numbers(&last["elbow"])[1] - offset;
+    assert!(
+        clear >= 0.01 - 1e-9,
+        "the goal's elbow is {clear} m from the plane"
+    );
+    // Out of range: refused at the member.
+    let (status, problem) = post(
+        &base,
+        "/v1/trajectories/sequence",
+        &body(json!({"joints": 2.0})),
+    )
+    .await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(
+        problem["errors"][0]["pointer"], "/stop_margin/joints",
+        "{problem}"
+    );
 }

@@ -5,7 +5,7 @@
 //! compared by their length and FNV-1a hash. Re-recorded when one set of limits came: the
 //! plans without an acceleration limit gained its warning, the iiwa7's plan is held to its
 //! new limits between waypoints (1.678217 s to 1.678238 s) and the JointTrajectory gained its
-//! `header`, every other byte as before (compared member for member against the build
+//! `header` and the summary its `joint_travel`, every other byte as before (compared member for member against the build
 //! before).
 
 use serde_json::Value;

@@ -194,12 +194,23 @@ fn speed_limits_stretch_or_refuse() {
     {
         assert!(*v <= 0.5 * (1.0 + 1e-9) && a <= 2.0 * (1.0 + 1e-9));
     }
-    // It is the smallest such duration: one limit is met with equality.
+    // It is the smallest such duration: one limit is met with equality, at a waypoint or
+    // between two (a chord, or a second difference of three evenly spaced waypoints).
+    let w = &stretched.waypoints;
+    let dt = w[1].t - w[0].t;
+    let between = (1..w.len() - 1).any(|k| {
+        (0..7).any(|j| {
+            let chord = (w[k + 1].joints[j] - w[k].joints[j]).abs() / dt;
+            let second =
+                (w[k + 1].joints[j] - 2.0 * w[k].joints[j] + w[k - 1].joints[j]).abs() / (dt * dt);
+            (chord / 0.5 - 1.0).abs() < 1e-6 || (second / 2.0 - 1.0).abs() < 1e-6
+        })
+    });
     let tight = (0..7).any(|j| {
         (stretched.summary.max_joint_velocity[j] / 0.5 - 1.0).abs() < 1e-6
             || (accelerations[j] / 2.0 - 1.0).abs() < 1e-6
     });
-    assert!(tight);
+    assert!(tight || between);
     req.duration_policy = DurationPolicy::Strict;
     match plan(&req) {
         Err(PlanError::TooFast {

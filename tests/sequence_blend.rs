@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{ElbowConstraints, Joints, Pose, Robot, SrsRobot};
 use swivel::planning::{
     ArcThrough, ArmAngleStrategy, RateLimits, Segment, SegmentKind, SequenceError, SequencePlan,
-    SequenceRequest, Target, plan_sequence,
+    SequenceRequest, StopMargin, Target, plan_sequence,
 };
 
 mod common;
@@ -76,6 +76,7 @@ fn blended(sample_time: f64, radius: f64) -> SequenceRequest {
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
         allow_partial: false,
+        stop_margin: StopMargin::default(),
         jerk: None,
         cartesian: Default::default(),
     }
@@ -232,6 +233,7 @@ fn lone_circ(through: ArcThrough, goal: Pose) -> SequenceRequest {
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
         allow_partial: false,
+        stop_margin: StopMargin::default(),
         jerk: None,
         cartesian: Default::default(),
     }
@@ -359,6 +361,7 @@ fn blends_that_do_not_fit_are_refused_on_their_segment() {
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
         allow_partial: false,
+        stop_margin: StopMargin::default(),
         jerk: None,
         cartesian: Default::default(),
     };

@@ -11,7 +11,7 @@ use nalgebra::Vector3;
 use swivel::kinematics::{ElbowConstraints, Joints, Pose, Robot, SrsRobot};
 use swivel::planning::{
     ArmAngleStrategy, PlanError, RateLimits, Segment, SequenceError, SequencePlan, SequenceRequest,
-    Target, plan_sequence,
+    StopMargin, Target, plan_sequence,
 };
 
 const LIMITS: RateLimits = RateLimits {
@@ -57,6 +57,7 @@ fn out_of_reach(allow_partial: bool) -> SequenceRequest {
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
         allow_partial,
+        stop_margin: StopMargin::default(),
     }
 }
 

@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{Configuration, ElbowConstraints, Joints, Pose, Robot, SrsRobot};
 use swivel::planning::{
     ArmAngleStrategy, LineRequest, PlanError, RateLimits, Segment, SegmentKind, SequenceError,
-    SequencePlan, SequenceRequest, Target, TimeLaw, plan_robot, plan_sequence,
+    SequencePlan, SequenceRequest, StopMargin, Target, TimeLaw, plan_robot, plan_sequence,
 };
 
 mod common;
@@ -68,6 +68,7 @@ fn pick_and_place(sample_time: f64) -> SequenceRequest {
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
         allow_partial: false,
+        stop_margin: StopMargin::default(),
     }
 }
 
@@ -224,6 +225,7 @@ fn a_lin_takes_the_phase_plane_optimum_within_two_percent() {
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
         allow_partial: false,
+        stop_margin: StopMargin::default(),
     };
     let plan = plan(&req).unwrap();
     assert_sequence_within_limits(&plan, &LIMITS, 0.001);
@@ -262,6 +264,7 @@ fn a_ptp_moves_every_joint_together_in_the_slowest_joints_minimum_time() {
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
         allow_partial: false,
+        stop_margin: StopMargin::default(),
     };
     let plan = plan(&req).unwrap();
     assert_sequence_within_limits(&plan, &LIMITS, 0.004);
@@ -311,6 +314,7 @@ fn a_ptp_to_a_pose_in_another_configuration_gets_there() {
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
         allow_partial: false,
+        stop_margin: StopMargin::default(),
     };
     let plan = plan(&req).unwrap();
     let last = &plan.waypoints[plan.waypoints.len() - 1].waypoint;
@@ -408,6 +412,7 @@ fn a_sequence_over_the_shoulder_singularity_stays_continuous_and_within_limits()
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: ArmAngleStrategy::default(),
         allow_partial: false,
+        stop_margin: StopMargin::default(),
     };
     let coarse = plan(&req(0.004)).unwrap();
     let fine = plan(&req(0.002)).unwrap();

@@ -14,8 +14,8 @@ use nalgebra::Vector3;
 use serde_json::json;
 use swivel::kinematics::{Configuration, ElbowConstraints, Joints, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    ArmAngleStrategy, RateLimits, Segment, SequenceError, SequencePlan, SequenceRequest, Target,
-    plan_sequence,
+    ArmAngleStrategy, RateLimits, Segment, SequenceError, SequencePlan, SequenceRequest,
+    StopMargin, Target, plan_sequence,
 };
 
 const LIMITS: RateLimits = RateLimits {
@@ -54,6 +54,7 @@ fn ptp_to(goal: Pose, strategy: ArmAngleStrategy) -> SequenceRequest {
         elbow_constraints: ElbowConstraints::none(),
         arm_angle: strategy,
         allow_partial: false,
+        stop_margin: StopMargin::default(),
         jerk: None,
         cartesian: Default::default(),
     }

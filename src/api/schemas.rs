@@ -55,6 +55,14 @@ pub fn velocities_schema() -> utoipa::openapi::Array {
     seven("dq1/dt..dq7/dt (rad/s)", Null::Refused)
 }
 
+/// Schema of each joint's travel: seven numbers (rad).
+pub fn travel_schema() -> utoipa::openapi::Array {
+    seven(
+        "each joint's sum of |q(k+1) - q(k)| over the plan (rad)",
+        Null::Refused,
+    )
+}
+
 /// Schema of joint accelerations: seven numbers (rad/s^2).
 pub fn accelerations_schema() -> utoipa::openapi::Array {
     seven("d2q1/dt2..d2q7/dt2 (rad/s^2)", Null::Refused)

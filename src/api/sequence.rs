@@ -34,8 +34,8 @@ use super::trajectories::{
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
     ArcThrough, DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind, SegmentSummary,
-    SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target, sample_sequence,
-    time_sequence,
+    SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, StopMargin, Target,
+    sample_sequence, time_sequence,
 };
 
 /// One segment of a sequence, by its `type`.
@@ -163,6 +163,35 @@ pub struct SequenceRequestDto {
     /// the 422, as do invalid requests (`circle_undefined`, `blend_overlap`, ...). Default
     /// false.
     pub allow_partial: Option<bool>,
+    /// How far a PTP's goal keeps off its boundaries where its pose allows: `joints` (rad,
+    /// default 0.017453, 1 deg) from every joint limit, `constraints` (m, default 0.01) from
+    /// every elbow constraint's surface, its clearance included. Where no joints of the goal
+    /// pose keep it, the PTP stops at the nearest within the limits, with a warning.
+    pub stop_margin: Option<StopMarginDto>,
+}
+
+/// How far a stop keeps off its boundaries.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct StopMarginDto {
+    /// From every joint limit (rad), within [0, pi/2]. Default 1 deg.
+    #[schema(minimum = 0.0, maximum = 1.5707963267948966)]
+    pub joints: Option<f64>,
+    /// From every elbow constraint's surface, its clearance included (m), within [0, 1].
+    /// Default 0.01.
+    #[schema(minimum = 0.0, maximum = 1.0)]
+    pub constraints: Option<f64>,
+}
+
+impl StopMarginDto {
+    /// The planner's stop margin: each member given, else its default.
+    fn to_margin(self) -> StopMargin {
+        let default = StopMargin::default();
+        StopMargin {
+            joints: self.joints.unwrap_or(default.joints),
+            constraints: self.constraints.unwrap_or(default.constraints),
+        }
+    }
 }
 
 /// One waypoint of a sequence: a line waypoint and its segment.
@@ -393,6 +422,7 @@ impl SequenceRequestDto {
                 .transpose()?
                 .unwrap_or_default(),
             allow_partial: self.allow_partial.unwrap_or(false),
+            stop_margin: self.stop_margin.unwrap_or_default().to_margin(),
         };
         request.validate()?;
         Ok(PreparedSequence {

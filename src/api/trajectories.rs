@@ -25,7 +25,7 @@ use super::plan_error::plan_error;
 use super::pose::{PoseIn, QuaternionDto, vec3};
 use super::robot::RobotDto;
 use super::schemas::{
-    accelerations_schema, joints_schema, max_accelerations_schema, velocities_schema,
+    accelerations_schema, joints_schema, max_accelerations_schema, travel_schema, velocities_schema,
 };
 use super::streamed;
 use crate::kinematics::{CheckedPose, IntervalSet, Robot};
@@ -299,6 +299,11 @@ pub struct SummaryDto {
     /// Largest |d2q/dt2| per joint over the waypoints (rad/s^2); null for `linear`.
     #[schema(schema_with = max_accelerations_schema)]
     pub max_joint_acceleration: Option<[f64; 7]>,
+    /// Each joint's travel along the plan: the sum of |q(k+1) - q(k)| over the waypoints (rad).
+    /// A line whose joints travel several times the distance between its ends says why in a
+    /// warning.
+    #[schema(schema_with = travel_schema)]
+    pub joint_travel: [f64; 7],
 }
 
 /// A plan.
@@ -362,6 +367,7 @@ impl From<&Summary> for SummaryDto {
             min_singularity_measure: s.min_singularity_measure,
             max_joint_velocity: s.max_joint_velocity,
             max_joint_acceleration: s.max_joint_acceleration,
+            joint_travel: s.joint_travel,
         }
     }
 }

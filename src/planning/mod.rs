@@ -72,8 +72,8 @@ pub use request::{
 pub use sample::KEEP_SOLVERS;
 pub use sequence::{
     DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
-    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target,
-    TimedSequence, plan_sequence, sample_sequence, time_sequence,
+    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, StopMargin,
+    Target, TimedSequence, plan_sequence, sample_sequence, time_sequence,
 };
 pub use time_law::TimeLaw;
 pub use topp::{

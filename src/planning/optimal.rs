@@ -9,8 +9,8 @@ use super::limits::Limits;
 use super::plan::{LazyPlan, Plan};
 use super::request::LineRequest;
 use super::sequence::{
-    DEFAULT_SAMPLE_TIME, Segment, SequenceError, SequenceRequest, Target, sample_sequence,
-    time_sequence,
+    DEFAULT_SAMPLE_TIME, Segment, SequenceError, SequenceRequest, StopMargin, Target,
+    sample_sequence, time_sequence,
 };
 use super::topp::RateLimits;
 use crate::kinematics::Robot;
@@ -50,6 +50,7 @@ pub(crate) fn plan_time_optimal(
         elbow_constraints: req.elbow_constraints.clone(),
         arm_angle: req.strategy,
         allow_partial: req.allow_partial,
+        stop_margin: StopMargin::default(),
     };
     let timed = time_sequence(robot, &sequence, cancel).map_err(line_error)?;
     if timed.optimal_duration() == 0.0 {

@@ -11,7 +11,7 @@ use super::rates::Rates;
 use super::request::{DurationPolicy, LineRequest};
 use super::sample::Samples;
 use super::time_law::TimeLaw;
-use super::trajectory::{JointPath, Summary, Waypoint, in_robot, singularity_measure};
+use super::trajectory::{JointPath, Summary, Waypoint, in_robot, long_travel, singularity_measure};
 use crate::kinematics::{
     Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose,
     Robot, SrsRobot, feasible_intervals, flange_pose, wrap_to_circle,
@@ -583,7 +583,23 @@ impl Finished<'_> {
             min_singularity_measure: f64::INFINITY,
             max_joint_velocity: [0.0; 7],
             max_joint_acceleration: req.time_law.starts_at_rest().then_some([0.0; 7]),
+            joint_travel: std::array::from_fn(|j| {
+                q.windows(2).map(|w| (w[1][j] - w[0][j]).abs()).sum()
+            }),
         };
+        // Against the goal pose's joints nearest the start, in any configuration: the joints a
+        // move in joint space would take.
+        let nearest = Robot::from(*robot)
+            .nearest_within(
+                &samples.get(n - 1).ik,
+                &q[0],
+                &Configuration::ALL,
+                &IntervalSet::full(),
+            )
+            .into_iter()
+            .min_by(|a, b| a.distance.total_cmp(&b.distance))
+            .map_or(q[n - 1], |n| n.joints);
+        warnings.extend(long_travel(&summary.joint_travel, &q[0], &nearest));
         let mut elbows = Vec::with_capacity(n);
         // Too few waypoints to see the fastest instant: the maxima include the checked times.
         for r in between() {

@@ -59,6 +59,44 @@ pub struct Summary {
     /// Largest |d2q/dt2| per joint over the waypoints' accelerations (rad/s^2); None under the
     /// linear time law, whose velocity steps at the ends are unbounded accelerations.
     pub max_joint_acceleration: Option<Joints>,
+    /// Each joint's travel along the plan: the sum of |q(k+1) - q(k)| over its waypoints (rad).
+    pub joint_travel: Joints,
+}
+
+/// How many times the straight distance between its ends a joint may travel before a plan
+/// says why it is long.
+const LONG_TRAVEL: f64 = 3.0;
+/// A joint's travel below its ends' distance plus this (rad, a quarter turn) is not long
+/// whatever the ratio: on a straight line the elbow bends and stretches again by tens of
+/// degrees (40 deg on the thesis' X line) and ends where it began.
+const LONG_TRAVEL_SLACK: f64 = std::f64::consts::FRAC_PI_2;
+
+/// A warning for the joints whose `travel` is several times the straight distance between
+/// their `first` values and `last` (the goal's joints nearest the start, in any
+/// configuration), naming them with both: a line whose joints take the long way (a joint that
+/// may not pass through 0 or its stop turns others round instead).
+pub(crate) fn long_travel(travel: &Joints, first: &Joints, last: &Joints) -> Option<String> {
+    let long: Vec<String> = (0..7)
+        .filter_map(|j| {
+            let straight = crate::kinematics::wrap_to_circle(last[j] - first[j]).abs();
+            (travel[j] > LONG_TRAVEL * straight && travel[j] > straight + LONG_TRAVEL_SLACK).then(
+                || {
+                    format!(
+                        "joint {} travels {:.1} deg where the goal's nearest joints are {:.1} deg away",
+                        j + 1,
+                        travel[j].to_degrees(),
+                        straight.to_degrees()
+                    )
+                },
+            )
+        })
+        .collect();
+    (!long.is_empty()).then(|| {
+        format!(
+            "a long way round: {} (a line keeps its configuration, so a joint that may not pass through 0 or its stop turns the others round it; a PTP to the goal, or another configuration, is shorter)",
+            long.join(", ")
+        )
+    })
 }
 
 /// An arm angle and a joint vector per waypoint.

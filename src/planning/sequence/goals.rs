@@ -4,9 +4,10 @@
 use std::f64::consts::TAU;
 
 use super::super::request::ArmAngleStrategy;
-use super::types::{SequenceError, SequenceRequest, Target};
+use super::types::{SequenceError, SequenceRequest, StopMargin, Target};
 use crate::kinematics::{
-    Configuration, JointLimits, Joints, NoSolution, Pose, Robot, wrap_to_circle,
+    Configuration, ElbowConstraint, ElbowConstraints, JointLimits, Joints, NoSolution, Pose, Robot,
+    feasible_intervals, wrap_to_circle,
 };
 
 /// Joints `q` given for `what`, checked against the robot's limits.
@@ -42,7 +43,9 @@ pub(super) fn configuration_of(robot: &Robot, q: &Joints) -> Configuration {
 }
 
 /// A PTP goal's joints: given, or for a pose the within-limits IK solution nearest `from`
-/// (in `configuration` if given), at the arm angle `strategy` chooses in that configuration.
+/// (in `configuration` if given), at the arm angle `strategy` chooses in that configuration;
+/// for the continuous strategy, the nearest that keeps the request's stop margin, or (with a
+/// warning) the nearest at all where none does.
 pub(super) fn ptp_goal(
     robot: &Robot,
     segment: usize,
@@ -50,7 +53,7 @@ pub(super) fn ptp_goal(
     configuration: Option<Configuration>,
     from: &Joints,
     req: &SequenceRequest,
-) -> Result<Joints, SequenceError> {
+) -> Result<(Joints, Option<String>), SequenceError> {
     let strategy = req.arm_angle;
     let configs: Vec<Configuration> = match configuration {
         Some(c) => vec![c],
@@ -66,7 +69,7 @@ pub(super) fn ptp_goal(
                     detail: format!("the goal joints are in configuration {c}"),
                 });
             }
-            Ok(*q)
+            Ok((*q, None))
         }
         Target::Pose(pose) => {
             let unreachable = |reason: String| SequenceError::GoalUnreachable { segment, reason };
@@ -87,7 +90,27 @@ pub(super) fn ptp_goal(
                 return Err(unreachable(why));
             };
             if let ArmAngleStrategy::Continuous { .. } = strategy {
-                return Ok(n.joints);
+                return Ok(
+                    match margined(
+                        robot,
+                        &ik,
+                        from,
+                        &configs,
+                        &req.elbow_constraints,
+                        req.stop_margin,
+                    ) {
+                        Some(q) => (q, None),
+                        None => (
+                            n.joints,
+                            Some(format!(
+                                "segment {segment}: no joints at the PTP's goal pose keep the stop margin ({:.3} deg from every joint limit, {} m from every elbow constraint): it stops at the nearest within the limits, {:.3} deg from its nearest limit",
+                                req.stop_margin.joints.to_degrees(),
+                                req.stop_margin.constraints,
+                                robot.limits().min_margin(&n.joints).to_degrees()
+                            )),
+                        ),
+                    },
+                );
             }
             let q = chosen(robot, &ik, n.configuration, strategy).map_err(unreachable)?;
             let psi = robot.arm_state(&q).arm_angle;
@@ -97,9 +120,76 @@ pub(super) fn ptp_goal(
                     allowed.intervals().intervals()
                 )));
             }
-            Ok(q)
+            Ok((q, None))
         }
     }
+}
+
+/// The joints at the pose of `ik` nearest `from`, in one of `configs`, that keep `margin`: every
+/// joint `margin.joints` inside its limits, and the elbow and links `margin.constraints` beyond
+/// each sphere's and half-space's clearance (`constraints` in the world). None where no arm
+/// angle of the pose keeps it.
+fn margined(
+    robot: &Robot,
+    ik: &crate::kinematics::ArmAngleIk,
+    from: &Joints,
+    configs: &[Configuration],
+    constraints: &ElbowConstraints,
+    margin: StopMargin,
+) -> Option<Joints> {
+    let limits = robot.model().limits();
+    let (m, lower, upper) = (margin.joints, limits.lower, limits.upper);
+    if (0..7).any(|j| upper[j] - lower[j] <= 2.0 * m) {
+        return None;
+    }
+    let inset = JointLimits {
+        lower: lower.map(|l| l + m),
+        upper: upper.map(|u| u - m),
+    };
+    let thickened: Vec<ElbowConstraint> = constraints
+        .items()
+        .iter()
+        .map(|c| match *c {
+            ElbowConstraint::Sphere {
+                center,
+                radius,
+                parts,
+                clearance,
+            } => ElbowConstraint::Sphere {
+                center,
+                radius,
+                parts,
+                clearance: clearance + margin.constraints,
+            },
+            ElbowConstraint::HalfSpace {
+                normal,
+                offset,
+                parts,
+                clearance,
+            } => ElbowConstraint::HalfSpace {
+                normal,
+                offset,
+                parts,
+                clearance: clearance + margin.constraints,
+            },
+            other => other,
+        })
+        .collect();
+    let thickened = ElbowConstraints::new(thickened).ok()?;
+    let thickened = robot.constraints_in_base(&thickened);
+    let allowed = thickened.at(ik);
+    configs
+        .iter()
+        .filter_map(|&c| {
+            let inside = feasible_intervals(ik, &inset, robot.configuration(c))
+                .intersect(allowed.intervals());
+            robot
+                .nearest_within(ik, from, &[c], &inside)
+                .into_iter()
+                .next()
+        })
+        .min_by(|a, b| a.distance.total_cmp(&b.distance))
+        .map(|n| n.joints)
 }
 
 /// The joints at the arm angle `strategy` names in configuration `c`'s feasible set at the

@@ -23,7 +23,8 @@ pub use sampling::sample_sequence;
 pub use timing::{TimedSequence, time_sequence};
 pub use types::{
     DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
-    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target,
+    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, StopMargin,
+    Target,
 };
 
 /// Plan `req` for `robot`: both phases at once.
@@ -51,6 +52,7 @@ pub use types::{
 ///     elbow_constraints: swivel::kinematics::ElbowConstraints::none(),
 ///     arm_angle: ArmAngleStrategy::default(),
 ///     allow_partial: false,
+///     stop_margin: Default::default(),
 /// };
 /// let plan = plan_sequence(&robot, &req, &AtomicBool::new(false)).unwrap();
 /// assert_eq!(plan.waypoints[0].waypoint.joints, start);

@@ -370,6 +370,7 @@ pub(super) fn summary(
         min_singularity_measure: f64::INFINITY,
         max_joint_velocity: [0.0; 7],
         max_joint_acceleration: Some([0.0; 7]),
+        joint_travel: [0.0; 7],
     };
     let mut max_acceleration = [0.0f64; 7];
     for (k, sw) in waypoints.iter().enumerate() {
@@ -380,8 +381,9 @@ pub(super) fn summary(
             out.path_length += (w.pose.position - before.pose.position).norm();
             out.rotation_angle +=
                 rotation_angle(&(before.pose.rotation.transpose() * w.pose.rotation));
-            for (a, b) in q.iter().zip(&before.joints) {
+            for (j, (a, b)) in q.iter().zip(&before.joints).enumerate() {
                 out.max_joint_step = out.max_joint_step.max((a - b).abs());
+                out.joint_travel[j] += (a - b).abs();
             }
             out.max_arm_angle_step = out
                 .max_arm_angle_step

@@ -211,6 +211,7 @@ pub fn time_sequence(
         Target::Pose(p) => at = Target::Joints(start_joints(robot, &p, req.arm_angle)?),
     }
     let n = req.segments.len();
+    let mut warnings = req.warnings();
     let mut segments = Vec::with_capacity(n);
     let (mut fraction, mut failure) = (1.0, None);
     let mut i = 0;
@@ -225,6 +226,7 @@ pub fn time_sequence(
         };
         match step {
             Ok(step) => {
+                warnings.extend(step.warning);
                 segments.push(step.timed);
                 if let Some((reached, why)) = step.stop {
                     (fraction, failure) = (reached, Some(why));
@@ -250,7 +252,7 @@ pub fn time_sequence(
         cartesian: req.cartesian,
         sample_time: req.sample_time,
         steps: None,
-        warnings: req.warnings(),
+        warnings,
     };
     let samples = timed.samples();
     if samples > MAX_WAYPOINTS {
@@ -269,6 +271,8 @@ pub(super) struct Step {
     pub(super) end: Joints,
     pub(super) last: usize,
     pub(super) stop: Option<(f64, SequenceError)>,
+    /// What the plan could not do as asked here (a PTP goal short of the stop margin).
+    pub(super) warning: Option<String>,
 }
 
 /// Time PTP segment `i` of `req` from `at` to `goal`.
@@ -285,7 +289,7 @@ pub(super) fn time_ptp(
         Target::Joints(q) => q,
         Target::Pose(p) => start_joints(robot, &p, req.arm_angle)?,
     };
-    let goal = ptp_goal(robot, i, goal, configuration, &from, req)?;
+    let (goal, warning) = ptp_goal(robot, i, goal, configuration, &from, req)?;
     let goal = nearest_turn(robot.limits(), &from, &goal);
     let motion = match &req.jerk {
         Some(jerk) => JointMove::fastest_jerk_limited(from, goal, &req.limits, jerk),
@@ -312,6 +316,7 @@ pub(super) fn time_ptp(
         end: goal,
         last: i,
         stop: None,
+        warning,
     })
 }
 
@@ -356,6 +361,7 @@ pub(super) fn time_run(
             end: q,
             last: i,
             stop: None,
+            warning: None,
         });
     }
     let (curve, mut legs) = run_curve(robot, &at, &req.segments, i, last)?;
@@ -427,6 +433,7 @@ pub(super) fn time_run(
         end,
         last,
         stop,
+        warning: None,
     })
 }
 

@@ -118,6 +118,33 @@ pub struct Blend {
     pub start_time: f64,
 }
 
+/// How far the arm keeps off its boundaries where it stops (a PTP's goal), where the stop's
+/// pose allows it: from every joint limit (rad) and from every elbow constraint's surface (m,
+/// beyond its clearance).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StopMargin {
+    /// From each joint's limits (rad).
+    pub joints: f64,
+    /// From each sphere's and half-space's surface, clearance included (m).
+    pub constraints: f64,
+}
+
+/// The largest stop margin from the joint limits accepted (rad): a quarter turn.
+pub const MAX_STOP_MARGIN_JOINTS: f64 = std::f64::consts::FRAC_PI_2;
+/// The largest stop margin from the elbow constraints accepted (m).
+pub const MAX_STOP_MARGIN_CONSTRAINTS: f64 = 1.0;
+
+impl Default for StopMargin {
+    /// 1 deg from every joint limit (a controller's software limit is on the limit itself),
+    /// 1 cm from every constraint's surface.
+    fn default() -> Self {
+        StopMargin {
+            joints: 1f64.to_radians(),
+            constraints: 0.01,
+        }
+    }
+}
+
 /// A sequence planning request.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SequenceRequest {
@@ -149,6 +176,8 @@ pub struct SequenceRequest {
     /// Whether a sequence that fails part way is planned as far as it goes (see
     /// [`SequencePlan::fraction`]) instead of failing.
     pub allow_partial: bool,
+    /// How far a PTP's goal keeps off the joint limits and the constraints' surfaces.
+    pub stop_margin: StopMargin,
 }
 
 /// Why a sequence cannot be planned.
@@ -355,6 +384,22 @@ impl SequenceRequest {
                 detail,
             })
         };
+        for (what, value, max) in [
+            (
+                "stop_margin/joints",
+                self.stop_margin.joints,
+                MAX_STOP_MARGIN_JOINTS,
+            ),
+            (
+                "stop_margin/constraints",
+                self.stop_margin.constraints,
+                MAX_STOP_MARGIN_CONSTRAINTS,
+            ),
+        ] {
+            if !(0.0..=max).contains(&value) {
+                return invalid(what, format!("must be within [0, {max}], got {value:?}"));
+            }
+        }
         let ptp = self
             .segments
             .iter()
