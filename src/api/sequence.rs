@@ -174,8 +174,8 @@ pub struct SequenceRequestDto {
 #[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct StopMarginDto {
-    /// From every joint limit (rad), within [0, pi/2]. Default 1 deg.
-    #[schema(minimum = 0.0, maximum = 1.5707963267948966)]
+    /// From every joint limit (rad), within [0, 1.5]. Default 1 deg.
+    #[schema(minimum = 0.0, maximum = 1.5)]
     pub joints: Option<f64>,
     /// From every elbow constraint's surface, its clearance included (m), within [0, 1].
     /// Default 0.01.

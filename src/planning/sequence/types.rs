@@ -129,8 +129,8 @@ pub struct StopMargin {
     pub constraints: f64,
 }
 
-/// The largest stop margin from the joint limits accepted (rad): a quarter turn.
-pub const MAX_STOP_MARGIN_JOINTS: f64 = std::f64::consts::FRAC_PI_2;
+/// The largest stop margin from the joint limits accepted (rad), near a quarter turn.
+pub const MAX_STOP_MARGIN_JOINTS: f64 = 1.5;
 /// The largest stop margin from the elbow constraints accepted (m).
 pub const MAX_STOP_MARGIN_CONSTRAINTS: f64 = 1.0;
 
