@@ -426,15 +426,14 @@ async fn a_line_that_takes_the_long_way_round_says_why() {
     // The travel is the sum of the steps, by the waypoints themselves.
     let w = plan["waypoints"].as_array().unwrap();
     let travel = numbers(&plan["summary"]["joint_travel"]);
-    for j in 0..7 {
+    for (j, travelled) in travel.iter().enumerate() {
         let summed: f64 = w
             .windows(2)
             .map(|p| (numbers(&p[1]["joints"])[j] - numbers(&p[0]["joints"])[j]).abs())
             .sum();
         assert!(
-            (summed - travel[j]).abs() < 1e-9,
-            "joint {j}: {summed} against {}",
-            travel[j]
+            (summed - travelled).abs() < 1e-9,
+            "joint {j}: {summed} against {travelled}"
         );
     }
     // A1 and A3 turn round where the goal has joints next to the start's (A2 may not pass 0).
