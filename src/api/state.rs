@@ -10,7 +10,6 @@ use tokio::sync::{Semaphore, watch};
 use super::budget::{self, MemoryBudget, Reservation, TooLarge};
 use super::error::ApiError;
 use super::metrics::{self, ShedReason};
-use super::stream;
 
 /// Where the server is in its life: each phase follows the one before, never the other way.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -59,7 +58,7 @@ pub struct Settings {
     /// `*` allows any.
     pub allowed_origins: Vec<String>,
     /// WebSocket keep-alive and flow control.
-    pub stream: stream::StreamSettings,
+    pub stream: StreamSettings,
     /// Whether `/metrics` is served apart, on the [`super::admin`] listener, instead of on the
     /// public one.
     pub metrics_apart: bool,
@@ -103,7 +102,7 @@ impl Default for Settings {
             write_timeout: Duration::from_secs(10),
             max_sessions: 1024,
             allowed_origins: Vec::new(),
-            stream: stream::StreamSettings::default(),
+            stream: StreamSettings::default(),
             memory_budget: budget::DEFAULT_BUDGET,
             metrics_apart: false,
         }
@@ -214,7 +213,7 @@ impl AppState {
     }
 
     /// The WebSocket timings.
-    pub fn stream_settings(&self) -> stream::StreamSettings {
+    pub fn stream_settings(&self) -> StreamSettings {
         self.settings.stream
     }
 
@@ -350,5 +349,26 @@ impl CountGuard {
 impl Drop for CountGuard {
     fn drop(&mut self) {
         self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// Timing of the stream's keep-alive and flow control.
+#[derive(Debug, Clone, Copy)]
+pub struct StreamSettings {
+    /// How often the server pings.
+    pub ping_interval: Duration,
+    /// A client silent (no message, no pong) for this long is closed.
+    pub idle_timeout: Duration,
+    /// A message the client does not take within this long closes the socket.
+    pub send_timeout: Duration,
+}
+
+impl Default for StreamSettings {
+    fn default() -> Self {
+        StreamSettings {
+            ping_interval: Duration::from_secs(15),
+            idle_timeout: Duration::from_secs(45),
+            send_timeout: Duration::from_secs(10),
+        }
     }
 }

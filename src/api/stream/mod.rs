@@ -38,6 +38,7 @@ use tungstenite::error::{CapacityError, Error as WsError};
 use super::error::{ApiError, Problem};
 use super::metrics::CloseReason;
 use super::state::Phase;
+pub use super::state::StreamSettings;
 use super::{AppState, SessionGuard};
 
 pub use messages::{
@@ -48,27 +49,6 @@ pub use session::{Due, Planned, Planner, Session, Turn};
 
 /// Largest inbound message (bytes).
 pub const MAX_MESSAGE: usize = 1 << 20;
-
-/// Timing of the stream's keep-alive and flow control.
-#[derive(Debug, Clone, Copy)]
-pub struct StreamSettings {
-    /// How often the server pings.
-    pub ping_interval: Duration,
-    /// A client silent (no message, no pong) for this long is closed.
-    pub idle_timeout: Duration,
-    /// A message the client does not take within this long closes the socket.
-    pub send_timeout: Duration,
-}
-
-impl Default for StreamSettings {
-    fn default() -> Self {
-        StreamSettings {
-            ping_interval: Duration::from_secs(15),
-            idle_timeout: Duration::from_secs(45),
-            send_timeout: Duration::from_secs(10),
-        }
-    }
-}
 
 /// Bytes the socket buffers for reading and, before it writes them out, for writing. A client
 /// is slow when the socket takes none of the next [`WRITE_BUFFER`] bytes within the send
