@@ -157,8 +157,10 @@ fn fuzz(robot: &SrsRobot, name: &str, seed: u64, count: usize) -> Findings {
                 let doubled = plan_line(robot, &twice, &cancel)
                     .expect("a line that plans at 100 waypoints plans at 200 in its configuration");
                 let (s100, s200) = (largest_step(&plan), largest_step(&doubled));
-                // The continuity check's own bound: steps that halve, to its tolerance.
-                if s200 > 0.55 * s100 + 2e-3 {
+                // A jump keeps its size when the waypoints double; a continuous path's steps
+                // halve, or shrink by 0.71 where a band opens from nothing and the arm angle
+                // grows as a square root (the continuity check's DEEPER_TOLERANCE case).
+                if s200 > 0.72 * s100 + 2e-3 {
                     found.jumps.push(format!(
                         "{name} line {n} {a:?} -> {b:?}: largest step {s100:.4} at 100 waypoints, {s200:.4} at 200"
                     ));
@@ -194,12 +196,12 @@ fn iiwa14() -> SrsRobot {
 }
 
 /// 100 lines on each arm, half long, half short. No plan may jump. The refusals where the
-/// reference finds a path are NOT yet zero, as issue 23 point 1 asks: 13 of the 200 lines
-/// (8 on the LWA, 5 on the iiwa14; most `discontinuous` at s = 0 or 1, two `band_closed`)
+/// reference finds a path are NOT yet zero, as issue 23 point 1 asks: 10 of the 200 lines
+/// (5 on the LWA, 5 on the iiwa14; most `discontinuous` at s = 0 or 1, two `band_closed`)
 /// are refused today, and the count is asserted not to grow until the planner is fixed.
 #[test]
 fn random_lines_plan_where_a_continuous_path_exists() {
-    const KNOWN_FALSE_REFUSALS: usize = 13;
+    const KNOWN_FALSE_REFUSALS: usize = 10;
     let mut all = Findings::default();
     for (robot, name, seed) in [
         (SrsRobot::LWA, "lwa", 0x23_0001),
