@@ -51,7 +51,8 @@ pub enum PlanError {
     },
     /// The feasible arm-angle band of every admissible configuration ends before the goal.
     #[error(
-        "the feasible arm-angle band of configuration {configuration} closes at s = {s:.6} (before waypoint {waypoint}); joints {joints:?} and elbow constraints {constraints:?} close it"
+        "the feasible arm-angle band of configuration {configuration} closes at s = {s:.6} (before waypoint {waypoint}); {} close it",
+        closers(.joints, .constraints)
     )]
     BandClosed {
         /// The first waypoint at or after the closure.
@@ -206,5 +207,47 @@ impl PlanError {
             PlanError::GoalArmAngleUnreachable { .. } => "goal_arm_angle_unreachable",
             PlanError::Cancelled => "cancelled",
         }
+    }
+}
+
+/// What closes a band, in words: "the limits of joints 1 and 5", "elbow constraint 0", both,
+/// or neither named (an empty list is not said: "elbow constraints [] close it" reads as a
+/// cause).
+fn closers(joints: &[usize], constraints: &[usize]) -> String {
+    fn listed(what: &str, items: &[usize]) -> String {
+        let names: Vec<String> = items.iter().map(usize::to_string).collect();
+        let list = match names.split_last() {
+            Some((last, [])) => last.clone(),
+            Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+            None => String::new(),
+        };
+        let plural = if items.len() > 1 { "s" } else { "" };
+        format!("{what}{plural} {list}")
+    }
+    match (joints.is_empty(), constraints.is_empty()) {
+        (false, true) => format!("the limits of {}", listed("joint", joints)),
+        (true, false) => listed("elbow constraint", constraints),
+        (false, false) => format!(
+            "the limits of {} and {}",
+            listed("joint", joints),
+            listed("elbow constraint", constraints)
+        ),
+        (true, true) => "the joint limits and elbow constraints".into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::closers;
+
+    #[test]
+    fn closers_name_only_what_closes() {
+        assert_eq!(closers(&[1], &[]), "the limits of joint 1");
+        assert_eq!(closers(&[1, 5], &[]), "the limits of joints 1 and 5");
+        assert_eq!(closers(&[], &[0, 2, 3]), "elbow constraints 0, 2 and 3");
+        assert_eq!(
+            closers(&[7], &[1]),
+            "the limits of joint 7 and elbow constraint 1"
+        );
     }
 }
