@@ -279,77 +279,45 @@ fn plan_part(
         if first_wins && best.is_some() {
             break;
         }
-        // The continuous strategy's searched path can pass a shoulder or wrist singularity
-        // between its knots (a pose near one at an end puts it within a knot of the path):
-        // when it jumps, the band is followed on the fallback's dense knots instead, from
-        // where the searched path started, before the next configuration is tried.
-        let mut first_jump: Option<Failure> = None;
-        let mut refollow_from: Option<f64> = None;
-        let mut searched = coarse[i].take();
-        loop {
-            let attempt = match (req.strategy, &grid, searched.take(), &first_jump) {
-                (ArmAngleStrategy::Continuous { .. }, Some(grid), _, Some(_)) => continuous(
-                    &cx,
-                    grid,
-                    &sample_between,
-                    c,
-                    ends,
-                    Err(SearchFailure {
-                        knot: 0,
-                        first: refollow_from,
-                    }),
-                )?,
-                (ArmAngleStrategy::Continuous { .. }, Some(grid), Some(found), None) => {
-                    continuous(&cx, grid, &sample_between, c, ends, found)?
-                }
-                (ArmAngleStrategy::Continuous { .. }, ..) => {
-                    unreachable!("the continuous strategy has its grid and coarse paths")
-                }
-                (ArmAngleStrategy::Fraction(f), ..) => fraction(&cx, c, f),
-                (ArmAngleStrategy::MaxMargin, ..) => max_margin(&cx, c),
-                (ArmAngleStrategy::Fixed(value), ..) => fixed(&cx, c, value),
-            };
-            let (path, rule) = match attempt {
-                Ok(found) => found,
-                Err(f) => {
-                    // The refollowed band's failure is not what went furthest: the jump is.
-                    failures.push((c, first_jump.take().unwrap_or(f)));
-                    break;
-                }
-            };
-            let margin = path.margin(limits);
-            if best.as_ref().is_some_and(|b| margin <= b.margin) {
-                break;
+        let attempt = match (req.strategy, &grid, coarse[i].take()) {
+            (ArmAngleStrategy::Continuous { .. }, Some(grid), Some(found)) => {
+                continuous(&cx, grid, &sample_between, c, ends, found)?
             }
-            check(cancel)?;
-            match find_jump(
-                &sample_between,
-                &samples,
-                middles,
-                &path,
-                rule.as_ref(),
-                &|| check(cancel),
-            )? {
-                Some(jump)
-                    if first_jump.is_none()
-                        && matches!(req.strategy, ArmAngleStrategy::Continuous { .. }) =>
-                {
-                    refollow_from = path.psi.first().copied();
-                    first_jump = Some(Failure::Jump(jump));
-                }
-                Some(jump) => {
-                    failures.push((c, first_jump.take().unwrap_or(Failure::Jump(jump))));
-                    break;
-                }
-                None => {
-                    best = Some(Candidate {
-                        configuration: c,
-                        path,
-                        rule,
-                        margin,
-                    });
-                    break;
-                }
+            (ArmAngleStrategy::Continuous { .. }, ..) => {
+                unreachable!("the continuous strategy has its grid and coarse paths")
+            }
+            (ArmAngleStrategy::Fraction(f), ..) => fraction(&cx, c, f),
+            (ArmAngleStrategy::MaxMargin, ..) => max_margin(&cx, c),
+            (ArmAngleStrategy::Fixed(value), ..) => fixed(&cx, c, value),
+        };
+        let (path, rule) = match attempt {
+            Ok(found) => found,
+            Err(f) => {
+                failures.push((c, f));
+                continue;
+            }
+        };
+        let margin = path.margin(limits);
+        if best.as_ref().is_some_and(|b| margin <= b.margin) {
+            continue;
+        }
+        check(cancel)?;
+        match find_jump(
+            &sample_between,
+            &samples,
+            middles,
+            &path,
+            rule.as_ref(),
+            &|| check(cancel),
+        )? {
+            Some(jump) => failures.push((c, Failure::Jump(jump))),
+            None => {
+                best = Some(Candidate {
+                    configuration: c,
+                    path,
+                    rule,
+                    margin,
+                })
             }
         }
     }
