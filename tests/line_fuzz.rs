@@ -263,7 +263,6 @@ fn many_random_lines() {
     const KNOWN_FALSE_REFUSALS: usize = 39;
     // Measured on the planner of 48826ee with line.rs as before it: 16 on the LWA, 23 on the
     // iiwa14, none refused at 200 waypoints that plans at 100 (issue 23 point 4).
-    const KNOWN_REFUSED_AT_200: usize = 0;
     let (mut false_refusals, mut resolution) = (0, 0);
     for (robot, name, seed) in [
         (SrsRobot::LWA, "lwa", 0x23_1001),
@@ -283,8 +282,8 @@ fn many_random_lines() {
         false_refusals <= KNOWN_FALSE_REFUSALS,
         "{false_refusals} false refusals (known: {KNOWN_FALSE_REFUSALS})"
     );
-    assert!(
-        resolution <= KNOWN_REFUSED_AT_200,
-        "{resolution} lines refused at 200 waypoints that plan at 100 (known: {KNOWN_REFUSED_AT_200})"
+    assert_eq!(
+        resolution, 0,
+        "{resolution} lines refused at 200 waypoints that plan at 100"
     );
 }
