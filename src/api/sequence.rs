@@ -172,7 +172,10 @@ pub struct SequenceRequestDto {
 
 /// How far a stop keeps off its boundaries.
 #[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, ToSchema)]
-#[serde(deny_unknown_fields)]
+#[serde(
+    deny_unknown_fields,
+    try_from = "serde_json::Map<String, serde_json::Value>"
+)]
 pub struct StopMarginDto {
     /// From every joint limit (rad), within [0, 1.5]. Default 1 deg.
     #[schema(minimum = 0.0, maximum = 1.5)]
@@ -181,6 +184,35 @@ pub struct StopMarginDto {
     /// Default 0.01.
     #[schema(minimum = 0.0, maximum = 1.0)]
     pub constraints: Option<f64>,
+}
+
+impl TryFrom<serde_json::Map<String, serde_json::Value>> for StopMarginDto {
+    type Error = String;
+
+    /// An object with `joints` and `constraints`, each a number or null: never an array (which
+    /// serde would read as the struct's fields in order).
+    fn try_from(object: serde_json::Map<String, serde_json::Value>) -> Result<Self, String> {
+        let mut out = StopMarginDto::default();
+        for (key, value) in object {
+            let number = match &value {
+                serde_json::Value::Null => None,
+                v => Some(
+                    v.as_f64()
+                        .ok_or_else(|| format!("stop_margin.{key} must be a number"))?,
+                ),
+            };
+            match key.as_str() {
+                "joints" => out.joints = number,
+                "constraints" => out.constraints = number,
+                other => {
+                    return Err(format!(
+                        "unknown field `{other}`, expected `joints` or `constraints`"
+                    ));
+                }
+            }
+        }
+        Ok(out)
+    }
 }
 
 impl StopMarginDto {
