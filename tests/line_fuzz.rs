@@ -13,7 +13,9 @@
 use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
 
-use swivel::kinematics::{ArmAngleIk, JointLimits, Joints, Pose, SrsRobot, flange_pose, model};
+use swivel::kinematics::{
+    ArmAngleIk, Configuration, JointLimits, Joints, Pose, SrsRobot, flange_pose, model,
+};
 use swivel::planning::{LinePath, LineRequest, Plan, PlanError, TimeLaw, plan_line};
 
 /// Rows of the reference grid along the line (s = 0, 1/ROWS, ..., 1).
@@ -168,13 +170,36 @@ fn fuzz(robot: &SrsRobot, name: &str, seed: u64, count: usize) -> Findings {
                     }
                 };
                 let (s100, s200) = (largest_step(&plan), largest_step(&doubled));
-                // A jump keeps its size when the waypoints double; a continuous path's steps
-                // halve, or shrink by 0.71 where a band opens from nothing and the arm angle
-                // grows as a square root (the continuity check's DEEPER_TOLERANCE case).
+                // A continuous path's steps halve when the waypoints double, or shrink by 0.71
+                // where a band opens from nothing and the arm angle grows as a square root.
+                // Where a wrist or elbow near its singularity moves fast over a short stretch
+                // at an end, 100 waypoints do not resolve it yet and the steps shrink by 0.8
+                // at first: doubled on to 1600 waypoints, they shrink to a third at least (a square
+                // root's to a quarter).
+                // A jump's steps keep their size however many waypoints.
                 if s200 > 0.72 * s100 + 2e-3 {
-                    found.jumps.push(format!(
-                        "{name} line {n} {a:?} -> {b:?}: largest step {s100:.4} at 100 waypoints, {s200:.4} at 200"
-                    ));
+                    let mut finer = s200;
+                    let mut waypoints = 200;
+                    while waypoints < 1600 {
+                        waypoints *= 2;
+                        let mut req = request(start, goal, waypoints);
+                        req.configuration = Some(plan.configuration);
+                        match plan_line(robot, &req, &cancel) {
+                            Ok(p) => finer = largest_step(&p),
+                            Err(e) => {
+                                found.resolution.push(format!(
+                                    "{name} line {n} {a:?} -> {b:?}: plans at 100 waypoints in {}, refused at {waypoints} ({e})",
+                                    plan.configuration
+                                ));
+                                break;
+                            }
+                        }
+                    }
+                    if finer > 0.35 * s100 + 2e-3 {
+                        found.jumps.push(format!(
+                            "{name} line {n} {a:?} -> {b:?}: largest step {s100:.4} at 100 waypoints, {s200:.4} at 200, {finer:.4} at {waypoints}"
+                        ));
+                    }
                 }
             }
             Err(e) if !paths.is_empty() => found.false_refusals.push(format!(
@@ -212,13 +237,10 @@ fn iiwa14() -> SrsRobot {
     *model("iiwa14").expect("the iiwa14 model").robot().model()
 }
 
-/// 100 lines on each arm, half long, half short. No plan may jump. The refusals where the
-/// reference finds a path are NOT yet zero, as issue 23 point 1 asks: 13 of the 200 lines
-/// (8 on the LWA, 5 on the iiwa14; most `discontinuous` at s = 0 or 1, two `band_closed`)
-/// are refused today, and the count is asserted not to grow until the planner is fixed.
+/// 100 lines on each arm, half long, half short: no refusal where the reference finds a path
+/// (issue 23 point 1), no plan that jumps, and no answer that depends on the waypoints.
 #[test]
 fn random_lines_plan_where_a_continuous_path_exists() {
-    const KNOWN_FALSE_REFUSALS: usize = 13;
     let mut all = Findings::default();
     for (robot, name, seed) in [
         (SrsRobot::LWA, "lwa", 0x23_0001),
@@ -247,23 +269,19 @@ fn random_lines_plan_where_a_continuous_path_exists() {
         all.resolution
     );
     assert!(
-        all.false_refusals.len() <= KNOWN_FALSE_REFUSALS,
-        "{} false refusals (known: {KNOWN_FALSE_REFUSALS}): {:#?}",
+        all.false_refusals.is_empty(),
+        "{} false refusals: {:#?}",
         all.false_refusals.len(),
         all.false_refusals
     );
 }
 
 /// The same on 300 more lines per arm (other seeds). `.ci/run` includes the ignored tests, so
-/// this runs in CI too (about a minute and a half); ignored so that a plain `cargo test` stays
-/// quick. Its false refusals are counted like the smaller fuzz's: not zero yet, and not to grow.
+/// this runs in CI too (about two minutes); ignored so that a plain `cargo test` stays quick.
 #[test]
-#[ignore = "a minute and a half: the larger count of the fuzz"]
+#[ignore = "two minutes: the larger count of the fuzz"]
 fn many_random_lines() {
-    const KNOWN_FALSE_REFUSALS: usize = 39;
-    // Measured on the planner of 48826ee with line.rs as before it: 16 on the LWA, 23 on the
-    // iiwa14, none refused at 200 waypoints that plans at 100 (issue 23 point 4).
-    let (mut false_refusals, mut resolution) = (0, 0);
+    let (mut false_refusals, mut resolution) = (Vec::new(), 0);
     for (robot, name, seed) in [
         (SrsRobot::LWA, "lwa", 0x23_1001),
         (iiwa14(), "iiwa14", 0x23_1002),
@@ -275,15 +293,112 @@ fn many_random_lines() {
             "plans that jump: {:#?}",
             found.jumps
         );
-        false_refusals += found.false_refusals.len();
+        false_refusals.extend(found.false_refusals);
         resolution += found.resolution.len();
     }
     assert!(
-        false_refusals <= KNOWN_FALSE_REFUSALS,
-        "{false_refusals} false refusals (known: {KNOWN_FALSE_REFUSALS})"
+        false_refusals.is_empty(),
+        "{} false refusals: {false_refusals:#?}",
+        false_refusals.len()
     );
     assert_eq!(
         resolution, 0,
         "{resolution} lines refused at 200 waypoints that plan at 100"
     );
+}
+
+/// The issue's two example lines on the LWA (start and goal the flange poses of these joints,
+/// 100 waypoints, linear law): the reference finds continuous paths in four configurations of
+/// each; the planner plans both, in a configuration the reference has a path in, and the plan
+/// is continuous (its steps shrink as the waypoints double).
+#[test]
+#[allow(clippy::approx_constant)] // the issue's joints, not log10(e)
+fn the_issues_example_lines_plan() {
+    let cancel = AtomicBool::new(false);
+    let robot = SrsRobot::LWA;
+    for (a, b) in [
+        (
+            [-2.6194, -0.15, -2.1279, 1.1628, -2.4688, -0.3294, -2.5455],
+            [-0.1766, 1.6603, 1.694, -0.1129, 2.646, -0.0595, -1.4335],
+        ),
+        (
+            [1.6011, 0.5291, 0.4343, 0.0608, 0.1554, 0.4219, 2.8615],
+            [-2.9389, 1.5076, 2.6569, 1.0183, 2.4778, -0.3629, 1.1859],
+        ),
+    ] {
+        let (start, goal) = (flange_pose(&robot, &a), flange_pose(&robot, &b));
+        let paths = reference(&robot, &start, &goal);
+        assert_eq!(
+            paths.len(),
+            4,
+            "{a:?} -> {b:?}: the reference's configurations {paths:?}"
+        );
+        let plan = plan_line(&robot, &request(start, goal, 100), &cancel)
+            .unwrap_or_else(|e| panic!("{a:?} -> {b:?} refused: {e}"));
+        let index = Configuration::ALL
+            .iter()
+            .position(|&c| c == plan.configuration)
+            .expect("a configuration");
+        assert!(
+            paths.contains(&index),
+            "{a:?} -> {b:?} planned in {}, where the reference finds no path",
+            plan.configuration
+        );
+        let mut steps = Vec::new();
+        for waypoints in [100, 200, 400, 800, 1600] {
+            let mut req = request(start, goal, waypoints);
+            req.configuration = Some(plan.configuration);
+            let plan = plan_line(&robot, &req, &cancel).expect("plans at every resolution");
+            steps.push(largest_step(&plan));
+        }
+        assert!(
+            steps.windows(2).all(|w| w[1] < 0.9 * w[0]) && steps[4] < 0.35 * steps[0],
+            "{a:?} -> {b:?}: largest steps at 100..1600 waypoints {steps:?}"
+        );
+    }
+}
+
+/// Whether a line plans does not depend on how coarsely it is sampled (issue 23 point 4): the
+/// iiwa14 from [0, 30, 0, -60, 0, 45, 0] deg to the joints [0.3, 0.6, 0, -1.0, 0, 0.8, 0.2]
+/// plans with 2 to 6 waypoints as with 101, and the coarse plans' waypoints are the fine
+/// plan's samples at the same path parameters.
+#[test]
+fn whether_a_line_plans_does_not_depend_on_its_waypoints() {
+    let robot = iiwa14();
+    let cancel = AtomicBool::new(false);
+    let start = [0.0f64, 30.0, 0.0, -60.0, 0.0, 45.0, 0.0].map(f64::to_radians);
+    let goal = [0.3, 0.6, 0.0, -1.0, 0.0, 0.8, 0.2];
+    let at = |waypoints: usize| {
+        let mut req = LineRequest::new(flange_pose(&robot, &start), flange_pose(&robot, &goal))
+            .from_start_joints(&robot, start)
+            .to_goal_joints(&robot, goal);
+        req.waypoints = waypoints;
+        plan_line(&robot, &req, &cancel)
+            .unwrap_or_else(|e| panic!("refused with {waypoints} waypoints: {e}"))
+    };
+    let fine = at(101);
+    for waypoints in 2..=6 {
+        let plan = at(waypoints);
+        let mut compared = 0;
+        for w in &plan.waypoints {
+            // The fine plan's waypoint at the same time (so the same s), where there is one.
+            let Some(f) = fine.waypoints.iter().find(|f| (f.s - w.s).abs() < 1e-12) else {
+                continue;
+            };
+            compared += 1;
+            let off = (0..7)
+                .map(|j| (w.joints[j] - f.joints[j]).abs())
+                .fold(0.0, f64::max);
+            assert!(
+                off < 1e-9,
+                "{waypoints} waypoints: the joints at s = {} differ from the fine plan's by {off:e}",
+                w.s
+            );
+        }
+        // Both ends, and the middle of an odd count (s = 0.5 at 3 and 5 waypoints).
+        assert!(
+            compared >= 2 + waypoints % 2,
+            "{waypoints} waypoints: {compared} compared"
+        );
+    }
 }

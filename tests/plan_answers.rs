@@ -6,7 +6,10 @@
 //! plans without an acceleration limit gained its warning, the iiwa7's plan is held to its
 //! new limits between waypoints (1.678217 s to 1.678238 s) and the JointTrajectory gained its
 //! `header` and the summary its `joint_travel`, every other byte as before (compared member for member against the build
-//! before).
+//! before). Re-recorded when the continuity check came to judge at its own resolution: the
+//! partial plan at 100 waypoints goes one waypoint further toward the stretched arm (to
+//! s = 0.522727, waypoint 51, where the old check took the fast but continuous elbow there for
+//! a jump and backed off to waypoint 50); every other answer as before.
 
 use serde_json::Value;
 

@@ -125,7 +125,15 @@ fn a_lin_out_of_reach_is_planned_as_far_as_the_arm_reaches() {
     let direction = Vector3::new(1.0, 0.0, 0.0);
     for sw in &partial.waypoints[n - 1..] {
         let off = sw.waypoint.pose.position - line_start;
-        assert!((off - direction * off.dot(&direction)).norm() < 1e-6);
+        // Within 5 um: the samples are the grid's joint path interpolated between its points,
+        // whose error grows where the arm nears its stretch at the end (1.3 um there since the
+        // line planner plans on into the fast but continuous elbow, where it used to back off).
+        let from_line = (off - direction * off.dot(&direction)).norm();
+        assert!(
+            from_line < 5e-6,
+            "off the line by {from_line:e} at s = {}",
+            sw.waypoint.s
+        );
     }
     let at = |s: f64| {
         Pose::new(

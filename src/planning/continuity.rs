@@ -2,17 +2,22 @@
 //! waypoints the strategy's own rule ([`Rule`]) says what the arm angle is, and the joints along
 //! that motion must not jump.
 //!
-//! The check is the doubling test itself, carried on until the steps are negligible: the
-//! segments between waypoints are halved, level by level, and at each level the largest joint
-//! step must be at most DOUBLED times the level before's plus JUMP_TOLERANCE (at the first
-//! level, where the waypoints resolve the motion: steps up to RESOLVED_STEP) or
-//! DEEPER_TOLERANCE (deeper). A continuous
-//! path passes, since its steps halve with the pieces, until every piece's step is below
-//! JUMP_TOLERANCE or the piece is small (SMOOTH_STEP) and halves as a smooth one does. A jump (a joint through its +-pi stop, a pass through a shoulder or wrist
-//! singularity, an arm angle that leaps) keeps its size however small the piece, and is located
-//! to LOCATE_S in s. So does a sweep of the joints that the waypoints do not resolve (a fixed
-//! arm angle within millimetres of the base axis, where the arm angle's reference turns by pi):
-//! doubling the waypoints would not halve its steps either.
+//! The check is the doubling test, carried on until the steps are negligible: the segments
+//! between waypoints are halved, level by level, and at each level the largest joint step must
+//! shrink, to at most SHRINK times the level before's plus JUMP_TOLERANCE (at the first level)
+//! or DEEPER_TOLERANCE (deeper), and to RESOLVED_SHRINK times once the pieces are shorter than
+//! the planner's resolution, RESOLVED_LENGTH. A continuous path passes: its steps halve with
+//! the pieces once the pieces resolve it, and shrink, if more slowly, before (a wrist or an
+//! elbow near its singularity moves fast over a short stretch, which 100 waypoints may not
+//! resolve where 1000 do), until every piece's step is below JUMP_TOLERANCE or the piece is
+//! small (SMOOTH_STEP) and halves as a smooth one does. A jump (a joint through its +-pi stop, a pass through a
+//! shoulder or wrist singularity, an arm angle that leaps) keeps its size however small the
+//! piece, and is located to LOCATE_S in s. So does a sweep of the joints that the planner's
+//! resolution does not resolve (a fixed arm angle within millimetres of the base axis, where
+//! the arm angle's reference turns by pi).
+//!
+//! Whether a path passes is so decided at the check's own resolution, down to LOCATE_S, and
+//! not at the waypoints' (issue 23 point 4): the waypoints only say where the halving begins.
 
 use std::rc::Rc;
 
@@ -24,10 +29,26 @@ use crate::kinematics::Joints;
 
 /// A joint step (rad) that is never taken for a jump.
 pub const JUMP_TOLERANCE: f64 = 1e-3;
-/// At the first level (twice the waypoints) the largest step must be at most this fraction of
-/// the waypoints' largest step (plus JUMP_TOLERANCE): the doubling test itself, so that a plan
-/// that passes halves its steps when asked for twice the waypoints.
+/// A smooth piece's halves: at most this fraction of its step (plus half JUMP_TOLERANCE).
 const DOUBLED: f64 = 0.55;
+/// At each level the largest step must be at most this fraction of the level before's (plus
+/// JUMP_TOLERANCE at the first level, DEEPER_TOLERANCE deeper) while the pieces are longer than
+/// RESOLVED_LENGTH: a fast but continuous motion that they do not resolve yet (a wrist or an
+/// elbow near its singularity at an end of the line) shrinks by 0.8 to 0.9 a level there. A
+/// jump's steps do not shrink.
+const SHRINK: f64 = 0.9;
+/// The planner's own resolution (in s): pieces this short must shrink their steps as a
+/// resolved motion does, to at most RESOLVED_SHRINK of the level before's (0.5 once resolved,
+/// 0.71 at a square root, where a band opens from nothing). A sweep that they still do not
+/// resolve (a joint turned by a radian within millimetres of a shoulder singularity) is a jump
+/// to the arm, and refused as one, however many waypoints the request asks for.
+const RESOLVED_LENGTH: f64 = 1e-3;
+/// See RESOLVED_LENGTH.
+const RESOLVED_SHRINK: f64 = 0.72;
+/// The fastest a joint may turn over pieces at the planner's resolution (rad per unit of s):
+/// a quarter radian within a thousandth of the path (half a millimetre of a half-metre line) is
+/// a flip to the arm, whether or not the pieces resolve it, and is refused as a jump.
+const FLIP_RATE: f64 = 250.0;
 /// Waypoints whose mean step is over this (rad) are coarse by choice (2 or 3 waypoints for a
 /// large motion): the joints need not move uniformly, or even monotonically, between them, so
 /// the first COARSE_LEVELS levels (pieces down to 1/16 of a segment) do not judge them; a jump
@@ -35,7 +56,7 @@ const DOUBLED: f64 = 0.55;
 const RESOLVED_STEP: f64 = 0.2;
 /// See RESOLVED_STEP.
 const COARSE_LEVELS: usize = 4;
-/// At each deeper level the largest step may be at most DOUBLED times the level before's plus
+/// At each deeper level the largest step may be at most SHRINK times the level before's plus
 /// this (rad): a continuous path whose rate is unbounded at a point (a band that opens from
 /// nothing, where the arm angle grows as a square root) halves its steps there by 0.71 only,
 /// which over the few milliradians such a point moves the joints is this much.
@@ -143,9 +164,36 @@ pub(crate) fn find_jump(
             Box::new(std::mem::take(&mut pieces).into_iter())
         };
         for (k, a, b) in level_pieces {
-            // A piece LOCATE_S long whose step stays above the tolerance without failing the
-            // bound is a jump of at most about 2 JUMP_TOLERANCE: let it be.
-            if largest_step(&a.q, &b.q) <= JUMP_TOLERANCE || b.sample.s - a.sample.s <= LOCATE_S {
+            let step = largest_step(&a.q, &b.q);
+            if step <= JUMP_TOLERANCE {
+                continue;
+            }
+            let length = b.sample.s - a.sample.s;
+            if length <= RESOLVED_LENGTH && step > FLIP_RATE * length {
+                // Resolved, and still this fast: a flip to the arm.
+                return Ok(Some(Jump {
+                    waypoint: k,
+                    s: locate(sample_at, rule, a.clone(), b.clone())?,
+                    joints: (0..7)
+                        .filter(|&j| (a.q[j] - b.q[j]).abs() > FLIP_RATE * length)
+                        .map(|j| j + 1)
+                        .collect(),
+                }));
+            }
+            if length <= LOCATE_S {
+                // As small as pieces get: a step still over DEEPER_TOLERANCE here is a jump
+                // (a continuous motion that fast is a flip to the arm); a smaller one, the
+                // tail of a square root, may be.
+                if step > DEEPER_TOLERANCE {
+                    return Ok(Some(Jump {
+                        waypoint: k,
+                        s: b.sample.s,
+                        joints: (0..7)
+                            .filter(|&j| (a.q[j] - b.q[j]).abs() > DEEPER_TOLERANCE)
+                            .map(|j| j + 1)
+                            .collect(),
+                    }));
+                }
                 continue;
             }
             let s = if first {
@@ -154,7 +202,6 @@ pub(crate) fn find_jump(
                 0.5 * (a.sample.s + b.sample.s)
             };
             let mid = middle(sample_at, rule, &a, s)?;
-            let step = largest_step(&a.q, &b.q);
             let halves = largest_step(&a.q, &mid.q).max(largest_step(&mid.q, &b.q));
             if step <= SMOOTH_STEP && halves <= DOUBLED * step + 0.5 * JUMP_TOLERANCE {
                 // Smooth: it halves as a continuous path does, and a jump hidden in it would
@@ -166,18 +213,23 @@ pub(crate) fn find_jump(
             next.push((k, mid, b));
         }
         level += 1;
-        let bound = match (first, coarse) {
-            (_, true) if level <= COARSE_LEVELS => f64::INFINITY,
-            (true, false) => DOUBLED * largest + JUMP_TOLERANCE,
-            _ => DOUBLED * largest + DEEPER_TOLERANCE,
-        };
-        first = false;
         let worst = next
             .iter()
             .max_by(|x, y| largest_step(&x.1.q, &x.2.q).total_cmp(&largest_step(&y.1.q, &y.2.q)));
         let Some((k, a, b)) = worst.cloned() else {
             break;
         };
+        let shrink = if b.sample.s - a.sample.s > RESOLVED_LENGTH {
+            SHRINK
+        } else {
+            RESOLVED_SHRINK
+        };
+        let bound = match (first, coarse) {
+            (_, true) if level <= COARSE_LEVELS => f64::INFINITY,
+            (true, false) => shrink * largest + JUMP_TOLERANCE,
+            _ => shrink * largest + DEEPER_TOLERANCE,
+        };
+        first = false;
         let new_largest = largest_step(&a.q, &b.q).max(smooth);
         if largest_step(&a.q, &b.q) > bound {
             let joints = (0..7)

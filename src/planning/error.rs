@@ -68,10 +68,11 @@ pub enum PlanError {
     },
     /// The strategy's arm angles would make joints jump (through a +-180 deg stop, through a
     /// shoulder or wrist singularity, or with the arm angle held in the thesis' reference where
-    /// the wrist passes over the base axis and the reference turns), or sweep them faster than
-    /// the waypoints resolve: twice the waypoints would not halve the steps.
+    /// the wrist passes over the base axis and the reference turns): the steps do not shrink
+    /// however finely the motion is sampled (the continuity check halves it down to 1e-6 in s,
+    /// whatever the waypoints).
     #[error(
-        "the joints {joints:?} of configuration {configuration} would jump, or move faster than the waypoints resolve, at s = {s:.6} (before waypoint {waypoint}); the continuous strategy joins the arm plane instead of the arm angle, and more waypoints resolve a fast but continuous motion"
+        "the joints {joints:?} of configuration {configuration} would jump at s = {s:.6} (before waypoint {waypoint}): their steps do not shrink however finely the line is sampled (through a joint's +-180 deg stop or a shoulder or wrist singularity); the continuous strategy joins the arm plane instead of the arm angle and tries every configuration"
     )]
     Discontinuous {
         /// The first waypoint after the jump.
