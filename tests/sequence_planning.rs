@@ -342,12 +342,25 @@ fn failures_name_their_segment() {
         }) => {}
         other => panic!("{other:?}"),
     }
-    // A LIN cannot change the configuration: only a PTP can.
+    // A LIN cannot change the configuration: only a PTP can. A PTP that names none arrives in
+    // the one the LIN after it goes on in (issue 23 point 2); one that names another is where
+    // the LIN is refused.
     let mut req = pick_and_place(0.004);
+    let lin_goal = [0.5, -0.7, 0.3, 1.1, -0.2, 0.8, 0.0];
     req.segments[3] = Segment::Lin {
-        goal: Target::Joints([0.5, -0.7, 0.3, 1.1, -0.2, 0.8, 0.0]),
+        goal: Target::Joints(lin_goal),
         blend_radius: None,
     };
+    let chosen = plan(&req).expect("the PTP arrives where the LIN goes on");
+    assert_eq!(
+        chosen.segments[2].configuration,
+        swivel::kinematics::Configuration::of(&lin_goal)
+    );
+    let Segment::Ptp { configuration, .. } = &mut req.segments[2] else {
+        panic!("segment 2 is a PTP");
+    };
+    *configuration = Some(plan(&pick_and_place(0.004)).unwrap().segments[2].configuration);
+    assert_ne!(*configuration, Some(chosen.segments[2].configuration));
     match plan(&req) {
         Err(SequenceError::Segment {
             segment: 3,

@@ -7,7 +7,7 @@ use utoipa::ToSchema;
 use super::error::ApiError;
 use super::robot::RobotDto;
 use super::schemas::{accelerations_schema, jerk_limits_schema, velocities_schema};
-use crate::planning::{CartesianLimits, LimitsRequest, Resolved};
+use crate::planning::{CartesianLimits, LimitsRequest, Resolved, StopMargin};
 
 /// The limits a plan keeps: each joint's velocity, acceleration and jerk, the TCP's speed and
 /// acceleration, and factors that scale the joints' velocity and acceleration limits. Every
@@ -82,4 +82,60 @@ pub fn resolve(
         .map_or_else(LimitsRequest::default, LimitsDto::to_request)
         .held_to(&own)
         .map_err(|e| ApiError::from(e).under(at))
+}
+
+/// How far a stop keeps off its boundaries.
+#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, ToSchema)]
+#[serde(
+    deny_unknown_fields,
+    try_from = "serde_json::Map<String, serde_json::Value>"
+)]
+pub struct StopMarginDto {
+    /// From every joint limit (rad), within [0, 1.5]. Default 1 deg.
+    #[schema(minimum = 0.0, maximum = 1.5)]
+    pub joints: Option<f64>,
+    /// From every elbow constraint's surface, its clearance included (m), within [0, 1].
+    /// Default 0.01.
+    #[schema(minimum = 0.0, maximum = 1.0)]
+    pub constraints: Option<f64>,
+}
+
+impl TryFrom<serde_json::Map<String, serde_json::Value>> for StopMarginDto {
+    type Error = String;
+
+    /// An object with `joints` and `constraints`, each a number or null: never an array (which
+    /// serde would read as the struct's fields in order).
+    fn try_from(object: serde_json::Map<String, serde_json::Value>) -> Result<Self, String> {
+        let mut out = StopMarginDto::default();
+        for (key, value) in object {
+            let number = match &value {
+                serde_json::Value::Null => None,
+                v => Some(
+                    v.as_f64()
+                        .ok_or_else(|| format!("stop_margin.{key} must be a number"))?,
+                ),
+            };
+            match key.as_str() {
+                "joints" => out.joints = number,
+                "constraints" => out.constraints = number,
+                other => {
+                    return Err(format!(
+                        "unknown field `{other}`, expected `joints` or `constraints`"
+                    ));
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+impl StopMarginDto {
+    /// The planner's stop margin: each member given, else its default.
+    pub fn to_margin(self) -> StopMargin {
+        let default = StopMargin::default();
+        StopMargin {
+            joints: self.joints.unwrap_or(default.joints),
+            constraints: self.constraints.unwrap_or(default.constraints),
+        }
+    }
 }

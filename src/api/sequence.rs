@@ -23,7 +23,7 @@ use super::formats::{
     self, CSV_BYTES_PER_WAYPOINT, CSV_HEADER, Header, JointTrajectory, JointTrajectoryPoint,
     csv_fields, text_csv, wants_csv,
 };
-use super::limits::{LimitsDto, resolve};
+use super::limits::{LimitsDto, StopMarginDto, resolve};
 use super::pose::{MAX_COORDINATE, PoseIn, far};
 use super::robot::RobotDto;
 use super::schemas::{jerks_schema, numbers_schema};
@@ -34,8 +34,8 @@ use super::trajectories::{
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
     ArcThrough, DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind, SegmentSummary,
-    SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, StopMargin, Target,
-    sample_sequence, time_sequence,
+    SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target, sample_sequence,
+    time_sequence,
 };
 
 /// One segment of a sequence, by its `type`.
@@ -163,67 +163,13 @@ pub struct SequenceRequestDto {
     /// the 422, as do invalid requests (`circle_undefined`, `blend_overlap`, ...). Default
     /// false.
     pub allow_partial: Option<bool>,
-    /// How far a PTP's goal keeps off its boundaries where its pose allows: `joints` (rad,
-    /// default 0.017453, 1 deg) from every joint limit, `constraints` (m, default 0.01) from
-    /// every elbow constraint's surface, its clearance included. Where no joints of the goal
-    /// pose keep it, the PTP stops at the nearest within the limits, with a warning.
+    /// How far the stops keep off their boundaries where their poses allow: a PTP's goal, and
+    /// the end of each run of LIN and CIRC segments (the arm angle the planner chooses there).
+    /// `joints` (rad, default 0.017453, 1 deg) from every joint limit, `constraints` (m,
+    /// default 0.01) from every elbow constraint's surface, its clearance included. Where no
+    /// joints of the stop's pose keep it, the stop is at the nearest within the limits, with a
+    /// warning.
     pub stop_margin: Option<StopMarginDto>,
-}
-
-/// How far a stop keeps off its boundaries.
-#[derive(Debug, Clone, Copy, Default, Deserialize, Serialize, ToSchema)]
-#[serde(
-    deny_unknown_fields,
-    try_from = "serde_json::Map<String, serde_json::Value>"
-)]
-pub struct StopMarginDto {
-    /// From every joint limit (rad), within [0, 1.5]. Default 1 deg.
-    #[schema(minimum = 0.0, maximum = 1.5)]
-    pub joints: Option<f64>,
-    /// From every elbow constraint's surface, its clearance included (m), within [0, 1].
-    /// Default 0.01.
-    #[schema(minimum = 0.0, maximum = 1.0)]
-    pub constraints: Option<f64>,
-}
-
-impl TryFrom<serde_json::Map<String, serde_json::Value>> for StopMarginDto {
-    type Error = String;
-
-    /// An object with `joints` and `constraints`, each a number or null: never an array (which
-    /// serde would read as the struct's fields in order).
-    fn try_from(object: serde_json::Map<String, serde_json::Value>) -> Result<Self, String> {
-        let mut out = StopMarginDto::default();
-        for (key, value) in object {
-            let number = match &value {
-                serde_json::Value::Null => None,
-                v => Some(
-                    v.as_f64()
-                        .ok_or_else(|| format!("stop_margin.{key} must be a number"))?,
-                ),
-            };
-            match key.as_str() {
-                "joints" => out.joints = number,
-                "constraints" => out.constraints = number,
-                other => {
-                    return Err(format!(
-                        "unknown field `{other}`, expected `joints` or `constraints`"
-                    ));
-                }
-            }
-        }
-        Ok(out)
-    }
-}
-
-impl StopMarginDto {
-    /// The planner's stop margin: each member given, else its default.
-    fn to_margin(self) -> StopMargin {
-        let default = StopMargin::default();
-        StopMargin {
-            joints: self.joints.unwrap_or(default.joints),
-            constraints: self.constraints.unwrap_or(default.constraints),
-        }
-    }
 }
 
 /// One waypoint of a sequence: a line waypoint and its segment.

@@ -20,7 +20,7 @@ use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{ConfigurationDto, pairs, warnings};
 use super::error::{ApiError, ApiJson, Problem};
 use super::formats;
-use super::limits::{LimitsDto, resolve};
+use super::limits::{LimitsDto, StopMarginDto, resolve};
 use super::plan_error::plan_error;
 use super::pose::{PoseIn, QuaternionDto, vec3};
 use super::robot::RobotDto;
@@ -231,6 +231,13 @@ pub struct LineRequestDto {
     /// satisfies them, and every strategy keeps to the band they leave.
     #[schema(max_items = 64)]
     pub elbow_constraints: Option<Vec<ElbowConstraintDto>>,
+    /// How far the ends whose arm angle the planner chooses (the goal, and the start when it
+    /// is a pose) keep off their boundaries where their poses allow, under the continuous
+    /// strategy: `joints` (rad, default 0.017453, 1 deg) from every joint limit, `constraints`
+    /// (m, default 0.01) from every elbow constraint's surface, its clearance included. Where
+    /// no arm angle of the end's pose keeps it and plans on, the end is where the plan puts it,
+    /// with a warning.
+    pub stop_margin: Option<StopMarginDto>,
 }
 
 /// A pose in a plan: position and quaternion.
@@ -448,6 +455,7 @@ impl LineRequestDto {
             .transpose()?;
         request.strategy = strategy;
         request.allow_partial = self.allow_partial.unwrap_or(false);
+        request.stop_margin = self.stop_margin.unwrap_or_default().to_margin();
         request.elbow_constraints =
             to_constraints(&self.elbow_constraints, &format!("{at}/elbow_constraints"))?;
         let include_bands = self

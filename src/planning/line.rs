@@ -14,6 +14,7 @@ use super::rates::{CHECKED_TIMES, rates, rates_at_times};
 use super::request::{ArmAngleStrategy, LineRequest};
 use super::sample::{Sample, Samples};
 use super::search::{Ends, Found, SearchFailure};
+use super::stop_margin::{STOP_MARGIN_WARNING, StopBand, StopMargin};
 use super::strategies::{Context, Failure, Grid, continuous, fixed, fraction, max_margin};
 use super::trajectory::JointPath;
 use nalgebra::Vector3;
@@ -326,7 +327,7 @@ fn plan_part(
         ArmAngleStrategy::Fraction(_) => limits,
         _ => guard.get(),
     };
-    let Some(best) = best else {
+    let Some(mut best) = best else {
         return Err(explain(
             &failures,
             &sample_near,
@@ -336,6 +337,19 @@ fn plan_part(
         ));
     };
     check(cancel)?;
+    let mut stop_warnings = Vec::new();
+    if let Some(grid) = &grid {
+        (best, stop_warnings) = keep_off_boundaries(
+            &cx,
+            grid,
+            &sample_between,
+            middles,
+            best,
+            ends,
+            &req.stop_margin,
+            cancel,
+        )?;
+    }
     let Candidate {
         configuration,
         path: joints,
@@ -369,6 +383,7 @@ fn plan_part(
         band_constraints: req.elbow_constraints.clone(),
     }
     .plan()?;
+    plan.head_mut().warnings.extend(stop_warnings);
     // The plan begins and ends at the given joints exactly (the solver reproduces them to
     // rounding; another strategy may not choose them at all).
     for (end, k) in [(&start_end, 0), (&goal_end, plan.len() - 1)] {
@@ -398,6 +413,142 @@ fn plan_part(
         }
     }
     Ok(plan)
+}
+
+/// The continuous strategy's plan with its free ends (the goal's arm angle, and the start's
+/// where the start is a pose) inside `margin` of the joint limits and the elbow constraints:
+/// where the planned end is not and its pose has arm angles that are, the line is planned again
+/// with that end fixed at the nearest of them. Where that cannot be (no such arm angle, or the
+/// line so fixed does not plan), the plan as it was, with a warning that says how near its
+/// boundaries the end is.
+#[allow(clippy::too_many_arguments)]
+fn keep_off_boundaries<'a>(
+    cx: &Context<'_>,
+    grid: &'a Grid,
+    sample_between: &dyn Fn(f64) -> Result<Sample, PlanError>,
+    middles: &[f64],
+    best: Candidate<'a>,
+    ends: Ends,
+    margin: &StopMargin,
+    cancel: &AtomicBool,
+) -> Result<(Candidate<'a>, Vec<String>), PlanError> {
+    let c = best.configuration;
+    let last = cx.samples.len() - 1;
+    let free = [(0, ends.start), (last, ends.goal)]
+        .into_iter()
+        .filter(|(_, fixed)| fixed.is_none())
+        .map(|(k, _)| k);
+    let Some(band) = StopBand::new(margin, cx.limits, cx.constraints, c) else {
+        let warnings = free
+            .map(|k| {
+                format!(
+                    "{STOP_MARGIN_WARNING}: {:.3} deg from every limit leaves no room within joint {}'s range; the {} keeps {:.3} deg",
+                    margin.joints.to_degrees(),
+                    narrowest(cx.limits) + 1,
+                    end_name(k),
+                    cx.limits.min_margin(&best.path.q[k]).to_degrees()
+                )
+            })
+            .collect();
+        return Ok((best, warnings));
+    };
+    let mut moved = ends;
+    let mut unkept: Vec<usize> = Vec::new();
+    for k in free {
+        let sample = cx.samples.get(k);
+        if band.keeps(&sample, best.path.psi[k], &best.path.q[k]) {
+            continue;
+        }
+        match band.nearest(&sample, best.path.psi[k]) {
+            Some(v) if k == 0 => moved.start = Some(v),
+            Some(v) => moved.goal = Some(v),
+            None => unkept.push(k),
+        }
+    }
+    let mut best = best;
+    if moved != ends {
+        check(cancel)?;
+        let coarse = grid.coarse(c.index(), moved);
+        let replanned = match continuous(cx, grid, sample_between, c, moved, coarse)? {
+            Ok((path, rule)) => find_jump(
+                sample_between,
+                cx.samples,
+                middles,
+                &path,
+                rule.as_ref(),
+                &|| check(cancel),
+            )?
+            .is_none()
+            .then_some((path, rule)),
+            Err(_) => None,
+        };
+        match replanned {
+            Some((path, rule)) => {
+                let margin = path.margin(cx.limits);
+                best = Candidate {
+                    configuration: c,
+                    path,
+                    rule,
+                    margin,
+                };
+            }
+            None => unkept.extend(
+                [
+                    (0, moved.start != ends.start),
+                    (last, moved.goal != ends.goal),
+                ]
+                .into_iter()
+                .filter(|&(_, m)| m)
+                .map(|(k, _)| k),
+            ),
+        }
+    }
+    unkept.sort_unstable();
+    let warnings = unkept
+        .into_iter()
+        .map(|k| {
+            let q = &best.path.q[k];
+            let sample = cx.samples.get(k);
+            let near = band.constraints_near(&sample, best.path.psi[k]);
+            let (j, kept) = nearest_limit(cx.limits, q);
+            format!(
+                "{STOP_MARGIN_WARNING} at the {}: no arm angle there keeps {:.3} deg from every joint limit and {} m from every elbow constraint in configuration {c} and plans on; it {} {:.3} deg from joint {}'s limit{}",
+                end_name(k),
+                margin.joints.to_degrees(),
+                margin.constraints,
+                if k == 0 { "starts" } else { "stops" },
+                kept.to_degrees(),
+                j + 1,
+                match near.len() {
+                    0 => String::new(),
+                    _ => format!(", within the margin of elbow constraint(s) {near:?}"),
+                }
+            )
+        })
+        .collect();
+    Ok((best, warnings))
+}
+
+/// "start" or "goal", for the end at waypoint `k`.
+fn end_name(k: usize) -> &'static str {
+    if k == 0 { "start" } else { "goal" }
+}
+
+/// The joint (0-based) of `q` nearest its limits, and how near (rad).
+fn nearest_limit(limits: &crate::kinematics::JointLimits, q: &Joints) -> (usize, f64) {
+    (0..7)
+        .map(|j| (j, (q[j] - limits.lower[j]).min(limits.upper[j] - q[j])))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .expect("seven joints")
+}
+
+/// The joint (0-based) of the narrowest range.
+fn narrowest(limits: &crate::kinematics::JointLimits) -> usize {
+    (0..7)
+        .min_by(|&a, &b| {
+            (limits.upper[a] - limits.lower[a]).total_cmp(&(limits.upper[b] - limits.lower[b]))
+        })
+        .expect("seven joints")
 }
 
 /// How far a plan's first or last joints (rad) may be from the given ones before the strategy

@@ -51,6 +51,7 @@ mod sample;
 mod search;
 mod sequence;
 mod spline;
+mod stop_margin;
 mod strategies;
 mod time_law;
 mod topp;
@@ -72,9 +73,10 @@ pub use request::{
 pub use sample::KEEP_SOLVERS;
 pub use sequence::{
     DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
-    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, StopMargin,
-    Target, TimedSequence, plan_sequence, sample_sequence, time_sequence,
+    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target,
+    TimedSequence, plan_sequence, sample_sequence, time_sequence,
 };
+pub use stop_margin::{MAX_STOP_MARGIN_CONSTRAINTS, MAX_STOP_MARGIN_JOINTS, StopMargin};
 pub use time_law::TimeLaw;
 pub use topp::{
     CartesianLimits, PathPoint, PathState, RateLimits, TcpPath, TcpRates, Timing, smooth, topp,

@@ -7,6 +7,7 @@ use super::curve::Curve;
 use super::error::PlanError;
 use super::limits::{Limits, check_rates};
 use super::path::LinePath;
+use super::stop_margin::StopMargin;
 use super::time_law::TimeLaw;
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, SrsRobot, flange_pose};
 
@@ -148,6 +149,10 @@ pub struct LineRequest {
     /// LIN ([`crate::planning::plan_robot`] plans it so), its waypoints evenly spaced in time;
     /// `time_law`, `duration`, `duration_policy` and `speed` then do not apply.
     pub optimal: Option<Limits>,
+    /// How far the ends the planner chooses (the goal's arm angle, and the start's when the
+    /// start is a pose) keep off the joint limits and the elbow constraints, where the pose
+    /// allows it (the continuous strategy; the others' rules choose the arm angle).
+    pub stop_margin: StopMargin,
 }
 
 impl LineRequest {
@@ -171,6 +176,7 @@ impl LineRequest {
             path_parameters: None,
             curve: None,
             optimal: None,
+            stop_margin: StopMargin::default(),
         }
     }
 
@@ -269,6 +275,7 @@ impl LineRequest {
                 ),
             );
         }
+        self.stop_margin.validate()?;
         if let Some(s) = &self.path_parameters {
             let increasing = s.windows(2).all(|w| w[1] > w[0]);
             if s.len() != self.waypoints || s[0] != 0.0 || s[s.len() - 1] != 1.0 || !increasing {

@@ -6,7 +6,7 @@ use std::f64::consts::TAU;
 use super::super::request::ArmAngleStrategy;
 use super::types::{SequenceError, SequenceRequest, StopMargin, Target};
 use crate::kinematics::{
-    Configuration, ElbowConstraint, ElbowConstraints, JointLimits, Joints, NoSolution, Pose, Robot,
+    Configuration, ElbowConstraints, JointLimits, Joints, NoSolution, Pose, Robot,
     feasible_intervals, wrap_to_circle,
 };
 
@@ -137,45 +137,8 @@ fn margined(
     constraints: &ElbowConstraints,
     margin: StopMargin,
 ) -> Option<Joints> {
-    let limits = robot.model().limits();
-    let (m, lower, upper) = (margin.joints, limits.lower, limits.upper);
-    if (0..7).any(|j| upper[j] - lower[j] <= 2.0 * m) {
-        return None;
-    }
-    let inset = JointLimits {
-        lower: lower.map(|l| l + m),
-        upper: upper.map(|u| u - m),
-    };
-    let thickened: Vec<ElbowConstraint> = constraints
-        .items()
-        .iter()
-        .map(|c| match *c {
-            ElbowConstraint::Sphere {
-                center,
-                radius,
-                parts,
-                clearance,
-            } => ElbowConstraint::Sphere {
-                center,
-                radius,
-                parts,
-                clearance: clearance + margin.constraints,
-            },
-            ElbowConstraint::HalfSpace {
-                normal,
-                offset,
-                parts,
-                clearance,
-            } => ElbowConstraint::HalfSpace {
-                normal,
-                offset,
-                parts,
-                clearance: clearance + margin.constraints,
-            },
-            other => other,
-        })
-        .collect();
-    let thickened = ElbowConstraints::new(thickened).ok()?;
+    let inset = margin.inset(robot.model().limits())?;
+    let thickened = margin.thickened(constraints);
     let thickened = robot.constraints_in_base(&thickened);
     let allowed = thickened.at(ik);
     configs

@@ -1,6 +1,7 @@
 //! The first phase: each segment planned on a grid and timed (a PTP's joint move, a run of
 //! LIN and CIRC segments' path under TOPP-RA), as far as it goes.
 
+use std::collections::VecDeque;
 use std::sync::atomic::AtomicBool;
 
 use super::super::curve::{Curve, Leg, Shape};
@@ -10,6 +11,7 @@ use super::super::plan::LazyPlan;
 use super::super::ptp::JointMove;
 use super::super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
 use super::super::robot::plan_in_robot;
+use super::super::stop_margin::STOP_MARGIN_WARNING;
 use super::super::topp::{
     CartesianLimits, RateLimits, TcpPath, TcpRates, Timing, topp_jerk_limited, topp_limited,
 };
@@ -215,14 +217,27 @@ pub fn time_sequence(
     let mut segments = Vec::with_capacity(n);
     let (mut fraction, mut failure) = (1.0, None);
     let mut i = 0;
+    // The runs after a PTP, when choosing the PTP's goal timed them already.
+    let mut pending: VecDeque<Step> = VecDeque::new();
     while i < n {
         check(cancel)?;
-        let step = match req.segments[i] {
-            Segment::Ptp {
-                goal,
-                configuration,
-            } => time_ptp(robot, req, i, &at, &goal, configuration, cancel),
-            Segment::Lin { .. } | Segment::Circ { .. } => time_run(robot, req, i, at, cancel),
+        let step = match (req.segments[i], pending.pop_front()) {
+            (_, Some(run)) => Ok(run),
+            (
+                Segment::Ptp {
+                    goal,
+                    configuration,
+                },
+                None,
+            ) => {
+                time_ptp_then(robot, req, i, &at, &goal, configuration, cancel).map(|(ptp, run)| {
+                    pending = run;
+                    ptp
+                })
+            }
+            (Segment::Lin { .. } | Segment::Circ { .. }, None) => {
+                time_run(robot, req, i, at, cancel)
+            }
         };
         match step {
             Ok(step) => {
@@ -320,6 +335,82 @@ pub(super) fn time_ptp(
     })
 }
 
+/// A PTP, and the runs of LIN and CIRC segments after it if choosing its goal timed them. A
+/// PTP to a pose that names no configuration arrives where the Cartesian segments after it (up
+/// to the next PTP or the end) can go on (issue 23 point 2): its nearest goal first, as a PTP
+/// alone; if they cannot all plan from there, the goal in each other configuration, nearest in
+/// joint distance first, the first they plan from (all the way: a partial run does not count).
+/// Where none does, the nearest goal, and the failure after it comes next as before.
+fn time_ptp_then(
+    robot: &Robot,
+    req: &SequenceRequest,
+    i: usize,
+    at: &Target,
+    goal: &Target,
+    configuration: Option<Configuration>,
+    cancel: &AtomicBool,
+) -> Result<(Step, VecDeque<Step>), SequenceError> {
+    let first = time_ptp(robot, req, i, at, goal, configuration, cancel)?;
+    let cartesian = |j: usize| req.segments.get(j).is_some_and(Segment::is_cartesian);
+    if configuration.is_some() || !cartesian(i + 1) || matches!(goal, Target::Joints(_)) {
+        return Ok((first, VecDeque::new()));
+    }
+    // The runs up to the next PTP from the PTP's goal, if they all plan all the way.
+    let goes_on = |ptp: &Step| -> Result<Option<VecDeque<Step>>, SequenceError> {
+        let (mut runs, mut j, mut from) = (VecDeque::new(), i + 1, ptp.end);
+        while cartesian(j) {
+            match time_run(robot, req, j, Target::Joints(from), cancel) {
+                Ok(run) if run.stop.is_none() => {
+                    (j, from) = (run.last + 1, run.end);
+                    runs.push_back(run);
+                }
+                Err(SequenceError::Cancelled) => return Err(SequenceError::Cancelled),
+                // A partial run, or one that fails: not from here. An invalid run is invalid
+                // from anywhere, and says so when it comes.
+                _ => return Ok(None),
+            }
+        }
+        Ok(Some(runs))
+    };
+    if let Some(runs) = goes_on(&first)? {
+        return Ok((first, runs));
+    }
+    let from = first_joints(robot, at, req)?;
+    let chosen = configuration_of(robot, &first.end);
+    let mut others: Vec<(f64, Step)> = Configuration::ALL
+        .into_iter()
+        .filter(|&c| c != chosen)
+        .filter_map(|c| time_ptp(robot, req, i, at, goal, Some(c), cancel).ok())
+        .map(|step| {
+            let distance = (0..7)
+                .map(|j| (step.end[j] - from[j]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            (distance, step)
+        })
+        .collect();
+    others.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (_, step) in others {
+        check(cancel)?;
+        if let Some(runs) = goes_on(&step)? {
+            return Ok((step, runs));
+        }
+    }
+    Ok((first, VecDeque::new()))
+}
+
+/// The joints a segment starts from at `at`: the joints, or the strategy's at a pose.
+fn first_joints(
+    robot: &Robot,
+    at: &Target,
+    req: &SequenceRequest,
+) -> Result<Joints, SequenceError> {
+    match *at {
+        Target::Joints(q) => Ok(q),
+        Target::Pose(p) => start_joints(robot, &p, req.arm_angle),
+    }
+}
+
 /// Distance (m, and rad) below which a LIN's goal pose is where the robot's TCP is.
 pub(super) const SAME_POSE: f64 = 1e-9;
 
@@ -372,6 +463,7 @@ pub(super) fn time_run(
     };
     let mut request = line_request(robot, at, &goal, curve, &req.elbow_constraints);
     request.allow_partial = req.allow_partial;
+    request.stop_margin = req.stop_margin;
     let plan = plan_in_robot(robot, &request, cancel)
         .map(LazyPlan::into_plan)
         .map_err(|e| located_on(&legs, e))?;
@@ -419,6 +511,13 @@ pub(super) fn time_run(
         e => located_on(&legs, e),
     })?;
     let end = plan.waypoints[plan.waypoints.len() - 1].joints;
+    // Of the line planner's warnings only the stop's concerns a sequence (its run is timed
+    // under the sequence's own limits).
+    let warning = plan
+        .warnings
+        .iter()
+        .find(|w| w.starts_with(STOP_MARGIN_WARNING))
+        .map(|w| format!("segment {last}: {w}"));
     let timed = Timed::Path(Box::new(TimedPath {
         request,
         path,
@@ -433,7 +532,7 @@ pub(super) fn time_run(
         end,
         last,
         stop,
-        warning: None,
+        warning,
     })
 }
 

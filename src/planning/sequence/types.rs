@@ -9,6 +9,7 @@ use super::super::curve::{ArcThrough, CurveError};
 use super::super::error::PlanError;
 use super::super::limits::LimitsRequest;
 use super::super::request::{ArmAngleStrategy, MAX_WAYPOINTS};
+pub use super::super::stop_margin::StopMargin;
 use super::super::topp::{CartesianLimits, RateLimits};
 use super::super::trajectory::{Summary, Waypoint};
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose};
@@ -116,33 +117,6 @@ pub struct Blend {
     /// When the TCP leaves the segment's own path into the blend (s): the first sample inside
     /// the sphere. It joins the next segment at the segment's end time.
     pub start_time: f64,
-}
-
-/// How far the arm keeps off its boundaries where it stops (a PTP's goal), where the stop's
-/// pose allows it: from every joint limit (rad) and from every elbow constraint's surface (m,
-/// beyond its clearance).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StopMargin {
-    /// From each joint's limits (rad).
-    pub joints: f64,
-    /// From each sphere's and half-space's surface, clearance included (m).
-    pub constraints: f64,
-}
-
-/// The largest stop margin from the joint limits accepted (rad), near a quarter turn.
-pub const MAX_STOP_MARGIN_JOINTS: f64 = 1.5;
-/// The largest stop margin from the elbow constraints accepted (m).
-pub const MAX_STOP_MARGIN_CONSTRAINTS: f64 = 1.0;
-
-impl Default for StopMargin {
-    /// 1 deg from every joint limit (a controller's software limit is on the limit itself),
-    /// 1 cm from every constraint's surface.
-    fn default() -> Self {
-        StopMargin {
-            joints: 1f64.to_radians(),
-            constraints: 0.01,
-        }
-    }
 }
 
 /// A sequence planning request.
@@ -384,21 +358,8 @@ impl SequenceRequest {
                 detail,
             })
         };
-        for (what, value, max) in [
-            (
-                "stop_margin/joints",
-                self.stop_margin.joints,
-                MAX_STOP_MARGIN_JOINTS,
-            ),
-            (
-                "stop_margin/constraints",
-                self.stop_margin.constraints,
-                MAX_STOP_MARGIN_CONSTRAINTS,
-            ),
-        ] {
-            if !(0.0..=max).contains(&value) {
-                return invalid(what, format!("must be within [0, {max}], got {value:?}"));
-            }
+        if let Err((what, detail)) = self.stop_margin.check() {
+            return invalid(what, detail);
         }
         let ptp = self
             .segments
