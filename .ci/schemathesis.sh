@@ -26,7 +26,7 @@ start_release_server
 url=$SWIVEL_URL
 
 # The WebSocket endpoint is documented in the spec but is not HTTP request/response;
-# tests/stream.rs and tests/faults.rs test it on a real socket.
+# tests/stream/stream.rs and tests/http/faults.rs test it on a real socket.
 "$st" --config-file .ci/schemathesis.toml run openapi/openapi.json --url "$url" \
     --checks all --mode all --seed "$SEED" --max-examples "$EXAMPLES" \
     --workers 1 --suppress-health-check too_slow \

@@ -1,5 +1,5 @@
 //! The OpenAPI document's examples: one request body per JSON operation, each one the server
-//! answers 200 (`tests/openapi_examples.rs` posts them all), and the answers of a line and a
+//! answers 200 (`tests/http/openapi_examples.rs` posts them all), and the answers of a line and a
 //! sequence (real answers, rounded to 6 digits, of the request examples with 3 waypoints and
 //! a 0.5 s sample time).
 

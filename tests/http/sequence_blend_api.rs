@@ -1,0 +1,176 @@
+//! CIRC segments and blends on `POST /v1/trajectories/sequence` against a real server: the
+//! README's pick and place with two blends and a CIRC within its limits at every waypoint,
+//! `segments[i].blend`, blend waypoints inside their spheres, and `circle_undefined` and
+//! `blend_overlap` located on their segment and member.
+
+use crate::common;
+
+use common::{post, start_server};
+use serde_json::{Value, json};
+
+const HOME: [f64; 7] = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
+const VELOCITY: [f64; 7] = [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1];
+const ACCELERATION: [f64; 7] = [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0];
+
+fn down(x: f64, y: f64, z: f64) -> Value {
+    json!({"position": [x, y, z], "rotation": [[-1, 0, 0], [0, 1, 0], [0, 0, -1]]})
+}
+
+/// The README's example: PTP above the pick, LIN down, LIN up blended into a CIRC over to
+/// above the place, blended into the LIN down.
+fn pick_and_place() -> Value {
+    json!({
+        "start": {"joints": HOME},
+        "segments": [
+            {"type": "ptp", "goal": down(0.5, 0.1, 0.4)},
+            {"type": "lin", "goal": down(0.5, 0.1, 0.3)},
+            {"type": "lin", "goal": down(0.5, 0.1, 0.4), "blend_radius": 0.05},
+            {"type": "circ", "goal": down(0.3, -0.4, 0.4), "interim": [0.4, -0.15, 0.48], "blend_radius": 0.05},
+            {"type": "lin", "goal": down(0.3, -0.4, 0.3)},
+        ],
+        "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+    })
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+#[tokio::test]
+async fn a_blended_pick_and_place_with_a_circ_plans_within_its_limits() {
+    let base = start_server().await;
+    let (status, plan) = post(&base, "/v1/trajectories/sequence", &pick_and_place()).await;
+    assert_eq!(status, 200, "{plan}");
+    let w = plan["waypoints"].as_array().unwrap();
+    let dt = 0.004;
+    let joints: Vec<Vec<f64>> = w.iter().map(|x| numbers(&x["joints"])).collect();
+    for (k, x) in w.iter().enumerate() {
+        let (v, a) = (numbers(&x["velocities"]), numbers(&x["accelerations"]));
+        for j in 0..7 {
+            assert!(v[j].abs() <= VELOCITY[j] * (1.0 + 1e-12), "{k} {j}");
+            assert!(a[j].abs() <= ACCELERATION[j] * (1.0 + 1e-12), "{k} {j}");
+        }
+        if k > 0 {
+            assert!(x["t"].as_f64() > w[k - 1]["t"].as_f64(), "{k}");
+            assert!(x["segment"].as_u64() >= w[k - 1]["segment"].as_u64(), "{k}");
+        }
+        if k > 0 && k + 1 < w.len() {
+            for j in 0..7 {
+                let cv = (joints[k + 1][j] - joints[k - 1][j]) / (2.0 * dt);
+                let ca = (joints[k + 1][j] - 2.0 * joints[k][j] + joints[k - 1][j]) / (dt * dt);
+                assert!(cv.abs() <= VELOCITY[j] * (1.0 + 1e-6), "{k} {j}: {cv}");
+                assert!(ca.abs() <= ACCELERATION[j] * (1.0 + 1e-6), "{k} {j}: {ca}");
+            }
+        }
+    }
+    let segments = plan["segments"].as_array().unwrap();
+    let kinds: Vec<&str> = segments
+        .iter()
+        .map(|s| s["type"].as_str().unwrap())
+        .collect();
+    assert_eq!(kinds, ["ptp", "lin", "lin", "circ", "lin"]);
+    let blends: Vec<Option<f64>> = segments.iter().map(|s| s["blend"].as_f64()).collect();
+    assert_eq!(blends, [None, None, Some(0.05), Some(0.05), None]);
+    let corners = [[0.5, 0.1, 0.4], [0.3, -0.4, 0.4]];
+    for (i, s) in segments.iter().enumerate() {
+        let last = s["last_waypoint"].as_u64().unwrap() as usize;
+        assert_eq!(w[last]["segment"], i);
+        assert_eq!(w[last]["t"], s["end_time"]);
+        if i > 0 {
+            assert_eq!(s["start_time"], segments[i - 1]["end_time"]);
+        }
+        let stops = numbers(&w[last]["velocities"]) == vec![0.0; 7];
+        let Some(radius) = s["blend"].as_f64() else {
+            assert!(stops, "segment {i} stops");
+            assert!(s["blend_start_time"].is_null());
+            continue;
+        };
+        assert!(!stops, "segment {i} blends into the next");
+        let from = s["blend_start_time"].as_f64().unwrap();
+        let corner = corners[i - 2];
+        let inside: Vec<&Value> = w
+            .iter()
+            .filter(|x| x["segment"] == i && x["t"].as_f64().unwrap() >= from)
+            .collect();
+        assert!(inside.len() > 5, "segment {i}");
+        for x in inside {
+            let p = numbers(&x["pose"]["position"]);
+            let d = (0..3)
+                .map(|c| (p[c] - corner[c]).powi(2))
+                .sum::<f64>()
+                .sqrt();
+            assert!(d <= radius + 1e-9, "segment {i} t {}: {d}", x["t"]);
+        }
+    }
+}
+
+#[tokio::test]
+async fn circle_undefined_and_blend_overlap_point_at_their_member() {
+    let base = start_server().await;
+    let cases = [
+        // The interim on the line from above the pick to above the place.
+        (
+            3,
+            "interim",
+            json!([0.4, -0.15, 0.4]),
+            "circle_undefined",
+            "/segments/3/interim",
+        ),
+        // Half of the 0.1 m line up is 0.05 m.
+        (
+            2,
+            "blend_radius",
+            json!(0.06),
+            "blend_overlap",
+            "/segments/2/blend_radius",
+        ),
+    ];
+    for (segment, member, value, code, pointer) in cases {
+        let mut body = pick_and_place();
+        body["segments"][segment][member] = value;
+        let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+        assert_eq!(status, 422, "{problem}");
+        assert_eq!(problem["code"], code, "{problem}");
+        assert_eq!(problem["segment"], segment, "{problem}");
+        assert_eq!(problem["pointer"], pointer, "{problem}");
+        assert_eq!(problem["errors"][0]["pointer"], pointer, "{problem}");
+    }
+    // A center below the middle: equidistant, it plans; with the goal 1 mm higher, it is
+    // 0.35 mm nearer the start than the goal.
+    let mut body = pick_and_place();
+    let circ = body["segments"][3].as_object_mut().unwrap();
+    circ.remove("interim");
+    circ.insert("center".into(), json!([0.4, -0.15, 0.3]));
+    let (status, plan) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200, "{plan}");
+    body["segments"][3]["goal"] = down(0.3, -0.4, 0.401);
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(problem["code"], "circle_undefined", "{problem}");
+    assert_eq!(problem["pointer"], "/segments/3/center", "{problem}");
+}
+
+#[tokio::test]
+async fn a_circ_needs_one_of_interim_and_center_and_radii_are_lengths() {
+    let base = start_server().await;
+    let pointer = |p: &Value| p["errors"][0]["pointer"].as_str().unwrap_or("").to_string();
+    let mut body = pick_and_place();
+    body["segments"][3]["center"] = json!([0.4, -0.15, 0.4]);
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(pointer(&problem), "/segments/3/interim", "{problem}");
+    let mut body = pick_and_place();
+    body["segments"][2]["blend_radius"] = json!(-0.01);
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(pointer(&problem), "/segments/2/blend_radius", "{problem}");
+    // A CIRC's goal is a pose.
+    let mut body = pick_and_place();
+    body["segments"][3]["goal"] = json!({"joints": HOME});
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+}

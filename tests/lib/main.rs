@@ -1,0 +1,15 @@
+//! The library's tests, one binary: kinematics, the line planner and motion sequences called
+//! as a library, with no server. Each module is a former `tests/*.rs` file; tests/README.md is
+//! the map.
+
+#[path = "../common/mod.rs"]
+mod common;
+
+mod continuity;
+mod edge_cases;
+mod elbow;
+mod line_fuzz;
+mod planning;
+mod properties;
+mod sequence_blend;
+mod sequence_planning;
