@@ -11,5 +11,7 @@ mod elbow;
 mod line_fuzz;
 mod planning;
 mod properties;
+mod ptp_choice;
 mod sequence_blend;
 mod sequence_planning;
+mod stop_margin;
