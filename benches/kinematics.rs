@@ -298,5 +298,58 @@ fn peer_k(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, ours, peer_ikgeo, peer_k);
+/// The load script's `/v1/ik` query and `/healthz` through the whole router with its
+/// middleware, in process (no socket, no log subscriber): what a request costs the server
+/// besides the connection and the log line; and the answer's JSON alone, both ways.
+fn http(c: &mut Criterion) {
+    use axum::body::{Body, Bytes};
+    use axum::http::{Request, header};
+    use swivel::api::ik::IkResponse;
+    use swivel::api::ik_json::WriteJson;
+    use tower::ServiceExt;
+
+    const IK: &str = r#"{"pose": {"position": [-0.003, 0.3, 0.5], "rotation": [[1,0,0],[0,1,0],[0,0,1]]}, "arm_angle": 0}"#;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let _runtime = rt.enter();
+    let app = swivel::api::app(swivel::api::AppState::new(Default::default()));
+    let call = |req: Request<Body>| -> Bytes {
+        rt.block_on(async {
+            let r = app.clone().oneshot(req).await.unwrap();
+            assert!(r.status().is_success());
+            axum::body::to_bytes(r.into_body(), usize::MAX)
+                .await
+                .unwrap()
+        })
+    };
+    let healthz = || Request::get("/healthz").body(Body::empty()).unwrap();
+    let ik = || {
+        Request::post("/v1/ik")
+            .header(header::CONTENT_TYPE, "application/json")
+            .body(Body::from(IK))
+            .unwrap()
+    };
+    c.bench_function("http_healthz", |b| b.iter(|| call(healthz())));
+    c.bench_function("http_ik", |b| b.iter(|| call(ik())));
+    let answer: IkResponse = serde_json::from_slice(&call(ik())).unwrap();
+    assert_eq!(answer.solutions.len(), 8);
+    c.bench_function("ik_json_serde", |b| {
+        b.iter(|| {
+            let mut out = Vec::with_capacity(4096);
+            serde_json::to_writer(&mut out, black_box(&answer)).unwrap();
+            out
+        })
+    });
+    c.bench_function("ik_json_written", |b| {
+        b.iter(|| {
+            let mut out = Vec::with_capacity(4096);
+            black_box(&answer).write_json(&mut out).unwrap();
+            out
+        })
+    });
+}
+
+criterion_group!(benches, ours, peer_ikgeo, peer_k, http);
 criterion_main!(benches);

@@ -1,6 +1,8 @@
 //! `POST /v1/ik` and `POST /v1/ik/batch`: closed-form inverse kinematics at an arm angle, or
 //! at each configuration's best arm angle.
 
+use std::cell::OnceCell;
+
 use axum::Router;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
@@ -13,6 +15,7 @@ use super::dto::{
     violations, warnings,
 };
 use super::error::{ApiError, ApiJson, Problem};
+use super::ik_json::Written;
 use super::pose::PoseIn;
 use super::robot::RobotDto;
 use super::schemas::{arm_angle_schema, joints_schema, optional_joints_schema};
@@ -166,14 +169,17 @@ fn solve(
             };
         }
     };
-    let within = constraints.at(&ik);
+    // The constraints' sets at this pose: a query at an arm angle needs them only for a
+    // reason, which it never gives (every configuration has a solution at every arm angle).
+    let within = OnceCell::new();
+    let within = || within.get_or_init(|| constraints.at(&ik));
     let solutions: Vec<IkSolution> = match at {
         At::ArmAngle(psi) => configs
             .iter()
             .map(|&c| solution(robot, pose, c, psi, robot.solve(&ik, psi, c)))
             .collect(),
         At::Seed(seed) => robot
-            .nearest_within(&ik, &seed, configs, within.intervals())
+            .nearest_within(&ik, &seed, configs, within().intervals())
             .into_iter()
             .map(|n| IkSolution {
                 distance: Some(n.distance),
@@ -183,15 +189,16 @@ fn solve(
         At::Best => configs
             .iter()
             .filter_map(|&c| {
-                let set = robot.feasible_set_within(&ik, c, &within).set;
+                let within = within();
+                let set = robot.feasible_set_within(&ik, c, within).set;
                 robot
-                    .best_solution_within(&ik, &set, &within)
+                    .best_solution_within(&ik, &set, within)
                     .map(|(psi, _, q)| solution(robot, pose, c, psi, q))
             })
             .collect(),
     };
     let reason = solutions.is_empty().then(|| {
-        let why: NoSolution = robot.no_solution_reason_within(&ik, configs, &within);
+        let why: NoSolution = robot.no_solution_reason_within(&ik, configs, within());
         ReasonDto::from_no_solution(&why)
     });
     IkResponse {
@@ -201,28 +208,29 @@ fn solve(
     }
 }
 
+/// The answer to one query; its errors' pointers are relative to the query (the caller puts
+/// them under the query's place in its request, on the error path only).
 fn answer(
     robot: &Robot,
     item: &IkItem,
-    at: &str,
     constraints: &ElbowConstraints,
 ) -> Result<IkResponse, ApiError> {
-    let checked = item.pose.to_pose(&format!("{at}/pose"))?;
+    let checked = item.pose.to_pose("/pose")?;
     let psi = item
         .arm_angle
-        .map(|a| check_arm_angle(a, &format!("{at}/arm_angle")))
+        .map(|a| check_arm_angle(a, "/arm_angle"))
         .transpose()?;
-    let configs = configurations(&item.configuration, &format!("{at}/configuration"))?;
+    let configs = configurations(&item.configuration, "/configuration")?;
     let query = match (psi, item.seed) {
         (Some(_), Some(_)) => {
             return Err(ApiError::invalid(
-                format!("{at}/seed"),
+                "/seed",
                 "give `arm_angle` or `seed`, not both",
             ));
         }
         (Some(_), None) if !constraints.is_empty() => {
             return Err(ApiError::invalid(
-                format!("{at}/elbow_constraints"),
+                "/elbow_constraints",
                 "apply without `arm_angle` (they choose it): give one or the other",
             ));
         }
@@ -248,7 +256,7 @@ fn answer(
         (status = 413, description = "Body over 4 MiB", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid request", body = Problem, content_type = "application/problem+json"),
     ))]
-pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<ApiJson<IkResponse>, ApiError> {
+pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<Written<IkResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
     let world = to_constraints(&req.elbow_constraints, "/elbow_constraints")?;
     let constraints = robot.constraints_in_base(&world);
@@ -258,7 +266,7 @@ pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<ApiJson<IkResponse>,
         seed: req.seed,
         configuration: req.configuration,
     };
-    answer(&robot, &item, "", &constraints).map(ApiJson)
+    answer(&robot, &item, &constraints).map(Written)
 }
 
 /// Inverse kinematics of up to 10000 poses; an invalid item fails the whole request.
@@ -271,17 +279,13 @@ pub async fn ik(ApiJson(req): ApiJson<IkRequest>) -> Result<ApiJson<IkResponse>,
     ))]
 pub async fn ik_batch(
     ApiJson(req): ApiJson<IkBatchRequest>,
-) -> Result<ApiJson<IkBatchResponse>, ApiError> {
+) -> Result<Written<IkBatchResponse>, ApiError> {
     let robot = RobotDto::resolve(&req.robot)?;
+    let none = ElbowConstraints::none();
     let results = batch(&req.items, |i, item| {
-        answer(
-            &robot,
-            item,
-            &format!("/items/{i}"),
-            &ElbowConstraints::none(),
-        )
+        answer(&robot, item, &none).map_err(|e| e.under(&format!("/items/{i}")))
     })?;
-    Ok(ApiJson(IkBatchResponse { results }))
+    Ok(Written(IkBatchResponse { results }))
 }
 
 /// The inverse-kinematics routes.

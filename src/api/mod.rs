@@ -8,7 +8,7 @@
 //! - `error`: [`ApiError`], problem+json, and the [`ApiJson`] extractor.
 //! - `fk`, `ik`, `arm_angle`, `workspace`, `robots`, `urdf`, `trajectories`, `sequence`: one
 //!   endpoint group each, with its `router()`; `stream`: the trajectory WebSocket; `web`: the
-//!   dashboard's files.
+//!   dashboard's files; `ik_json`: the inverse-kinematics answers written as JSON by hand.
 //! - `constraints`: the `elbow_constraints` member and its breakdown in answers; `limits`: the
 //!   `limits` member of every plan request.
 //! - `answer`: a line's plan as it is answered; `plan_error`: a planning failure as a 422
@@ -35,6 +35,7 @@ pub mod examples;
 pub mod fk;
 pub mod formats;
 pub mod ik;
+pub mod ik_json;
 pub mod integers;
 pub mod limits;
 pub mod metrics;

@@ -1,0 +1,256 @@
+//! The inverse-kinematics answers written as JSON by hand: byte for byte what their serde
+//! derives write (the tests below hold the two equal), without serde_json's work per token
+//! (every key escaped, every bracket and comma its own write), which was most of the cost of
+//! writing a `/v1/ik` answer. The numbers are written by serde_json's own formatter, and the
+//! rare string members (a reason, warnings) by serde_json itself.
+
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use serde_json::ser::{CompactFormatter, Formatter};
+
+use super::ApiError;
+use super::dto::{ConfigurationDto, LimitViolationDto};
+use super::ik::{IkBatchResponse, IkResponse, IkSolution};
+
+/// Bytes reserved for an answer up front: one query's answer fits (eight solutions are about
+/// 2.7 KB), so its buffer is not regrown.
+const ANSWER_CAPACITY: usize = 4096;
+
+/// An answer this module writes.
+pub trait WriteJson {
+    /// Append the answer's JSON to `out`, as `serde_json::to_writer` would.
+    fn write_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()>;
+}
+
+/// As a response: the answer as `application/json`, written by [`WriteJson`].
+#[derive(Debug)]
+pub struct Written<T>(pub T);
+
+impl<T: WriteJson> IntoResponse for Written<T> {
+    fn into_response(self) -> Response {
+        let mut body = Vec::with_capacity(ANSWER_CAPACITY);
+        match self.0.write_json(&mut body) {
+            Ok(()) => ([(header::CONTENT_TYPE, "application/json")], body).into_response(),
+            Err(e) => ApiError::Internal(format!("serialising an answer: {e}")).into_response(),
+        }
+    }
+}
+
+impl WriteJson for IkResponse {
+    fn write_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
+        out.extend_from_slice(b"{\"solutions\":[");
+        for (i, s) in self.solutions.iter().enumerate() {
+            if i > 0 {
+                out.push(b',');
+            }
+            solution(out, s)?;
+        }
+        out.push(b']');
+        if let Some(reason) = &self.reason {
+            out.extend_from_slice(b",\"reason\":");
+            serde_json::to_writer(&mut *out, reason)?;
+        }
+        if let Some(warnings) = &self.warnings {
+            out.extend_from_slice(b",\"warnings\":");
+            serde_json::to_writer(&mut *out, warnings)?;
+        }
+        out.push(b'}');
+        Ok(())
+    }
+}
+
+impl WriteJson for IkBatchResponse {
+    fn write_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
+        out.extend_from_slice(b"{\"results\":[");
+        for (i, r) in self.results.iter().enumerate() {
+            if i > 0 {
+                out.push(b',');
+            }
+            r.write_json(out)?;
+        }
+        out.extend_from_slice(b"]}");
+        Ok(())
+    }
+}
+
+/// The members in the order `IkSolution` declares them, as its derive writes them.
+fn solution(out: &mut Vec<u8>, s: &IkSolution) -> serde_json::Result<()> {
+    out.extend_from_slice(b"{\"configuration\":");
+    configuration(out, &s.configuration)?;
+    out.extend_from_slice(b",\"arm_angle\":");
+    number(out, s.arm_angle)?;
+    out.extend_from_slice(b",\"joints\":[");
+    for (i, &q) in s.joints.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        number(out, q)?;
+    }
+    out.extend_from_slice(if s.within_limits {
+        b"],\"within_limits\":true,\"limit_violations\":["
+    } else {
+        b"],\"within_limits\":false,\"limit_violations\":["
+    });
+    for (i, v) in s.limit_violations.iter().enumerate() {
+        if i > 0 {
+            out.push(b',');
+        }
+        violation(out, v)?;
+    }
+    out.extend_from_slice(b"],\"residual\":{\"position\":");
+    number(out, s.residual.position)?;
+    out.extend_from_slice(b",\"orientation\":");
+    number(out, s.residual.orientation)?;
+    out.push(b'}');
+    if let Some(d) = s.distance {
+        out.extend_from_slice(b",\"distance\":");
+        number(out, d)?;
+    }
+    out.push(b'}');
+    Ok(())
+}
+
+fn configuration(out: &mut Vec<u8>, c: &ConfigurationDto) -> serde_json::Result<()> {
+    out.extend_from_slice(b"{\"shoulder\":");
+    CompactFormatter
+        .write_i8(out, c.shoulder)
+        .map_err(serde_json::Error::io)?;
+    out.extend_from_slice(b",\"elbow\":");
+    CompactFormatter
+        .write_i8(out, c.elbow)
+        .map_err(serde_json::Error::io)?;
+    out.extend_from_slice(b",\"wrist\":");
+    CompactFormatter
+        .write_i8(out, c.wrist)
+        .map_err(serde_json::Error::io)?;
+    out.push(b'}');
+    Ok(())
+}
+
+fn violation(out: &mut Vec<u8>, v: &LimitViolationDto) -> serde_json::Result<()> {
+    out.extend_from_slice(b"{\"joint\":");
+    CompactFormatter
+        .write_u64(out, v.joint as u64)
+        .map_err(serde_json::Error::io)?;
+    out.extend_from_slice(b",\"value\":");
+    number(out, v.value)?;
+    out.extend_from_slice(b",\"lower\":");
+    number(out, v.lower)?;
+    out.extend_from_slice(b",\"upper\":");
+    number(out, v.upper)?;
+    out.push(b'}');
+    Ok(())
+}
+
+/// A float as serde_json writes one: its shortest round-trip form, `null` if not finite.
+fn number(out: &mut Vec<u8>, v: f64) -> serde_json::Result<()> {
+    if v.is_finite() {
+        CompactFormatter
+            .write_f64(out, v)
+            .map_err(serde_json::Error::io)
+    } else {
+        out.extend_from_slice(b"null");
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::api::dto::ReasonDto;
+    use crate::api::ik::ResidualDto;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Floats of every kind serde_json tells apart: any bit pattern (subnormals, huge and tiny
+    /// exponents, NaNs of any payload), the infinities, both zeros, integers, angles.
+    fn float(rng: &mut ChaCha8Rng) -> f64 {
+        match rng.random_range(0..8) {
+            0 => f64::from_bits(rng.random()),
+            1 => [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.0, -0.0][rng.random_range(0..5)],
+            2 => rng.random_range(-1e6..1e6_f64).round(),
+            3 => f64::from_bits(rng.random_range(0..1u64 << 52)),
+            _ => rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+        }
+    }
+
+    /// Strings with what JSON escapes: quotes, backslashes, control characters, non-ASCII.
+    fn text(rng: &mut ChaCha8Rng) -> String {
+        let pieces = [
+            "a", "\"", "\\", "\n", "\u{1}", "\u{1f}", "é", "\u{2028}", " m", "{}", "/",
+        ];
+        (0..rng.random_range(0..12))
+            .map(|_| pieces[rng.random_range(0..pieces.len())])
+            .collect()
+    }
+
+    fn solution(rng: &mut ChaCha8Rng) -> IkSolution {
+        let sign = |rng: &mut ChaCha8Rng| [1, -1, 0, i8::MIN, i8::MAX][rng.random_range(0..5)];
+        IkSolution {
+            configuration: ConfigurationDto {
+                shoulder: sign(rng),
+                elbow: sign(rng),
+                wrist: sign(rng),
+            },
+            arm_angle: float(rng),
+            joints: std::array::from_fn(|_| float(rng)),
+            within_limits: rng.random(),
+            limit_violations: (0..rng.random_range(0..4))
+                .map(|_| LimitViolationDto {
+                    joint: [1, 7, usize::MAX][rng.random_range(0..3)],
+                    value: float(rng),
+                    lower: float(rng),
+                    upper: float(rng),
+                })
+                .collect(),
+            residual: ResidualDto {
+                position: float(rng),
+                orientation: float(rng),
+            },
+            distance: rng.random_bool(0.5).then(|| float(rng)),
+        }
+    }
+
+    fn response(rng: &mut ChaCha8Rng) -> IkResponse {
+        IkResponse {
+            solutions: (0..rng.random_range(0..9)).map(|_| solution(rng)).collect(),
+            reason: rng.random_bool(0.3).then(|| ReasonDto {
+                code: text(rng),
+                detail: text(rng),
+            }),
+            warnings: rng
+                .random_bool(0.3)
+                .then(|| (0..rng.random_range(0..3)).map(|_| text(rng)).collect()),
+        }
+    }
+
+    fn written(answer: &impl WriteJson) -> Vec<u8> {
+        let mut out = Vec::new();
+        answer.write_json(&mut out).unwrap();
+        out
+    }
+
+    #[test]
+    fn an_answer_is_written_as_its_serde_derive_writes_it() {
+        let mut rng = ChaCha8Rng::seed_from_u64(24);
+        for _ in 0..2000 {
+            let r = response(&mut rng);
+            let by_serde = serde_json::to_vec(&r).unwrap();
+            assert_eq!(
+                String::from_utf8(written(&r)).unwrap(),
+                String::from_utf8(by_serde).unwrap()
+            );
+        }
+    }
+
+    #[test]
+    fn a_batch_is_written_as_its_serde_derive_writes_it() {
+        let mut rng = ChaCha8Rng::seed_from_u64(25);
+        for n in [0, 1, 2, 7] {
+            let b = IkBatchResponse {
+                results: (0..n).map(|_| response(&mut rng)).collect(),
+            };
+            assert_eq!(written(&b), serde_json::to_vec(&b).unwrap());
+        }
+    }
+}
