@@ -93,8 +93,8 @@ ratio=$(python3 -c "
 import statistics as s
 h, k = s.median([$(IFS=,; echo "${h[*]}")]), s.median([$(IFS=,; echo "${k[*]}")])
 print('%.2f' % (k / h))")
-echo "ik / healthz throughput at c=$CONCURRENCY, interleaved: healthz ${h[*]}, ik ${k[*]} req/s: $ratio (target >= 0.70)"
-python3 -c "import sys; sys.exit(0 if $ratio >= 0.70 else 1)" || failed=1
+echo "ik / healthz throughput at c=$CONCURRENCY, interleaved: healthz ${h[*]}, ik ${k[*]} req/s: $ratio (target >= 0.80, issue 24)"
+python3 -c "import sys; sys.exit(0 if $ratio >= 0.80 else 1)" || failed=1
 
 target/release/examples/ws_load "${base/http/ws}" "$WS_SESSIONS" "$SECONDS_PER_RUN" "$WS_SLOW" 1000 \
     || failed=1
