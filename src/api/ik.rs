@@ -169,8 +169,9 @@ fn solve(
             };
         }
     };
-    // The constraints' sets at this pose: a query at an arm angle needs them only for a
-    // reason, which it never gives (every configuration has a solution at every arm angle).
+    // The constraints' sets at this pose, built when first needed: a query at an arm angle
+    // needs them only for a reason, which it never gives (it answers every configuration it
+    // asks for, within the limits or not).
     let within = OnceCell::new();
     let within = || within.get_or_init(|| constraints.at(&ik));
     let solutions: Vec<IkSolution> = match at {
