@@ -1,6 +1,6 @@
-//! A plan in the shapes controllers take as is: ROS 2 `trajectory_msgs/msg/JointTrajectory` as
-//! JSON, and CSV (one line per waypoint, shortest round-trip decimals), each written out as its
-//! waypoints are built.
+//! Any plan's REST answer in the shape asked for, each written out as its waypoints are built:
+//! the plan's JSON, ROS 2 `trajectory_msgs/msg/JointTrajectory` as JSON, and CSV (one line per
+//! waypoint, shortest round-trip decimals), with the headers that say how far it goes.
 
 use std::io::Write;
 
@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::answer::Answer;
+use super::plan_dto::{PlanFormat, WaypointDto, WaypointJson};
 use super::robot::RobotDto;
 use super::schemas::{accelerations_schema, joints_schema, velocities_schema};
 use super::streamed;
@@ -116,20 +117,61 @@ impl From<&Waypoint> for JointTrajectoryPoint {
     }
 }
 
-/// The plan as a [`JointTrajectory`] whose poses are in `frame_id`, written out as its
-/// waypoints are built.
-pub fn joint_trajectory_body(a: Answer, frame_id: &str) -> Body {
+/// The answer in `format` (CSV if `headers` prefer it), written out as its waypoints are
+/// built, with its `Swivel-Fraction` (and a partial plan's `Swivel-Failure`) header. The body
+/// holds the answer (and its reservation) until it has been written out.
+pub fn respond(
+    mut answer: Answer,
+    headers: &HeaderMap,
+    format: PlanFormat,
+    frame: &str,
+) -> Response {
+    answer.hold_for_streaming();
+    let partial = fraction_headers(answer.fraction(), answer.failure_code());
+    let mut out = if wants_csv(headers) {
+        csv_response(answer)
+    } else {
+        let body = match format {
+            PlanFormat::Plan => plan_body(answer),
+            PlanFormat::JointTrajectory => joint_trajectory_body(answer, frame),
+        };
+        ([(header::CONTENT_TYPE, "application/json")], body).into_response()
+    };
+    out.headers_mut().extend(partial);
+    out
+}
+
+/// The plan's JSON: the [`super::plan_dto::PlanJson`] it would serialise to, byte for byte,
+/// its summary written after its waypoints are built.
+fn plan_body(mut answer: Answer) -> Body {
+    let (head, _) = streamed::around(&answer.json(), "waypoints");
+    let tail = |a: &mut Answer| streamed::around(&a.json(), "waypoints").1;
+    streamed::body(answer, head, b",", write_waypoint, Box::new(tail))
+}
+
+/// Waypoint `k` of `a`, as the plan's JSON has it.
+fn write_waypoint(out: &mut Vec<u8>, a: &mut Answer, k: usize) {
+    let s = a.sample(k);
+    let w = WaypointJson {
+        waypoint: WaypointDto::new(&s.waypoint, s.band),
+        segment: s.segment,
+    };
+    streamed::write_json(out, &w);
+}
+
+/// The plan as a [`JointTrajectory`] whose poses are in `frame_id`.
+fn joint_trajectory_body(a: Answer, frame_id: &str) -> Body {
     let head = JointTrajectory {
         header: Header::new(frame_id),
         joint_names: a.joint_names.to_vec(),
         points: Vec::new(),
     };
     let (head, tail) = streamed::around(&head, "points");
-    streamed::body(a, head, b",", write_point, tail)
+    streamed::body(a, head, b",", write_point, Box::new(move |_| tail))
 }
 
-fn write_point(out: &mut Vec<u8>, a: &Answer, k: usize) {
-    streamed::write_json(out, &JointTrajectoryPoint::from(&a.plan.waypoint(k)));
+fn write_point(out: &mut Vec<u8>, a: &mut Answer, k: usize) {
+    streamed::write_json(out, &JointTrajectoryPoint::from(&a.sample(k).waypoint));
 }
 
 /// The CSV header: time, path parameter, joints, velocities, accelerations, the flange
@@ -137,12 +179,14 @@ fn write_point(out: &mut Vec<u8>, a: &Answer, k: usize) {
 pub const CSV_HEADER: &str = "t,s,q1,q2,q3,q4,q5,q6,q7,dq1,dq2,dq3,dq4,dq5,dq6,dq7,\
 ddq1,ddq2,ddq3,ddq4,ddq5,ddq6,ddq7,x,y,z,qw,qx,qy,qz,psi";
 
-/// Bytes of CSV per waypoint, about: to size an answer's buffer once.
-pub const CSV_BYTES_PER_WAYPOINT: usize = 600;
-
-/// Waypoint `k` of `a` as a CSV line.
-fn write_csv_line(out: &mut Vec<u8>, a: &Answer, k: usize) {
-    csv_fields(out, &a.plan.waypoint(k));
+/// Waypoint `k` of `a` as a CSV line: a sequence's ends with its segment.
+fn write_csv_line(out: &mut Vec<u8>, a: &mut Answer, k: usize) {
+    let s = a.sample(k);
+    csv_fields(out, &s.waypoint);
+    if let Some(segment) = s.segment {
+        // Writing to a Vec cannot fail.
+        let _ = write!(out, ",{segment}");
+    }
     out.push(b'\n');
 }
 
@@ -201,26 +245,38 @@ pub fn wants_csv(headers: &HeaderMap) -> bool {
     }
 }
 
-/// The plan as a `text/csv` response: the header, then one line per waypoint, written out as
-/// they are built.
-pub fn csv_response(a: Answer) -> Response {
-    let head = format!("{CSV_HEADER}\n").into_bytes();
-    as_csv(streamed::body(a, head, b"", write_csv_line, Vec::new()).into_response())
-}
-
-/// `body` as a `text/csv` response.
-pub fn text_csv(body: Vec<u8>) -> Response {
-    as_csv(body.into_response())
-}
-
-/// `r` with the CSV content type.
-fn as_csv(mut r: Response) -> Response {
+/// The plan as a `text/csv` response: the header (a sequence's with its `segment` column),
+/// then one line per waypoint.
+fn csv_response(a: Answer) -> Response {
+    let segment = if a.has_segments() { ",segment" } else { "" };
+    let head = format!("{CSV_HEADER}{segment}\n").into_bytes();
+    let mut r =
+        streamed::body(a, head, b"", write_csv_line, Box::new(|_| Vec::new())).into_response();
     r.headers_mut().insert(
         header::CONTENT_TYPE,
         HeaderValue::from_static("text/csv; charset=utf-8"),
     );
     r
 }
+
+/// The `Swivel-Fraction` header, and `Swivel-Failure` with `failure` if given: how far a CSV
+/// or JointTrajectory answer, which have no member for it, goes.
+fn fraction_headers(fraction: f64, failure: Option<&'static str>) -> HeaderMap {
+    let mut out = HeaderMap::new();
+    out.insert(
+        FRACTION_HEADER,
+        HeaderValue::from_str(&fraction.to_string()).expect("a number is a header value"),
+    );
+    if let Some(code) = failure {
+        out.insert(FAILURE_HEADER, HeaderValue::from_static(code));
+    }
+    out
+}
+
+/// The header with a plan's `fraction`.
+pub const FRACTION_HEADER: &str = "swivel-fraction";
+/// The header with a partial plan's failure code.
+pub const FAILURE_HEADER: &str = "swivel-failure";
 
 #[cfg(test)]
 mod tests {

@@ -11,8 +11,9 @@
 //!   dashboard's files.
 //! - `constraints`: the `elbow_constraints` member and its breakdown in answers; `limits`: the
 //!   `limits` member of every plan request.
-//! - `answer`: a line's plan as it is answered; `plan_error`: a planning failure as a 422
-//!   problem, for every plan endpoint and the stream.
+//! - `answer`: any plan, line or sequence, as it is answered; `plan_dto`: its waypoints,
+//!   summaries and segments as answered; `formats`: its REST answer in each format;
+//!   `plan_error`: a planning failure as a 422 problem, for every plan endpoint and the stream.
 //! - `budget`: the memory budget that plans and undelivered answers reserve; `streamed`:
 //!   answers written out as their waypoints are built.
 //! - `integers`: integer fields that accept `3.0` as JSON Schema does.
@@ -39,6 +40,7 @@ pub mod integers;
 pub mod limits;
 pub mod metrics;
 pub mod openapi;
+pub mod plan_dto;
 pub mod plan_error;
 pub mod pose;
 pub mod process;

@@ -3,39 +3,32 @@
 //! every `sample_time`. The plan has the line endpoint's shape, each waypoint naming its
 //! segment, and a summary per segment.
 
-use std::io::Write;
-
 use axum::Router;
 use axum::extract::State;
 use axum::http::HeaderMap;
-use axum::response::{IntoResponse, Response};
+use axum::response::Response;
 use axum::routing::post;
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 use utoipa::ToSchema;
 
 use super::AppState;
+use super::answer::{Answer, Planned};
 use super::budget;
 use super::constraints::{ElbowConstraintDto, to_constraints};
-use super::dto::{ConfigurationDto, warnings};
-use super::error::{ApiError, ApiJson, Problem, json_response};
-use super::formats::{
-    self, CSV_BYTES_PER_WAYPOINT, CSV_HEADER, Header, JointTrajectory, JointTrajectoryPoint,
-    csv_fields, text_csv, wants_csv,
-};
+use super::dto::ConfigurationDto;
+use super::error::{ApiError, ApiJson, Problem};
+use super::formats::{self, JointTrajectory};
 use super::limits::{LimitsDto, resolve};
+use super::plan_dto::{PlanFormat, SequenceResponse};
 use super::pose::{MAX_COORDINATE, PoseIn, far};
 use super::robot::RobotDto;
-use super::schemas::{jerks_schema, numbers_schema};
-use super::trajectories::{
-    ArmAngleDto, LineEnd, LineEndDto, PlanFormat, SummaryDto, WaypointDto, fraction_headers,
-    held_until_sent, strategy,
-};
+use super::schemas::numbers_schema;
+use super::trajectories::{ArmAngleDto, LineEnd, LineEndDto, strategy};
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
-    ArcThrough, DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SegmentKind, SegmentSummary,
-    SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, StopMargin, Target,
-    sample_sequence, time_sequence,
+    ArcThrough, DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SequenceError,
+    SequenceRequest, StopMargin, Target, sample_sequence, time_sequence,
 };
 
 /// One segment of a sequence, by its `type`.
@@ -101,19 +94,6 @@ fn center_schema() -> utoipa::openapi::Array {
         MAX_COORDINATE,
         "The circle's center [x, y, z] (m, world).",
     )
-}
-
-/// Figures of merit of a sequence: the line endpoint's, and the jerk under a jerk limit.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct SequenceSummaryDto {
-    /// The line endpoint's figures of merit.
-    #[serde(flatten)]
-    pub summary: SummaryDto,
-    /// Under `limits.joint_jerk` only: the largest |change of acceleration| between two
-    /// waypoints over `sample_time`, per joint (rad/s^3), within the limit.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    #[schema(schema_with = jerks_schema)]
-    pub max_joint_jerk: Option<[f64; 7]>,
 }
 
 /// A sequence planning request.
@@ -222,122 +202,6 @@ impl StopMarginDto {
         StopMargin {
             joints: self.joints.unwrap_or(default.joints),
             constraints: self.constraints.unwrap_or(default.constraints),
-        }
-    }
-}
-
-/// One waypoint of a sequence: a line waypoint and its segment.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct SequenceWaypointDto {
-    /// The waypoint (`s`: the segment's own path parameter; a PTP's is its normalised time).
-    #[serde(flatten)]
-    pub waypoint: WaypointDto,
-    /// The index of the segment it belongs to (the stop between two belongs to the first).
-    pub segment: usize,
-}
-
-/// PTP, LIN or CIRC.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum SegmentKindDto {
-    /// Joint space.
-    Ptp,
-    /// A straight line.
-    Lin,
-    /// A circular arc.
-    Circ,
-}
-
-/// One segment of a planned sequence.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct SegmentSummaryDto {
-    /// PTP, LIN or CIRC.
-    #[serde(rename = "type")]
-    pub kind: SegmentKindDto,
-    /// When it starts (s).
-    pub start_time: f64,
-    /// When it ends (s): it stops at its goal there, or its blend joins the next segment.
-    pub end_time: f64,
-    /// Its configuration (a PTP's at its goal).
-    pub configuration: ConfigurationDto,
-    /// Its first waypoint's index (the last segment's last).
-    pub first_waypoint: usize,
-    /// Its last waypoint's index.
-    pub last_waypoint: usize,
-    /// Its time-optimal duration (s), before it is rounded up to whole samples (and, for a
-    /// LIN, stretched if a sample would exceed a limit); blended segments share their run's
-    /// optimum in proportion to their sampled durations. Under `joint_jerk`, a LIN's is its
-    /// smoothed timing's; under TCP limits, a PTP's is its slowed-down move's.
-    pub optimal_duration: f64,
-    /// The radius (m) of the blend it ends with, or null if it stops at its goal at rest. The
-    /// blend's waypoints belong to this segment.
-    #[schema(value_type = Option<f64>)]
-    pub blend: Option<f64>,
-    /// When the blend it ends with starts (s): its first waypoint inside the blend sphere, or
-    /// null without a blend.
-    pub blend_start_time: Option<f64>,
-}
-
-/// A planned sequence.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct SequenceResponse {
-    /// The robot's joint names, in the order of every joint vector.
-    pub joint_names: [String; 7],
-    /// The configuration at the end.
-    pub configuration: ConfigurationDto,
-    /// Duration (s).
-    pub duration: f64,
-    /// What the input conversion changed.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub warnings: Option<Vec<String>>,
-    /// The waypoints, every `sample_time`.
-    #[schema(value_type = Vec<SequenceWaypointDto>)]
-    pub waypoints: SequenceWaypoints,
-    /// Figures of merit over all waypoints (`path_length` and `rotation_angle` along them).
-    pub summary: SequenceSummaryDto,
-    /// Each segment planned (a partial plan's up to the one it stops in).
-    pub segments: Vec<SegmentSummaryDto>,
-    /// How far the plan goes: 1.0 for the whole sequence; for a partial one (`allow_partial`)
-    /// (i + f) / n: i of the n segments planned whole, and f of the path parameter of the one
-    /// it stops in (0 after a PTP whose goal is out of reach; a blended run's s is by arc
-    /// length, its blends included). The failure's `waypoint` and `s` are those of the line
-    /// planner's grid along the failing run, not of `waypoints`.
-    pub fraction: f64,
-    /// Why a partial plan stops short: the problem the whole sequence fails with, with its
-    /// `segment`. Absent for a whole plan.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub failure: Option<Problem>,
-}
-
-/// A sequence's waypoints, written out one at a time.
-#[derive(Debug, Clone)]
-pub struct SequenceWaypoints(pub Vec<SequenceWaypoint>);
-
-impl Serialize for SequenceWaypoints {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        serializer.collect_seq(self.0.iter().map(|w| SequenceWaypointDto {
-            waypoint: WaypointDto::new(&w.waypoint, None),
-            segment: w.segment,
-        }))
-    }
-}
-
-impl From<&SegmentSummary> for SegmentSummaryDto {
-    fn from(s: &SegmentSummary) -> Self {
-        SegmentSummaryDto {
-            kind: match s.kind {
-                SegmentKind::Ptp => SegmentKindDto::Ptp,
-                SegmentKind::Lin => SegmentKindDto::Lin,
-                SegmentKind::Circ => SegmentKindDto::Circ,
-            },
-            start_time: s.start_time,
-            end_time: s.end_time,
-            configuration: s.configuration.into(),
-            first_waypoint: s.first_waypoint,
-            last_waypoint: s.last_waypoint,
-            optimal_duration: s.optimal_duration,
-            blend: s.blend.map(|b| b.radius),
-            blend_start_time: s.blend.map(|b| b.start_time),
         }
     }
 }
@@ -588,96 +452,15 @@ impl From<SequenceError> for ApiError {
     }
 }
 
-/// The answer's warnings: those of the input conversion, and a partial plan's (where the
-/// sequence fails and how far the plan goes); None if there are none.
-pub fn plan_warnings(plan: &SequencePlan, mut warnings_in: Vec<String>) -> Option<Vec<String>> {
-    warnings_in.extend(plan.warnings.iter().cloned());
-    warnings_in.extend(plan.failure.as_ref().map(|e| {
-        format!(
-            "partial plan: {e}; the plan goes to fraction {:.6} and stops there at rest",
-            plan.fraction
-        )
-    }));
-    warnings(warnings_in)
-}
-
-impl From<&SequencePlan> for SequenceSummaryDto {
-    fn from(plan: &SequencePlan) -> Self {
-        SequenceSummaryDto {
-            summary: SummaryDto::from(&plan.summary),
-            max_joint_jerk: plan.max_joint_jerk,
-        }
-    }
-}
-
-/// Each segment's summary.
-pub fn segments(plan: &SequencePlan) -> Vec<SegmentSummaryDto> {
-    plan.segments.iter().map(SegmentSummaryDto::from).collect()
-}
-
-/// The plan as the API's response.
-pub fn response(
-    plan: SequencePlan,
-    joint_names: [String; 7],
-    warnings_in: Vec<String>,
-) -> SequenceResponse {
-    let failure = plan.failure.clone().map(|e| ApiError::from(e).problem());
-    SequenceResponse {
-        joint_names,
-        configuration: plan.configuration.into(),
-        duration: plan.duration,
-        warnings: plan_warnings(&plan, warnings_in),
-        summary: SequenceSummaryDto::from(&plan),
-        segments: segments(&plan),
-        waypoints: SequenceWaypoints(plan.waypoints),
-        fraction: plan.fraction,
-        failure,
-    }
-}
-
-/// The plan as a ROS 2 JointTrajectory in `frame_id`: one point per waypoint.
-pub fn joint_trajectory(
-    plan: &SequencePlan,
-    joint_names: [String; 7],
-    frame_id: &str,
-) -> JointTrajectory {
-    JointTrajectory {
-        header: Header::new(frame_id),
-        joint_names: joint_names.to_vec(),
-        points: plan
-            .waypoints
-            .iter()
-            .map(|sw| JointTrajectoryPoint::from(&sw.waypoint))
-            .collect(),
-    }
-}
-
-/// The plan as CSV: the line endpoint's columns and the waypoint's `segment`, one line per
-/// waypoint (`s` is the segment's own path parameter, as in the JSON).
-pub fn csv(plan: &SequencePlan) -> Vec<u8> {
-    let mut out = Vec::with_capacity(64 + plan.waypoints.len() * CSV_BYTES_PER_WAYPOINT);
-    out.extend_from_slice(CSV_HEADER.as_bytes());
-    out.extend_from_slice(b",segment\n");
-    for sw in &plan.waypoints {
-        csv_fields(&mut out, &sw.waypoint);
-        // Writing to a Vec cannot fail.
-        let _ = writeln!(out, ",{}", sw.segment);
-    }
-    out
-}
-
 /// The answer's JSON shapes: a plan, or a JointTrajectory.
 #[derive(Serialize, ToSchema)]
 #[serde(untagged)]
-enum SequenceAnswer {
+pub enum SequenceAnswer {
     /// `format: plan` (default).
     Plan(Box<SequenceResponse>),
     /// `format: joint_trajectory`.
     JointTrajectory(JointTrajectory),
 }
-
-/// Bytes of JSON per waypoint, about: to size the answer's buffer once.
-const JSON_BYTES_PER_WAYPOINT: usize = 470;
 
 /// Plan a sequence on the blocking pool in its two phases, each with the memory it holds
 /// reserved of the budget first: the segments' grids, then (once the timing says how many)
@@ -685,8 +468,13 @@ const JSON_BYTES_PER_WAYPOINT: usize = 470;
 pub async fn plan_blocking(
     state: &AppState,
     prepared: PreparedSequence,
-) -> Result<(SequencePlan, budget::Reservation), ApiError> {
-    let PreparedSequence { robot, request, .. } = prepared;
+) -> Result<Answer, ApiError> {
+    let PreparedSequence {
+        robot,
+        request,
+        joint_names,
+        warnings,
+    } = prepared;
     let grids = state
         .reserve(budget::plan_bytes(request.grid_waypoints()))
         .await?;
@@ -701,7 +489,9 @@ pub async fn plan_blocking(
     let plan = state
         .blocking(move |cancel| sample_sequence(&robot, &timed, cancel))
         .await??;
-    Ok((plan, samples))
+    let mut answer = Answer::new(Planned::Sequence(plan), joint_names, warnings);
+    answer.reservation = Some(samples);
+    Ok(answer)
 }
 
 /// Plan a sequence of PTP, LIN and CIRC segments, LIN and CIRC blended where asked.
@@ -721,24 +511,14 @@ pub async fn sequence(
     ApiJson(req): ApiJson<SequenceRequestDto>,
 ) -> Result<Response, ApiError> {
     let prepared = req.prepare()?;
-    let (joint_names, warnings) = (prepared.joint_names.clone(), prepared.warnings.clone());
-    let (plan, reservation) = plan_blocking(&state, prepared).await?;
-    let partial = fraction_headers(plan.fraction, plan.failure.as_ref().map(|e| e.code()));
-    if wants_csv(&headers) {
-        let answer = held_until_sent(text_csv(csv(&plan)), Some(reservation));
-        return Ok((partial, answer).into_response());
-    }
-    let capacity = 1024 + plan.waypoints.len() * JSON_BYTES_PER_WAYPOINT;
-    let body = match req.format.unwrap_or_default() {
-        PlanFormat::Plan => SequenceAnswer::Plan(Box::new(response(plan, joint_names, warnings))),
-        PlanFormat::JointTrajectory => SequenceAnswer::JointTrajectory(joint_trajectory(
-            &plan,
-            joint_names,
-            formats::frame_id(&req.robot),
-        )),
-    };
-    let answer = held_until_sent(json_response(&body, capacity), Some(reservation));
-    Ok((partial, answer).into_response())
+    let answer = plan_blocking(&state, prepared).await?;
+    let frame = formats::frame_id(&req.robot);
+    Ok(formats::respond(
+        answer,
+        &headers,
+        req.format.unwrap_or_default(),
+        frame,
+    ))
 }
 
 /// The sequence route.

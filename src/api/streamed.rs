@@ -1,6 +1,6 @@
 //! Answers written out as their waypoints are built: a head, the waypoints a chunk at a time,
 //! a tail. A plan's answer is never held whole (a 100 000-waypoint plan's JSON is 73 MB): the
-//! body holds the [`Answer`] (its [`crate::planning::LazyPlan`]) and the chunk being sent.
+//! body holds the [`Answer`] and the chunk being sent.
 
 use std::convert::Infallible;
 
@@ -15,34 +15,66 @@ use super::answer::Answer;
 const WAYPOINTS_PER_CHUNK: usize = 256;
 
 /// How one waypoint is written: into the chunk, given the answer and the waypoint's index.
-pub type WriteWaypoint = fn(&mut Vec<u8>, &Answer, usize);
+pub type WriteWaypoint = fn(&mut Vec<u8>, &mut Answer, usize);
+
+/// What is written after the waypoints, given the answer once they all are written (a plan's
+/// summary is known then).
+pub type WriteTail = Box<dyn FnOnce(&mut Answer) -> Vec<u8> + Send>;
+
+/// The chunks of a body: its head, its waypoints a chunk at a time, its tail.
+struct Chunks {
+    answer: Answer,
+    head: Option<Vec<u8>>,
+    /// The next waypoint to write.
+    next: usize,
+    separator: &'static [u8],
+    write: WriteWaypoint,
+    tail: Option<WriteTail>,
+}
+
+impl Iterator for Chunks {
+    type Item = Vec<u8>;
+
+    fn next(&mut self) -> Option<Vec<u8>> {
+        if let Some(head) = self.head.take() {
+            return Some(head);
+        }
+        let (from, n) = (self.next, self.answer.len());
+        if from < n {
+            self.answer.sent_before(from);
+            let to = (from + WAYPOINTS_PER_CHUNK).min(n);
+            let mut out = Vec::new();
+            for k in from..to {
+                if k > 0 {
+                    out.extend_from_slice(self.separator);
+                }
+                (self.write)(&mut out, &mut self.answer, k);
+            }
+            self.next = to;
+            return Some(out);
+        }
+        self.tail.take().map(|tail| tail(&mut self.answer))
+    }
+}
 
 /// The body `head`, then each waypoint of `answer` by `write` (with `separator` before each
 /// but the first), then `tail`. What is written is released from the plan, with its share of
 /// the memory budget; the rest goes when the body is dropped: sent, or given up by the client.
 pub fn body(
-    mut answer: Answer,
+    answer: Answer,
     head: Vec<u8>,
     separator: &'static [u8],
     write: WriteWaypoint,
-    tail: Vec<u8>,
+    tail: WriteTail,
 ) -> Body {
-    let n = answer.plan.len();
-    let chunks = (0..n).step_by(WAYPOINTS_PER_CHUNK).map(move |from| {
-        answer.plan.release_before(from);
-        answer.hold_for_streaming();
-        let mut out = Vec::new();
-        for k in from..(from + WAYPOINTS_PER_CHUNK).min(n) {
-            if k > 0 {
-                out.extend_from_slice(separator);
-            }
-            write(&mut out, &answer, k);
-        }
-        out
-    });
-    let all = std::iter::once(head)
-        .chain(chunks)
-        .chain(std::iter::once(tail));
+    let all = Chunks {
+        answer,
+        head: Some(head),
+        next: 0,
+        separator,
+        write,
+        tail: Some(tail),
+    };
     let chunks = futures_util::stream::iter(all).then(|chunk| async {
         // Let the runtime's other tasks (a /healthz, another answer) run between chunks: to a
         // client that reads as fast as the loopback lets it, the connection would otherwise

@@ -1,37 +1,32 @@
 //! `POST /v1/trajectories/line`: a straight-line plan inside the feasible arm-angle band. The
-//! request, waypoint and summary types here are shared with the WebSocket stream.
+//! request types here are shared with the WebSocket stream.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use axum::Router;
-use axum::body::Body;
 use axum::extract::State;
-use axum::http::{HeaderMap, HeaderValue, header};
-use axum::response::{IntoResponse, Response};
+use axum::http::HeaderMap;
+use axum::response::Response;
 use axum::routing::post;
-use futures_util::StreamExt;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-pub use super::answer::Answer;
-use super::budget::{self, Reservation};
+use super::answer::{Answer, Planned};
+use super::budget;
 use super::constraints::{ElbowConstraintDto, to_constraints};
-use super::dto::{ConfigurationDto, pairs, warnings};
+use super::dto::ConfigurationDto;
 use super::error::{ApiError, ApiJson, Problem};
 use super::formats;
 use super::limits::{LimitsDto, resolve};
-use super::plan_error::plan_error;
-use super::pose::{PoseIn, QuaternionDto, vec3};
+use super::plan_dto::{PlanFormat, PlanResponse};
+use super::pose::{PoseIn, QuaternionDto};
 use super::robot::RobotDto;
-use super::schemas::{
-    accelerations_schema, joints_schema, max_accelerations_schema, travel_schema, velocities_schema,
-};
-use super::streamed;
-use crate::kinematics::{CheckedPose, IntervalSet, Robot};
+use super::schemas::joints_schema;
+use crate::kinematics::{CheckedPose, Robot};
 use crate::planning::{
-    ArmAngleStrategy, DurationPolicy, Limits, LineRequest, Plan, PlanError, Requested, Resolved,
-    SpeedLimits, Summary, TimeLaw, Waypoint, plan_robot_lazy,
+    ArmAngleStrategy, DurationPolicy, Limits, LineRequest, PlanError, Requested, Resolved,
+    SpeedLimits, TimeLaw, plan_robot_lazy,
 };
 
 /// s(t): `trapezoidal` (default; cruise at 1.5 times the average speed), `quintic` or `linear`.
@@ -95,18 +90,6 @@ pub struct ArmAngleDto {
 pub enum Include {
     /// The feasible arm-angle intervals of the plan's configuration at the waypoint.
     FeasibleIntervals,
-}
-
-/// The shape of a plan's answer.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum PlanFormat {
-    /// The plan with poses, arm angles, elbows and the summary (default).
-    #[default]
-    Plan,
-    /// ROS 2 `trajectory_msgs/msg/JointTrajectory` as JSON: joint names and points with
-    /// positions, velocities, accelerations and `time_from_start`.
-    JointTrajectory,
 }
 
 /// A line's start or goal: the TCP's pose in the world (in any of the pose forms), or the robot's joints
@@ -231,145 +214,6 @@ pub struct LineRequestDto {
     /// satisfies them, and every strategy keeps to the band they leave.
     #[schema(max_items = 64)]
     pub elbow_constraints: Option<Vec<ElbowConstraintDto>>,
-}
-
-/// A pose in a plan: position and quaternion.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct PlanPose {
-    /// [x, y, z] (m).
-    pub position: [f64; 3],
-    /// Orientation (w >= 0).
-    pub quaternion: QuaternionDto,
-}
-
-/// One waypoint.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct WaypointDto {
-    /// 0-based index.
-    pub index: usize,
-    /// Time from the start (s).
-    pub t: f64,
-    /// Path parameter in [0, 1].
-    pub s: f64,
-    /// The planned TCP pose in the world.
-    pub pose: PlanPose,
-    /// The arm angle (rad).
-    pub arm_angle: f64,
-    /// q1..q7 (rad).
-    #[schema(schema_with = joints_schema)]
-    pub joints: [f64; 7],
-    /// The elbow point in the world (m).
-    pub elbow: [f64; 3],
-    /// dq/dt (rad/s): exact derivatives of the joint path under the time law (0 at both ends
-    /// for `trapezoidal` and `quintic`).
-    #[schema(schema_with = velocities_schema)]
-    pub velocities: [f64; 7],
-    /// d2q/dt2 (rad/s^2). Under `linear` the ends' values are those just after the start and
-    /// just before the stop (its velocity steps are not in them).
-    #[schema(schema_with = accelerations_schema)]
-    pub accelerations: [f64; 7],
-    /// The feasible arm angles here (with `include: ["feasible_intervals"]`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub feasible_intervals: Option<Vec<[f64; 2]>>,
-}
-
-/// Figures of merit of a plan.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct SummaryDto {
-    /// Length of the position path (m).
-    pub path_length: f64,
-    /// Orientation change (rad).
-    pub rotation_angle: f64,
-    /// Largest |fk(joints) - planned position| (m).
-    pub max_position_error: f64,
-    /// Largest angle between fk(joints) and the planned orientation (rad).
-    pub max_orientation_error: f64,
-    /// Largest joint step between waypoints (rad).
-    pub max_joint_step: f64,
-    /// Largest arm-angle step between waypoints (rad).
-    pub max_arm_angle_step: f64,
-    /// Smallest distance of any joint to its nearer limit (rad).
-    pub min_limit_margin: f64,
-    /// Smallest singularity measure min(|sin q2|, |sin q4|, |sin q6|) along the plan: 0 at a
-    /// shoulder, elbow (stretched arm) or wrist singularity.
-    pub min_singularity_measure: f64,
-    /// Largest |dq/dt| per joint over the waypoints (rad/s).
-    #[schema(schema_with = velocities_schema)]
-    pub max_joint_velocity: [f64; 7],
-    /// Largest |d2q/dt2| per joint over the waypoints (rad/s^2); null for `linear`.
-    #[schema(schema_with = max_accelerations_schema)]
-    pub max_joint_acceleration: Option<[f64; 7]>,
-    /// Each joint's travel along the plan: the sum of |q(k+1) - q(k)| over the waypoints (rad).
-    /// A line whose joints travel several times the distance between its ends says why in a
-    /// warning.
-    #[schema(schema_with = travel_schema)]
-    pub joint_travel: [f64; 7],
-}
-
-/// A plan.
-#[derive(Debug, Clone, Serialize, ToSchema)]
-pub struct PlanResponse {
-    /// The robot's joint names, in the order of every joint vector.
-    pub joint_names: [String; 7],
-    /// The one configuration of the whole path.
-    pub configuration: ConfigurationDto,
-    /// Duration (s).
-    pub duration: f64,
-    /// What was changed (a projected rotation, a stretched duration).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub warnings: Option<Vec<String>>,
-    // Written out as they are built: see `plan_body`.
-    /// The waypoints.
-    pub waypoints: Vec<WaypointDto>,
-    /// Figures of merit.
-    pub summary: SummaryDto,
-    /// How far along the line (s) the plan goes: 1.0 for a whole plan, the last waypoint's s
-    /// for a partial one (`allow_partial`).
-    pub fraction: f64,
-    /// Why a partial plan stops short: the problem the whole line fails with (its `code`,
-    /// `waypoint`, `s`, joints and configuration). Absent for a whole plan.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub failure: Option<Problem>,
-}
-
-impl WaypointDto {
-    /// Waypoint `w` with its band if asked for.
-    pub fn new(w: &Waypoint, band: Option<&IntervalSet>) -> Self {
-        let out = super::pose::PoseOut::from(&w.pose);
-        WaypointDto {
-            index: w.index,
-            t: w.t,
-            s: w.s,
-            pose: PlanPose {
-                position: out.position,
-                quaternion: out.quaternion,
-            },
-            arm_angle: w.arm_angle,
-            joints: w.joints,
-            elbow: vec3(&w.elbow),
-            velocities: w.velocities,
-            accelerations: w.accelerations,
-            feasible_intervals: band.map(pairs),
-        }
-    }
-}
-
-impl From<&Summary> for SummaryDto {
-    fn from(s: &Summary) -> Self {
-        SummaryDto {
-            path_length: s.path_length,
-            rotation_angle: s.rotation_angle,
-            max_position_error: s.max_position_error,
-            max_orientation_error: s.max_orientation_error,
-            max_joint_step: s.max_joint_step,
-            max_arm_angle_step: s.max_arm_angle_step,
-            min_limit_margin: s.min_limit_margin,
-            min_singularity_measure: s.min_singularity_measure,
-            max_joint_velocity: s.max_joint_velocity,
-            max_joint_acceleration: s.max_joint_acceleration,
-            joint_travel: s.joint_travel,
-        }
-    }
 }
 
 /// A validated request: the robot, the planner's request, what the answer includes, and the
@@ -564,42 +408,6 @@ pub(super) fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, Ap
     }
 }
 
-/// The plan as the API's response, written out as its waypoints are built: the
-/// [`PlanResponse`] it would serialise to, byte for byte.
-pub fn plan_body(answer: Answer) -> Body {
-    let plan = answer.plan.head();
-    let (summary, warnings) = summary(plan, answer.warnings.clone());
-    let head = PlanResponse {
-        joint_names: answer.joint_names.clone(),
-        configuration: plan.configuration.into(),
-        duration: plan.duration,
-        fraction: plan.fraction,
-        failure: failure(plan),
-        warnings,
-        waypoints: Vec::new(),
-        summary,
-    };
-    let (head, tail) = streamed::around(&head, "waypoints");
-    streamed::body(answer, head, b",", write_waypoint, tail)
-}
-
-/// Waypoint `k` of `a`, as the plan's answer has it.
-fn write_waypoint(out: &mut Vec<u8>, a: &Answer, k: usize) {
-    let w = a.plan.waypoint(k);
-    streamed::write_json(out, &WaypointDto::new(&w, a.bands.as_ref().map(|b| &b[k])));
-}
-
-/// Why a partial plan stops short, as the problem the whole line's request would answer.
-pub fn failure(plan: &Plan) -> Option<Problem> {
-    plan.failure.as_ref().map(|e| plan_error(e).problem())
-}
-
-/// The plan's summary and all its warnings (the request's first).
-pub fn summary(plan: &Plan, mut warnings_in: Vec<String>) -> (SummaryDto, Option<Vec<String>>) {
-    warnings_in.extend(plan.warnings.iter().cloned());
-    (SummaryDto::from(&plan.summary), warnings(warnings_in))
-}
-
 /// Waypoints between two looks at the cancel flag while the bands are computed.
 const CANCEL_EVERY: usize = 256;
 
@@ -625,13 +433,11 @@ pub fn plan(prepared: Prepared, cancel: &AtomicBool) -> Result<Answer, PlanError
     } else {
         None
     };
-    Ok(Answer {
-        plan,
-        bands,
+    Ok(Answer::new(
+        Planned::Line { plan, bands },
         joint_names,
         warnings,
-        reservation: None,
-    })
+    ))
 }
 
 /// [`plan`] on the blocking pool, cancelled if the caller's future is dropped, with the bytes
@@ -670,58 +476,11 @@ pub async fn line(
     let format = req.format.unwrap_or_default();
     let frame = formats::frame_id(&req.robot);
     let prepared = req.prepare("")?;
-    let mut answer = plan_blocking(&state, prepared).await?;
-    // The body holds the answer (and its reservation) until it has been written out.
-    answer.hold_for_streaming();
-    let partial = partial_headers(answer.plan.head());
-    let mut out = if formats::wants_csv(&headers) {
-        formats::csv_response(answer)
-    } else {
-        let body = match format {
-            PlanFormat::Plan => plan_body(answer),
-            PlanFormat::JointTrajectory => formats::joint_trajectory_body(answer, frame),
-        };
-        ([(header::CONTENT_TYPE, "application/json")], body).into_response()
-    };
-    out.headers_mut().extend(partial);
-    Ok(out)
+    let answer = plan_blocking(&state, prepared).await?;
+    Ok(formats::respond(answer, &headers, format, frame))
 }
 
-/// `response` whose body holds `reservation` until it has been written out.
-pub(crate) fn held_until_sent(response: Response, reservation: Option<Reservation>) -> Response {
-    let (parts, body) = response.into_parts();
-    let body = body.into_data_stream().map(move |chunk| {
-        let _held = &reservation;
-        chunk
-    });
-    Response::from_parts(parts, Body::from_stream(body))
-}
-
-/// `Swivel-Fraction` on every plan and `Swivel-Failure` (the failure's code) on a partial one:
-/// how far a CSV or JointTrajectory answer, which have no member for it, goes.
-fn partial_headers(plan: &Plan) -> HeaderMap {
-    fraction_headers(plan.fraction, plan.failure.as_ref().map(PlanError::code))
-}
-
-/// The `Swivel-Fraction` header, and `Swivel-Failure` with `failure` if given.
-pub(super) fn fraction_headers(fraction: f64, failure: Option<&'static str>) -> HeaderMap {
-    let mut out = HeaderMap::new();
-    out.insert(
-        FRACTION_HEADER,
-        HeaderValue::from_str(&fraction.to_string()).expect("a number is a header value"),
-    );
-    if let Some(code) = failure {
-        out.insert(FAILURE_HEADER, HeaderValue::from_static(code));
-    }
-    out
-}
-
-/// The header with a plan's `fraction`.
-pub const FRACTION_HEADER: &str = "swivel-fraction";
-/// The header with a partial plan's failure code.
-pub const FAILURE_HEADER: &str = "swivel-failure";
-
-// The schema of what `plan_body` and `formats::joint_trajectory_body` write.
+// The schema of what `formats::respond` writes.
 /// The answer's JSON shapes: a plan, or a JointTrajectory.
 #[derive(Serialize, ToSchema)]
 #[serde(untagged)]

@@ -10,8 +10,9 @@ use utoipa::{PartialSchema, ToSchema};
 
 use super::super::dto::ConfigurationDto;
 use super::super::error::{ApiError, Problem, parse_json};
-use super::super::sequence::{SegmentSummaryDto, SequenceRequestDto, SequenceSummaryDto};
-use super::super::trajectories::{LineRequestDto, WaypointDto};
+use super::super::plan_dto::{SegmentSummaryDto, SequenceSummaryDto, WaypointDto};
+use super::super::sequence::SequenceRequestDto;
+use super::super::trajectories::LineRequestDto;
 
 /// How fast waypoints are sent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize, Serialize, ToSchema)]

@@ -44,7 +44,7 @@ use super::{AppState, SessionGuard};
 pub use messages::{
     CancelMessage, ClientMessage, Endpoint, Pace, PlanMessage, PlanRequest, Refusal, ServerMessage,
 };
-pub use plans::{Answer, Prepared, SequenceAnswer};
+pub use plans::{Answer, Prepared};
 pub use session::{Due, Planned, Planner, Session, Turn};
 
 /// Largest inbound message (bytes).

@@ -173,7 +173,7 @@ impl Session {
         Some(match s.pace {
             Pace::Immediate => Due::Now,
             Pace::Realtime => {
-                let t = if s.next < s.answer.waypoints() {
+                let t = if s.next < s.answer.len() {
                     s.answer.t(s.next)
                 } else {
                     s.answer.duration()
@@ -190,7 +190,7 @@ impl Session {
         let Some(s) = self.streaming.as_mut() else {
             return turn;
         };
-        let total = s.answer.waypoints();
+        let total = s.answer.len();
         if s.next < total {
             let batch = match s.pace {
                 Pace::Immediate => STREAM_BATCH,
@@ -242,7 +242,7 @@ impl Session {
                 "the server shut down before plan {:?} was sent whole: {} of its {} waypoints were sent",
                 s.id,
                 s.next,
-                s.answer.waypoints()
+                s.answer.len()
             ));
             turn.send.push(ServerMessage::error(Some(s.id), &e));
         }
@@ -364,8 +364,9 @@ mod tests {
 
     use serde_json::{Value, json};
 
+    use crate::api::answer::Planned as Plan;
+    use crate::api::plan_dto::{SummaryDto, WaypointDto};
     use crate::api::sequence::PreparedSequence;
-    use crate::api::stream::SequenceAnswer;
     use crate::api::trajectories;
     use crate::planning::{sample_sequence, time_sequence};
 
@@ -399,7 +400,7 @@ mod tests {
     fn run(prepared: Prepared) -> Planned {
         let cancel = AtomicBool::new(false);
         Ok(match prepared {
-            Prepared::Line(p) => Answer::Line(Box::new(trajectories::plan(*p, &cancel)?)),
+            Prepared::Line(p) => trajectories::plan(*p, &cancel)?,
             Prepared::Sequence(p) => {
                 let PreparedSequence {
                     robot,
@@ -408,12 +409,11 @@ mod tests {
                     warnings,
                 } = *p;
                 let timed = time_sequence(&robot, &request, &cancel)?;
-                Answer::Sequence(Box::new(SequenceAnswer {
-                    plan: sample_sequence(&robot, &timed, &cancel)?,
+                Answer::new(
+                    Plan::Sequence(sample_sequence(&robot, &timed, &cancel)?),
                     joint_names,
                     warnings,
-                    reservation: None,
-                }))
+                )
             }
         })
     }
@@ -756,7 +756,7 @@ mod tests {
         let Ok(answer) = run(*prepared) else {
             panic!("planned")
         };
-        let times: Vec<f64> = (0..answer.waypoints()).map(|k| answer.t(k)).collect();
+        let times: Vec<f64> = (0..answer.len()).map(|k| answer.t(k)).collect();
         let duration = answer.duration();
         s.on_planned(Ok(answer), t0);
         for t in times {
@@ -835,21 +835,20 @@ mod tests {
         let Planner::Start(prepared) = s.on_text(&plan("a", 3)).planner else {
             panic!("a starts")
         };
-        let Ok(Answer::Line(answer)) = run(*prepared) else {
+        let Ok(answer) = run(*prepared) else {
             panic!("a line")
         };
+        let Plan::Line { plan, .. } = &answer.planned else {
+            panic!("a line's plan")
+        };
         // The line's own DTOs, with the message's `type` and `id` before their members.
-        let waypoint = serde_json::to_string(&trajectories::WaypointDto::new(
-            &answer.plan.waypoint(1),
-            None,
-        ))
-        .unwrap();
-        let (summary, warnings) = trajectories::summary(answer.plan.head(), Vec::new());
-        let summary = serde_json::to_string(&summary).unwrap();
+        let waypoint = serde_json::to_string(&WaypointDto::new(&plan.waypoint(1), None)).unwrap();
+        let summary = serde_json::to_string(&SummaryDto::from(&plan.head().summary)).unwrap();
+        let warnings = crate::api::dto::warnings(plan.head().warnings.clone());
         // The LWA has no acceleration limits: the plan says so.
         let warnings =
             serde_json::to_string(&warnings.expect("the unbounded-acceleration warning")).unwrap();
-        s.on_planned(Ok(Answer::Line(answer)), Instant::now());
+        s.on_planned(Ok(answer), Instant::now());
         let sent: Vec<String> = drain(&mut s, Turn::new())
             .iter()
             .map(ServerMessage::to_json)
