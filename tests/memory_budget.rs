@@ -49,13 +49,15 @@ async fn a_plan_larger_than_the_whole_budget_is_a_permanent_422_too_large() {
         let detail = p["detail"].as_str().unwrap();
         assert!(detail.contains("memory budget of 16.0 MiB"), "{detail}");
     }
-    // A sequence whose samples can never fit is refused the same way, once its timing says
-    // how many there are.
+    // A sequence whose grids can never fit is refused the same way (its samples hold nothing:
+    // they are built as they are written out).
     let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let at = |x: f64| json!({"position": [x, -0.6, 0.3], "rotation": i});
-    let sequence = json!({"start": at(0.2), "segments": [{"type": "lin", "goal": at(-0.2)}],
-        "limits": {"joint_velocity": ([0.2; 7]), "joint_acceleration": ([0.5; 7])},
-        "sample_time": 0.0001});
+    let there_and_back: Vec<Value> = (0..12)
+        .map(|k| json!({"type": "lin", "goal": at(if k % 2 == 0 { -0.2 } else { 0.2 })}))
+        .collect();
+    let sequence = json!({"start": at(0.2), "segments": there_and_back,
+        "limits": {"joint_velocity": ([0.2; 7]), "joint_acceleration": ([0.5; 7])}});
     let (status, p) = post(&base, "/v1/trajectories/sequence", &sequence).await;
     assert_eq!((status, &p["code"]), (422, &json!("too_large")), "{p}");
     // A plan that fits is answered in full, and gives its bytes back.

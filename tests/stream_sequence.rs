@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 
 use futures_util::SinkExt;
 use serde_json::{Value, json};
-use swivel::api::budget::plan_bytes;
+use swivel::api::budget::{plan_bytes, sequence_streamed_bytes};
 use swivel::api::{AppState, Settings};
 use tokio_tungstenite::tungstenite::Message;
 
@@ -368,7 +368,7 @@ async fn realtime_waypoints_of_a_sequence_are_not_sent_before_their_time() {
 }
 
 #[tokio::test]
-async fn a_streamed_sequence_holds_its_samples_of_the_budget_until_done() {
+async fn a_streamed_sequence_holds_its_paths_of_the_budget_and_gives_them_back_as_it_sends() {
     let state = AppState::new(Settings::with_blocking_limit(2));
     let base = start_server_with(state.clone()).await;
     let mut ws = connect(&base).await;
@@ -381,19 +381,25 @@ async fn a_streamed_sequence_holds_its_samples_of_the_budget_until_done() {
     assert_eq!(started["type"], "started", "{started}");
     let n = started["waypoints"].as_u64().unwrap() as usize;
     assert!(n > 30_000, "{n}");
-    // Its samples' reservation, as REST's answer holds it until it is written out.
+    // Its timed paths' reservation (its samples are built as they are sent, never held
+    // together): two paths, the LIN down and the blended run.
+    let session = swivel::api::state::SESSION_BYTES;
     let held = state.memory_in_use();
-    assert!(held >= plan_bytes(n), "{held} bytes held for {n} waypoints");
+    assert!(
+        held > session + sequence_streamed_bytes(0) && held < plan_bytes(n / 10),
+        "{held} bytes held for {n} waypoints"
+    );
     for k in 0..n {
         let w = next(&mut ws).await;
         assert_eq!(w["index"], k);
         if k == n / 2 {
-            assert_eq!(state.memory_in_use(), held);
+            assert!(state.memory_in_use() <= held);
         }
     }
+    // Every path is given back once its samples are sent: what is left until `done` is the
+    // answer's own share and the open session's.
+    assert!(state.memory_in_use() <= session + sequence_streamed_bytes(0));
     assert_eq!(next(&mut ws).await["type"], "done");
-    // What is left is the open session's own share.
-    let session = swivel::api::state::SESSION_BYTES;
     let mut left = state.memory_in_use();
     for _ in 0..100 {
         if left == session {

@@ -9,7 +9,7 @@ use super::error::{ApiError, Problem};
 use super::plan_dto::{PlanJson, SegmentSummaryDto, SequenceSummaryDto, SummaryDto};
 use super::plan_error::plan_error;
 use crate::kinematics::{Configuration, IntervalSet};
-use crate::planning::{LazyPlan, PlanError, SequencePlan, Waypoint};
+use crate::planning::{LazyPlan, LazySequence, PlanError, Waypoint};
 
 /// What a plan is made of, by the planner that made it.
 #[derive(Debug)]
@@ -22,8 +22,8 @@ pub enum Planned {
         /// The band at each waypoint.
         bands: Option<Vec<IntervalSet>>,
     },
-    /// A sequence.
-    Sequence(SequencePlan),
+    /// A sequence: its samples built as they are sent.
+    Sequence(LazySequence),
 }
 
 /// A plan as the API answers it: the planner's plan, the robot's joint names and the warnings
@@ -65,7 +65,7 @@ impl Answer {
     pub fn len(&self) -> usize {
         match &self.planned {
             Planned::Line { plan, .. } => plan.len(),
-            Planned::Sequence(plan) => plan.waypoints.len(),
+            Planned::Sequence(plan) => plan.len(),
         }
     }
 
@@ -78,7 +78,7 @@ impl Answer {
     pub fn t(&self, k: usize) -> f64 {
         match &self.planned {
             Planned::Line { plan, .. } => plan.t(k),
-            Planned::Sequence(plan) => plan.waypoints[k].waypoint.t,
+            Planned::Sequence(plan) => plan.t(k),
         }
     }
 
@@ -86,7 +86,7 @@ impl Answer {
     pub fn duration(&self) -> f64 {
         match &self.planned {
             Planned::Line { plan, .. } => plan.head().duration,
-            Planned::Sequence(plan) => plan.duration,
+            Planned::Sequence(plan) => plan.head().duration,
         }
     }
 
@@ -94,7 +94,7 @@ impl Answer {
     pub fn configuration(&self) -> Configuration {
         match &self.planned {
             Planned::Line { plan, .. } => plan.head().configuration,
-            Planned::Sequence(plan) => plan.configuration,
+            Planned::Sequence(plan) => plan.head().configuration,
         }
     }
 
@@ -102,7 +102,7 @@ impl Answer {
     pub fn fraction(&self) -> f64 {
         match &self.planned {
             Planned::Line { plan, .. } => plan.head().fraction,
-            Planned::Sequence(plan) => plan.fraction,
+            Planned::Sequence(plan) => plan.head().fraction,
         }
     }
 
@@ -110,7 +110,7 @@ impl Answer {
     pub fn failure_code(&self) -> Option<&'static str> {
         match &self.planned {
             Planned::Line { plan, .. } => plan.head().failure.as_ref().map(PlanError::code),
-            Planned::Sequence(plan) => plan.failure.as_ref().map(|e| e.code()),
+            Planned::Sequence(plan) => plan.head().failure.as_ref().map(|e| e.code()),
         }
     }
 
@@ -119,7 +119,7 @@ impl Answer {
     pub fn failure(&self, at: &str) -> Option<Problem> {
         let error = match &self.planned {
             Planned::Line { plan, .. } => plan_error(plan.head().failure.as_ref()?),
-            Planned::Sequence(plan) => ApiError::from(plan.failure.clone()?),
+            Planned::Sequence(plan) => ApiError::from(plan.head().failure.clone()?),
         };
         Some(error.under(at).problem())
     }
@@ -131,16 +131,16 @@ impl Answer {
 
     /// Waypoint `k` (not yet sent), built.
     pub fn sample(&mut self, k: usize) -> Sample<'_> {
-        match &self.planned {
+        match &mut self.planned {
             Planned::Line { plan, bands } => Sample {
                 waypoint: plan.waypoint(k),
                 segment: None,
                 band: bands.as_ref().map(|b| &b[k]),
             },
             Planned::Sequence(plan) => {
-                let w = &plan.waypoints[k];
+                let w = plan.waypoint(k);
                 Sample {
-                    waypoint: w.waypoint.clone(),
+                    waypoint: w.waypoint,
                     segment: Some(w.segment),
                     band: None,
                 }
@@ -149,11 +149,11 @@ impl Answer {
     }
 
     /// The waypoints before `k` are sent: what they held is given back, with its share of the
-    /// memory budget (a line's seeds; a sequence's waypoints were built together and go
-    /// together).
+    /// memory budget (a line's seeds, a sequence's timed paths).
     pub fn sent_before(&mut self, k: usize) {
-        if let Planned::Line { plan, .. } = &mut self.planned {
-            plan.release_before(k);
+        match &mut self.planned {
+            Planned::Line { plan, .. } => plan.release_before(k),
+            Planned::Sequence(plan) => plan.release_before(k),
         }
         self.hold_for_streaming();
     }
@@ -165,24 +165,28 @@ impl Answer {
             Planned::Line { plan, bands } => {
                 budget::streamed_bytes(plan.held(), bands.as_ref().map_or(0, Vec::len))
             }
-            Planned::Sequence(_) => return,
+            Planned::Sequence(plan) => budget::sequence_streamed_bytes(plan.held_waypoints()),
         };
         if let Some(r) = self.reservation.as_mut() {
             r.shrink_to(bytes);
         }
     }
 
-    /// Its figures of merit.
+    /// Its figures of merit: a sequence's are folded over its waypoints as they are built, and
+    /// those not yet built are built for it (written out in order, they all are by now).
     pub fn summary(&mut self) -> SequenceSummaryDto {
-        match &self.planned {
+        match &mut self.planned {
             Planned::Line { plan, .. } => SequenceSummaryDto {
                 summary: SummaryDto::from(&plan.head().summary),
                 max_joint_jerk: None,
             },
-            Planned::Sequence(plan) => SequenceSummaryDto {
-                summary: SummaryDto::from(&plan.summary),
-                max_joint_jerk: plan.max_joint_jerk,
-            },
+            Planned::Sequence(plan) => {
+                let (summary, max_joint_jerk) = plan.summary();
+                SequenceSummaryDto {
+                    summary: SummaryDto::from(&summary),
+                    max_joint_jerk,
+                }
+            }
         }
     }
 
@@ -193,6 +197,7 @@ impl Answer {
         match &self.planned {
             Planned::Line { plan, .. } => out.extend(plan.head().warnings.iter().cloned()),
             Planned::Sequence(plan) => {
+                let plan = plan.head();
                 out.extend(plan.warnings.iter().cloned());
                 out.extend(plan.failure.as_ref().map(|e| {
                     format!(
@@ -209,22 +214,34 @@ impl Answer {
     pub fn segments(&self) -> Option<Vec<SegmentSummaryDto>> {
         match &self.planned {
             Planned::Line { .. } => None,
-            Planned::Sequence(plan) => {
-                Some(plan.segments.iter().map(SegmentSummaryDto::from).collect())
-            }
+            Planned::Sequence(plan) => Some(
+                plan.head()
+                    .segments
+                    .iter()
+                    .map(SegmentSummaryDto::from)
+                    .collect(),
+            ),
         }
     }
 
-    /// Its REST answer without the waypoints, its summary as far as its waypoints are built
-    /// (all of it once they all are): the members written before and after them.
-    pub fn json(&mut self) -> PlanJson {
+    /// Its REST answer without the waypoints: the members written before them (`summary`
+    /// false: its summary is then a placeholder, not written), or after them too (true: once
+    /// they all are written).
+    pub fn json(&mut self, summary: bool) -> PlanJson {
+        let summary = match (&self.planned, summary) {
+            (Planned::Sequence(plan), false) => SequenceSummaryDto {
+                summary: SummaryDto::from(&plan.head().summary),
+                max_joint_jerk: None,
+            },
+            _ => self.summary(),
+        };
         PlanJson {
             joint_names: self.joint_names.clone(),
             configuration: self.configuration().into(),
             duration: self.duration(),
             warnings: self.warnings(),
             waypoints: Vec::new(),
-            summary: self.summary(),
+            summary,
             segments: self.segments(),
             fraction: self.fraction(),
             failure: self.failure(""),

@@ -49,6 +49,15 @@ pub fn streamed_bytes(held: usize, bands: usize) -> usize {
     (1 << 20) + held.saturating_mul(SEED_BYTES) + bands.saturating_mul(size_of::<IntervalSet>())
 }
 
+/// Bytes a sequence's answer holds while its samples are built and written out, with
+/// `held_waypoints` line waypoints' worth of timed paths not yet released
+/// ([`crate::planning::LazySequence::held_waypoints`]): the paths, counted as [`plan_bytes`]
+/// counts a plan, its samples' layout (a few hundred bytes a segment) and the messages or the
+/// chunk being written, within its 2 MiB.
+pub fn sequence_streamed_bytes(held_waypoints: usize) -> usize {
+    plan_bytes(held_waypoints)
+}
+
 /// The budget and what is reserved of it.
 #[derive(Debug, Clone)]
 pub struct MemoryBudget {

@@ -144,8 +144,8 @@ pub fn respond(
 /// The plan's JSON: the [`super::plan_dto::PlanJson`] it would serialise to, byte for byte,
 /// its summary written after its waypoints are built.
 fn plan_body(mut answer: Answer) -> Body {
-    let (head, _) = streamed::around(&answer.json(), "waypoints");
-    let tail = |a: &mut Answer| streamed::around(&a.json(), "waypoints").1;
+    let (head, _) = streamed::around(&answer.json(false), "waypoints");
+    let tail = |a: &mut Answer| streamed::around(&a.json(true), "waypoints").1;
     streamed::body(answer, head, b",", write_waypoint, Box::new(tail))
 }
 

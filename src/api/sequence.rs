@@ -28,7 +28,7 @@ use super::trajectories::{ArmAngleDto, LineEnd, LineEndDto, strategy};
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
     ArcThrough, DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SequenceError,
-    SequenceRequest, StopMargin, Target, sample_sequence, time_sequence,
+    SequenceRequest, StopMargin, Target, lazy_sequence, time_sequence,
 };
 
 /// One segment of a sequence, by its `type`.
@@ -482,15 +482,16 @@ pub async fn plan_blocking(
         .blocking(move |cancel| time_sequence(&robot, &request, cancel))
         .await??;
     drop(grids);
-    // The timed paths' joint grids are held while they are sampled.
-    let samples = state
-        .reserve(budget::plan_bytes(timed.samples() + timed.held_waypoints()))
+    // The timed paths' joint grids are held while their samples are built and written out;
+    // the samples themselves are never held together.
+    let held = state
+        .reserve(budget::sequence_streamed_bytes(timed.held_waypoints()))
         .await?;
     let plan = state
-        .blocking(move |cancel| sample_sequence(&robot, &timed, cancel))
+        .blocking(move |cancel| lazy_sequence(&robot, timed, cancel))
         .await??;
     let mut answer = Answer::new(Planned::Sequence(plan), joint_names, warnings);
-    answer.reservation = Some(samples);
+    answer.reservation = Some(held);
     Ok(answer)
 }
 

@@ -71,9 +71,10 @@ pub use request::{
 };
 pub use sample::KEEP_SOLVERS;
 pub use sequence::{
-    DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
-    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, StopMargin,
-    Target, TimedSequence, plan_sequence, sample_sequence, time_sequence,
+    DEFAULT_SAMPLE_TIME, LazySequence, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment,
+    SegmentKind, SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint,
+    StopMargin, Target, TimedSequence, lazy_sequence, plan_sequence, sample_sequence,
+    time_sequence,
 };
 pub use time_law::TimeLaw;
 pub use topp::{

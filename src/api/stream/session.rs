@@ -368,7 +368,7 @@ mod tests {
     use crate::api::plan_dto::{SummaryDto, WaypointDto};
     use crate::api::sequence::PreparedSequence;
     use crate::api::trajectories;
-    use crate::planning::{sample_sequence, time_sequence};
+    use crate::planning::{lazy_sequence, time_sequence};
 
     fn x_line(waypoints: usize) -> Value {
         let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
@@ -410,7 +410,7 @@ mod tests {
                 } = *p;
                 let timed = time_sequence(&robot, &request, &cancel)?;
                 Answer::new(
-                    Plan::Sequence(sample_sequence(&robot, &timed, &cancel)?),
+                    Plan::Sequence(lazy_sequence(&robot, timed, &cancel)?),
                     joint_names,
                     warnings,
                 )

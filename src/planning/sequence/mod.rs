@@ -6,12 +6,14 @@
 //! a synchronised [`JointMove`]. A segment without a blend radius, or followed by a PTP, or
 //! the last, stops at its goal.
 //!
-//! Planning runs in two phases, so that a caller can bound the memory of the second by the
-//! sample count the first finds: [`time_sequence`] plans each segment's path on a grid and
-//! times it; [`sample_sequence`] samples the timed paths.
+//! Planning runs in two phases: [`time_sequence`] plans each segment's path on a grid and
+//! times it; [`lazy_sequence`] lays the timed paths out on their samples, which a
+//! [`LazySequence`] builds as they are asked for (an answer is written out, or streamed, as
+//! it is built, never held whole), or [`sample_sequence`] builds them all.
 
 mod goals;
 mod grid;
+mod lazy;
 mod sampling;
 mod timing;
 mod types;
@@ -19,7 +21,7 @@ mod types;
 use std::sync::atomic::AtomicBool;
 
 use crate::kinematics::Robot;
-pub use sampling::sample_sequence;
+pub use lazy::{LazySequence, lazy_sequence, sample_sequence};
 pub use timing::{TimedSequence, time_sequence};
 pub use types::{
     DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
@@ -64,5 +66,5 @@ pub fn plan_sequence(
     req: &SequenceRequest,
     cancel: &AtomicBool,
 ) -> Result<SequencePlan, SequenceError> {
-    sample_sequence(robot, &time_sequence(robot, req, cancel)?, cancel)
+    Ok(lazy_sequence(robot, time_sequence(robot, req, cancel)?, cancel)?.into_plan())
 }

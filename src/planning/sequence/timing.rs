@@ -107,8 +107,8 @@ impl TimedSequence {
     }
 
     /// How many line waypoints' worth of memory it holds: every path's joint grid and timing,
-    /// counted as in [`SequenceRequest::grid_waypoints`]; [`sample_sequence`] holds it besides
-    /// its samples.
+    /// counted as in [`SequenceRequest::grid_waypoints`]; a [`super::LazySequence`] holds it
+    /// (less what it has released) while its samples are built.
     pub fn held_waypoints(&self) -> usize {
         let paths = self
             .segments
