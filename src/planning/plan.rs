@@ -11,10 +11,10 @@ use super::rates::Rates;
 use super::request::{DurationPolicy, LineRequest};
 use super::sample::Samples;
 use super::time_law::TimeLaw;
-use super::trajectory::{JointPath, Summary, Waypoint, in_robot, long_travel, singularity_measure};
+use super::trajectory::{Counted, Figures, JointPath, Summary, Waypoint, in_robot, long_travel};
 use crate::kinematics::{
-    Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints, LIMIT_TOLERANCE, Pose,
-    Robot, SrsRobot, feasible_intervals, flange_pose, wrap_to_circle,
+    Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints, Pose, Robot, SrsRobot,
+    feasible_intervals, flange_pose,
 };
 
 /// Relative slack on the stretched duration, so the speeds at it are within the limits after
@@ -448,19 +448,6 @@ impl TauRates {
     }
 }
 
-impl Summary {
-    /// Count velocities and accelerations into the maxima.
-    fn take_rates(&mut self, velocity: &Joints, acceleration: &Joints) {
-        for j in 0..7 {
-            let v = &mut self.max_joint_velocity[j];
-            *v = v.max(velocity[j].abs());
-            if let Some(a) = self.max_joint_acceleration.as_mut() {
-                a[j] = a[j].max(acceleration[j].abs());
-            }
-        }
-    }
-}
-
 fn tau_rates(law: TimeLaw, tau: f64, r: &Rates) -> TauRates {
     let (rate, accel) = (law.rate(tau), law.acceleration(tau));
     TauRates {
@@ -529,12 +516,6 @@ impl Finished<'_> {
         } = self;
         let q = &joints.q;
         let n = q.len();
-        let mut step = [0.0f64; 7];
-        for k in 1..n {
-            for j in 0..7 {
-                step[j] = step[j].max((q[k][j] - q[k - 1][j]).abs());
-            }
-        }
         // In normalised time, at the waypoints and the checked times: made when used, not kept.
         let tau = |k: usize| tau_rates(req.time_law, part.tau(k), &rates[k]);
         let between = || {
@@ -572,20 +553,33 @@ impl Finished<'_> {
             None => 1.0,
         };
         let limits = robot.limits();
-        let mut summary = Summary {
+        let mut figures = Figures::new(req.time_law.starts_at_rest());
+        // Too few waypoints to see the fastest instant: the maxima include the checked times.
+        for r in between() {
+            let (velocity, acceleration) = r.over(duration);
+            figures.take_rates(&velocity, &acceleration);
+        }
+        let mut elbows = Vec::with_capacity(n);
+        for (k, sample) in samples.iter().enumerate() {
+            let (qk, psi) = (q[k], joints.psi[k]);
+            let (velocity, acceleration) = tau(k).over(duration);
+            figures.take(&Counted {
+                joints: &qk,
+                margin: limits.min_margin(&qk),
+                model: &qk,
+                arm_angle: psi,
+                pose: None,
+                velocities: &velocity,
+                accelerations: &acceleration,
+                error: flange_pose(robot, &qk).distance(&sample.pose),
+            });
+            elbows.push(sample.ik.elbow(psi));
+        }
+        // The line's length and rotation are its path's own, not its waypoints' chords.
+        let summary = Summary {
             path_length: path.length(),
             rotation_angle: path.rotation_angle(),
-            max_position_error: 0.0,
-            max_orientation_error: 0.0,
-            max_joint_step: step.iter().copied().fold(0.0, f64::max),
-            max_arm_angle_step: 0.0,
-            min_limit_margin: f64::INFINITY,
-            min_singularity_measure: f64::INFINITY,
-            max_joint_velocity: [0.0; 7],
-            max_joint_acceleration: req.time_law.starts_at_rest().then_some([0.0; 7]),
-            joint_travel: std::array::from_fn(|j| {
-                q.windows(2).map(|w| (w[1][j] - w[0][j]).abs()).sum()
-            }),
+            ..figures.summary()
         };
         // Against the goal pose's joints nearest the start, in any configuration: the joints a
         // move in joint space would take.
@@ -600,12 +594,6 @@ impl Finished<'_> {
             .min_by(|a, b| a.distance.total_cmp(&b.distance))
             .map_or(q[n - 1], |n| n.joints);
         warnings.extend(long_travel(&summary.joint_travel, &q[0], &nearest));
-        let mut elbows = Vec::with_capacity(n);
-        // Too few waypoints to see the fastest instant: the maxima include the checked times.
-        for r in between() {
-            let (velocity, acceleration) = r.over(duration);
-            summary.take_rates(&velocity, &acceleration);
-        }
         if req.time_law.starts_at_rest() && req.speed.acceleration.is_none() {
             warnings.push(
                 "no joint acceleration limit bounds this plan: its accelerations are the time \
@@ -621,29 +609,6 @@ impl Finished<'_> {
                  quintic to start and stop at rest)"
                     .to_string(),
             );
-        }
-        for (k, sample) in samples.iter().enumerate() {
-            let (qk, psi) = (q[k], joints.psi[k]);
-            let (velocity, acceleration) = tau(k).over(duration);
-            summary.take_rates(&velocity, &acceleration);
-            let (dp, dr) = flange_pose(robot, &qk).distance(&sample.pose);
-            summary.max_position_error = summary.max_position_error.max(dp);
-            summary.max_orientation_error = summary.max_orientation_error.max(dr);
-            summary.min_limit_margin = summary.min_limit_margin.min(limits.min_margin(&qk));
-            summary.min_singularity_measure = summary
-                .min_singularity_measure
-                .min(singularity_measure(&qk).min(qk[3].sin().abs()));
-            if k > 0 {
-                summary.max_arm_angle_step = summary
-                    .max_arm_angle_step
-                    .max(wrap_to_circle(psi - joints.psi[k - 1]).abs());
-            }
-            elbows.push(sample.ik.elbow(psi));
-        }
-        // A joint at its limit to rounding (a fraction of 0 or 1 puts the arm angle on the band's
-        // edge) is within the limits: its margin is 0, not -1e-16.
-        if summary.min_limit_margin > -LIMIT_TOLERANCE {
-            summary.min_limit_margin = summary.min_limit_margin.max(0.0);
         }
         Ok(LazyPlan {
             head: Plan {

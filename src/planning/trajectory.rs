@@ -1,10 +1,12 @@
 //! The vocabulary every plan shares, line or sequence: a waypoint, the figures of merit of a
-//! plan, a joint path along waypoints, the singularity measure, and a waypoint in a robot's
-//! terms.
+//! plan and the one fold that computes them sample by sample, a joint path along waypoints,
+//! the singularity measure, and a waypoint in a robot's terms.
 
 use nalgebra::Vector3;
 
-use crate::kinematics::{J2, J6, JointLimits, Joints, Pose, Robot};
+use crate::kinematics::{
+    J2, J4, J6, JointLimits, Joints, LIMIT_TOLERANCE, Pose, Robot, rotation_angle, wrap_to_circle,
+};
 
 /// One waypoint of a plan.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,6 +63,114 @@ pub struct Summary {
     pub max_joint_acceleration: Option<Joints>,
     /// Each joint's travel along the plan: the sum of |q(k+1) - q(k)| over its waypoints (rad).
     pub joint_travel: Joints,
+}
+
+/// One sample as the figures of merit count it.
+pub(crate) struct Counted<'a> {
+    /// The joints whose steps, travel and limit margin count.
+    pub joints: &'a Joints,
+    /// Their limit margin ([`JointLimits::min_margin`] of the limits they are in).
+    pub margin: f64,
+    /// The DH model's joints, whose singularity measure counts.
+    pub model: &'a Joints,
+    /// The arm angle (rad).
+    pub arm_angle: f64,
+    /// The planned pose, whose steps make the path's length and rotation (None where they
+    /// are known otherwise: a line's).
+    pub pose: Option<&'a Pose>,
+    /// dq/dt and d2q/dt2.
+    pub velocities: &'a Joints,
+    /// d2q/dt2.
+    pub accelerations: &'a Joints,
+    /// The distance (position, orientation) of the joints' pose from the planned one.
+    pub error: (f64, f64),
+}
+
+/// The figures of merit of a plan, folded over its samples in order: what a [`Summary`] says
+/// of any plan, line or sequence, computed in one place.
+#[derive(Debug, Clone)]
+pub(crate) struct Figures {
+    summary: Summary,
+    /// The last sample's joints, arm angle and pose.
+    before: Option<(Joints, f64, Option<Pose>)>,
+}
+
+impl Figures {
+    /// No sample counted yet; the accelerations' maxima are kept if `accelerations` (not
+    /// under a law whose velocity steps are unbounded accelerations).
+    pub(crate) fn new(accelerations: bool) -> Self {
+        Figures {
+            summary: Summary {
+                path_length: 0.0,
+                rotation_angle: 0.0,
+                max_position_error: 0.0,
+                max_orientation_error: 0.0,
+                max_joint_step: 0.0,
+                max_arm_angle_step: 0.0,
+                min_limit_margin: f64::INFINITY,
+                min_singularity_measure: f64::INFINITY,
+                max_joint_velocity: [0.0; 7],
+                max_joint_acceleration: accelerations.then_some([0.0; 7]),
+                joint_travel: [0.0; 7],
+            },
+            before: None,
+        }
+    }
+
+    /// Count velocities and accelerations into the maxima (a sample's, or those at a time
+    /// between samples).
+    pub(crate) fn take_rates(&mut self, velocity: &Joints, acceleration: &Joints) {
+        let out = &mut self.summary;
+        for j in 0..7 {
+            let v = &mut out.max_joint_velocity[j];
+            *v = v.max(velocity[j].abs());
+            if let Some(a) = out.max_joint_acceleration.as_mut() {
+                a[j] = a[j].max(acceleration[j].abs());
+            }
+        }
+    }
+
+    /// Count a distance (position, orientation) of a pose from the planned one.
+    pub(crate) fn take_error(&mut self, error: (f64, f64)) {
+        let out = &mut self.summary;
+        out.max_position_error = out.max_position_error.max(error.0);
+        out.max_orientation_error = out.max_orientation_error.max(error.1);
+    }
+
+    /// Count the next sample.
+    pub(crate) fn take(&mut self, c: &Counted) {
+        self.take_error(c.error);
+        let out = &mut self.summary;
+        if let Some((joints, arm_angle, pose)) = &self.before {
+            if let (Some(a), Some(b)) = (pose, c.pose) {
+                out.path_length += (b.position - a.position).norm();
+                out.rotation_angle += rotation_angle(&(a.rotation.transpose() * b.rotation));
+            }
+            for (j, (a, b)) in c.joints.iter().zip(joints).enumerate() {
+                out.max_joint_step = out.max_joint_step.max((a - b).abs());
+                out.joint_travel[j] += (a - b).abs();
+            }
+            out.max_arm_angle_step = out
+                .max_arm_angle_step
+                .max(wrap_to_circle(c.arm_angle - arm_angle).abs());
+        }
+        out.min_limit_margin = out.min_limit_margin.min(c.margin);
+        out.min_singularity_measure = out
+            .min_singularity_measure
+            .min(singularity_measure(c.model).min(c.model[J4].sin().abs()));
+        self.take_rates(c.velocities, c.accelerations);
+        self.before = Some((*c.joints, c.arm_angle, c.pose.copied()));
+    }
+
+    /// The figures so far: a joint at its limit to rounding is within it (a fraction of 0 or
+    /// 1 puts the arm angle on the band's edge), its margin 0, not -1e-16.
+    pub(crate) fn summary(&self) -> Summary {
+        let mut out = self.summary.clone();
+        if out.min_limit_margin > -LIMIT_TOLERANCE {
+            out.min_limit_margin = out.min_limit_margin.max(0.0);
+        }
+        out
+    }
 }
 
 /// How many times the straight distance between its ends a joint may travel before a plan

@@ -3,7 +3,7 @@
 //! what an answer written out as it is built, or a stream, holds. Its figures of merit are
 //! folded over its samples as they are built.
 
-use super::super::trajectory::{Summary, Waypoint, singularity_measure};
+use super::super::trajectory::{Counted, Figures, Summary, Waypoint};
 use std::sync::atomic::AtomicBool;
 
 use super::sampling::{Piece, SampleLimits, Source, fit_path, joint_waypoint};
@@ -11,7 +11,7 @@ use super::timing::{LegSpan, Timed, TimedSequence};
 use super::types::{
     Blend, GRID, SegmentSummary, SequenceError, SequencePlan, SequenceWaypoint, check, steps,
 };
-use crate::kinematics::{Joints, LIMIT_TOLERANCE, Robot, rotation_angle, wrap_to_circle};
+use crate::kinematics::{Joints, Robot};
 
 /// A planned sequence whose samples are built when asked for: its duration, segments,
 /// configuration, fraction, failure and warnings are known, its samples are made from the
@@ -35,84 +35,35 @@ pub struct LazySequence {
 struct Fold {
     /// The next sample to count.
     next: usize,
-    /// The last sample counted.
-    before: Option<Waypoint>,
-    summary: Summary,
-    max_acceleration: Joints,
+    figures: Figures,
+    /// The last sample's accelerations.
+    before: Option<Joints>,
     /// Under a jerk limit: the largest change of acceleration over `dt`, per joint.
     jerk: Option<Joints>,
     dt: f64,
 }
 
-/// A summary before any sample is counted.
-pub(super) fn empty_summary() -> Summary {
-    Summary {
-        path_length: 0.0,
-        rotation_angle: 0.0,
-        max_position_error: 0.0,
-        max_orientation_error: 0.0,
-        max_joint_step: 0.0,
-        max_arm_angle_step: 0.0,
-        min_limit_margin: f64::INFINITY,
-        min_singularity_measure: f64::INFINITY,
-        max_joint_velocity: [0.0; 7],
-        max_joint_acceleration: Some([0.0; 7]),
-        joint_travel: [0.0; 7],
-    }
-}
-
 impl Fold {
-    /// Count a distance (position, orientation) of a sample from its planned pose.
-    fn take_error(&mut self, error: (f64, f64)) {
-        let out = &mut self.summary;
-        out.max_position_error = out.max_position_error.max(error.0);
-        out.max_orientation_error = out.max_orientation_error.max(error.1);
-    }
-
-    /// Count sample `w`, at `error` (position, orientation) from its planned pose.
+    /// Count sample `w` of `robot`, at `error` (position, orientation) from its planned pose.
     fn take(&mut self, robot: &Robot, w: &Waypoint, error: (f64, f64)) {
-        self.take_error(error);
-        let out = &mut self.summary;
-        let q = &w.joints;
-        if let Some(before) = &self.before {
-            out.path_length += (w.pose.position - before.pose.position).norm();
-            out.rotation_angle +=
-                rotation_angle(&(before.pose.rotation.transpose() * w.pose.rotation));
-            for (j, (a, b)) in q.iter().zip(&before.joints).enumerate() {
-                out.max_joint_step = out.max_joint_step.max((a - b).abs());
-                out.joint_travel[j] += (a - b).abs();
-            }
-            out.max_arm_angle_step = out
-                .max_arm_angle_step
-                .max(wrap_to_circle(w.arm_angle - before.arm_angle).abs());
-            if let Some(most) = self.jerk.as_mut() {
-                for (j, m) in most.iter_mut().enumerate() {
-                    *m = m.max((w.accelerations[j] - before.accelerations[j]).abs() / self.dt);
-                }
+        if let (Some(most), Some(before)) = (self.jerk.as_mut(), &self.before) {
+            for (j, m) in most.iter_mut().enumerate() {
+                *m = m.max((w.accelerations[j] - before[j]).abs() / self.dt);
             }
         }
-        out.min_limit_margin = out.min_limit_margin.min(robot.limits().min_margin(q));
-        let model = robot.to_model_joints(q);
-        out.min_singularity_measure = out
-            .min_singularity_measure
-            .min(singularity_measure(&model).min(model[3].sin().abs()));
-        for (j, most) in self.max_acceleration.iter_mut().enumerate() {
-            out.max_joint_velocity[j] = out.max_joint_velocity[j].max(w.velocities[j].abs());
-            *most = most.max(w.accelerations[j].abs());
-        }
-        self.before = Some(w.clone());
+        let model = robot.to_model_joints(&w.joints);
+        self.figures.take(&Counted {
+            joints: &w.joints,
+            margin: robot.limits().min_margin(&w.joints),
+            model: &model,
+            arm_angle: w.arm_angle,
+            pose: Some(&w.pose),
+            velocities: &w.velocities,
+            accelerations: &w.accelerations,
+            error,
+        });
+        self.before = Some(w.accelerations);
         self.next += 1;
-    }
-
-    /// The summary of the samples counted.
-    fn summary(&self) -> Summary {
-        let mut out = self.summary.clone();
-        out.max_joint_acceleration = Some(self.max_acceleration);
-        // A joint at its limit to rounding is within it.
-        if out.min_limit_margin > -LIMIT_TOLERANCE {
-            out.min_limit_margin = out.min_limit_margin.max(0.0);
-        }
-        out
     }
 }
 
@@ -126,9 +77,8 @@ impl LazySequence {
     ) -> Self {
         let fold = Fold {
             next: 0,
+            figures: Figures::new(true),
             before: None,
-            summary: empty_summary(),
-            max_acceleration: [0.0; 7],
             jerk: head.max_joint_jerk,
             dt,
         };
@@ -234,7 +184,7 @@ impl LazySequence {
             (k == self.fold.next && piece.skip == 1 && local == 1).then(|| self.build(piece, 0).1);
         if k == self.fold.next {
             if let Some(error) = skipped {
-                self.fold.take_error(error);
+                self.fold.figures.take_error(error);
             }
             self.fold.take(&self.robot, &sample.waypoint, error);
         }
@@ -258,7 +208,7 @@ impl LazySequence {
         while self.fold.next < self.len {
             self.waypoint(self.fold.next);
         }
-        (self.fold.summary(), self.fold.jerk)
+        (self.fold.figures.summary(), self.fold.jerk)
     }
 
     /// The plan with all its samples built (none released).
@@ -421,7 +371,7 @@ pub fn lazy_sequence(
             duration: start_time,
             waypoints: Vec::new(),
             segments,
-            summary: empty_summary(),
+            summary: Figures::new(true).summary(),
             configuration,
             max_joint_jerk: jerk.map(|_| [0.0; 7]),
             fraction,
