@@ -365,7 +365,7 @@ pub fn lazy_sequence(
     }
     let configuration = segments[segments.len() - 1].configuration;
     Ok(LazySequence::new(
-        robot.clone(),
+        *robot,
         pieces,
         SequencePlan {
             duration: start_time,
