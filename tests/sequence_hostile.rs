@@ -121,30 +121,37 @@ async fn hostile_numbers_are_refused_not_crashed_on() {
 }
 
 #[tokio::test]
-async fn a_sequence_whose_samples_exceed_the_budget_is_a_422_too_large() {
+async fn a_sequence_is_answered_within_a_budget_its_samples_would_exceed_but_not_its_paths() {
     let state = AppState::new(Settings {
         memory_budget: 16 << 20,
         blocking_queue: 1,
         ..Settings::with_blocking_limit(2)
     });
     let base = start_server_with(state.clone()).await;
-    // A slow PTP: about 8 s at 0.1 ms, 80 000 samples (about 160 MiB budgeted).
-    let body = |sample_time: f64| {
-        json!({
-            "start": {"joints": HOME},
-            "segments": [{"type": "ptp", "goal": {"joints": [1.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1]}}],
-            "limits": {"joint_velocity": [0.125, 0.125, 0.125, 0.125, 0.125, 0.125, 0.125],
-                       "joint_acceleration": [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]},
-            "sample_time": sample_time,
-        })
-    };
-    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body(0.0001)).await;
-    assert_eq!(status, 422, "{problem}");
-    assert_eq!(problem["type"], "urn:swivel:problem:too-large");
-    // The same at 10 ms fits, and gives its bytes back once delivered.
-    let (status, plan) = post(&base, "/v1/trajectories/sequence", &body(0.01)).await;
-    assert_eq!(status, 200, "{plan}");
-    assert!(plan["waypoints"].as_array().unwrap().len() > 800);
+    // A slow PTP: about 8 s at 0.1 ms, 81 251 samples (160 MiB at the 2 KiB a waypoint a plan
+    // built whole is budgeted): its samples are built as they are written out, never held
+    // together, so it is answered whole, and gives its bytes back once delivered.
+    let body = json!({
+        "start": {"joints": HOME},
+        "segments": [{"type": "ptp", "goal": {"joints": [1.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1]}}],
+        "limits": {"joint_velocity": [0.125, 0.125, 0.125, 0.125, 0.125, 0.125, 0.125],
+                   "joint_acceleration": [1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0]},
+        "sample_time": 0.0001,
+    });
+    let (status, plan) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 200);
+    assert_eq!(plan["waypoints"].as_array().unwrap().len(), 81_251);
     tokio::time::sleep(std::time::Duration::from_millis(100)).await;
     assert_eq!(state.memory_in_use(), 0);
+    // Twelve LINs' grids (601 points each, 2 KiB a point) do not fit: the 422 `too_large`.
+    let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    let at = |x: f64| json!({"position": [x, -0.6, 0.3], "rotation": i});
+    let there_and_back: Vec<Value> = (0..12)
+        .map(|k| json!({"type": "lin", "goal": at(if k % 2 == 0 { -0.2 } else { 0.2 })}))
+        .collect();
+    let body = json!({"start": at(0.2), "segments": there_and_back,
+        "limits": {"joint_velocity": ([0.2; 7]), "joint_acceleration": ([0.5; 7])}});
+    let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
+    assert_eq!(status, 422, "{problem}");
+    assert_eq!(problem["type"], "urn:swivel:problem:too-large");
 }
