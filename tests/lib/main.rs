@@ -13,5 +13,6 @@ mod planning;
 mod properties;
 mod ptp_choice;
 mod sequence_blend;
+mod sequence_lazy;
 mod sequence_planning;
 mod stop_margin;
