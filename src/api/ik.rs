@@ -11,14 +11,13 @@ use utoipa::ToSchema;
 use super::AppState;
 use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::{
-    ConfigurationDto, LimitViolationDto, ReasonDto, batch, check_arm_angle, configurations,
-    violations, warnings,
+    ConfigurationDto, ReasonDto, batch, check_arm_angle, configurations, violations, warnings,
 };
 use super::error::{ApiError, ApiJson, Problem};
-use super::ik_json::Written;
+use super::ik_json::{IkBatchResponse, IkResponse, IkSolution, ResidualDto, Written};
 use super::pose::PoseIn;
 use super::robot::RobotDto;
-use super::schemas::{arm_angle_schema, joints_schema, optional_joints_schema};
+use super::schemas::{arm_angle_schema, optional_joints_schema};
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, NoSolution, Pose, Robot};
 
 /// One inverse-kinematics query.
@@ -81,56 +80,6 @@ pub struct IkBatchRequest {
     pub items: Vec<IkItem>,
     /// The robot (default: the LWA).
     pub robot: Option<RobotDto>,
-}
-
-/// Forward-kinematics check of a solution.
-#[derive(Debug, Clone, Copy, Serialize, Deserialize, ToSchema)]
-pub struct ResidualDto {
-    /// |fk(q).position - pose.position| (m).
-    pub position: f64,
-    /// Angle of fk(q).rotation^T pose.rotation (rad).
-    pub orientation: f64,
-}
-
-/// One solution.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct IkSolution {
-    /// Its configuration.
-    pub configuration: ConfigurationDto,
-    /// The arm angle it was computed at.
-    pub arm_angle: f64,
-    /// q1..q7 (rad), each in (-pi, pi].
-    #[schema(schema_with = joints_schema)]
-    pub joints: Joints,
-    /// Whether every joint is within its limits.
-    pub within_limits: bool,
-    /// The joints outside their limits.
-    pub limit_violations: Vec<LimitViolationDto>,
-    /// Forward-kinematics residual.
-    pub residual: ResidualDto,
-    /// With a `seed`: the largest joint distance to it (rad, each difference wrapped).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub distance: Option<f64>,
-}
-
-/// The solutions of one query.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct IkResponse {
-    /// The solutions, in configuration order +++, ++-, +-+, +--, -++, -+-, --+, ---.
-    pub solutions: Vec<IkSolution>,
-    /// Why `solutions` is empty.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub reason: Option<ReasonDto>,
-    /// What was changed in the input (a projected rotation, a normalised quaternion).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub warnings: Option<Vec<String>>,
-}
-
-/// The solutions of many queries.
-#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
-pub struct IkBatchResponse {
-    /// One response per item, in order.
-    pub results: Vec<IkResponse>,
 }
 
 fn solution(robot: &Robot, pose: &Pose, c: Configuration, psi: f64, q: Joints) -> IkSolution {

@@ -2,15 +2,69 @@
 //! derives write (the tests below hold the two equal), without serde_json's work per token
 //! (every key escaped, every bracket and comma its own write), which was most of the cost of
 //! writing a `/v1/ik` answer. The numbers are written by serde_json's own formatter, and the
-//! rare string members (a reason, warnings) by serde_json itself.
+//! rare string members (a reason, warnings) by serde_json itself. The answers' types are here
+//! too, with the derives the OpenAPI document and the tests read.
 
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
+use serde::{Deserialize, Serialize};
 use serde_json::ser::{CompactFormatter, Formatter};
+use utoipa::ToSchema;
 
 use super::ApiError;
-use super::dto::{ConfigurationDto, LimitViolationDto};
-use super::ik::{IkBatchResponse, IkResponse, IkSolution};
+use super::dto::{ConfigurationDto, LimitViolationDto, ReasonDto};
+use super::schemas::joints_schema;
+use crate::kinematics::Joints;
+
+/// Forward-kinematics check of a solution.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, ToSchema)]
+pub struct ResidualDto {
+    /// |fk(q).position - pose.position| (m).
+    pub position: f64,
+    /// Angle of fk(q).rotation^T pose.rotation (rad).
+    pub orientation: f64,
+}
+
+/// One solution.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct IkSolution {
+    /// Its configuration.
+    pub configuration: ConfigurationDto,
+    /// The arm angle it was computed at.
+    pub arm_angle: f64,
+    /// q1..q7 (rad), each in (-pi, pi].
+    #[schema(schema_with = joints_schema)]
+    pub joints: Joints,
+    /// Whether every joint is within its limits.
+    pub within_limits: bool,
+    /// The joints outside their limits.
+    pub limit_violations: Vec<LimitViolationDto>,
+    /// Forward-kinematics residual.
+    pub residual: ResidualDto,
+    /// With a `seed`: the largest joint distance to it (rad, each difference wrapped).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distance: Option<f64>,
+}
+
+/// The solutions of one query.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct IkResponse {
+    /// The solutions, in configuration order +++, ++-, +-+, +--, -++, -+-, --+, ---.
+    pub solutions: Vec<IkSolution>,
+    /// Why `solutions` is empty.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<ReasonDto>,
+    /// What was changed in the input (a projected rotation, a normalised quaternion).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub warnings: Option<Vec<String>>,
+}
+
+/// The solutions of many queries.
+#[derive(Debug, Clone, Serialize, Deserialize, ToSchema)]
+pub struct IkBatchResponse {
+    /// One response per item, in order.
+    pub results: Vec<IkResponse>,
+}
 
 /// Bytes reserved for an answer up front: one query's answer fits (eight solutions are about
 /// 2.7 KB), so its buffer is not regrown.
