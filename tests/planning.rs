@@ -382,6 +382,19 @@ mod random_lines {
                 Err(PlanError::BandClosed { s, .. }) => {
                     prop_assert!(common::no_band_crosses(&robot, &req, s), "a configuration crosses s = {}", s);
                 }
+                // Drawn within table 5.1's limits, a start can break table 5.2's: no arm angle
+                // of its pose, densely sampled, is within them in any configuration.
+                Err(PlanError::StartInfeasible(why)) => {
+                    let ik = ArmAngleIk::new(&robot, &a).unwrap();
+                    let none = Configuration::ALL.iter().all(|&c| {
+                        (0..=20_000).all(|i| {
+                            let psi = -std::f64::consts::PI + std::f64::consts::TAU * i as f64 / 20_000.0;
+                            !common::within(robot.limits(), &ik.solve(psi, c))
+                        })
+                    });
+                    prop_assert!(none, "{}", why);
+                    prop_assert!(!why.joints.is_empty());
+                }
                 // Seeded poses can sit exactly on a shoulder or wrist singularity (q2 = 0 or
                 // q6 = 0 at the pose's own arm angle), where the solver's convention for the
                 // free joint differs from the path's limit: a real jump of the joint vector.

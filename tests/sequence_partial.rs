@@ -229,9 +229,11 @@ fn what_has_nothing_before_it_and_invalid_requests_stay_errors() {
         configuration: None,
     };
     req.segments[1] = lin(moved(&pick, 0.0, 0.1, -0.12), None);
-    assert!(
-        matches!(plan(&req), Err(SequenceError::Invalid { ref what, .. }) if what == "segments/2/goal/joints")
-    );
+    assert!(matches!(
+        plan(&req),
+        Err(SequenceError::Segment { segment: 2, error: PlanError::GoalInfeasible(ref why) })
+            if why.member.as_deref() == Some("segments/2/goal/joints")
+    ));
     // A whole plan under allow_partial is the plan without it.
     let mut whole = out_of_reach(true);
     whole.segments[1] = lin(moved(&pick, 0.1, 0.0, -0.12), None);

@@ -367,14 +367,21 @@ fn failures_name_their_segment() {
         }
         other => panic!("{other:?}"),
     }
-    // Goal joints outside the limits point at themselves.
+    // Goal joints outside the limits are the segment's infeasible goal, and point at
+    // themselves.
     let mut req = pick_and_place(0.004);
     req.segments[2] = Segment::Ptp {
         goal: Target::Joints([0.0, 0.0, 0.0, 9.0, 0.0, 0.0, 0.0]),
         configuration: None,
     };
     match plan(&req) {
-        Err(SequenceError::Invalid { what, .. }) => assert_eq!(what, "segments/2/goal/joints"),
+        Err(SequenceError::Segment {
+            segment: 2,
+            error: PlanError::GoalInfeasible(why),
+        }) => {
+            assert_eq!(why.member.as_deref(), Some("segments/2/goal/joints"));
+            assert_eq!(why.joints, vec![4]);
+        }
         other => panic!("{other:?}"),
     }
     let req = pick_and_place(0.0);

@@ -124,6 +124,28 @@ pub(crate) fn plan_error(e: &PlanError) -> ApiError {
             ext.insert(key(second_what), json!(ConfigurationDto::from(*second)));
             "The given joints are in different configurations"
         }
+        PlanError::StartInfeasible(end) | PlanError::GoalInfeasible(end) => {
+            ext.insert("blocking_joints".into(), json!(end.joints));
+            ext.insert("blocking_constraints".into(), json!(end.constraints));
+            if let Some(c) = end.configuration {
+                ext.insert("configuration".into(), json!(ConfigurationDto::from(c)));
+            }
+            // Located like a 422 `invalid` where joints were given: the member's pointer, in
+            // `errors` too.
+            if let Some(member) = &end.member {
+                let pointer = format!("/{member}");
+                ext.insert(
+                    "errors".into(),
+                    json!([{"pointer": pointer, "message": end.why}]),
+                );
+                ext.insert("pointer".into(), json!(pointer));
+            }
+            if matches!(e, PlanError::StartInfeasible(_)) {
+                "The start breaks a joint limit or an elbow constraint"
+            } else {
+                "The goal breaks a joint limit or an elbow constraint"
+            }
+        }
         PlanError::Cancelled => return ApiError::Internal("planning cancelled".into()),
     };
     ApiError::Unprocessable {

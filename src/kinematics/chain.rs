@@ -20,6 +20,7 @@ use super::angle::wrap_angle;
 use super::error::{KinematicsError, finite};
 use super::mounted::{JointMap, Robot};
 use super::pose::Pose;
+use super::readable::Readable;
 use super::robot::{JointLimits, Joints, LinkLengths, Sign};
 
 /// How far apart (m) two axes may pass and still meet, and how far from a right angle (as a
@@ -138,7 +139,9 @@ pub enum ChainError {
     /// A joint whose position limits no robot takes: not finite, or the lower not below the
     /// upper (a `<limit>` with neither, read as zeros, is one).
     #[error(
-        "joint {joint}'s limits [{lower}, {upper}] rad are refused: both finite, the lower below the upper"
+        "joint {joint}'s limits [{}, {}] rad are refused: both finite, the lower below the upper",
+        Readable(*.lower),
+        Readable(*.upper)
     )]
     Limits {
         /// The joint's name.

@@ -2,6 +2,8 @@
 
 use thiserror::Error;
 
+use super::readable::Readable;
+
 /// Invalid input to the kinematics library. Unreachable poses are *not* errors (they are
 /// answers with a reason); only input that cannot describe a robot, pose or joint vector is.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -74,7 +76,7 @@ pub enum KinematicsError {
         tolerance: f64,
     },
     /// A quaternion whose norm is too far from 1.
-    #[error("quaternion norm is {norm}, more than {tolerance:.0e} away from 1")]
+    #[error("quaternion norm is {}, more than {tolerance:.0e} away from 1", Readable(*.norm))]
     NotAUnitQuaternion {
         /// Its norm.
         norm: f64,

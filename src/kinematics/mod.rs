@@ -14,6 +14,7 @@ mod models;
 mod mounted;
 mod nearest;
 mod pose;
+mod readable;
 mod reference;
 mod robot;
 mod symmetry;
@@ -49,6 +50,7 @@ pub use pose::{
     CheckedPose, Pose, QUATERNION_NORM_TOLERANCE, ROTATION_PROJECT_TOLERANCE,
     ROTATION_REFUSE_TOLERANCE, rotation_angle,
 };
+pub use readable::Readable;
 pub use reference::{OutOfReach, REACH_TOLERANCE};
 pub use robot::{
     Configuration, J1, J2, J3, J4, J5, J6, J7, JointLimits, Joints, LIMIT_TOLERANCE,

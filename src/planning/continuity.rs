@@ -172,6 +172,18 @@ pub(crate) fn find_jump(
             _ => DOUBLED * largest + DEEPER_TOLERANCE,
         };
         first = false;
+        // A piece over the bound whose steps shrink as a square root does is continuous (a
+        // band opening from a point, see SQRT_RATIO): it is not halved on.
+        let mut kept = Vec::with_capacity(next.len());
+        for piece in next {
+            if largest_step(&piece.1.q, &piece.2.q) > bound
+                && square_root_point(sample_at, rule, &piece.1, &piece.2)?
+            {
+                continue;
+            }
+            kept.push(piece);
+        }
+        let next = kept;
         let worst = next
             .iter()
             .max_by(|x, y| largest_step(&x.1.q, &x.2.q).total_cmp(&largest_step(&y.1.q, &y.2.q)));
@@ -195,6 +207,76 @@ pub(crate) fn find_jump(
         largest = new_largest;
     }
     Ok(None)
+}
+
+/// Levels of even subdivision (2^SQRT_LEVELS pieces) over which a window's steps are watched
+/// to tell a square-root point from a jump or a sweep the waypoints do not resolve.
+const SQRT_LEVELS: usize = 6;
+/// What a window's largest step over 8 and over 2^SQRT_LEVELS equal pieces may be, as a
+/// fraction of its whole step, at a square-root point: 8^-1/2 = 0.35 and 64^-1/2 = 0.125, within
+/// the factor 1/sqrt(2)..2 of where s0 falls among the pieces and of the smooth motion beside
+/// it. A jump keeps its whole step (1), a smooth motion falls as 1/8 and 1/64.
+const SQRT_BANDS: [(f64, f64); 2] = [(0.2, 0.75), (0.04, 0.35)];
+
+/// Whether the piece from `a` to `b` moves as at a square-root point: continuous, with a rate
+/// that is unbounded at one s0 (a band that opens from a point, and the thesis' fraction of it,
+/// psi_U = pi - c sqrt(s - s0)), so that doubling the waypoints keeps 1/sqrt(2) of the steps
+/// there, not the half the doubling test asks. Its largest step over 2^L equal pieces falls as
+/// 2^(-L/2) (SQRT_BANDS) at every scale: the window is cut into 2^SQRT_LEVELS pieces, judged,
+/// and narrowed to the two pieces about the largest step (which hold s0), down to LOCATE_S. A
+/// jump keeps its step at every scale; a sweep fast for the waypoints falls as a smooth motion
+/// does once the pieces resolve it.
+fn square_root_point(
+    sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
+    rule: &Rule<'_>,
+    a: &End<'_>,
+    b: &End<'_>,
+) -> Result<bool, PlanError> {
+    let n = 1usize << SQRT_LEVELS;
+    let mut start = a.clone();
+    let mut end_s = b.sample.s;
+    let mut end_q = Some(b.q);
+    while end_s - start.sample.s > LOCATE_S {
+        let s0 = start.sample.s;
+        let mut ends = Vec::with_capacity(n + 1);
+        ends.push(start.clone());
+        for i in 1..=n {
+            let s = s0 + (end_s - s0) * i as f64 / n as f64;
+            let mut next = middle(sample_at, rule, &ends[i - 1], s)?;
+            if i == n {
+                if let Some(q) = end_q {
+                    next.q = q;
+                }
+            }
+            ends.push(next);
+        }
+        let step = |i: usize, j: usize| largest_step(&ends[i].q, &ends[j].q);
+        let most = |level: usize| {
+            let stride = n >> level;
+            (0..1usize << level)
+                .map(|j| step(j * stride, (j + 1) * stride))
+                .fold(0.0, f64::max)
+        };
+        let whole = most(0);
+        // As small as a piece LOCATE_S long is let through with (see find_jump).
+        if whole <= 2.0 * JUMP_TOLERANCE {
+            return Ok(true);
+        }
+        for (level, (lo, hi)) in [3, SQRT_LEVELS].into_iter().zip(SQRT_BANDS) {
+            let ratio = most(level) / whole;
+            if ratio < lo || ratio > hi {
+                return Ok(false);
+            }
+        }
+        let worst = (0..n)
+            .max_by(|&i, &j| step(i, i + 1).total_cmp(&step(j, j + 1)))
+            .expect("n > 0");
+        let first = worst.saturating_sub(1);
+        start = ends[first].clone();
+        end_s = ends[worst + 1].sample.s;
+        end_q = None;
+    }
+    Ok(true)
 }
 
 /// Where in the piece from `a` to `b` its joint step concentrates: halve it, keeping the half

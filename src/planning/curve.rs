@@ -15,7 +15,7 @@
 use nalgebra::{Matrix3, Rotation3, Unit, UnitQuaternion, Vector3};
 use thiserror::Error;
 
-use crate::kinematics::{Pose, rotation_angle};
+use crate::kinematics::{Pose, Readable, rotation_angle};
 
 /// How far the interim point of an arc must be from the line through its start and goal, and
 /// how far apart its start and goal must be, and how equidistant a center from both (m): the
@@ -90,7 +90,11 @@ pub enum CurveError {
         sine: f64,
     },
     /// A blend radius exceeds half of one of the legs it joins.
-    #[error("the blend radius {radius} m exceeds half of leg {of}'s length {length:.6} m")]
+    #[error(
+        "the blend radius {} m exceeds half of leg {of}'s length {} m",
+        Readable(*.radius),
+        Readable(*.length)
+    )]
     BlendTooLarge {
         /// The leg that ends with the blend.
         leg: usize,
@@ -104,7 +108,10 @@ pub enum CurveError {
     /// Two blend spheres overlap: the corners are closer than the sum of their radii, or the
     /// first blend leaves a leg after the second enters it.
     #[error(
-        "the blend sphere of radius {radius} m overlaps the previous one's ({previous_radius} m): their corners are {distance:.6} m apart"
+        "the blend sphere of radius {} m overlaps the previous one's ({} m): their corners are {} m apart",
+        Readable(*.radius),
+        Readable(*.previous_radius),
+        Readable(*.distance)
     )]
     BlendsOverlap {
         /// The leg that ends with the second blend.
@@ -118,7 +125,9 @@ pub enum CurveError {
     },
     /// An arc's blend sphere holds the whole circle: the arc never leaves it.
     #[error(
-        "the blend radius {radius} m is more than the diameter {diameter:.6} m of leg {of}'s circle: the arc never leaves the sphere"
+        "the blend radius {} m is more than the diameter {} m of leg {of}'s circle: the arc never leaves the sphere",
+        Readable(*.radius),
+        Readable(*.diameter)
     )]
     SphereHoldsCircle {
         /// The leg that ends with the blend.
@@ -638,7 +647,13 @@ impl Curve {
                 let w = smoothstep(x / span);
                 let (pa, ra) = self.primitives[leg].at(from_a + x);
                 let (pb, rb) = self.primitives[leg + 1].at(from_b + x);
-                let relative = Rotation3::from_matrix_unchecked(ra.transpose() * rb);
+                // The turn from ra to rb as a rotation vector, through the quaternion: the
+                // rotation matrix's own log takes acos of (trace - 1) / 2, which rounding puts
+                // above 1 where the two orientations are equal (a blend between legs of one
+                // orientation), and every pose of the blend would be NaN.
+                let relative = UnitQuaternion::from_rotation_matrix(
+                    &Rotation3::from_matrix_unchecked(ra.transpose() * rb),
+                );
                 let turn = Rotation3::new(relative.scaled_axis() * w).into_inner();
                 (pa * (1.0 - w) + pb * w, ra * turn)
             }

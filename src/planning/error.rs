@@ -85,7 +85,8 @@ pub enum PlanError {
     },
     /// A fixed arm angle leaves the joint limits or violates elbow constraints.
     #[error(
-        "arm angle {arm_angle:.6} rad is infeasible at waypoint {waypoint} (s = {s:.6}): joints {joints:?} leave their limits, elbow constraints {constraints:?} are violated"
+        "arm angle {arm_angle:.6} rad is infeasible at waypoint {waypoint} (s = {s:.6}): {}",
+        broken(.joints, .constraints)
     )]
     FixedArmAngleInfeasible {
         /// First infeasible waypoint.
@@ -139,9 +140,43 @@ pub enum PlanError {
         /// The configuration of the goal joints.
         configuration: Configuration,
     },
+    /// The start breaks a joint limit or an elbow constraint: the start joints given do, or
+    /// every arm angle of the start pose does, in every configuration tried. (A start out of
+    /// the arm's reach is [`PlanError::OutOfReach`], one whose elbow angle leaves joint 4's
+    /// limits [`PlanError::ElbowLimit`]: no arm angle changes those.)
+    #[error("the start is infeasible: {0}")]
+    StartInfeasible(Infeasible),
+    /// The goal breaks a joint limit or an elbow constraint, as [`PlanError::StartInfeasible`]
+    /// says of the start.
+    #[error("the goal is infeasible: {0}")]
+    GoalInfeasible(Infeasible),
     /// The caller cancelled the work.
     #[error("planning was cancelled")]
     Cancelled,
+}
+
+/// Why an end of a motion (its start or goal) is infeasible.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Infeasible {
+    /// The joints (1-based) whose limits it breaks, or that leave no arm angle.
+    pub joints: Vec<usize>,
+    /// The elbow constraints (indices in the request's list) it violates, or that leave no arm
+    /// angle.
+    pub constraints: Vec<usize>,
+    /// The configuration it is in (given joints), or the one configuration tried; None where
+    /// every configuration was.
+    pub configuration: Option<Configuration>,
+    /// What is broken, in words with the numbers.
+    pub why: String,
+    /// The request member that gives the joints at fault, as a path in the request
+    /// (`start/joints`, `segments/2/goal/joints`); None for an end given as a pose.
+    pub member: Option<String>,
+}
+
+impl std::fmt::Display for Infeasible {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.why)
+    }
 }
 
 impl PlanError {
@@ -173,16 +208,23 @@ impl PlanError {
                 configuration,
                 ..
             } => Some((waypoint, Some(configuration))),
+            // Nothing before an infeasible end is the part of the line a partial plan could
+            // keep: the start has nothing before it, and a goal fixes the line's end.
             PlanError::Invalid { .. }
             | PlanError::TooFast { .. }
             | PlanError::ConfigurationMismatch { .. }
+            | PlanError::StartInfeasible(_)
+            | PlanError::GoalInfeasible(_)
             | PlanError::Cancelled => None,
         }
     }
 
-    /// The s where it fails on the line, for the failures that have a [`PlanError::location`].
+    /// The s where it fails on the line, for the failures that have a [`PlanError::location`],
+    /// and for an infeasible start (0) or goal (1).
     pub fn location_s(&self) -> Option<f64> {
         match *self {
+            PlanError::StartInfeasible(_) => Some(0.0),
+            PlanError::GoalInfeasible(_) => Some(1.0),
             PlanError::OutOfReach { s, .. }
             | PlanError::ElbowLimit { s, .. }
             | PlanError::BandClosed { s, .. }
@@ -205,25 +247,52 @@ impl PlanError {
             PlanError::TooFast { .. } => "too_fast",
             PlanError::ConfigurationMismatch { .. } => "configuration_mismatch",
             PlanError::GoalArmAngleUnreachable { .. } => "goal_arm_angle_unreachable",
+            PlanError::StartInfeasible(_) => "start_infeasible",
+            PlanError::GoalInfeasible(_) => "goal_infeasible",
             PlanError::Cancelled => "cancelled",
         }
     }
 }
 
+/// What a fixed arm angle breaks, in words: "joint 3 leaves its limits", "elbow constraint 0 is
+/// violated", or both (an empty list is not said).
+fn broken(joints: &[usize], constraints: &[usize]) -> String {
+    let joints_part = match joints {
+        [] => None,
+        [j] => Some(format!("joint {j} leaves its limits")),
+        _ => Some(format!("{} leave their limits", listed("joint", joints))),
+    };
+    let constraints_part = match constraints {
+        [] => None,
+        [c] => Some(format!("elbow constraint {c} is violated")),
+        _ => Some(format!(
+            "{} are violated",
+            listed("elbow constraint", constraints)
+        )),
+    };
+    match (joints_part, constraints_part) {
+        (Some(j), Some(c)) => format!("{j} and {c}"),
+        (Some(one), None) | (None, Some(one)) => one,
+        (None, None) => "it leaves the joint limits or the elbow constraints".into(),
+    }
+}
+
+/// `items` after `what` in words: "joint 1", "joints 1 and 5", "elbow constraints 0, 2 and 3".
+fn listed(what: &str, items: &[usize]) -> String {
+    let names: Vec<String> = items.iter().map(usize::to_string).collect();
+    let list = match names.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
+        None => String::new(),
+    };
+    let plural = if items.len() > 1 { "s" } else { "" };
+    format!("{what}{plural} {list}")
+}
+
 /// What closes a band, in words: "the limits of joints 1 and 5", "elbow constraint 0", both,
 /// or neither named (an empty list is not said: "elbow constraints [] close it" reads as a
 /// cause).
-fn closers(joints: &[usize], constraints: &[usize]) -> String {
-    fn listed(what: &str, items: &[usize]) -> String {
-        let names: Vec<String> = items.iter().map(usize::to_string).collect();
-        let list = match names.split_last() {
-            Some((last, [])) => last.clone(),
-            Some((last, rest)) => format!("{} and {last}", rest.join(", ")),
-            None => String::new(),
-        };
-        let plural = if items.len() > 1 { "s" } else { "" };
-        format!("{what}{plural} {list}")
-    }
+pub(crate) fn closers(joints: &[usize], constraints: &[usize]) -> String {
     match (joints.is_empty(), constraints.is_empty()) {
         (false, true) => format!("the limits of {}", listed("joint", joints)),
         (true, false) => listed("elbow constraint", constraints),
@@ -238,7 +307,17 @@ fn closers(joints: &[usize], constraints: &[usize]) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::closers;
+    use super::{broken, closers};
+
+    #[test]
+    fn broken_names_only_what_is_broken() {
+        assert_eq!(broken(&[3], &[]), "joint 3 leaves its limits");
+        assert_eq!(broken(&[], &[0]), "elbow constraint 0 is violated");
+        assert_eq!(
+            broken(&[3, 5], &[0, 1]),
+            "joints 3 and 5 leave their limits and elbow constraints 0 and 1 are violated"
+        );
+    }
 
     #[test]
     fn closers_name_only_what_closes() {

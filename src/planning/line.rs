@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::band::{GuardedLimits, WRAP_GUARD};
 use super::continuity::{Rule, find_jump};
+use super::ends::{self, End};
 use super::error::PlanError;
 use super::explain::explain;
 use super::plan::{Finished, LazyPlan, Part, Plan};
@@ -160,11 +161,11 @@ fn plan_part(
 ) -> Result<LazyPlan, PlanError> {
     let start_end = req
         .start_joints
-        .map(|q| JointEnd::new(robot, q, "start", &req.start, &req.tool))
+        .map(|q| JointEnd::new(robot, q, End::Start, &req.start, &req.tool))
         .transpose()?;
     let goal_end = req
         .goal_joints
-        .map(|q| JointEnd::new(robot, q, "goal", &req.goal, &req.tool))
+        .map(|q| JointEnd::new(robot, q, End::Goal, &req.goal, &req.tool))
         .transpose()?;
     let path = req.path().until(part.reach);
     let ss = &part.ss;
@@ -231,6 +232,25 @@ fn plan_part(
         }
     }
     let guard = GuardedLimits::new(limits);
+    // The band the strategy uses: the joint limits alone for the thesis' fractions and a fixed
+    // arm angle (which the robot's limits judge), the guarded limits for the others.
+    let end_limits = match req.strategy {
+        ArmAngleStrategy::Fraction(_) | ArmAngleStrategy::Fixed(_) => limits,
+        _ => guard.get(),
+    };
+    // An end that breaks the limits or the constraints is the cause, not a band that "closes"
+    // where it never opened.
+    let last = samples.len() - 1;
+    for (end, given, k) in [(End::Start, &start_end, 0), (End::Goal, &goal_end, last)] {
+        let ik = &samples.get(k).ik;
+        match given {
+            Some(e) => ends::check_given(end, ik, e.psi, &req.elbow_constraints, e.configuration)?,
+            // A goal pose with no arm angle is where the band closes before it: `band_closed`
+            // says where, and a partial plan goes that far.
+            None if end == End::Goal => {}
+            None => ends::check_pose(end, ik, &configs, end_limits, &req.elbow_constraints)?,
+        }
+    }
     let middles = &part.middles;
     let sample_near = |s: f64| Sample::at(robot, &path, s, 0).ok();
     // A sample between waypoints out of reach is reported at the first waypoint after it.
@@ -435,10 +455,14 @@ impl JointEnd {
     fn new(
         robot: &SrsRobot,
         q: Joints,
-        what: &'static str,
+        end: End,
         pose: &Pose,
         tool: &Pose,
     ) -> Result<Self, PlanError> {
+        let what = match end {
+            End::Start => "start",
+            End::Goal => "goal",
+        };
         let invalid = |detail: String| PlanError::Invalid {
             what: format!("{what}/joints"),
             detail,
@@ -446,7 +470,7 @@ impl JointEnd {
         let fk = forward(robot, &q).map_err(|e| invalid(e.to_string()))?;
         let outside = robot.limits().violations(&q);
         if !outside.is_empty() {
-            return Err(invalid(outside_limits(&outside)));
+            return Err(ends::outside_limits(end, &outside, fk.configuration));
         }
         // At the +-180 deg wrap itself the side of the stop a joint is on is not defined: the
         // planner keeps every joint WRAP_GUARD inside it.

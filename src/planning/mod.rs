@@ -18,6 +18,8 @@
 //! - `search`: the continuous strategy's grid search over all 8 configurations.
 //! - `strategies`: continuous, fraction, max-margin and fixed arm angles.
 //! - `continuity`: the one check every plan passes: no joint jumps.
+//! - `ends`: whether a motion's start and goal are feasible (`start_infeasible`,
+//!   `goal_infeasible`).
 //! - `explain`: why no plan exists.
 //! - `plan`: the plan's types (a [`LazyPlan`] builds its waypoints when asked for), its timing
 //!   and figures of merit.
@@ -34,6 +36,7 @@
 mod band;
 mod continuity;
 mod curve;
+mod ends;
 mod error;
 mod explain;
 mod joint_path;
@@ -58,7 +61,7 @@ mod trajectory;
 
 pub use continuity::JUMP_TOLERANCE;
 pub use curve::{ArcThrough, BlendSpan, CIRCLE_TOLERANCE, Curve, CurveError, Leg, Shape};
-pub use error::PlanError;
+pub use error::{Infeasible, PlanError};
 pub use limits::{Limits, LimitsRequest, MAX_RATE, MIN_RATE, Requested, Resolved, RobotRates};
 pub use line::plan_line;
 pub use path::LinePath;

@@ -640,6 +640,7 @@ impl Finished<'_> {
             }
             elbows.push(sample.ik.elbow(psi));
         }
+        warnings.extend(on_limits(limits, q));
         // A joint at its limit to rounding (a fraction of 0 or 1 puts the arm angle on the band's
         // edge) is within the limits: its margin is 0, not -1e-16.
         if summary.min_limit_margin > -LIMIT_TOLERANCE {
@@ -668,6 +669,37 @@ impl Finished<'_> {
             ),
         })
     }
+}
+
+/// How close (rad) to its limit a joint is on it: a fraction of 0 or 1 puts the arm angle on
+/// the band's edge, where a joint is at its limit to rounding.
+const ON_LIMIT: f64 = 1e-9;
+
+/// The warning that the joints `q` run on a limit of `limits` (within ON_LIMIT) at some
+/// waypoints, naming the joints and how many waypoints: within the limits, but a controller
+/// stops on its software limit there.
+fn on_limits(limits: &JointLimits, q: &[Joints]) -> Option<String> {
+    let on: Vec<(usize, usize)> = (0..7)
+        .map(|j| {
+            let count = q
+                .iter()
+                .filter(|qk| (qk[j] - limits.lower[j]).min(limits.upper[j] - qk[j]) <= ON_LIMIT)
+                .count();
+            (j + 1, count)
+        })
+        .filter(|&(_, count)| count > 0)
+        .collect();
+    if on.is_empty() {
+        return None;
+    }
+    let each: Vec<String> = on
+        .iter()
+        .map(|(j, count)| format!("joint {j} at {count} of {} waypoints", q.len()))
+        .collect();
+    Some(format!(
+        "the plan runs on a joint limit ({}, within {ON_LIMIT:e} rad of it): within the limits, but a controller stops on its software limit there (a fraction below 1 and above 0, or another strategy, keeps off it)",
+        each.join(", ")
+    ))
 }
 
 #[cfg(test)]

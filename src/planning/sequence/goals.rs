@@ -3,23 +3,61 @@
 
 use std::f64::consts::TAU;
 
+use super::super::ends::{self, End};
+use super::super::error::PlanError;
+use super::super::joint_path::TOUCH;
 use super::super::request::ArmAngleStrategy;
+use super::timing::located;
 use super::types::{SequenceError, SequenceRequest, StopMargin, Target};
 use crate::kinematics::{
     Configuration, ElbowConstraint, ElbowConstraints, JointLimits, Joints, NoSolution, Pose, Robot,
     feasible_intervals, wrap_to_circle,
 };
 
-/// Joints `q` given for `what`, checked against the robot's limits.
-pub(super) fn within_limits(robot: &Robot, q: &Joints, what: String) -> Result<(), SequenceError> {
+/// Joints `q` given for `end` of segment `segment` (the sequence's start, or a PTP's goal:
+/// the request's member `start/joints` or `segments/{segment}/goal/joints`),
+/// checked against the robot's limits and the elbow constraints' regions (`constraints`, in
+/// the world): `start_infeasible` or `goal_infeasible` of the segment if they break one. (An
+/// arm-angle range never meets a PTP: a request with both is refused; a LIN's ends are the line
+/// planner's to check.)
+pub(super) fn feasible_joints(
+    robot: &Robot,
+    q: &Joints,
+    end: End,
+    segment: usize,
+    constraints: &ElbowConstraints,
+) -> Result<(), SequenceError> {
+    let configuration = configuration_of(robot, q);
+    let member = match end {
+        End::Start => "start/joints".to_string(),
+        End::Goal => format!("segments/{segment}/goal/joints"),
+    };
+    let at = |error: PlanError| located(segment, ends::at_member(error, member.clone()));
     let outside = robot.limits().violations(q);
-    if outside.is_empty() {
+    if !outside.is_empty() {
+        return Err(at(ends::outside_limits(end, &outside, configuration)));
+    }
+    if constraints.is_empty() {
+        return Ok(());
+    }
+    let p = robot.arm_state(q).points;
+    let violated: Vec<(usize, f64)> = constraints
+        .items()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.is_region())
+        .map(|(i, c)| (i, c.clearance(&p.shoulder, &p.elbow, &p.wrist, 0.0)))
+        .filter(|&(_, clearance)| clearance < -TOUCH)
+        .collect();
+    if violated.is_empty() {
         Ok(())
     } else {
-        Err(SequenceError::Invalid {
-            what,
-            detail: super::super::line::outside_limits(&outside),
-        })
+        Err(at(ends::inside_constraints(
+            end,
+            constraints,
+            &violated,
+            configuration,
+        )))
     }
 }
 
@@ -61,7 +99,7 @@ pub(super) fn ptp_goal(
     };
     match goal {
         Target::Joints(q) => {
-            within_limits(robot, q, format!("segments/{segment}/goal/joints"))?;
+            feasible_joints(robot, q, End::Goal, segment, &req.elbow_constraints)?;
             let c = configuration_of(robot, q);
             if configuration.is_some_and(|want| want != c) {
                 return Err(SequenceError::Invalid {

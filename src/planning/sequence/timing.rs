@@ -4,7 +4,8 @@
 use std::sync::atomic::AtomicBool;
 
 use super::super::curve::{Curve, Leg, Shape};
-use super::super::error::PlanError;
+use super::super::ends::End;
+use super::super::error::{Infeasible, PlanError};
 use super::super::joint_path::first_block;
 use super::super::plan::LazyPlan;
 use super::super::ptp::JointMove;
@@ -14,7 +15,7 @@ use super::super::topp::{
     CartesianLimits, RateLimits, TcpPath, TcpRates, Timing, topp_jerk_limited, topp_limited,
 };
 use super::goals::{
-    configuration_of, nearest_turn, pose_of, ptp_goal, start_joints, within_limits,
+    configuration_of, feasible_joints, nearest_turn, pose_of, ptp_goal, start_joints,
 };
 use super::grid::{JointGrid, line_request, tcp_rates};
 use super::types::{
@@ -204,7 +205,9 @@ pub fn time_sequence(
     req.validate()?;
     let mut at = req.start;
     match req.start {
-        Target::Joints(q) => within_limits(robot, &q, "start/joints".into())?,
+        Target::Joints(q) => {
+            feasible_joints(robot, &q, End::Start, 0, &req.elbow_constraints)?;
+        }
         // The line planner chooses a first LIN's start itself only for this strategy; every
         // other starts from the strategy's joints, as a first PTP does.
         Target::Pose(_) if req.arm_angle == ArmAngleStrategy::Continuous { start: None } => {}
@@ -462,6 +465,26 @@ pub(super) fn located_on(legs: &[LegSpan], error: PlanError) -> SequenceError {
 pub(super) fn located(segment: usize, error: PlanError) -> SequenceError {
     match error {
         PlanError::Cancelled => SequenceError::Cancelled,
+        // The line planner's end members (`goal/joints`) are not the sequence's: a segment's
+        // given joints are checked, and named, before it is planned.
+        PlanError::StartInfeasible(why) if why.member.as_deref() == Some("start/joints") => {
+            SequenceError::Segment {
+                segment,
+                error: PlanError::StartInfeasible(Infeasible {
+                    member: None,
+                    ..why
+                }),
+            }
+        }
+        PlanError::GoalInfeasible(why) if why.member.as_deref() == Some("goal/joints") => {
+            SequenceError::Segment {
+                segment,
+                error: PlanError::GoalInfeasible(Infeasible {
+                    member: None,
+                    ..why
+                }),
+            }
+        }
         error => SequenceError::Segment { segment, error },
     }
 }

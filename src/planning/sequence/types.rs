@@ -11,7 +11,7 @@ use super::super::limits::LimitsRequest;
 use super::super::request::{ArmAngleStrategy, MAX_WAYPOINTS};
 use super::super::topp::{CartesianLimits, RateLimits};
 use super::super::trajectory::{Summary, Waypoint};
-use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose};
+use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, Readable};
 
 /// Grid points of a LIN segment's timing. The continuous strategy's arm angle is a spline
 /// through its 49 knots whose second derivative swings with the knots' spacing (1/48 of the
@@ -214,7 +214,9 @@ pub enum SequenceError {
     },
     /// A PTP's joint-space path comes within a region of the elbow constraints.
     #[error(
-        "segment {segment}: the PTP's joint-space path meets elbow constraint {constraint} at t = {t:.6} s (clearance {clearance:.6} m): plan it as LIN segments, or via a PTP goal clear of it"
+        "segment {segment}: the PTP's joint-space path meets elbow constraint {constraint} at t = {} s (clearance {} m): plan it as LIN segments, or via a PTP goal clear of it",
+        Readable(*.t),
+        Readable(*.clearance)
     )]
     PtpBlocked {
         /// The segment's index.
@@ -369,7 +371,8 @@ impl SequenceRequest {
             };
             if let Some(r) = s.blend_radius() {
                 out.push(format!(
-                    "/segments/{i}/blend_radius: {r} m ignored, {why}: the segment stops at its goal"
+                    "/segments/{i}/blend_radius: {} m ignored, {why}: the segment stops at its goal",
+                    Readable(r)
                 ));
             }
         }

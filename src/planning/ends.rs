@@ -1,0 +1,203 @@
+//! Whether a motion's ends are feasible: the one place that tells a start or goal that breaks
+//! a joint limit or an elbow constraint (`start_infeasible`, `goal_infeasible`) from a path
+//! that cannot go on (`band_closed`, `discontinuous`) or a pose out of reach (`out_of_reach`,
+//! `elbow_limit`, which no arm angle changes).
+//!
+//! An end is infeasible when the joints given for it leave the robot's limits (beyond
+//! [`LIMIT_TOLERANCE`](crate::kinematics::LIMIT_TOLERANCE)) or put a part of the arm inside an
+//! elbow constraint, or, for an end given as a pose, when no arm angle of the pose keeps the
+//! limits and the constraints in any configuration tried (every one, or the one the request
+//! fixes): the band of the path is then empty at that end, so it never opens, and naming it
+//! "closed" would send the user along the path for a cause that is at its end.
+
+use super::band::{Admissible, Band, blocking};
+use super::error::{Infeasible, PlanError, closers};
+use crate::kinematics::{
+    ArmAngleIk, Configuration, ElbowConstraints, JointLimits, LimitViolation, Readable,
+};
+
+/// Which end of a motion.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum End {
+    /// Its start.
+    Start,
+    /// Its goal.
+    Goal,
+}
+
+impl End {
+    /// The error that says this end is infeasible for `why`.
+    pub(crate) fn infeasible(self, why: Infeasible) -> PlanError {
+        match self {
+            End::Start => PlanError::StartInfeasible(why),
+            End::Goal => PlanError::GoalInfeasible(why),
+        }
+    }
+
+    /// The member of a line request that gives this end's joints.
+    fn member(self) -> String {
+        format!("{}/joints", self.name())
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            End::Start => "start",
+            End::Goal => "goal",
+        }
+    }
+}
+
+/// `error` (an end's infeasibility) with its joints given by the request's `member`: where a
+/// caller other than the line endpoint names them (a sequence's start or PTP goal).
+pub(crate) fn at_member(error: PlanError, member: String) -> PlanError {
+    match error {
+        PlanError::StartInfeasible(why) => PlanError::StartInfeasible(Infeasible {
+            member: Some(member),
+            ..why
+        }),
+        PlanError::GoalInfeasible(why) => PlanError::GoalInfeasible(Infeasible {
+            member: Some(member),
+            ..why
+        }),
+        other => other,
+    }
+}
+
+/// Joints given for `end`, outside the robot's limits: which, with their values and limits.
+pub(crate) fn outside_limits(
+    end: End,
+    outside: &[LimitViolation],
+    configuration: Configuration,
+) -> PlanError {
+    end.infeasible(Infeasible {
+        joints: outside.iter().map(|v| v.joint).collect(),
+        constraints: Vec::new(),
+        configuration: Some(configuration),
+        why: super::line::outside_limits(outside),
+        member: Some(end.member()),
+    })
+}
+
+/// Joints given for `end` that violate the elbow constraints `violated`, each with its
+/// clearance there (m for a region, rad for an arm-angle range; negative: inside).
+pub(crate) fn inside_constraints(
+    end: End,
+    constraints: &ElbowConstraints,
+    violated: &[(usize, f64)],
+    configuration: Configuration,
+) -> PlanError {
+    let each: Vec<String> = violated
+        .iter()
+        .map(|&(i, clearance)| {
+            let region = constraints.items()[i].is_region();
+            if region {
+                format!(
+                    "elbow constraint {i} is violated ({} m inside its clearance)",
+                    Readable(-clearance)
+                )
+            } else {
+                format!(
+                    "elbow constraint {i} is violated (the arm angle {} rad outside its range)",
+                    Readable(-clearance)
+                )
+            }
+        })
+        .collect();
+    end.infeasible(Infeasible {
+        joints: Vec::new(),
+        constraints: violated.iter().map(|v| v.0).collect(),
+        configuration: Some(configuration),
+        why: format!(
+            "the {} joints put the arm where {}",
+            end.name(),
+            each.join(", ")
+        ),
+        member: Some(end.member()),
+    })
+}
+
+/// Whether the constraints hold at arm angle `psi` of the pose of `ik`, for joints given for
+/// `end`: the infeasibility if not.
+pub(crate) fn check_given(
+    end: End,
+    ik: &ArmAngleIk,
+    psi: f64,
+    constraints: &ElbowConstraints,
+    configuration: Configuration,
+) -> Result<(), PlanError> {
+    if constraints.is_empty() {
+        return Ok(());
+    }
+    let at = constraints.at(ik);
+    let violated: Vec<(usize, f64)> = at
+        .violated(psi)
+        .into_iter()
+        .map(|i| (i, at.clearance(i, psi)))
+        .collect();
+    if violated.is_empty() {
+        Ok(())
+    } else {
+        Err(inside_constraints(
+            end,
+            constraints,
+            &violated,
+            configuration,
+        ))
+    }
+}
+
+/// Whether some configuration of `configs` has an admissible arm angle at the pose of `ik`
+/// (for `end` given as a pose) under `limits` and `constraints`: the infeasibility, with what
+/// leaves none in each configuration, if none has.
+pub(crate) fn check_pose(
+    end: End,
+    ik: &ArmAngleIk,
+    configs: &[Configuration],
+    limits: &JointLimits,
+    constraints: &ElbowConstraints,
+) -> Result<(), PlanError> {
+    let admissible = Admissible {
+        limits,
+        constraints,
+    };
+    if configs
+        .iter()
+        .any(|&c| !admissible.intervals(ik, c).is_empty())
+    {
+        return Ok(());
+    }
+    let (mut joints, mut blocking_constraints) = (Vec::new(), Vec::new());
+    for &c in configs {
+        let band = Band {
+            limits,
+            constraints,
+            configuration: c,
+        };
+        let b = blocking(ik, &band, None);
+        joints.extend(b.joints);
+        blocking_constraints.extend(b.constraints);
+    }
+    joints.sort_unstable();
+    joints.dedup();
+    blocking_constraints.sort_unstable();
+    blocking_constraints.dedup();
+    let (configuration, which) = match configs {
+        [c] => (Some(*c), format!("configuration {c}")),
+        _ => (None, "any configuration".to_string()),
+    };
+    let by = if joints.is_empty() && blocking_constraints.is_empty() {
+        String::new()
+    } else {
+        format!(" ({} leave none)", closers(&joints, &blocking_constraints))
+    };
+    Err(end.infeasible(Infeasible {
+        joints,
+        constraints: blocking_constraints,
+        configuration,
+        why: format!(
+            "no arm angle of the {} pose keeps the joint limits and the elbow constraints in {which}{by}",
+            end.name()
+        ),
+        member: None,
+    }))
+}
