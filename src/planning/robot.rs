@@ -4,11 +4,13 @@
 
 use std::sync::atomic::AtomicBool;
 
+use super::ends::{self, End};
+use super::error::Infeasible;
 use super::error::PlanError;
-use super::line::{outside_limits, plan_line_lazy};
+use super::line::plan_line_lazy;
 use super::plan::LazyPlan;
 use super::request::LineRequest;
-use crate::kinematics::Robot;
+use crate::kinematics::{Configuration, Robot};
 
 /// Plan the line of `req` for `robot` on the line planner, in the robot's terms (see
 /// [`crate::planning::plan_robot_lazy`], which also plans a time-optimal line).
@@ -29,14 +31,15 @@ pub(crate) fn plan_in_robot(
     model_req.configuration = req.configuration.map(|c| robot.configuration(c));
     model_req.elbow_constraints = robot.constraints_in_base(&req.elbow_constraints);
     // Given joints are checked against the robot's own limits, in its own angles.
-    for (what, q) in [("start", &req.start_joints), ("goal", &req.goal_joints)] {
+    for (end, q) in [
+        (End::Start, &req.start_joints),
+        (End::Goal, &req.goal_joints),
+    ] {
         if let Some(q) = q {
             let outside = robot.limits().violations(q);
             if !outside.is_empty() {
-                return Err(PlanError::Invalid {
-                    what: format!("{what}/joints"),
-                    detail: outside_limits(&outside),
-                });
+                let c = robot.configuration(Configuration::of(&robot.to_model_joints(q)));
+                return Err(ends::outside_limits(end, &outside, c));
             }
         }
     }
@@ -107,6 +110,14 @@ fn robot_error(robot: &Robot, e: PlanError) -> PlanError {
             constraints,
             configuration: robot.configuration(configuration),
         },
+        PlanError::StartInfeasible(why) => PlanError::StartInfeasible(Infeasible {
+            configuration: why.configuration.map(|c| robot.configuration(c)),
+            ..why
+        }),
+        PlanError::GoalInfeasible(why) => PlanError::GoalInfeasible(Infeasible {
+            configuration: why.configuration.map(|c| robot.configuration(c)),
+            ..why
+        }),
         other => other,
     }
 }
