@@ -301,7 +301,12 @@ impl utoipa::PartialSchema for super::error::Problem {
                 member(
                     Type::String,
                     "A 422's machine-readable cause, snake_case (out_of_reach, band_closed, \
-                     discontinuous, not_srs, ptp_blocked, ...); its `type` is the same in kebab-case.",
+                     discontinuous, start_infeasible, goal_infeasible, not_srs, ptp_blocked, ...); \
+                     its `type` is the same in kebab-case. `start_infeasible` / `goal_infeasible`: \
+                     the start (or a given goal) breaks a joint limit or an elbow constraint: the \
+                     joints given for it do, or no arm angle of the start pose keeps them in any \
+                     configuration tried; with `blocking_joints`, `blocking_constraints`, the \
+                     `configuration` where known, and for given joints `pointer` and `errors`.",
                 ),
             )
             .property(
