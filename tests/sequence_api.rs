@@ -404,8 +404,8 @@ async fn a_circs_points_are_bounded_like_positions() {
     }
 }
 
-/// Start joints whose elbow is inside a constraint: the problem names the start's own arm
-/// angle (not NaN) and the constraint.
+/// Start joints whose elbow is inside a constraint: the start is infeasible, and the problem
+/// names the constraint and how deep the elbow is in it (at the sphere's center: its radius).
 #[tokio::test]
 async fn start_joints_inside_a_constraint_name_their_arm_angle() {
     let base = start_server().await;
@@ -420,13 +420,10 @@ async fn start_joints_inside_a_constraint_name_their_arm_angle() {
     });
     let (status, e) = post(&base, "/v1/trajectories/sequence", &body).await;
     assert_eq!(status, 422, "{e}");
+    assert_eq!(e["code"], "start_infeasible", "{e}");
     assert_eq!(e["blocking_constraints"], json!([0]));
-    let psi = fk["arm_angle"].as_f64().unwrap();
     let detail = e["detail"].as_str().unwrap();
-    assert!(
-        detail.contains(&format!("arm angle {psi:.6} rad")),
-        "{detail}"
-    );
+    assert!(detail.contains("0.05 m inside"), "{detail}");
 }
 
 /// A blend radius with no LIN or CIRC after it is ignored, and the answer says so.

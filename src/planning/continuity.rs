@@ -173,7 +173,7 @@ pub(crate) fn find_jump(
         };
         first = false;
         // A piece over the bound whose steps shrink as a square root does is continuous (a
-        // band opening from a point, see SQRT_RATIO): it is not halved on.
+        // band opening from a point, see square_root_point): it is not halved on.
         let mut kept = Vec::with_capacity(next.len());
         for piece in next {
             if largest_step(&piece.1.q, &piece.2.q) > bound

@@ -247,11 +247,17 @@ pub enum SequenceError {
 
 impl SequenceError {
     /// Whether a partial plan (`allow_partial`) stops before the segment that fails with this:
-    /// a failure to plan it, not a request that is invalid, too long or cancelled.
+    /// a failure to plan it, not a request that is invalid (joints given outside the limits or
+    /// inside a constraint among them), too long or cancelled.
     pub(super) fn stops_a_partial_plan(&self) -> bool {
         match self {
             SequenceError::GoalUnreachable { .. } | SequenceError::PtpBlocked { .. } => true,
-            SequenceError::Segment { error, .. } => !matches!(error, PlanError::Invalid { .. }),
+            SequenceError::Segment { error, .. } => !matches!(
+                error,
+                PlanError::Invalid { .. }
+                    | PlanError::StartInfeasible(_)
+                    | PlanError::GoalInfeasible(_)
+            ),
             _ => false,
         }
     }
