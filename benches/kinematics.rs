@@ -304,7 +304,7 @@ fn peer_k(c: &mut Criterion) {
 fn http(c: &mut Criterion) {
     use axum::body::{Body, Bytes};
     use axum::http::{Request, header};
-    use swivel::api::ik::IkResponse;
+    use swivel::api::ik_json::IkResponse;
     use swivel::api::ik_json::WriteJson;
     use tower::ServiceExt;
 

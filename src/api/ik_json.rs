@@ -210,9 +210,9 @@ fn number(out: &mut Vec<u8>, v: f64) -> serde_json::Result<()> {
 
 #[cfg(test)]
 mod tests {
+    use super::ResidualDto;
     use super::*;
     use crate::api::dto::ReasonDto;
-    use crate::api::ik::ResidualDto;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

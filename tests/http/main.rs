@@ -26,4 +26,5 @@ mod sequence_hostile;
 mod sequence_limits;
 mod sequence_partial;
 mod sequence_strategy;
+mod true_causes;
 mod urdf_messages;

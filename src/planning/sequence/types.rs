@@ -12,7 +12,7 @@ use super::super::request::{ArmAngleStrategy, MAX_WAYPOINTS};
 pub use super::super::stop_margin::StopMargin;
 use super::super::topp::{CartesianLimits, RateLimits};
 use super::super::trajectory::{Summary, Waypoint};
-use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose};
+use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, Readable};
 
 /// Grid points of a LIN segment's timing. The continuous strategy's arm angle is a spline
 /// through its 49 knots whose second derivative swings with the knots' spacing (1/48 of the
@@ -188,7 +188,9 @@ pub enum SequenceError {
     },
     /// A PTP's joint-space path comes within a region of the elbow constraints.
     #[error(
-        "segment {segment}: the PTP's joint-space path meets elbow constraint {constraint} at t = {t:.6} s (clearance {clearance:.6} m): plan it as LIN segments, or via a PTP goal clear of it"
+        "segment {segment}: the PTP's joint-space path meets elbow constraint {constraint} at t = {} s (clearance {} m): plan it as LIN segments, or via a PTP goal clear of it",
+        Readable(*.t),
+        Readable(*.clearance)
     )]
     PtpBlocked {
         /// The segment's index.
@@ -219,11 +221,17 @@ pub enum SequenceError {
 
 impl SequenceError {
     /// Whether a partial plan (`allow_partial`) stops before the segment that fails with this:
-    /// a failure to plan it, not a request that is invalid, too long or cancelled.
+    /// a failure to plan it, not a request that is invalid (joints given outside the limits or
+    /// inside a constraint among them), too long or cancelled.
     pub(super) fn stops_a_partial_plan(&self) -> bool {
         match self {
             SequenceError::GoalUnreachable { .. } | SequenceError::PtpBlocked { .. } => true,
-            SequenceError::Segment { error, .. } => !matches!(error, PlanError::Invalid { .. }),
+            SequenceError::Segment { error, .. } => !matches!(
+                error,
+                PlanError::Invalid { .. }
+                    | PlanError::StartInfeasible(_)
+                    | PlanError::GoalInfeasible(_)
+            ),
             _ => false,
         }
     }
@@ -343,7 +351,8 @@ impl SequenceRequest {
             };
             if let Some(r) = s.blend_radius() {
                 out.push(format!(
-                    "/segments/{i}/blend_radius: {r} m ignored, {why}: the segment stops at its goal"
+                    "/segments/{i}/blend_radius: {} m ignored, {why}: the segment stops at its goal",
+                    Readable(r)
                 ));
             }
         }
