@@ -588,8 +588,14 @@ pub(crate) fn outside_limits(outside: &[LimitViolation]) -> String {
         .iter()
         .map(|v| {
             format!(
-                "q{} = {:?} outside [{:?}, {:?}]",
-                v.joint, v.value, v.lower, v.upper
+                "q{} = {:.6} rad ({:.3} deg) outside [{:.6}, {:.6}] rad ([{:.3}, {:.3}] deg)",
+                v.joint,
+                v.value,
+                v.value.to_degrees(),
+                v.lower,
+                v.upper,
+                v.lower.to_degrees(),
+                v.upper.to_degrees()
             )
         })
         .collect();

@@ -18,6 +18,8 @@ use swivel::kinematics::{
 };
 use swivel::planning::{LinePath, LineRequest, Plan, PlanError, TimeLaw, plan_line};
 
+use crate::common::SplitMix as Rng;
+
 /// Rows of the reference grid along the line (s = 0, 1/ROWS, ..., 1).
 const ROWS: usize = 200;
 /// Cells of the reference grid around the circle of arm angles (0.5 deg).
@@ -31,24 +33,6 @@ const JOINED: f64 = 0.2;
 /// How far inside its limits (rad) every joint of a reference cell is: the planner keeps a
 /// guard from the limits, and a path that only grazes them is not one to hold it to.
 const INSIDE: f64 = 0.01;
-
-/// A small, seeded generator (SplitMix64): the same lines on every machine.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [a, b).
-    fn uniform(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 fn inside(limits: &JointLimits, q: &Joints) -> bool {
     (0..7).all(|j| q[j] >= limits.lower[j] + INSIDE && q[j] <= limits.upper[j] - INSIDE)

@@ -9,19 +9,7 @@ use std::sync::atomic::AtomicBool;
 use swivel::kinematics::{ArmAngleIk, JointLimits, Joints, SrsRobot, flange_pose, model};
 use swivel::planning::{LineRequest, PlanError, StopMargin, TimeLaw, plan_line};
 
-/// SplitMix64: the same lines on every machine.
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, a: f64, b: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        a + (b - a) * (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
+use crate::common::SplitMix as Rng;
 
 /// How far `q` is inside `limits` (rad): its nearest joint's distance.
 fn margin(limits: &JointLimits, q: &Joints) -> f64 {
