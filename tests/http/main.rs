@@ -26,5 +26,6 @@ mod sequence_hostile;
 mod sequence_limits;
 mod sequence_partial;
 mod sequence_strategy;
+mod stops;
 mod true_causes;
 mod urdf_messages;
