@@ -16,7 +16,7 @@ fn down(x: f64, y: f64, z: f64) -> Value {
 fn pick_and_place(constraints: Value) -> Value {
     json!({
         "robot": {"model": "iiwa14"},
-        "start": {"joints": [0.0, 0.5236, 0.0, -1.0472, 0.0, 0.7854, 0.0]},
+        "start": {"joints": [0.0, 30f64.to_radians(), 0.0, -60f64.to_radians(), 0.0, 45f64.to_radians(), 0.0]},
         "segments": [
             {"type": "ptp", "goal": down(0.55, 0.2, 0.2)},
             {"type": "lin", "goal": down(0.55, 0.2, 0.05)},
