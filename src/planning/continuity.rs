@@ -10,9 +10,9 @@
 //! the pieces once the pieces resolve it, and shrink, if more slowly, before (a wrist or an
 //! elbow near its singularity moves fast over a short stretch, which 100 waypoints may not
 //! resolve where 1000 do), until every piece's step is below JUMP_TOLERANCE or the piece is
-//! small (SMOOTH_STEP) and halves as a smooth one does. A jump (a joint through its +-pi stop, a pass through a
-//! shoulder or wrist singularity, an arm angle that leaps) keeps its size however small the
-//! piece, and is located to LOCATE_S in s. So does a sweep of the joints that the planner's
+//! small (SMOOTH_STEP) and halves as a smooth one does. A jump (a joint through its +-pi stop,
+//! a pass through a shoulder or wrist singularity, an arm angle that leaps) keeps its size
+//! however small the piece, and is located to LOCATE_S in s. So does a sweep of the joints that the planner's
 //! resolution does not resolve (a fixed arm angle within millimetres of the base axis, where
 //! the arm angle's reference turns by pi).
 //!
@@ -82,6 +82,14 @@ pub(crate) struct Jump {
     pub s: f64,
     /// The joints that jump (1-based).
     pub joints: Vec<usize>,
+}
+
+/// The joints (1-based) that step by more than `over` from `a` to `b`: those that jump.
+fn stepping(a: &Joints, b: &Joints, over: f64) -> Vec<usize> {
+    (0..7)
+        .filter(|&j| (a[j] - b[j]).abs() > over)
+        .map(|j| j + 1)
+        .collect()
 }
 
 fn largest_step(a: &Joints, b: &Joints) -> f64 {
@@ -194,10 +202,7 @@ pub(crate) fn find_jump(
                 return Ok(Some(Jump {
                     waypoint: k,
                     s: locate(sample_at, rule, a.clone(), b.clone())?,
-                    joints: (0..7)
-                        .filter(|&j| (a.q[j] - b.q[j]).abs() > FLIP_RATE * length)
-                        .map(|j| j + 1)
-                        .collect(),
+                    joints: stepping(&a.q, &b.q, FLIP_RATE * length),
                 }));
             }
             if length <= LOCATE_S {
@@ -208,10 +213,7 @@ pub(crate) fn find_jump(
                     return Ok(Some(Jump {
                         waypoint: k,
                         s: b.sample.s,
-                        joints: (0..7)
-                            .filter(|&j| (a.q[j] - b.q[j]).abs() > DEEPER_TOLERANCE)
-                            .map(|j| j + 1)
-                            .collect(),
+                        joints: stepping(&a.q, &b.q, DEEPER_TOLERANCE),
                     }));
                 }
                 continue;
@@ -264,10 +266,7 @@ pub(crate) fn find_jump(
         first = false;
         let new_largest = largest_step(&a.q, &b.q).max(smooth);
         if largest_step(&a.q, &b.q) > bound {
-            let joints = (0..7)
-                .filter(|&j| (a.q[j] - b.q[j]).abs() > bound)
-                .map(|j| j + 1)
-                .collect();
+            let joints = stepping(&a.q, &b.q, bound);
             let s = locate(sample_at, rule, a, b)?;
             return Ok(Some(Jump {
                 waypoint: k,

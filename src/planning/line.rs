@@ -563,7 +563,7 @@ fn end_name(k: usize) -> &'static str {
 /// The joint (0-based) of `q` nearest its limits, and how near (rad).
 fn nearest_limit(limits: &crate::kinematics::JointLimits, q: &Joints) -> (usize, f64) {
     (0..7)
-        .map(|j| (j, (q[j] - limits.lower[j]).min(limits.upper[j] - q[j])))
+        .map(|j| (j, limits.margin(j, q[j])))
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .expect("seven joints")
 }

@@ -303,10 +303,7 @@ pub(super) fn time_ptp(
     configuration: Option<Configuration>,
     cancel: &AtomicBool,
 ) -> Result<Step, SequenceError> {
-    let from = match *at {
-        Target::Joints(q) => q,
-        Target::Pose(p) => start_joints(robot, &p, req.arm_angle)?,
-    };
+    let from = first_joints(robot, at, req)?;
     let (goal, warning) = ptp_goal(robot, i, goal, configuration, &from, req)?;
     let goal = nearest_turn(robot.limits(), &from, &goal);
     let motion = match &req.jerk {
