@@ -25,8 +25,7 @@ use super::robot::RobotDto;
 use super::schemas::joints_schema;
 use crate::kinematics::{CheckedPose, Robot};
 use crate::planning::{
-    ArmAngleStrategy, DurationPolicy, Limits, LineRequest, PlanError, Requested, Resolved,
-    SpeedLimits, TimeLaw, plan_robot_lazy,
+    ArmAngleStrategy, DurationPolicy, LineRequest, PlanError, TimeLaw, plan_robot_lazy,
 };
 
 /// s(t): `trapezoidal` (default; cruise at 1.5 times the average speed), `quintic` or `linear`.
@@ -272,22 +271,18 @@ impl LineRequestDto {
         }
         request.waypoints = waypoints;
         let scaling = self.time_scaling.unwrap_or(TimeScaling::Trapezoidal);
-        let Resolved {
-            limits,
-            requested,
-            warnings: held,
-        } = resolve(&self.limits, &self.robot, at)?;
-        warnings.extend(held);
+        let resolved = resolve(&self.limits, &self.robot, at)?;
+        warnings.extend(resolved.warnings.iter().cloned());
         request.time_law = match scaling {
             TimeScaling::Trapezoidal | TimeScaling::TimeOptimal => TimeLaw::Trapezoidal,
             TimeScaling::Quintic => TimeLaw::Quintic,
             TimeScaling::Linear => TimeLaw::Linear,
         };
-        if scaling == TimeScaling::TimeOptimal {
-            request.optimal = Some(limits);
-        } else {
-            request.speed = law_limits(&limits, requested, request.time_law, at, &mut warnings)?;
-        }
+        request.time_optimal = scaling == TimeScaling::TimeOptimal;
+        request.limits = resolved
+            .for_line(request.time_law, request.time_optimal)
+            .map_err(|e| ApiError::from(e).under(at))?;
+        warnings.extend(resolved.jerk_not_kept(request.time_optimal));
         request.duration = self.duration;
         request.duration_policy = match self.duration_policy.unwrap_or(DurationPolicyDto::Stretch) {
             DurationPolicyDto::Stretch => DurationPolicy::Stretch,
@@ -318,63 +313,6 @@ impl LineRequestDto {
             warnings,
         })
     }
-}
-
-/// The joint limits a thesis time law keeps (velocity and acceleration, by stretching the
-/// duration), from the limits in force: a jerk or TCP limit the request asks for is refused
-/// (only `time_optimal` keeps them), the robot's own jerk limit is said not to be kept, and
-/// `linear`, whose velocity steps at its ends are unbounded accelerations, is refused under any
-/// acceleration limit, the request's or the robot's own (pointers below `at`).
-fn law_limits(
-    limits: &Limits,
-    requested: Requested,
-    law: TimeLaw,
-    at: &str,
-    warnings: &mut Vec<String>,
-) -> Result<SpeedLimits, ApiError> {
-    let only_optimal = |member: &str, what: &str| {
-        ApiError::invalid(
-            format!("{at}/limits/{member}"),
-            format!(
-                "{what} is kept by `time_scaling: time_optimal` only (the thesis' time laws are stretched to the joints' velocity and acceleration limits)"
-            ),
-        )
-    };
-    if limits.cartesian.velocity.is_some() {
-        return Err(only_optimal("cartesian_velocity", "a TCP speed limit"));
-    }
-    if limits.cartesian.acceleration.is_some() {
-        return Err(only_optimal(
-            "cartesian_acceleration",
-            "a TCP acceleration limit",
-        ));
-    }
-    if limits.jerk.is_some() {
-        if requested.jerk {
-            return Err(only_optimal("joint_jerk", "a jerk limit"));
-        }
-        warnings.push(
-            "the robot's joint_jerk_limits are not kept by this time law: use `time_scaling: time_optimal` to keep them"
-                .into(),
-        );
-    }
-    if !law.starts_at_rest() && limits.acceleration.is_some() {
-        let whose = if requested.acceleration {
-            "limits.joint_acceleration"
-        } else {
-            "the robot's own joint acceleration limits"
-        };
-        return Err(ApiError::invalid(
-            format!("{at}/time_scaling"),
-            format!(
-                "the linear time law starts and stops with a velocity step, an unbounded acceleration: it cannot respect {whose} (use trapezoidal, quintic or time_optimal)"
-            ),
-        ));
-    }
-    Ok(SpeedLimits {
-        velocity: limits.velocity,
-        acceleration: limits.acceleration,
-    })
 }
 
 pub(super) fn strategy(a: &ArmAngleDto, at: &str) -> Result<ArmAngleStrategy, ApiError> {

@@ -3,6 +3,7 @@
 //! sequence, checked once.
 
 use super::error::PlanError;
+use super::time_law::TimeLaw;
 use super::topp::CartesianLimits;
 use crate::kinematics::Joints;
 
@@ -104,6 +105,109 @@ impl RobotRates {
     }
 }
 
+/// The TCP's limits within [MIN_RATE, MAX_RATE]; the error names `limits/cartesian_...`.
+fn check_cartesian(cartesian: &CartesianLimits) -> Result<(), PlanError> {
+    for (what, limit) in [
+        ("limits/cartesian_velocity", cartesian.velocity),
+        ("limits/cartesian_acceleration", cartesian.acceleration),
+    ] {
+        if let Some(v) = limit.filter(|v| !(MIN_RATE..=MAX_RATE).contains(v)) {
+            return Err(PlanError::Invalid {
+                what: what.into(),
+                detail: format!("must be within [{MIN_RATE:e}, {MAX_RATE:e}], got {v:?}"),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Why a thesis time law does not keep a limit: it is kept by `time_optimal` only.
+fn only_optimal(member: &str, what: &str) -> (String, String) {
+    (
+        format!("limits/{member}"),
+        format!(
+            "{what} is kept by `time_scaling: time_optimal` only (the thesis' time laws are stretched to the joints' velocity and acceleration limits)"
+        ),
+    )
+}
+
+/// Why the linear time law cannot keep an acceleration limit (`whose`).
+fn linear_unbounded(whose: &str) -> (String, String) {
+    (
+        "time_scaling".into(),
+        format!(
+            "the linear time law starts and stops with a velocity step, an unbounded acceleration: it cannot respect {whose} (use trapezoidal, quintic or time_optimal)"
+        ),
+    )
+}
+
+impl Limits {
+    /// Check every limit is within [MIN_RATE, MAX_RATE]; the error names the member below a
+    /// request's `limits` (`limits/joint_velocity/3`).
+    pub fn validate(&self) -> Result<(), PlanError> {
+        check_rates("limits/joint_velocity", self.velocity)?;
+        check_rates("limits/joint_acceleration", self.acceleration)?;
+        check_rates("limits/joint_jerk", self.jerk)?;
+        check_cartesian(&self.cartesian)
+    }
+
+    /// The member and the reason of a limit that the thesis time law `law` cannot keep (a
+    /// jerk or TCP limit, or under `linear` an acceleration limit), if any.
+    pub fn unkept_by(&self, law: TimeLaw) -> Option<(String, String)> {
+        if self.cartesian.velocity.is_some() {
+            return Some(only_optimal("cartesian_velocity", "a TCP speed limit"));
+        }
+        if self.cartesian.acceleration.is_some() {
+            return Some(only_optimal(
+                "cartesian_acceleration",
+                "a TCP acceleration limit",
+            ));
+        }
+        if self.jerk.is_some() {
+            return Some(only_optimal("joint_jerk", "a jerk limit"));
+        }
+        if !law.starts_at_rest() && self.acceleration.is_some() {
+            return Some(linear_unbounded("limits.joint_acceleration"));
+        }
+        None
+    }
+}
+
+impl Resolved {
+    /// The limits a line timed by `law` keeps (all of them, `time_optimal`), with what it says
+    /// of the others: a thesis time law is stretched to the joints' velocity and acceleration
+    /// limits, so a jerk or TCP limit the request asks for is refused there, the robot's own
+    /// jerk limit is said not to be kept, and `linear`, whose velocity steps at its ends are
+    /// unbounded accelerations, is refused under any acceleration limit, the request's or the
+    /// robot's own.
+    pub fn for_line(&self, law: TimeLaw, time_optimal: bool) -> Result<Limits, PlanError> {
+        if time_optimal {
+            return Ok(self.limits);
+        }
+        let limits = Limits {
+            jerk: self.requested.jerk.then_some(self.limits.jerk).flatten(),
+            ..self.limits
+        };
+        let (what, detail) = match limits.unkept_by(law) {
+            None => return Ok(limits),
+            Some((what, _)) if what == "time_scaling" && !self.requested.acceleration => {
+                linear_unbounded("the robot's own joint acceleration limits")
+            }
+            Some(why) => why,
+        };
+        Err(PlanError::Invalid { what, detail })
+    }
+
+    /// The warning that the robot's own jerk limits are not kept by a thesis time law (one
+    /// not `time_optimal`), if it has them.
+    pub fn jerk_not_kept(&self, time_optimal: bool) -> Option<String> {
+        (!time_optimal && !self.requested.jerk && self.limits.jerk.is_some()).then(|| {
+            "the robot's joint_jerk_limits are not kept by this time law: use `time_scaling: time_optimal` to keep them"
+                .to_string()
+        })
+    }
+}
+
 impl LimitsRequest {
     /// Check every limit is within [MIN_RATE, MAX_RATE] and each scaling factor within
     /// (0, 1]; the error names the member below the request's `limits`
@@ -112,17 +216,7 @@ impl LimitsRequest {
         check_rates("limits/joint_velocity", self.joint_velocity)?;
         check_rates("limits/joint_acceleration", self.joint_acceleration)?;
         check_rates("limits/joint_jerk", self.joint_jerk)?;
-        for (what, limit) in [
-            ("limits/cartesian_velocity", self.cartesian.velocity),
-            ("limits/cartesian_acceleration", self.cartesian.acceleration),
-        ] {
-            if let Some(v) = limit.filter(|v| !(MIN_RATE..=MAX_RATE).contains(v)) {
-                return Err(PlanError::Invalid {
-                    what: what.into(),
-                    detail: format!("must be within [{MIN_RATE:e}, {MAX_RATE:e}], got {v:?}"),
-                });
-            }
-        }
+        check_cartesian(&self.cartesian)?;
         for (what, factor) in [
             ("limits/velocity_scaling", self.velocity_scaling),
             ("limits/acceleration_scaling", self.acceleration_scaling),
@@ -277,6 +371,74 @@ mod tests {
         match asked.validate() {
             Err(PlanError::Invalid { what, .. }) => assert_eq!(what, "limits/joint_jerk/2"),
             other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_thesis_time_law_keeps_the_joints_speed_and_says_what_it_does_not() {
+        let robot = RobotRates {
+            velocity: Some(OWN),
+            acceleration: Some([10.0; 7]),
+            jerk: Some([100.0; 7]),
+        };
+        let own = LimitsRequest::default().held_to(&robot).unwrap();
+        // The robot's own jerk limit is dropped, and said to be; all kept when time-optimal.
+        let line = own.for_line(TimeLaw::Trapezoidal, false).unwrap();
+        assert_eq!((line.velocity, line.jerk), (Some(OWN), None));
+        assert!(
+            own.jerk_not_kept(false)
+                .unwrap()
+                .contains("joint_jerk_limits")
+        );
+        assert_eq!(
+            own.for_line(TimeLaw::Trapezoidal, true).unwrap(),
+            own.limits
+        );
+        assert_eq!(own.jerk_not_kept(true), None);
+        let member = |r: Result<Limits, PlanError>| match r {
+            Err(PlanError::Invalid { what, detail }) => (what, detail),
+            other => panic!("{other:?}"),
+        };
+        // Linear under the robot's own acceleration limits, or the request's.
+        let (what, detail) = member(own.for_line(TimeLaw::Linear, false));
+        assert_eq!(what, "time_scaling");
+        assert!(detail.contains("robot's own"), "{detail}");
+        let asked = LimitsRequest {
+            joint_acceleration: Some([5.0; 7]),
+            ..LimitsRequest::default()
+        };
+        let (_, detail) = member(
+            asked
+                .held_to(&robot)
+                .unwrap()
+                .for_line(TimeLaw::Linear, false),
+        );
+        assert!(detail.contains("limits.joint_acceleration"), "{detail}");
+        // A jerk or TCP limit asked of a thesis law is refused at its member.
+        for (asked, at) in [
+            (
+                LimitsRequest {
+                    joint_jerk: Some([50.0; 7]),
+                    ..LimitsRequest::default()
+                },
+                "limits/joint_jerk",
+            ),
+            (
+                LimitsRequest {
+                    cartesian: CartesianLimits {
+                        velocity: Some(0.1),
+                        acceleration: None,
+                    },
+                    ..LimitsRequest::default()
+                },
+                "limits/cartesian_velocity",
+            ),
+        ] {
+            let resolved = asked.held_to(&robot).unwrap();
+            assert_eq!(member(resolved.for_line(TimeLaw::Quintic, false)).0, at);
+            assert!(resolved.for_line(TimeLaw::Quintic, true).is_ok());
+            // A library caller's request with the limit is refused by its own check too.
+            assert_eq!(resolved.limits.unkept_by(TimeLaw::Quintic).unwrap().0, at);
         }
     }
 }

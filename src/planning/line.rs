@@ -106,7 +106,7 @@ fn plan_partial(
     let mut part_req = req.clone();
     part_req.goal_joints = None;
     part_req.configuration = configuration.or(req.configuration);
-    let limited = req.speed.velocity.is_some() || req.speed.acceleration.is_some();
+    let limited = req.limits.velocity.is_some() || req.limits.acceleration.is_some();
     let mut tried: Option<usize> = None;
     for back in BACKOFF {
         let Some(before) = failed.checked_sub(1) else {

@@ -71,7 +71,6 @@ pub use planner::{plan_robot, plan_robot_lazy};
 pub use ptp::{JointMove, JointState};
 pub use request::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_WAYPOINTS, MIN_DURATION,
-    SpeedLimits,
 };
 pub use sample::KEEP_SOLVERS;
 pub use sequence::{

@@ -13,7 +13,7 @@ use super::sample::Samples;
 use super::time_law::TimeLaw;
 use super::trajectory::{Counted, Figures, JointPath, Summary, Waypoint, in_robot, long_travel};
 use crate::kinematics::{
-    Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints, Pose, Robot, SrsRobot,
+    Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints, Robot, SrsRobot,
     feasible_intervals, flange_pose,
 };
 
@@ -107,27 +107,55 @@ struct Seed {
     elbow: Vector3<f64>,
 }
 
-/// CHUNK waypoints' worth (the last chunk fewer) of what a [`LazyPlan`] builds them from: their
-/// seeds, or the waypoints themselves where another planner built them (a time-optimal line's,
-/// sampled by the sequence planner, in the robot's terms already).
+/// Items in chunks of CHUNK (the last fewer), from chunk `released` on: those before are given
+/// back.
 #[derive(Debug, Clone)]
-enum Chunk {
-    Seeds(Box<[Seed]>),
-    Built(Box<[Waypoint]>),
+struct Chunks<T> {
+    /// How many items, given back or not.
+    len: usize,
+    chunks: VecDeque<Box<[T]>>,
+    released: usize,
 }
 
-/// What the waypoints of a [`LazyPlan`] are built from.
+impl<T> Chunks<T> {
+    /// Item `k`, not released.
+    fn get(&self, k: usize) -> &T {
+        let chunk = (k / CHUNK)
+            .checked_sub(self.released)
+            .expect("a waypoint not yet released");
+        &self.chunks[chunk][k % CHUNK]
+    }
+
+    /// Give back the whole chunks before item `k`.
+    fn release_before(&mut self, k: usize) {
+        while (self.released + 1) * CHUNK <= k && self.chunks.pop_front().is_some() {
+            self.released += 1;
+        }
+    }
+}
+
+/// What the waypoints of a [`LazyPlan`] are built from: the line planner's seeds, or the
+/// waypoints themselves where another planner built them (a time-optimal line's, sampled by
+/// the sequence planner, in the robot's terms already).
+// One per plan, its size no matter: boxing the seeds would only make the answer that holds a
+// plan or a sequence lopsided instead.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone)]
-struct Source {
+enum Source {
+    Seeds(Seeds),
+    Built(Chunks<Waypoint>),
+}
+
+/// The line planner's seeds of a plan's waypoints, and what builds waypoints from them.
+#[derive(Debug, Clone)]
+struct Seeds {
     /// The line planned (the part of it the plan covers), in the model's base frame.
     path: LinePath,
     law: TimeLaw,
     duration: f64,
-    /// How many waypoints.
-    len: usize,
-    /// The seeds in chunks of CHUNK, from chunk `released` on (those before are given back).
-    chunks: VecDeque<Chunk>,
-    released: usize,
+    /// How far along the whole line (its s) the part planned ends.
+    reach: f64,
+    seeds: Chunks<Seed>,
     /// The joints the first and the last waypoint have exactly (given joints, the model's).
     model_ends: [Option<Joints>; 2],
     /// The robot whose terms the waypoints are in, with the joints its ends have exactly (its
@@ -141,7 +169,20 @@ fn cut<T>(v: &mut Vec<T>, from: usize) {
     v.shrink_to_fit();
 }
 
-impl Source {
+/// The joint path of a plan at one of its waypoints: the joints and their first two
+/// derivatives in s of the whole line, what a time law makes velocities and accelerations of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PathJoints {
+    /// s on the whole line.
+    pub s: f64,
+    pub joints: Joints,
+    /// dq/ds.
+    pub first: Joints,
+    /// d2q/ds2.
+    pub second: Joints,
+}
+
+impl Seeds {
     /// The seeds of the waypoints at `part`, with `joints`, `rates` and `elbows`, timed by
     /// `law` over `duration`: built chunk by chunk from the last, each taken off the ends of
     /// the vectors it comes from, so that the two are never held whole together.
@@ -175,32 +216,82 @@ impl Source {
             cut(&mut q, from);
             cut(&mut rates, from);
             cut(&mut elbows, from);
-            chunks.push_front(Chunk::Seeds(chunk));
+            chunks.push_front(chunk);
         }
-        Source {
+        Seeds {
             path,
             law,
             duration,
-            len,
-            chunks,
-            released: 0,
+            reach: part.reach,
+            seeds: Chunks {
+                len,
+                chunks,
+                released: 0,
+            },
             model_ends: [None, None],
             robot: None,
         }
     }
 
-    fn chunk(&self, k: usize) -> &Chunk {
-        let chunk = (k / CHUNK)
-            .checked_sub(self.released)
-            .expect("a waypoint not yet released");
-        &self.chunks[chunk]
+    /// The joints given exactly at waypoint `k` (`ends`' first or last), if any.
+    fn end(&self, k: usize, ends: &[Option<Joints>; 2]) -> Option<Joints> {
+        match k {
+            0 => ends[0],
+            k if k == self.seeds.len - 1 => ends[1],
+            _ => None,
+        }
     }
 
-    /// Waypoint `k`'s seed (None for a waypoint built by another planner).
-    fn seed(&self, k: usize) -> Option<&Seed> {
-        match self.chunk(k) {
-            Chunk::Seeds(seeds) => Some(&seeds[k % CHUNK]),
-            Chunk::Built(_) => None,
+    fn waypoint(&self, k: usize) -> Waypoint {
+        let seed = self.seeds.get(k);
+        let (velocities, accelerations) =
+            tau_rates(self.law, seed.tau, &seed.rates).over(self.duration);
+        let mut w = Waypoint {
+            index: k,
+            t: seed.t,
+            s: seed.line_s,
+            pose: self.path.pose(seed.s),
+            arm_angle: seed.psi,
+            joints: self.end(k, &self.model_ends).unwrap_or(seed.q),
+            elbow: seed.elbow,
+            velocities,
+            accelerations,
+        };
+        self.in_robot_terms(k, &mut w);
+        w
+    }
+
+    /// `w` (waypoint `k`'s) in the robot's terms, if the plan is in a robot's.
+    fn in_robot_terms(&self, k: usize, w: &mut Waypoint) {
+        if let Some((robot, ends)) = &self.robot {
+            in_robot(robot, w);
+            if let Some(q) = self.end(k, ends) {
+                w.joints = q;
+            }
+        }
+    }
+
+    fn path_joints(&self, k: usize) -> PathJoints {
+        let seed = self.seeds.get(k);
+        // The rates are in s of the part planned, which is the whole line's over `reach`.
+        let reach = self.reach;
+        let mut w = Waypoint {
+            index: k,
+            t: seed.t,
+            s: seed.line_s,
+            pose: self.path.pose(seed.s),
+            arm_angle: seed.psi,
+            joints: self.end(k, &self.model_ends).unwrap_or(seed.q),
+            elbow: seed.elbow,
+            velocities: seed.rates.first.map(|x| x / reach),
+            accelerations: seed.rates.second.map(|x| x / (reach * reach)),
+        };
+        self.in_robot_terms(k, &mut w);
+        PathJoints {
+            s: w.s,
+            joints: w.joints,
+            first: w.velocities,
+            second: w.accelerations,
         }
     }
 }
@@ -217,7 +308,10 @@ impl LazyPlan {
 
     /// How many waypoints.
     pub fn len(&self) -> usize {
-        self.source.len
+        match &self.source {
+            Source::Seeds(seeds) => seeds.seeds.len,
+            Source::Built(built) => built.len,
+        }
     }
 
     /// Whether there are none (never: a plan has at least 2 waypoints).
@@ -227,14 +321,18 @@ impl LazyPlan {
 
     /// How many waypoints' seeds are held: all but those released.
     pub fn held(&self) -> usize {
-        self.len().saturating_sub(self.source.released * CHUNK)
+        let released = match &self.source {
+            Source::Seeds(seeds) => seeds.seeds.released,
+            Source::Built(built) => built.released,
+        };
+        self.len().saturating_sub(released * CHUNK)
     }
 
     /// Waypoint `k`'s time (s); `k` not released.
     pub fn t(&self, k: usize) -> f64 {
-        match self.source.chunk(k) {
-            Chunk::Seeds(seeds) => seeds[k % CHUNK].t,
-            Chunk::Built(built) => built[k % CHUNK].t,
+        match &self.source {
+            Source::Seeds(seeds) => seeds.seeds.get(k).t,
+            Source::Built(built) => built.get(k).t,
         }
     }
 
@@ -249,66 +347,34 @@ impl LazyPlan {
             if chunk.is_empty() {
                 break;
             }
-            chunks.push_back(Chunk::Built(chunk));
+            chunks.push_back(chunk);
         }
         LazyPlan {
             head,
-            source: Source {
-                path: LinePath::with_tool(Pose::identity(), Pose::identity(), &Pose::identity()),
-                law: TimeLaw::Linear,
-                duration: 0.0,
+            source: Source::Built(Chunks {
                 len,
                 chunks,
                 released: 0,
-                model_ends: [None, None],
-                robot: None,
-            },
+            }),
         }
     }
 
     /// Give back the seeds of the waypoints before `k` (whole chunks of them): they can no
     /// longer be built. A stream calls this as it sends.
     pub fn release_before(&mut self, k: usize) {
-        let src = &mut self.source;
-        while (src.released + 1) * CHUNK <= k && src.chunks.pop_front().is_some() {
-            src.released += 1;
+        match &mut self.source {
+            Source::Seeds(seeds) => seeds.seeds.release_before(k),
+            Source::Built(built) => built.release_before(k),
         }
     }
 
     /// Waypoint `k` (below [`LazyPlan::len`], not released), built: the same as
     /// [`LazyPlan::into_plan`]'s.
     pub fn waypoint(&self, k: usize) -> Waypoint {
-        let src = &self.source;
-        let seed = match src.chunk(k) {
-            Chunk::Seeds(seeds) => &seeds[k % CHUNK],
-            Chunk::Built(built) => return built[k % CHUNK].clone(),
-        };
-        let last = self.len() - 1;
-        let end = |ends: &[Option<Joints>; 2]| match k {
-            0 => ends[0],
-            k if k == last => ends[1],
-            _ => None,
-        };
-        let (velocities, accelerations) =
-            tau_rates(src.law, seed.tau, &seed.rates).over(src.duration);
-        let mut w = Waypoint {
-            index: k,
-            t: seed.t,
-            s: seed.line_s,
-            pose: src.path.pose(seed.s),
-            arm_angle: seed.psi,
-            joints: end(&src.model_ends).unwrap_or(seed.q),
-            elbow: seed.elbow,
-            velocities,
-            accelerations,
-        };
-        if let Some((robot, ends)) = &src.robot {
-            in_robot(robot, &mut w);
-            if let Some(q) = end(ends) {
-                w.joints = q;
-            }
+        match &self.source {
+            Source::Seeds(seeds) => seeds.waypoint(k),
+            Source::Built(built) => built.get(k).clone(),
         }
-        w
     }
 
     /// The waypoints in order, each built as it is taken (none released).
@@ -325,23 +391,41 @@ impl LazyPlan {
         }
     }
 
+    /// The line planner's joint path at waypoint `k` (not released): the joints and their
+    /// derivatives in s, whatever the time law; in the terms the waypoints are.
+    pub(crate) fn path_joints(&self, k: usize) -> PathJoints {
+        self.seeds().path_joints(k)
+    }
+
+    /// The line planner's seeds (a plan it made has them).
+    fn seeds(&self) -> &Seeds {
+        match &self.source {
+            Source::Seeds(seeds) => seeds,
+            Source::Built(_) => panic!("a plan another planner built has no joint path in s"),
+        }
+    }
+
+    fn seeds_mut(&mut self) -> &mut Seeds {
+        match &mut self.source {
+            Source::Seeds(seeds) => seeds,
+            Source::Built(_) => panic!("a plan another planner built has no joint path in s"),
+        }
+    }
+
     /// Waypoint `k`'s joints as the strategy planned them (the model's, before given ends).
     pub(crate) fn planned_joints(&self, k: usize) -> Joints {
-        self.source
-            .seed(k)
-            .expect("the line planner's own waypoints have seeds")
-            .q
+        self.seeds().seeds.get(k).q
     }
 
     /// The first (`k` = 0) or last waypoint has the model's joints `q` exactly.
     pub(crate) fn give_end(&mut self, k: usize, q: Joints) {
-        self.source.model_ends[usize::from(k != 0)] = Some(q);
+        self.seeds_mut().model_ends[usize::from(k != 0)] = Some(q);
     }
 
     /// The plan in `robot`'s terms (its poses and elbows in the world, its joints, rates and
     /// configuration; the model's plan in), its first and last waypoints with `ends` exactly.
     pub(crate) fn in_robot(mut self, robot: Robot, ends: [Option<Joints>; 2]) -> Self {
-        self.source.robot = Some((robot, ends));
+        self.seeds_mut().robot = Some((robot, ends));
         self
     }
 }
@@ -469,25 +553,25 @@ fn minimum_duration(
 ) -> f64 {
     let mut minimum: f64 = 0.0;
     for r in tau {
-        if let Some(v) = req.speed.velocity {
+        if let Some(v) = req.limits.velocity {
             for (rate, limit) in r.first.iter().zip(v) {
                 minimum = minimum.max(rate.abs() / limit);
             }
         }
-        if let Some(a) = req.speed.acceleration {
+        if let Some(a) = req.limits.acceleration {
             for (rate, limit) in r.second.iter().zip(a) {
                 minimum = minimum.max((rate.abs() / limit).sqrt());
             }
         }
     }
-    if let Some(v) = req.speed.velocity {
+    if let Some(v) = req.limits.velocity {
         for (dtau, step) in chords.clone() {
             for (dq, limit) in step.iter().zip(v) {
                 minimum = minimum.max(dq.abs() / (dtau * limit));
             }
         }
     }
-    if let Some(a) = req.speed.acceleration {
+    if let Some(a) = req.limits.acceleration {
         for ((h0, d0), (h1, d1)) in chords.clone().zip(chords.skip(1)) {
             for j in 0..7 {
                 let second = 2.0 * (d1[j] / h1 - d0[j] / h0) / (h0 + h1);
@@ -531,7 +615,7 @@ impl Finished<'_> {
             )
         });
         let minimum = minimum_duration(req, (0..n).map(tau).chain(between()), chords);
-        let limited = req.speed.velocity.is_some() || req.speed.acceleration.is_some();
+        let limited = req.limits.velocity.is_some() || req.limits.acceleration.is_some();
         let mut warnings = Vec::new();
         let duration = match req.duration {
             Some(d) if limited && d < minimum => match req.duration_policy {
@@ -595,7 +679,7 @@ impl Finished<'_> {
             .map_or(q[n - 1], |n| n.joints);
         warnings.extend(long_travel(&summary.joint_travel, &q[0], &nearest));
         warnings.extend(on_limits(limits, q));
-        if req.time_law.starts_at_rest() && req.speed.acceleration.is_none() {
+        if req.time_law.starts_at_rest() && req.limits.acceleration.is_none() {
             warnings.push(
                 "no joint acceleration limit bounds this plan: its accelerations are the time \
                  law's over the duration (give limits.joint_acceleration, or the robot's \
@@ -623,7 +707,7 @@ impl Finished<'_> {
                 failure: None,
                 band_constraints,
             },
-            source: Source::new(
+            source: Source::Seeds(Seeds::new(
                 path.clone(),
                 req.time_law,
                 duration,
@@ -631,7 +715,7 @@ impl Finished<'_> {
                 joints,
                 rates,
                 elbows,
-            ),
+            )),
         })
     }
 }
@@ -676,6 +760,7 @@ mod tests {
     use super::super::line::plan_line_lazy;
     use super::super::request::LineRequest;
     use super::*;
+    use crate::kinematics::Pose;
 
     /// The X line in `n` waypoints.
     fn x_line(n: usize) -> LazyPlan {

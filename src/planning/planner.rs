@@ -59,11 +59,10 @@ pub fn plan_robot_lazy(
     req: &LineRequest,
     cancel: &AtomicBool,
 ) -> Result<LazyPlan, PlanError> {
-    match &req.optimal {
-        Some(limits) => {
-            req.validate()?;
-            plan_time_optimal(robot, req, limits, cancel)
-        }
-        None => plan_in_robot(robot, req, cancel),
+    if req.time_optimal {
+        req.validate()?;
+        plan_time_optimal(robot, req, &req.limits, cancel)
+    } else {
+        plan_in_robot(robot, req, cancel)
     }
 }

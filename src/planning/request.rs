@@ -5,7 +5,7 @@ use std::sync::Arc;
 
 use super::curve::Curve;
 use super::error::PlanError;
-use super::limits::{Limits, check_rates};
+use super::limits::Limits;
 use super::path::LinePath;
 use super::stop_margin::StopMargin;
 use super::time_law::TimeLaw;
@@ -81,24 +81,6 @@ pub enum DurationPolicy {
     Strict,
 }
 
-/// Optional joint speed limits (rad/s, rad/s^2).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct SpeedLimits {
-    /// Largest |dq/dt| per joint (rad/s).
-    pub velocity: Option<Joints>,
-    /// Largest |d2q/dt2| per joint (rad/s^2).
-    pub acceleration: Option<Joints>,
-}
-
-impl SpeedLimits {
-    /// Check every limit is within [MIN_RATE, MAX_RATE]; the error names the member
-    /// (`joint_velocity_limits/3`: the fourth joint's).
-    pub fn validate(&self) -> Result<(), PlanError> {
-        check_rates("joint_velocity_limits", self.velocity)?;
-        check_rates("joint_acceleration_limits", self.acceleration)
-    }
-}
-
 /// A straight-line planning request.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LineRequest {
@@ -121,8 +103,11 @@ pub struct LineRequest {
     pub configuration: Option<Configuration>,
     /// How to choose the arm angle.
     pub strategy: ArmAngleStrategy,
-    /// Joint speed limits.
-    pub speed: SpeedLimits,
+    /// The limits the line keeps: under a thesis time law the joints' velocity and
+    /// acceleration limits (the duration stretched to them; a jerk or TCP limit is refused
+    /// there: [`crate::planning::Resolved::for_line`] says which a law keeps), under
+    /// `time_optimal` every one.
+    pub limits: Limits,
     /// The robot's joints at the start, when the line starts from them (`start` is then their
     /// pose): the first waypoint's joints are these, in their configuration, at their arm
     /// angle.
@@ -145,10 +130,10 @@ pub struct LineRequest {
     /// The curve the TCP follows from `start` to `goal` (its ends), when not the straight line
     /// between them: an arc, or a chain of lines and arcs joined by blends (a sequence's).
     pub curve: Option<Arc<Curve>>,
-    /// When given, the line is timed time-optimally under these limits, as a sequence of one
-    /// LIN ([`crate::planning::plan_robot`] plans it so), its waypoints evenly spaced in time;
-    /// `time_law`, `duration`, `duration_policy` and `speed` then do not apply.
-    pub optimal: Option<Limits>,
+    /// Whether the line is timed time-optimally under `limits`, as a sequence of one LIN
+    /// ([`crate::planning::plan_robot`] plans it so), its waypoints evenly spaced in time;
+    /// `time_law`, `duration` and `duration_policy` then do not apply.
+    pub time_optimal: bool,
     /// How far the ends the planner chooses (the goal's arm angle, and the start's when the
     /// start is a pose) keep off the joint limits and the elbow constraints, where the pose
     /// allows it (the continuous strategy; the others' rules choose the arm angle).
@@ -168,14 +153,14 @@ impl LineRequest {
             duration_policy: DurationPolicy::Stretch,
             configuration: None,
             strategy: ArmAngleStrategy::default(),
-            speed: SpeedLimits::default(),
+            limits: Limits::default(),
             start_joints: None,
             goal_joints: None,
             allow_partial: false,
             elbow_constraints: ElbowConstraints::none(),
             path_parameters: None,
             curve: None,
-            optimal: None,
+            time_optimal: false,
             stop_margin: StopMargin::default(),
         }
     }
@@ -296,19 +281,16 @@ impl LineRequest {
                 );
             }
         }
-        if !self.time_law.starts_at_rest() && self.speed.acceleration.is_some() {
-            return invalid(
-                "time_scaling",
-                "the linear time law starts and stops with a velocity step, an unbounded \
-                 acceleration: it cannot respect joint_acceleration_limits (use trapezoidal or \
-                 quintic)"
-                    .to_string(),
-            );
+        self.limits.validate()?;
+        if !self.time_optimal {
+            if let Some((what, detail)) = self.limits.unkept_by(self.time_law) {
+                return invalid(&what, detail);
+            }
         }
         if let Some((what, detail)) = self.strategy.out_of_range() {
             return invalid(what, detail);
         }
-        if self.optimal.is_some() {
+        if self.time_optimal {
             if self.duration.is_some() {
                 return invalid(
                     "duration",
@@ -337,12 +319,6 @@ impl LineRequest {
                 );
             }
         }
-        self.speed.validate().map_err(|e| match e {
-            PlanError::Invalid { what, detail } => PlanError::Invalid {
-                what: format!("robot/{what}"),
-                detail,
-            },
-            other => other,
-        })
+        Ok(())
     }
 }

@@ -5,7 +5,7 @@ use std::sync::atomic::AtomicBool;
 
 use swivel::kinematics::{Configuration, JointLimits, Pose, Robot, SrsRobot, flange_pose};
 use swivel::planning::{
-    ArmAngleStrategy, DurationPolicy, LineRequest, Plan, PlanError, SpeedLimits, TimeLaw, plan_line,
+    ArmAngleStrategy, DurationPolicy, Limits, LineRequest, Plan, PlanError, TimeLaw, plan_line,
 };
 
 use crate::common;
@@ -178,9 +178,10 @@ fn speed_limits_stretch_or_refuse() {
     let (_, start, goal) = thesis_lines().remove(0);
     let mut req = LineRequest::new(start, goal);
     req.duration = Some(0.1);
-    req.speed = SpeedLimits {
+    req.limits = Limits {
         velocity: Some([0.5; 7]),
         acceleration: Some([2.0; 7]),
+        ..Limits::default()
     };
     let stretched = plan(&req).unwrap();
     assert!(stretched.duration > 0.1);
@@ -225,7 +226,7 @@ fn speed_limits_stretch_or_refuse() {
     // Without a duration, the minimum is used; without limits either, 1 s.
     req.duration = None;
     assert!((plan(&req).unwrap().duration - stretched.duration).abs() < 1e-12);
-    req.speed = SpeedLimits::default();
+    req.limits = Limits::default();
     assert_eq!(plan(&req).unwrap().duration, 1.0);
 }
 

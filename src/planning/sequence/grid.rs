@@ -1,19 +1,19 @@
 //! A path's joints on the timing's grid: the line planner's joint path q(s) with dq/ds and
-//! d2q/ds2 at each grid point, interpolated between them, and the TCP's rates there.
+//! d2q/ds2 at each grid point (asked of the line planner at those s), interpolated between
+//! them, and the TCP's rates there.
 
 use std::sync::Arc;
 
 use super::super::curve::Curve;
-use super::super::plan::Plan;
+use super::super::plan::LazyPlan;
 use super::super::request::LineRequest;
-use super::super::time_law::TimeLaw;
 use super::super::topp::{PathPoint, TcpRates};
 use super::goals::pose_of;
 use super::types::{GRID, Target};
 use crate::kinematics::{ElbowConstraints, Joints, Robot};
 
 /// A joint path on a grid of s: the joints, dq/ds and d2q/ds2 at each point (the line
-/// planner's plan under the linear law over 1 s), interpolated between them by the quintic
+/// planner's joint path at its waypoints), interpolated between them by the quintic
 /// Hermite polynomial that matches all three at both ends of each interval: C2 in s, and off
 /// the joint path by at most h^6 max|q^(6)| / 46080 (6! 4^3; h = 1/600: far below 1e-9 rad).
 #[derive(Debug, Clone)]
@@ -30,11 +30,20 @@ pub(super) struct JointPoint {
 }
 
 impl JointGrid {
-    pub(super) fn new(plan: &Plan) -> Self {
-        JointGrid {
-            rates: grid(plan),
-            joints: plan.waypoints.iter().map(|w| w.joints).collect(),
-        }
+    /// The joint path of the line planner's `plan` at its waypoints.
+    pub(super) fn new(plan: &LazyPlan) -> Self {
+        let (rates, joints) = (0..plan.len())
+            .map(|k| {
+                let p = plan.path_joints(k);
+                let rates = PathPoint {
+                    s: p.s,
+                    first: p.first,
+                    second: p.second,
+                };
+                (rates, p.joints)
+            })
+            .unzip();
+        JointGrid { rates, joints }
     }
 
     /// The path at s (clamped to the grid; its points exactly there).
@@ -79,8 +88,9 @@ impl JointGrid {
 }
 
 /// The line request of a LIN segment (or a run of LIN and CIRC segments along `curve`) from
-/// `from` (the robot's joints, or a pose for a sequence that starts at one) to `goal`, on the
-/// timing's grid.
+/// `from` (the robot's joints, or a pose for a sequence that starts at one) to `goal`, its
+/// waypoints the timing's grid: GRID evenly spaced s (the line's time law and duration do not
+/// matter: the sequence times the joint path itself).
 pub(super) fn line_request(
     robot: &Robot,
     from: Target,
@@ -96,25 +106,9 @@ pub(super) fn line_request(
         req.goal_joints = Some(*q);
     }
     req.curve = curve.map(Arc::new);
-    // Under the linear law over 1 s, the waypoints' velocities and accelerations are the
-    // joint path's dq/ds and d2q/ds2 themselves.
-    req.time_law = TimeLaw::Linear;
-    req.duration = Some(1.0);
-    req.waypoints = GRID;
     req.elbow_constraints = constraints.clone();
-    req
-}
-
-/// The path's rates on its waypoints (a plan under the linear law over 1 s).
-pub(super) fn grid(plan: &Plan) -> Vec<PathPoint> {
-    plan.waypoints
-        .iter()
-        .map(|w| PathPoint {
-            s: w.s,
-            first: w.velocities,
-            second: w.accelerations,
-        })
-        .collect()
+    let last = (GRID - 1) as f64;
+    req.at_path_parameters((0..GRID).map(|k| k as f64 / last).collect())
 }
 
 /// Step (in s) of the central differences of the TCP path in [`tcp_rates`]: the path is

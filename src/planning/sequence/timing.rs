@@ -8,7 +8,6 @@ use super::super::curve::{Curve, Leg, Shape};
 use super::super::ends::End;
 use super::super::error::{Infeasible, PlanError};
 use super::super::joint_path::first_block;
-use super::super::plan::LazyPlan;
 use super::super::ptp::JointMove;
 use super::super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
 use super::super::robot::plan_in_robot;
@@ -464,9 +463,8 @@ pub(super) fn time_run(
     let mut request = line_request(robot, at, &goal, curve, &req.elbow_constraints);
     request.allow_partial = req.allow_partial;
     request.stop_margin = req.stop_margin;
-    let plan = plan_in_robot(robot, &request, cancel)
-        .map(LazyPlan::into_plan)
-        .map_err(|e| located_on(&legs, e))?;
+    let lazy = plan_in_robot(robot, &request, cancel).map_err(|e| located_on(&legs, e))?;
+    let plan = lazy.head();
     let reach = plan.fraction;
     let stop = plan.failure.clone().map(|why| {
         let why = located_on(&legs, why);
@@ -487,7 +485,7 @@ pub(super) fn time_run(
     });
     // The grid is the line planner's (strictly increasing s): TOPP refuses only a path that a
     // joint's limits hold still, said of the segment.
-    let path = JointGrid::new(&plan);
+    let path = JointGrid::new(&lazy);
     // The TCP's rates are only needed under its limits.
     let tcp = if req.cartesian.any() {
         tcp_rates(&request, &path.rates)
@@ -510,7 +508,7 @@ pub(super) fn time_run(
         },
         e => located_on(&legs, e),
     })?;
-    let end = plan.waypoints[plan.waypoints.len() - 1].joints;
+    let end = path.joints[path.joints.len() - 1];
     // Of the line planner's warnings only the stop's concerns a sequence (its run is timed
     // under the sequence's own limits).
     let warning = plan
