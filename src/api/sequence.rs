@@ -27,8 +27,8 @@ use super::schemas::numbers_schema;
 use super::trajectories::{ArmAngleDto, LineEnd, LineEndDto, strategy};
 use crate::kinematics::{Robot, SrsRobot};
 use crate::planning::{
-    ArcThrough, DEFAULT_SAMPLE_TIME, PlanError, RateLimits, Segment, SequenceError,
-    SequenceRequest, Target, lazy_sequence, time_sequence,
+    ArcThrough, DEFAULT_SAMPLE_TIME, PlanError, Segment, SequenceError, SequenceRequest, Target,
+    lazy_sequence, time_sequence,
 };
 
 /// One segment of a sequence, by its `type`.
@@ -172,17 +172,8 @@ impl SequenceRequestDto {
             Some(r) => r.to_robot("/robot")?,
         };
         let resolved = resolve(&self.limits, &self.robot, "")?;
-        let need = |what: &str| {
-            ApiError::invalid(
-                format!("/limits/joint_{what}"),
-                format!(
-                    "a time-optimal plan needs joint {what} limits: give them here or as the robot's joint_{what}_limits"
-                ),
-            )
-        };
         let limits = resolved.limits;
-        let velocity = limits.velocity.ok_or_else(|| need("velocity"))?;
-        let acceleration = limits.acceleration.ok_or_else(|| need("acceleration"))?;
+        let rates = limits.rates().map_err(ApiError::from)?;
         let mut warnings = resolved.warnings;
         let mut target = |end: &LineEndDto, at: &str| -> Result<Target, ApiError> {
             Ok(match end.resolve(at)? {
@@ -249,10 +240,7 @@ impl SequenceRequestDto {
         let request = SequenceRequest {
             start,
             segments,
-            limits: RateLimits {
-                velocity,
-                acceleration,
-            },
+            limits: rates,
             jerk: limits.jerk,
             cartesian: limits.cartesian,
             sample_time: self.sample_time.unwrap_or(DEFAULT_SAMPLE_TIME),

@@ -4,7 +4,7 @@
 
 use super::error::PlanError;
 use super::time_law::TimeLaw;
-use super::topp::CartesianLimits;
+use super::topp::{CartesianLimits, RateLimits};
 use crate::kinematics::Joints;
 
 /// Smallest joint velocity (rad/s), acceleration (rad/s^2) or jerk (rad/s^3) limit, or TCP
@@ -149,6 +149,21 @@ impl Limits {
         check_rates("limits/joint_acceleration", self.acceleration)?;
         check_rates("limits/joint_jerk", self.jerk)?;
         check_cartesian(&self.cartesian)
+    }
+
+    /// The joints' velocity and acceleration limits, both of which a time-optimal timing (a
+    /// sequence's, a time-optimal line's) needs: the error names the one missing.
+    pub fn rates(&self) -> Result<RateLimits, PlanError> {
+        let need = |what: &str| PlanError::Invalid {
+            what: format!("limits/joint_{what}"),
+            detail: format!(
+                "a time-optimal plan needs joint {what} limits: give them here or as the robot's joint_{what}_limits"
+            ),
+        };
+        Ok(RateLimits {
+            velocity: self.velocity.ok_or_else(|| need("velocity"))?,
+            acceleration: self.acceleration.ok_or_else(|| need("acceleration"))?,
+        })
     }
 
     /// The member and the reason of a limit that the thesis time law `law` cannot keep (a

@@ -12,7 +12,6 @@ use super::sequence::{
     DEFAULT_SAMPLE_TIME, Segment, SequenceError, SequenceRequest, StopMargin, Target,
     sample_sequence, time_sequence,
 };
-use super::topp::RateLimits;
 use crate::kinematics::Robot;
 
 /// Plan the line of `req` (TCP poses in the world, the robot's joints, as
@@ -23,16 +22,7 @@ pub(crate) fn plan_time_optimal(
     limits: &Limits,
     cancel: &AtomicBool,
 ) -> Result<LazyPlan, PlanError> {
-    let need = |what: &str| PlanError::Invalid {
-        what: format!("limits/joint_{what}"),
-        detail: format!(
-            "a time-optimal line needs joint {what} limits: give them here or as the robot's joint_{what}_limits"
-        ),
-    };
-    let rates = RateLimits {
-        velocity: limits.velocity.ok_or_else(|| need("velocity"))?,
-        acceleration: limits.acceleration.ok_or_else(|| need("acceleration"))?,
-    };
+    let rates = limits.rates()?;
     let target = |pose, joints| match joints {
         Some(q) => Target::Joints(q),
         None => Target::Pose(pose),
