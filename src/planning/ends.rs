@@ -63,6 +63,26 @@ pub(crate) fn at_member(error: PlanError, member: String) -> PlanError {
     }
 }
 
+/// What a joint vector's limit violations are, in words with the numbers.
+fn in_words(outside: &[LimitViolation]) -> String {
+    let named: Vec<String> = outside
+        .iter()
+        .map(|v| {
+            format!(
+                "q{} = {:.6} rad ({:.3} deg) outside [{:.6}, {:.6}] rad ([{:.3}, {:.3}] deg)",
+                v.joint,
+                v.value,
+                v.value.to_degrees(),
+                v.lower,
+                v.upper,
+                v.lower.to_degrees(),
+                v.upper.to_degrees()
+            )
+        })
+        .collect();
+    format!("joints outside their limits: {}", named.join(", "))
+}
+
 /// Joints given for `end`, outside the robot's limits: which, with their values and limits.
 pub(crate) fn outside_limits(
     end: End,
@@ -73,7 +93,7 @@ pub(crate) fn outside_limits(
         joints: outside.iter().map(|v| v.joint).collect(),
         constraints: Vec::new(),
         configuration: Some(configuration),
-        why: super::line::outside_limits(outside),
+        why: in_words(outside),
         member: Some(end.member()),
     })
 }

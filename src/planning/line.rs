@@ -21,8 +21,8 @@ use super::trajectory::JointPath;
 use nalgebra::Vector3;
 
 use crate::kinematics::{
-    Configuration, Joints, LimitViolation, NoSolution, Pose, SrsRobot, arm_plane_angle,
-    elbow_limit, forward, wrap_to_circle,
+    Configuration, Joints, NoSolution, Pose, SrsRobot, arm_plane_angle, elbow_limit, forward,
+    wrap_to_circle,
 };
 
 /// How often (in samples) the planner looks at its cancel flag.
@@ -581,26 +581,6 @@ fn narrowest(limits: &crate::kinematics::JointLimits) -> usize {
 /// is taken to have chosen others, and a given end's pose from its joints' (m, rad): rounding
 /// is far below it.
 const END_TOLERANCE: f64 = 1e-9;
-
-/// What a joint vector's limit violations are, in words with the numbers.
-pub(crate) fn outside_limits(outside: &[LimitViolation]) -> String {
-    let named: Vec<String> = outside
-        .iter()
-        .map(|v| {
-            format!(
-                "q{} = {:.6} rad ({:.3} deg) outside [{:.6}, {:.6}] rad ([{:.3}, {:.3}] deg)",
-                v.joint,
-                v.value,
-                v.value.to_degrees(),
-                v.lower,
-                v.upper,
-                v.lower.to_degrees(),
-                v.upper.to_degrees()
-            )
-        })
-        .collect();
-    format!("joints outside their limits: {}", named.join(", "))
-}
 
 /// Joints given for the start or the goal: their configuration and arm angle.
 struct JointEnd {

@@ -7,8 +7,7 @@ use super::super::ends::{self, End};
 use super::super::error::PlanError;
 use super::super::joint_path::TOUCH;
 use super::super::request::ArmAngleStrategy;
-use super::timing::located;
-use super::types::{SequenceError, SequenceRequest, StopMargin, Target};
+use super::types::{SequenceError, SequenceRequest, StopMargin, Target, located};
 use crate::kinematics::{
     Configuration, ElbowConstraints, JointLimits, Joints, NoSolution, Pose, Robot,
     feasible_intervals, wrap_to_circle,

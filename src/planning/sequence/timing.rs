@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 
 use super::super::curve::{Curve, Leg, Shape};
 use super::super::ends::End;
-use super::super::error::{Infeasible, PlanError};
+use super::super::error::PlanError;
 use super::super::joint_path::first_block;
 use super::super::ptp::JointMove;
 use super::super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
@@ -19,6 +19,7 @@ use super::goals::{
     configuration_of, feasible_joints, nearest_turn, pose_of, ptp_goal, start_joints,
 };
 use super::grid::{JointGrid, line_request, tcp_rates};
+use super::types::located;
 use super::types::{
     GRID, Segment, SegmentKind, SequenceError, SequenceRequest, Target, check, steps,
 };
@@ -553,32 +554,4 @@ pub(super) fn located_on(legs: &[LegSpan], error: PlanError) -> SequenceError {
         .location_s()
         .map_or(legs[0].segment, |s| leg_at(legs, s));
     located(segment, error)
-}
-
-/// A segment's line planner failure, located on the segment.
-pub(super) fn located(segment: usize, error: PlanError) -> SequenceError {
-    match error {
-        PlanError::Cancelled => SequenceError::Cancelled,
-        // The line planner's end members (`goal/joints`) are not the sequence's: a segment's
-        // given joints are checked, and named, before it is planned.
-        PlanError::StartInfeasible(why) if why.member.as_deref() == Some("start/joints") => {
-            SequenceError::Segment {
-                segment,
-                error: PlanError::StartInfeasible(Infeasible {
-                    member: None,
-                    ..why
-                }),
-            }
-        }
-        PlanError::GoalInfeasible(why) if why.member.as_deref() == Some("goal/joints") => {
-            SequenceError::Segment {
-                segment,
-                error: PlanError::GoalInfeasible(Infeasible {
-                    member: None,
-                    ..why
-                }),
-            }
-        }
-        error => SequenceError::Segment { segment, error },
-    }
 }

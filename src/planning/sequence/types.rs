@@ -6,7 +6,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use thiserror::Error;
 
 use super::super::curve::{ArcThrough, CurveError};
-use super::super::error::PlanError;
+use super::super::error::{Infeasible, PlanError};
 use super::super::limits::LimitsRequest;
 use super::super::request::{ArmAngleStrategy, MAX_WAYPOINTS};
 pub use super::super::stop_margin::StopMargin;
@@ -436,5 +436,33 @@ impl SequenceRequest {
             },
         })?;
         Ok(())
+    }
+}
+
+/// A segment's line planner failure, located on the segment.
+pub(super) fn located(segment: usize, error: PlanError) -> SequenceError {
+    match error {
+        PlanError::Cancelled => SequenceError::Cancelled,
+        // The line planner's end members (`goal/joints`) are not the sequence's: a segment's
+        // given joints are checked, and named, before it is planned.
+        PlanError::StartInfeasible(why) if why.member.as_deref() == Some("start/joints") => {
+            SequenceError::Segment {
+                segment,
+                error: PlanError::StartInfeasible(Infeasible {
+                    member: None,
+                    ..why
+                }),
+            }
+        }
+        PlanError::GoalInfeasible(why) if why.member.as_deref() == Some("goal/joints") => {
+            SequenceError::Segment {
+                segment,
+                error: PlanError::GoalInfeasible(Infeasible {
+                    member: None,
+                    ..why
+                }),
+            }
+        }
+        error => SequenceError::Segment { segment, error },
     }
 }
