@@ -771,6 +771,57 @@ mod tests {
     }
 
     #[test]
+    fn the_joint_path_in_s_is_the_waypoints_differentiated_whatever_the_law() {
+        // The X line under the default trapezoidal law: its joint path in s against central
+        // differences of its own waypoints' joints (h = 1e-3: errors ~h^2 |d3q/ds3|, ~1e-6), and
+        // against the velocities and accelerations of the same line under the linear law over
+        // 1 s, which are dq/ds and d2q/ds2 themselves.
+        let n = 1001;
+        let plan = x_line(n);
+        let at = |x: f64| Pose::new(Matrix3::identity(), Vector3::new(x, -0.6, 0.3));
+        let mut req = LineRequest::new(at(0.2), at(-0.2));
+        req.waypoints = n;
+        req.path_parameters = Some((0..n).map(|k| k as f64 / (n - 1) as f64).collect());
+        let in_s = plan_line_lazy(&SrsRobot::LWA, &req, &AtomicBool::new(false)).unwrap();
+        req.path_parameters = None;
+        req.time_law = TimeLaw::Linear;
+        req.duration = Some(1.0);
+        let linear = plan_line_lazy(&SrsRobot::LWA, &req, &AtomicBool::new(false))
+            .unwrap()
+            .into_plan();
+        let (mut first, mut second) = (0.0f64, 0.0f64);
+        for k in 1..n - 1 {
+            let p = in_s.path_joints(k);
+            let w = &linear.waypoints[k];
+            assert_eq!(p.s, w.s);
+            assert_eq!(
+                (p.joints, p.first, p.second),
+                (w.joints, w.velocities, w.accelerations)
+            );
+            let (before, after) = (in_s.path_joints(k - 1), in_s.path_joints(k + 1));
+            let h = 0.5 * (after.s - before.s);
+            for j in 0..7 {
+                let d1 = (after.joints[j] - before.joints[j]) / (2.0 * h);
+                let d2 = (after.joints[j] - 2.0 * p.joints[j] + before.joints[j]) / (h * h);
+                first = first.max((d1 - p.first[j]).abs());
+                second = second.max((d2 - p.second[j]).abs());
+            }
+        }
+        assert!(first < 1e-4 && second < 1e-2, "{first:e} {second:e}");
+        // The law changes when the waypoints pass, not the path: halfway in time, the
+        // trapezoidal plan is halfway along the same joint path.
+        let mid = plan.path_joints(n / 2);
+        assert!((mid.s - 0.5).abs() < 1e-12, "{}", mid.s);
+        let same = in_s.path_joints(n / 2).joints;
+        assert!(
+            mid.joints
+                .iter()
+                .zip(same)
+                .all(|(a, b)| (a - b).abs() < 1e-9)
+        );
+    }
+
+    #[test]
     fn released_waypoints_are_given_back_in_whole_chunks() {
         let n = 2 * CHUNK + CHUNK / 2;
         let mut lazy = x_line(n);
