@@ -8,6 +8,7 @@ mod common;
 mod continuity;
 mod edge_cases;
 mod elbow;
+mod ik_seeded;
 mod line_fuzz;
 mod planning;
 mod properties;
