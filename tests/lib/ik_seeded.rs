@@ -25,7 +25,7 @@ const RESIDUAL: f64 = 1e-7;
 fn config(cases: u32) -> Config {
     Config {
         cases,
-        rng_seed: RngSeed::Fixed(0x5EED_1C),
+        rng_seed: RngSeed::Fixed(0x005E_ED1C),
         failure_persistence: None,
         ..Config::default()
     }
