@@ -167,8 +167,15 @@ impl Limits {
     }
 
     /// The member and the reason of a limit that the thesis time law `law` cannot keep (a
-    /// jerk or TCP limit, or under `linear` an acceleration limit), if any.
+    /// jerk or TCP limit, or under `linear` an acceleration limit), if any: every limit here
+    /// taken as asked for.
     pub fn unkept_by(&self, law: TimeLaw) -> Option<(String, String)> {
+        self.unkept(law, true)
+    }
+
+    /// [`Limits::unkept_by`], the acceleration limits named as the request's own
+    /// (`asked_acceleration`) or the robot's.
+    fn unkept(&self, law: TimeLaw, asked_acceleration: bool) -> Option<(String, String)> {
         if self.cartesian.velocity.is_some() {
             return Some(only_optimal("cartesian_velocity", "a TCP speed limit"));
         }
@@ -182,7 +189,11 @@ impl Limits {
             return Some(only_optimal("joint_jerk", "a jerk limit"));
         }
         if !law.starts_at_rest() && self.acceleration.is_some() {
-            return Some(linear_unbounded("limits.joint_acceleration"));
+            return Some(linear_unbounded(if asked_acceleration {
+                "limits.joint_acceleration"
+            } else {
+                "the robot's own joint acceleration limits"
+            }));
         }
         None
     }
@@ -203,14 +214,10 @@ impl Resolved {
             jerk: self.requested.jerk.then_some(self.limits.jerk).flatten(),
             ..self.limits
         };
-        let (what, detail) = match limits.unkept_by(law) {
-            None => return Ok(limits),
-            Some((what, _)) if what == "time_scaling" && !self.requested.acceleration => {
-                linear_unbounded("the robot's own joint acceleration limits")
-            }
-            Some(why) => why,
-        };
-        Err(PlanError::Invalid { what, detail })
+        match limits.unkept(law, self.requested.acceleration) {
+            None => Ok(limits),
+            Some((what, detail)) => Err(PlanError::Invalid { what, detail }),
+        }
     }
 
     /// The warning that the robot's own jerk limits are not kept by a thesis time law (one
@@ -286,7 +293,22 @@ impl LimitsRequest {
         let scaled = |what: &str, limits: Option<Joints>, factor: Option<f64>| match factor {
             None => Ok(limits),
             Some(f) => match limits {
-                Some(l) => Ok(Some(l.map(|x| x * f))),
+                Some(l) => {
+                    let l = l.map(|x| x * f);
+                    // A factor that puts a limit below the least accepted is named, not the
+                    // limit it scales.
+                    match l.iter().position(|&x| x < MIN_RATE) {
+                        Some(j) => Err(PlanError::Invalid {
+                            what: format!("limits/{what}_scaling"),
+                            detail: format!(
+                                "puts joint {}'s {what} limit at {:e}, below {MIN_RATE:e}",
+                                j + 1,
+                                l[j]
+                            ),
+                        }),
+                        None => Ok(Some(l)),
+                    }
+                }
                 None => Err(PlanError::Invalid {
                     what: format!("limits/{what}_scaling"),
                     detail: format!(
@@ -410,10 +432,6 @@ mod tests {
             own.limits
         );
         assert_eq!(own.jerk_not_kept(true), None);
-        let member = |r: Result<Limits, PlanError>| match r {
-            Err(PlanError::Invalid { what, detail }) => (what, detail),
-            other => panic!("{other:?}"),
-        };
         // Linear under the robot's own acceleration limits, or the request's.
         let (what, detail) = member(own.for_line(TimeLaw::Linear, false));
         assert_eq!(what, "time_scaling");
@@ -454,6 +472,100 @@ mod tests {
             assert!(resolved.for_line(TimeLaw::Quintic, true).is_ok());
             // A library caller's request with the limit is refused by its own check too.
             assert_eq!(resolved.limits.unkept_by(TimeLaw::Quintic).unwrap().0, at);
+        }
+    }
+
+    /// The member a refusal names.
+    fn member(r: Result<Limits, PlanError>) -> (String, String) {
+        match r {
+            Err(PlanError::Invalid { what, detail }) => (what, detail),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn the_linear_law_is_refused_under_acceleration_limits_only_and_names_whose() {
+        let speed_only = RobotRates {
+            velocity: Some(OWN),
+            ..RobotRates::default()
+        };
+        let own = LimitsRequest::default().held_to(&speed_only).unwrap();
+        assert_eq!(
+            own.for_line(TimeLaw::Linear, false).unwrap().velocity,
+            Some(OWN)
+        );
+        let accelerating = RobotRates {
+            acceleration: Some([10.0; 7]),
+            ..speed_only
+        };
+        // A scaling factor is the request's own limit too.
+        let scaled = LimitsRequest {
+            acceleration_scaling: Some(0.5),
+            ..LimitsRequest::default()
+        };
+        let (what, detail) = member(
+            scaled
+                .held_to(&accelerating)
+                .unwrap()
+                .for_line(TimeLaw::Linear, false),
+        );
+        assert_eq!(what, "time_scaling");
+        assert!(detail.contains("limits.joint_acceleration"), "{detail}");
+    }
+
+    #[test]
+    fn a_tcp_or_jerk_limit_is_refused_before_the_linear_law() {
+        let robot = RobotRates {
+            acceleration: Some([10.0; 7]),
+            ..RobotRates::default()
+        };
+        let tcp = LimitsRequest {
+            cartesian: CartesianLimits {
+                velocity: None,
+                acceleration: Some(1.0),
+            },
+            joint_jerk: Some([50.0; 7]),
+            ..LimitsRequest::default()
+        };
+        let resolved = tcp.held_to(&robot).unwrap();
+        assert_eq!(
+            member(resolved.for_line(TimeLaw::Linear, false)).0,
+            "limits/cartesian_acceleration"
+        );
+        let jerk = LimitsRequest {
+            joint_jerk: Some([50.0; 7]),
+            ..LimitsRequest::default()
+        };
+        let resolved = jerk.held_to(&robot).unwrap();
+        assert_eq!(
+            member(resolved.for_line(TimeLaw::Linear, false)).0,
+            "limits/joint_jerk"
+        );
+        // Asked for, it is refused, not said to be dropped; a robot without one says nothing.
+        assert_eq!(resolved.jerk_not_kept(false), None);
+        let none = LimitsRequest::default().held_to(&robot).unwrap();
+        assert_eq!(none.jerk_not_kept(false), None);
+    }
+
+    #[test]
+    fn a_scaling_factor_that_puts_a_limit_below_the_least_is_named() {
+        let robot = RobotRates {
+            velocity: Some([1e-6; 7]),
+            ..RobotRates::default()
+        };
+        let asked = LimitsRequest {
+            velocity_scaling: Some(0.5),
+            ..LimitsRequest::default()
+        };
+        match asked.held_to(&robot) {
+            Err(PlanError::Invalid { what, detail }) => {
+                assert_eq!(what, "limits/velocity_scaling");
+                assert!(
+                    detail.contains("joint 1") && detail.contains("5e-7"),
+                    "{detail}"
+                );
+            }
+            other => panic!("{other:?}"),
         }
     }
 }

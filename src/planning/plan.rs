@@ -11,7 +11,9 @@ use super::rates::Rates;
 use super::request::{DurationPolicy, LineRequest};
 use super::sample::Samples;
 use super::time_law::TimeLaw;
-use super::trajectory::{Counted, Figures, JointPath, Summary, Waypoint, in_robot, long_travel};
+use super::trajectory::{
+    Counted, Figures, JointPath, Summary, Waypoint, in_robot, long_travel, rates_in_robot,
+};
 use crate::kinematics::{
     Configuration, ElbowConstraints, IntervalSet, JointLimits, Joints, Robot, SrsRobot,
     feasible_intervals, flange_pose,
@@ -275,23 +277,21 @@ impl Seeds {
         let seed = self.seeds.get(k);
         // The rates are in s of the part planned, which is the whole line's over `reach`.
         let reach = self.reach;
-        let mut w = Waypoint {
-            index: k,
-            t: seed.t,
-            s: seed.line_s,
-            pose: self.path.pose(seed.s),
-            arm_angle: seed.psi,
-            joints: self.end(k, &self.model_ends).unwrap_or(seed.q),
-            elbow: seed.elbow,
-            velocities: seed.rates.first.map(|x| x / reach),
-            accelerations: seed.rates.second.map(|x| x / (reach * reach)),
-        };
-        self.in_robot_terms(k, &mut w);
+        let mut first = seed.rates.first.map(|x| x / reach);
+        let mut second = seed.rates.second.map(|x| x / (reach * reach));
+        let mut joints = self.end(k, &self.model_ends).unwrap_or(seed.q);
+        if let Some((robot, ends)) = &self.robot {
+            joints = self
+                .end(k, ends)
+                .unwrap_or(robot.from_model_joints(&joints));
+            rates_in_robot(robot, &mut first);
+            rates_in_robot(robot, &mut second);
+        }
         PathJoints {
-            s: w.s,
-            joints: w.joints,
-            first: w.velocities,
-            second: w.accelerations,
+            s: seed.line_s,
+            joints,
+            first,
+            second,
         }
     }
 }
@@ -319,7 +319,7 @@ impl LazyPlan {
         self.len() == 0
     }
 
-    /// How many waypoints' seeds are held: all but those released.
+    /// How many waypoints are held (as seeds, or built): all but those released.
     pub fn held(&self) -> usize {
         let released = match &self.source {
             Source::Seeds(seeds) => seeds.seeds.released,
@@ -819,6 +819,68 @@ mod tests {
                 .zip(same)
                 .all(|(a, b)| (a - b).abs() < 1e-9)
         );
+    }
+
+    #[test]
+    fn a_partial_plan_in_a_robots_terms_has_its_joint_path_in_the_whole_lines_s() {
+        // The iiwa14 (joints that turn the other way) on a line that leaves its reach: the
+        // joint path in s of the whole line, against the linear law over 1 s (whose partial
+        // part runs over `reach` s, so its rates are dq/ds of the whole line's s too) and
+        // against central differences of its joints before the stretch.
+        let iiwa = crate::kinematics::model("iiwa14")
+            .expect("the iiwa14 model")
+            .robot();
+        let q0 = [0.0, 0.5, 0.0, -1.0, 0.0, 0.8, 0.0];
+        let start = iiwa.tcp_pose(&q0);
+        let goal = Pose::new(start.rotation, start.position + Vector3::new(1.5, 0.0, 0.0));
+        let n = 601;
+        let mut req = LineRequest::new(start, goal);
+        req.start_joints = Some(q0);
+        req.allow_partial = true;
+        req.waypoints = n;
+        req.path_parameters = Some((0..n).map(|k| k as f64 / (n - 1) as f64).collect());
+        let cancel = AtomicBool::new(false);
+        let in_s = super::super::robot::plan_in_robot(&iiwa, &req, &cancel).unwrap();
+        let reach = in_s.head().fraction;
+        assert!(reach < 0.9 && in_s.head().failure.is_some(), "{reach}");
+        req.path_parameters = None;
+        req.time_law = TimeLaw::Linear;
+        req.duration = Some(1.0);
+        let linear = super::super::robot::plan_in_robot(&iiwa, &req, &cancel)
+            .unwrap()
+            .into_plan();
+        assert_eq!(linear.waypoints.len(), in_s.len());
+        let last = in_s.len() - 1;
+        assert_eq!(in_s.path_joints(0).joints, q0);
+        let mut first = 0.0f64;
+        for k in 0..=last {
+            let p = in_s.path_joints(k);
+            let w = &linear.waypoints[k];
+            assert_eq!((p.s, p.joints), (w.s, w.joints));
+            for j in 0..7 {
+                let scale = 1.0 + w.velocities[j].abs() + w.accelerations[j].abs();
+                assert!(
+                    (p.first[j] - w.velocities[j]).abs() < 1e-12 * scale,
+                    "{k} {j}"
+                );
+                assert!(
+                    (p.second[j] - w.accelerations[j]).abs() < 1e-12 * scale,
+                    "{k} {j}"
+                );
+            }
+            // Central differences away from where the arm stretches at the reach (its joints
+            // turn like a square root there, which differences do not follow).
+            if (1..last * 9 / 10).contains(&k) {
+                let (before, after) = (in_s.path_joints(k - 1), in_s.path_joints(k + 1));
+                for j in 0..7 {
+                    let d1 = (after.joints[j] - before.joints[j]) / (after.s - before.s);
+                    first = first.max((d1 - p.first[j]).abs() / (1.0 + p.first[j].abs()));
+                }
+            }
+        }
+        // The path turns fast this near its reach (d2q/ds2 ~ 400): differences over 1/600 of
+        // s are within 1e-2 of it, where rates in the part's own s would be 1 / reach (13x) off.
+        assert!(first < 1e-2, "{first:e}");
     }
 
     #[test]

@@ -243,7 +243,7 @@ impl LineRequest {
     }
 
     /// Check what the planner needs of the request; the error names the member (a path in
-    /// the request: `arm_angle/value`, `robot/joint_velocity_limits/3`).
+    /// the request: `arm_angle/value`, `limits/joint_velocity/3`).
     pub fn validate(&self) -> Result<(), PlanError> {
         let invalid = |what: &str, detail: String| {
             Err(PlanError::Invalid {

@@ -249,12 +249,17 @@ pub fn singularity_measure(q: &Joints) -> f64 {
 /// The model's waypoint `w` in `robot`'s terms: the TCP pose and the elbow in the world, the
 /// robot's joints and their rates.
 pub(crate) fn in_robot(robot: &Robot, w: &mut Waypoint) {
-    let directions = robot.joint_map().directions.map(|d| d.value());
     w.pose = robot.tcp_in_world(&w.pose);
-    w.joints = robot.from_model_joints(&w.joints);
     w.elbow = robot.point_in_world(&w.elbow);
-    for (j, d) in directions.iter().enumerate() {
-        w.velocities[j] *= d;
-        w.accelerations[j] *= d;
+    w.joints = robot.from_model_joints(&w.joints);
+    rates_in_robot(robot, &mut w.velocities);
+    rates_in_robot(robot, &mut w.accelerations);
+}
+
+/// A rate of the model's joints (any derivative, in time or in s) in `robot`'s terms: turned
+/// over where a joint turns the other way.
+pub(crate) fn rates_in_robot(robot: &Robot, rates: &mut Joints) {
+    for (r, d) in rates.iter_mut().zip(robot.joint_map().directions) {
+        *r *= d.value();
     }
 }

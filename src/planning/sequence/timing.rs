@@ -19,9 +19,8 @@ use super::goals::{
     configuration_of, feasible_joints, nearest_turn, pose_of, ptp_goal, start_joints,
 };
 use super::grid::{JointGrid, line_request, tcp_rates};
-use super::types::located;
 use super::types::{
-    GRID, Segment, SegmentKind, SequenceError, SequenceRequest, Target, check, steps,
+    GRID, Segment, SegmentKind, SequenceError, SequenceRequest, Target, check, located, steps,
 };
 use crate::kinematics::{Configuration, Joints, Robot};
 
