@@ -369,6 +369,36 @@ impl utoipa::PartialSchema for super::error::Problem {
                 member(Type::Number, "`ptp_blocked`: its clearance there (m; negative inside it)."),
             )
             .property(
+                "tried",
+                ArrayBuilder::new()
+                    .items(
+                        ObjectBuilder::new()
+                            .property(
+                                "configuration",
+                                configuration("The configuration of the PTP's goal tried."),
+                            )
+                            .required("configuration")
+                            .property(
+                                "segment",
+                                index().description(Some(
+                                    "The segment that fails from there (the PTP's own where its \
+                                     path is blocked or it has no goal in that configuration).",
+                                )),
+                            )
+                            .required("segment")
+                            .property(
+                                "code",
+                                member(Type::String, "That failure's `code`."),
+                            )
+                            .required("code"),
+                    )
+                    .description(Some(
+                        "A sequence refused after a PTP to a pose without `configuration`: the \
+                         goal in each configuration the planner tried, the nearest first (whose \
+                         failure is the answer's `code` and `segment`), and how each fails.",
+                    )),
+            )
+            .property(
                 "duration",
                 member(Type::Number, "`too_many_samples`: the sequence's duration (s)."),
             )

@@ -147,8 +147,9 @@ pub struct SequenceRequestDto {
     /// the end of each run of LIN and CIRC segments (the arm angle the planner chooses there).
     /// `joints` (rad, default 0.017453, 1 deg) from every joint limit, `constraints` (m,
     /// default 0.01) from every elbow constraint's surface, its clearance included. Where no
-    /// joints of the stop's pose keep it, the stop is at the nearest within the limits, with a
-    /// warning.
+    /// joints of a PTP goal's pose keep it, the goal keeps half of it, a quarter, ... (the
+    /// nearest within the limits below 1e-6), with a warning; joints given for a PTP's goal are
+    /// kept as given, with a warning if they are nearer a limit.
     pub stop_margin: Option<StopMarginDto>,
 }
 
@@ -381,6 +382,39 @@ impl From<SequenceError> for ApiError {
                     extensions.insert("joints".into(), json!(joints));
                 }
                 error
+            }
+            SequenceError::NoGoalGoesOn {
+                ref nearest,
+                ref tried,
+            } => {
+                // The nearest goal's refusal, with how the goal in each configuration fails.
+                let tried: Vec<_> = tried
+                    .iter()
+                    .map(|t| {
+                        json!({
+                            "configuration": ConfigurationDto::from(t.configuration),
+                            "segment": t.segment,
+                            "code": t.code,
+                        })
+                    })
+                    .collect();
+                match ApiError::from(nearest.as_ref().clone()) {
+                    ApiError::Unprocessable {
+                        code,
+                        title,
+                        mut extensions,
+                        ..
+                    } => {
+                        extensions.insert("tried".into(), json!(tried));
+                        ApiError::Unprocessable {
+                            code,
+                            title,
+                            detail: e.to_string(),
+                            extensions,
+                        }
+                    }
+                    other => other,
+                }
             }
             SequenceError::TooManySamples { duration, samples } => {
                 let mut extensions = serde_json::Map::new();

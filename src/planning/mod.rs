@@ -77,7 +77,7 @@ pub use sample::KEEP_SOLVERS;
 pub use sequence::{
     DEFAULT_SAMPLE_TIME, LazySequence, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment,
     SegmentKind, SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint,
-    Target, TimedSequence, lazy_sequence, plan_sequence, sample_sequence, time_sequence,
+    Target, TimedSequence, TriedGoal, lazy_sequence, plan_sequence, sample_sequence, time_sequence,
 };
 pub use stop_margin::{MAX_STOP_MARGIN_CONSTRAINTS, MAX_STOP_MARGIN_JOINTS, StopMargin};
 pub use time_law::TimeLaw;

@@ -18,6 +18,7 @@ mod operations;
 mod partial;
 mod plan_answers;
 mod pose_forms;
+mod ptp_tried;
 mod robots;
 mod sequence_api;
 mod sequence_blend_api;

@@ -9,6 +9,7 @@ mod continuity;
 mod edge_cases;
 mod elbow;
 mod line_fuzz;
+mod pick_place_fuzz;
 mod planning;
 mod properties;
 mod ptp_choice;

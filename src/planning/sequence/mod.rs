@@ -26,7 +26,7 @@ pub use timing::{TimedSequence, time_sequence};
 pub use types::{
     DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
     SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, StopMargin,
-    Target,
+    Target, TriedGoal,
 };
 
 /// Plan `req` for `robot`: both phases at once.

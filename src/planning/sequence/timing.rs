@@ -21,7 +21,7 @@ use super::goals::{
 };
 use super::grid::{JointGrid, line_request, tcp_rates};
 use super::types::{
-    GRID, Segment, SegmentKind, SequenceError, SequenceRequest, Target, check, steps,
+    GRID, Segment, SegmentKind, SequenceError, SequenceRequest, Target, TriedGoal, check, steps,
 };
 use crate::kinematics::{Configuration, Joints, Robot};
 
@@ -220,12 +220,13 @@ pub fn time_sequence(
     let mut segments = Vec::with_capacity(n);
     let (mut fraction, mut failure) = (1.0, None);
     let mut i = 0;
-    // The runs after a PTP, when choosing the PTP's goal timed them already.
-    let mut pending: VecDeque<Step> = VecDeque::new();
+    // The runs after a PTP, when choosing the PTP's goal timed them already (and the failure
+    // the sequence meets after them, if it meets one).
+    let mut pending: Pending = VecDeque::new();
     while i < n {
         check(cancel)?;
         let step = match (req.segments[i], pending.pop_front()) {
-            (_, Some(run)) => Ok(run),
+            (_, Some(run)) => run,
             (
                 Segment::Ptp {
                     goal,
@@ -294,7 +295,7 @@ pub(super) struct Step {
 }
 
 /// Time PTP segment `i` of `req` from `at` to `goal`.
-pub(super) fn time_ptp(
+fn time_ptp(
     robot: &Robot,
     req: &SequenceRequest,
     i: usize,
@@ -303,9 +304,37 @@ pub(super) fn time_ptp(
     configuration: Option<Configuration>,
     cancel: &AtomicBool,
 ) -> Result<Step, SequenceError> {
+    let (from, goal, warning) = ptp_ends(robot, req, i, at, goal, configuration)?;
+    ptp_move(robot, req, i, from, goal, warning, cancel)
+}
+
+/// Where PTP segment `i` of `req` starts (its joints at `at`) and ends (in `configuration` if
+/// given, each joint turned the shortest way), and a warning if its goal is short of the stop
+/// margin.
+fn ptp_ends(
+    robot: &Robot,
+    req: &SequenceRequest,
+    i: usize,
+    at: &Target,
+    goal: &Target,
+    configuration: Option<Configuration>,
+) -> Result<(Joints, Joints, Option<String>), SequenceError> {
     let from = first_joints(robot, at, req)?;
     let (goal, warning) = ptp_goal(robot, i, goal, configuration, &from, req)?;
-    let goal = nearest_turn(robot.limits(), &from, &goal);
+    Ok((from, nearest_turn(robot.limits(), &from, &goal), warning))
+}
+
+/// PTP segment `i` of `req` from `from` to `goal` timed, unless its path meets an elbow
+/// constraint.
+fn ptp_move(
+    robot: &Robot,
+    req: &SequenceRequest,
+    i: usize,
+    from: Joints,
+    goal: Joints,
+    warning: Option<String>,
+    cancel: &AtomicBool,
+) -> Result<Step, SequenceError> {
     let motion = match &req.jerk {
         Some(jerk) => JointMove::fastest_jerk_limited(from, goal, &req.limits, jerk),
         None => JointMove::fastest(from, goal, &req.limits),
@@ -335,12 +364,148 @@ pub(super) fn time_ptp(
     })
 }
 
+/// Segments planned after a PTP: each a step, or the failure the sequence meets there.
+type Pending = VecDeque<Result<Step, SequenceError>>;
+
+/// The runs of LIN and CIRC segments after PTP `i` up to the next PTP, planned from its goal:
+/// those that plan whole, and the first that does not (a partial run, or its error), if one
+/// does not.
+struct Onward {
+    runs: Pending,
+    failure: Option<Result<Step, SequenceError>>,
+}
+
+impl Onward {
+    fn after(
+        robot: &Robot,
+        req: &SequenceRequest,
+        i: usize,
+        ptp: &Step,
+        cancel: &AtomicBool,
+    ) -> Result<Onward, SequenceError> {
+        let cartesian = |j: usize| req.segments.get(j).is_some_and(Segment::is_cartesian);
+        let (mut runs, mut j, mut from) = (VecDeque::new(), i + 1, ptp.end);
+        while cartesian(j) {
+            match time_run(robot, req, j, Target::Joints(from), cancel) {
+                Ok(run) if run.stop.is_none() => {
+                    (j, from) = (run.last + 1, run.end);
+                    runs.push_back(Ok(run));
+                }
+                Err(SequenceError::Cancelled) => return Err(SequenceError::Cancelled),
+                failure => {
+                    return Ok(Onward {
+                        runs,
+                        failure: Some(failure),
+                    });
+                }
+            }
+        }
+        Ok(Onward {
+            runs,
+            failure: None,
+        })
+    }
+}
+
+/// The segment that closes the way, and its failure's code, of a run's failure.
+fn closes(failure: &Result<Step, SequenceError>, first: usize) -> (usize, &'static str) {
+    let why = match failure {
+        Ok(step) => step.stop.as_ref().map(|(_, why)| why),
+        Err(e) => Some(e),
+    };
+    why.map_or((first, "unknown"), |e| {
+        (e.segment().unwrap_or(first), e.code())
+    })
+}
+
+/// Whether `e` is the line planner's refusal of the start of segment `first`: joints that a
+/// PTP chose, on a limit or a constraint's surface.
+fn starts_off(e: &SequenceError, first: usize) -> bool {
+    matches!(e, SequenceError::Segment { segment, error: PlanError::StartInfeasible(_) } if *segment == first)
+}
+
+/// The nearest goal of a PTP, the runs after it that plan, and the failure that closes them.
+struct Closed {
+    ptp: Step,
+    runs: Pending,
+    failure: Result<Step, SequenceError>,
+}
+
+/// How the nearest goal of a PTP fails: its path is blocked, or a run after it closes.
+enum NearestFails {
+    Blocked(SequenceError),
+    Closed(Box<Closed>),
+}
+
+/// A PTP's goals tried in turn, how each failed, and the nearest's failure.
+struct Choice<'a> {
+    robot: &'a Robot,
+    req: &'a SequenceRequest,
+    i: usize,
+    from: Joints,
+    cancel: &'a AtomicBool,
+    tried: Vec<TriedGoal>,
+    nearest_fails: Option<NearestFails>,
+}
+
+impl Choice<'_> {
+    /// The PTP to `goal` (in configuration `c`, with its `warning`) and the runs after it, if
+    /// its path is clear and they plan all the way; else None, its failure noted.
+    fn goes_on(
+        &mut self,
+        c: Configuration,
+        goal: Joints,
+        warning: Option<String>,
+    ) -> Result<Option<(Step, Pending)>, SequenceError> {
+        let (robot, req, i) = (self.robot, self.req, self.i);
+        check(self.cancel)?;
+        let ptp = match ptp_move(robot, req, i, self.from, goal, warning, self.cancel) {
+            Ok(ptp) => ptp,
+            Err(e) if e.stops_a_partial_plan() => {
+                self.tried.push(TriedGoal {
+                    configuration: c,
+                    segment: i,
+                    code: e.code(),
+                });
+                self.nearest_fails.get_or_insert(NearestFails::Blocked(e));
+                return Ok(None);
+            }
+            Err(e) => return Err(e),
+        };
+        let Onward { mut runs, failure } = Onward::after(robot, req, i, &ptp, self.cancel)?;
+        let failure = match failure {
+            None => return Ok(Some((ptp, runs))),
+            // An invalid run is invalid from anywhere: it says so where it comes. (A run that
+            // cannot start where this goal is, is this goal's failure.)
+            Some(Err(e)) if !e.stops_a_partial_plan() && !starts_off(&e, i + 1) => {
+                runs.push_back(Err(e));
+                return Ok(Some((ptp, runs)));
+            }
+            Some(failure) => failure,
+        };
+        let (segment, code) = closes(&failure, i + 1);
+        self.tried.push(TriedGoal {
+            configuration: c,
+            segment,
+            code,
+        });
+        self.nearest_fails
+            .get_or_insert(NearestFails::Closed(Box::new(Closed {
+                ptp,
+                runs,
+                failure,
+            })));
+        Ok(None)
+    }
+}
+
 /// A PTP, and the runs of LIN and CIRC segments after it if choosing its goal timed them. A
-/// PTP to a pose that names no configuration arrives where the Cartesian segments after it (up
-/// to the next PTP or the end) can go on (issue 23 point 2): its nearest goal first, as a PTP
-/// alone; if they cannot all plan from there, the goal in each other configuration, nearest in
-/// joint distance first, the first they plan from (all the way: a partial run does not count).
-/// Where none does, the nearest goal, and the failure after it comes next as before.
+/// PTP to a pose that names no configuration arrives where it can go on (issue 23 point 2):
+/// its path clear of the elbow constraints, and the Cartesian segments after it (up to the
+/// next PTP or the end) planned all the way (a partial run does not count). Its nearest goal
+/// first, as a PTP alone; else the goal in each other configuration, nearest in joint distance
+/// first. Where none goes on, the nearest goal's failure comes where it happens, as
+/// [`SequenceError::NoGoalGoesOn`] with how each configuration tried fails.
 fn time_ptp_then(
     robot: &Robot,
     req: &SequenceRequest,
@@ -349,54 +514,74 @@ fn time_ptp_then(
     goal: &Target,
     configuration: Option<Configuration>,
     cancel: &AtomicBool,
-) -> Result<(Step, VecDeque<Step>), SequenceError> {
-    let first = time_ptp(robot, req, i, at, goal, configuration, cancel)?;
-    let cartesian = |j: usize| req.segments.get(j).is_some_and(Segment::is_cartesian);
-    if configuration.is_some() || !cartesian(i + 1) || matches!(goal, Target::Joints(_)) {
-        return Ok((first, VecDeque::new()));
+) -> Result<(Step, Pending), SequenceError> {
+    if configuration.is_some() || matches!(goal, Target::Joints(_)) {
+        let ptp = time_ptp(robot, req, i, at, goal, configuration, cancel)?;
+        return Ok((ptp, VecDeque::new()));
     }
-    // The runs up to the next PTP from the PTP's goal, if they all plan all the way.
-    let goes_on = |ptp: &Step| -> Result<Option<VecDeque<Step>>, SequenceError> {
-        let (mut runs, mut j, mut from) = (VecDeque::new(), i + 1, ptp.end);
-        while cartesian(j) {
-            match time_run(robot, req, j, Target::Joints(from), cancel) {
-                Ok(run) if run.stop.is_none() => {
-                    (j, from) = (run.last + 1, run.end);
-                    runs.push_back(run);
-                }
-                Err(SequenceError::Cancelled) => return Err(SequenceError::Cancelled),
-                // A partial run, or one that fails: not from here. An invalid run is invalid
-                // from anywhere, and says so when it comes.
-                _ => return Ok(None),
-            }
-        }
-        Ok(Some(runs))
+    let (from, nearest, warning) = ptp_ends(robot, req, i, at, goal, None)?;
+    let chosen = configuration_of(robot, &nearest);
+    let mut choice = Choice {
+        robot,
+        req,
+        i,
+        from,
+        cancel,
+        tried: Vec::new(),
+        nearest_fails: None,
     };
-    if let Some(runs) = goes_on(&first)? {
-        return Ok((first, runs));
+    if let Some(done) = choice.goes_on(chosen, nearest, warning)? {
+        return Ok(done);
     }
-    let from = first_joints(robot, at, req)?;
-    let chosen = configuration_of(robot, &first.end);
-    let mut others: Vec<(f64, Step)> = Configuration::ALL
-        .into_iter()
-        .filter(|&c| c != chosen)
-        .filter_map(|c| time_ptp(robot, req, i, at, goal, Some(c), cancel).ok())
-        .map(|step| {
-            let distance = (0..7)
-                .map(|j| (step.end[j] - from[j]).powi(2))
-                .sum::<f64>()
-                .sqrt();
-            (distance, step)
-        })
-        .collect();
-    others.sort_by(|a, b| a.0.total_cmp(&b.0));
-    for (_, step) in others {
-        check(cancel)?;
-        if let Some(runs) = goes_on(&step)? {
-            return Ok((step, runs));
+    let distance = |q: &Joints| (0..7).map(|j| (q[j] - from[j]).powi(2)).sum::<f64>().sqrt();
+    // The other configurations' goals, nearest first; those without one are tried too, and
+    // said last.
+    let (mut others, mut unreachable) = (Vec::new(), Vec::new());
+    for c in Configuration::ALL.into_iter().filter(|&c| c != chosen) {
+        match ptp_ends(robot, req, i, at, goal, Some(c)) {
+            Ok((_, q, w)) => others.push((distance(&q), c, q, w)),
+            Err(e) if e.stops_a_partial_plan() => unreachable.push(TriedGoal {
+                configuration: c,
+                segment: i,
+                code: e.code(),
+            }),
+            Err(e) => return Err(e),
         }
     }
-    Ok((first, VecDeque::new()))
+    others.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (_, c, q, w) in others {
+        if let Some(done) = choice.goes_on(c, q, w)? {
+            return Ok(done);
+        }
+    }
+    let Choice {
+        mut tried,
+        nearest_fails,
+        ..
+    } = choice;
+    tried.extend(unreachable);
+    let wrap = |nearest: SequenceError| SequenceError::NoGoalGoesOn {
+        nearest: Box::new(nearest),
+        tried: tried.clone(),
+    };
+    match nearest_fails.expect("the nearest goal is tried first") {
+        NearestFails::Blocked(e) => Err(wrap(e)),
+        NearestFails::Closed(closed) => {
+            let Closed {
+                ptp,
+                mut runs,
+                failure,
+            } = *closed;
+            runs.push_back(match failure {
+                Ok(mut partial) => {
+                    partial.stop = partial.stop.map(|(reached, why)| (reached, wrap(why)));
+                    Ok(partial)
+                }
+                Err(e) => Err(wrap(e)),
+            });
+            Ok((ptp, runs))
+        }
+    }
 }
 
 /// The joints a segment starts from at `at`: the joints, or the strategy's at a pose.

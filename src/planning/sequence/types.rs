@@ -204,6 +204,16 @@ pub enum SequenceError {
         /// The robot's joints there.
         joints: Joints,
     },
+    /// A PTP to a pose that names no configuration, after which no goal it tried lets the
+    /// Cartesian segments up to the next PTP plan (or whose path from each goal is blocked):
+    /// the nearest goal's failure, and how the goal in each configuration fails.
+    #[error("{nearest}; the PTP's goals tried: {}", tried_list(.tried))]
+    NoGoalGoesOn {
+        /// The nearest goal's failure: what the error is (its code is this one's).
+        nearest: Box<SequenceError>,
+        /// Each configuration tried, nearest first, and the segment that closes from there.
+        tried: Vec<TriedGoal>,
+    },
     /// More samples than a plan holds.
     #[error(
         "the sequence takes {duration:.3} s: {samples} samples at this sample time, more than {MAX_WAYPOINTS}"
@@ -219,12 +229,54 @@ pub enum SequenceError {
     Cancelled,
 }
 
+/// A PTP goal's configuration that the planner tried, and what closes the way from there: the
+/// segment that fails and why (the PTP's own for a goal it cannot reach or a path it blocks).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TriedGoal {
+    /// The goal's configuration.
+    pub configuration: Configuration,
+    /// The segment that fails from there.
+    pub segment: usize,
+    /// Its failure's code.
+    pub code: &'static str,
+}
+
+/// The tried goals in words: `+-+ at segment 2 (band_closed), ...`.
+fn tried_list(tried: &[TriedGoal]) -> String {
+    tried
+        .iter()
+        .map(|t| format!("{} at segment {} ({})", t.configuration, t.segment, t.code))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 impl SequenceError {
+    /// The failure itself: for [`SequenceError::NoGoalGoesOn`] its nearest goal's, else this.
+    pub fn cause(&self) -> &SequenceError {
+        match self {
+            SequenceError::NoGoalGoesOn { nearest, .. } => nearest.cause(),
+            other => other,
+        }
+    }
+
+    /// The segment it happens in, where it has one.
+    pub(super) fn segment(&self) -> Option<usize> {
+        match self {
+            SequenceError::Curve(e) => Some(e.leg()),
+            SequenceError::Segment { segment, .. }
+            | SequenceError::GoalUnreachable { segment, .. }
+            | SequenceError::PtpBlocked { segment, .. } => Some(*segment),
+            SequenceError::NoGoalGoesOn { nearest, .. } => nearest.segment(),
+            _ => None,
+        }
+    }
+
     /// Whether a partial plan (`allow_partial`) stops before the segment that fails with this:
     /// a failure to plan it, not a request that is invalid (joints given outside the limits or
     /// inside a constraint among them), too long or cancelled.
     pub(super) fn stops_a_partial_plan(&self) -> bool {
         match self {
+            SequenceError::NoGoalGoesOn { nearest, .. } => nearest.stops_a_partial_plan(),
             SequenceError::GoalUnreachable { .. } | SequenceError::PtpBlocked { .. } => true,
             SequenceError::Segment { error, .. } => !matches!(
                 error,
@@ -244,6 +296,7 @@ impl SequenceError {
             SequenceError::Segment { error, .. } => error.code(),
             SequenceError::GoalUnreachable { .. } => "goal_unreachable",
             SequenceError::PtpBlocked { .. } => "ptp_blocked",
+            SequenceError::NoGoalGoesOn { nearest, .. } => nearest.code(),
             SequenceError::TooManySamples { .. } => "too_many_samples",
             SequenceError::Cancelled => "cancelled",
         }
