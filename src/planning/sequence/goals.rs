@@ -7,10 +7,11 @@ use super::super::ends::{self, End};
 use super::super::error::PlanError;
 use super::super::joint_path::TOUCH;
 use super::super::request::ArmAngleStrategy;
+use super::super::stop_margin::STOP_MARGIN_WARNING;
 use super::timing::located;
 use super::types::{SequenceError, SequenceRequest, StopMargin, Target};
 use crate::kinematics::{
-    Configuration, ElbowConstraints, JointLimits, Joints, NoSolution, Pose, Robot,
+    Configuration, ElbowConstraints, JointLimits, Joints, NoSolution, Pose, Readable, Robot,
     feasible_intervals, wrap_to_circle,
 };
 
@@ -107,7 +108,10 @@ pub(super) fn ptp_goal(
                     detail: format!("the goal joints are in configuration {c}"),
                 });
             }
-            Ok((*q, None))
+            Ok((
+                *q,
+                given_short_of_margin(robot, segment, q, req.stop_margin),
+            ))
         }
         Target::Pose(pose) => {
             let unreachable = |reason: String| SequenceError::GoalUnreachable { segment, reason };
@@ -128,27 +132,42 @@ pub(super) fn ptp_goal(
                 return Err(unreachable(why));
             };
             if let ArmAngleStrategy::Continuous { .. } = strategy {
-                return Ok(
-                    match margined(
-                        robot,
-                        &ik,
-                        from,
-                        &configs,
-                        &req.elbow_constraints,
-                        req.stop_margin,
-                    ) {
-                        Some(q) => (q, None),
-                        None => (
-                            n.joints,
-                            Some(format!(
-                                "segment {segment}: no joints at the PTP's goal pose keep the stop margin ({:.3} deg from every joint limit, {} m from every elbow constraint): it stops at the nearest within the limits, {:.3} deg from its nearest limit",
-                                req.stop_margin.joints.to_degrees(),
-                                req.stop_margin.constraints,
-                                robot.limits().min_margin(&n.joints).to_degrees()
-                            )),
-                        ),
-                    },
-                );
+                let constraints = &req.elbow_constraints;
+                let wanted = req.stop_margin;
+                if let Some(q) = margined(robot, &ik, from, &configs, constraints, wanted) {
+                    return Ok((q, None));
+                }
+                // The largest margin the pose allows, to a factor of two: the nearest goal
+                // within the limits may be on a constraint's surface, where rounding puts the
+                // next LIN's start inside it.
+                let mut kept = wanted;
+                let q = loop {
+                    kept = StopMargin {
+                        joints: kept.joints / 2.0,
+                        constraints: kept.constraints / 2.0,
+                    };
+                    if kept.joints.max(kept.constraints) < SMALLEST_FALLBACK_MARGIN {
+                        kept = StopMargin {
+                            joints: 0.0,
+                            constraints: 0.0,
+                        };
+                        break n.joints;
+                    }
+                    if let Some(q) = margined(robot, &ik, from, &configs, constraints, kept) {
+                        break q;
+                    }
+                };
+                return Ok((
+                    q,
+                    Some(format!(
+                        "segment {segment}: {STOP_MARGIN_WARNING}: no joints at the PTP's goal pose keep the stop margin ({:.3} deg from every joint limit, {} m from every elbow constraint): it stops at the nearest that keep {:.3} deg and {} m, {:.3} deg from its nearest limit",
+                        wanted.joints.to_degrees(),
+                        Readable(wanted.constraints),
+                        kept.joints.to_degrees(),
+                        Readable(kept.constraints),
+                        robot.limits().min_margin(&q).to_degrees()
+                    )),
+                ));
             }
             let q = chosen(robot, &ik, n.configuration, strategy).map_err(unreachable)?;
             let psi = robot.arm_state(&q).arm_angle;
@@ -161,6 +180,33 @@ pub(super) fn ptp_goal(
             Ok((q, None))
         }
     }
+}
+
+/// The smallest stop margin (rad, m) a PTP's goal falls back to before it stops at the nearest
+/// goal within the limits: a micrometre is beyond rounding.
+const SMALLEST_FALLBACK_MARGIN: f64 = 1e-6;
+
+/// A warning if the goal joints `q` given for PTP segment `segment` are nearer a joint limit than
+/// `margin`: given joints are the caller's and are kept as given (they are refused only outside
+/// the limits), but a controller stops on its software limit at the limit itself.
+fn given_short_of_margin(
+    robot: &Robot,
+    segment: usize,
+    q: &Joints,
+    margin: StopMargin,
+) -> Option<String> {
+    let limits = robot.limits();
+    let (joint, nearest) = (0..7)
+        .map(|j| (j, limits.margin(j, q[j])))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    (nearest < margin.joints).then(|| {
+        format!(
+            "segment {segment}: {STOP_MARGIN_WARNING}: the goal joints given are {:.3} deg from joint {}'s limit, less than the stop margin's {:.3} deg; they are kept as given",
+            nearest.to_degrees(),
+            joint + 1,
+            margin.joints.to_degrees()
+        )
+    })
 }
 
 /// The joints at the pose of `ik` nearest `from`, in one of `configs`, that keep `margin`: every
