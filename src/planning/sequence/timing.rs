@@ -407,15 +407,14 @@ impl Onward {
     }
 }
 
-/// The segment that closes the way, and its failure's code, of a run's failure.
+/// The segment that closes the way, and its failure's code, of a run's failure (a partial
+/// run, which stops, or an error); `first` where the failure names no segment.
 fn closes(failure: &Result<Step, SequenceError>, first: usize) -> (usize, &'static str) {
     let why = match failure {
-        Ok(step) => step.stop.as_ref().map(|(_, why)| why),
-        Err(e) => Some(e),
+        Ok(partial) => &partial.stop.as_ref().expect("a partial run stops").1,
+        Err(e) => e,
     };
-    why.map_or((first, "unknown"), |e| {
-        (e.segment().unwrap_or(first), e.code())
-    })
+    (why.segment().unwrap_or(first), why.code())
 }
 
 /// Whether `e` is the line planner's refusal of the start of segment `first`: joints that a
