@@ -15,7 +15,7 @@ use std::sync::LazyLock;
 
 use super::band::Admissible;
 use super::trajectory::singularity_measure;
-use crate::kinematics::{ArmAngleIk, J2, J6, JointLimits, Joints, wrap_to_circle};
+use crate::kinematics::{ArmAngleIk, J2, J6, Joints, wrap_to_circle};
 
 /// Knots along the path, evenly spaced in s whatever the number of waypoints; KNOTS - 1 is a
 /// multiple of COARSE_STEP, so the coarse knots end at the goal.
@@ -113,59 +113,42 @@ fn node_cost(m: f64, sing: f64) -> f64 {
     short * short + near * near
 }
 
-/// Some configurations on a grid at one knot.
+/// Some configurations on a grid at one knot, at the cells it evaluates: a window of `len`
+/// consecutive cells from `first` (the whole circle, or a corridor), each array indexed by the
+/// offset o of cell (first + o) mod cells in the window. Cells outside are outside the limits
+/// (margin -inf) and unlinked; a corridor stores only its own cells.
 pub struct KnotEval {
     res: &'static Resolution,
     /// The configurations evaluated (indices of `Configuration::ALL`), in slot order.
     configs: Vec<usize>,
-    /// The cells evaluated: `reach` either side of `centre` (half the circle: all of them).
-    centre: usize,
-    reach: usize,
-    /// `margin[slot * cells + i]`: smallest distance of the slot's joints at cell i to the
-    /// planner's limits, or the elbow constraints' scaled clearance if smaller (negative outside
-    /// them, -inf where not evaluated).
+    /// The window's first cell and length (the whole circle: cell 0 and all cells).
+    first: usize,
+    len: usize,
+    /// `margin[slot * len + o]`: smallest distance of the slot's joints at offset o to the
+    /// planner's limits, or the elbow constraints' scaled clearance if smaller (negative
+    /// outside them).
     margin: Vec<f64>,
-    /// `cost[slot * cells + i]`: the node cost there.
+    /// `cost[slot * len + o]`: the node cost there.
     cost: Vec<f64>,
-    /// `link[slot * cells + i]`: cells i and i + 1 (mod cells) are both inside and no joint
-    /// steps by more than MAX_CELL_STEP between them.
+    /// `link[slot * len + o]`: the cell at o and the next cell (mod cells) are both inside and
+    /// no joint steps by more than MAX_CELL_STEP between them.
     link: Vec<bool>,
-    /// `joints[slot * cells + i]`: the joints there (single precision: they only price steps).
-    joints: Vec<Lanes>,
-}
-
-/// Seven joints in single precision and a zero, eight lanes: a step between two is one vector
-/// operation.
-type Lanes = [f32; 8];
-
-fn narrow(q: &Joints) -> Lanes {
-    let mut l = [0.0; 8];
-    for (x, &q) in l.iter_mut().zip(q) {
-        *x = q as f32;
-    }
-    l
-}
-
-/// The largest joint step between `a` and `b` and the sum of their squares.
-#[inline]
-fn step(a: &Lanes, b: &Lanes) -> (f32, f32) {
-    let (mut largest, mut squares) = (0.0f32, 0.0f32);
-    for n in 0..8 {
-        let d = a[n] - b[n];
-        largest = largest.max(d.abs());
-        squares += d * d;
-    }
-    (largest, squares)
+    /// `joints[(slot * 7 + n) * len + o]`: joint n there, in single precision (they only price
+    /// steps), one row per joint: the search prices a run of cells against another run at
+    /// once, joint by joint, which the compiler vectorises.
+    joints: Vec<f32>,
 }
 
 impl KnotEval {
     /// All 8 configurations at every cell of `res` for the pose `ik` solves, under the
     /// planner's limits and constraints.
     pub fn all(ik: &ArmAngleIk, admissible: &Admissible<'_>, res: &'static Resolution) -> Self {
-        let n = res.cells;
         let limits = admissible.limits;
         let at = admissible.constraints.at(ik);
         let mut e = KnotEval::empty(res, (0..8).collect(), 0, res.cells / 2);
+        let group = |q: &Joints, joints: std::ops::Range<usize>| {
+            joints.fold(f64::INFINITY, |m, j| m.min(limits.margin(j, q[j])))
+        };
         for (i, &(s, c)) in res.sin_cos.iter().enumerate() {
             // The elbow is the same in all 8: one clearance per cell.
             let clear = at.margin_sc(s, c, res.angle(i));
@@ -178,8 +161,19 @@ impl KnotEval {
                 s2.min(all[0][J6].sin().abs()),
                 s2.min(all[2][J6].sin().abs()),
             ];
+            // The margins by the joints' groups: q1 to q3 depend on the shoulder and elbow signs
+            // only (Configuration::ALL's index bits 2 and 1), q4 on the elbow's, q5 to q7 on the
+            // elbow's and the wrist's (bits 1 and 0): 10 groups, not 8 configurations' 7
+            // joints. The smallest of the same numbers, so the same margin.
+            let shoulder: [f64; 4] = std::array::from_fn(|g| group(&all[g << 1], 0..3));
+            let elbow: [f64; 2] = std::array::from_fn(|b| group(&all[b << 1], 3..4));
+            let wrist: [f64; 4] = std::array::from_fn(|g| group(&all[g], 4..7));
             for (cfg, q) in all.iter().enumerate() {
-                e.set(cfg * n + i, limits, q, sing[(cfg >> 1) & 1], clear);
+                let m = shoulder[cfg >> 1]
+                    .min(elbow[(cfg >> 1) & 1])
+                    .min(wrist[cfg & 3])
+                    .min(clear);
+                e.put(cfg, i, m, q, sing[(cfg >> 1) & 1]);
             }
         }
         e.link_cells();
@@ -198,63 +192,106 @@ impl KnotEval {
         let configuration = crate::kinematics::Configuration::ALL[cfg];
         let at = admissible.constraints.at(ik);
         let mut e = KnotEval::empty(res, vec![cfg], centre, reach);
-        for i in e.evaluated() {
+        for o in 0..e.len {
+            let i = e.cell(o);
             let psi = res.angle(i);
             let q = ik.solve(psi, configuration);
             let (s, c) = res.sin_cos[i];
             let clear = at.margin_sc(s, c, psi);
-            e.set(i, admissible.limits, &q, singularity_measure(&q), clear);
+            let m = admissible.limits.min_margin(&q).min(clear);
+            e.put(0, o, m, &q, singularity_measure(&q));
         }
         e.link_cells();
         e
     }
 
+    /// The cells within `reach` of `centre` (half the circle or more: all of them, from cell 0).
     fn empty(res: &'static Resolution, configs: Vec<usize>, centre: usize, reach: usize) -> Self {
-        let size = configs.len() * res.cells;
+        let (first, len) = if 2 * reach + 1 >= res.cells {
+            (0, res.cells)
+        } else {
+            (res.add(centre, -(reach as isize)), 2 * reach + 1)
+        };
+        let size = configs.len() * len;
         KnotEval {
             res,
             configs,
-            centre,
-            reach: reach.min(res.cells / 2),
+            first,
+            len,
             margin: vec![f64::NEG_INFINITY; size],
             cost: vec![0.0; size],
             link: vec![false; size],
-            joints: vec![[0.0; 8]; size],
+            joints: vec![0.0; 7 * size],
         }
     }
 
-    /// Cell `at` with joints `q`, singularity measure `sing` and the constraints' scaled
-    /// clearance `clear` (infinite without constraints).
-    fn set(&mut self, at: usize, limits: &JointLimits, q: &Joints, sing: f64, clear: f64) {
-        let m = limits.min_margin(q).min(clear);
-        self.margin[at] = m;
-        self.cost[at] = node_cost(m, sing);
-        self.joints[at] = narrow(q);
+    /// The cell at offset `o`.
+    fn cell(&self, o: usize) -> usize {
+        self.res.add(self.first, o as isize)
+    }
+
+    /// The offset of cell `i`, if the window holds it.
+    fn offset(&self, i: usize) -> Option<usize> {
+        let o = self.res.add(i, -(self.first as isize));
+        (o < self.len).then_some(o)
+    }
+
+    /// Whether the window is the whole circle (offsets wrap around it).
+    fn whole(&self) -> bool {
+        self.len == self.res.cells
+    }
+
+    /// Offset `o` of `slot` with margin `m` (the joints' or the constraints' scaled clearance,
+    /// whichever is smaller), joints `q` and singularity measure `sing`.
+    fn put(&mut self, slot: usize, o: usize, m: f64, q: &Joints, sing: f64) {
+        let len = self.len;
+        self.margin[slot * len + o] = m;
+        self.cost[slot * len + o] = node_cost(m, sing);
+        for (n, &q) in q.iter().enumerate() {
+            self.joints[(slot * 7 + n) * len + o] = q as f32;
+        }
+    }
+
+    /// The seven rows of joints of `slot`.
+    fn rows(&self, slot: usize) -> &[f32] {
+        &self.joints[slot * 7 * self.len..(slot + 1) * 7 * self.len]
+    }
+
+    /// `slot`'s slice of `v` (its margins, costs or links).
+    fn of<'v, T>(&self, v: &'v [T], slot: usize) -> &'v [T] {
+        &v[slot * self.len..(slot + 1) * self.len]
+    }
+
+    /// Whether cell `i` of `slot` is linked to its next cell.
+    fn link_at(&self, slot: usize, i: usize) -> bool {
+        self.offset(i)
+            .is_some_and(|o| self.link[slot * self.len + o])
     }
 
     fn link_cells(&mut self) {
-        let n = self.res.cells;
+        let len = self.len;
         for slot in 0..self.configs.len() {
-            for i in self.evaluated() {
-                let (a, b) = (slot * n + i, slot * n + self.res.add(i, 1));
-                self.link[a] = self.margin[a] > 0.0
-                    && self.margin[b] > 0.0
-                    && step(&self.joints[a], &self.joints[b]).0 <= MAX_CELL_STEP as f32;
+            let base = slot * len;
+            // far[o]: some joint steps by more than MAX_CELL_STEP from offset o to o + 1 (the
+            // last offset's next is the first's on the whole circle, outside a corridor).
+            let mut far = vec![0u32; len];
+            for n in 0..7 {
+                let row = &self.joints[(slot * 7 + n) * len..][..len];
+                for ((f, &a), &b) in far.iter_mut().zip(row).zip(&row[1..]) {
+                    // Not `<=`: a NaN step is no step, as in the search's own test.
+                    *f |= u32::from((a - b).abs() > MAX_CELL_STEP as f32);
+                }
+                far[len - 1] |= u32::from((row[len - 1] - row[0]).abs() > MAX_CELL_STEP as f32);
+            }
+            let margin = &self.margin[base..base + len];
+            for (o, link) in self.link[base..base + len].iter_mut().enumerate() {
+                *link = if o + 1 < len {
+                    margin[o] > 0.0 && margin[o + 1] > 0.0 && far[o] == 0
+                } else {
+                    self.len == self.res.cells && margin[o] > 0.0 && margin[0] > 0.0 && far[o] == 0
+                };
             }
         }
-    }
-
-    /// The cells evaluated, each once.
-    fn evaluated(&self) -> impl Iterator<Item = usize> + use<> {
-        let res = self.res;
-        let (centre, reach) = (self.centre, self.reach);
-        // Half the circle either side covers it, with the opposite cell counted once.
-        let right = if 2 * reach >= res.cells {
-            res.cells - 1 - reach
-        } else {
-            reach
-        };
-        (-(reach as isize)..=right as isize).map(move |d| res.add(centre, d))
     }
 
     /// The slot of configuration `cfg`.
@@ -264,6 +301,50 @@ impl KnotEval {
             .position(|&c| c == cfg)
             .expect("the configuration was evaluated")
     }
+}
+
+/// Adds the squares of the joint steps `x - y` (one joint, a run of cells) to `squares`.
+/// Called joint by joint in order, it sums each cell's squares as one pair of cells would, the
+/// same number to the last bit, and the compiler turns it into vector operations.
+#[inline]
+fn price(squares: &mut [f32], x: &[f32], y: &[f32]) {
+    for ((s, &x), &y) in squares.iter_mut().zip(x).zip(y) {
+        let d = x - y;
+        *s += d * d;
+    }
+}
+
+/// Whether some joint steps by more than MAX_CELL_STEP between offset `a` of `here` (seven
+/// rows of `len_a` cells) and offset `b` of `prev` (rows of `len_b`).
+fn far(here: &[f32], len_a: usize, a: usize, prev: &[f32], len_b: usize, b: usize) -> bool {
+    // Not `<=`: a NaN step is no step.
+    (0..7).any(|n| (here[n * len_a + a] - prev[n * len_b + b]).abs() > MAX_CELL_STEP as f32)
+}
+
+/// A step's squares at most this cannot hold a joint step over MAX_CELL_STEP (whose square
+/// alone, rounded, is over it): only pairs of cells above it are tested joint by joint.
+const NEAR_SQUARES: f32 = (MAX_CELL_STEP * MAX_CELL_STEP) as f32;
+
+/// The runs (a, b, count) of offsets a in [0, `len_a`) of one window and b = (a + `shift`) mod
+/// `cells` in [0, `len_b`) of another, each run consecutive in both.
+fn runs(len_a: usize, shift: usize, len_b: usize, cells: usize) -> Vec<(usize, usize, usize)> {
+    let mut out = Vec::with_capacity(3);
+    let (mut a, mut b) = (0, shift);
+    while a < len_a {
+        if b < len_b {
+            let count = (len_a - a).min(len_b - b);
+            out.push((a, b, count));
+            a += count;
+            b += count;
+        } else {
+            a += (len_a - a).min(cells - b);
+            b = cells;
+        }
+        if b == cells {
+            b = 0;
+        }
+    }
+    out
 }
 
 /// The knots of a search: the grid at each, and the arm-angle offsets that join them.
@@ -314,24 +395,26 @@ pub fn search(knots: &Knots<'_>, cfg: usize, ends: Ends) -> Result<Found, Search
     let res = evals[0].res;
     let (cells, cell) = (res.cells, res.width());
     let slot = evals[0].slot(cfg);
-    let at = |i: usize| slot * cells + i;
     // The window in this grid's cells: WINDOW fine cells per fine knot spacing.
     let window = (WINDOW as f64 * FINE.width() * (KNOTS - 1) as f64 * knots.spacing / cell)
         .round()
         .max(1.0) as usize;
-    let mut cost = vec![f64::INFINITY; cells];
+    // The costs of the cells of one knot's window, by offset.
     let e0 = &evals[0];
+    let mut cost = vec![f64::INFINITY; e0.len];
+    let margin0 = e0.of(&e0.margin, slot);
     match start {
         Some(v) => {
-            let i = res.nearest(v);
-            if e0.margin[at(i)] > 0.0 {
-                cost[i] = 0.0;
+            if let Some(o) = e0.offset(res.nearest(v)) {
+                if margin0[o] > 0.0 {
+                    cost[o] = 0.0;
+                }
             }
         }
         None => {
-            for (i, c) in cost.iter_mut().enumerate() {
-                if e0.margin[at(i)] > 0.0 {
-                    *c = e0.cost[at(i)];
+            for (o, c) in cost.iter_mut().enumerate() {
+                if margin0[o] > 0.0 {
+                    *c = e0.of(&e0.cost, slot)[o];
                 }
             }
         }
@@ -342,11 +425,11 @@ pub fn search(knots: &Knots<'_>, cfg: usize, ends: Ends) -> Result<Found, Search
             first: None,
         });
     }
-    let argmin = |cost: &[f64]| {
-        cost.iter()
-            .enumerate()
-            .min_by(|a, b| a.1.total_cmp(b.1))
-            .map(|(i, _)| i)
+    // The offset of the cheapest cell of knot `k`'s costs, the lowest cell of equal ones.
+    let argmin = |k: usize, cost: &[f64]| {
+        let e = &evals[k];
+        (0..e.len)
+            .min_by(|&a, &b| cost[a].total_cmp(&cost[b]).then(e.cell(a).cmp(&e.cell(b))))
             .expect("the grid has cells")
     };
     // shift[k]: cell i at knot k - 1 is the arm plane of cell i + shift[k] at knot k.
@@ -361,104 +444,166 @@ pub fn search(knots: &Knots<'_>, cfg: usize, ends: Ends) -> Result<Found, Search
         })
         .collect();
     let scale = 1.0 / (JOINT_SCALE * JOINT_SCALE);
-    let mut pred = vec![u16::MAX; k_count * cells];
-    let mut next = vec![f64::INFINITY; cells];
-    let mut both = vec![false; cells];
+    // pred[k][a]: the offset at knot k - 1 of the cheapest way into offset a at knot k.
+    let mut pred: Vec<Vec<u16>> = vec![Vec::new(); k_count];
+    let widest = evals.iter().map(|e| e.len).max().expect("knots");
+    let mut next = vec![f64::INFINITY; widest];
+    let mut both = vec![false; widest + 2 * window];
+    // Per offset here: the ways in allowed (d in lo..=hi: the walk out from it while the cells
+    // stay joined at both knots, none outside the limits), the cheapest found so far and where
+    // it comes from.
+    let mut lo = vec![0isize; widest];
+    let mut hi = vec![0isize; widest];
+    let mut best = vec![f64::INFINITY; widest];
+    let mut arg = vec![u16::MAX; widest];
+    let mut squares = vec![0.0f32; widest];
+    // The ways in, in the order they are tried (the first of equal costs is kept): straight
+    // on, then out to the left, then out to the right.
+    let order: Vec<isize> = std::iter::once(0)
+        .chain((1..=window as isize).map(|d| -d))
+        .chain(1..=window as isize)
+        .collect();
     for k in 1..k_count {
         let (prev, here) = (&evals[k - 1], &evals[k]);
+        let (prev_rows, here_rows) = (prev.rows(slot), here.rows(slot));
+        let (here_margin, here_link) = (here.of(&here.margin, slot), here.of(&here.link, slot));
+        let prev_link = prev.of(&prev.link, slot);
+        let len = here.len;
         let shift = shifts[k];
-        // both[j]: cell j here and its plane's cell at the knot before are both linked to
-        // their next cell.
-        // Cells not evaluated here are not linked: `both` is false there (and reset below).
-        for j in here.evaluated() {
-            both[j] = here.link[at(j)] && prev.link[at(res.add(j, -shift))];
-        }
-        next.fill(f64::INFINITY);
-        for j in here.evaluated() {
-            if here.margin[at(j)] <= 0.0 {
-                continue;
+        // both[a]: the cell at a here and its plane's cell at the knot before are both linked
+        // to their next cell; kept at `window + a`, with `window` cells either side that are
+        // the circle's own on the whole circle and unlinked beside a corridor.
+        let to_prev = res.add(res.add(here.first, -shift), -(prev.first as isize));
+        let joined = &mut both[..len + 2 * window];
+        joined.fill(false);
+        for (a0, b0, count) in runs(len, to_prev, prev.len, cells) {
+            let linked = here_link[a0..a0 + count]
+                .iter()
+                .zip(&prev_link[b0..b0 + count]);
+            for (b, (&h, &p)) in joined[window + a0..].iter_mut().zip(linked) {
+                *b = h && p;
             }
-            let qj = &here.joints[at(j)];
-            let mut best = f64::INFINITY;
-            let mut arg = u16::MAX;
-            let mut consider = |jj: usize| {
-                let i = res.add(jj, -shift);
-                if !cost[i].is_finite() {
-                    return;
-                }
-                let (largest, squares) = step(qj, &prev.joints[at(i)]);
-                if largest > MAX_CELL_STEP as f32 {
-                    return;
-                }
-                let total = cost[i] + f64::from(squares) * scale;
-                if total < best {
-                    best = total;
-                    arg = i as u16;
-                }
+        }
+        if here.whole() {
+            for x in 0..window {
+                joined[x] = joined[len + x];
+                joined[window + len + x] = joined[window + x];
+            }
+        }
+        for a in 0..len {
+            // Walk out from a while the cells stay joined at both knots.
+            let left = joined[a..window + a]
+                .iter()
+                .rev()
+                .take_while(|&&b| b)
+                .count();
+            let right = joined[window + a..2 * window + a]
+                .iter()
+                .take_while(|&&b| b)
+                .count();
+            (lo[a], hi[a]) = if here_margin[a] > 0.0 {
+                (-(left as isize), right as isize)
+            } else {
+                (1, 0)
             };
-            consider(j);
-            // Walk out from j while the cells stay joined at both knots.
-            let mut jj = j;
-            for _ in 1..=window {
-                let left = res.add(jj, -1);
-                if !both[left] {
-                    break;
+            best[a] = f64::INFINITY;
+            arg[a] = u16::MAX;
+        }
+        for &d in &order {
+            // Offset a here comes from the cell d - shift from its own at the knot before.
+            let from = res.add(
+                res.add(res.add(here.first, d), -shift),
+                -(prev.first as isize),
+            );
+            for (a0, b0, count) in runs(len, from, prev.len, cells) {
+                let sq = &mut squares[..count];
+                sq.fill(0.0);
+                for n in 0..7 {
+                    price(
+                        sq,
+                        &here_rows[n * len + a0..][..count],
+                        &prev_rows[n * prev.len + b0..][..count],
+                    );
                 }
-                jj = left;
-                consider(jj);
-            }
-            let mut jj = j;
-            for _ in 1..=window {
-                if !both[jj] {
-                    break;
+                let ways = lo[a0..a0 + count]
+                    .iter()
+                    .zip(&hi[a0..a0 + count])
+                    .zip(best[a0..a0 + count].iter_mut())
+                    .zip(arg[a0..a0 + count].iter_mut())
+                    .zip(&cost[b0..b0 + count])
+                    .zip(sq.iter());
+                for (t, (((((&lo, &hi), best), arg), &c), &s)) in ways.enumerate() {
+                    // A cell not reached at the knot before costs inf: never taken.
+                    let total = c + f64::from(s) * scale;
+                    if lo <= d
+                        && d <= hi
+                        && total < *best
+                        && (s <= NEAR_SQUARES
+                            || !far(here_rows, len, a0 + t, prev_rows, prev.len, b0 + t))
+                    {
+                        *best = total;
+                        *arg = (b0 + t) as u16;
+                    }
                 }
-                jj = res.add(jj, 1);
-                consider(jj);
-            }
-            if arg != u16::MAX {
-                next[j] = best + here.cost[at(j)];
-                pred[k * cells + j] = arg;
             }
         }
-        for j in here.evaluated() {
-            both[j] = false;
+        let here_cost = here.of(&here.cost, slot);
+        let mut way = vec![u16::MAX; len];
+        for a in 0..len {
+            next[a] = if arg[a] != u16::MAX {
+                way[a] = arg[a];
+                best[a] + here_cost[a]
+            } else {
+                f64::INFINITY
+            };
         }
-        if next.iter().all(|c| !c.is_finite()) {
-            let mut cell = argmin(&cost);
+        pred[k] = way;
+        if next[..len].iter().all(|c| !c.is_finite()) {
+            let mut o = argmin(k - 1, &cost);
             for back in (1..k).rev() {
-                cell = pred[back * cells + cell] as usize;
+                o = pred[back][o] as usize;
             }
             return Err(SearchFailure {
                 knot: k,
-                first: Some(res.angle(cell)),
+                first: Some(res.angle(evals[0].cell(o))),
             });
         }
-        std::mem::swap(&mut cost, &mut next);
+        cost.clear();
+        cost.extend_from_slice(&next[..len]);
     }
 
+    let last = k_count - 1;
     let end = match goal {
         Some(g) => {
-            let i = res.nearest(g);
-            if !cost[i].is_finite() {
+            let reached = evals[last]
+                .offset(res.nearest(g))
+                .filter(|&o| cost[o].is_finite());
+            let Some(o) = reached else {
                 // The goal's arm angle is not reached: report where the cheapest path began.
-                let mut cell = argmin(&cost);
+                let mut o = argmin(last, &cost);
                 for back in (1..k_count).rev() {
-                    cell = pred[back * cells + cell] as usize;
+                    o = pred[back][o] as usize;
                 }
                 return Err(SearchFailure {
-                    knot: k_count - 1,
-                    first: Some(res.angle(cell)),
+                    knot: last,
+                    first: Some(res.angle(evals[0].cell(o))),
                 });
-            }
-            i
+            };
+            o
         }
-        None => argmin(&cost),
+        None => argmin(last, &cost),
     };
     let total = cost[end];
+    // The path's offsets, then its cells.
     let mut path = vec![end; k_count];
     for k in (1..k_count).rev() {
-        path[k - 1] = pred[k * cells + path[k]] as usize;
+        path[k - 1] = pred[k][path[k]] as usize;
     }
+    let path: Vec<usize> = path
+        .iter()
+        .enumerate()
+        .map(|(k, &o)| evals[k].cell(o))
+        .collect();
     let mut phi = vec![res.angle(path[0]) + knots.offsets[0]; k_count];
     for k in 1..k_count {
         let here = res.angle(path[k]) + knots.offsets[k];
@@ -468,22 +613,21 @@ pub fn search(knots: &Knots<'_>, cfg: usize, ends: Ends) -> Result<Found, Search
     // cells and only across cells joined to its own.
     let bounds: Vec<(f64, f64)> = (0..k_count)
         .map(|k| {
-            let link = &evals[k].link[slot * cells..(slot + 1) * cells];
+            let link = |i: usize| evals[k].link_at(slot, i);
             let (mut left, mut right) = (0, 0);
             let mut i = path[k];
-            while left < SMOOTHING_REACH && link[res.add(i, -1)] {
+            while left < SMOOTHING_REACH && link(res.add(i, -1)) {
                 left += 1;
                 i = res.add(i, -1);
             }
             let mut i = path[k];
-            while right < SMOOTHING_REACH && link[i] {
+            while right < SMOOTHING_REACH && link(i) {
                 right += 1;
                 i = res.add(i, 1);
             }
             (phi[k] - left as f64 * cell, phi[k] + right as f64 * cell)
         })
         .collect();
-    let last = k_count - 1;
     if let Some(v) = start {
         phi[0] += wrap_to_circle(v + knots.offsets[0] - phi[0]);
     }
@@ -519,6 +663,241 @@ mod tests {
         assert_eq!(res.add(0, -1), 359);
         assert_eq!(res.add(359, 2), 1);
         assert_eq!(COARSE.nearest(FINE.angle(8)), 1);
+    }
+
+    /// The dynamic programme as first written, the independent truth for the vectorised one:
+    /// each cell's joints as one vector, each pair of cells priced on its own with a running
+    /// largest step, the walk taken cell by cell around the circle. Its path's cost, or where
+    /// it fails.
+    fn plain(knots: &Knots<'_>, cfg: usize, ends: Ends) -> Result<f64, SearchFailure> {
+        let evals = knots.evals;
+        let res = evals[0].res;
+        let (cells, cell) = (res.cells, res.width());
+        let slot = evals[0].slot(cfg);
+        let window = (WINDOW as f64 * FINE.width() * (KNOTS - 1) as f64 * knots.spacing / cell)
+            .round()
+            .max(1.0) as usize;
+        let margin = |e: &KnotEval, i: usize| {
+            e.offset(i)
+                .map_or(f64::NEG_INFINITY, |o| e.margin[slot * e.len + o])
+        };
+        let node = |e: &KnotEval, i: usize| e.cost[slot * e.len + e.offset(i).unwrap()];
+        let joints = |e: &KnotEval, i: usize| -> [f32; 7] {
+            let o = e.offset(i).unwrap();
+            std::array::from_fn(|n| e.rows(slot)[n * e.len + o])
+        };
+        let argmin = |cost: &[f64]| {
+            (0..cells)
+                .min_by(|&a, &b| cost[a].total_cmp(&cost[b]))
+                .unwrap()
+        };
+        let mut cost = vec![f64::INFINITY; cells];
+        match ends.start {
+            Some(v) => {
+                let i = res.nearest(v);
+                if margin(&evals[0], i) > 0.0 {
+                    cost[i] = 0.0;
+                }
+            }
+            None => {
+                for (i, c) in cost.iter_mut().enumerate() {
+                    if margin(&evals[0], i) > 0.0 {
+                        *c = node(&evals[0], i);
+                    }
+                }
+            }
+        }
+        if cost.iter().all(|c| !c.is_finite()) {
+            return Err(SearchFailure {
+                knot: 0,
+                first: None,
+            });
+        }
+        let scale = 1.0 / (JOINT_SCALE * JOINT_SCALE);
+        let mut pred = vec![vec![usize::MAX; cells]; evals.len()];
+        let back = |pred: &[Vec<usize>], k: usize, mut i: usize| {
+            for b in (1..k).rev() {
+                i = pred[b][i];
+            }
+            res.angle(i)
+        };
+        for k in 1..evals.len() {
+            let (prev, here) = (&evals[k - 1], &evals[k]);
+            let delta = knots.offsets[k - 1] - knots.offsets[k];
+            let shift = (wrap_to_circle(delta) / cell).round() as isize;
+            let both = |j: usize| here.link_at(slot, j) && prev.link_at(slot, res.add(j, -shift));
+            let mut next = vec![f64::INFINITY; cells];
+            for j in 0..cells {
+                if margin(here, j) <= 0.0 {
+                    continue;
+                }
+                let mut ways = vec![j];
+                let mut jj = j;
+                for _ in 0..window {
+                    if !both(res.add(jj, -1)) {
+                        break;
+                    }
+                    jj = res.add(jj, -1);
+                    ways.push(jj);
+                }
+                let mut jj = j;
+                for _ in 0..window {
+                    if !both(jj) {
+                        break;
+                    }
+                    jj = res.add(jj, 1);
+                    ways.push(jj);
+                }
+                let (qj, mut best, mut arg) = (joints(here, j), f64::INFINITY, None);
+                for jj in ways {
+                    let i = res.add(jj, -shift);
+                    if !cost[i].is_finite() {
+                        continue;
+                    }
+                    let qi = joints(prev, i);
+                    let (mut largest, mut squares) = (0.0f32, 0.0f32);
+                    for n in 0..7 {
+                        let d = qj[n] - qi[n];
+                        largest = largest.max(d.abs());
+                        squares += d * d;
+                    }
+                    let total = cost[i] + f64::from(squares) * scale;
+                    if largest <= MAX_CELL_STEP as f32 && total < best {
+                        (best, arg) = (total, Some(i));
+                    }
+                }
+                if let Some(i) = arg {
+                    next[j] = best + node(here, j);
+                    pred[k][j] = i;
+                }
+            }
+            if next.iter().all(|c| !c.is_finite()) {
+                return Err(SearchFailure {
+                    knot: k,
+                    first: Some(back(&pred, k, argmin(&cost))),
+                });
+            }
+            cost = next;
+        }
+        let last = evals.len() - 1;
+        match ends.goal {
+            Some(g) if !cost[res.nearest(g)].is_finite() => Err(SearchFailure {
+                knot: last,
+                first: Some(back(&pred, evals.len(), argmin(&cost))),
+            }),
+            Some(g) => Ok(cost[res.nearest(g)]),
+            None => Ok(cost[argmin(&cost)]),
+        }
+    }
+
+    #[test]
+    fn search_costs_what_the_plain_programme_does() {
+        use super::super::band::GuardedLimits;
+        use super::super::path::LinePath;
+        use super::super::sample::{Sample, offsets};
+        use crate::kinematics::{ElbowConstraints, Pose, SrsRobot, flange_pose};
+        let robot = SrsRobot::LWA;
+        let guard = GuardedLimits::new(robot.limits());
+        let none = ElbowConstraints::none();
+        let admissible = Admissible {
+            limits: guard.get(),
+            constraints: &none,
+        };
+        // A seeded SplitMix64.
+        let mut state = 0x24_0003_u64;
+        let mut uniform = |a: f64, b: f64| {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            a + (b - a) * ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut compared, mut found, mut failed) = (0, 0, 0);
+        for line in 0..24 {
+            let mut q = [[0.0; 7]; 2];
+            for end in &mut q {
+                for (j, x) in end.iter_mut().enumerate() {
+                    *x = uniform(guard.get().lower[j], guard.get().upper[j]);
+                }
+            }
+            let path = LinePath::new(flange_pose(&robot, &q[0]), flange_pose(&robot, &q[1]));
+            let Ok(samples) = (0..KNOTS)
+                .map(|k| Sample::at(&robot, &path, k as f64 / (KNOTS - 1) as f64, k))
+                .collect::<Result<Vec<_>, _>>()
+            else {
+                continue;
+            };
+            let all_offsets = offsets(&samples);
+            let coarse: Vec<KnotEval> = samples
+                .iter()
+                .step_by(COARSE_STEP)
+                .map(|s| KnotEval::all(&s.ik, &admissible, &COARSE))
+                .collect();
+            let coarse_offsets: Vec<f64> =
+                all_offsets.iter().copied().step_by(COARSE_STEP).collect();
+            for cfg in 0..8 {
+                let ends = match (line + cfg) % 4 {
+                    0 => Ends::default(),
+                    1 => Ends {
+                        start: Some(uniform(-PI, PI)),
+                        goal: None,
+                    },
+                    2 => Ends {
+                        start: None,
+                        goal: Some(uniform(-PI, PI)),
+                    },
+                    _ => Ends {
+                        start: Some(uniform(-PI, PI)),
+                        goal: Some(uniform(-PI, PI)),
+                    },
+                };
+                let knots = Knots {
+                    evals: &coarse,
+                    offsets: &coarse_offsets,
+                    spacing: COARSE_STEP as f64 / (KNOTS - 1) as f64,
+                };
+                let mut check = |knots: &Knots<'_>| {
+                    let got = search(knots, cfg, ends).map(|f| f.cost);
+                    let want = plain(knots, cfg, ends);
+                    match (&got, &want) {
+                        (Ok(a), Ok(b)) => {
+                            assert_eq!(a.to_bits(), b.to_bits(), "line {line} cfg {cfg}")
+                        }
+                        _ => assert_eq!(got, want, "line {line} cfg {cfg}"),
+                    }
+                    compared += 1;
+                    if got.is_ok() {
+                        found += 1;
+                    } else {
+                        failed += 1;
+                    }
+                };
+                check(&knots);
+                // Corridors about a random arm angle at every knot, narrow and half the circle
+                // wide, some across the cell that wraps.
+                for reach in [CORRIDOR, 40, FINE.cells() / 2] {
+                    let centre = FINE.nearest(uniform(-PI, PI));
+                    let fine: Vec<KnotEval> = samples
+                        .iter()
+                        .enumerate()
+                        .map(|(k, s)| {
+                            let c = FINE.add(centre, (k % 5) as isize - 2);
+                            KnotEval::corridor(&s.ik, &admissible, &FINE, cfg, c, reach)
+                        })
+                        .collect();
+                    check(&Knots {
+                        evals: &fine,
+                        offsets: &all_offsets,
+                        spacing: 1.0 / (KNOTS - 1) as f64,
+                    });
+                }
+            }
+        }
+        // Both answers are exercised, not only one.
+        assert!(
+            compared > 400 && found > 50 && failed > 50,
+            "{compared} {found} {failed}"
+        );
     }
 
     #[test]
