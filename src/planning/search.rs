@@ -795,7 +795,7 @@ mod tests {
         use super::super::band::GuardedLimits;
         use super::super::path::LinePath;
         use super::super::sample::{Sample, offsets};
-        use crate::kinematics::{ElbowConstraints, Pose, SrsRobot, flange_pose};
+        use crate::kinematics::{ElbowConstraints, SrsRobot, flange_pose};
         let robot = SrsRobot::LWA;
         let guard = GuardedLimits::new(robot.limits());
         let none = ElbowConstraints::none();
