@@ -270,11 +270,12 @@ impl KnotEval {
 
     fn link_cells(&mut self) {
         let len = self.len;
+        // far[o]: some joint steps by more than MAX_CELL_STEP from offset o to o + 1 (the last
+        // offset's next is the first's on the whole circle, outside a corridor).
+        let mut far = vec![0u32; len];
         for slot in 0..self.configs.len() {
             let base = slot * len;
-            // far[o]: some joint steps by more than MAX_CELL_STEP from offset o to o + 1 (the
-            // last offset's next is the first's on the whole circle, outside a corridor).
-            let mut far = vec![0u32; len];
+            far.fill(0);
             for n in 0..7 {
                 let row = &self.joints[(slot * 7 + n) * len..][..len];
                 for ((f, &a), &b) in far.iter_mut().zip(row).zip(&row[1..]) {
@@ -325,10 +326,15 @@ fn far(here: &[f32], len_a: usize, a: usize, prev: &[f32], len_b: usize, b: usiz
 /// alone, rounded, is over it): only pairs of cells above it are tested joint by joint.
 const NEAR_SQUARES: f32 = (MAX_CELL_STEP * MAX_CELL_STEP) as f32;
 
+/// Runs of offsets of two windows: (a, b, count).
+type Runs = smallvec::SmallVec<[(usize, usize, usize); 3]>;
+
 /// The runs (a, b, count) of offsets a in [0, `len_a`) of one window and b = (a + `shift`) mod
 /// `cells` in [0, `len_b`) of another, each run consecutive in both.
-fn runs(len_a: usize, shift: usize, len_b: usize, cells: usize) -> Vec<(usize, usize, usize)> {
-    let mut out = Vec::with_capacity(3);
+fn runs(len_a: usize, shift: usize, len_b: usize, cells: usize) -> Runs {
+    // b wraps at most once over a window of at most the circle: at most two runs, kept on the
+    // stack (this is asked for every way in at every knot).
+    let mut out = Runs::new();
     let (mut a, mut b) = (0, shift);
     while a < len_a {
         if b < len_b {
