@@ -402,12 +402,14 @@ fn random_lines(robot: &SrsRobot, seed: u64, count: usize) -> Vec<(Pose, Pose)> 
 /// max_margin and fraction never return a jump: each random line on the LWA and the iiwa14
 /// either is refused or plans with steps that shrink when the waypoints quadruple (to 0.6 of
 /// them: a smooth path's fall to 1/4, a square root's to 1/2, a jump's stay), the plan at 4
-/// times the waypoints also planning. Not yet all (issue 23 point 5 is open): max_margin near
-/// the base axis still keeps a step of a few hundredths of a radian on one of these (iiwa14
-/// line 2: 0.031 rad at 50, 0.040 at 197 waypoints); the count is asserted not to grow.
+/// times the waypoints also planning. A line whose steps do not shrink so from 50 to 197
+/// waypoints is doubled on to 3136: a fast but continuous motion that 197 waypoints do not
+/// resolve yet halves its steps at every doubling there, a jump keeps them. (iiwa14 line 2
+/// under max_margin is such a line: q5 passes near 0 at s = 0.87 and joint 1 turns there by
+/// 0.031 rad a step at 50 and at 200 waypoints, 0.020 at 400, then 0.0106, 0.0054, 0.0027,
+/// 0.0014 at 800 to 6400; it was counted a jump by the single quadrupling.)
 #[test]
 fn max_margin_and_fraction_plans_never_jump() {
-    const KNOWN_JUMPS: usize = 1;
     let iiwa = *iiwa14().model();
     let mut planned = 0;
     let mut jumps = Vec::new();
@@ -432,18 +434,28 @@ fn max_margin_and_fraction_plans_never_jump() {
                 let fine: Vec<Joints> = finer.waypoints.iter().map(|w| w.joints).collect();
                 let (x, y) = (max_step(&coarse), max_step(&fine));
                 if y > 0.6 * x + 1e-3 {
-                    jumps.push(format!(
-                        "{name} line {i} {strategy:?}: largest steps {x:.4} at 50, {y:.4} at 197 waypoints"
-                    ));
+                    let steps: Vec<f64> = [784, 1568, 3136]
+                        .into_iter()
+                        .map(|n| {
+                            req.waypoints = n;
+                            let plan = plan_line(&robot, &req, &AtomicBool::new(false))
+                                .unwrap_or_else(|e| {
+                                    panic!("{name} line {i} {strategy:?}: not at {n}: {e}")
+                                });
+                            let q: Vec<Joints> = plan.waypoints.iter().map(|w| w.joints).collect();
+                            max_step(&q)
+                        })
+                        .collect();
+                    if steps.windows(2).any(|w| w[1] > 0.6 * w[0]) {
+                        jumps.push(format!(
+                            "{name} line {i} {strategy:?}: largest steps {x:.4} at 50, {y:.4} at 197, {steps:.4?} at 784, 1568, 3136 waypoints"
+                        ));
+                    }
                 }
             }
         }
     }
     assert!(planned >= 40, "only {planned} plans");
     eprintln!("{planned} plans, {} jump: {jumps:#?}", jumps.len());
-    assert!(
-        jumps.len() <= KNOWN_JUMPS,
-        "{} plans jump (known: {KNOWN_JUMPS}): {jumps:#?}",
-        jumps.len()
-    );
+    assert!(jumps.is_empty(), "{} plans jump: {jumps:#?}", jumps.len());
 }
