@@ -9,7 +9,7 @@ use super::band::{Admissible, Band, Closure, GuardedLimits, continuation, track}
 use super::continuity::Rule;
 use super::error::PlanError;
 use super::sample::{Sample, SampleRef, Samples, offsets};
-use super::spline::Spline;
+use super::spline::{SMOOTHING_LENGTH, Spline, partition};
 use super::trajectory::JointPath;
 use std::borrow::Cow;
 
@@ -440,8 +440,9 @@ fn knot_samples(
         .collect()
 }
 
-/// The continuous strategy's path: the arm plane at knots in the continuous coordinate phi,
-/// a natural cubic spline in s between them (so the joint path is twice differentiable).
+/// The continuous strategy's path: the arm plane in the continuous coordinate phi, a quintic
+/// smoothing spline in s of its values at the knots (so the joint path's jerk is continuous and
+/// set by the path, not by the knots' noise), kept inside the band at every knot.
 struct Corridor<'g> {
     knots: Cow<'g, [Sample]>,
     offsets: Cow<'g, [f64]>,
@@ -451,24 +452,82 @@ struct Corridor<'g> {
     configuration: Configuration,
 }
 
-impl Corridor<'_> {
+/// The offset at `sample` (phi = psi + offset) of the continuous coordinate that `offsets`
+/// give at `knots`: each knot's offset continued to here (offset_knot - transport(knot ->
+/// here)), averaged with the weights of [`partition`]. The knots' continuations differ at
+/// second order in the turn of the shoulder-wrist axis, smoothly from knot to knot; averaged by
+/// a smooth partition that gives back what is linear in the knot's index, the offset is as
+/// smooth as phi (a blend of two neighbours would put their difference, divided by the knot
+/// spacing squared, into the arm angle's second derivative at every knot). Beyond the first
+/// and last knots the continuations are extended linearly in the index.
+fn offset_at(knots: &[Sample], offsets: &[f64], sample: &Sample) -> f64 {
+    let n = knots.len();
+    let (first, weights) = partition(n, sample.s);
+    let last = first + weights.len() as isize - 1;
+    // The continuations of the knots within 0..n, each unwrapped next to the first's.
+    let (lo, hi) = (first.max(0), last.min(n as isize - 1));
+    let mut continued = [0.0; 6];
+    let mut base = None;
+    for i in lo..=hi {
+        let c = offsets[i as usize] - sample.transport(&knots[i as usize]);
+        let b = *base.get_or_insert(c);
+        continued[(i - lo) as usize] = b + wrap_to_circle(c - b);
+    }
+    let at = |i: isize| continued[(i - lo) as usize];
+    weights
+        .iter()
+        .zip(first..)
+        .map(|(w, i)| {
+            w * if i < lo {
+                at(lo) + (i - lo) as f64 * (at(lo + 1) - at(lo))
+            } else if i > hi {
+                at(hi) + (i - hi) as f64 * (at(hi) - at(hi - 1))
+            } else {
+                at(i)
+            }
+        })
+        .sum()
+}
+
+impl<'g> Corridor<'g> {
+    /// The path fitted to `phi` at `knots` (with their `offsets`): where the fit at a knot
+    /// leaves the band under `guard` and the constraints and the knot's own arm angle does
+    /// not, the fit is pulled onto that knot.
+    fn new(
+        knots: Cow<'g, [Sample]>,
+        offsets: Cow<'g, [f64]>,
+        phi: &[f64],
+        guard: JointLimits,
+        constraints: &'g ElbowConstraints,
+        configuration: Configuration,
+    ) -> Self {
+        let admissible = Admissible {
+            limits: &guard,
+            constraints,
+        };
+        let keeps = |k: usize, value: f64| {
+            let sample = &knots[k];
+            let ik = &sample.ik;
+            let p = wrap_to_circle(value - offset_at(&knots, &offsets, sample));
+            admissible.admits(ik, p, &ik.solve(p, configuration))
+        };
+        let phi = Spline::smoothing(phi, SMOOTHING_LENGTH, &keeps);
+        Corridor {
+            knots,
+            offsets,
+            phi,
+            guard,
+            constraints,
+            configuration,
+        }
+    }
+
     /// The arm angle at `sample` and the joints there: phi interpolated and turned into this
     /// sample's arm angles, moved inside the band where the band between two knots is narrower
     /// than the interpolated path (None where it is farther than MAX_NUDGE).
     fn psi_at(&self, sample: &Sample) -> Option<(f64, Joints)> {
-        let k_count = self.phi.knots().len();
-        let x = sample.s * (k_count - 1) as f64;
-        let i0 = (x.floor() as usize).min(k_count - 2);
-        let f = x - i0 as f64;
-        // The offset here continues each neighbouring knot's (D = D_knot - transport(knot ->
-        // here)); the two differ at second order, so they are blended by a step whose first
-        // and second derivatives vanish at the knots: the offset, like phi, is twice
-        // differentiable across them.
-        let from = |i: usize| self.offsets[i] - sample.transport(&self.knots[i]);
-        let (left, right) = (from(i0), from(i0 + 1));
-        let w = f * f * f * (10.0 + f * (-15.0 + 6.0 * f));
-        let offset = left + w * wrap_to_circle(right - left);
-        let p = wrap_to_circle(self.phi.at(sample.s) - offset);
+        let p =
+            wrap_to_circle(self.phi.at(sample.s) - offset_at(&self.knots, &self.offsets, sample));
         let c = self.configuration;
         let q = sample.ik.solve(p, c);
         let band = Band {
@@ -534,14 +593,14 @@ pub(crate) fn continuous<'a>(
         fine_search(&c.phi, CORRIDOR).or_else(|_| fine_search(&c.phi, FINE.cells() / 2))
     });
     let corridor = match found {
-        Ok(Found { phi, .. }) => Corridor {
-            knots: Cow::Borrowed(&grid.samples),
-            offsets: Cow::Borrowed(&grid.offsets),
-            phi: Spline::natural(phi),
-            guard: *guard,
-            constraints: &grid.constraints,
-            configuration: c,
-        },
+        Ok(Found { phi, .. }) => Corridor::new(
+            Cow::Borrowed(&grid.samples),
+            Cow::Borrowed(&grid.offsets),
+            &phi,
+            *guard,
+            &grid.constraints,
+            c,
+        ),
         Err(failure) => {
             let dense = knot_samples(sample_at, FALLBACK_KNOTS)?;
             let offsets = offsets(&dense);
@@ -581,14 +640,14 @@ pub(crate) fn continuous<'a>(
                             Some(&p) => p + wrap_to_circle(here - p),
                         });
                     }
-                    Corridor {
-                        knots: Cow::Owned(dense),
-                        offsets: Cow::Owned(offsets),
-                        phi: Spline::natural(phi),
-                        guard: *guard,
-                        constraints: &grid.constraints,
-                        configuration: c,
-                    }
+                    Corridor::new(
+                        Cow::Owned(dense),
+                        Cow::Owned(offsets),
+                        &phi,
+                        *guard,
+                        &grid.constraints,
+                        c,
+                    )
                 }
                 Err(f) => return Ok(Err(f)),
             }

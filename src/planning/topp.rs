@@ -649,11 +649,10 @@ const JERK_SHARES: [f64; 2] = [0.4, 0.7];
 
 /// The fastest timing of the path on `grid` that [`smooth`] finds under `limits`, the joints'
 /// `jerk` limits (rad/s^3) and the TCP's (if `tcp`). A joint path's third derivative makes jerk
-/// at any speed (q''' (ds/dt)^3, the spline arm angle's, for one), which no smoothing of s(t)
-/// takes away: where it is large the path speed is capped first, squared at most
-/// (share J / |q'''|)^(2/3) for a share of the limit, so that only those stretches of the path
-/// slow down, then the capped time-optimal timing is smoothed; of the shares tried (and no
-/// cap) the shortest result.
+/// at any speed (q''' (ds/dt)^3), which no smoothing of s(t) takes away: where it is large the
+/// path speed is capped first, squared at most (share J / |q'''|)^(2/3) for a share of the
+/// limit, so that only those stretches of the path slow down, then the capped time-optimal
+/// timing is smoothed; of the shares tried (and no cap) the shortest result.
 ///
 /// ```
 /// use swivel::planning::{PathPoint, RateLimits, topp, topp_jerk_limited};
@@ -704,6 +703,18 @@ pub fn topp_jerk_limited(
                 }
             })
             .collect();
+        // Where the free timing is within the caps already, the capped one is the free one
+        // (the largest admissible speeds under fewer bounds lie within more): smoothed, it
+        // would be `best` again. On a smooth path the caps bind only where its own jerk is a
+        // large share of the limit.
+        if free
+            .squared_speeds()
+            .iter()
+            .zip(&caps)
+            .all(|(x, cap)| x <= cap)
+        {
+            continue;
+        }
         let capped = topp_capped(grid, limits, tcp, Some(&caps))?;
         let smoothed = smooth(&capped, grid, limits, jerk, tcp);
         if smoothed.duration() < best.duration() {

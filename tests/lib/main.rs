@@ -15,4 +15,5 @@ mod ptp_choice;
 mod sequence_blend;
 mod sequence_lazy;
 mod sequence_planning;
+mod smooth_path;
 mod stop_margin;
