@@ -9,7 +9,15 @@
 //! before). Re-recorded when the continuity check came to judge at its own resolution: the
 //! partial plan at 100 waypoints goes one waypoint further toward the stretched arm (to
 //! s = 0.522727, waypoint 51, where the old check took the fast but continuous elbow there for
-//! a jump and backed off to waypoint 50); every other answer as before.
+//! a jump and backed off to waypoint 50); every other answer as before. Re-recorded when the
+//! continuous strategy's arm plane became a smoothing spline (issue 24 point 4), member for
+//! member against the build before: the fraction, max-margin and fixed answers byte for byte
+//! as before; the continuous ones' joints within 2e-5 rad (the X lines, the constrained line,
+//! the iiwa7's), 2.4e-3 rad (the line from joints) and 4.2e-2 rad (the partial plan at 5000
+//! waypoints, which reaches as far: its fraction is unchanged), their accelerations free of
+//! the old spikes at the knots (the line to a pose from joints: 9316 rad/s^2 at most before,
+//! 249 now), the iiwa7's duration 1.678238 s now 1.678104 s, every other member (status,
+//! configuration, fraction, warnings, waypoint count) as before.
 
 use serde_json::Value;
 
