@@ -46,10 +46,10 @@ fn basis<const N: usize>(t: f64) -> [f64; N] {
     b[0] = 1.0;
     for j in 1..N {
         let mut saved = 0.0;
-        for r in 0..j {
-            let temp = b[r] / j as f64;
+        for (r, x) in b.iter_mut().enumerate().take(j) {
+            let temp = *x / j as f64;
             // (right[r + 1], left[j - r]) of the recursion: (r + 1 - t, t + j - r - 1).
-            b[r] = saved + (r as f64 + 1.0 - t) * temp;
+            *x = saved + (r as f64 + 1.0 - t) * temp;
             saved = (t + (j - r) as f64 - 1.0) * temp;
         }
         b[j] = saved;
@@ -62,11 +62,43 @@ fn basis<const N: usize>(t: f64) -> [f64; N] {
 /// knots before the first and three after the last near the ends (the caller extends its
 /// values there). Weighted by it, values that are a linear function of the knot's index give
 /// that function back, at any x.
-pub(crate) fn partition(count: usize, x: f64) -> (isize, [f64; SPAN]) {
+pub(crate) fn partition(count: usize, x: f64) -> Partition {
     let u = x.clamp(0.0, 1.0) * (count - 1) as f64;
-    let k = (u.floor() as usize).min(count - 2);
-    // Coefficient r of span k stands at knot k + r - 2 (its Greville abscissa).
-    (k as isize - 2, basis::<SPAN>(u - k as f64))
+    let span = (u.floor() as usize).min(count - 2);
+    Partition {
+        span,
+        weights: quintic(u - span as f64),
+    }
+}
+
+/// [`basis`] of degree 5 by its polynomials (the uniform B-spline's matrix, times 120), each
+/// by Horner's rule: the planner evaluates it several times a waypoint.
+fn quintic(t: f64) -> [f64; SPAN] {
+    const M: [[f64; SPAN]; SPAN] = [
+        [1.0, -5.0, 10.0, -10.0, 5.0, -1.0],
+        [26.0, -50.0, 20.0, 20.0, -20.0, 5.0],
+        [66.0, 0.0, -60.0, 0.0, 30.0, -10.0],
+        [26.0, 50.0, 20.0, -20.0, -20.0, 10.0],
+        [1.0, 5.0, 10.0, 10.0, 5.0, -5.0],
+        [0.0, 0.0, 0.0, 0.0, 0.0, 1.0],
+    ];
+    M.map(|c| (c[0] + t * (c[1] + t * (c[2] + t * (c[3] + t * (c[4] + t * c[5]))))) / 120.0)
+}
+
+/// The weights of [`partition`] at one x: also those of the spline's coefficients there.
+pub(crate) struct Partition {
+    /// The span holding x (between knots span and span + 1).
+    span: usize,
+    /// The weights of knots first()..first() + 6.
+    pub weights: [f64; SPAN],
+}
+
+impl Partition {
+    /// The knot of the first weight: weight r stands at knot span + r - 2 (its coefficient's
+    /// Greville abscissa).
+    pub fn first(&self) -> isize {
+        self.span as isize - 2
+    }
 }
 
 /// A symmetric positive definite matrix of half-bandwidth SPAN - 1: `rows[i][d]` is A[i][i + d].
@@ -133,11 +165,10 @@ impl Banded {
         let n = self.rows.len();
         let mut y = b.to_vec();
         for i in 0..n {
-            let mut s = y[i];
-            for k in i.saturating_sub(SPAN - 1)..i {
-                s -= self.rows[k][i - k] * y[k];
-            }
-            y[i] = s / self.rows[i][0];
+            let before: f64 = (i.saturating_sub(SPAN - 1)..i)
+                .map(|k| self.rows[k][i - k] * y[k])
+                .sum();
+            y[i] = (y[i] - before) / self.rows[i][0];
         }
         for i in (0..n).rev() {
             let mut s = y[i];
@@ -286,12 +317,14 @@ impl Spline {
 
     /// The value at `x` in [0, 1] (clamped).
     pub fn at(&self, x: f64) -> f64 {
-        let n = self.count;
-        let u = x.clamp(0.0, 1.0) * (n - 1) as f64;
-        let k = (u.floor() as usize).min(n - 2);
-        let b = basis::<SPAN>(u - k as f64);
-        b.iter()
-            .zip(&self.coefficients[k..k + SPAN])
+        self.at_partition(&partition(self.count, x))
+    }
+
+    /// The value where `p`, the [`partition`] of as many knots, was taken.
+    pub fn at_partition(&self, p: &Partition) -> f64 {
+        p.weights
+            .iter()
+            .zip(&self.coefficients[p.span..p.span + SPAN])
             .map(|(b, c)| b * c)
             .sum()
     }
@@ -322,6 +355,16 @@ mod tests {
         let b = basis::<SPAN>(0.0);
         for (got, want) in b.iter().zip([1.0, 26.0, 66.0, 26.0, 1.0, 0.0]) {
             assert!((got - want / 120.0).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn the_quintic_polynomials_are_de_boors_basis() {
+        for k in 0..=20 {
+            let t = k as f64 / 20.0;
+            for (a, b) in quintic(t).iter().zip(basis::<SPAN>(t)) {
+                assert!((a - b).abs() < 1e-15, "{t}: {a} vs {b}");
+            }
         }
     }
 

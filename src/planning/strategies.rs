@@ -9,7 +9,7 @@ use super::band::{Admissible, Band, Closure, GuardedLimits, continuation, track}
 use super::continuity::Rule;
 use super::error::PlanError;
 use super::sample::{Sample, SampleRef, Samples, offsets};
-use super::spline::{SMOOTHING_LENGTH, Spline, partition};
+use super::spline::{Partition, SMOOTHING_LENGTH, Spline, partition};
 use super::trajectory::JointPath;
 use std::borrow::Cow;
 
@@ -454,15 +454,15 @@ struct Corridor<'g> {
 
 /// The offset at `sample` (phi = psi + offset) of the continuous coordinate that `offsets`
 /// give at `knots`: each knot's offset continued to here (offset_knot - transport(knot ->
-/// here)), averaged with the weights of [`partition`]. The knots' continuations differ at
-/// second order in the turn of the shoulder-wrist axis, smoothly from knot to knot; averaged by
-/// a smooth partition that gives back what is linear in the knot's index, the offset is as
-/// smooth as phi (a blend of two neighbours would put their difference, divided by the knot
-/// spacing squared, into the arm angle's second derivative at every knot). Beyond the first
-/// and last knots the continuations are extended linearly in the index.
-fn offset_at(knots: &[Sample], offsets: &[f64], sample: &Sample) -> f64 {
+/// here)), averaged with the weights `p` of [`partition`] at the sample. The knots'
+/// continuations differ at second order in the turn of the shoulder-wrist axis, smoothly from
+/// knot to knot; averaged by a smooth partition that gives back what is linear in the knot's
+/// index, the offset is as smooth as phi (a blend of two neighbours would put their difference,
+/// divided by the knot spacing squared, into the arm angle's second derivative at every knot).
+/// Beyond the first and last knots the continuations are extended linearly in the index.
+fn offset_at(knots: &[Sample], offsets: &[f64], sample: &Sample, p: &Partition) -> f64 {
     let n = knots.len();
-    let (first, weights) = partition(n, sample.s);
+    let (first, weights) = (p.first(), &p.weights);
     let last = first + weights.len() as isize - 1;
     // The continuations of the knots within 0..n, each unwrapped next to the first's.
     let (lo, hi) = (first.max(0), last.min(n as isize - 1));
@@ -508,7 +508,8 @@ impl<'g> Corridor<'g> {
         let keeps = |k: usize, value: f64| {
             let sample = &knots[k];
             let ik = &sample.ik;
-            let p = wrap_to_circle(value - offset_at(&knots, &offsets, sample));
+            let weights = partition(knots.len(), sample.s);
+            let p = wrap_to_circle(value - offset_at(&knots, &offsets, sample, &weights));
             admissible.admits(ik, p, &ik.solve(p, configuration))
         };
         let phi = Spline::smoothing(phi, SMOOTHING_LENGTH, &keeps);
@@ -526,8 +527,10 @@ impl<'g> Corridor<'g> {
     /// sample's arm angles, moved inside the band where the band between two knots is narrower
     /// than the interpolated path (None where it is farther than MAX_NUDGE).
     fn psi_at(&self, sample: &Sample) -> Option<(f64, Joints)> {
-        let p =
-            wrap_to_circle(self.phi.at(sample.s) - offset_at(&self.knots, &self.offsets, sample));
+        // The spline's knots are the corridor's: one partition for both.
+        let weights = partition(self.knots.len(), sample.s);
+        let offset = offset_at(&self.knots, &self.offsets, sample, &weights);
+        let p = wrap_to_circle(self.phi.at_partition(&weights) - offset);
         let c = self.configuration;
         let q = sample.ik.solve(p, c);
         let band = Band {

@@ -753,9 +753,10 @@ pub fn smooth(
             let (v, a) = state.joint_rates(&first, &second);
             let jk = state.joint_jerks(&first, &second, &third);
             worst = worst.max(limits.excess(&v, &a));
-            for j in 0..7 {
-                worst = worst.max((jk[j].abs() / jerk[j]).cbrt());
-            }
+            // One cube root of the largest ratio (the root is increasing): the same worst as
+            // a root per joint, at a seventh of its cost, the most of this loop's.
+            let ratio = (0..7).map(|j| jk[j].abs() / jerk[j]).fold(0.0, f64::max);
+            worst = worst.max(ratio.cbrt());
             if let Some(path) = tcp {
                 worst = worst.max(
                     path.limits
