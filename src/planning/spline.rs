@@ -370,23 +370,25 @@ mod tests {
 
     #[test]
     fn a_quadratic_is_fitted_exactly_whatever_the_smoothing() {
-        // A quadratic has no third derivative: the penalty does not see it.
-        let values: Vec<f64> = (0..21)
-            .map(|i| {
-                let x = i as f64 / 20.0;
-                0.3 - 1.2 * x + 2.5 * x * x
-            })
-            .collect();
-        for length in [0.05, 0.5, 5.0] {
+        // A quadratic has no third derivative: the penalty does not see it. On 21 knots and on
+        // the fallback's 401 (whose penalty, lambda = 4e6 at SMOOTHING_LENGTH, is the largest
+        // the planner uses, and whose conditioning leaves about 1e-9 of rounding: nothing
+        // against the 1-deg grid the knots come from).
+        for (n, length) in [
+            (21, 0.05),
+            (21, SMOOTHING_LENGTH),
+            (21, 2.0),
+            (401, SMOOTHING_LENGTH),
+        ] {
+            let quadratic = |x: f64| 0.3 - 1.2 * x + 2.5 * x * x;
+            let values: Vec<f64> = (0..n)
+                .map(|i| quadratic(i as f64 / (n - 1) as f64))
+                .collect();
             let s = Spline::smoothing(&values, length, &keep_all);
             for k in 0..=200 {
                 let x = k as f64 / 200.0;
-                let truth = 0.3 - 1.2 * x + 2.5 * x * x;
-                assert!(
-                    (s.at(x) - truth).abs() < 1e-9,
-                    "{length} {x}: {}",
-                    s.at(x) - truth
-                );
+                let error = s.at(x) - quadratic(x);
+                assert!(error.abs() < 1e-8, "{n} {length} {x}: {error}");
             }
         }
     }
