@@ -4,7 +4,6 @@
 
 use super::error::PlanError;
 use super::time_law::TimeLaw;
-use super::topp::{CartesianLimits, RateLimits};
 use crate::kinematics::Joints;
 
 /// Smallest joint velocity (rad/s), acceleration (rad/s^2) or jerk (rad/s^3) limit, or TCP
@@ -12,6 +11,62 @@ use crate::kinematics::Joints;
 pub const MIN_RATE: f64 = 1e-6;
 /// Largest such limit accepted.
 pub const MAX_RATE: f64 = 1e6;
+
+/// Joint velocity and acceleration limits (rad/s, rad/s^2), every one positive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RateLimits {
+    /// Largest |dq/dt| per joint.
+    pub velocity: Joints,
+    /// Largest |d2q/dt2| per joint.
+    pub acceleration: Joints,
+}
+
+impl RateLimits {
+    /// The largest ratio, over the joints, of |velocity| to its limit and of the square root
+    /// of |acceleration| to its limit's: time stretched by this factor (t -> factor t) brings
+    /// both within the limits, since velocities scale by 1/factor and accelerations by
+    /// 1/factor^2.
+    pub fn excess(&self, velocity: &Joints, acceleration: &Joints) -> f64 {
+        (0..7)
+            .map(|j| {
+                (velocity[j].abs() / self.velocity[j])
+                    .max((acceleration[j].abs() / self.acceleration[j]).sqrt())
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The largest ratio, over the joints, of the chord |b - a| / dt between two samples
+    /// `dt` apart to the velocity limit: the mean speed between them, which a controller
+    /// interpolating the samples runs at.
+    pub fn chord_excess(&self, a: &Joints, b: &Joints, dt: f64) -> f64 {
+        (0..7)
+            .map(|j| (b[j] - a[j]).abs() / dt / self.velocity[j])
+            .fold(0.0, f64::max)
+    }
+}
+
+/// TCP speed and acceleration limits, each optional.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct CartesianLimits {
+    /// Largest TCP speed |dp/dt| (m/s).
+    pub velocity: Option<f64>,
+    /// Largest TCP acceleration |d2p/dt2| (m/s^2).
+    pub acceleration: Option<f64>,
+}
+
+impl CartesianLimits {
+    /// Whether any is given.
+    pub fn any(&self) -> bool {
+        self.velocity.is_some() || self.acceleration.is_some()
+    }
+
+    /// The same ratio for a TCP `speed` (m/s) and `acceleration` (m/s^2).
+    pub fn excess_of(&self, speed: f64, acceleration: f64) -> f64 {
+        let v = self.velocity.map_or(0.0, |v| speed / v);
+        let a = self.acceleration.map_or(0.0, |a| (acceleration / a).sqrt());
+        v.max(a)
+    }
+}
 
 /// A robot's own joint rate limits: the ceilings no plan exceeds, and the defaults of a
 /// request's limits. Each optional (the thesis' LWA has none; a URDF carries only speeds).

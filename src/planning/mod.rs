@@ -63,7 +63,10 @@ mod trajectory;
 pub use continuity::JUMP_TOLERANCE;
 pub use curve::{ArcThrough, BlendSpan, CIRCLE_TOLERANCE, Curve, CurveError, Leg, Shape};
 pub use error::{Infeasible, PlanError};
-pub use limits::{Limits, LimitsRequest, MAX_RATE, MIN_RATE, Requested, Resolved, RobotRates};
+pub use limits::{
+    CartesianLimits, Limits, LimitsRequest, MAX_RATE, MIN_RATE, RateLimits, Requested, Resolved,
+    RobotRates,
+};
 pub use line::plan_line;
 pub use path::LinePath;
 pub use plan::{LazyPlan, Plan, SEED_BYTES};
@@ -81,7 +84,6 @@ pub use sequence::{
 pub use stop_margin::{MAX_STOP_MARGIN_CONSTRAINTS, MAX_STOP_MARGIN_JOINTS, StopMargin};
 pub use time_law::TimeLaw;
 pub use topp::{
-    CartesianLimits, PathPoint, PathState, RateLimits, TcpPath, TcpRates, Timing, smooth, topp,
-    topp_jerk_limited, topp_limited,
+    PathPoint, PathState, TcpPath, TcpRates, Timing, smooth, topp, topp_jerk_limited, topp_limited,
 };
 pub use trajectory::{Summary, Waypoint};

@@ -11,7 +11,7 @@
 
 use nalgebra::Vector3;
 
-use super::topp::{CartesianLimits, RateLimits};
+use super::limits::{CartesianLimits, RateLimits};
 use crate::kinematics::Joints;
 
 /// Instants at which a move's TCP speed and acceleration are checked against TCP limits.

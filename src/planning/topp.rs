@@ -14,6 +14,7 @@
 //! limits) hold; of the windows it tries it keeps the one with the shortest result.
 
 use super::error::PlanError;
+use super::limits::{CartesianLimits, RateLimits};
 use crate::kinematics::Joints;
 
 /// A joint's dq/ds below this (rad per unit of s) is taken not to move: its velocity limit
@@ -37,39 +38,6 @@ pub struct PathPoint {
     pub second: Joints,
 }
 
-/// Joint velocity and acceleration limits (rad/s, rad/s^2), every one positive.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RateLimits {
-    /// Largest |dq/dt| per joint.
-    pub velocity: Joints,
-    /// Largest |d2q/dt2| per joint.
-    pub acceleration: Joints,
-}
-
-impl RateLimits {
-    /// The largest ratio, over the joints, of |velocity| to its limit and of the square root
-    /// of |acceleration| to its limit's: time stretched by this factor (t -> factor t) brings
-    /// both within the limits, since velocities scale by 1/factor and accelerations by
-    /// 1/factor^2.
-    pub fn excess(&self, velocity: &Joints, acceleration: &Joints) -> f64 {
-        (0..7)
-            .map(|j| {
-                (velocity[j].abs() / self.velocity[j])
-                    .max((acceleration[j].abs() / self.acceleration[j]).sqrt())
-            })
-            .fold(0.0, f64::max)
-    }
-
-    /// The largest ratio, over the joints, of the chord |b - a| / dt between two samples
-    /// `dt` apart to the velocity limit: the mean speed between them, which a controller
-    /// interpolating the samples runs at.
-    pub fn chord_excess(&self, a: &Joints, b: &Joints, dt: f64) -> f64 {
-        (0..7)
-            .map(|j| (b[j] - a[j]).abs() / dt / self.velocity[j])
-            .fold(0.0, f64::max)
-    }
-}
-
 /// The TCP's rates at one point of the path's grid: the norms of its position's derivatives.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TcpRates {
@@ -79,15 +47,6 @@ pub struct TcpRates {
     pub first: f64,
     /// |d2p/ds2|.
     pub second: f64,
-}
-
-/// TCP speed and acceleration limits, each optional.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct CartesianLimits {
-    /// Largest TCP speed |dp/dt| (m/s).
-    pub velocity: Option<f64>,
-    /// Largest TCP acceleration |d2p/dt2| (m/s^2).
-    pub acceleration: Option<f64>,
 }
 
 /// The TCP limits of a path and the TCP's rates at each of its grid points (the same s).
@@ -122,12 +81,8 @@ impl TcpRates {
     }
 }
 
+// The TCP limits (in `limits`) read against the TCP's rates and a path state, both TOPP's.
 impl CartesianLimits {
-    /// Whether any is given.
-    pub fn any(&self) -> bool {
-        self.velocity.is_some() || self.acceleration.is_some()
-    }
-
     /// The largest ratio of the TCP's speed to its limit and of the square root of its
     /// acceleration (the conservative form) to its limit's, at `state` where the TCP's rates
     /// are `tcp`: as [`RateLimits::excess`], time stretched by it brings both within.
@@ -136,13 +91,6 @@ impl CartesianLimits {
         let acceleration =
             tcp.first * state.acceleration.abs() + tcp.second * state.speed * state.speed;
         self.excess_of(speed, acceleration)
-    }
-
-    /// The same ratio for a TCP `speed` (m/s) and `acceleration` (m/s^2).
-    pub fn excess_of(&self, speed: f64, acceleration: f64) -> f64 {
-        let v = self.velocity.map_or(0.0, |v| speed / v);
-        let a = self.acceleration.map_or(0.0, |a| (acceleration / a).sqrt());
-        v.max(a)
     }
 }
 

@@ -4,9 +4,10 @@
 
 use std::sync::atomic::AtomicBool;
 
+use super::super::limits::{CartesianLimits, RateLimits};
 use super::super::path::LinePath;
 use super::super::ptp::JointMove;
-use super::super::topp::{CartesianLimits, PathState, RateLimits, TcpRates};
+use super::super::topp::{PathState, TcpRates};
 use super::super::trajectory::Waypoint;
 use super::grid::JointPoint;
 use super::timing::{LegSpan, TimedPath};

@@ -8,13 +8,12 @@ use super::super::curve::{Curve, Leg, Shape};
 use super::super::ends::End;
 use super::super::error::PlanError;
 use super::super::joint_path::first_block;
+use super::super::limits::{CartesianLimits, RateLimits};
 use super::super::ptp::JointMove;
 use super::super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
 use super::super::robot::plan_in_robot;
 use super::super::stop_margin::STOP_MARGIN_WARNING;
-use super::super::topp::{
-    CartesianLimits, RateLimits, TcpPath, TcpRates, Timing, topp_jerk_limited, topp_limited,
-};
+use super::super::topp::{TcpPath, TcpRates, Timing, topp_jerk_limited, topp_limited};
 use super::goals::{
     configuration_of, feasible_joints, nearest_turn, pose_of, ptp_goal, start_joints,
 };

@@ -8,9 +8,9 @@ use thiserror::Error;
 use super::super::curve::{ArcThrough, CurveError};
 use super::super::error::{Infeasible, PlanError};
 use super::super::limits::LimitsRequest;
+use super::super::limits::{CartesianLimits, RateLimits};
 use super::super::request::{ArmAngleStrategy, MAX_WAYPOINTS};
 pub use super::super::stop_margin::StopMargin;
-use super::super::topp::{CartesianLimits, RateLimits};
 use super::super::trajectory::{Summary, Waypoint};
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, Readable};
 
