@@ -6,10 +6,10 @@
 use std::sync::atomic::AtomicBool;
 
 use nalgebra::{Matrix3, Vector3};
-use swivel::kinematics::{ElbowConstraints, Joints, Pose, Robot, SrsRobot};
+use swivel::kinematics::{Joints, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    ArmAngleStrategy, LineRequest, RateLimits, Segment, SequencePlan, SequenceRequest, StopMargin,
-    Target, TimeLaw, plan_line, plan_sequence,
+    LineRequest, RateLimits, Segment, SequencePlan, SequenceRequest, Target, TimeLaw, plan_line,
+    plan_sequence,
 };
 
 const LIMITS: RateLimits = RateLimits {
@@ -98,20 +98,13 @@ fn one_joint_bound(d: f64, v: f64, a: f64, j: Option<f64>) -> f64 {
 fn lin_down(robot: &Robot, from: Joints, length: f64, jerk: Option<Joints>) -> SequencePlan {
     let top = robot.tcp_pose(&from);
     let goal = Pose::new(top.rotation, top.position - Vector3::new(0.0, 0.0, length));
+    let lin = Segment::Lin {
+        goal: Target::Pose(goal),
+        blend_radius: None,
+    };
     let req = SequenceRequest {
-        start: Target::Joints(from),
-        segments: vec![Segment::Lin {
-            goal: Target::Pose(goal),
-            blend_radius: None,
-        }],
-        limits: LIMITS,
         jerk,
-        cartesian: Default::default(),
-        sample_time: 0.004,
-        elbow_constraints: ElbowConstraints::none(),
-        arm_angle: ArmAngleStrategy::default(),
-        allow_partial: false,
-        stop_margin: StopMargin::default(),
+        ..SequenceRequest::new(Target::Joints(from), vec![lin], LIMITS)
     };
     plan_sequence(robot, &req, &AtomicBool::new(false)).unwrap()
 }
@@ -122,21 +115,11 @@ fn a_jerk_limited_lin_takes_close_to_the_least_time_its_joints_allow() {
     // the pick.
     let robot = Robot::from(SrsRobot::LWA);
     let down = Matrix3::new(-1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0);
-    let ptp = SequenceRequest {
-        start: Target::Joints(HOME),
-        segments: vec![Segment::Ptp {
-            goal: Target::Pose(Pose::new(down, Vector3::new(0.5, 0.1, 0.4))),
-            configuration: None,
-        }],
-        limits: LIMITS,
-        jerk: None,
-        cartesian: Default::default(),
-        sample_time: 0.004,
-        elbow_constraints: ElbowConstraints::none(),
-        arm_angle: ArmAngleStrategy::default(),
-        allow_partial: false,
-        stop_margin: StopMargin::default(),
+    let to_pick = Segment::Ptp {
+        goal: Target::Pose(Pose::new(down, Vector3::new(0.5, 0.1, 0.4))),
+        configuration: None,
     };
+    let ptp = SequenceRequest::new(Target::Joints(HOME), vec![to_pick], LIMITS);
     let above = plan_sequence(&robot, &ptp, &AtomicBool::new(false)).unwrap();
     let from = above.waypoints.last().unwrap().waypoint.joints;
     for start in [from, HOME] {

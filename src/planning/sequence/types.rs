@@ -381,6 +381,24 @@ pub(super) fn check(cancel: &AtomicBool) -> Result<(), SequenceError> {
 }
 
 impl SequenceRequest {
+    /// A request from `start` through `segments` under `limits`, with the defaults: no jerk or
+    /// TCP limit, samples every DEFAULT_SAMPLE_TIME, no constraint, the continuous strategy,
+    /// whole plans only, the default stop margin.
+    pub fn new(start: Target, segments: Vec<Segment>, limits: RateLimits) -> Self {
+        SequenceRequest {
+            start,
+            segments,
+            limits,
+            jerk: None,
+            cartesian: CartesianLimits::default(),
+            sample_time: DEFAULT_SAMPLE_TIME,
+            elbow_constraints: ElbowConstraints::none(),
+            arm_angle: ArmAngleStrategy::default(),
+            allow_partial: false,
+            stop_margin: StopMargin::default(),
+        }
+    }
+
     /// How many line waypoints' worth of memory [`time_sequence`] holds at most (a caller's
     /// bound for the first phase): one path's grid plan at a time, and every path's timing (4
     /// numbers a grid point, counted as a thirty-second of a waypoint) and joint grid (22
