@@ -56,8 +56,9 @@ fn solution(
 }
 
 /// The smallest distance to `seed` over the dense search's within-limits solutions of `c`;
-/// `None` when no sample is one.
-fn searched(
+/// `None` when no sample is one (the independent truth for the seeded IK, here and in
+/// `properties`).
+pub(crate) fn searched(
     robot: &Robot,
     ik: &ArmAngleIk,
     pose: &Pose,

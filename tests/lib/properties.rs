@@ -4,6 +4,7 @@
 use std::f64::consts::PI;
 
 use crate::common;
+use crate::ik_seeded::searched;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
@@ -115,33 +116,6 @@ proptest! {
     }
 }
 
-/// The smallest largest-joint distance to `seed` over within-limits solutions of `c`: 20000
-/// evenly spaced arm angles, then 4000 within one step either side of the best (the independent
-/// truth for the seeded IK); `None` when no sample is within the limits.
-fn dense_nearest(robot: &Robot, ik: &ArmAngleIk, seed: &Joints, c: Configuration) -> Option<f64> {
-    let (dense, fine) = (20_000, 4_000);
-    let step = 2.0 * PI / dense as f64;
-    let at = |psi: f64| {
-        let q = robot.solve(ik, psi, c);
-        robot
-            .limits()
-            .violations(&q)
-            .is_empty()
-            .then(|| joint_distance(&q, seed))
-    };
-    let (psi, d) = (0..dense)
-        .filter_map(|i| {
-            let psi = -PI + step * i as f64;
-            at(psi).map(|d| (psi, d))
-        })
-        .min_by(|a, b| a.1.total_cmp(&b.1))?;
-    Some(
-        (0..=fine)
-            .filter_map(|i| at(psi - step + 2.0 * step * i as f64 / fine as f64))
-            .fold(d, f64::min),
-    )
-}
-
 proptest! {
     #![proptest_config(config(40))]
 
@@ -196,7 +170,7 @@ proptest! {
         for c in Configuration::ALL {
             let ours: Vec<_> = out.iter().filter(|n| n.configuration == c).collect();
             prop_assert!(ours.len() <= 1, "{} answered twice", c);
-            match (dense_nearest(&robot, &ik, &seed, c), ours.first()) {
+            match (searched(&robot, &ik, &pose, &seed, c), ours.first()) {
                 (None, None) => {}
                 (None, Some(n)) => {
                     // Feasible only on a sliver the samples missed: it must still be within.
