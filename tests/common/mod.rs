@@ -308,3 +308,45 @@ impl SplitMix {
         a + (b - a) * (self.next() >> 11) as f64 / (1u64 << 53) as f64
     }
 }
+
+/// The numbers of a JSON array.
+pub fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap_or_else(|| panic!("an array: {v}"))
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// The LWA sequences the REST and stream tests plan: their start, joint limits and poses.
+pub mod lwa_sequence {
+    use serde_json::{Value, json};
+
+    /// Where they start.
+    pub const HOME: [f64; 7] = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
+    /// Their joint velocity limits (rad/s).
+    pub const VELOCITY: [f64; 7] = [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1];
+    /// Their joint acceleration limits (rad/s^2).
+    pub const ACCELERATION: [f64; 7] = [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0];
+
+    /// The TCP at (x, y, z), its z axis down and its x axis along -x.
+    pub fn down(x: f64, y: f64, z: f64) -> Value {
+        json!({"position": [x, y, z], "rotation": [[-1, 0, 0], [0, 1, 0], [0, 0, -1]]})
+    }
+
+    /// The README's example: PTP above the pick, LIN down, LIN up blended into a CIRC over to
+    /// above the place, blended into the LIN down.
+    pub fn pick_and_place() -> Value {
+        json!({
+            "start": {"joints": HOME},
+            "segments": [
+                {"type": "ptp", "goal": down(0.5, 0.1, 0.4)},
+                {"type": "lin", "goal": down(0.5, 0.1, 0.3)},
+                {"type": "lin", "goal": down(0.5, 0.1, 0.4), "blend_radius": 0.05},
+                {"type": "circ", "goal": down(0.3, -0.4, 0.4), "interim": [0.4, -0.15, 0.48], "blend_radius": 0.05},
+                {"type": "lin", "goal": down(0.3, -0.4, 0.3)},
+            ],
+            "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+        })
+    }
+}

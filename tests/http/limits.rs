@@ -9,20 +9,12 @@
 
 use crate::common;
 
-use common::{post, start_server};
+use common::{numbers, post, start_server};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
 
 const DEG: f64 = std::f64::consts::PI / 180.0;
-
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap_or_else(|| panic!("an array: {v}"))
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
 
 /// The robot's own velocity and acceleration limits, from `GET /v1/robots/{name}`.
 async fn own_limits(base: &str, name: &str) -> (Vec<f64>, Vec<f64>) {

@@ -5,12 +5,11 @@
 
 use crate::common;
 
-use common::{post, start_server};
+use common::{
+    lwa_sequence::{ACCELERATION, HOME, VELOCITY},
+    numbers, post, start_server,
+};
 use serde_json::{Value, json};
-
-const HOME: [f64; 7] = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
-const VELOCITY: [f64; 7] = [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1];
-const ACCELERATION: [f64; 7] = [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0];
 
 /// The TCP position of HOME for the default robot (lwa), from the server's own FK.
 async fn home_pose(base: &str) -> (Vec<f64>, Value) {
@@ -42,14 +41,6 @@ async fn pick_and_place(base: &str) -> Value {
         ],
         "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
     })
-}
-
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
 }
 
 #[tokio::test]

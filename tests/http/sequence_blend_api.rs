@@ -5,40 +5,11 @@
 
 use crate::common;
 
-use common::{post, start_server};
+use common::{
+    lwa_sequence::{ACCELERATION, HOME, VELOCITY, down, pick_and_place},
+    numbers, post, start_server,
+};
 use serde_json::{Value, json};
-
-const HOME: [f64; 7] = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
-const VELOCITY: [f64; 7] = [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1];
-const ACCELERATION: [f64; 7] = [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0];
-
-fn down(x: f64, y: f64, z: f64) -> Value {
-    json!({"position": [x, y, z], "rotation": [[-1, 0, 0], [0, 1, 0], [0, 0, -1]]})
-}
-
-/// The README's example: PTP above the pick, LIN down, LIN up blended into a CIRC over to
-/// above the place, blended into the LIN down.
-fn pick_and_place() -> Value {
-    json!({
-        "start": {"joints": HOME},
-        "segments": [
-            {"type": "ptp", "goal": down(0.5, 0.1, 0.4)},
-            {"type": "lin", "goal": down(0.5, 0.1, 0.3)},
-            {"type": "lin", "goal": down(0.5, 0.1, 0.4), "blend_radius": 0.05},
-            {"type": "circ", "goal": down(0.3, -0.4, 0.4), "interim": [0.4, -0.15, 0.48], "blend_radius": 0.05},
-            {"type": "lin", "goal": down(0.3, -0.4, 0.3)},
-        ],
-        "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
-    })
-}
-
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
 
 #[tokio::test]
 async fn a_blended_pick_and_place_with_a_circ_plans_within_its_limits() {

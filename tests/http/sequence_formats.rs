@@ -4,10 +4,8 @@
 
 use crate::common;
 
-use common::{post, start_server};
+use common::{lwa_sequence::HOME, numbers, post, start_server};
 use serde_json::{Value, json};
-
-const HOME: [f64; 7] = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
 
 fn sequence() -> Value {
     json!({
@@ -20,14 +18,6 @@ fn sequence() -> Value {
                    "joint_acceleration": [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0]},
         "sample_time": 0.02,
     })
-}
-
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
 }
 
 async fn csv(base: &str, body: &Value) -> reqwest::Response {

@@ -9,19 +9,9 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::{Value, json};
 use swivel::api::{AppState, Settings};
 
-use common::{post, start_server, start_server_with};
+use common::{lwa_sequence::HOME, numbers, post, start_server, start_server_with};
 
 const SAMPLE_TIMES: [f64; 3] = [0.004, 0.01, 0.002];
-
-const HOME: [f64; 7] = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
-
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
 
 /// A random goal: a pose in a box around the arm (often out of reach or of the band), or
 /// joints (sometimes outside the limits).

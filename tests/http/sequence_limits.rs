@@ -7,22 +7,14 @@
 
 use crate::common;
 
-use common::{post, start_server};
+use common::{
+    lwa_sequence::{ACCELERATION, HOME, VELOCITY},
+    numbers, post, start_server,
+};
 use serde_json::{Value, json};
 
-const HOME: [f64; 7] = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
-const VELOCITY: [f64; 7] = [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1];
-const ACCELERATION: [f64; 7] = [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0];
 const JERK: [f64; 7] = [15.0, 15.0, 20.0, 25.0, 30.0, 40.0, 40.0];
 const DT: f64 = 0.004;
-
-fn numbers(v: &Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
 
 /// The TCP position and quaternion of `q` for the default robot (lwa), from the server's FK.
 async fn tcp(base: &str, q: &[f64; 7]) -> (Vec<f64>, Value) {

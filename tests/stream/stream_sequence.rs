@@ -12,32 +12,13 @@ use swivel::api::{AppState, Settings};
 use tokio_tungstenite::tungstenite::Message;
 
 use crate::common;
-use common::{Socket, connect, next, post, send, start_server, start_server_with, x_line};
+use common::{
+    Socket, connect,
+    lwa_sequence::{down, pick_and_place},
+    next, post, send, start_server, start_server_with, x_line,
+};
 
 const SEQUENCE: &str = "/v1/trajectories/sequence";
-const HOME: [f64; 7] = [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1];
-const VELOCITY: [f64; 7] = [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1];
-const ACCELERATION: [f64; 7] = [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0];
-
-fn down(x: f64, y: f64, z: f64) -> Value {
-    json!({"position": [x, y, z], "rotation": [[-1, 0, 0], [0, 1, 0], [0, 0, -1]]})
-}
-
-/// tests/http/sequence_blend_api.rs' pick and place: PTP above the pick, LIN down, LIN up blended
-/// into a CIRC over to above the place, blended into the LIN down.
-fn pick_and_place() -> Value {
-    json!({
-        "start": {"joints": HOME},
-        "segments": [
-            {"type": "ptp", "goal": down(0.5, 0.1, 0.4)},
-            {"type": "lin", "goal": down(0.5, 0.1, 0.3)},
-            {"type": "lin", "goal": down(0.5, 0.1, 0.4), "blend_radius": 0.05},
-            {"type": "circ", "goal": down(0.3, -0.4, 0.4), "interim": [0.4, -0.15, 0.48], "blend_radius": 0.05},
-            {"type": "lin", "goal": down(0.3, -0.4, 0.3)},
-        ],
-        "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
-    })
-}
 
 /// A short sequence: the first two segments of the pick and place, sampled every 0.02 s.
 fn short() -> Value {
