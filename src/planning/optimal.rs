@@ -5,7 +5,6 @@ use std::sync::atomic::AtomicBool;
 
 use super::band::GuardedLimits;
 use super::error::PlanError;
-use super::limits::Limits;
 use super::plan::{LazyPlan, Plan};
 use super::request::LineRequest;
 use super::sequence::{
@@ -15,13 +14,13 @@ use super::sequence::{
 use crate::kinematics::Robot;
 
 /// Plan the line of `req` (TCP poses in the world, the robot's joints, as
-/// [`crate::planning::plan_robot`] takes it) time-optimally under `limits`.
+/// [`crate::planning::plan_robot`] takes it) time-optimally under its `limits`.
 pub(crate) fn plan_time_optimal(
     robot: &Robot,
     req: &LineRequest,
-    limits: &Limits,
     cancel: &AtomicBool,
 ) -> Result<LazyPlan, PlanError> {
+    let limits = &req.limits;
     let rates = limits.rates()?;
     let target = |pose, joints| match joints {
         Some(q) => Target::Joints(q),

@@ -61,7 +61,7 @@ pub fn plan_robot_lazy(
 ) -> Result<LazyPlan, PlanError> {
     if req.time_optimal {
         req.validate()?;
-        plan_time_optimal(robot, req, &req.limits, cancel)
+        plan_time_optimal(robot, req, cancel)
     } else {
         plan_in_robot(robot, req, cancel)
     }
