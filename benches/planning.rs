@@ -10,7 +10,7 @@ use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{ElbowConstraint, ElbowConstraints, Parts, Pose, Robot, SrsRobot};
 use swivel::planning::{
     ArcThrough, ArmAngleStrategy, CartesianLimits, LineRequest, PathPoint, RateLimits, Segment,
-    SequenceRequest, StopMargin, Target, TimeLaw, plan_line, plan_sequence, topp,
+    SequenceRequest, Target, TimeLaw, plan_line, plan_sequence, topp,
 };
 
 mod common;
@@ -103,9 +103,9 @@ fn sequences(c: &mut Criterion) {
     let robot = Robot::from(SrsRobot::LWA);
     let down = Matrix3::new(-1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0);
     let at = |x: f64, y: f64, z: f64| Target::Pose(Pose::new(down, Vector3::new(x, y, z)));
-    let req = SequenceRequest {
-        start: Target::Joints([0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1]),
-        segments: vec![
+    let req = SequenceRequest::new(
+        Target::Joints([0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1]),
+        vec![
             Segment::Ptp {
                 goal: at(0.5, 0.1, 0.4),
                 configuration: None,
@@ -127,18 +127,11 @@ fn sequences(c: &mut Criterion) {
                 blend_radius: None,
             },
         ],
-        limits: RateLimits {
+        RateLimits {
             velocity: [1.5, 1.5, 1.7, 2.2, 2.4, 3.1, 3.1],
             acceleration: [3.0, 3.0, 4.0, 5.0, 6.0, 8.0, 8.0],
         },
-        jerk: None,
-        cartesian: Default::default(),
-        sample_time: 0.004,
-        elbow_constraints: ElbowConstraints::none(),
-        arm_angle: ArmAngleStrategy::default(),
-        allow_partial: false,
-        stop_margin: StopMargin::default(),
-    };
+    );
     let cancel = AtomicBool::new(false);
     c.bench_function("sequence_5_stops", |b| {
         b.iter(|| plan_sequence(&robot, black_box(&req), &cancel).unwrap())

@@ -8,8 +8,7 @@ use super::error::PlanError;
 use super::plan::{LazyPlan, Plan};
 use super::request::LineRequest;
 use super::sequence::{
-    DEFAULT_SAMPLE_TIME, Segment, SequenceError, SequenceRequest, StopMargin, Target,
-    sample_sequence, time_sequence,
+    Segment, SequenceError, SequenceRequest, Target, sample_sequence, time_sequence,
 };
 use crate::kinematics::Robot;
 
@@ -27,19 +26,19 @@ pub(crate) fn plan_time_optimal(
         None => Target::Pose(pose),
     };
     let sequence = SequenceRequest {
-        start: target(req.start, req.start_joints),
-        segments: vec![Segment::Lin {
-            goal: target(req.goal, req.goal_joints),
-            blend_radius: None,
-        }],
-        limits: rates,
         jerk: limits.jerk,
         cartesian: limits.cartesian,
-        sample_time: DEFAULT_SAMPLE_TIME,
         elbow_constraints: req.elbow_constraints.clone(),
         arm_angle: req.strategy,
         allow_partial: req.allow_partial,
-        stop_margin: StopMargin::default(),
+        ..SequenceRequest::new(
+            target(req.start, req.start_joints),
+            vec![Segment::Lin {
+                goal: target(req.goal, req.goal_joints),
+                blend_radius: None,
+            }],
+            rates,
+        )
     };
     let timed = time_sequence(robot, &sequence, cancel).map_err(line_error)?;
     if timed.optimal_duration() == 0.0 {

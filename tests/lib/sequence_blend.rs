@@ -343,9 +343,9 @@ fn blends_that_do_not_fit_are_refused_on_their_segment() {
         through: ArcThrough::Interim(Vector3::new(0.3, 0.0, 0.4)),
         blend_radius: Some(radius),
     };
-    let mut req = SequenceRequest {
-        start: Target::Pose(down(0.4, 0.35, 0.4)),
-        segments: vec![
+    let mut req = SequenceRequest::new(
+        Target::Pose(down(0.4, 0.35, 0.4)),
+        vec![
             Segment::Lin {
                 goal: Target::Pose(down(0.4, 0.1, 0.4)),
                 blend_radius: Some(0.11),
@@ -356,15 +356,8 @@ fn blends_that_do_not_fit_are_refused_on_their_segment() {
                 blend_radius: None,
             },
         ],
-        limits: LIMITS,
-        sample_time: 0.004,
-        elbow_constraints: ElbowConstraints::none(),
-        arm_angle: ArmAngleStrategy::default(),
-        allow_partial: false,
-        stop_margin: StopMargin::default(),
-        jerk: None,
-        cartesian: Default::default(),
-    };
+        LIMITS,
+    );
     assert_eq!(curve_error(&req), (1, "blend_overlap", "blend_radius"));
     // Smaller, they fit, and the blended path plans.
     req.segments[0] = Segment::Lin {

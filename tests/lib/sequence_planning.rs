@@ -213,19 +213,15 @@ fn a_lin_takes_the_phase_plane_optimum_within_two_percent() {
         start.position + Vector3::new(-0.3, 0.2, 0.05),
     );
     let req = SequenceRequest {
-        start: Target::Joints(HOME),
-        segments: vec![Segment::Lin {
-            goal: Target::Pose(goal),
-            blend_radius: None,
-        }],
-        limits: LIMITS,
-        jerk: None,
-        cartesian: Default::default(),
         sample_time: 0.001,
-        elbow_constraints: ElbowConstraints::none(),
-        arm_angle: ArmAngleStrategy::default(),
-        allow_partial: false,
-        stop_margin: StopMargin::default(),
+        ..SequenceRequest::new(
+            Target::Joints(HOME),
+            vec![Segment::Lin {
+                goal: Target::Pose(goal),
+                blend_radius: None,
+            }],
+            LIMITS,
+        )
     };
     let plan = plan(&req).unwrap();
     assert_sequence_within_limits(&plan, &LIMITS, 0.001);
@@ -251,21 +247,14 @@ fn minimum_time(d: f64, v: f64, a: f64) -> f64 {
 #[test]
 fn a_ptp_moves_every_joint_together_in_the_slowest_joints_minimum_time() {
     let goal = [-0.6, 0.3, 0.4, 1.9, -0.5, 0.2, 1.4];
-    let req = SequenceRequest {
-        start: Target::Joints(HOME),
-        segments: vec![Segment::Ptp {
+    let req = SequenceRequest::new(
+        Target::Joints(HOME),
+        vec![Segment::Ptp {
             goal: Target::Joints(goal),
             configuration: None,
         }],
-        limits: LIMITS,
-        jerk: None,
-        cartesian: Default::default(),
-        sample_time: 0.004,
-        elbow_constraints: ElbowConstraints::none(),
-        arm_angle: ArmAngleStrategy::default(),
-        allow_partial: false,
-        stop_margin: StopMargin::default(),
-    };
+        LIMITS,
+    );
     let plan = plan(&req).unwrap();
     assert_sequence_within_limits(&plan, &LIMITS, 0.004);
     let w = &plan.waypoints;
@@ -301,21 +290,14 @@ fn a_ptp_to_a_pose_in_another_configuration_gets_there() {
     let goal_joints = [0.5, -0.7, 0.3, 1.1, -0.2, 0.8, 0.0];
     let goal = robot.tcp_pose(&goal_joints);
     let wanted = Configuration::of(&goal_joints);
-    let req = SequenceRequest {
-        start: Target::Joints(HOME),
-        segments: vec![Segment::Ptp {
+    let req = SequenceRequest::new(
+        Target::Joints(HOME),
+        vec![Segment::Ptp {
             goal: Target::Pose(goal),
             configuration: Some(wanted),
         }],
-        limits: LIMITS,
-        jerk: None,
-        cartesian: Default::default(),
-        sample_time: 0.004,
-        elbow_constraints: ElbowConstraints::none(),
-        arm_angle: ArmAngleStrategy::default(),
-        allow_partial: false,
-        stop_margin: StopMargin::default(),
-    };
+        LIMITS,
+    );
     let plan = plan(&req).unwrap();
     let last = &plan.waypoints[plan.waypoints.len() - 1].waypoint;
     let (dp, dr) = robot.tcp_pose(&last.joints).distance(&goal);
@@ -410,29 +392,25 @@ fn a_sequence_over_the_shoulder_singularity_stays_continuous_and_within_limits()
     let a = Pose::new(Matrix3::identity(), Vector3::new(-0.1, 0.0, 0.8824));
     let b = Pose::new(Matrix3::identity(), Vector3::new(0.1, 0.0, 0.8824));
     let req = |dt: f64| SequenceRequest {
-        start: Target::Pose(a),
-        segments: vec![
-            Segment::Lin {
-                goal: Target::Pose(b),
-                blend_radius: None,
-            },
-            Segment::Lin {
-                goal: Target::Pose(a),
-                blend_radius: None,
-            },
-            Segment::Ptp {
-                goal: Target::Joints(HOME),
-                configuration: None,
-            },
-        ],
-        limits: LIMITS,
-        jerk: None,
-        cartesian: Default::default(),
         sample_time: dt,
-        elbow_constraints: ElbowConstraints::none(),
-        arm_angle: ArmAngleStrategy::default(),
-        allow_partial: false,
-        stop_margin: StopMargin::default(),
+        ..SequenceRequest::new(
+            Target::Pose(a),
+            vec![
+                Segment::Lin {
+                    goal: Target::Pose(b),
+                    blend_radius: None,
+                },
+                Segment::Lin {
+                    goal: Target::Pose(a),
+                    blend_radius: None,
+                },
+                Segment::Ptp {
+                    goal: Target::Joints(HOME),
+                    configuration: None,
+                },
+            ],
+            LIMITS,
+        )
     };
     let coarse = plan(&req(0.004)).unwrap();
     let fine = plan(&req(0.002)).unwrap();

@@ -8,12 +8,11 @@ use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
 
 use swivel::kinematics::{
-    ArmAngleIk, Configuration, ElbowConstraints, JointLimits, Joints, Robot, SrsRobot, flange_pose,
-    model,
+    ArmAngleIk, Configuration, JointLimits, Joints, Robot, SrsRobot, flange_pose, model,
 };
 use swivel::planning::{
-    ArmAngleStrategy, LineRequest, PlanError, RateLimits, Segment, SequencePlan, SequenceRequest,
-    StopMargin, Target, TimeLaw, plan_line, plan_sequence,
+    LineRequest, PlanError, RateLimits, Segment, SequencePlan, SequenceRequest, StopMargin, Target,
+    TimeLaw, plan_line, plan_sequence,
 };
 
 use crate::common::SplitMix as Rng;
@@ -105,22 +104,19 @@ fn a_lines_goal_keeps_the_stop_margin_where_its_pose_allows() {
 /// 2 rad/s^2) keeping `margin`.
 fn ptp_to(robot: &Robot, start: Joints, goal: Target, margin: StopMargin) -> SequencePlan {
     let req = SequenceRequest {
-        start: Target::Joints(start),
-        segments: vec![Segment::Ptp {
-            goal,
-            configuration: None,
-        }],
-        limits: RateLimits {
-            velocity: [1.0; 7],
-            acceleration: [2.0; 7],
-        },
-        jerk: None,
-        cartesian: Default::default(),
         sample_time: 0.01,
-        elbow_constraints: ElbowConstraints::none(),
-        arm_angle: ArmAngleStrategy::default(),
-        allow_partial: false,
         stop_margin: margin,
+        ..SequenceRequest::new(
+            Target::Joints(start),
+            vec![Segment::Ptp {
+                goal,
+                configuration: None,
+            }],
+            RateLimits {
+                velocity: [1.0; 7],
+                acceleration: [2.0; 7],
+            },
+        )
     };
     plan_sequence(robot, &req, &AtomicBool::new(false)).unwrap_or_else(|e| panic!("{e}"))
 }

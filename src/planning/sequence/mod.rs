@@ -25,8 +25,8 @@ pub use lazy::{LazySequence, lazy_sequence, sample_sequence};
 pub use timing::{TimedSequence, time_sequence};
 pub use types::{
     DEFAULT_SAMPLE_TIME, MAX_SAMPLE_TIME, MAX_SEGMENTS, MIN_SAMPLE_TIME, Segment, SegmentKind,
-    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, StopMargin,
-    Target, TriedGoal,
+    SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint, Target,
+    TriedGoal,
 };
 
 /// Plan `req` for `robot`: both phases at once.
