@@ -9,8 +9,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{ElbowConstraint, ElbowConstraints, Parts, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    ArcThrough, ArmAngleStrategy, CartesianLimits, LineRequest, PathPoint, RateLimits, Segment,
-    SequenceRequest, Target, TimeLaw, plan_line, plan_sequence, topp,
+    ArcThrough, ArmAngleStrategy, CartesianLimits, LineRequest, LineTiming, PathPoint, RateLimits,
+    Segment, SequenceRequest, Target, TimeLaw, plan_line, plan_sequence, topp,
 };
 
 mod common;
@@ -76,7 +76,7 @@ fn lines(c: &mut Criterion) {
 /// from the line planner under the linear time law over 1 s: dq/ds and d2q/ds2 themselves).
 fn timing(c: &mut Criterion) {
     let mut req = x_line(100);
-    req.time_law = TimeLaw::Linear;
+    req.timing = LineTiming::Law(TimeLaw::Linear);
     req.duration = Some(1.0);
     let plan = plan_line(&SrsRobot::LWA, &req, &AtomicBool::new(false)).unwrap();
     let grid: Vec<PathPoint> = plan

@@ -25,7 +25,7 @@ use super::robot::RobotDto;
 use super::schemas::joints_schema;
 use crate::kinematics::{CheckedPose, Robot};
 use crate::planning::{
-    ArmAngleStrategy, DurationPolicy, LineRequest, PlanError, TimeLaw, plan_robot_lazy,
+    ArmAngleStrategy, DurationPolicy, LineRequest, LineTiming, PlanError, TimeLaw, plan_robot_lazy,
 };
 
 /// s(t): `trapezoidal` (default; cruise at 1.5 times the average speed), `quintic` or `linear`.
@@ -273,16 +273,16 @@ impl LineRequestDto {
         let scaling = self.time_scaling.unwrap_or(TimeScaling::Trapezoidal);
         let resolved = resolve(&self.limits, &self.robot, at)?;
         warnings.extend(resolved.warnings.iter().cloned());
-        request.time_law = match scaling {
-            TimeScaling::Trapezoidal | TimeScaling::TimeOptimal => TimeLaw::Trapezoidal,
-            TimeScaling::Quintic => TimeLaw::Quintic,
-            TimeScaling::Linear => TimeLaw::Linear,
+        request.timing = match scaling {
+            TimeScaling::Trapezoidal => LineTiming::Law(TimeLaw::Trapezoidal),
+            TimeScaling::Quintic => LineTiming::Law(TimeLaw::Quintic),
+            TimeScaling::Linear => LineTiming::Law(TimeLaw::Linear),
+            TimeScaling::TimeOptimal => LineTiming::TimeOptimal,
         };
-        request.time_optimal = scaling == TimeScaling::TimeOptimal;
         request.limits = resolved
-            .for_line(request.time_law, request.time_optimal)
+            .for_line(request.timing)
             .map_err(|e| ApiError::from(e).under(at))?;
-        warnings.extend(resolved.jerk_not_kept(request.time_optimal));
+        warnings.extend(resolved.jerk_not_kept(request.timing));
         request.duration = self.duration;
         request.duration_policy = match self.duration_policy.unwrap_or(DurationPolicyDto::Stretch) {
             DurationPolicyDto::Stretch => DurationPolicy::Stretch,

@@ -200,6 +200,11 @@ impl Robot {
         &self.tool
     }
 
+    /// This robot with `tool` as its TCP relative to the flange.
+    pub fn with_tool(self, tool: Pose) -> Self {
+        Robot { tool, ..self }
+    }
+
     /// The base relative to the world.
     pub fn base(&self) -> &Pose {
         &self.base

@@ -3,7 +3,7 @@
 //! sequence, checked once.
 
 use super::error::PlanError;
-use super::time_law::TimeLaw;
+use super::time_law::{LineTiming, TimeLaw};
 use crate::kinematics::Joints;
 
 /// Smallest joint velocity (rad/s), acceleration (rad/s^2) or jerk (rad/s^3) limit, or TCP
@@ -176,7 +176,7 @@ fn check_cartesian(cartesian: &CartesianLimits) -> Result<(), PlanError> {
     Ok(())
 }
 
-/// Why a thesis time law does not keep a limit: it is kept by `time_optimal` only.
+/// Why a thesis time law does not keep a limit: it is kept by a time-optimal timing only.
 fn only_optimal(member: &str, what: &str) -> (String, String) {
     (
         format!("limits/{member}"),
@@ -255,16 +255,16 @@ impl Limits {
 }
 
 impl Resolved {
-    /// The limits a line timed by `law` keeps (all of them, `time_optimal`), with what it says
+    /// The limits a line timed by `timing` keeps (all of them, time-optimally), with what it says
     /// of the others: a thesis time law is stretched to the joints' velocity and acceleration
     /// limits, so a jerk or TCP limit the request asks for is refused there, the robot's own
     /// jerk limit is said not to be kept, and `linear`, whose velocity steps at its ends are
     /// unbounded accelerations, is refused under any acceleration limit, the request's or the
     /// robot's own.
-    pub fn for_line(&self, law: TimeLaw, time_optimal: bool) -> Result<Limits, PlanError> {
-        if time_optimal {
+    pub fn for_line(&self, timing: LineTiming) -> Result<Limits, PlanError> {
+        let LineTiming::Law(law) = timing else {
             return Ok(self.limits);
-        }
+        };
         let limits = Limits {
             jerk: self.requested.jerk.then_some(self.limits.jerk).flatten(),
             ..self.limits
@@ -275,10 +275,11 @@ impl Resolved {
         }
     }
 
-    /// The warning that the robot's own jerk limits are not kept by a thesis time law (one
-    /// not `time_optimal`), if it has them.
-    pub fn jerk_not_kept(&self, time_optimal: bool) -> Option<String> {
-        (!time_optimal && !self.requested.jerk && self.limits.jerk.is_some()).then(|| {
+    /// The warning that the robot's own jerk limits are not kept by a thesis time law, if the
+    /// line is timed by one and the robot has them.
+    pub fn jerk_not_kept(&self, timing: LineTiming) -> Option<String> {
+        let by_law = matches!(timing, LineTiming::Law(_));
+        (by_law && !self.requested.jerk && self.limits.jerk.is_some()).then(|| {
             "the robot's joint_jerk_limits are not kept by this time law: use `time_scaling: time_optimal` to keep them"
                 .to_string()
         })
@@ -475,20 +476,17 @@ mod tests {
         };
         let own = LimitsRequest::default().held_to(&robot).unwrap();
         // The robot's own jerk limit is dropped, and said to be; all kept when time-optimal.
-        let line = own.for_line(TimeLaw::Trapezoidal, false).unwrap();
+        let line = own.for_line(LineTiming::Law(TimeLaw::Trapezoidal)).unwrap();
         assert_eq!((line.velocity, line.jerk), (Some(OWN), None));
         assert!(
-            own.jerk_not_kept(false)
+            own.jerk_not_kept(LineTiming::default())
                 .unwrap()
                 .contains("joint_jerk_limits")
         );
-        assert_eq!(
-            own.for_line(TimeLaw::Trapezoidal, true).unwrap(),
-            own.limits
-        );
-        assert_eq!(own.jerk_not_kept(true), None);
+        assert_eq!(own.for_line(LineTiming::TimeOptimal).unwrap(), own.limits);
+        assert_eq!(own.jerk_not_kept(LineTiming::TimeOptimal), None);
         // Linear under the robot's own acceleration limits, or the request's.
-        let (what, detail) = member(own.for_line(TimeLaw::Linear, false));
+        let (what, detail) = member(own.for_line(LineTiming::Law(TimeLaw::Linear)));
         assert_eq!(what, "time_scaling");
         assert!(detail.contains("robot's own"), "{detail}");
         let asked = LimitsRequest {
@@ -499,7 +497,7 @@ mod tests {
             asked
                 .held_to(&robot)
                 .unwrap()
-                .for_line(TimeLaw::Linear, false),
+                .for_line(LineTiming::Law(TimeLaw::Linear)),
         );
         assert!(detail.contains("limits.joint_acceleration"), "{detail}");
         // A jerk or TCP limit asked of a thesis law is refused at its member.
@@ -523,8 +521,11 @@ mod tests {
             ),
         ] {
             let resolved = asked.held_to(&robot).unwrap();
-            assert_eq!(member(resolved.for_line(TimeLaw::Quintic, false)).0, at);
-            assert!(resolved.for_line(TimeLaw::Quintic, true).is_ok());
+            assert_eq!(
+                member(resolved.for_line(LineTiming::Law(TimeLaw::Quintic))).0,
+                at
+            );
+            assert!(resolved.for_line(LineTiming::TimeOptimal).is_ok());
             // A library caller's request with the limit is refused by its own check too.
             assert_eq!(resolved.limits.unkept_by(TimeLaw::Quintic).unwrap().0, at);
         }
@@ -546,7 +547,9 @@ mod tests {
         };
         let own = LimitsRequest::default().held_to(&speed_only).unwrap();
         assert_eq!(
-            own.for_line(TimeLaw::Linear, false).unwrap().velocity,
+            own.for_line(LineTiming::Law(TimeLaw::Linear))
+                .unwrap()
+                .velocity,
             Some(OWN)
         );
         let accelerating = RobotRates {
@@ -562,7 +565,7 @@ mod tests {
             scaled
                 .held_to(&accelerating)
                 .unwrap()
-                .for_line(TimeLaw::Linear, false),
+                .for_line(LineTiming::Law(TimeLaw::Linear)),
         );
         assert_eq!(what, "time_scaling");
         assert!(detail.contains("limits.joint_acceleration"), "{detail}");
@@ -584,7 +587,7 @@ mod tests {
         };
         let resolved = tcp.held_to(&robot).unwrap();
         assert_eq!(
-            member(resolved.for_line(TimeLaw::Linear, false)).0,
+            member(resolved.for_line(LineTiming::Law(TimeLaw::Linear))).0,
             "limits/cartesian_acceleration"
         );
         let jerk = LimitsRequest {
@@ -593,13 +596,13 @@ mod tests {
         };
         let resolved = jerk.held_to(&robot).unwrap();
         assert_eq!(
-            member(resolved.for_line(TimeLaw::Linear, false)).0,
+            member(resolved.for_line(LineTiming::Law(TimeLaw::Linear))).0,
             "limits/joint_jerk"
         );
         // Asked for, it is refused, not said to be dropped; a robot without one says nothing.
-        assert_eq!(resolved.jerk_not_kept(false), None);
+        assert_eq!(resolved.jerk_not_kept(LineTiming::default()), None);
         let none = LimitsRequest::default().held_to(&robot).unwrap();
-        assert_eq!(none.jerk_not_kept(false), None);
+        assert_eq!(none.jerk_not_kept(LineTiming::default()), None);
     }
 
     #[test]

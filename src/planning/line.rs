@@ -10,13 +10,14 @@ use super::continuity::{Rule, Sweeps, find_jump};
 use super::ends::{self, End};
 use super::error::PlanError;
 use super::explain::explain;
-use super::plan::{Finished, LazyPlan, Part, Plan};
+use super::plan::{Finished, LazyPlan, Part};
 use super::rates::{CHECKED_TIMES, rates, rates_at_times};
 use super::request::{ArmAngleStrategy, LineRequest};
 use super::sample::{Sample, Samples};
 use super::search::{Ends, Found, SearchFailure};
 use super::stop_margin::{STOP_MARGIN_WARNING, StopBand, StopMargin};
 use super::strategies::{Context, Failure, Grid, continuous, fixed, fraction, max_margin};
+use super::time_law::LineTiming;
 use super::trajectory::JointPath;
 use nalgebra::Vector3;
 
@@ -45,36 +46,23 @@ fn check(cancel: &AtomicBool) -> Result<(), PlanError> {
     }
 }
 
-/// Plan the straight line of `req` for `robot`; `cancel` stops the work early.
-///
-/// ```
-/// use std::sync::atomic::AtomicBool;
-/// use nalgebra::{Matrix3, Vector3};
-/// use swivel::kinematics::{Pose, SrsRobot};
-/// use swivel::planning::{LineRequest, plan_line};
-/// let start = Pose::new(Matrix3::identity(), Vector3::new(0.2, -0.6, 0.3));
-/// let goal = Pose::new(Matrix3::identity(), Vector3::new(-0.2, -0.6, 0.3));
-/// let plan = plan_line(&SrsRobot::LWA, &LineRequest::new(start, goal), &AtomicBool::new(false)).unwrap();
-/// assert_eq!(plan.waypoints.len(), 100);
-/// assert!(plan.summary.max_position_error < 1e-9);
-/// assert!(plan.summary.max_joint_step < 0.05);
-/// ```
-pub fn plan_line(
-    robot: &SrsRobot,
-    req: &LineRequest,
-    cancel: &AtomicBool,
-) -> Result<Plan, PlanError> {
-    plan_line_lazy(robot, req, cancel).map(LazyPlan::into_plan)
-}
-
-/// [`plan_line`] with the waypoints built when asked for.
+/// [`crate::planning::plan_line`] of a line timed by a thesis time law, with the waypoints
+/// built when asked for.
 pub(crate) fn plan_line_lazy(
     robot: &SrsRobot,
     req: &LineRequest,
     cancel: &AtomicBool,
 ) -> Result<LazyPlan, PlanError> {
     req.validate()?;
-    let whole = Part::whole(req);
+    // A time-optimal line is timed as a sequence, by `plan_line` and `plan_robot` (whose
+    // lines are each timed by a law): it never comes here.
+    let LineTiming::Law(law) = req.timing else {
+        return Err(PlanError::Invalid {
+            what: "time_scaling".into(),
+            detail: "a time-optimal line is planned as a sequence of one LIN, not by the line planner's time laws".into(),
+        });
+    };
+    let whole = Part::whole(req, law);
     let failure = match plan_part(robot, req, &whole, cancel) {
         Err(e) if req.allow_partial => e,
         whole_plan => return whole_plan,
@@ -121,9 +109,9 @@ fn plan_partial(
             continue;
         };
         tried = Some(last);
-        let part = Part::until(whole, last, req.time_law);
+        let part = Part::until(whole, last);
         // As long as the whole plan takes to get there (at least, under speed limits).
-        let to_there = req.time_law.tau(part.reach);
+        let to_there = whole.law.tau(part.reach);
         part_req.duration = match req.duration {
             Some(d) => Some(d * to_there),
             None if limited => None,
@@ -137,7 +125,7 @@ fn plan_partial(
                     failure.location_s().unwrap_or(f64::NAN),
                     failure.code(),
                     part.reach,
-                    if req.time_law.starts_at_rest() {
+                    if whole.law.starts_at_rest() {
                         " and stops there at rest"
                     } else {
                         ""
@@ -388,7 +376,7 @@ fn plan_part(
             &samples,
             &joints,
             rule.as_ref(),
-            req.time_law,
+            part.law,
             CHECKED_TIMES,
         )
     } else {

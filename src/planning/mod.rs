@@ -9,7 +9,7 @@
 //! - `request`: what a plan is asked for ([`LineRequest`], strategies, policies) and its checks.
 //! - `path`: the TCP's path: the line (linear position, slerp orientation) or a curve.
 //! - `curve`: arcs and chains of lines and arcs joined by blends, by arc length.
-//! - `time_law`: s(t).
+//! - `time_law`: s(t), and how a line is timed ([`LineTiming`]).
 //! - `sample`: the path sampled (the waypoints' solvers kept for short plans, made again for
 //!   long ones), and the arm-plane transport that joins samples across the arm angle's own
 //!   singularity.
@@ -67,10 +67,9 @@ pub use limits::{
     CartesianLimits, Limits, LimitsRequest, MAX_RATE, MIN_RATE, RateLimits, Requested, Resolved,
     RobotRates,
 };
-pub use line::plan_line;
 pub use path::LinePath;
 pub use plan::{LazyPlan, Plan, SEED_BYTES};
-pub use planner::{plan_robot, plan_robot_lazy};
+pub use planner::{plan_line, plan_robot, plan_robot_lazy};
 pub use ptp::{JointMove, JointState};
 pub use request::{
     ArmAngleStrategy, DurationPolicy, LineRequest, MAX_DURATION, MAX_WAYPOINTS, MIN_DURATION,
@@ -82,7 +81,7 @@ pub use sequence::{
     Target, TimedSequence, TriedGoal, lazy_sequence, plan_sequence, sample_sequence, time_sequence,
 };
 pub use stop_margin::{MAX_STOP_MARGIN_CONSTRAINTS, MAX_STOP_MARGIN_JOINTS, StopMargin};
-pub use time_law::TimeLaw;
+pub use time_law::{LineTiming, TimeLaw};
 pub use topp::{
     PathPoint, PathState, TcpPath, TcpRates, Timing, smooth, topp, topp_jerk_limited, topp_limited,
 };

@@ -451,11 +451,13 @@ pub(crate) struct Finished<'a> {
     pub band_constraints: ElbowConstraints,
 }
 
-/// The stretch of a line a plan covers, and when it passes each waypoint: the whole line, or
-/// its start up to a waypoint of the whole line's (a partial plan), with the whole line's
-/// waypoints and s up to there, timed afresh to stop there.
+/// The stretch of a line a plan covers, the time law it is timed by, and when it passes each
+/// waypoint: the whole line, or its start up to a waypoint of the whole line's (a partial
+/// plan), with the whole line's waypoints and s up to there, timed afresh to stop there.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Part {
+    /// The time law s(t) of the part.
+    pub law: TimeLaw,
     /// How far along the whole line (its s) the part ends.
     pub reach: f64,
     /// Each waypoint's s on the part (s of the line over `reach`; the last exactly 1).
@@ -469,28 +471,31 @@ pub(crate) struct Part {
 }
 
 impl Part {
-    /// The whole line of `req`: its waypoints evenly spaced in time.
-    pub fn whole(req: &LineRequest) -> Self {
-        let ss = req.path_parameters();
+    /// The whole line of `req` timed by `law`: its waypoints evenly spaced in time.
+    pub fn whole(req: &LineRequest, law: TimeLaw) -> Self {
+        let ss = req.path_parameters(law);
         Part {
+            law,
             reach: 1.0,
             line_s: ss.clone(),
             ss,
             taus: None,
-            middles: req.middle_parameters(),
+            middles: req.middle_parameters(law),
         }
     }
 
     /// The start of the `whole` line up to its waypoint `last` (at least 1), with the whole
     /// line's waypoints and the points between them that its continuity is checked at, timed
-    /// by `law` from rest to rest over the part.
-    pub fn until(whole: &Part, last: usize, law: TimeLaw) -> Self {
+    /// by the whole line's law from rest to rest over the part.
+    pub fn until(whole: &Part, last: usize) -> Self {
+        let law = whole.law;
         let line_s = &whole.line_s[..=last];
         let reach = line_s[last];
         let ss: Vec<f64> = (0..=last)
             .map(|k| if k == last { 1.0 } else { line_s[k] / reach })
             .collect();
         Part {
+            law,
             reach,
             taus: Some(ss.iter().map(|&s| law.tau(s)).collect()),
             ss,
@@ -601,11 +606,11 @@ impl Finished<'_> {
         let q = &joints.q;
         let n = q.len();
         // In normalised time, at the waypoints and the checked times: made when used, not kept.
-        let tau = |k: usize| tau_rates(req.time_law, part.tau(k), &rates[k]);
+        let tau = |k: usize| tau_rates(part.law, part.tau(k), &rates[k]);
         let between = || {
             checked_times
                 .iter()
-                .map(|(t, r)| tau_rates(req.time_law, *t, r))
+                .map(|(t, r)| tau_rates(part.law, *t, r))
         };
         // Each chord in normalised time: the step between two waypoints over their tau apart.
         let chords = (1..n).map(|k| {
@@ -637,7 +642,7 @@ impl Finished<'_> {
             None => 1.0,
         };
         let limits = robot.limits();
-        let mut figures = Figures::new(req.time_law.starts_at_rest());
+        let mut figures = Figures::new(part.law.starts_at_rest());
         // Too few waypoints to see the fastest instant: the maxima include the checked times.
         for r in between() {
             let (velocity, acceleration) = r.over(duration);
@@ -679,7 +684,7 @@ impl Finished<'_> {
             .map_or(q[n - 1], |n| n.joints);
         warnings.extend(long_travel(&summary.joint_travel, &q[0], &nearest));
         warnings.extend(on_limits(limits, q));
-        if req.time_law.starts_at_rest() && req.limits.acceleration.is_none() {
+        if part.law.starts_at_rest() && req.limits.acceleration.is_none() {
             warnings.push(
                 "no joint acceleration limit bounds this plan: its accelerations are the time \
                  law's over the duration (give limits.joint_acceleration, or the robot's \
@@ -687,7 +692,7 @@ impl Finished<'_> {
                     .to_string(),
             );
         }
-        if !req.time_law.starts_at_rest() {
+        if !part.law.starts_at_rest() {
             warnings.push(
                 "the linear time law starts and stops with a velocity step, an unbounded \
                  acceleration: max_joint_acceleration is not reported (use trapezoidal or \
@@ -709,7 +714,7 @@ impl Finished<'_> {
             },
             source: Source::Seeds(Seeds::new(
                 path.clone(),
-                req.time_law,
+                part.law,
                 duration,
                 part,
                 joints,
@@ -759,6 +764,7 @@ mod tests {
 
     use super::super::line::plan_line_lazy;
     use super::super::request::LineRequest;
+    use super::super::time_law::LineTiming;
     use super::*;
     use crate::kinematics::Pose;
 
@@ -784,7 +790,7 @@ mod tests {
         req.path_parameters = Some((0..n).map(|k| k as f64 / (n - 1) as f64).collect());
         let in_s = plan_line_lazy(&SrsRobot::LWA, &req, &AtomicBool::new(false)).unwrap();
         req.path_parameters = None;
-        req.time_law = TimeLaw::Linear;
+        req.timing = LineTiming::Law(TimeLaw::Linear);
         req.duration = Some(1.0);
         let linear = plan_line_lazy(&SrsRobot::LWA, &req, &AtomicBool::new(false))
             .unwrap()
@@ -844,7 +850,7 @@ mod tests {
         let reach = in_s.head().fraction;
         assert!(reach < 0.9 && in_s.head().failure.is_some(), "{reach}");
         req.path_parameters = None;
-        req.time_law = TimeLaw::Linear;
+        req.timing = LineTiming::Law(TimeLaw::Linear);
         req.duration = Some(1.0);
         let linear = super::super::robot::plan_in_robot(&iiwa, &req, &cancel)
             .unwrap()

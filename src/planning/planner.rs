@@ -5,11 +5,47 @@
 use std::sync::atomic::AtomicBool;
 
 use super::error::PlanError;
+use super::line::plan_line_lazy;
 use super::optimal::plan_time_optimal;
 use super::plan::{LazyPlan, Plan};
 use super::request::LineRequest;
 use super::robot::plan_in_robot;
-use crate::kinematics::Robot;
+use super::time_law::LineTiming;
+use crate::kinematics::{Robot, SrsRobot};
+
+/// Plan the straight line of `req` for the model `robot` (`req.start` and `req.goal` are TCP
+/// poses in its base, with `req.tool`, and its joints the model's); `cancel` stops the work
+/// early.
+///
+/// ```
+/// use std::sync::atomic::AtomicBool;
+/// use nalgebra::{Matrix3, Vector3};
+/// use swivel::kinematics::{Pose, SrsRobot};
+/// use swivel::planning::{LineRequest, plan_line};
+/// let start = Pose::new(Matrix3::identity(), Vector3::new(0.2, -0.6, 0.3));
+/// let goal = Pose::new(Matrix3::identity(), Vector3::new(-0.2, -0.6, 0.3));
+/// let plan = plan_line(&SrsRobot::LWA, &LineRequest::new(start, goal), &AtomicBool::new(false)).unwrap();
+/// assert_eq!(plan.waypoints.len(), 100);
+/// assert!(plan.summary.max_position_error < 1e-9);
+/// assert!(plan.summary.max_joint_step < 0.05);
+/// ```
+pub fn plan_line(
+    robot: &SrsRobot,
+    req: &LineRequest,
+    cancel: &AtomicBool,
+) -> Result<Plan, PlanError> {
+    match req.timing {
+        LineTiming::Law(_) => plan_line_lazy(robot, req, cancel),
+        LineTiming::TimeOptimal => {
+            req.validate()?;
+            // The model as the robot with the request's tool: the TCP's line in the model's
+            // base, on the sequence planner's timing.
+            let robot = Robot::from(*robot).with_tool(req.tool);
+            plan_time_optimal(&robot, req, cancel)
+        }
+    }
+    .map(LazyPlan::into_plan)
+}
 
 /// Plan the straight TCP line of `req` for `robot`: `req.start` and `req.goal` are TCP poses in
 /// the world and `req.configuration` is in the robot's joints (`req.tool` is replaced by the
@@ -59,10 +95,11 @@ pub fn plan_robot_lazy(
     req: &LineRequest,
     cancel: &AtomicBool,
 ) -> Result<LazyPlan, PlanError> {
-    if req.time_optimal {
-        req.validate()?;
-        plan_time_optimal(robot, req, cancel)
-    } else {
-        plan_in_robot(robot, req, cancel)
+    match req.timing {
+        LineTiming::Law(_) => plan_in_robot(robot, req, cancel),
+        LineTiming::TimeOptimal => {
+            req.validate()?;
+            plan_time_optimal(robot, req, cancel)
+        }
     }
 }

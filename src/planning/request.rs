@@ -8,7 +8,7 @@ use super::error::PlanError;
 use super::limits::Limits;
 use super::path::LinePath;
 use super::stop_margin::StopMargin;
-use super::time_law::TimeLaw;
+use super::time_law::{LineTiming, TimeLaw};
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, SrsRobot, flange_pose};
 
 /// Largest number of waypoints of one plan.
@@ -93,9 +93,9 @@ pub struct LineRequest {
     pub tool: Pose,
     /// Number of waypoints, 2..=MAX_WAYPOINTS.
     pub waypoints: usize,
-    /// s(t).
-    pub time_law: TimeLaw,
-    /// Duration (s), if given.
+    /// How the line is timed: a thesis time law, or time-optimally.
+    pub timing: LineTiming,
+    /// Duration (s) of a line timed by a law, if given.
     pub duration: Option<f64>,
     /// What to do when it is too short.
     pub duration_policy: DurationPolicy,
@@ -106,7 +106,7 @@ pub struct LineRequest {
     /// The limits the line keeps: under a thesis time law the joints' velocity and
     /// acceleration limits (the duration stretched to them; a jerk or TCP limit is refused
     /// there: [`crate::planning::Resolved::for_line`] says which a law keeps), under
-    /// `time_optimal` every one.
+    /// `LineTiming::TimeOptimal` every one.
     pub limits: Limits,
     /// The robot's joints at the start, when the line starts from them (`start` is then their
     /// pose): the first waypoint's joints are these, in their configuration, at their arm
@@ -130,10 +130,6 @@ pub struct LineRequest {
     /// The curve the TCP follows from `start` to `goal` (its ends), when not the straight line
     /// between them: an arc, or a chain of lines and arcs joined by blends (a sequence's).
     pub curve: Option<Arc<Curve>>,
-    /// Whether the line is timed time-optimally under `limits`, as a sequence of one LIN
-    /// ([`crate::planning::plan_robot`] plans it so), its waypoints evenly spaced in time;
-    /// `time_law`, `duration` and `duration_policy` then do not apply.
-    pub time_optimal: bool,
     /// How far the ends the planner chooses (the goal's arm angle, and the start's when the
     /// start is a pose) keep off the joint limits and the elbow constraints, where the pose
     /// allows it (the continuous strategy; the others' rules choose the arm angle).
@@ -148,7 +144,7 @@ impl LineRequest {
             goal,
             tool: Pose::identity(),
             waypoints: 100,
-            time_law: TimeLaw::Trapezoidal,
+            timing: LineTiming::default(),
             duration: None,
             duration_policy: DurationPolicy::Stretch,
             configuration: None,
@@ -160,7 +156,6 @@ impl LineRequest {
             elbow_constraints: ElbowConstraints::none(),
             path_parameters: None,
             curve: None,
-            time_optimal: false,
             stop_margin: StopMargin::default(),
         }
     }
@@ -212,9 +207,8 @@ impl LineRequest {
         self
     }
 
-    /// The path parameter of each waypoint: the time law at evenly spaced times, the last
-    /// exactly 1.
-    pub(crate) fn path_parameters(&self) -> Vec<f64> {
+    /// The path parameter of each waypoint: `law` at evenly spaced times, the last exactly 1.
+    pub(crate) fn path_parameters(&self, law: TimeLaw) -> Vec<f64> {
         if let Some(s) = &self.path_parameters {
             return s.clone();
         }
@@ -224,21 +218,21 @@ impl LineRequest {
                 if k == n - 1 {
                     1.0
                 } else {
-                    self.time_law.s(k as f64 / (n - 1) as f64)
+                    law.s(k as f64 / (n - 1) as f64)
                 }
             })
             .collect()
     }
 
-    /// The path parameter halfway in time between each two waypoints (halfway in s between
-    /// given path parameters).
-    pub(crate) fn middle_parameters(&self) -> Vec<f64> {
+    /// The path parameter halfway in time (by `law`) between each two waypoints (halfway in s
+    /// between given path parameters).
+    pub(crate) fn middle_parameters(&self, law: TimeLaw) -> Vec<f64> {
         if let Some(s) = &self.path_parameters {
             return s.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
         }
         let n = self.waypoints;
         (1..n)
-            .map(|k| self.time_law.s((k as f64 - 0.5) / (n - 1) as f64))
+            .map(|k| law.s((k as f64 - 0.5) / (n - 1) as f64))
             .collect()
     }
 
@@ -282,15 +276,15 @@ impl LineRequest {
             }
         }
         self.limits.validate()?;
-        if !self.time_optimal {
-            if let Some((what, detail)) = self.limits.unkept_by(self.time_law) {
+        if let LineTiming::Law(law) = self.timing {
+            if let Some((what, detail)) = self.limits.unkept_by(law) {
                 return invalid(&what, detail);
             }
         }
         if let Some((what, detail)) = self.strategy.out_of_range() {
             return invalid(what, detail);
         }
-        if self.time_optimal {
+        if self.timing == LineTiming::TimeOptimal {
             if self.duration.is_some() {
                 return invalid(
                     "duration",

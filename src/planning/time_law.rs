@@ -1,4 +1,5 @@
-//! Time laws s(tau): how the path parameter advances with normalised time tau = t / duration.
+//! Time laws s(tau): how the path parameter advances with normalised time tau = t / duration,
+//! and how a line is timed (by one, or time-optimally).
 
 /// The shape of s(tau) on [0, 1].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -101,6 +102,26 @@ impl TimeLaw {
     /// accelerations are bounded: all but the linear law.
     pub fn starts_at_rest(self) -> bool {
         self != TimeLaw::Linear
+    }
+}
+
+/// How a line is timed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LineTiming {
+    /// By a thesis time law s(t): over the request's `duration` if it gives one (its
+    /// `duration_policy` saying what to do when that is too short for the limits), else over
+    /// the shortest duration the joints' velocity and acceleration limits allow.
+    Law(TimeLaw),
+    /// Time-optimally under every limit of the request, as a sequence of one LIN
+    /// ([`crate::planning::plan_robot`] plans it so), its waypoints evenly spaced in time; the
+    /// request then gives no duration.
+    TimeOptimal,
+}
+
+impl Default for LineTiming {
+    /// Trapezoidal.
+    fn default() -> Self {
+        LineTiming::Law(TimeLaw::Trapezoidal)
     }
 }
 

@@ -16,7 +16,7 @@ use std::sync::atomic::AtomicBool;
 use swivel::kinematics::{
     ArmAngleIk, Configuration, JointLimits, Joints, Pose, SrsRobot, flange_pose, model,
 };
-use swivel::planning::{LinePath, LineRequest, Plan, PlanError, TimeLaw, plan_line};
+use swivel::planning::{LinePath, LineRequest, LineTiming, Plan, PlanError, TimeLaw, plan_line};
 
 use crate::common::SplitMix as Rng;
 
@@ -100,7 +100,7 @@ fn random_line(robot: &SrsRobot, rng: &mut Rng, near: bool) -> (Joints, Joints) 
 fn request(start: Pose, goal: Pose, waypoints: usize) -> LineRequest {
     let mut req = LineRequest::new(start, goal);
     req.waypoints = waypoints;
-    req.time_law = TimeLaw::Linear;
+    req.timing = LineTiming::Law(TimeLaw::Linear);
     req
 }
 

@@ -5,7 +5,8 @@ use std::sync::atomic::AtomicBool;
 
 use swivel::kinematics::{Configuration, JointLimits, Pose, Robot, SrsRobot, flange_pose};
 use swivel::planning::{
-    ArmAngleStrategy, DurationPolicy, Limits, LineRequest, Plan, PlanError, TimeLaw, plan_line,
+    ArmAngleStrategy, DurationPolicy, Limits, LineRequest, LineTiming, Plan, PlanError, TimeLaw,
+    plan_line,
 };
 
 use crate::common;
@@ -155,7 +156,7 @@ fn time_laws_shape_the_waypoints() {
         (TimeLaw::Trapezoidal, 0.5),
     ] {
         let mut req = LineRequest::new(start, goal);
-        req.time_law = law;
+        req.timing = LineTiming::Law(law);
         req.waypoints = 101;
         req.duration = Some(2.0);
         let p = plan(&req).unwrap();
@@ -314,8 +315,8 @@ fn a_closing_band_is_located() {
         }) => {
             assert!(s > 0.5 && s < 1.0, "{s}");
             assert_eq!(blocking_joints, vec![6]);
-            assert!(req.time_law.s(waypoint as f64 / 99.0) >= s - 1e-9);
-            assert!(waypoint == 0 || req.time_law.s((waypoint - 1) as f64 / 99.0) < s);
+            assert!(TimeLaw::Trapezoidal.s(waypoint as f64 / 99.0) >= s - 1e-9);
+            assert!(waypoint == 0 || TimeLaw::Trapezoidal.s((waypoint - 1) as f64 / 99.0) < s);
             assert!(
                 common::no_band_crosses(&robot, &req, s),
                 "a configuration crosses s = {s}"
@@ -373,7 +374,7 @@ mod random_lines {
                 }
                 Err(PlanError::OutOfReach { waypoint, s, .. }) => {
                     prop_assert!(ArmAngleIk::new(&robot, &path.pose(s)).is_err());
-                    let s_before = req.time_law.s((waypoint.max(1) - 1) as f64 / 99.0);
+                    let s_before = TimeLaw::Trapezoidal.s((waypoint.max(1) - 1) as f64 / 99.0);
                     prop_assert!(waypoint == 0 || ArmAngleIk::new(&robot, &path.pose(s_before)).is_ok());
                 }
                 Err(PlanError::ElbowLimit { s, .. }) => {

@@ -10,8 +10,9 @@ use std::sync::atomic::AtomicBool;
 use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{Configuration, ElbowConstraints, Joints, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    ArmAngleStrategy, LineRequest, PlanError, RateLimits, Segment, SegmentKind, SequenceError,
-    SequencePlan, SequenceRequest, StopMargin, Target, TimeLaw, plan_robot, plan_sequence,
+    ArmAngleStrategy, Limits, LineRequest, LineTiming, PlanError, RateLimits, Segment, SegmentKind,
+    SequenceError, SequencePlan, SequenceRequest, StopMargin, Target, TimeLaw, plan_line,
+    plan_robot, plan_sequence,
 };
 
 use crate::common;
@@ -148,7 +149,7 @@ fn reference_duration(from: Joints, goal: &Pose) -> f64 {
     let n = 4001;
     let mut req = LineRequest::new(robot.tcp_pose(&from), *goal);
     req.start_joints = Some(from);
-    req.time_law = TimeLaw::Linear;
+    req.timing = LineTiming::Law(TimeLaw::Linear);
     req.duration = Some(1.0);
     req.waypoints = n;
     let line = plan_robot(&robot, &req, &AtomicBool::new(false)).unwrap();
@@ -232,6 +233,63 @@ fn a_lin_takes_the_phase_plane_optimum_within_two_percent() {
         "{optimal} s against the phase plane's {reference} s"
     );
     assert!((plan.duration - reference).abs() < 0.02 * reference + 0.001);
+}
+
+#[test]
+fn a_time_optimal_line_of_the_model_takes_the_phase_plane_optimum_with_its_tool() {
+    // `plan_line` (the model's base, the request's tool) used to time such a line by the
+    // default trapezoid and say nothing: now it is a sequence of one LIN, as `plan_robot`'s.
+    let model = SrsRobot::LWA;
+    let start = robot().tcp_pose(&HOME);
+    let goal = Pose::new(
+        nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), 0.6).into_inner() * start.rotation,
+        start.position + Vector3::new(-0.3, 0.2, 0.05),
+    );
+    let no_tool = LineRequest {
+        timing: LineTiming::TimeOptimal,
+        start_joints: Some(HOME),
+        waypoints: 401,
+        limits: Limits {
+            velocity: Some(LIMITS.velocity),
+            acceleration: Some(LIMITS.acceleration),
+            ..Limits::default()
+        },
+        ..LineRequest::new(start, goal)
+    };
+    let plan = plan_line(&model, &no_tool, &AtomicBool::new(false)).unwrap();
+    let reference = reference_duration(HOME, &goal);
+    assert!(
+        (plan.duration - reference).abs() < 0.02 * reference,
+        "{} s against the phase plane's {reference} s",
+        plan.duration
+    );
+    // A 0.1 m tool along the flange's z: the waypoints are the tool's on the same line.
+    let tool = Pose::new(Matrix3::identity(), Vector3::new(0.0, 0.0, 0.1));
+    let tooled = LineRequest {
+        tool,
+        ..no_tool.clone()
+    }
+    .from_start_joints(&model, HOME);
+    let plan = plan_line(&model, &tooled, &AtomicBool::new(false)).unwrap();
+    let (a, b) = (tooled.start.position, tooled.goal.position);
+    for w in &plan.waypoints {
+        let p = swivel::kinematics::flange_pose(&model, &w.joints)
+            .compose(&tool)
+            .position;
+        let along = (p - a).dot(&(b - a)) / (b - a).norm_squared();
+        assert!(
+            (a + along * (b - a) - p).norm() < 1e-6,
+            "{p:?} off the line"
+        );
+        for j in 0..7 {
+            assert!(w.velocities[j].abs() <= LIMITS.velocity[j] * (1.0 + 1e-6));
+        }
+    }
+    let steps: Vec<f64> = plan.waypoints.windows(2).map(|w| w[1].t - w[0].t).collect();
+    assert!(
+        steps.iter().all(|dt| (dt - steps[0]).abs() < 1e-9),
+        "evenly in time"
+    );
 }
 
 /// One joint's minimum time from rest to rest: a trapezoid or a triangle.
@@ -437,7 +495,7 @@ fn a_line_at_given_path_parameters_has_the_joints_and_rates_of_the_line_there() 
     let goal = moved(&robot.tcp_pose(&HOME), -0.2, 0.1, 0.05);
     let mut even = LineRequest::new(robot.tcp_pose(&HOME), goal);
     even.start_joints = Some(HOME);
-    even.time_law = TimeLaw::Linear;
+    even.timing = LineTiming::Law(TimeLaw::Linear);
     even.duration = Some(1.0);
     even.waypoints = 41;
     let given = even

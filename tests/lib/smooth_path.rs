@@ -8,8 +8,8 @@ use std::sync::atomic::AtomicBool;
 use nalgebra::{Matrix3, Vector3};
 use swivel::kinematics::{Joints, Pose, Robot, SrsRobot};
 use swivel::planning::{
-    LineRequest, RateLimits, Segment, SequencePlan, SequenceRequest, Target, TimeLaw, plan_line,
-    plan_sequence,
+    LineRequest, LineTiming, RateLimits, Segment, SequencePlan, SequenceRequest, Target, TimeLaw,
+    plan_line, plan_sequence,
 };
 
 const LIMITS: RateLimits = RateLimits {
@@ -29,7 +29,7 @@ fn acceleration_steps(law: TimeLaw) -> [f64; 7] {
         Pose::new(i, Vector3::new(-0.2, -0.6, 0.3)),
     );
     req.waypoints = 1000;
-    req.time_law = law;
+    req.timing = LineTiming::Law(law);
     let plan = plan_line(&SrsRobot::LWA, &req, &AtomicBool::new(false)).unwrap();
     std::array::from_fn(|j| {
         let a: Vec<f64> = plan.waypoints.iter().map(|w| w.accelerations[j]).collect();

@@ -11,8 +11,8 @@ use swivel::kinematics::{
     ArmAngleIk, Configuration, JointLimits, Joints, Robot, SrsRobot, flange_pose, model,
 };
 use swivel::planning::{
-    LineRequest, PlanError, RateLimits, Segment, SequencePlan, SequenceRequest, StopMargin, Target,
-    TimeLaw, plan_line, plan_sequence,
+    LineRequest, LineTiming, PlanError, RateLimits, Segment, SequencePlan, SequenceRequest,
+    StopMargin, Target, TimeLaw, plan_line, plan_sequence,
 };
 
 use crate::common::SplitMix as Rng;
@@ -50,7 +50,7 @@ fn a_lines_goal_keeps_the_stop_margin_where_its_pose_allows() {
             }
             let goal = flange_pose(&robot, &b);
             let mut req = LineRequest::new(flange_pose(&robot, &a), goal);
-            req.time_law = TimeLaw::Quintic;
+            req.timing = LineTiming::Law(TimeLaw::Quintic);
             req.stop_margin = StopMargin {
                 joints: wanted,
                 constraints: 0.01,
