@@ -465,12 +465,28 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
             serde_json::error::Category::Data => {
                 ApiError::invalid(pointer, strip_position(&inner.to_string()))
             }
-            _ => ApiError::MalformedJson(inner.to_string()),
+            // Well-formed JSON that a typed parse calls a syntax error: a fixed-length array
+            // (joints, a position, a rotation's row) with more items than it takes, which
+            // serde_json reads as trailing characters after the last one.
+            _ => match too_long(bytes, &pointer) {
+                Some(detail) => ApiError::invalid(pointer, detail),
+                None => ApiError::MalformedJson(inner.to_string()),
+            },
         }
     })?;
     de.end()
         .map_err(|e| ApiError::MalformedJson(e.to_string()))?;
     Ok(value)
+}
+
+/// What is wrong at `pointer` of a well-formed document whose typed parse failed as a syntax
+/// error: an array there of more items than its type takes.
+fn too_long(bytes: &[u8], pointer: &str) -> Option<String> {
+    let document: serde_json::Value = serde_json::from_slice(bytes).ok()?;
+    let items = document.pointer(pointer)?.as_array()?.len();
+    Some(format!(
+        "invalid length {items}: more items than this array takes"
+    ))
 }
 
 /// serde_path_to_error's path as a JSON pointer.
@@ -628,5 +644,43 @@ mod tests {
             panic!()
         };
         assert_eq!(e[0].pointer, "/joints/2");
+    }
+
+    #[test]
+    fn an_array_too_long_is_422_at_it_and_trailing_garbage_stays_400() {
+        let Err(ApiError::Invalid(e)) = parse_json::<Body>(b"{\"joints\": [0,0,0,0,0,0,0,0]}")
+        else {
+            panic!()
+        };
+        assert_eq!(e[0].pointer, "/joints");
+        assert!(
+            e[0].message.contains("invalid length 8"),
+            "{}",
+            e[0].message
+        );
+        #[derive(Debug, Deserialize)]
+        #[allow(dead_code)]
+        struct Rows {
+            rotation: [[f64; 3]; 3],
+        }
+        let Err(ApiError::Invalid(e)) =
+            parse_json::<Rows>(b"{\"rotation\": [[1,0,0],[0,1,0,0],[0,0,1]]}")
+        else {
+            panic!()
+        };
+        assert_eq!(e[0].pointer, "/rotation/1");
+        assert!(
+            e[0].message.contains("invalid length 4"),
+            "{}",
+            e[0].message
+        );
+        assert!(matches!(
+            parse_json::<Body>(b"{\"joints\": [0,0,0,0,0,0,0,0}"),
+            Err(ApiError::MalformedJson(_))
+        ));
+        assert!(matches!(
+            parse_json::<Body>(b"{\"joints\": [0,0,0,0,0,0,0]} x"),
+            Err(ApiError::MalformedJson(_))
+        ));
     }
 }

@@ -134,6 +134,21 @@ async fn fk_batch_and_its_item_pointer() {
     .await;
     assert_eq!(s, 422);
     assert_eq!(e["errors"][0]["pointer"], "/items/1");
+    // Too many joints is as much a shape error as too few, not a syntax error.
+    let (s, e) = post(
+        &base,
+        "/v1/fk/batch",
+        &json!({"items": [[0, 0, 0, 1, 0, 0, 0], [0, 0, 0, 1, 0, 0, 0, 0]]}),
+    )
+    .await;
+    assert_eq!(s, 422, "{e}");
+    assert_eq!(e["errors"][0]["pointer"], "/items/1");
+    assert!(
+        e["errors"][0]["message"]
+            .as_str()
+            .unwrap()
+            .contains("invalid length 8")
+    );
     let many = vec![[0.0; 7]; 10_001];
     let (s, e) = post(&base, "/v1/fk/batch", &json!({"items": many})).await;
     assert_eq!(s, 422);
