@@ -7,8 +7,10 @@ use super::band::GuardedLimits;
 use super::error::PlanError;
 use super::plan::{LazyPlan, Plan};
 use super::request::LineRequest;
+use super::request::MAX_WAYPOINTS;
 use super::sequence::{
-    Segment, SequenceError, SequenceRequest, Target, sample_sequence, time_sequence,
+    MAX_SAMPLE_TIME, Segment, SequenceError, SequenceRequest, Target, sample_sequence,
+    time_sequence,
 };
 use crate::kinematics::Robot;
 
@@ -26,6 +28,9 @@ pub(crate) fn plan_time_optimal(
         None => Target::Pose(pose),
     };
     let sequence = SequenceRequest {
+        // Its samples are the line's waypoints, evenly spaced in time; the sample time only
+        // bounds how long the timing may be (MAX_WAYPOINTS of them).
+        sample_time: MAX_SAMPLE_TIME,
         jerk: limits.jerk,
         cartesian: limits.cartesian,
         elbow_constraints: req.elbow_constraints.clone(),
@@ -92,6 +97,13 @@ fn line_error(e: SequenceError) -> PlanError {
                     .map_or_else(|| what.clone(), String::from),
             },
             detail,
+        },
+        SequenceError::TooManySamples { duration, .. } => PlanError::Invalid {
+            what: "limits".into(),
+            detail: format!(
+                "the time-optimal line takes {duration:.0} s under these limits: longer than the {:.0} s a time-optimal line may take",
+                MAX_WAYPOINTS as f64 * MAX_SAMPLE_TIME
+            ),
         },
         other => PlanError::Invalid {
             what: "goal".into(),

@@ -292,6 +292,37 @@ fn a_time_optimal_line_of_the_model_takes_the_phase_plane_optimum_with_its_tool(
     );
 }
 
+#[test]
+fn a_slow_time_optimal_line_is_planned_on_its_waypoints_not_refused_for_samples() {
+    // At 0.9 mm/s the thesis' X line (0.4 m) takes ~445 s: 111 000 samples at a sequence's
+    // default sample time, but a line has only its 100 waypoints.
+    let robot = robot();
+    let at = |x: f64| Pose::new(Matrix3::identity(), Vector3::new(x, -0.6, 0.3));
+    let mut limits = Limits {
+        velocity: Some(LIMITS.velocity),
+        acceleration: Some(LIMITS.acceleration),
+        ..Limits::default()
+    };
+    limits.cartesian.velocity = Some(0.0009);
+    let req = LineRequest {
+        timing: LineTiming::TimeOptimal,
+        limits,
+        ..LineRequest::new(at(0.2), at(-0.2))
+    };
+    let plan = plan_robot(&robot, &req, &AtomicBool::new(false)).unwrap();
+    assert_eq!(plan.waypoints.len(), 100);
+    let least = 0.4 / 0.0009;
+    assert!(
+        plan.duration >= least && plan.duration < 1.01 * least,
+        "{} s against the {least} s of the TCP's limit",
+        plan.duration
+    );
+    for w in plan.waypoints.windows(2) {
+        let speed = (w[1].pose.position - w[0].pose.position).norm() / (w[1].t - w[0].t);
+        assert!(speed <= 0.0009 * (1.0 + 1e-6), "{speed} m/s");
+    }
+}
+
 /// One joint's minimum time from rest to rest: a trapezoid or a triangle.
 fn minimum_time(d: f64, v: f64, a: f64) -> f64 {
     let d = d.abs();
