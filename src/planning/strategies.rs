@@ -552,6 +552,26 @@ impl<'g> Corridor<'g> {
     }
 }
 
+/// The arm angle a path that does not move the TCP keeps: the fixed ends' (one, or two that
+/// agree); `None` if the TCP moves, no end is fixed, or the ends ask for a self-motion.
+fn still_at(grid: &Grid, ends: Ends) -> Option<f64> {
+    let first = &grid.samples.first()?.pose;
+    let still = grid.samples.iter().all(|s| {
+        let (dp, dr) = s.pose.distance(first);
+        dp <= STILL && dr <= STILL
+    });
+    let psi = match (ends.start, ends.goal) {
+        (Some(a), Some(b)) if wrap_to_circle(b - a).abs() <= STILL => a,
+        (Some(a), None) | (None, Some(a)) => a,
+        _ => return None,
+    };
+    still.then_some(psi)
+}
+
+/// How far (m, rad) the knots' poses (and two fixed arm angles) may be apart for a path that
+/// does not move the TCP: the rounding of a line between two equal poses.
+const STILL: f64 = 1e-12;
+
 /// The continuous strategy for configuration `c`: the grid search at the knots, interpolated
 /// to the waypoints in the continuous coordinate, each checked exactly (and moved inside the
 /// band where the band between two knots is narrower than the interpolated path). Where the
@@ -591,10 +611,18 @@ pub(crate) fn continuous<'a>(
         search(&knots, c.index(), ends)
     };
     // Fine in the coarse path's corridor; where the corridor is too narrow, fine on the whole
-    // circle.
-    let found = coarse.and_then(|c| {
-        fine_search(&c.phi, CORRIDOR).or_else(|_| fine_search(&c.phi, FINE.cells() / 2))
-    });
+    // circle. Where the TCP stays where it is and the ends fixed agree, nothing moves: the
+    // arm angle stays the fixed one (the search's cells would put the knots between up to
+    // half a cell off it, and the joints would wander by milliradians).
+    let found = match still_at(grid, ends) {
+        Some(psi) => Ok(Found {
+            phi: grid.offsets.iter().map(|o| psi + o).collect(),
+            cost: 0.0,
+        }),
+        None => coarse.and_then(|c| {
+            fine_search(&c.phi, CORRIDOR).or_else(|_| fine_search(&c.phi, FINE.cells() / 2))
+        }),
+    };
     let corridor = match found {
         Ok(Found { phi, .. }) => Corridor::new(
             Cow::Borrowed(&grid.samples),

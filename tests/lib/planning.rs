@@ -537,3 +537,39 @@ fn thesis_figures_5_7_to_5_14() {
         }
     }
 }
+
+#[test]
+fn a_line_to_where_it_starts_stays_still() {
+    // From joints, to joints, or both: nothing moves (the arm angle's grid used to put the
+    // knots between the ends half a degree off, and the joints wandered by up to 15 mrad).
+    let robot = SrsRobot::LWA;
+    for q in [
+        [0.3, 0.8, -0.2, 1.2, 0.4, 0.9, 0.1],
+        [0.0, 0.5, 0.0, 1.0, 0.0, 0.7, 0.0],
+    ] {
+        let pose = flange_pose(&robot, &q);
+        for (from, to) in [(true, true), (true, false), (false, true)] {
+            let mut req = LineRequest::new(pose, pose);
+            if from {
+                req = req.from_start_joints(&robot, q);
+            }
+            if to {
+                req = req.to_goal_joints(&robot, q);
+            }
+            let plan = plan_line(&robot, &req, &AtomicBool::new(false)).unwrap();
+            for w in &plan.waypoints {
+                let off = (0..7)
+                    .map(|j| (w.joints[j] - q[j]).abs())
+                    .fold(0.0, f64::max);
+                assert!(off < 1e-12, "{from} {to}: {:?}", w.joints);
+                let rates = w.velocities.iter().chain(&w.accelerations);
+                assert!(
+                    rates.clone().all(|r| r.abs() < 1e-6),
+                    "{from} {to}: {:?} at {}",
+                    rates.collect::<Vec<_>>(),
+                    w.t
+                );
+            }
+        }
+    }
+}
