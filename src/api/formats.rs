@@ -127,8 +127,15 @@ pub fn respond(
     frame: &str,
 ) -> Response {
     answer.hold_for_streaming();
-    let partial = fraction_headers(answer.fraction(), answer.failure_code());
-    let mut out = if wants_csv(headers) {
+    let mut told = fraction_headers(answer.fraction(), answer.failure_code());
+    let csv = wants_csv(headers);
+    if csv || format == PlanFormat::JointTrajectory {
+        // Neither has a member for them.
+        for warning in answer.warnings().into_iter().flatten() {
+            told.append(WARNING_HEADER, warning_header(&warning));
+        }
+    }
+    let mut out = if csv {
         csv_response(answer)
     } else {
         let body = match format {
@@ -137,8 +144,22 @@ pub fn respond(
         };
         ([(header::CONTENT_TYPE, "application/json")], body).into_response()
     };
-    out.headers_mut().extend(partial);
+    out.headers_mut().extend(told);
     out
+}
+
+/// A warning as a header value: its text, each byte outside printable ASCII (and `%`)
+/// percent-encoded, so that any text is a valid value and reads back by percent-decoding.
+fn warning_header(text: &str) -> HeaderValue {
+    let mut out = String::with_capacity(text.len());
+    for b in text.bytes() {
+        if (0x20..0x7f).contains(&b) && b != b'%' {
+            out.push(b as char);
+        } else {
+            out.push_str(&format!("%{b:02X}"));
+        }
+    }
+    HeaderValue::from_str(&out).expect("printable ASCII is a header value")
 }
 
 /// The plan's JSON: the [`super::plan_dto::PlanJson`] it would serialise to, byte for byte,
@@ -277,10 +298,23 @@ fn fraction_headers(fraction: f64, failure: Option<&'static str>) -> HeaderMap {
 pub const FRACTION_HEADER: &str = "swivel-fraction";
 /// The header with a partial plan's failure code.
 pub const FAILURE_HEADER: &str = "swivel-failure";
+/// The header a CSV or JointTrajectory answer carries once per warning of the plan (the
+/// JSON plan's `warnings`), percent-encoded where not printable ASCII.
+pub const WARNING_HEADER: &str = "swivel-warning";
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_warning_header_is_its_text_with_anything_but_printable_ascii_escaped() {
+        assert_eq!(
+            warning_header("q5 turns 207.6 deg\t\u{b1}1 %")
+                .to_str()
+                .unwrap(),
+            "q5 turns 207.6 deg%09%C2%B11 %25"
+        );
+    }
 
     #[test]
     fn ros_durations_carry_into_seconds() {

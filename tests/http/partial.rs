@@ -229,8 +229,25 @@ async fn nothing_to_execute_is_still_the_422() {
     assert_eq!(problem["waypoint"], 1);
 }
 
+/// A header value's %XX escapes read back into UTF-8.
+fn percent_decoded(value: &str) -> String {
+    let bytes = value.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut k = 0;
+    while k < bytes.len() {
+        if bytes[k] == b'%' {
+            out.push(u8::from_str_radix(&value[k + 1..k + 3], 16).unwrap());
+            k += 3;
+        } else {
+            out.push(bytes[k]);
+            k += 1;
+        }
+    }
+    String::from_utf8(out).unwrap()
+}
+
 #[tokio::test]
-async fn csv_and_joint_trajectory_say_how_far_in_headers() {
+async fn csv_and_joint_trajectory_say_how_far_and_what_they_warn_of_in_headers() {
     let base = start_server().await;
     let mut body = out_of_reach(41);
     body["allow_partial"] = json!(true);
@@ -255,6 +272,21 @@ async fn csv_and_joint_trajectory_say_how_far_in_headers() {
             f(&plan["fraction"])
         );
         assert_eq!(header("swivel-failure"), "out_of_reach");
+        // The plan's warnings, one header each, as the JSON plan has them.
+        let warnings: Vec<String> = r
+            .headers()
+            .get_all("swivel-warning")
+            .iter()
+            .map(|v| percent_decoded(v.to_str().unwrap()))
+            .collect();
+        let want: Vec<String> = plan["warnings"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|w| w.as_str().unwrap().to_string())
+            .collect();
+        assert!(!want.is_empty());
+        assert_eq!(warnings, want);
         let text = r.text().await.unwrap();
         let rows = match format {
             "plan" => text.lines().count() - 1,
