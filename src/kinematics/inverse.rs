@@ -237,10 +237,7 @@ impl ArmAngleIk {
     /// All 8 solutions from sin psi and cos psi (for callers that sweep a fixed grid of arm
     /// angles and keep its sines and cosines).
     pub fn solve_all_sc(&self, s: f64, c: f64) -> [Joints; 8] {
-        let bases = [
-            base_solution(&self.branches[0], s, c),
-            base_solution(&self.branches[1], s, c),
-        ];
+        let bases = base_solutions(&self.branches, s, c);
         Configuration::ALL.map(|cfg| {
             with_signs(
                 &bases[usize::from(cfg.elbow == Sign::Negative)],
@@ -384,6 +381,98 @@ fn base_solution(b: &Branch, s: f64, c: f64) -> Joints {
     joints_from(&b.shoulder.eval(s, c), b.q4, &b.wrist.eval(s, c))
 }
 
+/// The solutions of both elbow branches with shoulder and wrist signs +1, each bit for bit
+/// [`base_solution`]'s, with half the arctangents and arc cosines.
+///
+/// The elbow -1 branch is the +1 one turned: R0_3 diag(-1, 1, -1) keeps R0_3's middle column,
+/// so q1 and q2 are the same; R4_7 is diag(-1, -1, 1) R4_7+ (R3_4(-q4) = Ry(pi) R3_4(q4)
+/// Rz(pi)), so q6 and q7 are the same and the atan2 arguments of q3 and q5 are negated, which
+/// [`trig::atan2_opposed`] answers with one arctangent. The branch's own matrices are still
+/// evaluated, and each shared value is taken only where its arguments, computed from them, are
+/// the same numbers (or exactly the negated ones): otherwise (a zero of either sign from a
+/// cancellation) the joint is solved on its own, so the answer never differs from solving the
+/// branch alone.
+#[inline]
+fn base_solutions(branches: &[Branch; 2], s: f64, c: f64) -> [Joints; 2] {
+    let [up, down] = branches;
+    let (m, w) = (up.shoulder.eval(s, c), up.wrist.eval(s, c));
+    let (md, wd) = (down.shoulder.eval(s, c), down.wrist.eval(s, c));
+    let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+    let opposed = |a: f64, b: f64| a.to_bits() == (-b).to_bits();
+
+    // The shoulder: q1 and q2 from the middle column.
+    let c2 = (-m[(2, 1)]).clamp(-1.0, 1.0);
+    let s2 = (1.0 - c2 * c2).sqrt();
+    let q2 = trig::acos(c2);
+    let (n1, d1) = (-m[(1, 1)], -m[(0, 1)]);
+    let (q1, s1, c1) = first_angle(n1, d1);
+    let c2d = (-md[(2, 1)]).clamp(-1.0, 1.0);
+    let (q2d, s2d) = if same(c2d, c2) {
+        (q2, s2)
+    } else {
+        (trig::acos(c2d), (1.0 - c2d * c2d).sqrt())
+    };
+    let (n1d, d1d) = (-md[(1, 1)], -md[(0, 1)]);
+    let (q1d, s1d, c1d) = if same(n1d, n1) && same(d1d, d1) {
+        (q1, s1, c1)
+    } else {
+        first_angle(n1d, d1d)
+    };
+    let cos3 = c1 * c2 * m[(0, 0)] + s1 * c2 * m[(1, 0)] - s2 * m[(2, 0)];
+    let sin3 = -s1 * m[(0, 0)] + c1 * m[(1, 0)];
+    let cos3d = c1d * c2d * md[(0, 0)] + s1d * c2d * md[(1, 0)] - s2d * md[(2, 0)];
+    let sin3d = -s1d * md[(0, 0)] + c1d * md[(1, 0)];
+    let (q3, q3d) = if opposed(sin3d, sin3) && opposed(cos3d, cos3) {
+        trig::atan2_opposed(sin3, cos3)
+    } else {
+        (trig::atan2(sin3, cos3), trig::atan2(sin3d, cos3d))
+    };
+
+    // The wrist: q6 from the last column's third entry, q5 from its negated first two.
+    let c6 = w[(2, 2)].clamp(-1.0, 1.0);
+    let s6 = (1.0 - c6 * c6).sqrt();
+    let q6 = trig::acos(c6);
+    let c6d = wd[(2, 2)].clamp(-1.0, 1.0);
+    let (q6d, s6d) = if same(c6d, c6) {
+        (q6, s6)
+    } else {
+        (trig::acos(c6d), (1.0 - c6d * c6d).sqrt())
+    };
+    let (n5, d5, n5d, d5d) = (w[(1, 2)], w[(0, 2)], wd[(1, 2)], wd[(0, 2)]);
+    let ((q5, s5, c5), (q5d, s5d, c5d)) = if opposed(n5d, n5) && opposed(d5d, d5) {
+        first_angles_opposed(n5, d5)
+    } else {
+        (first_angle(n5, d5), first_angle(n5d, d5d))
+    };
+    let cos7 = c5 * c6 * w[(0, 0)] + s5 * c6 * w[(1, 0)] - s6 * w[(2, 0)];
+    let sin7 = -s5 * w[(0, 0)] + c5 * w[(1, 0)];
+    let q7 = trig::atan2(sin7, cos7);
+    let cos7d = c5d * c6d * wd[(0, 0)] + s5d * c6d * wd[(1, 0)] - s6d * wd[(2, 0)];
+    let sin7d = -s5d * wd[(0, 0)] + c5d * wd[(1, 0)];
+    let q7d = if same(sin7d, sin7) && same(cos7d, cos7) {
+        q7
+    } else {
+        trig::atan2(sin7d, cos7d)
+    };
+    [
+        [q1, q2, half_open(q3), up.q4, q5, q6, half_open(q7)],
+        [q1d, q2d, half_open(q3d), down.q4, q5d, q6d, half_open(q7d)],
+    ]
+}
+
+/// [`first_angle`] of (n, d) and of (-n, -d), with one arctangent.
+#[inline]
+fn first_angles_opposed(n: f64, d: f64) -> ((f64, f64, f64), (f64, f64, f64)) {
+    let r = (n * n + d * d).sqrt();
+    if r < PAIR_SINGULAR {
+        ((0.0, 0.0, 1.0), (0.0, 0.0, 1.0))
+    } else {
+        let (a, b) = trig::atan2_opposed(n, d);
+        let (s, c) = (n / r, d / r);
+        ((half_open(a), s, c), (half_open(b), -s, -c))
+    }
+}
+
 /// `q + pi` wrapped into (-pi, pi]. A tiny positive `q` minus pi rounds to -pi, which is
 /// the same angle as pi: it comes out as pi.
 #[inline]
@@ -513,6 +602,63 @@ mod tests {
                 assert!(crate::kinematics::wrap_angle(back - psi).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn both_branches_at_once_are_each_branch_solved_alone_bit_for_bit() {
+        // Random arms within the limits, and the special ones: axis-aligned tools (exact zeros
+        // in the rotation), the wrist over the base, a stretched elbow, q2 = 0 and q6 = 0.
+        let robot = SrsRobot::LWA;
+        let mut state = 0x24_0002_u64;
+        let mut uniform = |a: f64, b: f64| {
+            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+            a + (b - a) * ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut poses = vec![pose_5_2()];
+        for x in [-0.2, -0.1, 0.0, 0.05, 0.2] {
+            poses.push(Pose::new(Matrix3::identity(), Vector3::new(x, -0.6, 0.3)));
+            poses.push(Pose::new(Matrix3::identity(), Vector3::new(x, 0.0, 0.8824)));
+        }
+        let down = Matrix3::new(-1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0);
+        poses.push(Pose::new(down, Vector3::new(0.5, 0.1, 0.3)));
+        for q in [
+            [0.4, 0.0, 0.9, 1.2, -0.6, 0.8, 0.3],
+            [0.4, 0.7, 0.9, 1.2, -0.6, 0.0, 0.3],
+            [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [0.2, 0.5, -0.3, 0.0, 0.1, 0.4, 0.0],
+        ] {
+            poses.push(flange_pose(&robot, &q));
+        }
+        for _ in 0..400 {
+            let q: Joints = std::array::from_fn(|_| uniform(-2.5, 2.5));
+            poses.push(flange_pose(&robot, &q));
+        }
+        let mut angles: Vec<(f64, f64)> = Vec::new();
+        for cells in [60, 360] {
+            let width = 2.0 * PI / cells as f64;
+            angles.extend((0..cells).map(|i| (-PI + (i as f64 + 0.5) * width).sin_cos()));
+        }
+        angles.extend([0.0, PI, -PI, 0.5 * PI].map(trig::sin_cos));
+        let mut solved = 0;
+        for pose in &poses {
+            let Ok(ik) = ArmAngleIk::new(&robot, pose) else {
+                continue;
+            };
+            let mut mine = angles.clone();
+            mine.extend((0..40).map(|_| trig::sin_cos(uniform(-PI, PI))));
+            for (s, c) in mine {
+                let both = base_solutions(&ik.branches, s, c);
+                for (b, got) in both.iter().enumerate() {
+                    let alone = base_solution(&ik.branches[b], s, c);
+                    assert_eq!(got.map(f64::to_bits), alone.map(f64::to_bits), "{pose:?}");
+                }
+                solved += 1;
+            }
+        }
+        assert!(solved > 150_000, "{solved}");
     }
 
     #[test]
