@@ -224,6 +224,13 @@ impl ArmAngleIk {
     /// The joint vector of `configuration` at arm angle `psi`.
     pub fn solve(&self, psi: f64, configuration: Configuration) -> Joints {
         let (s, c) = trig::sin_cos(psi);
+        self.solve_sc(s, c, configuration)
+    }
+
+    /// [`Self::solve`] from sin psi and cos psi (for callers that sweep a fixed grid of arm
+    /// angles: `solve(psi)` is this of the sine and cosine it takes from libm's `sincos`).
+    #[inline]
+    pub fn solve_sc(&self, s: f64, c: f64, configuration: Configuration) -> Joints {
         let base = base_solution(self.branch(configuration.elbow), s, c);
         with_signs(&base, configuration.shoulder, configuration.wrist)
     }

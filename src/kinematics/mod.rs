@@ -18,7 +18,7 @@ mod readable;
 mod reference;
 mod robot;
 mod symmetry;
-mod trig;
+pub(crate) mod trig;
 mod workspace;
 
 pub(crate) use angle::lift;

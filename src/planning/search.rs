@@ -15,7 +15,7 @@ use std::sync::LazyLock;
 
 use super::band::Admissible;
 use super::trajectory::singularity_measure;
-use crate::kinematics::{ArmAngleIk, J2, J6, Joints, wrap_to_circle};
+use crate::kinematics::{ArmAngleIk, J2, J6, Joints, trig, wrap_to_circle};
 
 /// Knots along the path, evenly spaced in s whatever the number of waypoints; KNOTS - 1 is a
 /// multiple of COARSE_STEP, so the coarse knots end at the goal.
@@ -47,6 +47,10 @@ const SMOOTHING_PASSES: usize = 30;
 pub struct Resolution {
     cells: usize,
     sin_cos: Vec<(f64, f64)>,
+    /// The cells' sines and cosines as the solver takes them ([`ArmAngleIk::solve`]'s own
+    /// sin_cos, not std's): one configuration's joints at a cell are then `solve`'s at its
+    /// angle, bit for bit, without a sin_cos per knot and cell.
+    solver_sin_cos: Vec<(f64, f64)>,
 }
 
 impl Resolution {
@@ -54,8 +58,10 @@ impl Resolution {
         let mut r = Resolution {
             cells,
             sin_cos: Vec::new(),
+            solver_sin_cos: Vec::new(),
         };
         r.sin_cos = (0..cells).map(|i| r.angle(i).sin_cos()).collect();
+        r.solver_sin_cos = (0..cells).map(|i| trig::sin_cos(r.angle(i))).collect();
         r
     }
 
@@ -195,7 +201,8 @@ impl KnotEval {
         for o in 0..e.len {
             let i = e.cell(o);
             let psi = res.angle(i);
-            let q = ik.solve(psi, configuration);
+            let (s, c) = res.solver_sin_cos[i];
+            let q = ik.solve_sc(s, c, configuration);
             let (s, c) = res.sin_cos[i];
             let clear = at.margin_sc(s, c, psi);
             let m = admissible.limits.min_margin(&q).min(clear);
@@ -450,9 +457,10 @@ pub fn search(knots: &Knots<'_>, cfg: usize, ends: Ends) -> Result<Found, Search
         })
         .collect();
     let scale = 1.0 / (JOINT_SCALE * JOINT_SCALE);
-    // pred[k][a]: the offset at knot k - 1 of the cheapest way into offset a at knot k.
-    let mut pred: Vec<Vec<u16>> = vec![Vec::new(); k_count];
     let widest = evals.iter().map(|e| e.len).max().expect("knots");
+    // pred[k * widest + a]: the offset at knot k - 1 of the cheapest way into offset a at knot
+    // k (u16::MAX where none), one allocation for all knots.
+    let mut pred = vec![u16::MAX; k_count * widest];
     let mut next = vec![f64::INFINITY; widest];
     let mut both = vec![false; widest + 2 * window];
     // Per offset here: the ways in allowed (d in lo..=hi: the walk out from it while the cells
@@ -554,20 +562,18 @@ pub fn search(knots: &Knots<'_>, cfg: usize, ends: Ends) -> Result<Found, Search
             }
         }
         let here_cost = here.of(&here.cost, slot);
-        let mut way = vec![u16::MAX; len];
         for a in 0..len {
             next[a] = if arg[a] != u16::MAX {
-                way[a] = arg[a];
                 best[a] + here_cost[a]
             } else {
                 f64::INFINITY
             };
         }
-        pred[k] = way;
+        pred[k * widest..k * widest + len].copy_from_slice(&arg[..len]);
         if next[..len].iter().all(|c| !c.is_finite()) {
             let mut o = argmin(k - 1, &cost);
             for back in (1..k).rev() {
-                o = pred[back][o] as usize;
+                o = pred[back * widest + o] as usize;
             }
             return Err(SearchFailure {
                 knot: k,
@@ -588,7 +594,7 @@ pub fn search(knots: &Knots<'_>, cfg: usize, ends: Ends) -> Result<Found, Search
                 // The goal's arm angle is not reached: report where the cheapest path began.
                 let mut o = argmin(last, &cost);
                 for back in (1..k_count).rev() {
-                    o = pred[back][o] as usize;
+                    o = pred[back * widest + o] as usize;
                 }
                 return Err(SearchFailure {
                     knot: last,
@@ -603,7 +609,7 @@ pub fn search(knots: &Knots<'_>, cfg: usize, ends: Ends) -> Result<Found, Search
     // The path's offsets, then its cells.
     let mut path = vec![end; k_count];
     for k in (1..k_count).rev() {
-        path[k - 1] = pred[k][path[k]] as usize;
+        path[k - 1] = pred[k * widest + path[k]] as usize;
     }
     let path: Vec<usize> = path
         .iter()
