@@ -20,8 +20,8 @@ pub fn acos(x: f64) -> f64 {
     libm::acos(x)
 }
 
-/// libm's atan2's pi (the low half of its two-part pi).
-const PI_LO: f64 = 1.224_646_799_147_353_177_2e-16;
+/// The low part of libm's atan2's two-part pi (1.2246467991473532e-16, its own bits).
+const PI_LO: f64 = f64::from_bits(0x3ca1_a626_3314_5c07);
 
 /// (atan2(y, x), atan2(-y, -x)), bit for bit what [`atan2`] gives for each, at the cost of one
 /// arctangent where the two share it: libm's atan2 takes atan(|y/x|) for both (the quotient of
