@@ -398,7 +398,7 @@ fn base_solution(b: &Branch, s: f64, c: f64) -> Joints {
 /// evaluated, and each shared value is taken only where its arguments, computed from them, are
 /// the same numbers (or exactly the negated ones): otherwise (a zero of either sign from a
 /// cancellation) the joint is solved on its own, so the answer never differs from solving the
-/// branch alone.
+/// branch alone (a NaN, from NaN input, is a NaN either way, its payload aside).
 #[inline]
 fn base_solutions(branches: &[Branch; 2], s: f64, c: f64) -> [Joints; 2] {
     let [up, down] = branches;
@@ -475,8 +475,8 @@ fn first_angles_opposed(n: f64, d: f64) -> ((f64, f64, f64), (f64, f64, f64)) {
         ((0.0, 0.0, 1.0), (0.0, 0.0, 1.0))
     } else {
         let (a, b) = trig::atan2_opposed(n, d);
-        let (s, c) = (n / r, d / r);
-        ((half_open(a), s, c), (half_open(b), -s, -c))
+        // (-n) / r as first_angle(-n, -d) divides, not -(n / r) (the same number).
+        ((half_open(a), n / r, d / r), (half_open(b), -n / r, -d / r))
     }
 }
 
