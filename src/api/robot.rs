@@ -225,6 +225,18 @@ impl RobotDto {
                     format!("must be 1 to {MAX_NAME} characters long"),
                 ));
             }
+            // A JointTrajectory names each joint once: a controller matches them by name.
+            for j in 1..7 {
+                if let Some(i) = names[..j].iter().position(|n| *n == names[j]) {
+                    return Err(ApiError::invalid(
+                        format!("{at}/joint_names/{j}"),
+                        format!(
+                            "{:?} is joint_names/{i}'s name too: each joint needs its own",
+                            names[j]
+                        ),
+                    ));
+                }
+            }
         }
         let frame = |pose: &Option<PoseIn>, name: &str| -> Result<Pose, ApiError> {
             let Some(p) = pose else {

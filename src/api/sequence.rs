@@ -53,8 +53,9 @@ pub enum SegmentDto {
         /// TCP leaves this line where it enters the sphere of this radius about the goal and
         /// joins the next segment where that leaves it, without stopping (at most half of
         /// either segment, and not overlapping the previous blend's sphere: `blend_overlap`).
-        /// Ignored before a PTP and on the last segment, which stop at their goals.
-        #[schema(exclusive_minimum = 0.0)]
+        /// Ignored before a PTP and on the last segment, which stop at their goals. 0 (the Pilz
+        /// planner's way to say it), like no radius, stops at the goal.
+        #[schema(minimum = 0.0)]
         blend_radius: Option<f64>,
     },
     /// A circular arc of the TCP to the goal, through `interim` (the circle through the start,
@@ -72,13 +73,19 @@ pub enum SegmentDto {
         /// The circle's center [x, y, z] (m, world; each within +-1e6).
         #[schema(schema_with = center_schema)]
         center: Option<[f64; 3]>,
-        /// The radius (m) of the blend into the next segment, as a LIN's.
-        #[schema(exclusive_minimum = 0.0)]
+        /// The radius (m) of the blend into the next segment, as a LIN's (0: none).
+        #[schema(minimum = 0.0)]
         blend_radius: Option<f64>,
     },
 }
 
 /// A CIRC's interim point: [x, y, z], each coordinate within +-MAX_COORDINATE.
+/// A segment's blend radius as the planner takes it: 0, as the Pilz planner says "stop", is
+/// none.
+fn blend(radius: Option<f64>) -> Option<f64> {
+    radius.filter(|&r| r != 0.0)
+}
+
 fn interim_schema() -> utoipa::openapi::Array {
     numbers_schema(
         3,
@@ -202,7 +209,7 @@ impl SequenceRequestDto {
                 },
                 SegmentDto::Lin { goal, blend_radius } => Segment::Lin {
                     goal: target(goal, &format!("{at}/goal"))?,
-                    blend_radius: *blend_radius,
+                    blend_radius: blend(*blend_radius),
                 },
                 SegmentDto::Circ {
                     goal,
@@ -231,7 +238,7 @@ impl SequenceRequestDto {
                     Segment::Circ {
                         goal: pose.pose,
                         through,
-                        blend_radius: *blend_radius,
+                        blend_radius: blend(*blend_radius),
                     }
                 }
             });

@@ -127,6 +127,19 @@ pub enum ConstraintError {
         /// The value.
         value: f64,
     },
+    /// A length or coordinate beyond MAX_EXTENT.
+    #[error("constraint {index}: {member} must be within [-{max:e}, {max:e}] m, got {value:?}")]
+    TooFar {
+        /// The constraint.
+        index: usize,
+        /// The member (`center/1`, `offset`, `radius`, `clearance`).
+        member: String,
+        /// The value (a half-space's `offset`: the plane's distance from the origin, the
+        /// offset over the normal's length).
+        value: f64,
+        /// MAX_EXTENT.
+        max: f64,
+    },
     /// A half-space's normal is zero.
     #[error("constraint {index}: the normal must not be zero, got {normal:?}")]
     ZeroNormal {
@@ -168,7 +181,8 @@ impl ConstraintError {
     pub fn path(&self) -> String {
         match self {
             ConstraintError::TooMany { .. } => String::new(),
-            ConstraintError::NotFinite { index, member, .. } => format!("{index}/{member}"),
+            ConstraintError::NotFinite { index, member, .. }
+            | ConstraintError::TooFar { index, member, .. } => format!("{index}/{member}"),
             ConstraintError::ZeroNormal { index, .. } => format!("{index}/normal"),
             ConstraintError::Negative { index, member, .. }
             | ConstraintError::ArmAngleOutOfRange { index, member, .. } => {
@@ -185,6 +199,10 @@ pub struct ElbowConstraints {
     items: Vec<ElbowConstraint>,
 }
 
+/// The largest length or coordinate (m) a constraint may have, as a request's poses: farther
+/// than any arm reaches by orders of magnitude, and near enough that its squares are finite.
+pub const MAX_EXTENT: f64 = 1e6;
+
 fn finite(index: usize, member: &str, value: f64) -> Result<(), ConstraintError> {
     if value.is_finite() {
         Ok(())
@@ -197,6 +215,20 @@ fn finite(index: usize, member: &str, value: f64) -> Result<(), ConstraintError>
     }
 }
 
+/// A length or coordinate: finite and within MAX_EXTENT.
+fn extent(index: usize, member: &str, value: f64) -> Result<(), ConstraintError> {
+    finite(index, member, value)?;
+    if value.abs() > MAX_EXTENT {
+        return Err(ConstraintError::TooFar {
+            index,
+            member: member.to_string(),
+            value,
+            max: MAX_EXTENT,
+        });
+    }
+    Ok(())
+}
+
 fn finite3(index: usize, member: &str, v: &Vector3<f64>) -> Result<(), ConstraintError> {
     for k in 0..3 {
         finite(index, &format!("{member}/{k}"), v[k])?;
@@ -205,7 +237,7 @@ fn finite3(index: usize, member: &str, v: &Vector3<f64>) -> Result<(), Constrain
 }
 
 fn non_negative(index: usize, member: &'static str, value: f64) -> Result<(), ConstraintError> {
-    finite(index, member, value)?;
+    extent(index, member, value)?;
     if value < 0.0 {
         return Err(ConstraintError::Negative {
             index,
@@ -241,7 +273,9 @@ impl ElbowConstraints {
                     parts,
                     clearance,
                 } => {
-                    finite3(i, "center", &center)?;
+                    for k in 0..3 {
+                        extent(i, &format!("center/{k}"), center[k])?;
+                    }
                     non_negative(i, "radius", radius)?;
                     non_negative(i, "clearance", clearance)?;
                     if parts.is_empty() {
@@ -258,19 +292,32 @@ impl ElbowConstraints {
                     finite3(i, "normal", &normal)?;
                     finite(i, "offset", offset)?;
                     non_negative(i, "clearance", clearance)?;
-                    let length = normal.norm();
-                    if length == 0.0 || !length.is_finite() {
+                    // Only its direction counts: scaled by its largest component first, its
+                    // length neither overflows (1e308) nor underflows (1e-308).
+                    let scale = normal.amax();
+                    if scale == 0.0 {
                         return Err(ConstraintError::ZeroNormal {
                             index: i,
                             normal: [normal.x, normal.y, normal.z],
+                        });
+                    }
+                    let length = (normal / scale).norm();
+                    // The plane's distance from the origin: within reach of the numbers too.
+                    let distance = offset / scale / length;
+                    if distance.abs() > MAX_EXTENT {
+                        return Err(ConstraintError::TooFar {
+                            index: i,
+                            member: "offset".into(),
+                            value: distance,
+                            max: MAX_EXTENT,
                         });
                     }
                     if parts.is_empty() {
                         return Err(ConstraintError::NoParts { index: i });
                     }
                     ElbowConstraint::HalfSpace {
-                        normal: normal / length,
-                        offset: offset / length,
+                        normal: normal / scale / length,
+                        offset: distance,
                         parts,
                         clearance,
                     }
@@ -690,6 +737,62 @@ mod tests {
             );
             assert!((segment_distance(&p, &f, &e) - brute).abs() < 1e-5);
         }
+    }
+
+    #[test]
+    fn lengths_past_a_million_metres_are_refused_and_a_huge_normal_is_a_direction() {
+        let sphere = |center: Vector3<f64>, radius: f64| ElbowConstraint::Sphere {
+            center,
+            radius,
+            parts: Parts::ELBOW,
+            clearance: 0.0,
+        };
+        let path = |c: ElbowConstraint| ElbowConstraints::new(vec![c]).unwrap_err().path();
+        assert_eq!(
+            path(sphere(Vector3::new(0.0, 1e308, 0.0), 0.1)),
+            "0/center/1"
+        );
+        assert_eq!(path(sphere(Vector3::zeros(), 2e6)), "0/radius");
+        assert!(ElbowConstraints::new(vec![sphere(Vector3::new(1e6, 0.0, 0.0), 1e6)]).is_ok());
+        // Offsets of 0.5 m along each unit normal.
+        for (normal, offset, want) in [
+            (
+                Vector3::new(1e308, 1e308, 0.0),
+                0.5 * 2f64.sqrt() * 1e308,
+                Vector3::new(1.0, 1.0, 0.0),
+            ),
+            (
+                Vector3::new(0.0, 3e-300, 4e-300),
+                2.5e-300,
+                Vector3::new(0.0, 3.0, 4.0),
+            ),
+        ] {
+            let c = ElbowConstraints::new(vec![ElbowConstraint::HalfSpace {
+                normal,
+                offset,
+                parts: Parts::ELBOW,
+                clearance: 0.0,
+            }])
+            .unwrap();
+            let ElbowConstraint::HalfSpace {
+                normal: unit,
+                offset,
+                ..
+            } = c.items[0]
+            else {
+                panic!()
+            };
+            assert!((unit - want.normalize()).norm() < 1e-6, "{unit:?}");
+            assert!((offset - 0.5).abs() < 1e-9, "{offset}");
+        }
+        // A plane 0.5 m along a normal of length 5e-320 is 1e319 m away.
+        let far = ElbowConstraint::HalfSpace {
+            normal: Vector3::new(0.0, 3e-320, 4e-320),
+            offset: 0.5,
+            parts: Parts::ELBOW,
+            clearance: 0.0,
+        };
+        assert_eq!(path(far), "0/offset");
     }
 
     #[test]

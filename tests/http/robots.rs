@@ -341,7 +341,7 @@ async fn the_iiwa_models_are_listed_with_their_speeds_and_plans_keep_to_them() {
 }
 
 #[tokio::test]
-async fn bad_directions_offsets_and_inexact_frames_are_refused_with_pointers() {
+async fn bad_directions_offsets_names_and_inexact_frames_are_refused_with_pointers() {
     let base = common::start_server().await;
     let q = [0.0; 7];
     for (robot, pointer) in [
@@ -360,6 +360,10 @@ async fn bad_directions_offsets_and_inexact_frames_are_refused_with_pointers() {
         (
             json!({"tool": {"position": [0, 0, 0.1], "rotation": [[1, 0, 0], [0, 1, 1e-6], [0, 0, 1]]}}),
             "/robot/tool",
+        ),
+        (
+            json!({"joint_names": ["a1", "a2", "a3", "a4", "a5", "a2", "a7"]}),
+            "/robot/joint_names/5",
         ),
     ] {
         let (status, p) = post(&base, "/v1/fk", &json!({"joints": q, "robot": robot})).await;

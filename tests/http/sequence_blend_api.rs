@@ -139,6 +139,21 @@ async fn a_circ_needs_one_of_interim_and_center_and_radii_are_lengths() {
     let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
     assert_eq!(status, 422, "{problem}");
     assert_eq!(pointer(&problem), "/segments/2/blend_radius", "{problem}");
+    // 0, the Pilz planner's "stop here", is no blend: the plan of no radius.
+    let mut stops = pick_and_place();
+    for s in stops["segments"].as_array_mut().unwrap() {
+        s.as_object_mut().unwrap().remove("blend_radius");
+    }
+    let (status, none) = post(&base, "/v1/trajectories/sequence", &stops).await;
+    assert_eq!(status, 200, "{none}");
+    for s in stops["segments"].as_array_mut().unwrap() {
+        if s["type"] != "ptp" {
+            s["blend_radius"] = json!(0);
+        }
+    }
+    let (status, zero) = post(&base, "/v1/trajectories/sequence", &stops).await;
+    assert_eq!(status, 200, "{zero}");
+    assert_eq!(zero, none);
     // A CIRC's goal is a pose.
     let mut body = pick_and_place();
     body["segments"][3]["goal"] = json!({"joints": HOME});
