@@ -11,9 +11,11 @@
 //! - [`planning`]: straight-line trajectories inside the feasible arm-angle band, time laws
 //!   and joint speed limits. Uses `kinematics`; no web types.
 //! - [`config`]: command-line and environment settings of the binary.
+//! - [`logging`]: the binary's log lines, text or JSON, the request lines written by hand.
 #![warn(missing_docs)]
 
 pub mod api;
 pub mod config;
 pub mod kinematics;
+pub mod logging;
 pub mod planning;

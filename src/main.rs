@@ -1,11 +1,11 @@
 //! The `swivel` binary: parse the settings, then serve the API or print its OpenAPI document.
 
 use std::future::IntoFuture;
-use std::io::{IsTerminal, Write};
+use std::io::Write;
 
 use clap::Parser;
 use swivel::api::{self, AppState};
-use swivel::config::{Cli, Command, LogFormat, ServeArgs};
+use swivel::config::{Cli, Command, ServeArgs};
 use tokio::net::TcpListener;
 
 /// mimalloc returns freed memory to the system after a short delay (see Cargo.toml).
@@ -23,24 +23,7 @@ async fn main() -> std::io::Result<()> {
         Some(Command::Serve(args)) => *args,
         None => ServeArgs::from_env(),
     };
-    let filter =
-        tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| "info".into());
-    // Colour only on a terminal: a file or a pipe gets plain text.
-    let logs = tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_ansi(std::io::stderr().is_terminal())
-        .with_writer(std::io::stderr);
-    // Each line carries its own fields: the request line has its request id, so no span is
-    // repeated on every line.
-    match args.log_format {
-        LogFormat::Text => logs.init(),
-        LogFormat::Json => logs
-            .json()
-            .flatten_event(true)
-            .with_current_span(false)
-            .with_span_list(false)
-            .init(),
-    }
+    swivel::logging::init(args.log_format);
     let listener = TcpListener::bind(args.addr).await?;
     let mut out = std::io::stdout();
     writeln!(out, "listening on http://{}", listener.local_addr()?)?;
