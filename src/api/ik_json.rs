@@ -92,12 +92,18 @@ impl<T: WriteJson> IntoResponse for Written<T> {
 
 impl WriteJson for IkResponse {
     fn write_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
+        self.write_with(out, &mut Numbers::new())
+    }
+}
+
+impl IkResponse {
+    fn write_with(&self, out: &mut Vec<u8>, numbers: &mut Numbers) -> serde_json::Result<()> {
         out.extend_from_slice(b"{\"solutions\":[");
         for (i, s) in self.solutions.iter().enumerate() {
             if i > 0 {
                 out.push(b',');
             }
-            solution(out, s)?;
+            solution(out, numbers, s)?;
         }
         out.push(b']');
         if let Some(reason) = &self.reason {
@@ -116,11 +122,12 @@ impl WriteJson for IkResponse {
 impl WriteJson for IkBatchResponse {
     fn write_json(&self, out: &mut Vec<u8>) -> serde_json::Result<()> {
         out.extend_from_slice(b"{\"results\":[");
+        let numbers = &mut Numbers::new();
         for (i, r) in self.results.iter().enumerate() {
             if i > 0 {
                 out.push(b',');
             }
-            r.write_json(out)?;
+            r.write_with(out, numbers)?;
         }
         out.extend_from_slice(b"]}");
         Ok(())
@@ -128,17 +135,17 @@ impl WriteJson for IkBatchResponse {
 }
 
 /// The members in the order `IkSolution` declares them, as its derive writes them.
-fn solution(out: &mut Vec<u8>, s: &IkSolution) -> serde_json::Result<()> {
+fn solution(out: &mut Vec<u8>, numbers: &mut Numbers, s: &IkSolution) -> serde_json::Result<()> {
     out.extend_from_slice(b"{\"configuration\":");
     configuration(out, &s.configuration)?;
     out.extend_from_slice(b",\"arm_angle\":");
-    number(out, s.arm_angle)?;
+    numbers.write(out, s.arm_angle)?;
     out.extend_from_slice(b",\"joints\":[");
     for (i, &q) in s.joints.iter().enumerate() {
         if i > 0 {
             out.push(b',');
         }
-        number(out, q)?;
+        numbers.write(out, q)?;
     }
     out.extend_from_slice(if s.within_limits {
         b"],\"within_limits\":true,\"limit_violations\":["
@@ -149,16 +156,16 @@ fn solution(out: &mut Vec<u8>, s: &IkSolution) -> serde_json::Result<()> {
         if i > 0 {
             out.push(b',');
         }
-        violation(out, v)?;
+        violation(out, numbers, v)?;
     }
     out.extend_from_slice(b"],\"residual\":{\"position\":");
-    number(out, s.residual.position)?;
+    numbers.write(out, s.residual.position)?;
     out.extend_from_slice(b",\"orientation\":");
-    number(out, s.residual.orientation)?;
+    numbers.write(out, s.residual.orientation)?;
     out.push(b'}');
     if let Some(d) = s.distance {
         out.extend_from_slice(b",\"distance\":");
-        number(out, d)?;
+        numbers.write(out, d)?;
     }
     out.push(b'}');
     Ok(())
@@ -181,29 +188,76 @@ fn configuration(out: &mut Vec<u8>, c: &ConfigurationDto) -> serde_json::Result<
     Ok(())
 }
 
-fn violation(out: &mut Vec<u8>, v: &LimitViolationDto) -> serde_json::Result<()> {
+fn violation(
+    out: &mut Vec<u8>,
+    numbers: &mut Numbers,
+    v: &LimitViolationDto,
+) -> serde_json::Result<()> {
     out.extend_from_slice(b"{\"joint\":");
     CompactFormatter
         .write_u64(out, v.joint as u64)
         .map_err(serde_json::Error::io)?;
     out.extend_from_slice(b",\"value\":");
-    number(out, v.value)?;
+    numbers.write(out, v.value)?;
     out.extend_from_slice(b",\"lower\":");
-    number(out, v.lower)?;
+    numbers.write(out, v.lower)?;
     out.extend_from_slice(b",\"upper\":");
-    number(out, v.upper)?;
+    numbers.write(out, v.upper)?;
     out.push(b'}');
     Ok(())
 }
 
-/// A float as serde_json writes one: its shortest round-trip form, `null` if not finite.
-fn number(out: &mut Vec<u8>, v: f64) -> serde_json::Result<()> {
-    if v.is_finite() {
+/// How many magnitudes an answer's writer keeps: enough that the distinct numbers of eight
+/// solutions (a dozen joint values, sixteen residuals) seldom take each other's slot.
+const SLOTS: usize = 64;
+/// The longest float serde_json writes (`-1.7976931348623157e308` is 23 bytes).
+const FLOAT_BYTES: usize = 24;
+/// A slot's bits when it holds nothing: a NaN, which is never formatted (it is `null`).
+const EMPTY: u64 = u64::MAX;
+
+/// The floats of one answer as serde_json writes them (shortest round-trip form, `null` if not
+/// finite), each magnitude formatted once: an answer repeats its numbers (its solutions' arm
+/// angle, and the joints the configurations of an SRS arm share up to their sign), and
+/// formatting a float was most of the cost of writing one. A float is its sign and its
+/// magnitude's digits, so the digits are kept by magnitude.
+struct Numbers {
+    bits: [u64; SLOTS],
+    len: [u8; SLOTS],
+    text: [[u8; FLOAT_BYTES]; SLOTS],
+}
+
+impl Numbers {
+    fn new() -> Self {
+        Numbers {
+            bits: [EMPTY; SLOTS],
+            len: [0; SLOTS],
+            text: [[0; FLOAT_BYTES]; SLOTS],
+        }
+    }
+
+    fn write(&mut self, out: &mut Vec<u8>, v: f64) -> serde_json::Result<()> {
+        if !v.is_finite() {
+            out.extend_from_slice(b"null");
+            return Ok(());
+        }
+        if v.is_sign_negative() {
+            out.push(b'-');
+        }
+        let bits = v.abs().to_bits();
+        // Fibonacci hashing: the top bits of the product pick the slot.
+        let i = (bits.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 58) as usize;
+        if self.bits[i] == bits {
+            out.extend_from_slice(&self.text[i][..usize::from(self.len[i])]);
+            return Ok(());
+        }
+        let start = out.len();
         CompactFormatter
-            .write_f64(out, v)
-            .map_err(serde_json::Error::io)
-    } else {
-        out.extend_from_slice(b"null");
+            .write_f64(out, v.abs())
+            .map_err(serde_json::Error::io)?;
+        let digits = &out[start..];
+        self.text[i][..digits.len()].copy_from_slice(digits);
+        self.len[i] = digits.len() as u8;
+        self.bits[i] = bits;
         Ok(())
     }
 }
@@ -224,6 +278,20 @@ mod tests {
             1 => [f64::INFINITY, f64::NEG_INFINITY, f64::NAN, 0.0, -0.0][rng.random_range(0..5)],
             2 => rng.random_range(-1e6..1e6_f64).round(),
             3 => f64::from_bits(rng.random_range(0..1u64 << 52)),
+            // The same magnitudes again and again, of either sign, as an SRS arm's solutions
+            // share their joints.
+            4 | 5 => {
+                let pool = [
+                    0.0,
+                    0.1,
+                    1.5807959934815619,
+                    std::f64::consts::PI,
+                    5.6e-19,
+                    1e300,
+                ];
+                let sign = if rng.random_bool(0.5) { -1.0 } else { 1.0 };
+                sign * pool[rng.random_range(0..pool.len())]
+            }
             _ => rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
         }
     }
