@@ -1,10 +1,10 @@
 # Sourced by .ci/schemathesis.sh and bench/load.sh (from the repository root):
-# start_release_server starts target/release/swivel on a free loopback port, sets
-# SWIVEL_URL to its base URL, and stops it when the calling script exits.
+# start_release_server starts target/release/swivel (or $SWIVEL_BIN) on a free loopback port,
+# sets SWIVEL_URL to its base URL, and stops it when the calling script exits.
 start_release_server() {
     local log
     log=$(mktemp)
-    target/release/swivel serve --addr 127.0.0.1:0 >"$log" 2>/dev/null &
+    "${SWIVEL_BIN:-target/release/swivel}" serve --addr 127.0.0.1:0 >"$log" 2>/dev/null &
     SWIVEL_PID=$!
     # shellcheck disable=SC2064 # expand $log now
     trap "kill \"\$SWIVEL_PID\" 2>/dev/null || true; rm -f '$log'" EXIT

@@ -7,6 +7,8 @@
 #
 #   bash bench/load.sh                 # defaults below
 #   SECONDS_PER_RUN=5 CONCURRENCY=8 bash bench/load.sh
+#   RATIO_ONLY=1 SWIVEL_BIN=/tmp/swivel bash bench/load.sh   # only the ik/healthz ratio, of
+#                                      # that binary (no build; e.g. another commit's)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -14,6 +16,7 @@ SECONDS_PER_RUN=${SECONDS_PER_RUN:-10}
 CONCURRENCY=${CONCURRENCY:-16}
 WS_SESSIONS=${WS_SESSIONS:-8}
 WS_SLOW=${WS_SLOW:-2}
+RATIO_ONLY=${RATIO_ONLY:-}
 
 OHA=${OHA:-$(command -v oha || true)}
 if [ -z "$OHA" ]; then
@@ -21,7 +24,9 @@ if [ -z "$OHA" ]; then
     exit 1
 fi
 
-cargo build --release --quiet --bin swivel --example ws_load
+if [ -z "${SWIVEL_BIN:-}" ]; then
+    cargo build --release --quiet --bin swivel --example ws_load
+fi
 . .ci/release-server.sh
 RUST_LOG=${RUST_LOG:-info} start_release_server
 base=$SWIVEL_URL
@@ -59,10 +64,10 @@ run() {
     "$OHA" "${args[@]}" "$base$path" | summarise
 }
 
-printf '%-24s %-10s %10s %9s %9s %9s %7s\n' endpoint load req/s p50_ms p99_ms p99.9_ms errors
 declare -A max
 failed=0
-for spec in "healthz|/healthz|" "fk|/v1/fk|$FK" "ik|/v1/ik|$IK" \
+[ -n "$RATIO_ONLY" ] || printf '%-24s %-10s %10s %9s %9s %9s %7s\n' endpoint load req/s p50_ms p99_ms p99.9_ms errors
+[ -n "$RATIO_ONLY" ] || for spec in "healthz|/healthz|" "fk|/v1/fk|$FK" "ik|/v1/ik|$IK" \
             "feasible|/v1/arm-angle/feasible|$FEASIBLE" "line_100|/v1/trajectories/line|$LINE"; do
     IFS='|' read -r name path body <<<"$spec"
     read -r rps p50 p99 p999 errors < <(run "$name" "$path" "$body")
@@ -84,10 +89,12 @@ done
 # the median of three of each.
 h=(); k=()
 for _ in 1 2 3; do
-    read -r rps _ < <(run healthz /healthz "")
+    read -r rps _ _ _ errors < <(run healthz /healthz "")
     h+=("$rps")
-    read -r rps _ < <(run ik /v1/ik "$IK")
+    [ "$errors" = 0 ] || { echo "  healthz: $errors errors"; failed=1; }
+    read -r rps _ _ _ errors < <(run ik /v1/ik "$IK")
     k+=("$rps")
+    [ "$errors" = 0 ] || { echo "  ik: $errors errors"; failed=1; }
 done
 ratio=$(python3 -c "
 import statistics as s
@@ -96,6 +103,7 @@ print('%.2f' % (k / h))")
 echo "ik / healthz throughput at c=$CONCURRENCY, interleaved: healthz ${h[*]}, ik ${k[*]} req/s: $ratio (target >= 0.80, issue 24)"
 python3 -c "import sys; sys.exit(0 if $ratio >= 0.80 else 1)" || failed=1
 
+[ -n "$RATIO_ONLY" ] && exit $failed
 target/release/examples/ws_load "${base/http/ws}" "$WS_SESSIONS" "$SECONDS_PER_RUN" "$WS_SLOW" 1000 \
     || failed=1
 curl -fsS "$base/metrics" | grep -E '^swivel_(http_requests_shed|http_requests_timed_out|websocket_waypoints_streamed|websocket_sessions)_total' || true
