@@ -18,6 +18,14 @@ use super::trig;
 pub const SINGULARITY_THRESHOLD: f64 = 1e-6;
 /// Below this |sin q4| the elbow lies on the shoulder-wrist line and the arm angle is undefined.
 pub const STRETCHED_THRESHOLD: f64 = 1e-9;
+/// Below this |sin q4| the arm angle of a joint vector is measured by its arm plane (the
+/// joint-4 axis, from q1..q3 alone) and not by its elbow point: the elbow's offset from the
+/// shoulder-wrist line is then under a sixth of a millimetre, and the reference elbow's, which
+/// the pose gives through the triangle's angle (set by how much shorter than the stretched arm
+/// the shoulder-wrist distance is, a deficit of order q4^2), is lost in rounding below
+/// q4 ~ 1e-8, so that the angle between the two elbows' offsets is noise (2.99 rad off at
+/// q4 = 1e-9). The plane is exact there; above this the two agree to rounding.
+pub const NEAR_STRETCHED: f64 = 1e-3;
 
 /// The twist of each joint's frame: alpha_i of table 3.1 as -1 (-pi/2), +1 (+pi/2) or 0.
 const ALPHA_SIGN: [i8; 7] = [-1, 1, -1, 1, -1, 1, 0];
@@ -78,6 +86,11 @@ impl Frames {
             wrist: self.origins[6],
             flange: self.origins[7],
         }
+    }
+
+    /// The joint-4 axis z3, the normal of the arm plane (it depends on q1..q3 alone).
+    pub fn joint4_axis(&self) -> Vector3<f64> {
+        self.rotations[3].column(2).into_owned()
     }
 
     /// The flange pose.
@@ -200,7 +213,7 @@ pub fn forward(robot: &SrsRobot, q: &Joints) -> Result<ForwardSolution, Kinemati
     Ok(ForwardSolution {
         pose,
         points,
-        arm_angle: arm_angle_of_points(robot, &pose, &points, q),
+        arm_angle: arm_angle_of_frames(robot, &frames, q),
         configuration: Configuration::of(q),
         limit_violations: robot.limits().violations(q),
         jacobian,
@@ -228,7 +241,7 @@ pub fn arm_state(robot: &SrsRobot, q: &Joints) -> ArmState {
     ArmState {
         pose,
         points,
-        arm_angle: arm_angle_of_points(robot, &pose, &points, q),
+        arm_angle: arm_angle_of_frames(robot, &frames, q),
     }
 }
 
@@ -236,7 +249,7 @@ pub fn arm_state(robot: &SrsRobot, q: &Joints) -> ArmState {
 /// the arm is stretched.
 pub fn arm_angle(robot: &SrsRobot, q: &Joints) -> Option<f64> {
     let frames = Frames::new(robot, q);
-    arm_angle_of_points(robot, &frames.pose(), &frames.points(), q)
+    arm_angle_of_frames(robot, &frames, q)
 }
 
 /// The arm angle of the arm plane of `q` (the plane of shoulder, elbow and wrist, named by the
@@ -246,26 +259,32 @@ pub fn arm_angle(robot: &SrsRobot, q: &Joints) -> Option<f64> {
 pub fn arm_plane_angle(robot: &SrsRobot, q: &Joints) -> Option<f64> {
     let frames = Frames::new(robot, q);
     let reference = Reference::new(robot, &frames.pose()).ok()?;
-    let psi = reference.arm_angle_of_plane(&frames.rotations[3].column(2).into_owned());
+    Some(plane_angle(&reference, &frames.joint4_axis(), q))
+}
+
+/// The arm angle of `q` (with its `frames`): by the elbow point, or by the arm plane where the
+/// arm is nearly stretched (NEAR_STRETCHED); None where it is stretched.
+fn arm_angle_of_frames(robot: &SrsRobot, frames: &Frames, q: &Joints) -> Option<f64> {
+    let bend = q[J4].sin().abs();
+    if bend < STRETCHED_THRESHOLD {
+        return None;
+    }
+    let reference = Reference::new(robot, &frames.pose()).ok()?;
+    if bend < NEAR_STRETCHED {
+        return Some(plane_angle(&reference, &frames.joint4_axis(), q));
+    }
+    Some(reference.arm_angle_of_elbow(&frames.origins[4]))
+}
+
+/// The arm angle of the arm plane of normal `z3` (the joint-4 axis of `q`) in `reference`.
+fn plane_angle(reference: &Reference, z3: &Vector3<f64>, q: &Joints) -> f64 {
+    let psi = reference.arm_angle_of_plane(z3);
     // An elbow bent the other way (q4 < 0) turns the joint-4 axis by pi against the reference's.
-    Some(if q[J4] < 0.0 {
+    if q[J4] < 0.0 {
         super::angle::wrap_angle(psi + std::f64::consts::PI)
     } else {
         psi
-    })
-}
-
-fn arm_angle_of_points(
-    robot: &SrsRobot,
-    pose: &Pose,
-    points: &ArmPoints,
-    q: &Joints,
-) -> Option<f64> {
-    if q[J4].sin().abs() < STRETCHED_THRESHOLD {
-        return None;
     }
-    let reference = Reference::new(robot, pose).ok()?;
-    Some(reference.arm_angle_of_elbow(&points.elbow))
 }
 
 /// Position (m) and orientation (rad) residual of `q` against `pose`, by forward kinematics.

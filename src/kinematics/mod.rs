@@ -36,9 +36,9 @@ pub use feasible::{
 };
 pub(crate) use feasible::{joint_intervals, max_margin_in_with};
 pub use forward::{
-    ArmPoints, ArmState, ForwardSolution, Matrix6x7, SINGULARITY_THRESHOLD, STRETCHED_THRESHOLD,
-    Singularities, SingularityMeasure, arm_angle, arm_plane_angle, arm_state, flange_pose, forward,
-    residual,
+    ArmPoints, ArmState, ForwardSolution, Matrix6x7, NEAR_STRETCHED, SINGULARITY_THRESHOLD,
+    STRETCHED_THRESHOLD, Singularities, SingularityMeasure, arm_angle, arm_plane_angle, arm_state,
+    flange_pose, forward, residual,
 };
 pub use intervals::{Arc, Interval, IntervalSet};
 pub(crate) use inverse::JointForm;

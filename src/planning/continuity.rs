@@ -12,9 +12,12 @@
 //! resolve where 1000 do), until every piece's step is below JUMP_TOLERANCE or the piece is
 //! small (SMOOTH_STEP) and halves as a smooth one does. A jump (a joint through its +-pi stop,
 //! a pass through a shoulder or wrist singularity, an arm angle that leaps) keeps its size
-//! however small the piece, and is located to LOCATE_S in s. So does a sweep of the joints that the planner's
-//! resolution does not resolve (a fixed arm angle within millimetres of the base axis, where
-//! the arm angle's reference turns by pi).
+//! however small the piece, and is located to LOCATE_S in s. So does a sweep of the joints
+//! faster than FLIP_RATE at the planner's resolution, whatever the strategy: a fixed arm angle
+//! within millimetres of the base axis, where the arm angle's reference turns by pi, or the arm
+//! plane held next to a shoulder or wrist singularity that the given joints at an end sit by
+//! (q2 = 1e-4: q1 and q3 turn a radian against each other within 1e-4 of s), which no time law
+//! can follow and whose steps shrink at some waypoint counts and not at others.
 //!
 //! Whether a path passes is so decided at the check's own resolution, down to LOCATE_S, and
 //! not at the waypoints' (issue 23 point 4): the waypoints only say where the halving begins.
@@ -47,8 +50,8 @@ const RESOLVED_LENGTH: f64 = 1e-3;
 const RESOLVED_SHRINK: f64 = 0.72;
 /// The fastest a joint may turn over pieces at the planner's resolution (rad per unit of s):
 /// a quarter radian within a thousandth of the path (half a millimetre of a half-metre line) is
-/// a flip to the arm, whether or not the pieces resolve it, and is refused as a jump where the
-/// strategy's rule makes it (see [`Sweeps`]).
+/// a flip to the arm, whether or not the pieces resolve it, and is refused as a jump, unless it
+/// moves as at a square-root point (a band opening from nothing, see [`square_root_point`]).
 const FLIP_RATE: f64 = 250.0;
 /// Waypoints whose mean step is over this (rad) are coarse by choice (2 or 3 waypoints for a
 /// large motion): the joints need not move uniformly, or even monotonically, between them, so
@@ -123,20 +126,6 @@ struct End<'a> {
     q: Joints,
 }
 
-/// Whether a joint sweep faster than FLIP_RATE is refused as a jump.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum Sweeps {
-    /// For a strategy whose rule holds the arm angle in the thesis' reference (fixed, a
-    /// fraction, the largest margin), which turns by pi where the wrist nears the base axis:
-    /// the joints then sweep at the rule's whim, and the arm flips.
-    Refused,
-    /// For the continuous strategy, which joins the arm plane and keeps off singularities: a
-    /// fast motion left is the geometry's own (a wrist or an elbow near its singularity at an
-    /// end of the line), which every path there must make; it is held to the shrinking steps
-    /// alone.
-    Judged,
-}
-
 /// The first jump of `path` (at the waypoints `samples`), if any.
 /// `middles[k - 1]` is the path parameter halfway in time between waypoints k - 1 and k;
 /// `sample_at` gives the samples between waypoints (one out of reach is an error); `cancelled`
@@ -147,7 +136,6 @@ pub(crate) fn find_jump(
     middles: &[f64],
     path: &JointPath,
     rule: &Rule<'_>,
-    sweeps: Sweeps,
     cancelled: &dyn Fn() -> Result<(), PlanError>,
 ) -> Result<Option<Jump>, PlanError> {
     let end = |k: usize| End {
@@ -193,8 +181,7 @@ pub(crate) fn find_jump(
                 continue;
             }
             let length = b.sample.s - a.sample.s;
-            if sweeps == Sweeps::Refused
-                && length <= RESOLVED_LENGTH
+            if length <= RESOLVED_LENGTH
                 && step > FLIP_RATE * length
                 && !square_root_point(sample_at, rule, &a, &b)?
             {

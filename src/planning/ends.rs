@@ -13,8 +13,67 @@
 use super::band::{Admissible, Band, blocking};
 use super::error::{Infeasible, PlanError, closers};
 use crate::kinematics::{
-    ArmAngleIk, Configuration, ElbowConstraints, JointLimits, LimitViolation, Readable,
+    ArmAngleIk, Configuration, ElbowConstraints, J2, J4, J6, JointLimits, Joints, LimitViolation,
+    Readable, wrap_to_circle,
 };
+
+/// Given joints with |sin| of q2, q4 or q6 below this are named as at that singularity when the
+/// solver does not give them back: within a milliradian of it the solver's rounding is
+/// amplified by its inverse (q1 and q3, q5 and q7) or its square root (q4) past the end's
+/// tolerance.
+const NEAR_SINGULAR: f64 = 1e-3;
+
+/// Where |sin q4| of both the given and the solved joints is below this, the pose fixes the
+/// joints only to Q4_FROM_POSE: the shoulder-wrist distance, which is what the pose says of q4,
+/// falls short of the stretched arm's by (se ew / 2 (se + ew)) q4^2, about 0.08 q4^2 m, which
+/// a rounding of 1e-16 m in the wrist point leaves uncertain by some 3e-8 rad of q4, and the
+/// forearm's direction, which the wrist joints are solved from, turns with it.
+const STRETCHED_Q4: f64 = 1e-6;
+/// See STRETCHED_Q4: three times the uncertainty there, a tenth of a micro-radian.
+const Q4_FROM_POSE: f64 = 1e-7;
+
+/// How far the joints `solved` at an end's arm angle are from the joints `given` for it (rad):
+/// the largest joint difference, counted for a nearly stretched arm only beyond what its pose
+/// fixes (STRETCHED_Q4).
+pub(crate) fn off_given(solved: &Joints, given: &Joints) -> f64 {
+    let stretched = solved[J4].sin().abs().max(given[J4].sin().abs()) < STRETCHED_Q4;
+    let unknown = if stretched { Q4_FROM_POSE } else { 0.0 };
+    (0..7)
+        .map(|j| (wrap_to_circle(solved[j] - given[j]).abs() - unknown).max(0.0))
+        .fold(0.0, f64::max)
+}
+
+/// Why the solver does not give the `given` joints of an end back at their own arm angle (off
+/// by `off` rad), naming the singularity they are near.
+pub(crate) fn not_given_back(given: &Joints, off: f64) -> String {
+    let near = [
+        (
+            J2,
+            "a shoulder singularity (q2 near 0), where only q1 + q3 is defined",
+        ),
+        (
+            J4,
+            "a stretched elbow (q4 near 0), where the pose fixes q4 only to its square root",
+        ),
+        (
+            J6,
+            "a wrist singularity (q6 near 0), where only q5 + q7 is defined",
+        ),
+    ];
+    let named: Vec<&str> = near
+        .iter()
+        .filter(|(j, _)| given[*j].sin().abs() < NEAR_SINGULAR)
+        .map(|(_, why)| *why)
+        .collect();
+    let cause = if named.is_empty() {
+        "none of q2, q4 and q6 is near 0: the arm angle of these joints is not theirs".to_string()
+    } else {
+        format!("they are at {}", named.join(" and "))
+    };
+    format!(
+        "the solver does not give these joints back at their own arm angle (off by {off:.3e} rad): {cause}; move off it"
+    )
+}
 
 /// Which end of a motion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

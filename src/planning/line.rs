@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::band::{GuardedLimits, WRAP_GUARD};
-use super::continuity::{Rule, Sweeps, find_jump};
+use super::continuity::{Rule, find_jump};
 use super::ends::{self, End};
 use super::error::PlanError;
 use super::explain::explain;
@@ -22,8 +22,8 @@ use super::trajectory::JointPath;
 use nalgebra::Vector3;
 
 use crate::kinematics::{
-    Configuration, Joints, NoSolution, Pose, SrsRobot, arm_plane_angle, elbow_limit, forward,
-    wrap_to_circle,
+    Configuration, J4, Joints, NEAR_STRETCHED, NoSolution, Pose, SrsRobot, arm_plane_angle,
+    elbow_limit, forward,
 };
 
 /// How often (in samples) the planner looks at its cancel flag.
@@ -311,17 +311,12 @@ fn plan_part(
             continue;
         }
         check(cancel)?;
-        let sweeps = match req.strategy {
-            ArmAngleStrategy::Continuous { .. } => Sweeps::Judged,
-            _ => Sweeps::Refused,
-        };
         match find_jump(
             &sample_between,
             &samples,
             middles,
             &path,
             rule.as_ref(),
-            sweeps,
             &|| check(cancel),
         )? {
             Some(jump) => failures.push((c, Failure::Jump(jump))),
@@ -402,16 +397,12 @@ fn plan_part(
     for (end, k) in [(&start_end, 0), (&goal_end, plan.len() - 1)] {
         if let Some(end) = end {
             let planned = plan.planned_joints(k);
-            let off = (0..7)
-                .map(|j| wrap_to_circle(planned[j] - end.q[j]).abs())
-                .fold(0.0, f64::max);
+            let off = ends::off_given(&planned, &end.q);
             if off > END_TOLERANCE {
                 return Err(match req.strategy {
                     ArmAngleStrategy::Continuous { .. } => PlanError::Invalid {
                         what: format!("{}/joints", end.what),
-                        detail: format!(
-                            "the solver does not give these joints back at their own arm angle (off by {off:.3e} rad): at a shoulder or wrist singularity (q2 or q6 at 0) only q1 + q3 or q5 + q7 is defined; move off it"
-                        ),
+                        detail: ends::not_given_back(&end.q, off),
                     },
                     _ => PlanError::Invalid {
                         what: "arm_angle/strategy".into(),
@@ -489,7 +480,6 @@ fn keep_off_boundaries<'a>(
                 middles,
                 &path,
                 rule.as_ref(),
-                Sweeps::Judged,
                 &|| check(cancel),
             )?
             .is_none()
@@ -631,7 +621,9 @@ impl JointEnd {
             q,
             configuration: fk.configuration,
             psi,
-            elbow: fk.arm_angle.map(|_| fk.points.elbow),
+            // Nearly stretched, the elbow point's offset from the shoulder-wrist line is too small
+            // to measure the arm angle by: the plane's (in `psi`) stands.
+            elbow: (q[J4].sin().abs() >= NEAR_STRETCHED).then_some(fk.points.elbow),
         })
     }
 

@@ -10,6 +10,7 @@ mod edge_cases;
 mod elbow;
 mod ik_seeded;
 mod line_fuzz;
+mod near_singular;
 mod pick_place_fuzz;
 mod planning;
 mod properties;
