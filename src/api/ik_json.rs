@@ -41,7 +41,8 @@ pub struct IkSolution {
     pub limit_violations: Vec<LimitViolationDto>,
     /// Forward-kinematics residual.
     pub residual: ResidualDto,
-    /// With a `seed`: the largest joint distance to it (rad, each difference wrapped).
+    /// With a `seed`: the largest joint travel from it (rad, each joint's real difference, not
+    /// wrapped: no joint passes +-pi).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub distance: Option<f64>,
 }

@@ -1,29 +1,35 @@
 //! Inverse kinematics nearest a seed (the robot's current joints): in every configuration, the
-//! arm angle in its feasible set whose joints are nearest the seed in the largest joint
-//! distance (L-infinity, each joint's difference wrapped).
+//! arm angle in its feasible set whose joints are nearest the seed in the largest joint travel
+//! (L-infinity of the real differences |q_j - s_j|).
 //!
-//! The search is exact, not sampled. Each joint's distance to the seed, |wrap(q_j(psi) - s_j)|,
-//! changes direction only where q_j turns (its stationary arm angles, closed forms of section
-//! 4.3) or where q_j passes through s_j or s_j + pi (roots of `a sin psi + b cos psi + c`
-//! forms). Between consecutive such arm angles (shared by the four configurations of an elbow
-//! branch: flipping the shoulder or the wrist turns a joint by pi or negates it) every joint's
-//! distance is monotonic, so on each piece of a feasible interval the largest distance is
-//! smallest at an end or where the largest increasing distance meets the largest decreasing
-//! one: one bracketed root. A piece is refined only if the bound from its ends beats the best
-//! found so far.
+//! The travel is measured on the real line, not around the circle: a joint moves from the seed
+//! to the goal through the angles between them, and no joint passes +-pi (every limit is within
+//! [-pi, pi]: the model's, and a mounted robot's with offsets). A joint whose limits reach past
+//! +-pi (a URDF's, up to [-2 pi, 2 pi]) is still reported in (-pi, pi], the API's convention, and
+//! its travel is the one to the value reported: a lift q + 2 k pi nearer the seed is not taken
+//! (the planners downstream take the reported joints as the goal).
 //!
-//! Distances are compared by their cosines, cos(q_j - s_j), which need no atan2: from a joint's
-//! atan2 arguments (n, d) it is (d cos s_j + n sin s_j) / |(n, d)|, and from a cos joint's
-//! cosine c it is c cos s_j + sign sqrt(1 - c^2) sin s_j. The largest distance is the smallest
-//! cosine.
+//! The search is exact, not sampled. Each joint's travel |q_j(psi) - s_j| changes direction
+//! only where q_j turns (its stationary arm angles, closed forms of section 4.3) or passes
+//! through s_j (roots of `a sin psi + b cos psi + c` forms), and jumps only where q_j wraps
+//! from pi to -pi (an atan2 joint whose numerator vanishes) or turns by pi across a singular
+//! shoulder or wrist. Between consecutive such arm angles (shared by the four configurations
+//! of an elbow branch: flipping the shoulder or the wrist turns a joint by pi or negates it, so
+//! a break of one configuration is taken for all four) every joint's travel is monotonic and
+//! continuous, so on each piece of a feasible interval the largest travel is smallest at an
+//! end or where the largest increasing travel meets the largest decreasing one: one bracketed
+//! root. A piece is refined only if the bound from its ends beats the best found so far.
+//!
+//! The search compares nearness, the negated travel (largest is nearest), so that the largest
+//! travel is the smallest nearness.
 
 use std::cell::OnceCell;
 
 use smallvec::SmallVec;
 
 use super::angle::wrap_to_circle;
-use super::intervals::{IntervalSet, TrigForm, sort_few};
-use super::inverse::{ArmAngleIk, JointForm};
+use super::intervals::{IntervalSet, TrigForm};
+use super::inverse::{ArmAngleIk, JointForm, opposite};
 use super::mounted::Robot;
 use super::robot::{Configuration, J4, JointLimits, Joints, Sign};
 use super::symmetry::JointSets;
@@ -32,24 +38,28 @@ use super::trig;
 /// Width (rad of arm angle) of a crossing's bracket at which its refinement stops: a few ulps
 /// of pi, below anything the joints resolve.
 const PSI_TOLERANCE: f64 = 1e-13;
-/// Gap in cosine between a piece's bound and the best found at which refinement stops:
-/// 1e-14 in cosine is at most sqrt(2e-14) ~ 1.4e-7 rad in distance (at distance 0, where the
-/// cosine is flattest; 1e-14 / sin d elsewhere), inside the contract's 1e-6 rad.
-const COS_TOLERANCE: f64 = 1e-14;
+/// Gap in travel (rad) between a piece's bound and the best found at which refinement stops:
+/// far inside the contract's 1e-6 rad, far above the rounding of atan2 and acos (~1e-16).
+const TRAVEL_TOLERANCE: f64 = 1e-10;
 /// A safety cap on the false-position steps of one crossing (Anderson-Bjorck takes ~6 on
 /// average here).
 const MAX_STEPS: usize = 100;
 /// A tan joint whose atan2 arguments have a norm below this at an arm angle is singular there:
-/// it turns by pi across it (a shoulder or wrist through q2 or q6 = 0), so its distance jumps.
+/// it turns by pi across it (a shoulder or wrist through q2 or q6 = 0), so its travel jumps.
 /// The arguments are of scale 1 times sin q2 (sin q6): 1e-10 is far above their rounding.
 const SINGULAR_NORM: f64 = 1e-10;
-/// How far (rad) either side of a singular arm angle a piece ends: the joint that jumps there
-/// is within ~1e-9 rad of its one-sided limit, far inside the contract's 1e-6 rad.
+/// How far (rad) either side of a singular or wrapping arm angle a piece ends: the joint that
+/// jumps there is within ~1e-9 rad of its one-sided limit, far inside the contract's 1e-6 rad.
 const SINGULAR_SIDE: f64 = 1e-9;
 /// How far (rad of arm angle) [`Robot::settle`] looks for joints within the limits: far
 /// beyond the rounding of an interval's end (~1e-16 rad), which is all it has to undo. Its
 /// steps double from 4 ulps, so it stops at most twice as far as needed.
 const SETTLE_REACH: f64 = 1e-9;
+/// A joint's value within this (rad) of +-pi may be pi in the forms and -pi in the solver's
+/// own arithmetic (or the other way round): a travel that differs by twice the seed. A point
+/// kept there is measured by the solver's joints. Far above the two computations' rounding
+/// next to a singular shoulder or wrist (~1e-16 over an atan2 argument norm of ~1e-9).
+const AT_PI: f64 = 1e-6;
 /// A cos joint's cosine form with amplitude below this does not depend on psi (its
 /// coefficients are entries of rotation products, of scale 1).
 const FLAT: f64 = 1e-14;
@@ -63,15 +73,15 @@ pub struct Nearest {
     pub arm_angle: f64,
     /// The robot's joints there.
     pub joints: Joints,
-    /// The largest joint distance to the seed (rad, each difference wrapped into [-pi, pi)).
+    /// The largest joint travel from the seed (rad, each joint's real difference, not
+    /// wrapped: no joint passes +-pi).
     pub distance: f64,
 }
 
-/// The largest joint distance between `a` and `b` (rad), each difference wrapped.
+/// The largest joint travel between `a` and `b` (rad): each joint's real difference
+/// |a_j - b_j|, not wrapped, since a joint moves through the angles between its two values.
 pub fn joint_distance(a: &Joints, b: &Joints) -> f64 {
-    (0..7)
-        .map(|j| wrap_to_circle(a[j] - b[j]).abs())
-        .fold(0.0, f64::max)
+    (0..7).map(|j| (a[j] - b[j]).abs()).fold(0.0, f64::max)
 }
 
 impl Robot {
@@ -95,8 +105,9 @@ impl Robot {
         configurations: &[Configuration],
         allowed: &IntervalSet,
     ) -> Vec<Nearest> {
-        // Distances are the same in the model's joints: q = direction * (q_dh - offset) keeps
-        // |wrap(q - seed)| = |wrap(q_dh - seed_dh)|.
+        // Travels are the same in the model's joints: q = direction * (q_dh - offset) keeps
+        // |q - seed| = |q_dh - seed_dh| (the model's limits of a joint with an offset are
+        // within [-pi, pi], so the map from the model does not wrap inside them).
         let seed_dh = self.to_model_joints(seed);
         let limits = self.model().limits();
         let mut out = Vec::with_capacity(configurations.len());
@@ -127,9 +138,9 @@ impl Robot {
                 let signs = Signs::of(model);
                 let mut best: Option<(Point, f64, f64)> = None;
                 for &(lo, hi) in set.intervals() {
-                    let floor = best.map_or(f64::NEG_INFINITY, |b| b.0.cos);
+                    let floor = best.map_or(f64::NEG_INFINITY, |b| b.0.near);
                     let p = b.nearest_in(ik, limits, model, &signs, (lo, hi), floor);
-                    if p.cos > floor {
+                    if p.near > floor {
                         best = Some((p, lo, hi));
                     }
                 }
@@ -182,168 +193,233 @@ impl Robot {
     }
 }
 
-/// The joints of one configuration from its elbow branch's [`Parts`]: cos(q_j - s_j) is
-/// `flip[j] * p[j] + sign[j] * b[j]`. Flipping the shoulder (wrist) turns q1, q3 (q5, q7) by
-/// pi, which negates their cosines, and negates q2 (q6), which flips the sign of its sine part.
+/// How one configuration's joints follow from its elbow branch's (+, elbow, +) ones, as the
+/// solver's `with_signs` does: flipping the shoulder (wrist) turns q1, q3 (q5, q7) by pi and
+/// negates q2 (q6).
 struct Signs {
-    flip: [f64; 7],
-    sign: [f64; 7],
+    flip: [bool; 7],
+    negate: [bool; 7],
+    /// The joints flipped, as bits (joint j is bit j), to match a break's wraps.
+    flipped: u8,
 }
 
 impl Signs {
     fn of(model: Configuration) -> Self {
-        let (g, h) = (model.shoulder.value(), model.wrist.value());
+        let (g, h) = (
+            model.shoulder == Sign::Negative,
+            model.wrist == Sign::Negative,
+        );
+        let flip = [g, false, g, false, h, false, h];
+        let flipped = (0..7).filter(|&j| flip[j]).fold(0u8, |m, j| m | 1 << j);
         Signs {
-            flip: [g, 1.0, g, 1.0, h, 1.0, h],
-            sign: [0.0, g, 0.0, 0.0, 0.0, h, 0.0],
+            flip,
+            negate: [false, g, false, false, false, h, false],
+            flipped,
+        }
+    }
+
+    /// Joint `j` of this configuration from the branch's (+, elbow, +) value `q`.
+    #[inline]
+    fn value(&self, j: usize, q: f64) -> f64 {
+        if self.flip[j] {
+            opposite(q)
+        } else if self.negate[j] {
+            -q
+        } else {
+            q
         }
     }
 }
 
-/// One elbow branch's joints at one arm angle, as the pieces of cos(q_j - s_j) that every
-/// configuration of the branch shares.
+/// One elbow branch's (+, elbow, +) joints at one arm angle, which every configuration of the
+/// branch shares up to [`Signs`].
 #[derive(Debug, Clone, Copy)]
 struct Parts {
-    p: [f64; 7],
-    b: [f64; 7],
-    /// Whether a tan joint is singular here (its cosine is then not its limit from either side).
+    q: [f64; 7],
+    /// Whether a tan joint is singular here (its value is then not its limit from either side).
     singular: bool,
 }
 
-impl Parts {
-    /// cos(q_j - s_j) of the joints that depend on psi (joint 4 does not: 1.0 in its place).
-    fn cosines(&self, s: &Signs) -> [f64; 7] {
-        let mut c = [1.0; 7];
-        for j in (0..7).filter(|&j| j != J4) {
-            c[j] = s.flip[j] * self.p[j] + s.sign[j] * self.b[j];
-        }
-        c
-    }
-}
-
-/// An arm angle with the smallest cosine of its joints' distances (the largest distance's).
+/// An arm angle with the smallest nearness of its joints (the largest travel's, negated).
 #[derive(Debug, Clone, Copy)]
 struct Point {
     psi: f64,
-    cos: f64,
+    near: f64,
 }
 
-/// The arm angles and cosines of a piece's ends.
+/// The arm angles and nearnesses of a piece's ends.
 #[derive(Debug, Clone, Copy)]
 struct End {
     psi: f64,
-    cos: [f64; 7],
-    /// Whether a singular arm angle lies between this end and the next (the piece is no
-    /// piece: a joint jumps inside it).
+    near: [f64; 7],
+    /// Whether a joint is within AT_PI of +-pi here.
+    at_pi: bool,
+    /// Whether a singular or wrapping arm angle lies between this end and the next (the piece
+    /// is no piece: a joint jumps inside it).
     jumps: bool,
 }
 
+/// A break: an arm angle where some joint's travel changes direction or jumps in some
+/// configuration of the branch.
+struct Break {
+    psi: f64,
+    /// The joints (bits) whose (+, elbow, +) value wraps from pi to -pi here.
+    wraps: u8,
+    /// The joints (bits) whose value turned by pi (their flipped configurations') wraps here.
+    wraps_flipped: u8,
+    parts: OnceCell<Parts>,
+}
+
+impl Break {
+    /// Whether some joint of the configuration of `signs` jumps here.
+    fn wraps_in(&self, signs: &Signs) -> bool {
+        (self.wraps & !signs.flipped) | (self.wraps_flipped & signs.flipped) != 0
+    }
+}
+
 /// The (+, elbow, +) configuration's joint forms against the seed, and the arm angles where
-/// some joint's distance to the seed changes direction in any configuration of the branch.
+/// some joint's travel from the seed changes direction or jumps in any configuration of the
+/// branch.
 struct Branch {
     forms: [JointForm; 7],
     /// The seed in the model's joints.
     seed_dh: Joints,
-    /// (sin, cos) of each seed joint.
-    seed: [(f64, f64); 7],
-    /// Sorted breaks in [-pi, pi), with their parts, evaluated only where some feasible
-    /// interval of the branch holds the break.
-    breaks: SmallVec<[(f64, OnceCell<Parts>); 32]>,
+    /// Sorted breaks in [-pi, pi), their parts evaluated only where some feasible interval of
+    /// the branch holds the break.
+    breaks: SmallVec<[Break; 32]>,
 }
 
 impl Branch {
     fn new(ik: &ArmAngleIk, elbow: Sign, seed: &Joints) -> Self {
         let forms = ik.joint_forms(Configuration::new(Sign::Positive, elbow, Sign::Positive));
-        let sines: [(f64, f64); 7] = std::array::from_fn(|j| trig::sin_cos(seed[j]));
-        let mut psis: SmallVec<[f64; 32]> = SmallVec::new();
+        // (psi, joints wrapping as they are, joints wrapping when flipped).
+        let mut psis: SmallVec<[(f64, u8, u8); 32]> = SmallVec::new();
+        let plain = |psis: &mut SmallVec<[(f64, u8, u8); 32]>, roots: &[f64]| {
+            psis.extend(roots.iter().map(|&psi| (psi, 0, 0)));
+        };
         for (j, form) in forms.iter().enumerate() {
-            let (ss, cs) = sines[j];
+            let (ss, cs) = trig::sin_cos(seed[j]);
             match form {
                 JointForm::Tan { num, den } => {
-                    // q_j = s_j or s_j + pi: n cos s_j - d sin s_j = 0 (TrigForm::rotated_against,
-                    // with the seed's sine and cosine the branch already has).
+                    // q_j = s_j or s_j + pi (the flipped configurations' q_j + pi = s_j):
+                    // n cos s_j - d sin s_j = 0.
                     let through = TrigForm::new(
                         cs * num.a - ss * den.a,
                         cs * num.b - ss * den.b,
                         cs * num.c - ss * den.c,
                     );
-                    psis.extend_from_slice(through.roots().as_slice());
-                    psis.extend_from_slice(stationary(num, den).roots().as_slice());
+                    plain(&mut psis, through.roots().as_slice());
+                    plain(&mut psis, stationary(num, den).roots().as_slice());
+                    // n = 0: q_j is pi or 0 there; at pi (d < 0) it wraps as it is, at 0
+                    // (d > 0) its flipped value, opposite(q_j), wraps.
+                    for &psi in num.roots().as_slice() {
+                        let (sp, cp) = trig::sin_cos(psi);
+                        let d = den.eval_sc(sp, cp);
+                        let bit = 1u8 << j;
+                        psis.push(if d < 0.0 {
+                            (psi, bit, 0)
+                        } else {
+                            (psi, 0, bit)
+                        });
+                    }
                 }
                 JointForm::Cos { cos, .. } if cos.amplitude() > FLAT => {
-                    // cos q_j = +-cos s_j, and the two extremes of cos q_j.
-                    psis.extend_from_slice(cos.shifted(cs).roots().as_slice());
-                    psis.extend_from_slice(cos.shifted(-cs).roots().as_slice());
+                    // cos q_j = cos s_j (q_j = s_j in the configurations of either sign), and
+                    // the two extremes of cos q_j; acos never wraps.
+                    plain(&mut psis, cos.shifted(cs).roots().as_slice());
                     let phi = trig::atan2(cos.a, cos.b);
-                    psis.push(wrap_to_circle(phi));
-                    psis.push(wrap_to_circle(phi + std::f64::consts::PI));
+                    plain(
+                        &mut psis,
+                        &[
+                            wrap_to_circle(phi),
+                            wrap_to_circle(phi + std::f64::consts::PI),
+                        ],
+                    );
                 }
                 _ => {}
             }
         }
-        sort_few(&mut psis);
-        psis.dedup();
+        psis.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut breaks: SmallVec<[Break; 32]> = SmallVec::new();
+        for (psi, wraps, wraps_flipped) in psis {
+            match breaks.last_mut() {
+                Some(last) if last.psi == psi => {
+                    last.wraps |= wraps;
+                    last.wraps_flipped |= wraps_flipped;
+                }
+                _ => breaks.push(Break {
+                    psi,
+                    wraps,
+                    wraps_flipped,
+                    parts: OnceCell::new(),
+                }),
+            }
+        }
         Branch {
             forms,
             seed_dh: *seed,
-            seed: sines,
-            breaks: psis.iter().map(|&psi| (psi, OnceCell::new())).collect(),
+            breaks,
         }
     }
 
-    /// The parts of cos(q_j - s_j) at `psi`.
+    /// The (+, elbow, +) joints at `psi`.
     fn parts(&self, psi: f64) -> Parts {
         let (s, c) = trig::sin_cos(psi);
-        let mut p = [0.0; 7];
-        let mut b = [0.0; 7];
+        let mut q = [0.0; 7];
         let mut singular = false;
-        for j in (0..7).filter(|&j| j != J4) {
-            let (pj, bj, sj) = self.joint_parts(j, s, c);
-            (p[j], b[j]) = (pj, bj);
+        for (j, qj) in q.iter_mut().enumerate() {
+            let (v, sj) = self.joint(j, s, c);
+            *qj = v;
             singular |= sj;
         }
-        Parts { p, b, singular }
+        Parts { q, singular }
     }
 
-    /// Joint `j`'s parts of cos(q_j - s_j) from sin psi and cos psi, and whether it is a
-    /// singular tan joint there.
+    /// Joint `j`'s (+, elbow, +) value from sin psi and cos psi, and whether it is a singular
+    /// tan joint there.
     #[inline]
-    fn joint_parts(&self, j: usize, s: f64, c: f64) -> (f64, f64, bool) {
-        let (ss, cs) = self.seed[j];
+    fn joint(&self, j: usize, s: f64, c: f64) -> (f64, bool) {
         match &self.forms[j] {
             JointForm::Tan { num, den } => {
                 let (n, d) = (num.eval_sc(s, c), den.eval_sc(s, c));
-                let r = (n * n + d * d).sqrt();
-                let p = if r > 0.0 { (d * cs + n * ss) / r } else { cs };
-                (p, 0.0, r < SINGULAR_NORM)
+                let q = super::angle::half_open(trig::atan2(n, d));
+                (q, n * n + d * d < SINGULAR_NORM * SINGULAR_NORM)
             }
-            JointForm::Cos { cos, .. } => {
-                let k = cos.eval_sc(s, c).clamp(-1.0, 1.0);
-                (k * cs, (1.0 - k * k).sqrt() * ss, false)
-            }
-            JointForm::Constant(v) => {
-                let (sv, cv) = trig::sin_cos(*v);
-                (cv * cs + sv * ss, 0.0, false)
-            }
+            JointForm::Cos { cos, .. } => (trig::acos(cos.eval_sc(s, c).clamp(-1.0, 1.0)), false),
+            JointForm::Constant(v) => (*v, false),
         }
     }
 
-    /// [`Parts::cosines`] at `psi` of the joints in `active` only, the others +infinity.
-    fn active_cosines(&self, psi: f64, signs: &Signs, active: &[bool; 7]) -> [f64; 7] {
-        let (s, c) = trig::sin_cos(psi);
-        let mut cos = [f64::INFINITY; 7];
-        for j in (0..7).filter(|&j| active[j]) {
-            cos[j] = if j == J4 {
-                1.0
+    /// The nearness of each joint of the configuration of `signs`, from the branch's joints.
+    /// The elbow's (joint 4's) is 0: it does not depend on psi, so it cannot change which arm
+    /// angle is nearest, and leaving it out lets the other joints decide among arm angles
+    /// where it is the farthest.
+    fn nearness(&self, parts: &Parts, signs: &Signs) -> [f64; 7] {
+        std::array::from_fn(|j| {
+            if j == J4 {
+                0.0
             } else {
-                let (p, b, _) = self.joint_parts(j, s, c);
-                signs.flip[j] * p + signs.sign[j] * b
-            };
-        }
-        cos
+                -(signs.value(j, parts.q[j]) - self.seed_dh[j]).abs()
+            }
+        })
     }
 
-    /// The arm angle in [lo, hi] (a feasible interval) nearest the seed, with its cosine.
+    /// Whether a joint of the configuration of `signs` is within AT_PI of +-pi.
+    fn at_pi(&self, parts: &Parts, signs: &Signs) -> bool {
+        (0..7).any(|j| j != J4 && signs.value(j, parts.q[j]).abs() > std::f64::consts::PI - AT_PI)
+    }
+
+    /// The smallest nearness (J4's left out, as in [`Branch::nearness`]) of the solver's own
+    /// joints of `model` at `psi`.
+    fn measured(&self, ik: &ArmAngleIk, model: Configuration, psi: f64) -> f64 {
+        let q = ik.solve(psi, model);
+        -(0..7)
+            .filter(|&j| j != J4)
+            .map(|j| (q[j] - self.seed_dh[j]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// The arm angle in [lo, hi] (a feasible interval) nearest the seed, with its nearness.
     fn nearest_in(
         &self,
         ik: &ArmAngleIk,
@@ -356,36 +432,46 @@ impl Branch {
         let mut ends: SmallVec<[End; 36]> = SmallVec::new();
         let mut best = Point {
             psi: lo,
-            cos: f64::NEG_INFINITY,
+            near: f64::NEG_INFINITY,
         };
         let mut keep = |p: Point| {
-            if p.cos > best.cos {
+            if p.near > best.near {
                 best = p;
             }
         };
-        let mut push = |ends: &mut SmallVec<[End; 36]>, psi: f64, parts: &Parts| {
-            if !parts.singular {
+        let mut push = |ends: &mut SmallVec<[End; 36]>, psi: f64, parts: &Parts, wraps: bool| {
+            if !parts.singular && !wraps {
+                // A break within a jump's sides (a cluster next to a singular shoulder or
+                // wrist) lies in the piece that is not refined.
+                if ends.last().is_some_and(|e| e.psi >= psi) {
+                    return;
+                }
                 ends.push(End {
                     psi,
-                    cos: parts.cosines(signs),
+                    near: self.nearness(parts, signs),
+                    at_pi: self.at_pi(parts, signs),
                     jumps: false,
                 });
                 return;
             }
-            // A singular arm angle counts with the solver's own joints there (its convention
-            // for the free joint, which the forms do not follow, so its limits are checked
-            // again), and the pieces on either side end just off it, where the joint that
-            // jumps has its one-sided value.
+            // A singular or wrapping arm angle counts with the solver's own joints there (its
+            // convention for the free joint, or for pi against -pi, which the forms need not
+            // follow, so its limits are checked again), and the pieces on either side end
+            // just off it, where the joint that jumps has its one-sided value.
             let q = ik.solve(psi, model);
             if (0..7).all(|j| limits.contains(j, q[j])) {
-                let d = joint_distance(&q, &self.seed_dh);
-                keep(Point { psi, cos: d.cos() });
+                keep(Point {
+                    psi,
+                    near: self.measured(ik, model, psi),
+                });
             }
             for side in [psi - SINGULAR_SIDE, psi + SINGULAR_SIDE] {
                 if side > lo && side < hi && ends.last().is_none_or(|e| e.psi < side) {
+                    let parts = self.parts(side);
                     ends.push(End {
                         psi: side,
-                        cos: self.parts(side).cosines(signs),
+                        near: self.nearness(&parts, signs),
+                        at_pi: self.at_pi(&parts, signs),
                         jumps: false,
                     });
                 }
@@ -397,31 +483,36 @@ impl Branch {
                 }
             }
         };
-        push(&mut ends, lo, &self.parts(lo));
-        let first = self.breaks.partition_point(|(psi, _)| *psi <= lo);
-        for (psi, parts) in self.breaks[first..].iter().take_while(|(psi, _)| *psi < hi) {
-            push(&mut ends, *psi, parts.get_or_init(|| self.parts(*psi)));
+        push(&mut ends, lo, &self.parts(lo), false);
+        let first = self.breaks.partition_point(|b| b.psi <= lo);
+        for b in self.breaks[first..].iter().take_while(|b| b.psi < hi) {
+            let parts = b.parts.get_or_init(|| self.parts(b.psi));
+            push(&mut ends, b.psi, parts, b.wraps_in(signs));
         }
         if hi > lo {
-            push(&mut ends, hi, &self.parts(hi));
+            push(&mut ends, hi, &self.parts(hi), false);
         }
         for e in &ends {
             keep(Point {
                 psi: e.psi,
-                cos: smallest(&e.cos),
+                near: if e.at_pi {
+                    self.measured(ik, model, e.psi)
+                } else {
+                    smallest(&e.near)
+                },
             });
         }
-        // Each piece's bound: a cosine is at most the larger of its values at the ends (it is
-        // monotonic between them). Only pieces that could beat the best so far (here or in
+        // Each piece's bound: a nearness is at most the larger of its values at the ends (it
+        // is monotonic between them). Only pieces that could beat the best so far (here or in
         // the configuration's other intervals, `floor`) are refined, best bounds first.
-        let beaten = |bound: f64, best: &Point| bound <= best.cos.max(floor) + COS_TOLERANCE;
+        let beaten = |bound: f64, best: &Point| bound <= best.near.max(floor) + TRAVEL_TOLERANCE;
         let mut pieces: SmallVec<[(f64, usize); 36]> = ends
             .windows(2)
             .enumerate()
             .filter(|(_, w)| !w[0].jumps)
             .map(|(i, w)| {
                 let bound = (0..7)
-                    .map(|j| w[0].cos[j].max(w[1].cos[j]))
+                    .map(|j| w[0].near[j].max(w[1].near[j]))
                     .fold(f64::INFINITY, f64::min);
                 (bound, i)
             })
@@ -432,38 +523,52 @@ impl Branch {
             if beaten(bound, &best) {
                 break;
             }
-            self.refine(signs, &ends[i], &ends[i + 1], &mut best);
+            self.refine(ik, model, signs, &ends[i], &ends[i + 1], &mut best);
         }
         best
     }
 
     /// The crossing of a piece's increasing and decreasing envelopes by false position
     /// (Illinois), keeping the best point in `best`.
-    fn refine(&self, signs: &Signs, left: &End, right: &End, best: &mut Point) {
+    fn refine(
+        &self,
+        ik: &ArmAngleIk,
+        model: Configuration,
+        signs: &Signs,
+        left: &End,
+        right: &End,
+        best: &mut Point,
+    ) {
         let env = Envelope::new(left, right);
         let (mut a, mut b) = (left.psi, right.psi);
-        let (inc_a, mut dec_a) = env.split(&left.cos);
-        let (mut inc_b, dec_b) = env.split(&right.cos);
+        let (inc_a, mut dec_a) = env.split(&left.near);
+        let (mut inc_b, dec_b) = env.split(&right.near);
         let (mut ha, mut hb) = (inc_a - dec_a, inc_b - dec_b);
-        // The smallest cosine is largest at an end (already counted) unless the envelopes
+        // The smallest nearness is largest at an end (already counted) unless the envelopes
         // cross inside.
         if ha >= 0.0 || hb <= 0.0 {
             return;
         }
         let mut kept = 0i8;
         for _ in 0..MAX_STEPS {
-            if b - a <= PSI_TOLERANCE || inc_b.min(dec_a) <= best.cos + COS_TOLERANCE {
+            if b - a <= PSI_TOLERANCE || inc_b.min(dec_a) <= best.near + TRAVEL_TOLERANCE {
                 return;
             }
             let mut x = (a * hb - b * ha) / (hb - ha);
             if !(x > a && x < b) {
                 x = 0.5 * (a + b);
             }
-            let cos = self.active_cosines(x, signs, &env.active);
-            let (inc, dec) = env.split(&cos);
-            let m = inc.min(dec);
-            if m > best.cos {
-                *best = Point { psi: x, cos: m };
+            // Every joint, not only those that can be the smallest on a monotonic piece: the
+            // point kept is measured as it is.
+            let parts = self.parts(x);
+            let near = self.nearness(&parts, signs);
+            let (inc, dec) = env.split(&near);
+            let mut m = inc.min(dec);
+            if m > best.near && self.at_pi(&parts, signs) {
+                m = self.measured(ik, model, x);
+            }
+            if m > best.near {
+                *best = Point { psi: x, near: m };
             }
             let h = inc - dec;
             // Anderson-Bjorck: an end kept twice has its value scaled down, so that the next
@@ -491,45 +596,21 @@ impl Branch {
     }
 }
 
-/// Which joints' cosines increase over a piece (their distances decrease) and which decrease,
-/// and which can be the smallest of either kind somewhere on the piece.
+/// Which joints' nearness increases over a piece (their travel decreases) and which decreases.
 struct Envelope {
     increasing: [bool; 7],
-    /// A joint is inactive where its cosine stays above another of its kind over the whole
-    /// piece (its smallest value, at one end, above the other's largest, at the other end): it
-    /// is never the smallest, so the piece's envelopes, and the refinement's every step, are
-    /// the same without it, and it is not evaluated.
-    active: [bool; 7],
 }
 
 impl Envelope {
     fn new(left: &End, right: &End) -> Self {
-        let increasing: [bool; 7] = std::array::from_fn(|j| right.cos[j] > left.cos[j]);
-        // The largest value of the smallest increasing cosine (at the right end), and of the
-        // smallest decreasing one (at the left end).
-        let (mut cap_inc, mut cap_dec) = (f64::INFINITY, f64::INFINITY);
-        for (j, &up) in increasing.iter().enumerate() {
-            if up {
-                cap_inc = cap_inc.min(right.cos[j]);
-            } else {
-                cap_dec = cap_dec.min(left.cos[j]);
-            }
-        }
-        // COS_TOLERANCE keeps a joint that rounding could make the smallest.
-        let active = std::array::from_fn(|j| {
-            if increasing[j] {
-                left.cos[j] <= cap_inc + COS_TOLERANCE
-            } else {
-                right.cos[j] <= cap_dec + COS_TOLERANCE
-            }
-        });
-        Envelope { increasing, active }
+        let increasing: [bool; 7] = std::array::from_fn(|j| right.near[j] > left.near[j]);
+        Envelope { increasing }
     }
 
-    /// The smallest increasing and the smallest decreasing cosine of `cos`.
-    fn split(&self, cos: &[f64; 7]) -> (f64, f64) {
+    /// The smallest increasing and the smallest decreasing nearness of `near`.
+    fn split(&self, near: &[f64; 7]) -> (f64, f64) {
         let (mut inc, mut dec) = (f64::INFINITY, f64::INFINITY);
-        for (&up, &c) in self.increasing.iter().zip(cos) {
+        for (&up, &c) in self.increasing.iter().zip(near) {
             if up {
                 inc = inc.min(c);
             } else {
@@ -540,9 +621,9 @@ impl Envelope {
     }
 }
 
-/// The smallest of seven cosines.
-fn smallest(cos: &[f64; 7]) -> f64 {
-    cos.iter().copied().fold(f64::INFINITY, f64::min)
+/// The smallest of seven nearnesses.
+fn smallest(near: &[f64; 7]) -> f64 {
+    near.iter().copied().fold(f64::INFINITY, f64::min)
 }
 
 /// The form whose sign is that of d theta / d psi for theta = atan2(num, den) (eqs. 4.48-4.50):
@@ -620,8 +701,10 @@ mod tests {
                 (Some(d), Some(n)) => {
                     assert!(
                         n.distance <= d + EXACT,
-                        "{what} {c}: {} but the search found {d}",
-                        n.distance
+                        "{what} {c}: {} at {} ({:?}, seed {seed:?}) but the search found {d}",
+                        n.distance,
+                        n.arm_angle,
+                        n.joints
                     );
                     assert!(
                         within(robot, &n.joints),

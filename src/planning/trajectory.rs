@@ -188,7 +188,9 @@ const LONG_TRAVEL_SLACK: f64 = std::f64::consts::FRAC_PI_2;
 pub(crate) fn long_travel(travel: &Joints, first: &Joints, last: &Joints) -> Option<String> {
     let long: Vec<String> = (0..7)
         .filter_map(|j| {
-            let straight = crate::kinematics::wrap_to_circle(last[j] - first[j]).abs();
+            // The real difference: a joint moving straight to the goal passes the angles
+            // between, never +-pi.
+            let straight = (last[j] - first[j]).abs();
             (travel[j] > LONG_TRAVEL * straight && travel[j] > straight + LONG_TRAVEL_SLACK).then(
                 || {
                     format!(

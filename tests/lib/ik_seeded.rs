@@ -2,14 +2,20 @@
 //! over arm angles and configurations, where it is hardest: seeds whose q2, q4 or q6 is at or
 //! next to 0 (the shoulder, elbow and wrist singularities), poses whose wrist point is over the
 //! base axis (the shoulder singular at every arm angle), and seeds at the joint limits and at
-//! the wrap of +-pi, on the LWA, its strict limits and the iiwa14 (reversed A4).
+//! the wrap of +-pi, on the LWA, its strict limits and the iiwa14 (reversed A4); and a joint
+//! whose limits reach past +-pi, which is reported in (-pi, pi] and measured there.
+//!
+//! The distance is the real joint travel: a joint moves through the angles between its two
+//! values and none passes +-pi, so a difference is never wrapped.
 
 use std::f64::consts::PI;
 
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
-use swivel::kinematics::{ArmAngleIk, Configuration, Joints, Pose, Robot, model};
+use swivel::kinematics::{
+    ArmAngleIk, Configuration, JointLimits, Joints, LinkLengths, Pose, Robot, SrsRobot, model,
+};
 
 /// Evenly spaced arm angles of the dense search, per configuration.
 const DENSE: usize = 20_000;
@@ -31,14 +37,11 @@ fn config(cases: u32) -> Config {
     }
 }
 
-/// The largest joint distance, each difference wrapped into [-pi, pi], written here apart
-/// from the library's.
+/// The largest real joint travel |a_j - b_j|, written here apart from the library's.
 fn distance(a: &Joints, b: &Joints) -> f64 {
-    (0..7)
-        .map(|j| {
-            let d = (a[j] - b[j]).rem_euclid(2.0 * PI);
-            d.min(2.0 * PI - d)
-        })
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
         .fold(0.0, f64::max)
 }
 
@@ -243,4 +246,44 @@ proptest! {
             check(&robot, &robot.tcp_pose(&seed), &seed)?;
         }
     }
+}
+
+/// A joint whose limits reach past +-pi (here every joint's, [-2 pi, 2 pi], as a URDF may
+/// give) is reported in (-pi, pi] like every joint, and its travel is the one to the value
+/// reported: a lift q + 2 pi within the limits, even one at the seed itself, is not taken.
+#[test]
+fn joints_with_limits_past_pi_are_reported_in_minus_pi_pi_and_measured_there() {
+    let wide = JointLimits {
+        lower: [-2.0 * PI; 7],
+        upper: [2.0 * PI; 7],
+    };
+    let robot = Robot::from(SrsRobot::new(LinkLengths::LWA, wide).expect("valid limits"));
+    let q: Joints = [0.4, 0.9, -0.3, 1.2, 0.5, 0.8, -2.9];
+    let pose = robot.tcp_pose(&q);
+    // The seed is the pose's own joints with joint 7 lifted by 2 pi: the same pose, 0 away
+    // around the circle, 2 pi away on the real line.
+    let mut seed = q;
+    seed[6] += 2.0 * PI;
+    check(&robot, &pose, &seed).unwrap();
+    let ik = robot.ik(&pose).unwrap();
+    let out = robot.nearest(&ik, &seed, &Configuration::ALL);
+    assert_eq!(out.len(), 8, "every configuration is within such limits");
+    for n in &out {
+        assert!(
+            n.joints.iter().all(|v| *v > -PI && *v <= PI),
+            "{}: {:?} outside (-pi, pi]",
+            n.configuration,
+            n.joints
+        );
+        assert_eq!(n.distance, distance(&n.joints, &seed));
+    }
+    // Joint 7 is reported within (-pi, pi], at least 2 pi - pi = pi below the seed's 3.38.
+    assert!(
+        out[0].distance >= seed[6] - PI,
+        "{} from the lifted seed",
+        out[0].distance
+    );
+    // Seeded at the reported joints, the pose's own solution comes back.
+    let own = robot.nearest(&ik, &q, &Configuration::ALL);
+    assert!(own[0].distance < 1e-9, "{}", own[0].distance);
 }

@@ -14,6 +14,7 @@ mod pick_place_fuzz;
 mod planning;
 mod properties;
 mod ptp_choice;
+mod ptp_travel;
 mod sequence_blend;
 mod sequence_lazy;
 mod sequence_planning;
