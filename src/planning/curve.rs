@@ -468,6 +468,9 @@ pub struct Curve {
     pieces: Vec<Piece>,
     /// The parameter at each piece's start, and the total at the end (m).
     knots: Vec<f64>,
+    /// The parameter (m) that s = 1 is: the total, or less for the curve's start up to there
+    /// ([`Curve::until`]).
+    end: f64,
     /// Each leg's end in s (of its last piece: after the blend it ends with).
     leg_ends: Vec<f64>,
     blends: Vec<BlendSpan>,
@@ -593,6 +596,7 @@ impl Curve {
                 })
                 .collect(),
             knots,
+            end: total,
             length: 0.0,
             rotation_angle: 0.0,
         };
@@ -632,8 +636,7 @@ impl Curve {
         if s >= 1.0 {
             return self.goal;
         }
-        let total = self.knots[self.knots.len() - 1];
-        let x = s * total;
+        let x = s * self.end;
         let k = (self.knots.partition_point(|&knot| knot <= x) - 1).min(self.pieces.len() - 1);
         let x = x - self.knots[k];
         let (position, rotation) = match self.pieces[k] {
@@ -659,6 +662,41 @@ impl Curve {
             }
         };
         Pose::new(rotation, position)
+    }
+
+    /// The same curve from its start up to `reach` (its s, in (0, 1]), as a curve of its own:
+    /// s = 1 of the result is s = `reach` of this one, its goal the pose there, its legs and
+    /// blends those it reaches (their ends in its s, the last 1). Its length and rotation are
+    /// this one's in proportion to s (through a blend s is not quite proportional to the arc
+    /// length: to a few per cent).
+    pub(crate) fn until(&self, reach: f64) -> Curve {
+        let legs = self
+            .leg_ends
+            .iter()
+            .position(|&e| e >= reach)
+            .map_or(self.leg_ends.len(), |i| i + 1);
+        let mut leg_ends: Vec<f64> = self.leg_ends[..legs].iter().map(|e| e / reach).collect();
+        if let Some(last) = leg_ends.last_mut() {
+            *last = 1.0;
+        }
+        Curve {
+            goal: self.tcp(reach),
+            end: self.end * reach,
+            leg_ends,
+            blends: self
+                .blends
+                .iter()
+                .filter(|b| b.start < reach)
+                .map(|b| BlendSpan {
+                    start: b.start / reach,
+                    end: (b.end / reach).min(1.0),
+                    ..*b
+                })
+                .collect(),
+            length: self.length * reach,
+            rotation_angle: self.rotation_angle * reach,
+            ..self.clone()
+        }
     }
 
     /// Where each leg ends in s: after the blend it ends with, if any (the last is 1).
@@ -809,6 +847,28 @@ mod tests {
             )
         };
         [d(s - 2.0 * h, s - h), d(s + h, s + 2.0 * h)]
+    }
+
+    #[test]
+    fn a_curves_start_up_to_its_reach_is_the_curve_there() {
+        let curve = up_across_down();
+        // Inside the first blend: the first leg and its blend, cut short.
+        let blend = curve.blends()[0];
+        let reach = 0.5 * (blend.start + blend.end);
+        let part = curve.until(reach);
+        for k in 0..=64 {
+            let s = k as f64 / 64.0;
+            let (dp, dr) = part.tcp(s).distance(&curve.tcp(reach * s));
+            assert!(dp < 1e-15 && dr < 1e-15, "{s}: {dp} {dr}");
+        }
+        assert_eq!(part.goal(), &curve.tcp(reach));
+        assert_eq!(part.leg_ends(), &[1.0]);
+        assert_eq!(part.blends().len(), 1);
+        assert_eq!(part.blends()[0].start, blend.start / reach);
+        assert_eq!(part.blends()[0].end, 1.0);
+        // Its own start up to half of it is this one's up to a quarter.
+        let (half, quarter) = (part.until(0.5), curve.until(0.5 * reach));
+        assert!(half.tcp(0.3).distance(&quarter.tcp(0.3)).0 < 1e-15);
     }
 
     #[test]

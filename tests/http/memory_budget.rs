@@ -53,7 +53,7 @@ async fn a_plan_larger_than_the_whole_budget_is_a_permanent_422_too_large() {
     // they are built as they are written out).
     let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let at = |x: f64| json!({"position": [x, -0.6, 0.3], "rotation": i});
-    let there_and_back: Vec<Value> = (0..12)
+    let there_and_back: Vec<Value> = (0..64)
         .map(|k| json!({"type": "lin", "goal": at(if k % 2 == 0 { -0.2 } else { 0.2 })}))
         .collect();
     let sequence = json!({"start": at(0.2), "segments": there_and_back,

@@ -133,10 +133,11 @@ async fn a_sequence_is_answered_within_a_budget_its_samples_would_exceed_but_not
     assert_eq!(plan["waypoints"].as_array().unwrap().len(), 81_251);
     tokio::time::sleep(std::time::Duration::from_millis(100)).await;
     assert_eq!(state.memory_in_use(), 0);
-    // Twelve LINs' grids (601 points each, 2 KiB a point) do not fit: the 422 `too_large`.
+    // Sixty-four LINs' grids (105 waypoints' worth each, 2 KiB a waypoint, and 601 for the
+    // plan of one) do not fit: the 422 `too_large`.
     let i = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
     let at = |x: f64| json!({"position": [x, -0.6, 0.3], "rotation": i});
-    let there_and_back: Vec<Value> = (0..12)
+    let there_and_back: Vec<Value> = (0..64)
         .map(|k| json!({"type": "lin", "goal": at(if k % 2 == 0 { -0.2 } else { 0.2 })}))
         .collect();
     let body = json!({"start": at(0.2), "segments": there_and_back,

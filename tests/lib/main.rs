@@ -10,6 +10,7 @@ mod edge_cases;
 mod elbow;
 mod ik_seeded;
 mod line_fuzz;
+mod partial_lin;
 mod pick_place_fuzz;
 mod planning;
 mod properties;

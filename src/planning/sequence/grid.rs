@@ -3,14 +3,17 @@
 //! them, and the TCP's rates there.
 
 use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
 
 use super::super::curve::Curve;
+use super::super::error::PlanError;
 use super::super::plan::LazyPlan;
 use super::super::request::LineRequest;
+use super::super::robot::plan_in_robot;
 use super::super::topp::{PathPoint, TcpRates};
 use super::goals::pose_of;
-use super::types::{GRID, Target};
-use crate::kinematics::{ElbowConstraints, Joints, Robot};
+use super::types::{GRID, LOCATE, Target};
+use crate::kinematics::{Configuration, ElbowConstraints, Joints, Robot};
 
 /// A joint path on a grid of s: the joints, dq/ds and d2q/ds2 at each point (the line
 /// planner's joint path at its waypoints), interpolated between them by the quintic
@@ -30,15 +33,27 @@ pub(super) struct JointPoint {
 }
 
 impl JointGrid {
-    /// The joint path of the line planner's `plan` at its waypoints.
-    pub(super) fn new(plan: &LazyPlan) -> Self {
-        let (rates, joints) = (0..plan.len())
-            .map(|k| {
-                let p = plan.path_joints(k);
+    /// The joint path of the line planner's `plan` at its waypoints whose s are among `only`
+    /// (sorted; all of them if None) and its last, in the s of a path of which the plan's line
+    /// is the start up to `reach` (s of the plan's line times `reach`: dq/ds over it, d2q/ds2
+    /// over its square).
+    pub(super) fn new(plan: &LazyPlan, reach: f64, only: Option<&[f64]>) -> Self {
+        let last = plan.len() - 1;
+        let (mut next, end) = (0, plan.path_joints(last).s);
+        let (rates, joints) = (0..=last)
+            .map(|k| plan.path_joints(k))
+            .filter(|p| {
+                let Some(only) = only else { return true };
+                while next < only.len() && only[next] < p.s {
+                    next += 1;
+                }
+                only.get(next) == Some(&p.s) || p.s == end
+            })
+            .map(|p| {
                 let rates = PathPoint {
-                    s: p.s,
-                    first: p.first,
-                    second: p.second,
+                    s: p.s * reach,
+                    first: p.first.map(|d| d / reach),
+                    second: p.second.map(|d| d / (reach * reach)),
                 };
                 (rates, p.joints)
             })
@@ -87,10 +102,35 @@ impl JointGrid {
     }
 }
 
+/// `n` evenly spaced path parameters from 0 to 1.
+pub(super) fn evenly(n: usize) -> Vec<f64> {
+    let last = (n - 1) as f64;
+    (0..n).map(|k| k as f64 / last).collect()
+}
+
+/// `base` (path parameters from 0 to 1) and where the pieces of `curve` join inside it (each
+/// blend's ends), in order: the joint path is as smooth as the TCP path, which is C2 at a
+/// blend's ends and not beyond, so the grid's interpolation, which matches q, dq/ds and d2q/ds2
+/// at its points, keeps its sixth order only between points that no junction separates.
+pub(super) fn with_junctions(mut base: Vec<f64>, curve: Option<&Curve>) -> Vec<f64> {
+    if let Some(curve) = curve {
+        base.extend(
+            curve
+                .blends()
+                .iter()
+                .flat_map(|b| [b.start, b.end])
+                .filter(|&s| s > 0.0 && s < 1.0),
+        );
+        base.sort_by(f64::total_cmp);
+        base.dedup();
+    }
+    base
+}
+
 /// The line request of a LIN segment (or a run of LIN and CIRC segments along `curve`) from
 /// `from` (the robot's joints, or a pose for a sequence that starts at one) to `goal`, its
-/// waypoints the timing's grid: GRID evenly spaced s (the line's time law and duration do not
-/// matter: the sequence times the joint path itself).
+/// waypoints the timing's grid: GRID evenly spaced s and the curve's junctions (the line's
+/// time law and duration do not matter: the sequence times the joint path itself).
 pub(super) fn line_request(
     robot: &Robot,
     from: Target,
@@ -105,10 +145,113 @@ pub(super) fn line_request(
     if let Target::Joints(q) = goal {
         req.goal_joints = Some(*q);
     }
+    let grid = with_junctions(evenly(GRID), curve.as_ref());
     req.curve = curve.map(Arc::new);
     req.elbow_constraints = constraints.clone();
-    let last = (GRID - 1) as f64;
-    req.at_path_parameters((0..GRID).map(|k| k as f64 / last).collect())
+    req.at_path_parameters(grid)
+}
+
+/// `n` path parameters from 0 to 1 that close in on 1 as a parabola does on its vertex: the
+/// k-th 1 - (1 - k / (n - 1))^2, the last step (n - 1)^-2, the first twice an even grid's.
+pub(super) fn toward_the_end(n: usize) -> Vec<f64> {
+    let last = (n - 1) as f64;
+    (0..n)
+        .map(|k| {
+            let rest = (n - 1 - k) as f64 / last;
+            1.0 - rest * rest
+        })
+        .collect()
+}
+
+/// The request of the start of `request`'s path up to `reach` (its s), as a line of its own
+/// in `configuration`: the request a partial plan of `request` plans its part with, the
+/// goal's joints chosen there (as a partial plan chooses them), on GRID points that close in
+/// on its end ([`toward_the_end`]). A partial plan stops where the arm nears what it cannot
+/// do (its stretch, a joint or constraint that closes its band), where the joint path turns
+/// fastest: like a square root of the distance to there, whose derivatives an even grid's
+/// interpolation does not follow within a step or two of it.
+pub(super) fn reached_part(
+    request: &LineRequest,
+    reach: f64,
+    configuration: Configuration,
+) -> LineRequest {
+    let mut part = request.clone();
+    part.goal = request.path().tcp(reach);
+    part.goal_joints = None;
+    part.curve = request.curve.as_ref().map(|c| Arc::new(c.until(reach)));
+    part.configuration = Some(configuration);
+    let grid = with_junctions(toward_the_end(GRID), part.curve.as_deref());
+    part.at_path_parameters(grid)
+}
+
+/// A path's joints planned on the timing's grid, and what the line planner says of them.
+pub(super) struct PlannedPath {
+    pub(super) grid: JointGrid,
+    /// The s it ends at: 1, or less for a partial plan.
+    pub(super) reach: f64,
+    pub(super) configuration: Configuration,
+    /// Why a partial plan stops short: the whole line's failure.
+    pub(super) failure: Option<PlanError>,
+    pub(super) warnings: Vec<String>,
+}
+
+/// The joint path of `request` (on the timing's grid, GRID points) for `robot`. A line that
+/// fails is planned again on LOCATE points, so that its failure, or a partial plan's reach
+/// (with `allow_partial`), is placed to a LOCATE-th of s whatever GRID is; a partial plan's
+/// reached part is then planned again as a line of its own on GRID points over it
+/// ([`reached_part`]), so that its timing's grid is as fine as a whole line's, however short
+/// the part (the line planner's partial plan keeps the points of the whole line's grid up to
+/// its reach). Where that part does not plan (it plans as a partial plan's part did, on
+/// more points), the partial plan's grid is timed, thinned to GRID points at most.
+pub(super) fn plan_path(
+    robot: &Robot,
+    request: &LineRequest,
+    cancel: &AtomicBool,
+) -> Result<PlannedPath, PlanError> {
+    const _: () = assert!(
+        (LOCATE - 1) % (GRID - 1) == 0,
+        "GRID's even points are LOCATE's"
+    );
+    let planned = |lazy: &LazyPlan, grid: JointGrid, reach: f64| PlannedPath {
+        grid,
+        reach,
+        configuration: lazy.head().configuration,
+        failure: lazy.head().failure.clone(),
+        warnings: lazy.head().warnings.clone(),
+    };
+    match plan_in_robot(robot, request, cancel) {
+        Ok(lazy) if lazy.head().failure.is_none() => {
+            let grid = JointGrid::new(&lazy, 1.0, None);
+            return Ok(planned(&lazy, grid, 1.0));
+        }
+        Err(PlanError::Cancelled) => return Err(PlanError::Cancelled),
+        _ => {}
+    }
+    let curve = request.curve.as_deref();
+    let fine = request
+        .clone()
+        .at_path_parameters(with_junctions(evenly(LOCATE), curve));
+    let lazy = plan_in_robot(robot, &fine, cancel)?;
+    let grid = with_junctions(evenly(GRID), curve);
+    let thinned = JointGrid::new(&lazy, 1.0, Some(&grid));
+    let mut path = planned(&lazy, thinned, lazy.head().fraction);
+    if path.failure.is_none() {
+        return Ok(path);
+    }
+    // One plan held at a time.
+    drop(lazy);
+    let part = reached_part(request, path.reach, path.configuration);
+    match plan_in_robot(robot, &part, cancel) {
+        Ok(part) => {
+            let head = part.head();
+            path.grid = JointGrid::new(&part, path.reach, None);
+            path.reach *= head.fraction;
+            path.warnings = head.warnings.clone();
+            Ok(path)
+        }
+        Err(PlanError::Cancelled) => Err(PlanError::Cancelled),
+        Err(_) => Ok(path),
+    }
 }
 
 /// Step (in s) of the central differences of the TCP path in [`tcp_rates`]: the path is

@@ -9,13 +9,14 @@ use std::sync::atomic::AtomicBool;
 use super::sampling::{Piece, SampleLimits, Source, fit_path, joint_waypoint};
 use super::timing::{LegSpan, Timed, TimedSequence};
 use super::types::{
-    Blend, GRID, SegmentSummary, SequenceError, SequencePlan, SequenceWaypoint, check, steps,
+    Blend, SegmentSummary, SequenceError, SequencePlan, SequenceWaypoint, check, grid_waypoints,
+    steps,
 };
 use crate::kinematics::{Joints, Robot};
 
 /// A planned sequence whose samples are built when asked for: its duration, segments,
 /// configuration, fraction, failure and warnings are known, its samples are made from the
-/// timed paths (a grid of [`GRID`] points each) as they are taken, and its figures of merit
+/// timed paths (a grid of `GRID` points each, and a blended run's junctions) as they are taken, and its figures of merit
 /// ([`LazySequence::summary`]) are folded over them as they are. A stream gives back the
 /// paths it has sent ([`LazySequence::release_before`]); [`LazySequence::into_plan`] builds
 /// every sample.
@@ -110,12 +111,13 @@ impl LazySequence {
     /// How many line waypoints' worth of memory it holds: the grids of its paths not yet
     /// released, counted as [`super::TimedSequence::held_waypoints`] counts them.
     pub fn held_waypoints(&self) -> usize {
-        let paths = self
-            .pieces
+        self.pieces
             .iter()
-            .filter(|p| matches!(p.source, Source::Path { .. }))
-            .count();
-        paths * (GRID + GRID.div_ceil(32))
+            .map(|p| match &p.source {
+                Source::Path { timed, .. } => grid_waypoints(timed.path.rates.len()),
+                _ => 0,
+            })
+            .sum()
     }
 
     /// The piece sample `k` is written by, and its index there.

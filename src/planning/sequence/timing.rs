@@ -11,16 +11,15 @@ use super::super::joint_path::first_block;
 use super::super::limits::{CartesianLimits, RateLimits};
 use super::super::ptp::JointMove;
 use super::super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
-use super::super::robot::plan_in_robot;
 use super::super::stop_margin::STOP_MARGIN_WARNING;
 use super::super::topp::{TcpPath, TcpRates, Timing, topp_jerk_limited, topp_limited};
 use super::goals::{
     configuration_of, feasible_joints, nearest_turn, pose_of, ptp_goal, start_joints,
 };
-use super::grid::{JointGrid, line_request, tcp_rates};
+use super::grid::{JointGrid, line_request, plan_path, tcp_rates};
 use super::types::{
-    GRID, Segment, SegmentKind, SequenceError, SequenceRequest, Target, TriedGoal, check, located,
-    steps,
+    Segment, SegmentKind, SequenceError, SequenceRequest, Target, TriedGoal, check, grid_waypoints,
+    located, steps,
 };
 use crate::kinematics::{Configuration, Joints, Robot};
 
@@ -112,12 +111,13 @@ impl TimedSequence {
     /// counted as in [`SequenceRequest::grid_waypoints`]; a [`super::LazySequence`] holds it
     /// (less what it has released) while its samples are built.
     pub fn held_waypoints(&self) -> usize {
-        let paths = self
-            .segments
+        self.segments
             .iter()
-            .filter(|s| matches!(s, Timed::Path(_)))
-            .count();
-        paths * (GRID + GRID.div_ceil(32))
+            .map(|s| match s {
+                Timed::Path(p) => grid_waypoints(p.path.rates.len()),
+                Timed::Ptp { .. } => 0,
+            })
+            .sum()
     }
 
     /// How many samples it will have (LIN segments may stretch by a hair more, see
@@ -647,10 +647,9 @@ pub(super) fn time_run(
     let mut request = line_request(robot, at, &goal, curve, &req.elbow_constraints);
     request.allow_partial = req.allow_partial;
     request.stop_margin = req.stop_margin;
-    let lazy = plan_in_robot(robot, &request, cancel).map_err(|e| located_on(&legs, e))?;
-    let plan = lazy.head();
-    let reach = plan.fraction;
-    let stop = plan.failure.clone().map(|why| {
+    let planned = plan_path(robot, &request, cancel).map_err(|e| located_on(&legs, e))?;
+    let reach = planned.reach;
+    let stop = planned.failure.map(|why| {
         let why = located_on(&legs, why);
         // The plan stops at rest in the leg it reaches (inside its blend, if it gets that far:
         // the blend stays in its summary), and the legs after it are not reached.
@@ -669,7 +668,7 @@ pub(super) fn time_run(
     });
     // The grid is the line planner's (strictly increasing s): TOPP refuses only a path that a
     // joint's limits hold still, said of the segment.
-    let path = JointGrid::new(&lazy);
+    let path = planned.grid;
     // The TCP's rates are only needed under its limits.
     let tcp = if req.cartesian.any() {
         tcp_rates(&request, &path.rates)
@@ -695,7 +694,7 @@ pub(super) fn time_run(
     let end = path.joints[path.joints.len() - 1];
     // Of the line planner's warnings only the stop's concerns a sequence (its run is timed
     // under the sequence's own limits).
-    let warning = plan
+    let warning = planned
         .warnings
         .iter()
         .find(|w| w.starts_with(STOP_MARGIN_WARNING))
@@ -705,7 +704,7 @@ pub(super) fn time_run(
         path,
         timing,
         tcp,
-        configuration: plan.configuration,
+        configuration: planned.configuration,
         legs,
         reach,
     }));

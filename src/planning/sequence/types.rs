@@ -14,14 +14,26 @@ pub use super::super::stop_margin::StopMargin;
 use super::super::trajectory::{Summary, Waypoint};
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, Readable};
 
-/// Grid points of a LIN segment's timing. The continuous strategy's arm angle is a spline
-/// through its 49 knots whose second derivative swings with the knots' spacing (1/48 of the
-/// line), and d2q/ds2 with it; 12 grid points a swing keep the samples between grid points
-/// within the limits to a few 1e-3 (the samples' stretch takes up the rest: STRETCH_SLACKS),
-/// where 101 points, half a swing apart, missed its peaks by 30 %. Over the sequence tests the
-/// samples' first excess was at most 0.8 % (90th percentile 0.4 %) with 601 points, 0.7 %
-/// (0.05 %) with 1001 at 1.7 times the cost.
-pub(super) const GRID: usize = 601;
+/// Grid points of a LIN segment's timing (and of a CIRC's, or a blended run's, which has the
+/// junctions of its blends besides). The continuous strategy's arm angle is a quintic smoothing
+/// spline, so the joint path's derivatives vary on the scale of the path, not of its knots: at
+/// 101 points the grid's interpolation of d2q/ds2 is within 0.05 % of the line planner's own
+/// on the thesis' X line (0.03 % at 601), and the samples' poses of the blended pick and place
+/// within 1e-8 m of its lines and circle (`tests/lib/sequence_blend.rs`). A
+/// partial path's reached part is planned again on as many points, closing in on where it
+/// stops (`grid::reached_part`).
+pub(super) const GRID: usize = 101;
+
+/// Grid points a path that fails is planned again on, to place its failure (or a partial
+/// plan's reach) to a 600th of its s; GRID's points are among them.
+pub(super) const LOCATE: usize = 601;
+
+/// How many line waypoints' worth of memory a timed path on a grid of `points` holds: its
+/// timing (4 numbers a point, counted as a thirty-second of a waypoint) and joint grid (22
+/// numbers a point against a waypoint's 40, counted as a whole one).
+pub(super) const fn grid_waypoints(points: usize) -> usize {
+    points + points.div_ceil(32)
+}
 
 /// Shortest sample time accepted (s): 0.1 ms, beyond any controller's cycle.
 pub const MIN_SAMPLE_TIME: f64 = 1e-4;
@@ -400,13 +412,16 @@ impl SequenceRequest {
     }
 
     /// How many line waypoints' worth of memory [`time_sequence`] holds at most (a caller's
-    /// bound for the first phase): one path's grid plan at a time, and every path's timing (4
+    /// bound for the first phase): one path's grid plan at a time (on LOCATE points where it
+    /// fails), and every path's timing (4
     /// numbers a grid point, counted as a thirty-second of a waypoint) and joint grid (22
     /// numbers a point against a waypoint's 40, counted as a whole one). A blended run of LIN
     /// and CIRC segments has one grid, so counting each of its segments is a bound.
     pub fn grid_waypoints(&self) -> usize {
         let paths = self.segments.iter().filter(|s| s.is_cartesian()).count();
-        GRID + paths * (GRID + GRID.div_ceil(32))
+        // A run's grid has its junctions too: two a blend, fewer than the GRID its segments
+        // after the first add.
+        LOCATE + paths * grid_waypoints(GRID)
     }
 
     /// What the request asks for that a plan of it does not do: a blend radius on a segment
