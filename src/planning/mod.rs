@@ -30,7 +30,8 @@
 //! - `ptp`: synchronised point-to-point joint moves (trapezoids, or the jerk-limited double S).
 //! - `sequence`: PTP and LIN segments in a row, timed time-optimally, sampled.
 //! - `topp`: time-optimal timing of a joint path under velocity and acceleration limits (and
-//!   the TCP's), and its smoothing under jerk limits.
+//!   the TCP's), and the jerk-limited timing.
+//! - `smooth`: the smoothing of a time-optimal timing under jerk limits (a moving average).
 //! - `error`: [`PlanError`].
 
 mod band;
@@ -53,6 +54,7 @@ mod robot;
 mod sample;
 mod search;
 mod sequence;
+mod smooth;
 mod spline;
 mod stop_margin;
 mod strategies;

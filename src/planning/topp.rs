@@ -15,6 +15,7 @@
 
 use super::error::PlanError;
 use super::limits::{CartesianLimits, RateLimits};
+pub use super::smooth::smooth;
 use crate::kinematics::Joints;
 
 /// A joint's dq/ds below this (rad per unit of s) is taken not to move: its velocity limit
@@ -26,6 +27,42 @@ const STILL: f64 = 1e-12;
 /// the sets finite (a path that moves nowhere is timed to 0 by [`topp`] itself), and is
 /// reached only at isolated points where every joint's rates vanish together.
 const SPEED_CAP: f64 = 1e18;
+
+/// The interval of `n` (at least 2) sorted keys that holds `x`: the last k < n - 1 with
+/// `key(k) <= x`, else 0 (what a binary search of the keys finds). With a `hint`, the search
+/// walks on from it (and leaves it there) when `x` is at or past its key: queries in
+/// increasing `x` walk along the keys once instead of searching them each time.
+pub(super) fn seek(
+    n: usize,
+    key: impl Fn(usize) -> f64,
+    x: f64,
+    hint: Option<&mut usize>,
+) -> usize {
+    let search = || {
+        let (mut lo, mut hi) = (0, n);
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if key(mid) <= x {
+                lo = mid + 1;
+            } else {
+                hi = mid;
+            }
+        }
+        lo.clamp(1, n - 1) - 1
+    };
+    let Some(hint) = hint else {
+        return search();
+    };
+    let mut i = *hint;
+    if i > n - 2 || (i > 0 && key(i) > x) {
+        i = search();
+    }
+    while i + 2 < n && key(i + 1) <= x {
+        i += 1;
+    }
+    *hint = i;
+    i
+}
 
 /// The joints' rates at one point of the path's grid.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -66,11 +103,16 @@ pub struct TcpPath<'a> {
 impl TcpRates {
     /// The rates at `s` on `rates` (sorted by s, at least one), linear between its points.
     pub fn at(rates: &[TcpRates], s: f64) -> TcpRates {
+        Self::at_seeking(rates, s, None)
+    }
+
+    /// [`TcpRates::at`], its interval sought from `hint` on (see [`seek`]).
+    pub(super) fn at_seeking(rates: &[TcpRates], s: f64, hint: Option<&mut usize>) -> TcpRates {
         let n = rates.len();
         if n < 2 {
             return TcpRates { s, ..rates[0] };
         }
-        let i = rates.partition_point(|r| r.s <= s).clamp(1, n - 1) - 1;
+        let i = seek(n, |k| rates[k].s, s, hint);
         let (a, b) = (&rates[i], &rates[i + 1]);
         let f = ((s - a.s) / (b.s - a.s)).clamp(0.0, 1.0);
         TcpRates {
@@ -463,7 +505,17 @@ impl Timing {
 
     /// Where the path is at time `t` (clamped to [0, duration]).
     pub fn at(&self, t: f64) -> PathState {
+        self.at_seeking(t, None)
+    }
+
+    /// [`Timing::at`], its intervals sought from `hints` on (see [`seek`]): instants taken in
+    /// increasing time walk along the timing instead of searching it.
+    pub(super) fn at_seeking(&self, t: f64, hints: Option<&mut [usize; 2]>) -> PathState {
         let n = self.s.len();
+        let [late_hint, early_hint] = match hints {
+            Some([a, b]) => [Some(a), Some(b)],
+            None => [None, None],
+        };
         let Some(f) = &self.filter else {
             if t >= self.duration() {
                 // At the end, at rest, with the last interval's deceleration (its limit from
@@ -475,7 +527,7 @@ impl Timing {
                     jerk: 0.0,
                 };
             }
-            let (s, speed, acceleration, _) = self.optimal(t.max(0.0));
+            let (s, speed, acceleration, _) = self.optimal(t.max(0.0), late_hint);
             return PathState {
                 s,
                 speed,
@@ -493,8 +545,8 @@ impl Timing {
         }
         let tau = t.max(0.0) / f.scale;
         let (late, early) = (
-            self.extended(tau, &f.integral),
-            self.extended(tau - f.width, &f.integral),
+            self.extended(tau, &f.integral, late_hint),
+            self.extended(tau - f.width, &f.integral, early_hint),
         );
         let w = f.width;
         PathState {
@@ -505,10 +557,10 @@ impl Timing {
         }
     }
 
-    /// The time-optimal s, ds/dt, d2s/dt2 and interval at `t` in [0, its duration).
-    fn optimal(&self, t: f64) -> (f64, f64, f64, usize) {
-        let n = self.s.len();
-        let i = self.t.partition_point(|&ti| ti <= t).clamp(1, n - 1) - 1;
+    /// The time-optimal s, ds/dt, d2s/dt2 and interval at `t` in [0, its duration) (the
+    /// interval sought from `hint` on, see [`seek`]).
+    fn optimal(&self, t: f64, hint: Option<&mut usize>) -> (f64, f64, f64, usize) {
+        let i = seek(self.t.len(), |k| self.t[k], t, hint);
         let tau = t - self.t[i];
         let (v0, u) = (self.x[i].sqrt(), self.u[i]);
         let s = (self.s[i] + v0 * tau + 0.5 * u * tau * tau).clamp(self.s[i], self.s[i + 1]);
@@ -517,7 +569,7 @@ impl Timing {
 
     /// The time-optimal s, ds/dt and d2s/dt2 at any `t`, at rest at its ends before 0 and
     /// after its duration, and the integral of s from 0 to `t`.
-    fn extended(&self, t: f64, integral: &[f64]) -> (f64, f64, f64, f64) {
+    fn extended(&self, t: f64, integral: &[f64], hint: Option<&mut usize>) -> (f64, f64, f64, f64) {
         let n = self.s.len();
         let end = self.t[n - 1];
         if t <= 0.0 {
@@ -531,7 +583,7 @@ impl Timing {
                 integral[n - 1] + self.s[n - 1] * (t - end),
             );
         }
-        let (s, speed, u, i) = self.optimal(t);
+        let (s, speed, u, i) = self.optimal(t, hint);
         let tau = t - self.t[i];
         let v0 = self.x[i].sqrt();
         let area = integral[i] + self.s[i] * tau + v0 * tau * tau / 2.0 + u * tau * tau * tau / 6.0;
@@ -539,7 +591,7 @@ impl Timing {
     }
 
     /// This timing's time-optimal one, averaged over `width` and slowed down by `scale`.
-    fn filtered(&self, width: f64, scale: f64) -> Timing {
+    pub(super) fn filtered(&self, width: f64, scale: f64) -> Timing {
         let mut integral = vec![0.0; self.s.len()];
         for i in 0..self.s.len() - 1 {
             let dt = self.t[i + 1] - self.t[i];
@@ -556,39 +608,6 @@ impl Timing {
             ..self.clone()
         }
     }
-}
-
-/// Instants (evenly spread) at which [`smooth`] evaluates the limits of each window it tries
-/// (at least 4 a window's width, where its jerk's plateaus are, up to the finer count), and
-/// of the `FINALISTS` best of those, judged again on the finer count.
-const SEARCH_SAMPLES: usize = 300;
-const SMOOTH_SAMPLES: usize = 1200;
-const FINALISTS: usize = 5;
-
-/// Windows [`smooth`] tries, as fractions of the time-optimal duration: geometric from
-/// `1 / WINDOW_RANGE` to 2, then `REFINE - 1` evenly between the best one's neighbours.
-const WINDOWS: usize = 16;
-const REFINE: usize = 8;
-const WINDOW_RANGE: f64 = 1000.0;
-
-/// Relative slack on the slow-down [`smooth`] finds at its instants: between two of them
-/// (a 1200th of the duration apart) a joint's jerk moves on by less than this fraction of its
-/// peak on the paths swivel plans; the sampler's own check catches the rest.
-const SMOOTH_SLACK: f64 = 5e-3;
-
-/// The path's rates at s on `grid`: dq/ds and d2q/ds2 linear between its points, d3q/ds3 the
-/// slope of d2q/ds2 between them.
-fn rates_at(grid: &[PathPoint], s: f64) -> (Joints, Joints, Joints) {
-    let n = grid.len();
-    let i = grid.partition_point(|p| p.s <= s).clamp(1, n - 1) - 1;
-    let (a, b) = (&grid[i], &grid[i + 1]);
-    let h = b.s - a.s;
-    let f = ((s - a.s) / h).clamp(0.0, 1.0);
-    (
-        std::array::from_fn(|j| a.first[j] + f * (b.first[j] - a.first[j])),
-        std::array::from_fn(|j| a.second[j] + f * (b.second[j] - a.second[j])),
-        std::array::from_fn(|j| (b.second[j] - a.second[j]) / h),
-    )
 }
 
 /// Shares of the jerk limit [`topp_jerk_limited`] tries to give the path's own third
@@ -672,91 +691,27 @@ pub fn topp_jerk_limited(
     Ok(best)
 }
 
-/// The time-optimal `timing` of the path on `grid` smoothed so that the joints' jerk stays
-/// within `jerk` (rad/s^3) too: s(t) averaged over a window and slowed down uniformly until
-/// the joints' velocities, accelerations and jerks, and the TCP's speed and acceleration (if
-/// `tcp`), are within their limits at every one of [`SMOOTH_SAMPLES`] instants (with
-/// [`SMOOTH_SLACK`] to spare), of the windows tried the one whose result is shortest. The
-/// result starts and ends at rest with zero acceleration.
-pub fn smooth(
-    timing: &Timing,
-    grid: &[PathPoint],
-    limits: &RateLimits,
-    jerk: &Joints,
-    tcp: Option<&TcpPath>,
-) -> Timing {
-    let optimal = timing.duration();
-    if optimal <= 0.0 || grid.len() < 2 {
-        return timing.clone();
-    }
-    // The slow-down a window needs: its worst excess over the limits, velocities scaling by
-    // 1 / scale, accelerations by its square and jerks by its cube.
-    let needs = |width: f64, samples: usize| {
-        let candidate = timing.filtered(width, 1.0);
-        let span = optimal + width;
-        let mut worst: f64 = 0.0;
-        for k in 1..samples {
-            let state = candidate.at(span * k as f64 / samples as f64);
-            let (first, second, third) = rates_at(grid, state.s);
-            let (v, a) = state.joint_rates(&first, &second);
-            let jk = state.joint_jerks(&first, &second, &third);
-            worst = worst.max(limits.excess(&v, &a));
-            // One cube root of the largest ratio (the root is increasing): the same worst as
-            // a root per joint, at a seventh of its cost, the most of this loop's.
-            let ratio = (0..7).map(|j| jk[j].abs() / jerk[j]).fold(0.0, f64::max);
-            worst = worst.max(ratio.cbrt());
-            if let Some(path) = tcp {
-                worst = worst.max(
-                    path.limits
-                        .excess(&TcpRates::at(path.rates, state.s), &state),
-                );
-            }
-        }
-        let scale = worst * (1.0 + SMOOTH_SLACK);
-        (scale * span, scale)
-    };
-    let search = |width: f64| {
-        ((4.0 * (optimal + width) / width).ceil() as usize).clamp(SEARCH_SAMPLES, SMOOTH_SAMPLES)
-    };
-    let fraction = |k: usize| 2.0 * (2.0 * WINDOW_RANGE).powf(-(k as f64) / (WINDOWS - 1) as f64);
-    let mut tried: Vec<(f64, f64, f64)> = (0..WINDOWS)
-        .map(|k| {
-            let width = fraction(k) * optimal;
-            let (duration, scale) = needs(width, search(width));
-            (duration, width, scale)
-        })
-        .collect();
-    let best = (0..WINDOWS)
-        .min_by(|&a, &b| tried[a].0.total_cmp(&tried[b].0))
-        .expect("windows are tried");
-    // Between the best one's neighbours, evenly.
-    let (wide, narrow) = (
-        fraction(best.saturating_sub(1)) * optimal,
-        fraction((best + 1).min(WINDOWS - 1)) * optimal,
-    );
-    for k in 1..REFINE {
-        let width = narrow + (wide - narrow) * k as f64 / REFINE as f64;
-        let (duration, scale) = needs(width, search(width));
-        tried.push((duration, width, scale));
-    }
-    // The coarse instants can miss a narrow window's peaks: the best few are judged again on
-    // the fine ones.
-    tried.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let (_, width, scale) = tried
-        .iter()
-        .take(FINALISTS)
-        .map(|&(_, width, _)| {
-            let (duration, scale) = needs(width, SMOOTH_SAMPLES);
-            (duration, width, scale)
-        })
-        .min_by(|a, b| a.0.total_cmp(&b.0))
-        .expect("windows are tried");
-    timing.filtered(width, scale)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn seeking_from_a_hint_finds_what_a_binary_search_finds() {
+        // Keys with a repeated value, queries before, on, between and past them, in
+        // increasing order (the walk) and then out of order (the hint behind or ahead).
+        let keys = [0.0, 0.1, 0.25, 0.25, 0.5, 0.9, 1.0];
+        let n = keys.len();
+        let searched = |x: f64| keys.partition_point(|&k| k <= x).clamp(1, n - 1) - 1;
+        let queries: Vec<f64> = (-2..=24).map(|k| k as f64 * 0.05).collect();
+        let mut hint = 0;
+        for &x in &queries {
+            assert_eq!(seek(n, |k| keys[k], x, Some(&mut hint)), searched(x), "{x}");
+        }
+        for &x in queries.iter().rev().chain(&[0.3, 1.2, 0.0, 0.95]) {
+            assert_eq!(seek(n, |k| keys[k], x, Some(&mut hint)), searched(x), "{x}");
+            assert_eq!(seek(n, |k| keys[k], x, None), searched(x), "{x}");
+        }
+    }
 
     fn straight(delta: Joints, n: usize) -> Vec<PathPoint> {
         (0..n)
