@@ -11,6 +11,7 @@ mod elbow;
 mod ik_seeded;
 mod line_fuzz;
 mod near_singular;
+mod partial_lin;
 mod pick_place_fuzz;
 mod planning;
 mod properties;
