@@ -102,6 +102,30 @@ impl JointGrid {
     }
 }
 
+impl JointGrid {
+    /// The path's rates on a grid `split` times as fine: its own points and `split - 1` more
+    /// evenly between each two, interpolated as [`JointGrid::at`] does (what the samples
+    /// follow).
+    pub(super) fn refined(&self, split: usize) -> Vec<PathPoint> {
+        let rate = |s: f64| {
+            let p = self.at(s);
+            PathPoint {
+                s,
+                first: p.first,
+                second: p.second,
+            }
+        };
+        let mut out = Vec::with_capacity((self.rates.len() - 1) * split + 1);
+        for w in self.rates.windows(2) {
+            out.push(w[0]);
+            let h = w[1].s - w[0].s;
+            out.extend((1..split).map(|m| rate(w[0].s + h * m as f64 / split as f64)));
+        }
+        out.extend(self.rates.last().copied());
+        out
+    }
+}
+
 /// `n` evenly spaced path parameters from 0 to 1.
 pub(super) fn evenly(n: usize) -> Vec<f64> {
     let last = (n - 1) as f64;

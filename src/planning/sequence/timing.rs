@@ -597,6 +597,10 @@ fn first_joints(
 /// Distance (m, and rad) below which a LIN's goal pose is where the robot's TCP is.
 pub(super) const SAME_POSE: f64 = 1e-9;
 
+/// How many intervals of a path's timing grid each interval of its joint grid is split into
+/// (GRID's 101 points timed on 601).
+const TIMING_SPLIT: usize = 6;
+
 /// The joints `at`, if `segment` is a LIN whose goal is where they are: the same joints, or
 /// their TCP pose to SAME_POSE.
 pub(super) fn still(robot: &Robot, at: &Target, segment: &Segment) -> Option<Joints> {
@@ -669,9 +673,14 @@ pub(super) fn time_run(
     // The grid is the line planner's (strictly increasing s): TOPP refuses only a path that a
     // joint's limits hold still, said of the segment.
     let path = planned.grid;
+    // Timed on a grid finer than the joints': a timing holds the limits at the ends of each
+    // of its intervals, which is a longer motion the longer they are (2 % on a 0.4 m line at
+    // a TCP speed limit on GRID's points), and the joints' interpolation is as good between
+    // their points as at them.
+    let grid = path.refined(TIMING_SPLIT);
     // The TCP's rates are only needed under its limits.
     let tcp = if req.cartesian.any() {
-        tcp_rates(&request, &path.rates)
+        tcp_rates(&request, &grid)
     } else {
         Vec::new()
     };
@@ -681,8 +690,8 @@ pub(super) fn time_run(
     };
     let tcp_path = req.cartesian.any().then_some(&tcp_path);
     let timing = match &req.jerk {
-        Some(jerk) => topp_jerk_limited(&path.rates, &req.limits, jerk, tcp_path),
-        None => topp_limited(&path.rates, &req.limits, tcp_path),
+        Some(jerk) => topp_jerk_limited(&grid, &req.limits, jerk, tcp_path),
+        None => topp_limited(&grid, &req.limits, tcp_path),
     }
     .map_err(|e| match e {
         PlanError::Invalid { detail, .. } => SequenceError::Invalid {
