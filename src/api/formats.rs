@@ -130,9 +130,19 @@ pub fn respond(
     let mut told = fraction_headers(answer.fraction(), answer.failure_code());
     let csv = wants_csv(headers);
     if csv || format == PlanFormat::JointTrajectory {
-        // Neither has a member for them.
-        for warning in answer.warnings().into_iter().flatten() {
-            told.append(WARNING_HEADER, warning_header(&warning));
+        // Neither has a member for them. A proxy limits a response's head to a few KiB: the
+        // first MAX_WARNING_HEADERS, then how many more the JSON plan says.
+        let warnings = answer.warnings().unwrap_or_default();
+        for warning in warnings.iter().take(MAX_WARNING_HEADERS) {
+            told.append(WARNING_HEADER, warning_header(warning));
+        }
+        if let Some(more) = warnings
+            .len()
+            .checked_sub(MAX_WARNING_HEADERS)
+            .filter(|&m| m > 0)
+        {
+            let text = format!("{more} more warnings: the JSON plan has them all");
+            told.append(WARNING_HEADER, warning_header(&text));
         }
     }
     let mut out = if csv {
@@ -301,6 +311,9 @@ pub const FAILURE_HEADER: &str = "swivel-failure";
 /// The header a CSV or JointTrajectory answer carries once per warning of the plan (the
 /// JSON plan's `warnings`), percent-encoded where not printable ASCII.
 pub const WARNING_HEADER: &str = "swivel-warning";
+/// How many warnings a CSV or JointTrajectory answer's headers carry (one more says how many
+/// are left out): a response's head stays within the 8 KiB proxies take.
+pub const MAX_WARNING_HEADERS: usize = 8;
 
 #[cfg(test)]
 mod tests {

@@ -79,13 +79,13 @@ pub enum SegmentDto {
     },
 }
 
-/// A CIRC's interim point: [x, y, z], each coordinate within +-MAX_COORDINATE.
 /// A segment's blend radius as the planner takes it: 0, as the Pilz planner says "stop", is
 /// none.
 fn blend(radius: Option<f64>) -> Option<f64> {
     radius.filter(|&r| r != 0.0)
 }
 
+/// A CIRC's interim point: [x, y, z], each coordinate within +-MAX_COORDINATE.
 fn interim_schema() -> utoipa::openapi::Array {
     numbers_schema(
         3,
@@ -473,7 +473,7 @@ pub async fn plan_blocking(
 /// Plan a sequence of PTP, LIN and CIRC segments, LIN and CIRC blended where asked.
 #[utoipa::path(post, path = "/v1/trajectories/sequence", tag = "trajectories", request_body(content = SequenceRequestDto, example = super::examples::sequence),
     responses(
-        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal or blending into the next; `segments` says when each starts and ends and the blend it ends with. With `allow_partial`, a sequence that fails part way: the plan as far as it goes, stopping at rest, with `fraction` < 1 and `failure`. Every answer has the header `Swivel-Fraction` (the fraction), and a partial one `Swivel-Failure` (the failure's code); a CSV or JointTrajectory answer, which has no member for them, has one `Swivel-Warning` header per warning (percent-encoded outside printable ASCII). With `format: joint_trajectory` a ROS 2 JointTrajectory. With `Accept: text/csv` (preferred over JSON) CSV: the header `t,s,q1,...,q7,dq1,...,dq7,ddq1,...,ddq7,x,y,z,qw,qx,qy,qz,psi,segment` and a line per waypoint, shortest round-trip decimals", content(
+        (status = 200, description = "The plan: waypoints every `sample_time` with their `segment`, every joint velocity and acceleration within the limits at every waypoint, each segment stopping at its goal or blending into the next; `segments` says when each starts and ends and the blend it ends with. With `allow_partial`, a sequence that fails part way: the plan as far as it goes, stopping at rest, with `fraction` < 1 and `failure`. Every answer has the header `Swivel-Fraction` (the fraction), and a partial one `Swivel-Failure` (the failure's code); a CSV or JointTrajectory answer, which has no member for them, has one `Swivel-Warning` header per warning (percent-encoded outside printable ASCII; the first 8, then one saying how many more). With `format: joint_trajectory` a ROS 2 JointTrajectory. With `Accept: text/csv` (preferred over JSON) CSV: the header `t,s,q1,...,q7,dq1,...,dq7,ddq1,...,ddq7,x,y,z,qw,qx,qy,qz,psi,segment` and a line per waypoint, shortest round-trip decimals", content(
             (SequenceAnswer = "application/json", example = super::examples::sequence_answer),
             (String = "text/csv"),
         )),

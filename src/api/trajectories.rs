@@ -406,7 +406,7 @@ pub async fn plan_blocking(state: &AppState, prepared: Prepared) -> Result<Answe
 /// Plan a straight line from `start` to `goal`.
 #[utoipa::path(post, path = "/v1/trajectories/line", tag = "trajectories", request_body(content = LineRequestDto, example = super::examples::line),
     responses(
-        (status = 200, description = "The plan: one configuration, every waypoint within limits, joints that never jump; with `format: joint_trajectory` a ROS 2 JointTrajectory; with `Accept: text/csv` one CSV line per waypoint (header `t,s,q1..q7,dq1..dq7,ddq1..ddq7,x,y,z,qw,qx,qy,qz,psi`). The CSV and JointTrajectory answers, which have no member for them, carry the plan's warnings as `Swivel-Warning` headers, one each (percent-encoded outside printable ASCII), and its `fraction` (and `failure`'s code) as `Swivel-Fraction` (`Swivel-Failure`)", content(
+        (status = 200, description = "The plan: one configuration, every waypoint within limits, joints that never jump; with `format: joint_trajectory` a ROS 2 JointTrajectory; with `Accept: text/csv` one CSV line per waypoint (header `t,s,q1..q7,dq1..dq7,ddq1..ddq7,x,y,z,qw,qx,qy,qz,psi`). The CSV and JointTrajectory answers, which have no member for them, carry the plan's warnings as `Swivel-Warning` headers, one each (percent-encoded outside printable ASCII; the first 8, then one saying how many more), and its `fraction` (and `failure`'s code) as `Swivel-Fraction` (`Swivel-Failure`)", content(
             (LineAnswer = "application/json", example = super::examples::line_answer),
             (String = "text/csv"),
         )),

@@ -138,18 +138,24 @@ pub(super) fn evenly(n: usize) -> Vec<f64> {
 /// at its points, keeps its sixth order only between points that no junction separates.
 pub(super) fn with_junctions(mut base: Vec<f64>, curve: Option<&Curve>) -> Vec<f64> {
     if let Some(curve) = curve {
-        base.extend(
-            curve
-                .blends()
-                .iter()
-                .flat_map(|b| [b.start, b.end])
-                .filter(|&s| s > 0.0 && s < 1.0),
-        );
+        // A grid point a rounding off a junction would make an interval of 1e-16 in s, whose
+        // quotients are noise: the junction stands for both (the ends stay the grid's own).
+        let junctions: Vec<f64> = curve
+            .blends()
+            .iter()
+            .flat_map(|b| [b.start, b.end])
+            .filter(|&s| s > SAME_S && s < 1.0 - SAME_S)
+            .collect();
+        base.retain(|s| junctions.iter().all(|j| (s - j).abs() > SAME_S));
+        base.extend(junctions);
         base.sort_by(f64::total_cmp);
         base.dedup();
     }
     base
 }
+
+/// How near (in s) a grid point is to a blend's junction for the junction to stand for it.
+const SAME_S: f64 = 1e-9;
 
 /// The line request of a LIN segment (or a run of LIN and CIRC segments along `curve`) from
 /// `from` (the robot's joints, or a pose for a sequence that starts at one) to `goal`, its

@@ -18,8 +18,8 @@ use super::goals::{
 };
 use super::grid::{JointGrid, line_request, plan_path, tcp_rates};
 use super::types::{
-    Segment, SegmentKind, SequenceError, SequenceRequest, Target, TriedGoal, check, grid_waypoints,
-    located, steps,
+    Segment, SegmentKind, SequenceError, SequenceRequest, TIMING_SPLIT, Target, TriedGoal, check,
+    grid_waypoints, located, steps,
 };
 use crate::kinematics::{Configuration, Joints, Robot};
 
@@ -597,10 +597,6 @@ fn first_joints(
 /// Distance (m, and rad) below which a LIN's goal pose is where the robot's TCP is.
 pub(super) const SAME_POSE: f64 = 1e-9;
 
-/// How many intervals of a path's timing grid each interval of its joint grid is split into
-/// (GRID's 101 points timed on 601).
-const TIMING_SPLIT: usize = 6;
-
 /// The joints `at`, if `segment` is a LIN whose goal is where they are: the same joints, or
 /// their TCP pose to SAME_POSE.
 pub(super) fn still(robot: &Robot, at: &Target, segment: &Segment) -> Option<Joints> {
@@ -673,10 +669,7 @@ pub(super) fn time_run(
     // The grid is the line planner's (strictly increasing s): TOPP refuses only a path that a
     // joint's limits hold still, said of the segment.
     let path = planned.grid;
-    // Timed on a grid finer than the joints': a timing holds the limits at the ends of each
-    // of its intervals, which is a longer motion the longer they are (2 % on a 0.4 m line at
-    // a TCP speed limit on GRID's points), and the joints' interpolation is as good between
-    // their points as at them.
+    // Timed on a grid finer than the joints' (TIMING_SPLIT says why).
     let grid = path.refined(TIMING_SPLIT);
     // The TCP's rates are only needed under its limits.
     let tcp = if req.cartesian.any() {

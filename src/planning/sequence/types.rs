@@ -14,8 +14,9 @@ pub use super::super::stop_margin::StopMargin;
 use super::super::trajectory::{Summary, Waypoint};
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, Pose, Readable};
 
-/// Grid points of a LIN segment's timing (and of a CIRC's, or a blended run's, which has the
-/// junctions of its blends besides). The continuous strategy's arm angle is a quintic smoothing
+/// Points of a LIN segment's joint grid (and of a CIRC's, or a blended run's, which has the
+/// junctions of its blends besides), where the line planner's joint path is taken; it is timed
+/// on a grid TIMING_SPLIT times as fine. The continuous strategy's arm angle is a quintic smoothing
 /// spline, so the joint path's derivatives vary on the scale of the path, not of its knots: at
 /// 101 points the grid's interpolation of d2q/ds2 is within 0.05 % of the line planner's own
 /// on the thesis' X line (0.03 % at 601), and the samples' poses of the blended pick and place
@@ -28,11 +29,18 @@ pub(super) const GRID: usize = 101;
 /// plan's reach) to a 600th of its s; GRID's points are among them.
 pub(super) const LOCATE: usize = 601;
 
-/// How many line waypoints' worth of memory a timed path on a grid of `points` holds: its
-/// timing (4 numbers a point, counted as a thirty-second of a waypoint) and joint grid (22
-/// numbers a point against a waypoint's 40, counted as a whole one).
+/// How many intervals of a path's timing grid each interval of its joint grid is split into
+/// (GRID's 101 points timed on 601): a timing holds the limits at the ends of its intervals,
+/// which costs time the longer they are, and the joints' interpolation is as good between
+/// their points as at them.
+pub(super) const TIMING_SPLIT: usize = 6;
+
+/// How many line waypoints' worth of memory a timed path on a joint grid of `points` holds:
+/// its joint grid (22 numbers a point against a waypoint's 40, counted as a whole one), and its
+/// timing and TCP rates on the grid TIMING_SPLIT times as fine (4 numbers a point each,
+/// counted as a thirty-second of a waypoint each).
 pub(super) const fn grid_waypoints(points: usize) -> usize {
-    points + points.div_ceil(32)
+    points + 2 * ((points - 1) * TIMING_SPLIT + 1).div_ceil(32)
 }
 
 /// Shortest sample time accepted (s): 0.1 ms, beyond any controller's cycle.
