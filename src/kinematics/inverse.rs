@@ -616,14 +616,7 @@ mod tests {
         // Random arms within the limits, and the special ones: axis-aligned tools (exact zeros
         // in the rotation), the wrist over the base, a stretched elbow, q2 = 0 and q6 = 0.
         let robot = SrsRobot::LWA;
-        let mut state = 0x24_0002_u64;
-        let mut uniform = |a: f64, b: f64| {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            a + (b - a) * ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::kinematics::test_draws::uniform(0x24_0002);
         let mut poses = vec![pose_5_2()];
         for x in [-0.2, -0.1, 0.0, 0.05, 0.2] {
             poses.push(Pose::new(Matrix3::identity(), Vector3::new(x, -0.6, 0.3)));

@@ -18,6 +18,8 @@ mod readable;
 mod reference;
 mod robot;
 mod symmetry;
+#[cfg(test)]
+pub(crate) mod test_draws;
 pub(crate) mod trig;
 mod workspace;
 

@@ -60,16 +60,9 @@ mod tests {
 
     #[test]
     fn atan2_opposed_is_libms_atan2_of_both_bit_for_bit() {
-        // A seeded SplitMix64: random bit patterns (every exponent and sign), random angles'
+        // Seeded random bit patterns (every exponent and sign), random angles'
         // sines and cosines (the solver's inputs), and the special values.
-        let mut state = 0x24_0001_u64;
-        let mut next = || {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            z ^ (z >> 31)
-        };
+        let mut next = crate::kinematics::test_draws::split_mix(0x24_0001);
         let special = [
             0.0,
             -0.0,

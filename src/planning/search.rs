@@ -815,15 +815,7 @@ mod tests {
             limits: guard.get(),
             constraints: &none,
         };
-        // A seeded SplitMix64.
-        let mut state = 0x24_0003_u64;
-        let mut uniform = |a: f64, b: f64| {
-            state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-            let mut z = state;
-            z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-            a + (b - a) * ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::kinematics::test_draws::uniform(0x24_0003);
         let (mut compared, mut found, mut failed) = (0, 0, 0);
         for line in 0..24 {
             let mut q = [[0.0; 7]; 2];
