@@ -13,7 +13,7 @@
 //! small (SMOOTH_STEP) and halves as a smooth one does. A jump (a joint through its +-pi stop,
 //! a pass through a shoulder or wrist singularity, an arm angle that leaps) keeps its size
 //! however small the piece, and is located to LOCATE_S in s. So does a sweep of the joints
-//! faster than FLIP_RATE at the planner's resolution, whatever the strategy: a fixed arm angle
+//! faster than FLIP_RATE at the planner's resolution where [`Sweeps`] says: a fixed arm angle
 //! within millimetres of the base axis, where the arm angle's reference turns by pi, or the arm
 //! plane held next to a shoulder or wrist singularity that the given joints at an end sit by
 //! (q2 = 1e-4: q1 and q3 turn a radian against each other within 1e-4 of s), which no time law
@@ -126,6 +126,43 @@ struct End<'a> {
     q: Joints,
 }
 
+/// Where a joint sweep faster than FLIP_RATE is refused as a jump.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Sweeps {
+    /// Anywhere: for a strategy whose rule holds the arm angle in the thesis' reference (fixed,
+    /// a fraction, the largest margin), which turns by pi where the wrist nears the base axis:
+    /// the joints then sweep at the rule's whim, and the arm flips.
+    Refused,
+    /// Within GIVEN_END_REACH of an end whose joints are given (`start`, `goal`): for the
+    /// continuous strategy, which joins the arm plane and keeps off singularities. Next to
+    /// given joints by a shoulder or wrist singularity the arm plane they fix makes q1 turn
+    /// against q3 (or q5 against q7) a radian within 1e-4 of s, which no timing can follow;
+    /// elsewhere a fast motion left is the geometry's own (a wrist near its singularity at a
+    /// free end), which every path there makes, and is held to the shrinking steps alone.
+    NearGiven {
+        /// Whether the start's joints are given.
+        start: bool,
+        /// Whether the goal's joints are given.
+        goal: bool,
+    },
+}
+
+impl Sweeps {
+    /// Whether a sweep over the piece from s = `a` to `b` is refused.
+    fn refused(self, a: f64, b: f64) -> bool {
+        match self {
+            Sweeps::Refused => true,
+            Sweeps::NearGiven { start, goal } => {
+                (start && a <= GIVEN_END_REACH) || (goal && b >= 1.0 - GIVEN_END_REACH)
+            }
+        }
+    }
+}
+
+/// How near (in s) to an end whose joints are given a sweep of the continuous strategy is
+/// refused ([`Sweeps::NearGiven`]).
+const GIVEN_END_REACH: f64 = 0.01;
+
 /// The first jump of `path` (at the waypoints `samples`), if any.
 /// `middles[k - 1]` is the path parameter halfway in time between waypoints k - 1 and k;
 /// `sample_at` gives the samples between waypoints (one out of reach is an error); `cancelled`
@@ -136,6 +173,7 @@ pub(crate) fn find_jump(
     middles: &[f64],
     path: &JointPath,
     rule: &Rule<'_>,
+    sweeps: Sweeps,
     cancelled: &dyn Fn() -> Result<(), PlanError>,
 ) -> Result<Option<Jump>, PlanError> {
     let end = |k: usize| End {
@@ -183,6 +221,7 @@ pub(crate) fn find_jump(
             let length = b.sample.s - a.sample.s;
             if length <= RESOLVED_LENGTH
                 && step > FLIP_RATE * length
+                && sweeps.refused(a.sample.s, b.sample.s)
                 && !square_root_point(sample_at, rule, &a, &b)?
             {
                 // Resolved, and still this fast: a flip to the arm.

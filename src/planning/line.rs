@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use super::band::{GuardedLimits, WRAP_GUARD};
-use super::continuity::{Rule, find_jump};
+use super::continuity::{Rule, Sweeps, find_jump};
 use super::ends::{self, End};
 use super::error::PlanError;
 use super::explain::explain;
@@ -311,12 +311,20 @@ fn plan_part(
             continue;
         }
         check(cancel)?;
+        let sweeps = match req.strategy {
+            ArmAngleStrategy::Continuous { .. } => Sweeps::NearGiven {
+                start: ends.start.is_some(),
+                goal: ends.goal.is_some(),
+            },
+            _ => Sweeps::Refused,
+        };
         match find_jump(
             &sample_between,
             &samples,
             middles,
             &path,
             rule.as_ref(),
+            sweeps,
             &|| check(cancel),
         )? {
             Some(jump) => failures.push((c, Failure::Jump(jump))),
@@ -480,6 +488,12 @@ fn keep_off_boundaries<'a>(
                 middles,
                 &path,
                 rule.as_ref(),
+                // The ends given, not those fixed here: a sweep by an end the planner chose is
+                // judged as at a free end.
+                Sweeps::NearGiven {
+                    start: ends.start.is_some(),
+                    goal: ends.goal.is_some(),
+                },
                 &|| check(cancel),
             )?
             .is_none()
