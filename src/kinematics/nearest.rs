@@ -412,7 +412,11 @@ impl Branch {
     /// The smallest nearness (J4's left out, as in [`Branch::nearness`]) of the solver's own
     /// joints of `model` at `psi`.
     fn measured(&self, ik: &ArmAngleIk, model: Configuration, psi: f64) -> f64 {
-        let q = ik.solve(psi, model);
+        self.nearness_of(&ik.solve(psi, model))
+    }
+
+    /// The nearness (J4's left out) of joints `q` of the model.
+    fn nearness_of(&self, q: &Joints) -> f64 {
         -(0..7)
             .filter(|&j| j != J4)
             .map(|j| (q[j] - self.seed_dh[j]).abs())
@@ -462,7 +466,7 @@ impl Branch {
             if (0..7).all(|j| limits.contains(j, q[j])) {
                 keep(Point {
                     psi,
-                    near: self.measured(ik, model, psi),
+                    near: self.nearness_of(&q),
                 });
             }
             for side in [psi - SINGULAR_SIDE, psi + SINGULAR_SIDE] {

@@ -149,7 +149,8 @@ fn robot(name: &str) -> Robot {
     model(name).expect("a built-in model").robot()
 }
 
-fn rotation() -> impl Strategy<Value = nalgebra::Matrix3<f64>> {
+/// Rotations from random quaternions (the degenerate ones left out).
+pub(crate) fn rotation() -> impl Strategy<Value = nalgebra::Matrix3<f64>> {
     (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64)
         .prop_filter("non-degenerate quaternion", |(w, x, y, z)| {
             w * w + x * x + y * y + z * z > 1e-3

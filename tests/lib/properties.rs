@@ -4,8 +4,8 @@
 use std::f64::consts::PI;
 
 use crate::common;
-use crate::ik_seeded::searched;
-use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use crate::ik_seeded::{rotation, searched};
+use nalgebra::Vector3;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 
@@ -28,18 +28,6 @@ fn config(cases: u32) -> Config {
 fn joints_within(limits: JointLimits) -> impl Strategy<Value = Joints> {
     let ranges: Vec<_> = (0..7).map(|j| limits.lower[j]..=limits.upper[j]).collect();
     ranges.prop_map(|v| std::array::from_fn(|j| v[j]))
-}
-
-fn rotation() -> impl Strategy<Value = nalgebra::Matrix3<f64>> {
-    (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64)
-        .prop_filter("non-degenerate quaternion", |(w, x, y, z)| {
-            w * w + x * x + y * y + z * z > 1e-3
-        })
-        .prop_map(|(w, x, y, z)| {
-            *UnitQuaternion::from_quaternion(Quaternion::new(w, x, y, z))
-                .to_rotation_matrix()
-                .matrix()
-        })
 }
 
 /// Poses of random joint vectors (always reachable) and poses drawn in a box around the arm.
