@@ -72,6 +72,9 @@ pub enum ApiError {
     MethodNotAllowed,
     /// Body larger than the limit (413).
     PayloadTooLarge,
+    /// The request's `Accept` header allows none of the media types the answer can be in (406),
+    /// with what it allows and what is offered.
+    NotAcceptable(String),
     /// A WebSocket endpoint asked for without an upgrade (426).
     UpgradeRequired(String),
     /// A WebSocket upgrade from an origin not allowed (403).
@@ -131,6 +134,11 @@ const PAYLOAD_TOO_LARGE: ProblemType = kind(
     "payload-too-large",
     "Payload too large",
     StatusCode::PAYLOAD_TOO_LARGE,
+);
+const NOT_ACCEPTABLE: ProblemType = kind(
+    "not-acceptable",
+    "Not acceptable",
+    StatusCode::NOT_ACCEPTABLE,
 );
 const UPGRADE_REQUIRED: ProblemType = kind(
     "upgrade-required",
@@ -252,6 +260,7 @@ impl ApiError {
             ApiError::NotFound(_) => NOT_FOUND,
             ApiError::MethodNotAllowed => METHOD_NOT_ALLOWED,
             ApiError::PayloadTooLarge => PAYLOAD_TOO_LARGE,
+            ApiError::NotAcceptable(_) => NOT_ACCEPTABLE,
             ApiError::UpgradeRequired(_) => UPGRADE_REQUIRED,
             ApiError::Forbidden(_) => FORBIDDEN,
             ApiError::Overloaded { .. } => OVERLOADED,
@@ -272,6 +281,7 @@ impl ApiError {
             ApiError::MalformedJson(d)
             | ApiError::MalformedDocument(d)
             | ApiError::NotFound(d)
+            | ApiError::NotAcceptable(d)
             | ApiError::Forbidden(d)
             | ApiError::ShuttingDown(d)
             | ApiError::Unprocessable { detail: d, .. } => d.clone(),

@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::answer::Answer;
+use super::negotiation::PlanShape;
 use super::plan_dto::{PlanFormat, WaypointDto, WaypointJson};
 use super::robot::RobotDto;
 use super::schemas::{accelerations_schema, joints_schema, velocities_schema};
@@ -117,19 +118,13 @@ impl From<&Waypoint> for JointTrajectoryPoint {
     }
 }
 
-/// The answer in `format` (CSV if `headers` prefer it), written out as its waypoints are
-/// built, with its `Swivel-Fraction` (and a partial plan's `Swivel-Failure`) header. The body
-/// holds the answer (and its reservation) until it has been written out.
-pub fn respond(
-    mut answer: Answer,
-    headers: &HeaderMap,
-    format: PlanFormat,
-    frame: &str,
-) -> Response {
+/// The answer in `shape` (see [`super::negotiation::plan_shape`]), written out as its
+/// waypoints are built, with its `Swivel-Fraction` (and a partial plan's `Swivel-Failure`)
+/// header. The body holds the answer (and its reservation) until it has been written out.
+pub fn respond(mut answer: Answer, shape: PlanShape, frame: &str) -> Response {
     answer.hold_for_streaming();
     let mut told = fraction_headers(answer.fraction(), answer.failure_code());
-    let csv = wants_csv(headers);
-    if csv || format == PlanFormat::JointTrajectory {
+    if shape != PlanShape::Json(PlanFormat::Plan) {
         // Neither has a member for them. A proxy limits a response's head to a few KiB: the
         // first MAX_WARNING_HEADERS, then how many more the JSON plan says.
         let warnings = answer.warnings().unwrap_or_default();
@@ -145,14 +140,15 @@ pub fn respond(
             told.append(WARNING_HEADER, warning_header(&text));
         }
     }
-    let mut out = if csv {
-        csv_response(answer)
-    } else {
-        let body = match format {
-            PlanFormat::Plan => plan_body(answer),
-            PlanFormat::JointTrajectory => joint_trajectory_body(answer, frame),
-        };
-        ([(header::CONTENT_TYPE, "application/json")], body).into_response()
+    let mut out = match shape {
+        PlanShape::Csv => csv_response(answer),
+        PlanShape::Json(format) => {
+            let body = match format {
+                PlanFormat::Plan => plan_body(answer),
+                PlanFormat::JointTrajectory => joint_trajectory_body(answer, frame),
+            };
+            ([(header::CONTENT_TYPE, "application/json")], body).into_response()
+        }
     };
     out.headers_mut().extend(told);
     out
@@ -241,41 +237,6 @@ pub fn csv_fields(out: &mut Vec<u8>, w: &Waypoint) {
     }
 }
 
-/// Whether the client prefers CSV: `text/csv` has a higher quality (`q`, default 1) in the
-/// `Accept` header than JSON (`application/json`, `application/*` or `*/*`), or the same and is
-/// listed first. No `Accept`, or none of them: JSON.
-pub fn wants_csv(headers: &HeaderMap) -> bool {
-    // The best range that names each: its quality and its position in the header.
-    type Best = Option<(f64, usize)>;
-    let (mut csv, mut json): (Best, Best) = (None, None);
-    let ranges = headers
-        .get_all(header::ACCEPT)
-        .iter()
-        .filter_map(|v| v.to_str().ok())
-        .flat_map(|v| v.split(','));
-    for (position, range) in ranges.enumerate() {
-        let mut parts = range.split(';');
-        let media = parts.next().unwrap_or("").trim().to_ascii_lowercase();
-        let quality = parts
-            .filter_map(|p| p.trim().strip_prefix("q="))
-            .find_map(|q| q.trim().parse::<f64>().ok())
-            .unwrap_or(1.0);
-        let slot = match media.as_str() {
-            "text/csv" => &mut csv,
-            "application/json" | "application/*" | "*/*" => &mut json,
-            _ => continue,
-        };
-        if slot.is_none_or(|(q, _)| quality > q) {
-            *slot = Some((quality, position));
-        }
-    }
-    match (csv, json) {
-        (Some((q, _)), None) => q > 0.0,
-        (Some((qc, pc)), Some((qj, pj))) => qc > 0.0 && (qc > qj || (qc == qj && pc < pj)),
-        _ => false,
-    }
-}
-
 /// The plan as a `text/csv` response: the header (a sequence's with its `segment` column),
 /// then one line per waypoint.
 fn csv_response(a: Answer) -> Response {
@@ -346,23 +307,5 @@ mod tests {
             RosDuration::from_seconds(0.0),
             RosDuration { sec: 0, nanosec: 0 }
         );
-    }
-
-    #[test]
-    fn accept_headers_choose_csv_only_when_asked() {
-        let with = |v: &str| {
-            let mut h = HeaderMap::new();
-            h.insert(header::ACCEPT, HeaderValue::from_str(v).unwrap());
-            wants_csv(&h)
-        };
-        assert!(with("text/csv"));
-        assert!(with("text/csv; charset=utf-8, application/json;q=0.5"));
-        assert!(!with("application/json"));
-        assert!(!with("*/*"));
-        assert!(!with("application/json, text/csv"));
-        assert!(with("application/json;q=0.1, text/csv"));
-        assert!(!with("text/csv;q=0"));
-        assert!(with("text/csv;q=0.9, */*;q=0.8"));
-        assert!(!wants_csv(&HeaderMap::new()));
     }
 }

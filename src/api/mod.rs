@@ -13,6 +13,7 @@
 //!   `limits` member of every plan request.
 //! - `answer`: any plan, line or sequence, as it is answered; `plan_dto`: its waypoints,
 //!   summaries and segments as answered; `formats`: its REST answer in each format;
+//!   `negotiation`: which format a request's `Accept` header allows (406 for none);
 //!   `plan_error`: a planning failure as a 422 problem, for every plan endpoint and the stream.
 //! - `budget`: the memory budget that plans and undelivered answers reserve; `streamed`:
 //!   answers written out as their waypoints are built.
@@ -40,6 +41,7 @@ pub mod ik_json;
 pub mod integers;
 pub mod limits;
 pub mod metrics;
+pub mod negotiation;
 pub mod openapi;
 pub mod plan_dto;
 pub mod plan_error;

@@ -63,7 +63,8 @@ pub struct ApiDoc;
 
 /// The answers any operation can give, whatever its handler: 500 (a panic, as a problem
 /// without internal text) and 503 (over the concurrency limit, with `Retry-After`, or past
-/// the request timeout); and for those with a body 400, 413 and 422.
+/// the request timeout); and for those with a body 400, 413 and 422; and for the `/v1`
+/// endpoints but the WebSocket 406 (see [`super::negotiation`]).
 struct CommonResponses;
 
 impl Modify for CommonResponses {
@@ -94,7 +95,20 @@ impl Modify for CommonResponses {
         .build();
         let internal =
             problem("A failure of the server's; the detail is logged, never sent").build();
-        for item in doc.paths.paths.values_mut() {
+        let not_acceptable = problem(
+            "The `Accept` header allows none of the media types this answer can be in \
+             (`application/json`; a plan's also `text/csv`, not with `format: joint_trajectory`)",
+        )
+        .build();
+        for (path, item) in doc.paths.paths.iter_mut() {
+            if path.starts_with("/v1/") && path != "/v1/trajectories/stream" {
+                for op in [&mut item.get, &mut item.post].into_iter().flatten() {
+                    op.responses
+                        .responses
+                        .entry("406".into())
+                        .or_insert_with(|| RefOr::T(not_acceptable.clone()));
+                }
+            }
             for op in [&mut item.get, &mut item.post].into_iter().flatten() {
                 let responses = &mut op.responses.responses;
                 responses

@@ -61,10 +61,14 @@ pub async fn one(Path(name): Path<String>) -> Result<ApiJson<RobotOut>, ApiError
         .ok_or_else(|| ApiError::NotFound(format!("no robot model named {name:?}")))
 }
 
-/// The service and robot routes.
-pub fn router() -> Router<AppState> {
+/// The robot model routes.
+pub fn v1_router() -> Router<AppState> {
     Router::new()
-        .route("/healthz", get(healthz))
         .route("/v1/robots", get(list))
         .route("/v1/robots/{name}", get(one))
+}
+
+/// The liveness route (a probe's, answered whatever its `Accept` header says).
+pub fn service_router() -> Router<AppState> {
+    Router::new().route("/healthz", get(healthz))
 }

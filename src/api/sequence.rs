@@ -20,6 +20,7 @@ use super::dto::ConfigurationDto;
 use super::error::{ApiError, ApiJson, Problem};
 use super::formats::{self, JointTrajectory};
 use super::limits::{LimitsDto, StopMarginDto, resolve};
+use super::negotiation;
 use super::plan_dto::{PlanFormat, SequenceResponse};
 use super::pose::{MAX_COORDINATE, PoseIn, far};
 use super::robot::RobotDto;
@@ -486,15 +487,11 @@ pub async fn sequence(
     headers: HeaderMap,
     ApiJson(req): ApiJson<SequenceRequestDto>,
 ) -> Result<Response, ApiError> {
+    let shape = negotiation::plan_shape(&headers, req.format.unwrap_or_default())?;
     let prepared = req.prepare()?;
     let answer = plan_blocking(&state, prepared).await?;
     let frame = formats::frame_id(&req.robot);
-    Ok(formats::respond(
-        answer,
-        &headers,
-        req.format.unwrap_or_default(),
-        frame,
-    ))
+    Ok(formats::respond(answer, shape, frame))
 }
 
 /// The sequence route.

@@ -28,8 +28,8 @@ use super::metrics::ShedReason;
 use super::state::{AppState, Phase};
 use super::write_timeout::WriteTimeout;
 use super::{
-    BODY_LIMIT, access, arm_angle, fk, ik, metrics, openapi, readiness, robots, sequence, stream,
-    trajectories, urdf, web, workspace,
+    BODY_LIMIT, access, arm_angle, fk, ik, metrics, negotiation, openapi, readiness, robots,
+    sequence, stream, trajectories, urdf, web, workspace,
 };
 
 /// The whole application: what `main` serves and the tests call. With
@@ -68,14 +68,19 @@ pub fn routes() -> Router<AppState> {
 
 /// Every route but `/metrics`.
 fn api_routes() -> Router<AppState> {
-    Router::new()
-        .merge(robots::router())
-        .merge(readiness::router())
+    // The plan endpoints negotiate JSON or CSV themselves (negotiation::plan_shape).
+    let json_only = Router::new()
+        .merge(robots::v1_router())
         .merge(urdf::router())
         .merge(fk::router())
         .merge(ik::router())
         .merge(arm_angle::router())
         .merge(workspace::router())
+        .layer(axum::middleware::from_fn(negotiation::json_only));
+    Router::new()
+        .merge(robots::service_router())
+        .merge(readiness::router())
+        .merge(json_only)
         .merge(trajectories::router())
         .merge(sequence::router())
         .merge(stream::router())

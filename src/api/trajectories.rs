@@ -17,12 +17,12 @@ use super::budget;
 use super::constraints::{ElbowConstraintDto, to_constraints};
 use super::dto::ConfigurationDto;
 use super::error::{ApiError, ApiJson, Problem};
-use super::formats;
 use super::limits::{LimitsDto, StopMarginDto, resolve};
 use super::plan_dto::{PlanFormat, PlanResponse};
 use super::pose::{PoseIn, QuaternionDto};
 use super::robot::RobotDto;
 use super::schemas::joints_schema;
+use super::{formats, negotiation};
 use crate::kinematics::{CheckedPose, Robot};
 use crate::planning::{
     ArmAngleStrategy, DurationPolicy, LineRequest, LineTiming, PlanError, TimeLaw, plan_robot_lazy,
@@ -419,11 +419,11 @@ pub async fn line(
     headers: HeaderMap,
     ApiJson(req): ApiJson<LineRequestDto>,
 ) -> Result<Response, ApiError> {
-    let format = req.format.unwrap_or_default();
+    let shape = negotiation::plan_shape(&headers, req.format.unwrap_or_default())?;
     let frame = formats::frame_id(&req.robot);
     let prepared = req.prepare("")?;
     let answer = plan_blocking(&state, prepared).await?;
-    Ok(formats::respond(answer, &headers, format, frame))
+    Ok(formats::respond(answer, shape, frame))
 }
 
 // The schema of what `formats::respond` writes.

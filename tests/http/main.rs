@@ -13,6 +13,7 @@ mod fuzz;
 mod lifecycle;
 mod limits;
 mod memory_budget;
+mod negotiation;
 mod openapi_examples;
 mod operations;
 mod partial;
