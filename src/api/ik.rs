@@ -17,7 +17,7 @@ use super::error::{ApiError, ApiJson, Problem};
 use super::ik_json::{IkBatchResponse, IkResponse, IkSolution, ResidualDto, Written};
 use super::pose::PoseIn;
 use super::robot::RobotDto;
-use super::schemas::{arm_angle_schema, optional_joints_schema};
+use super::schemas::{MAX_SEED, arm_angle_schema, seed_schema};
 use crate::kinematics::{Configuration, ElbowConstraints, Joints, NoSolution, Pose, Robot};
 
 /// One inverse-kinematics query.
@@ -31,7 +31,7 @@ pub struct IkRequest {
     pub arm_angle: Option<f64>,
     /// The robot's current joints (rad), instead of `arm_angle`: the within-limits solutions
     /// nearest them, nearest first, each with its `distance`.
-    #[schema(schema_with = optional_joints_schema)]
+    #[schema(schema_with = seed_schema)]
     pub seed: Option<[f64; 7]>,
     /// Only this configuration (default: all 8).
     pub configuration: Option<ConfigurationDto>,
@@ -54,7 +54,7 @@ pub struct IkItem {
     #[schema(schema_with = arm_angle_schema)]
     pub arm_angle: Option<f64>,
     /// The robot's current joints (rad), instead of `arm_angle`.
-    #[schema(schema_with = optional_joints_schema)]
+    #[schema(schema_with = seed_schema)]
     pub seed: Option<[f64; 7]>,
     /// Only this configuration.
     pub configuration: Option<ConfigurationDto>,
@@ -185,7 +185,7 @@ fn answer(
             ));
         }
         (Some(psi), None) => At::ArmAngle(psi),
-        (None, Some(seed)) => At::Seed(seed),
+        (None, Some(seed)) => At::Seed(checked_seed(seed)?),
         (None, None) => At::Best,
     };
     Ok(solve(
@@ -196,6 +196,22 @@ fn answer(
         checked.warning,
         constraints,
     ))
+}
+
+/// A seed whose joints are within [-MAX_SEED, MAX_SEED] (every joint limit is).
+fn checked_seed(seed: Joints) -> Result<Joints, ApiError> {
+    for (j, q) in seed.iter().enumerate() {
+        if q.abs() > MAX_SEED {
+            return Err(ApiError::invalid(
+                format!("/seed/{j}"),
+                format!(
+                    "must be within [-2 pi, 2 pi] = [-{MAX_SEED}, {MAX_SEED}] rad (every joint \
+                     limit is), got {q:?}: a seed is the robot's joints in radians"
+                ),
+            ));
+        }
+    }
+    Ok(seed)
 }
 
 /// Inverse kinematics of one pose.

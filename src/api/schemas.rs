@@ -77,10 +77,23 @@ pub fn max_accelerations_schema() -> utoipa::openapi::Array {
     )
 }
 
-/// Schema of an optional joint vector: null, or seven numbers (rad).
-pub fn optional_joints_schema() -> utoipa::openapi::Array {
-    seven("q1..q7 (rad)", Null::Allowed)
+/// Schema of a seed: null, or seven numbers (rad) within [-MAX_SEED, MAX_SEED].
+pub fn seed_schema() -> utoipa::openapi::Array {
+    let within = ObjectBuilder::new()
+        .schema_type(Type::Number)
+        .minimum(Some(-MAX_SEED))
+        .maximum(Some(MAX_SEED));
+    seven_of(
+        within,
+        "q1..q7 (rad), each within [-2 pi, 2 pi] (every joint limit is)",
+        Null::Allowed,
+    )
 }
+
+/// The largest |q| of a seed joint (rad): 2 pi, beyond any joint's limits (a URDF's are
+/// clamped to it). Past it a seed is in the wrong unit (degrees), and the nearest solutions to
+/// it would be an answer to nothing.
+pub const MAX_SEED: f64 = 2.0 * std::f64::consts::PI;
 
 /// Schema of optional joint velocity limits: null, or seven numbers in [1e-6, 1e6] rad/s.
 pub fn velocity_limits_schema() -> utoipa::openapi::Array {

@@ -617,4 +617,36 @@ async fn ik_nearest_a_seed_is_the_nearest_of_a_dense_search() {
         (s, e["errors"][0]["pointer"].as_str()),
         (422, Some("/seed"))
     );
+    // A seed past 2 pi is no robot's joints (degrees, most likely): refused at the joint, on
+    // its own and in a batch; 2 pi itself is a seed.
+    let degrees = q.map(f64::to_degrees);
+    let (s, e) = post(&base, "/v1/ik", &json!({"pose": p, "seed": degrees})).await;
+    assert_eq!(
+        (s, e["errors"][0]["pointer"].as_str()),
+        (422, Some("/seed/0")),
+        "{e}"
+    );
+    assert!(e["detail"].as_str().unwrap().contains("radians"), "{e}");
+    let (s, e) = post(
+        &base,
+        "/v1/ik/batch",
+        &json!({"items": [{"pose": p, "seed": q}, {"pose": p, "seed": [0.3, 0.8, -0.2, 1.2, 1e300, 0.9, 0.1]}]}),
+    )
+    .await;
+    assert_eq!(
+        (s, e["errors"][0]["pointer"].as_str()),
+        (422, Some("/items/1/seed/4")),
+        "{e}"
+    );
+    let edge = [
+        std::f64::consts::TAU,
+        0.8,
+        -0.2,
+        1.2,
+        0.4,
+        0.9,
+        -std::f64::consts::TAU,
+    ];
+    let (s, r) = post(&base, "/v1/ik", &json!({"pose": p, "seed": edge})).await;
+    assert_eq!(s, 200, "{r}");
 }
