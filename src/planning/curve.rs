@@ -26,6 +26,11 @@ pub const CIRCLE_TOLERANCE: f64 = 1e-6;
 /// and goal are (nearly) opposite, the shorter arc has no well-defined plane.
 const MIN_ARC_SINE: f64 = 1e-6;
 
+/// Slack (m) on a blend's fit: a radius of exactly half a leg, or two blends that meet, fit
+/// though the leg's length, computed from its ends (a LIN's start is where the previous one's
+/// joints put the TCP), is a rounding (~1e-16 m) short of it. Far below any cell's accuracy.
+const BLEND_SLACK: f64 = 1e-9;
+
 /// Chords a blend's length and rotation angle are summed over (a leg's are exact): their
 /// relative error is about (turn / FIGURE_POINTS)^2 / 24, under 1e-5 for a quarter turn.
 const FIGURE_POINTS: usize = 256;
@@ -516,7 +521,7 @@ impl Curve {
                 return Err(CurveError::BadRadius { leg: i, radius: r });
             }
             for of in [i, i + 1] {
-                if r > 0.5 * lengths[of] {
+                if r > 0.5 * lengths[of] + BLEND_SLACK {
                     return Err(CurveError::BlendTooLarge {
                         leg: i,
                         radius: r,
@@ -542,7 +547,9 @@ impl Curve {
             if i > 0 {
                 let previous = legs[i - 1].blend_radius.unwrap_or(0.0);
                 let distance = (legs[i].goal.position - legs[i - 1].goal.position).norm();
-                if previous + r > distance || reaches[i - 1].1 + reaches[i].0 > lengths[i] {
+                if previous + r > distance + BLEND_SLACK
+                    || reaches[i - 1].1 + reaches[i].0 > lengths[i] + BLEND_SLACK
+                {
                     return Err(CurveError::BlendsOverlap {
                         leg: i,
                         radius: r,
@@ -558,11 +565,14 @@ impl Curve {
         let mut blend_knots = Vec::with_capacity(last);
         for i in 0..=last {
             let from = if i == 0 { 0.0 } else { reaches[i - 1].1 };
+            // Within BLEND_SLACK of a leg's half, or of the previous blend's exit, a part of
+            // the leg is no part (never one of negative length).
             let to = if i == last {
                 lengths[i]
             } else {
                 lengths[i] - reaches[i].0
-            };
+            }
+            .max(from);
             pieces.push(Piece::Part { leg: i, from });
             knots.push(knots[knots.len() - 1] + (to - from));
             if i < last {

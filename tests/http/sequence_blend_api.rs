@@ -160,3 +160,58 @@ async fn a_circ_needs_one_of_interim_and_center_and_radii_are_lengths() {
     let (status, problem) = post(&base, "/v1/trajectories/sequence", &body).await;
     assert_eq!(status, 422, "{problem}");
 }
+
+/// Three LINs along y, x and z through corners 0.2 m apart, the middle one blended at both
+/// ends with `radii`.
+fn corners(radii: [f64; 2]) -> Value {
+    let flat = |x: f64, y: f64, z: f64| json!({"position": [x, y, z], "rotation": [[1, 0, 0], [0, -1, 0], [0, 0, -1]]});
+    json!({
+        "start": {"joints": [0.0, 0.6, 0.0, 1.6, 0.0, 0.9, 0.0]},
+        "segments": [
+            {"type": "lin", "goal": flat(0.45, -0.2, 0.3)},
+            {"type": "lin", "goal": flat(0.45, 0.0, 0.3), "blend_radius": radii[0]},
+            {"type": "lin", "goal": flat(0.45, 0.2, 0.3), "blend_radius": radii[1]},
+            {"type": "lin", "goal": flat(0.45, 0.2, 0.5)},
+        ],
+        "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+    })
+}
+
+#[tokio::test]
+async fn a_blend_of_exactly_half_a_leg_fits_and_a_micrometre_more_does_not() {
+    // The legs' lengths come from where the previous LIN's joints put the TCP, a rounding off
+    // 0.2 m: half of one is 0.1 m all the same.
+    let base = start_server().await;
+    for radii in [[0.1, 0.05], [0.05, 0.1], [0.1, 0.1]] {
+        let (status, plan) = post(&base, "/v1/trajectories/sequence", &corners(radii)).await;
+        assert_eq!(status, 200, "{radii:?}: {plan}");
+        // Every waypoint of a blend inside its sphere about its corner.
+        let corner = [[0.45, 0.0, 0.3], [0.45, 0.2, 0.3]];
+        let segments = plan["segments"].as_array().unwrap();
+        for (k, (c, r)) in corner.iter().zip(radii).enumerate() {
+            let segment = &segments[k + 1];
+            let (from, to) = (
+                segment["blend_start_time"].as_f64().unwrap(),
+                segment["end_time"].as_f64().unwrap(),
+            );
+            let inside = plan["waypoints"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|w| (from..to).contains(&w["t"].as_f64().unwrap()))
+                .map(|w| numbers(&w["pose"]["position"]))
+                .inspect(|p| {
+                    let d = (0..3).map(|i| (p[i] - c[i]).powi(2)).sum::<f64>().sqrt();
+                    assert!(d <= r + 1e-6, "{radii:?} blend {k}: {d} m from its corner");
+                })
+                .count();
+            assert!(inside > 10, "{radii:?} blend {k}: {inside} waypoints");
+        }
+    }
+    for (radii, segment) in [([0.1 + 1e-6, 0.05], 1), ([0.1, 0.1 + 1e-6], 2)] {
+        let (status, problem) = post(&base, "/v1/trajectories/sequence", &corners(radii)).await;
+        assert_eq!(status, 422, "{radii:?}: {problem}");
+        assert_eq!(problem["code"], "blend_overlap", "{problem}");
+        assert_eq!(problem["segment"], segment, "{problem}");
+    }
+}
