@@ -127,15 +127,19 @@ fn in_words(outside: &[LimitViolation]) -> String {
     let named: Vec<String> = outside
         .iter()
         .map(|v| {
+            // The excess too: a joint a rounding past its limit reads the same as the limit
+            // to 6 decimals.
+            let excess = (v.lower - v.value).max(v.value - v.upper);
             format!(
-                "q{} = {:.6} rad ({:.3} deg) outside [{:.6}, {:.6}] rad ([{:.3}, {:.3}] deg)",
+                "q{} = {:.6} rad ({:.3} deg) outside [{:.6}, {:.6}] rad ([{:.3}, {:.3}] deg) by {} rad",
                 v.joint,
                 v.value,
                 v.value.to_degrees(),
                 v.lower,
                 v.upper,
                 v.lower.to_degrees(),
-                v.upper.to_degrees()
+                v.upper.to_degrees(),
+                Readable(excess)
             )
         })
         .collect();
@@ -279,4 +283,29 @@ pub(crate) fn check_pose(
         ),
         member: None,
     }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_violation_in_words_says_by_how_much() {
+        let upper = 2.0943951023931953;
+        let words = in_words(&[LimitViolation {
+            joint: 2,
+            value: upper + 1.6e-9,
+            lower: -upper,
+            upper,
+        }]);
+        assert!(words.contains("q2 = 2.094395 rad"), "{words}");
+        assert!(words.ends_with("by 1.600e-9 rad"), "{words}");
+        let words = in_words(&[LimitViolation {
+            joint: 6,
+            value: -2.5,
+            lower: -2.0,
+            upper: 2.0,
+        }]);
+        assert!(words.ends_with("by 0.5 rad"), "{words}");
+    }
 }
