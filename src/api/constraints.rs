@@ -30,14 +30,16 @@ pub enum ElbowConstraintDto {
     /// The parts stay outside the sphere (by `clearance` more).
     Sphere {
         /// Centre [x, y, z] (m).
+        #[schema(schema_with = super::schemas::center_schema)]
         center: [f64; 3],
-        /// Radius (m), >= 0.
-        #[schema(minimum = 0.0)]
+        /// Radius (m), in [0, 1e6].
+        #[schema(minimum = 0.0, maximum = 1e6)]
         radius: f64,
         /// The parts it applies to (default `["elbow"]`); a link is its straight segment.
         applies_to: Option<Vec<PartDto>>,
-        /// Extra distance the parts keep (m, default 0): the links thickened by it.
-        #[schema(minimum = 0.0)]
+        /// Extra distance the parts keep (m, default 0, at most 1e6): the links thickened by
+        /// it.
+        #[schema(minimum = 0.0, maximum = 1e6)]
         clearance: Option<f64>,
     },
     /// The parts stay where normal . x >= offset (by `clearance` m more).
@@ -48,8 +50,8 @@ pub enum ElbowConstraintDto {
         offset: f64,
         /// The parts it applies to (default `["elbow"]`).
         applies_to: Option<Vec<PartDto>>,
-        /// Extra distance from the plane (m, default 0).
-        #[schema(minimum = 0.0)]
+        /// Extra distance from the plane (m, default 0, at most 1e6).
+        #[schema(minimum = 0.0, maximum = 1e6)]
         clearance: Option<f64>,
     },
     /// The arm angle stays within [min, max] on the circle; min > max wraps through pi.

@@ -162,7 +162,23 @@ pub fn names_schema() -> utoipa::openapi::Array {
         .schema_type(Type::String)
         .min_length(Some(1))
         .max_length(Some(64));
-    seven_of(name, "the names of joints 1..7", Null::Allowed)
+    let mut names = seven_of(
+        name,
+        "the names of joints 1..7, all different",
+        Null::Allowed,
+    );
+    names.unique_items = true;
+    names
+}
+
+/// Schema of a sphere constraint's centre: three coordinates within
+/// [`crate::kinematics::MAX_EXTENT`] (m).
+pub fn center_schema() -> utoipa::openapi::Array {
+    numbers_schema(
+        3,
+        crate::kinematics::MAX_EXTENT,
+        "Centre [x, y, z] (m), each within [-1e6, 1e6]",
+    )
 }
 
 /// Schema of an optional model name: null, or one of [`MODELS`].

@@ -28,7 +28,7 @@ pub use angle::{wrap_angle, wrap_to_circle};
 pub use chain::{CHAIN_TOLERANCE, Chain, ChainError, ChainJoint, SrsChain, srs_from_chain};
 pub use constraints::{
     CLEARANCE_SCALE, ConstraintError, ConstraintsAt, ElbowConstraint, ElbowConstraints,
-    MAX_CONSTRAINTS, Parts,
+    MAX_CONSTRAINTS, MAX_EXTENT, Parts,
 };
 pub use error::KinematicsError;
 pub use feasible::{
