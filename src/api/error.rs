@@ -72,9 +72,13 @@ pub enum ApiError {
     MethodNotAllowed,
     /// Body larger than the limit (413).
     PayloadTooLarge,
-    /// The request's `Accept` header allows none of the media types the answer can be in (406),
-    /// with what it allows and what is offered.
-    NotAcceptable(String),
+    /// The request's `Accept` header allows none of the media types the answer can be in (406).
+    NotAcceptable {
+        /// What it allows and what is offered.
+        detail: String,
+        /// The media types the answer can be in (the `offered` member).
+        offered: Vec<&'static str>,
+    },
     /// A WebSocket endpoint asked for without an upgrade (426).
     UpgradeRequired(String),
     /// A WebSocket upgrade from an origin not allowed (403).
@@ -260,7 +264,7 @@ impl ApiError {
             ApiError::NotFound(_) => NOT_FOUND,
             ApiError::MethodNotAllowed => METHOD_NOT_ALLOWED,
             ApiError::PayloadTooLarge => PAYLOAD_TOO_LARGE,
-            ApiError::NotAcceptable(_) => NOT_ACCEPTABLE,
+            ApiError::NotAcceptable { .. } => NOT_ACCEPTABLE,
             ApiError::UpgradeRequired(_) => UPGRADE_REQUIRED,
             ApiError::Forbidden(_) => FORBIDDEN,
             ApiError::Overloaded { .. } => OVERLOADED,
@@ -281,7 +285,7 @@ impl ApiError {
             ApiError::MalformedJson(d)
             | ApiError::MalformedDocument(d)
             | ApiError::NotFound(d)
-            | ApiError::NotAcceptable(d)
+            | ApiError::NotAcceptable { detail: d, .. }
             | ApiError::Forbidden(d)
             | ApiError::ShuttingDown(d)
             | ApiError::Unprocessable { detail: d, .. } => d.clone(),
@@ -326,6 +330,11 @@ impl ApiError {
                 members.insert("code".into(), Value::from(*code));
                 members.extend(extensions.clone());
                 (code.replace('_', "-"), vec![], members)
+            }
+            ApiError::NotAcceptable { offered, .. } => {
+                let mut members = Map::new();
+                members.insert("offered".into(), Value::from(offered.clone()));
+                (kind.slug.to_string(), vec![], members)
             }
             _ => (kind.slug.to_string(), vec![], Map::new()),
         };

@@ -131,17 +131,20 @@ impl Accepted {
     }
 
     /// The 406 of a request that accepts none of `offered`.
-    fn refusal(&self, headers: &HeaderMap, offered: &[&str], why: &str) -> ApiError {
+    fn refusal(&self, headers: &HeaderMap, offered: &[&'static str], why: &str) -> ApiError {
         let sent: Vec<&str> = headers
             .get_all(header::ACCEPT)
             .iter()
             .map(|v| v.to_str().unwrap_or("(not visible ASCII)"))
             .collect();
-        ApiError::NotAcceptable(format!(
-            "the Accept header `{}` allows none of what {why}: {}",
-            sent.join(", "),
-            offered.join(", ")
-        ))
+        ApiError::NotAcceptable {
+            detail: format!(
+                "the Accept header `{}` allows none of what {why}: {}",
+                sent.join(", "),
+                offered.join(", ")
+            ),
+            offered: offered.to_vec(),
+        }
     }
 }
 
@@ -172,13 +175,26 @@ pub fn plan_shape(headers: &HeaderMap, format: PlanFormat) -> Result<PlanShape, 
     }
 }
 
-/// Middleware of the endpoints that answer JSON only: a 406 before the handler runs when the
+/// Middleware of the endpoints that answer JSON only: a 406 before the body is read when the
 /// request does not accept JSON.
 pub async fn json_only(request: Request, next: Next) -> Response {
     let accepted = Accepted::of(request.headers());
     if !accepted.json() {
         return accepted
             .refusal(request.headers(), &[JSON], "this endpoint answers in")
+            .into_response();
+    }
+    next.run(request).await
+}
+
+/// Middleware of the plan endpoints: a 406 before the body is read when the request accepts
+/// neither JSON nor CSV (which of them, and whether its `format` can be CSV, the handler
+/// decides with [`plan_shape`]).
+pub async fn json_or_csv(request: Request, next: Next) -> Response {
+    let accepted = Accepted::of(request.headers());
+    if !accepted.json() && !accepted.csv.acceptable() {
+        return accepted
+            .refusal(request.headers(), &[JSON, CSV], "a plan is answered in")
             .into_response();
     }
     next.run(request).await

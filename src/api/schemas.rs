@@ -428,6 +428,15 @@ impl utoipa::PartialSchema for super::error::Problem {
                     )),
             )
             .property(
+                "offered",
+                ArrayBuilder::new()
+                    .items(ObjectBuilder::new().schema_type(Type::String))
+                    .description(Some(
+                        "A 406 `not-acceptable`: the media types the answer can be in, none of \
+                         which the `Accept` header allows.",
+                    )),
+            )
+            .property(
                 "duration",
                 member(Type::Number, "`too_many_samples`: the sequence's duration (s)."),
             )

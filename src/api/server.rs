@@ -68,7 +68,12 @@ pub fn routes() -> Router<AppState> {
 
 /// Every route but `/metrics`.
 fn api_routes() -> Router<AppState> {
-    // The plan endpoints negotiate JSON or CSV themselves (negotiation::plan_shape).
+    // The plan endpoints answer JSON or CSV (their `format` is decided with the body:
+    // negotiation::plan_shape).
+    let plans = Router::new()
+        .merge(trajectories::router())
+        .merge(sequence::router())
+        .layer(axum::middleware::from_fn(negotiation::json_or_csv));
     let json_only = Router::new()
         .merge(robots::v1_router())
         .merge(urdf::router())
@@ -81,8 +86,7 @@ fn api_routes() -> Router<AppState> {
         .merge(robots::service_router())
         .merge(readiness::router())
         .merge(json_only)
-        .merge(trajectories::router())
-        .merge(sequence::router())
+        .merge(plans)
         .merge(stream::router())
         .merge(web::router())
         .merge(openapi::router())

@@ -147,13 +147,18 @@ async fn a_joint_trajectory_is_json_and_only_the_plan_is_csv() {
         assert_eq!(status, 200, "{text}");
         assert!(text.starts_with("application/json"), "{text}");
     }
-    // Neither JSON nor CSV: refused before any planning.
-    let (status, text) = send(&base, "post", path, &line(None), "image/png").await;
-    assert_eq!(status, 406, "{text}");
-    assert!(
-        text.contains("application/json") && text.contains("text/csv"),
-        "{text}"
-    );
+    // Neither JSON nor CSV: refused before the body is read, as every endpoint does (an
+    // invalid body is a 406 all the same), with the media types offered.
+    for body in [line(None), json!({"start": 1})] {
+        let (status, text) = send(&base, "post", path, &body, "image/png").await;
+        assert_eq!(status, 406, "{text}");
+        let problem: Value = serde_json::from_str(text.split_once('\n').unwrap().1).unwrap();
+        assert_eq!(
+            problem["offered"],
+            json!(["application/json", "text/csv"]),
+            "{problem}"
+        );
+    }
 }
 
 #[tokio::test]
