@@ -45,6 +45,7 @@ pub enum ElbowConstraintDto {
     /// The parts stay where normal . x >= offset (by `clearance` m more).
     HalfSpace {
         /// The normal, into the allowed side; not zero.
+        #[schema(schema_with = super::schemas::normal_schema)]
         normal: [f64; 3],
         /// The offset d of n . x >= d (m for a unit normal).
         offset: f64,

@@ -171,6 +171,18 @@ pub fn names_schema() -> utoipa::openapi::Array {
     names
 }
 
+/// Schema of a half-space's normal: three numbers, not all zero (its length does not count).
+pub fn normal_schema() -> utoipa::openapi::Array {
+    ArrayBuilder::new()
+        .items(ObjectBuilder::new().schema_type(Type::Number))
+        .min_items(Some(3))
+        .max_items(Some(3))
+        .description(Some(
+            "The normal [x, y, z], into the allowed side; not zero, any length",
+        ))
+        .build()
+}
+
 /// Schema of a sphere constraint's centre: three coordinates within
 /// [`crate::kinematics::MAX_EXTENT`] (m).
 pub fn center_schema() -> utoipa::openapi::Array {

@@ -128,15 +128,28 @@ pub enum ConstraintError {
         value: f64,
     },
     /// A length or coordinate beyond MAX_EXTENT.
-    #[error("constraint {index}: {member} must be within [-{max:e}, {max:e}] m, got {value:?}")]
+    #[error("constraint {index}: {member} must be at most {max:e} m in size, got {value:?}")]
     TooFar {
         /// The constraint.
         index: usize,
-        /// The member (`center/1`, `offset`, `radius`, `clearance`).
+        /// The member (`center/1`, `radius`, `clearance`).
         member: String,
-        /// The value (a half-space's `offset`: the plane's distance from the origin, the
-        /// offset over the normal's length).
+        /// The value.
         value: f64,
+        /// MAX_EXTENT.
+        max: f64,
+    },
+    /// A half-space's plane farther than MAX_EXTENT from the origin.
+    #[error(
+        "constraint {index}: the plane's distance from the origin, offset / |normal| = {distance:e} m, must be at most {max:e} m (offset {offset:?})"
+    )]
+    PlaneTooFar {
+        /// The constraint.
+        index: usize,
+        /// The offset given.
+        offset: f64,
+        /// The offset over the normal's length (m).
+        distance: f64,
         /// MAX_EXTENT.
         max: f64,
     },
@@ -184,6 +197,7 @@ impl ConstraintError {
             ConstraintError::NotFinite { index, member, .. }
             | ConstraintError::TooFar { index, member, .. } => format!("{index}/{member}"),
             ConstraintError::ZeroNormal { index, .. } => format!("{index}/normal"),
+            ConstraintError::PlaneTooFar { index, .. } => format!("{index}/offset"),
             ConstraintError::Negative { index, member, .. }
             | ConstraintError::ArmAngleOutOfRange { index, member, .. } => {
                 format!("{index}/{member}")
@@ -236,8 +250,10 @@ fn finite3(index: usize, member: &str, v: &Vector3<f64>) -> Result<(), Constrain
     Ok(())
 }
 
+/// A length: finite, not negative, and within MAX_EXTENT (the sign is told first, so that a
+/// large negative one is not told its size).
 fn non_negative(index: usize, member: &'static str, value: f64) -> Result<(), ConstraintError> {
-    extent(index, member, value)?;
+    finite(index, member, value)?;
     if value < 0.0 {
         return Err(ConstraintError::Negative {
             index,
@@ -245,7 +261,7 @@ fn non_negative(index: usize, member: &'static str, value: f64) -> Result<(), Co
             value,
         });
     }
-    Ok(())
+    extent(index, member, value)
 }
 
 impl ElbowConstraints {
@@ -305,10 +321,10 @@ impl ElbowConstraints {
                     // The plane's distance from the origin: within reach of the numbers too.
                     let distance = offset / scale / length;
                     if distance.abs() > MAX_EXTENT {
-                        return Err(ConstraintError::TooFar {
+                        return Err(ConstraintError::PlaneTooFar {
                             index: i,
-                            member: "offset".into(),
-                            value: distance,
+                            offset,
+                            distance,
                             max: MAX_EXTENT,
                         });
                     }
@@ -754,6 +770,21 @@ mod tests {
         );
         assert_eq!(path(sphere(Vector3::zeros(), 2e6)), "0/radius");
         assert!(ElbowConstraints::new(vec![sphere(Vector3::new(1e6, 0.0, 0.0), 1e6)]).is_ok());
+        // A large negative radius is told its sign, not its size; a plane too far is told
+        // the offset given beside the distance it makes.
+        let told = |c: ElbowConstraint| ElbowConstraints::new(vec![c]).unwrap_err().to_string();
+        let negative = told(sphere(Vector3::zeros(), -1e300));
+        assert!(negative.contains("radius must be >= 0 m"), "{negative}");
+        let far = told(ElbowConstraint::HalfSpace {
+            normal: Vector3::new(0.0, 0.0, 1e-300),
+            offset: 0.1,
+            parts: Parts::ELBOW,
+            clearance: 0.0,
+        });
+        assert!(
+            far.contains("offset / |normal| = 1e299 m") && far.contains("(offset 0.1)"),
+            "{far}"
+        );
         // Offsets of 0.5 m along each unit normal.
         for (normal, offset, want) in [
             (
