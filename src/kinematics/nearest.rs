@@ -24,6 +24,7 @@
 //! travel is the smallest nearness.
 
 use std::cell::OnceCell;
+use std::f64::consts::PI;
 
 use smallvec::SmallVec;
 
@@ -328,13 +329,7 @@ impl Branch {
                     // the two extremes of cos q_j; acos never wraps.
                     plain(&mut psis, cos.shifted(cs).roots().as_slice());
                     let phi = trig::atan2(cos.a, cos.b);
-                    plain(
-                        &mut psis,
-                        &[
-                            wrap_to_circle(phi),
-                            wrap_to_circle(phi + std::f64::consts::PI),
-                        ],
-                    );
+                    plain(&mut psis, &[wrap_to_circle(phi), wrap_to_circle(phi + PI)]);
                 }
                 _ => {}
             }
@@ -406,7 +401,7 @@ impl Branch {
 
     /// Whether a joint of the configuration of `signs` is within AT_PI of +-pi.
     fn at_pi(&self, parts: &Parts, signs: &Signs) -> bool {
-        (0..7).any(|j| j != J4 && signs.value(j, parts.q[j]).abs() > std::f64::consts::PI - AT_PI)
+        (0..7).any(|j| j != J4 && signs.value(j, parts.q[j]).abs() > PI - AT_PI)
     }
 
     /// The smallest nearness (J4's left out, as in [`Branch::nearness`]) of the solver's own
@@ -487,14 +482,27 @@ impl Branch {
                 }
             }
         };
-        push(&mut ends, lo, &self.parts(lo), false);
+        // An interval's end can be a break itself (a limit's root at the arm angle where a
+        // joint wraps, or the circle's -pi = pi): where some joint jumps there, the end counts
+        // as a wrapping arm angle too, so that the piece next to it starts just off it, on its
+        // own side, and is not bounded by the joint's value on the other side.
+        let wraps_at = |psi: f64| {
+            let at = |x: f64| {
+                let i = self.breaks.partition_point(|b| b.psi < x);
+                self.breaks
+                    .get(i)
+                    .is_some_and(|b| b.psi == x && b.wraps_in(signs))
+            };
+            at(psi) || (psi == PI && at(-PI))
+        };
+        push(&mut ends, lo, &self.parts(lo), wraps_at(lo));
         let first = self.breaks.partition_point(|b| b.psi <= lo);
         for b in self.breaks[first..].iter().take_while(|b| b.psi < hi) {
             let parts = b.parts.get_or_init(|| self.parts(b.psi));
             push(&mut ends, b.psi, parts, b.wraps_in(signs));
         }
         if hi > lo {
-            push(&mut ends, hi, &self.parts(hi), false);
+            push(&mut ends, hi, &self.parts(hi), wraps_at(hi));
         }
         for e in &ends {
             keep(Point {

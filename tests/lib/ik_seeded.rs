@@ -288,3 +288,33 @@ fn joints_with_limits_past_pi_are_reported_in_minus_pi_pi_and_measured_there() {
     let own = robot.nearest(&ik, &q, &Configuration::ALL);
     assert!(own[0].distance < 1e-9, "{}", own[0].distance);
 }
+
+/// A joint that wraps from pi to -pi exactly at a feasible interval's end (q3 is pi at the
+/// arm angle pi in half the configurations, and an interval that wraps through +-pi starts at
+/// -pi) bounds the piece next to that end by its value on its own side, not by the one across
+/// the jump: on this LWA case (found against a dense search of 200 000 arm angles) the nearest
+/// solution of (-, -, +) lies on such a piece, with q1 and q3 the farthest joints, and was
+/// answered 4.8e-3 rad too far.
+#[test]
+fn a_joint_wrapping_at_an_interval_end_bounds_the_piece_from_its_own_side() {
+    let robot = Robot::from(SrsRobot::LWA);
+    let q: Joints = [
+        1.9378085625466737,
+        -1.485184583697952,
+        1.1542987305449373,
+        -0.7954336116716059,
+        -3.0734795018806143,
+        -2.424144318940776,
+        1.41521935619674,
+    ];
+    let seed: Joints = [
+        -2.0361287350810358,
+        0.0,
+        1.9387158008979926,
+        2.132862502569402,
+        1.3416993006873925,
+        -2.8169006373818344,
+        -2.9287105538460825,
+    ];
+    check(&robot, &robot.tcp_pose(&q), &seed).unwrap();
+}
