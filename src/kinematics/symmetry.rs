@@ -10,7 +10,7 @@
 //! set are the same for both (a form and its negation vanish together), so each is computed
 //! once per pose (q1 to q3) or per branch (q4 to q7), not once per configuration.
 
-use super::feasible::{Analysis, FeasibleSet, JointArcs, turned, whole_or_none};
+use super::feasible::{Analysis, FeasibleSet, JointArcs, JointFeasibility, turned, whole_or_none};
 use super::intervals::IntervalSet;
 use super::inverse::{ArmAngleIk, JointForm};
 use super::robot::{Configuration, J4, JointLimits, Sign};
@@ -147,43 +147,58 @@ pub fn feasible_sets_all(ik: &ArmAngleIk, limits: &JointLimits) -> [FeasibleSet;
         [up(0), up(1), up(2), up(3), up(4), up(5), up(6)],
         [down(3), down(4), down(5), down(6)],
     );
-    let set = |i: usize| {
-        let c = Configuration::ALL[i];
-        let joint = |j: usize| {
-            let (from, turn) = source(c, j);
-            let (as_is, turned) = if from == Sign::Positive || j < SHOULDER {
-                &analyses.0[j]
-            } else {
-                &analyses.1[j - SHOULDER]
-            };
-            match (turn, turned) {
-                (true, Some(t)) => t.clone(),
-                _ => as_is.clone(),
+    // The analysis each joint of configuration `i` takes, as it is or turned.
+    let joint = |i: usize, j: usize| -> &JointFeasibility {
+        let (from, turn) = source(Configuration::ALL[i], j);
+        let (as_is, turned) = if from == Sign::Positive || j < SHOULDER {
+            &analyses.0[j]
+        } else {
+            &analyses.1[j - SHOULDER]
+        };
+        match (turn, turned) {
+            (true, Some(t)) => t,
+            _ => as_is,
+        }
+    };
+    let intervals = |i: usize| {
+        let mut set = IntervalSet::full();
+        for j in 0..7 {
+            let own = &joint(i, j).intervals;
+            if !own.is_full() {
+                set = set.intersect(own);
+            }
+        }
+        set
+    };
+    // Each set one expression inside the array literal (see `feasible_intervals_all`), its
+    // intervals from the analyses before they are cloned: a set built first and moved in, as
+    // a constructor or a closure returns it, was copied (a kilobyte each) once more.
+    macro_rules! set {
+        ($i:expr) => {
+            FeasibleSet {
+                configuration: Configuration::ALL[$i],
+                intervals: intervals($i),
+                joints: [
+                    joint($i, 0).clone(),
+                    joint($i, 1).clone(),
+                    joint($i, 2).clone(),
+                    joint($i, 3).clone(),
+                    joint($i, 4).clone(),
+                    joint($i, 5).clone(),
+                    joint($i, 6).clone(),
+                ],
             }
         };
-        // Array literals rather than `map` or `from_fn`: see `feasible_intervals_all`.
-        FeasibleSet::from_joints(
-            c,
-            [
-                joint(0),
-                joint(1),
-                joint(2),
-                joint(3),
-                joint(4),
-                joint(5),
-                joint(6),
-            ],
-        )
-    };
+    }
     [
-        set(0),
-        set(1),
-        set(2),
-        set(3),
-        set(4),
-        set(5),
-        set(6),
-        set(7),
+        set!(0),
+        set!(1),
+        set!(2),
+        set!(3),
+        set!(4),
+        set!(5),
+        set!(6),
+        set!(7),
     ]
 }
 
