@@ -362,9 +362,16 @@ impl Robot {
         set.configuration = c;
         for jf in set.joints.iter_mut() {
             let j = jf.joint - 1;
+            // A joint that passes +-pi has -pi and pi as its extremes; without an offset they
+            // stay -pi and pi (the joints' own map takes -pi to pi, and the minimum would be
+            // the maximum).
             let map = |e: Extreme| Extreme {
                 arm_angle: e.arm_angle,
-                value: self.joints.one_from_model(j, e.value),
+                value: if self.joints.offsets[j] == 0.0 {
+                    self.joints.directions[j].value() * e.value
+                } else {
+                    self.joints.one_from_model(j, e.value)
+                },
             };
             let (min, max) = (map(jf.min), map(jf.max));
             (jf.min, jf.max) = if self.joints.directions[j] == Sign::Positive {
@@ -666,6 +673,66 @@ mod tests {
                 assert!(set.intervals.contains(psi));
                 assert_eq!(q, robot.solve(&ik, psi, c));
                 assert!((robot.limits().min_margin(&q) - margin).abs() < 1e-9);
+            }
+        }
+    }
+
+    /// The robot's extremes of each joint against a dense sampling of its own joints over the
+    /// whole turn of psi: the LWA's q3 and q5 at the README's pose pass +-pi, their extremes
+    /// -pi and pi (the minimum was reported as +pi); the iiwa's joints run the other way.
+    #[test]
+    fn a_robots_extremes_agree_with_sampling_also_where_a_joint_wraps() {
+        use crate::kinematics::Profile;
+        let poses = [
+            Pose::new(Matrix3::identity(), Vector3::new(-0.003, 0.3, 0.5)),
+            Pose::new(
+                Matrix3::new(-1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, -1.0),
+                Vector3::new(0.3, 0.2, 0.5),
+            ),
+        ];
+        let n = 100_000;
+        for name in ["lwa", "iiwa14"] {
+            let robot = crate::kinematics::model(name).unwrap().robot();
+            for pose in &poses {
+                let ik = robot.ik(pose).unwrap();
+                for c in Configuration::ALL {
+                    let set = robot.feasible_set(&ik, c);
+                    // The sampled extremes, and each joint's largest step between samples (a
+                    // wrap's excepted): the sampled extremes are that near the true ones.
+                    let (mut lo, mut hi) = ([f64::INFINITY; 7], [f64::NEG_INFINITY; 7]);
+                    let mut step = [0.0f64; 7];
+                    let mut last: Option<Joints> = None;
+                    for i in 0..=n {
+                        let q = robot.solve(&ik, -PI + 2.0 * PI * i as f64 / n as f64, c);
+                        for j in 0..7 {
+                            lo[j] = lo[j].min(q[j]);
+                            hi[j] = hi[j].max(q[j]);
+                            if let Some(p) = last {
+                                let d = (q[j] - p[j]).abs();
+                                if d < PI {
+                                    step[j] = step[j].max(d);
+                                }
+                            }
+                        }
+                        last = Some(q);
+                    }
+                    for (j, f) in set.joints.iter().enumerate() {
+                        if f.profile == Profile::Singular {
+                            continue;
+                        }
+                        let slack = step[j] + 1e-9;
+                        assert!(
+                            (f.min.value - lo[j]).abs() <= slack
+                                && (f.max.value - hi[j]).abs() <= slack,
+                            "{name} {c} joint {}: reported [{}, {}], sampled [{}, {}]",
+                            j + 1,
+                            f.min.value,
+                            f.max.value,
+                            lo[j],
+                            hi[j]
+                        );
+                    }
+                }
             }
         }
     }
