@@ -27,12 +27,10 @@ impl RateLimits {
     /// both within the limits, since velocities scale by 1/factor and accelerations by
     /// 1/factor^2.
     pub fn excess(&self, velocity: &Joints, acceleration: &Joints) -> f64 {
-        (0..7)
-            .map(|j| {
-                (velocity[j].abs() / self.velocity[j])
-                    .max((acceleration[j].abs() / self.acceleration[j]).sqrt())
-            })
-            .fold(0.0, f64::max)
+        // The root of the largest ratio is the largest root (the root is increasing), so it
+        // is taken once.
+        peak_ratio(velocity, &self.velocity)
+            .max(peak_ratio(acceleration, &self.acceleration).sqrt())
     }
 
     /// The largest ratio, over the joints, of the chord |b - a| / dt between two samples
@@ -43,6 +41,15 @@ impl RateLimits {
             .map(|j| (b[j] - a[j]).abs() / dt / self.velocity[j])
             .fold(0.0, f64::max)
     }
+}
+
+/// The largest ratio, over the joints, of |value| to its (positive) limit: of rates to their
+/// limits, the factor that a rate scaling with 1 / stretch (velocities), 1 / stretch^2
+/// (accelerations) or 1 / stretch^3 (jerks) asks of the stretch, to that power.
+pub(super) fn peak_ratio(values: &Joints, limits: &Joints) -> f64 {
+    (0..7)
+        .map(|j| values[j].abs() / limits[j])
+        .fold(0.0, f64::max)
 }
 
 /// TCP speed and acceleration limits, each optional.

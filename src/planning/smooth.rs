@@ -2,7 +2,7 @@
 //! window and slowed down uniformly until every limit holds, of the windows tried the one
 //! whose result is shortest (see [`super::topp`]).
 
-use super::limits::RateLimits;
+use super::limits::{RateLimits, peak_ratio};
 use super::topp::{PathPoint, TcpPath, TcpRates, Timing, seek};
 use crate::kinematics::Joints;
 
@@ -25,18 +25,219 @@ const WINDOW_RANGE: f64 = 1000.0;
 /// peak on the paths swivel plans; the sampler's own check catches the rest.
 const SMOOTH_SLACK: f64 = 5e-3;
 
-/// The path's rates at s on `grid`: dq/ds and d2q/ds2 linear between its points, d3q/ds3 the
-/// slope of d2q/ds2 between them (the interval sought from `hint` on, see [`seek`]).
-fn rates_at(grid: &[PathPoint], s: f64, hint: &mut usize) -> (Joints, Joints, Joints) {
+/// Every `FIRST_STRIDE`-th instant of a window is judged first, for every window of a round,
+/// and the windows are then judged whole in the order of what those instants ask: the best
+/// ones first, so that a window that cannot be among the best stops early (see [`Peaks`]).
+const FIRST_STRIDE: usize = 8;
+
+/// How far above a threshold (relatively) a window's slow-down must be for [`smooth`] to stop
+/// judging it: the duration it is compared with is its slow-down's product with two factors,
+/// a few roundings (1e-16 each) away from the product of the exact numbers.
+const STOP_MARGIN: f64 = 1e-9;
+
+/// The path's rates at s on `grid`: dq/ds and d2q/ds2 linear between its points, d3q/ds3
+/// (`third`, one an interval) the slope of d2q/ds2 between them (the interval sought from
+/// `hint` on, see [`seek`]).
+fn rates_at(
+    grid: &[PathPoint],
+    third: &[Joints],
+    s: f64,
+    hint: &mut usize,
+) -> (Joints, Joints, Joints) {
     let i = seek(grid.len(), |k| grid[k].s, s, Some(hint));
     let (a, b) = (&grid[i], &grid[i + 1]);
-    let h = b.s - a.s;
-    let f = ((s - a.s) / h).clamp(0.0, 1.0);
+    let f = ((s - a.s) / (b.s - a.s)).clamp(0.0, 1.0);
     (
         std::array::from_fn(|j| a.first[j] + f * (b.first[j] - a.first[j])),
         std::array::from_fn(|j| a.second[j] + f * (b.second[j] - a.second[j])),
-        std::array::from_fn(|j| (b.second[j] - a.second[j]) / h),
+        third[i],
     )
+}
+
+/// The largest ratios a window's instants have met so far: of the joints' velocities to their
+/// limits, of their accelerations to theirs and of their jerks to theirs, and the TCP's excess
+/// (see [`super::limits::CartesianLimits::excess_of`]). The slow-down they ask for is the
+/// largest of the first, the square root of the second, the cube root of the third and the
+/// fourth (the roots are increasing, so they are taken once, of the largest ratios). Each only
+/// grows as instants are added, so the duration of a window judged on some of its instants is
+/// at most the one judged on all of them: once it is above the duration a window must beat,
+/// the rest of its instants cannot bring it back.
+#[derive(Debug, Clone, Copy, Default)]
+struct Peaks {
+    speed: f64,
+    acceleration: f64,
+    jerk: f64,
+    tcp: f64,
+}
+
+impl Peaks {
+    fn slow_down(&self) -> f64 {
+        self.tcp
+            .max(self.speed)
+            .max(self.acceleration.sqrt())
+            .max(self.jerk.cbrt())
+    }
+
+    /// Whether its slow-down is above `most` (with [`STOP_MARGIN`]), by the ratios themselves
+    /// (`most`'s square and cube for the accelerations' and jerks'), without a root.
+    fn above(&self, most: &Ceiling) -> bool {
+        self.speed > most.speed
+            || self.tcp > most.speed
+            || self.acceleration > most.acceleration
+            || self.jerk > most.jerk
+    }
+}
+
+/// A slow-down (with [`STOP_MARGIN`]) and its square and cube, to compare [`Peaks`] with.
+struct Ceiling {
+    speed: f64,
+    acceleration: f64,
+    jerk: f64,
+}
+
+impl Ceiling {
+    fn new(slow_down: f64) -> Self {
+        let speed = slow_down * (1.0 + STOP_MARGIN);
+        Ceiling {
+            speed,
+            acceleration: speed * speed,
+            jerk: speed * speed * speed,
+        }
+    }
+}
+
+/// One window tried: its width, on how many instants it is judged, and the peaks of those
+/// judged so far (all of them once `whole`).
+#[derive(Debug, Clone, Copy)]
+struct Window {
+    width: f64,
+    samples: usize,
+    peaks: Peaks,
+    whole: bool,
+}
+
+/// What [`smooth`] judges its windows with: the time-optimal timing, its integral (the moving
+/// averages' running sums) and the path's rates and limits.
+struct Judge<'a> {
+    timing: &'a Timing,
+    integral: Vec<f64>,
+    grid: &'a [PathPoint],
+    /// d3q/ds3 on each of the grid's intervals.
+    third: Vec<Joints>,
+    limits: &'a RateLimits,
+    jerk: &'a Joints,
+    tcp: Option<&'a TcpPath<'a>>,
+    optimal: f64,
+}
+
+impl Judge<'_> {
+    fn span(&self, width: f64) -> f64 {
+        self.optimal + width
+    }
+
+    /// The duration a window takes, slowed down by what its `peaks` ask for, and the factor.
+    fn duration(&self, width: f64, peaks: &Peaks) -> (f64, f64) {
+        let scale = peaks.slow_down() * (1.0 + SMOOTH_SLACK);
+        (scale * self.span(width), scale)
+    }
+
+    /// The slow-down above which a window of `width` takes longer than `duration`.
+    fn ceiling(&self, width: f64, duration: f64) -> Ceiling {
+        Ceiling::new(duration / (self.span(width) * (1.0 + SMOOTH_SLACK)))
+    }
+
+    /// Adds to `peaks` the ratios at instants k span / `samples` of the window of `width` (k
+    /// increasing), stopping (false) as soon as they are above `ceiling`.
+    fn judge(
+        &self,
+        width: f64,
+        samples: usize,
+        instants: impl Iterator<Item = usize>,
+        peaks: &mut Peaks,
+        ceiling: &Ceiling,
+    ) -> bool {
+        let span = self.span(width);
+        // The instants come in increasing time, and their s in increasing s: each search
+        // walks on from the last instant's interval.
+        let (mut late, mut early, mut in_grid, mut in_tcp) = (0, 0, 0, 0);
+        for k in instants {
+            let state = self.timing.averaged_at(
+                width,
+                1.0,
+                &self.integral,
+                span * k as f64 / samples as f64,
+                [Some(&mut late), Some(&mut early)],
+            );
+            let (first, second, third) = rates_at(self.grid, &self.third, state.s, &mut in_grid);
+            let (v, a) = state.joint_rates(&first, &second);
+            let jk = state.joint_jerks(&first, &second, &third);
+            peaks.speed = peaks.speed.max(peak_ratio(&v, &self.limits.velocity));
+            peaks.acceleration = peaks
+                .acceleration
+                .max(peak_ratio(&a, &self.limits.acceleration));
+            peaks.jerk = peaks.jerk.max(peak_ratio(&jk, self.jerk));
+            if let Some(path) = self.tcp {
+                let rates = TcpRates::at_seeking(path.rates, state.s, Some(&mut in_tcp));
+                peaks.tcp = peaks.tcp.max(path.limits.excess(&rates, &state));
+            }
+            if peaks.above(ceiling) {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// Judges whole the windows of `windows` from index `from` on (each judged on its first
+    /// instants already, see [`Judge::start`]), those whose first instants ask the least
+    /// first, each stopped once it is above the duration `most` says it must beat, given the
+    /// windows judged so far.
+    fn finish(
+        &self,
+        windows: &mut [Window],
+        from: usize,
+        most: impl Fn(&[Window], &Window) -> f64,
+    ) {
+        let first: Vec<f64> = windows
+            .iter()
+            .map(|w| self.duration(w.width, &w.peaks).0)
+            .collect();
+        let mut order: Vec<usize> = (from..windows.len()).collect();
+        order.sort_by(|&a, &b| first[a].total_cmp(&first[b]));
+        for i in order {
+            let Window {
+                width,
+                samples,
+                mut peaks,
+                ..
+            } = windows[i];
+            let ceiling = self.ceiling(width, most(windows, &windows[i]));
+            if peaks.above(&ceiling) {
+                continue;
+            }
+            let rest = (1..samples).filter(|k| k % FIRST_STRIDE != 0);
+            windows[i].whole = self.judge(width, samples, rest, &mut peaks, &ceiling);
+            windows[i].peaks = peaks;
+        }
+    }
+
+    /// A window of `width` on `samples` instants, judged on every [`FIRST_STRIDE`]-th.
+    fn start(&self, width: f64, samples: usize) -> Window {
+        let mut peaks = Peaks::default();
+        let first = (FIRST_STRIDE..samples).step_by(FIRST_STRIDE);
+        self.judge(
+            width,
+            samples,
+            first,
+            &mut peaks,
+            &Ceiling::new(f64::INFINITY),
+        );
+        Window {
+            width,
+            samples,
+            peaks,
+            whole: false,
+        }
+    }
 }
 
 /// The time-optimal `timing` of the path on `grid` smoothed so that the joints' jerk stays
@@ -52,58 +253,94 @@ pub fn smooth(
     jerk: &Joints,
     tcp: Option<&TcpPath>,
 ) -> Timing {
+    smooth_below(timing, grid, limits, jerk, tcp, f64::INFINITY)
+        .expect("every result is shorter than forever")
+}
+
+/// [`smooth`]'s result if it is shorter than `bound` (s), else None; its search stops judging
+/// a window as soon as the window can no longer be kept, nor shorter than `bound`.
+///
+/// Why the result is [`smooth`]'s whenever that is shorter than `bound`: the windows are
+/// ranked on their coarse instants, the best of the geometric ones sets where the refinement
+/// goes and the two best of all are judged on the fine instants. A window stops being judged
+/// only when its duration on part of its instants (at most its duration on all of them, see
+/// [`Peaks`]) is above a duration it must beat: among the geometric windows, that of the best
+/// judged whole so far (it cannot be the best) and also that of the second best or `bound`,
+/// whichever is shorter; among the refinement's, the shorter of the second best and `bound`.
+/// A window stopped by the second best is not a finalist. One stopped by `bound` (only where
+/// its coarse instants are among the fine ones, so that its fine duration is at least its
+/// coarse one) would not have beaten `bound` as a finalist either; in its place the next best
+/// is judged, which can only make the result shorter. Among the finalists, the second stops
+/// once it is above the first or `bound`.
+pub(super) fn smooth_below(
+    timing: &Timing,
+    grid: &[PathPoint],
+    limits: &RateLimits,
+    jerk: &Joints,
+    tcp: Option<&TcpPath>,
+    bound: f64,
+) -> Option<Timing> {
     let optimal = timing.duration();
     if optimal <= 0.0 || grid.len() < 2 {
-        return timing.clone();
+        return (optimal < bound).then(|| timing.clone());
     }
-    // The slow-down a window needs: its worst excess over the limits, velocities scaling by
-    // 1 / scale, accelerations by its square and jerks by its cube.
-    let needs = |width: f64, samples: usize| {
-        let candidate = timing.filtered(width, 1.0);
-        let span = optimal + width;
-        // The instants come in increasing time, and their s in increasing s: each search
-        // walks on from the last instant's interval.
-        let (mut in_timing, mut in_grid, mut in_tcp) = ([0, 0], 0, 0);
-        // The largest ratios over the instants and joints: of the velocities to their limits,
-        // the accelerations to theirs and the jerks to theirs, whose square and cube roots
-        // (increasing) are taken once, of the largest, instead of at every instant.
-        let (mut speed, mut acceleration, mut jerks): (f64, f64, f64) = (0.0, 0.0, 0.0);
-        let mut worst: f64 = 0.0;
-        for k in 1..samples {
-            let state =
-                candidate.at_seeking(span * k as f64 / samples as f64, Some(&mut in_timing));
-            let (first, second, third) = rates_at(grid, state.s, &mut in_grid);
-            let (v, a) = state.joint_rates(&first, &second);
-            let jk = state.joint_jerks(&first, &second, &third);
-            for j in 0..7 {
-                speed = speed.max(v[j].abs() / limits.velocity[j]);
-                acceleration = acceleration.max(a[j].abs() / limits.acceleration[j]);
-                jerks = jerks.max(jk[j].abs() / jerk[j]);
-            }
-            if let Some(path) = tcp {
-                let rates = TcpRates::at_seeking(path.rates, state.s, Some(&mut in_tcp));
-                worst = worst.max(path.limits.excess(&rates, &state));
-            }
-        }
-        let worst = worst.max(speed).max(acceleration.sqrt()).max(jerks.cbrt());
-        let scale = worst * (1.0 + SMOOTH_SLACK);
-        (scale * span, scale)
+    let judge = Judge {
+        timing,
+        integral: timing.integral(),
+        grid,
+        third: grid
+            .windows(2)
+            .map(|w| std::array::from_fn(|j| (w[1].second[j] - w[0].second[j]) / (w[1].s - w[0].s)))
+            .collect(),
+        limits,
+        jerk,
+        tcp,
+        optimal,
     };
     let search = |width: f64| {
         ((2.0 * (optimal + width) / width).ceil() as usize)
             .clamp(SEARCH_SAMPLES, SMOOTH_SAMPLES / 2)
     };
+    // Where a window's coarse instants are among the fine ones, its coarse duration is at most
+    // its fine one, and `bound` may stop it.
+    let bound_for = |w: &Window| {
+        if SMOOTH_SAMPLES % w.samples == 0 {
+            bound
+        } else {
+            f64::INFINITY
+        }
+    };
     let fraction = |k: usize| 2.0 * (2.0 * WINDOW_RANGE).powf(-(k as f64) / (WINDOWS - 1) as f64);
-    let mut tried: Vec<(f64, f64, f64)> = (0..WINDOWS)
+    // The shortest and second shortest durations of the windows judged whole.
+    let best_two = |windows: &[Window]| {
+        let mut two = [f64::INFINITY; 2];
+        for w in windows.iter().filter(|w| w.whole) {
+            let d = judge.duration(w.width, &w.peaks).0;
+            if d < two[0] {
+                two = [d, two[0]];
+            } else if d < two[1] {
+                two[1] = d;
+            }
+        }
+        two
+    };
+    let mut tried: Vec<Window> = (0..WINDOWS)
         .map(|k| {
             let width = fraction(k) * optimal;
-            let (duration, scale) = needs(width, search(width));
-            (duration, width, scale)
+            judge.start(width, search(width))
         })
         .collect();
+    judge.finish(&mut tried, 0, |windows, w| {
+        let [first, second] = best_two(windows);
+        first.max(second.min(bound_for(w)))
+    });
     let best = (0..WINDOWS)
-        .min_by(|&a, &b| tried[a].0.total_cmp(&tried[b].0))
-        .expect("windows are tried");
+        .filter(|&k| tried[k].whole)
+        .min_by(|&a, &b| {
+            let duration = |k: usize| judge.duration(tried[k].width, &tried[k].peaks).0;
+            duration(a).total_cmp(&duration(b))
+        })
+        .expect("the first window judged whole has no bound");
     // Between the best one's neighbours, evenly.
     let (wide, narrow) = (
         fraction(best.saturating_sub(1)) * optimal,
@@ -111,20 +348,37 @@ pub fn smooth(
     );
     for k in 1..REFINE {
         let width = narrow + (wide - narrow) * k as f64 / REFINE as f64;
-        let (duration, scale) = needs(width, search(width));
-        tried.push((duration, width, scale));
+        tried.push(judge.start(width, search(width)));
     }
+    judge.finish(&mut tried, WINDOWS, |windows, w| {
+        best_two(windows)[1].min(bound_for(w))
+    });
     // The coarse instants can miss a narrow window's peaks: the best few are judged again on
-    // the fine ones.
-    tried.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let (_, width, scale) = tried
+    // the fine ones (those already judged at some of them kept).
+    let mut ranked: Vec<(f64, Window)> = tried
         .iter()
-        .take(FINALISTS)
-        .map(|&(_, width, _)| {
-            let (duration, scale) = needs(width, SMOOTH_SAMPLES);
-            (duration, width, scale)
-        })
-        .min_by(|a, b| a.0.total_cmp(&b.0))
-        .expect("windows are tried");
-    timing.filtered(width, scale)
+        .filter(|w| w.whole)
+        .map(|w| (judge.duration(w.width, &w.peaks).0, *w))
+        .collect();
+    ranked.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut kept: Option<(f64, f64, f64)> = None;
+    for &(_, w) in ranked.iter().take(FINALISTS) {
+        let most = kept.map_or(bound, |(d, ..)| d.min(bound));
+        let ceiling = judge.ceiling(w.width, most);
+        let shared = SMOOTH_SAMPLES % w.samples == 0;
+        let (mut peaks, step) = if shared {
+            (w.peaks, SMOOTH_SAMPLES / w.samples)
+        } else {
+            (Peaks::default(), 0)
+        };
+        let rest = (1..SMOOTH_SAMPLES).filter(|k| step == 0 || k % step != 0);
+        if !judge.judge(w.width, SMOOTH_SAMPLES, rest, &mut peaks, &ceiling) {
+            continue;
+        }
+        let (duration, scale) = judge.duration(w.width, &peaks);
+        if duration < most {
+            kept = Some((duration, w.width, scale));
+        }
+    }
+    kept.map(|(_, width, scale)| timing.filtered(width, scale))
 }

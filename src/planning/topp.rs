@@ -16,6 +16,7 @@
 use super::error::PlanError;
 use super::limits::{CartesianLimits, RateLimits};
 pub use super::smooth::smooth;
+use super::smooth::smooth_below;
 use crate::kinematics::Joints;
 
 /// A joint's dq/ds below this (rad per unit of s) is taken not to move: its velocity limit
@@ -214,12 +215,47 @@ impl Line {
     }
 }
 
+/// The most lines of either side of [`Bounds`]: two for each joint (at an interval's two
+/// ends) and two for the TCP's acceleration.
+const MOST_LINES: usize = 16;
+
+/// Up to [`MOST_LINES`] lines, held in place (an interval's bounds are made for every interval
+/// of every timing: two allocations each would be a good part of their cost).
+#[derive(Debug, Clone, Copy)]
+struct Lines {
+    lines: [Line; MOST_LINES],
+    len: usize,
+}
+
+impl Lines {
+    fn new() -> Self {
+        Lines {
+            lines: [Line { c: 0.0, d: 0.0 }; MOST_LINES],
+            len: 0,
+        }
+    }
+
+    /// Adds `line` unless it has no slope (NaN, from a NaN rate): such a line is steeper than
+    /// none, so it crosses none (see [`Bounds::controllable`]), and it is at no x the least
+    /// of its side (`f64::min` passes over NaN, see [`Bounds::highest`]).
+    fn push(&mut self, line: Line) {
+        if !line.d.is_nan() {
+            self.lines[self.len] = line;
+            self.len += 1;
+        }
+    }
+
+    fn iter(&self) -> impl Iterator<Item = &Line> {
+        self.lines[..self.len].iter()
+    }
+}
+
 /// The bounds the limits put on (x, u) at one grid point: x <= `x_max`, and u between the
 /// largest `lower` line and the smallest `upper` line.
 struct Bounds {
     x_max: f64,
-    lower: Vec<Line>,
-    upper: Vec<Line>,
+    lower: Lines,
+    upper: Lines,
 }
 
 impl Bounds {
@@ -233,12 +269,11 @@ impl Bounds {
         next: &PathPoint,
         limits: &RateLimits,
         tcp: Option<(&CartesianLimits, &TcpRates, &TcpRates)>,
-        cap: f64,
     ) -> Self {
         let h = 2.0 * (next.s - p.s);
-        let mut x_max = cap;
-        let mut lower = Vec::with_capacity(16);
-        let mut upper = Vec::with_capacity(16);
+        let mut x_max = SPEED_CAP;
+        let mut lower = Lines::new();
+        let mut upper = Lines::new();
         if let Some((cartesian, here, there)) = tcp {
             if let Some(v) = cartesian.velocity {
                 if here.first >= STILL {
@@ -306,6 +341,10 @@ impl Bounds {
                 });
             }
         }
+        // Steepest first: an upper line crosses only the lower ones steeper than itself (see
+        // `controllable`).
+        lower.lines[..lower.len].sort_unstable_by(|a, b| b.d.total_cmp(&a.d));
+        upper.lines[..upper.len].sort_unstable_by(|a, b| b.d.total_cmp(&a.d));
         Bounds {
             x_max,
             lower,
@@ -320,28 +359,54 @@ impl Bounds {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The largest x <= x_max from which some admissible u reaches [0, `next`] over a step
+    /// The largest x <= `x_max` (its own or a cap below it) from which some admissible u reaches [0, `next`] over a step
     /// `delta` in s (x + 2 delta u, eq. (3)): the upper end of the controllable set (its lower
     /// end is 0: u = 0 is admissible at rest). Every pair of an upper line (the bound's or
     /// u <= (next - x) / (2 delta)) and a lower one (the bound's or u >= -x / (2 delta)) must
     /// not cross: each pair is a linear inequality in x, which holds at x = 0.
-    fn controllable(&self, next: f64, delta: f64) -> f64 {
+    fn controllable(&self, x_max: f64, next: f64, delta: f64) -> f64 {
         let h = 2.0 * delta;
-        let upper = self.upper.iter().copied().chain([Line {
-            c: next / h,
-            d: -1.0 / h,
-        }]);
-        let mut best = self.x_max;
-        for up in upper {
-            for low in self.lower.iter().copied().chain([Line {
+        let (reach, rest) = (
+            Line {
+                c: next / h,
+                d: -1.0 / h,
+            },
+            Line {
                 c: 0.0,
                 d: -1.0 / h,
-            }]) {
-                // (up.c - low.c) + (up.d - low.d) x >= 0.
-                let slope = up.d - low.d;
-                if slope < 0.0 {
-                    best = best.min((up.c - low.c) / -slope);
-                }
+            },
+        );
+        let mut best = x_max;
+        // (up.c - low.c) - (low.d - up.d) x >= 0 bounds x where the lower line is the steeper
+        // (low.d > up.d, which is when their difference is positive), at the quotient. The
+        // division only where that can be below `best`: rise < best fall, which the product (a
+        // rounding off) with a margin far above a rounding's keeps, so the least quotient is
+        // found exactly.
+        let mut cross = |up: &Line, low: &Line| {
+            let (rise, fall) = (up.c - low.c, low.d - up.d);
+            let bar = best * fall;
+            if rise < bar + bar.abs() * 1e-12 {
+                best = best.min(rise / fall);
+            }
+        };
+        let lower = &self.lower.lines[..self.lower.len];
+        // Both sides steepest first (see `Bounds::new`): the lower lines steeper than an upper
+        // one are a run at the start, longer for each upper line in turn.
+        let mut steeper = 0;
+        for up in self.upper.iter() {
+            while steeper < lower.len() && lower[steeper].d > up.d {
+                steeper += 1;
+            }
+            for low in &lower[..steeper] {
+                cross(up, low);
+            }
+            if rest.d > up.d {
+                cross(up, &rest);
+            }
+        }
+        for low in lower.iter().chain([&rest]) {
+            if low.d > reach.d {
+                cross(&reach, low);
             }
         }
         best.max(0.0)
@@ -389,97 +454,112 @@ pub fn topp_limited(
     limits: &RateLimits,
     tcp: Option<&TcpPath>,
 ) -> Result<Timing, PlanError> {
-    topp_capped(grid, limits, tcp, None)
+    Constraints::new(grid, limits, tcp)?.timing(grid, None)
 }
 
-/// [`topp_limited`] with the squared path speed at most `caps` at each grid point, if given.
-fn topp_capped(
-    grid: &[PathPoint],
-    limits: &RateLimits,
-    tcp: Option<&TcpPath>,
-    caps: Option<&[f64]>,
-) -> Result<Timing, PlanError> {
-    let n = grid.len();
-    if let Some(path) = tcp {
-        if path.rates.len() != n || path.rates.iter().zip(grid).any(|(r, p)| r.s != p.s) {
+/// What the limits put on a path's timing: the bounds of each interval of its grid, or None
+/// where nothing moves.
+struct Constraints(Option<Vec<Bounds>>);
+
+impl Constraints {
+    /// Those of the path on `grid` under `limits` and the TCP's (if given), the grid checked.
+    fn new(
+        grid: &[PathPoint],
+        limits: &RateLimits,
+        tcp: Option<&TcpPath>,
+    ) -> Result<Self, PlanError> {
+        let n = grid.len();
+        if let Some(path) = tcp {
+            if path.rates.len() != n || path.rates.iter().zip(grid).any(|(r, p)| r.s != p.s) {
+                return Err(PlanError::Invalid {
+                    what: "grid".into(),
+                    detail: format!(
+                        "the TCP's rates need the grid's {n} points, got {}",
+                        path.rates.len()
+                    ),
+                });
+            }
+        }
+        if n < 2
+            || grid
+                .windows(2)
+                .any(|w| w[1].s.partial_cmp(&w[0].s) != Some(std::cmp::Ordering::Greater))
+        {
             return Err(PlanError::Invalid {
                 what: "grid".into(),
-                detail: format!(
-                    "the TCP's rates need the grid's {n} points, got {}",
-                    path.rates.len()
-                ),
+                detail: format!("needs at least 2 points of strictly increasing s, got {n}"),
             });
         }
+        if grid.iter().all(|p| p.first.iter().all(|d| d.abs() < STILL)) {
+            return Ok(Constraints(None));
+        }
+        Ok(Constraints(Some(
+            grid.windows(2)
+                .enumerate()
+                .map(|(i, w)| {
+                    let tcp = tcp.map(|p| (&p.limits, &p.rates[i], &p.rates[i + 1]));
+                    Bounds::new(&w[0], &w[1], limits, tcp)
+                })
+                .collect(),
+        )))
     }
-    if n < 2
-        || grid
-            .windows(2)
-            .any(|w| w[1].s.partial_cmp(&w[0].s) != Some(std::cmp::Ordering::Greater))
-    {
-        return Err(PlanError::Invalid {
-            what: "grid".into(),
-            detail: format!("needs at least 2 points of strictly increasing s, got {n}"),
-        });
-    }
-    let s: Vec<f64> = grid.iter().map(|p| p.s).collect();
-    if grid.iter().all(|p| p.first.iter().all(|d| d.abs() < STILL)) {
-        // Nothing moves: no time passes.
-        return Ok(Timing {
-            x: vec![0.0; n],
-            u: vec![0.0; n - 1],
-            t: vec![0.0; n],
+
+    /// The time-optimal timing of the path on `grid` (the one these are of) under them, with
+    /// the squared path speed at most `caps` at each grid point too, if given.
+    fn timing(&self, grid: &[PathPoint], caps: Option<&[f64]>) -> Result<Timing, PlanError> {
+        let n = grid.len();
+        let s: Vec<f64> = grid.iter().map(|p| p.s).collect();
+        let Some(bounds) = &self.0 else {
+            // Nothing moves: no time passes.
+            return Ok(Timing {
+                x: vec![0.0; n],
+                u: vec![0.0; n - 1],
+                t: vec![0.0; n],
+                s,
+                filter: None,
+            });
+        };
+        let x_max = |i: usize| caps.map_or(bounds[i].x_max, |c| bounds[i].x_max.min(c[i]));
+        // Backward pass: the controllable sets [0, hi_i], hi at the end 0 (it stops there).
+        let mut hi = vec![0.0; n];
+        for i in (0..n - 1).rev() {
+            hi[i] = bounds[i].controllable(x_max(i), hi[i + 1], s[i + 1] - s[i]);
+        }
+        // Forward pass: from rest, the largest admissible u that stays controllable.
+        let mut x = vec![0.0; n];
+        let mut u = vec![0.0; n - 1];
+        for i in 0..n - 1 {
+            let h = 2.0 * (s[i + 1] - s[i]);
+            let b = &bounds[i];
+            let most = b.highest(x[i]).min((hi[i + 1] - x[i]) / h);
+            x[i + 1] = (x[i] + h * most).clamp(0.0, hi[i + 1]);
+            // The step taken is the one the clamped x makes: u is what joins x_i to x_{i+1}.
+            u[i] = (x[i + 1] - x[i]) / h;
+        }
+        let mut t = vec![0.0; n];
+        for i in 0..n - 1 {
+            let (a, b) = (x[i].sqrt(), x[i + 1].sqrt());
+            if a + b <= 0.0 {
+                // Held at rest by the limits at a point where no joint may move: the sets are
+                // all zero from here on.
+                return Err(PlanError::Invalid {
+                    what: "grid".into(),
+                    detail: format!(
+                        "the path cannot move at s = {:.6}: a joint's limits allow no speed there",
+                        s[i]
+                    ),
+                });
+            }
+            t[i + 1] = t[i] + 2.0 * (s[i + 1] - s[i]) / (a + b);
+        }
+        Ok(Timing {
             s,
+            x,
+            u,
+            t,
             filter: None,
-        });
-    }
-    let bounds: Vec<Bounds> = grid
-        .windows(2)
-        .enumerate()
-        .map(|(i, w)| {
-            let tcp = tcp.map(|p| (&p.limits, &p.rates[i], &p.rates[i + 1]));
-            let cap = caps.map_or(SPEED_CAP, |c| c[i].min(SPEED_CAP));
-            Bounds::new(&w[0], &w[1], limits, tcp, cap)
         })
-        .collect();
-    // Backward pass: the controllable sets [0, hi_i], hi at the end 0 (it stops there).
-    let mut hi = vec![0.0; n];
-    for i in (0..n - 1).rev() {
-        hi[i] = bounds[i].controllable(hi[i + 1], s[i + 1] - s[i]);
     }
-    // Forward pass: from rest, the largest admissible u that stays controllable.
-    let mut x = vec![0.0; n];
-    let mut u = vec![0.0; n - 1];
-    for i in 0..n - 1 {
-        let h = 2.0 * (s[i + 1] - s[i]);
-        let b = &bounds[i];
-        let most = b.highest(x[i]).min((hi[i + 1] - x[i]) / h);
-        x[i + 1] = (x[i] + h * most).clamp(0.0, hi[i + 1]);
-        // The step taken is the one the clamped x makes: u is what joins x_i to x_{i+1}.
-        u[i] = (x[i + 1] - x[i]) / h;
-    }
-    let mut t = vec![0.0; n];
-    for i in 0..n - 1 {
-        let (a, b) = (x[i].sqrt(), x[i + 1].sqrt());
-        if a + b <= 0.0 {
-            // Held at rest by the limits at a point where no joint may move: the sets are
-            // all zero from here on.
-            return Err(PlanError::Invalid {
-                what: "grid".into(),
-                detail: format!(
-                    "the path cannot move at s = {:.6}: a joint's limits allow no speed there",
-                    s[i]
-                ),
-            });
-        }
-        t[i + 1] = t[i] + 2.0 * (s[i + 1] - s[i]) / (a + b);
-    }
-    Ok(Timing {
-        s,
-        x,
-        u,
-        t,
-        filter: None,
-    })
 }
 
 impl Timing {
@@ -535,7 +615,23 @@ impl Timing {
                 jerk: 0.0,
             };
         };
-        if t >= self.duration() {
+        self.averaged_at(f.width, f.scale, &f.integral, t, [late_hint, early_hint])
+    }
+
+    /// Where this timing's time-optimal s(t), averaged over `width` and slowed down by
+    /// `scale` (see [`Filter`]), is at time `t`, from its `integral` (see
+    /// [`Timing::integral`]), the intervals sought from the hints on: what
+    /// [`Timing::filtered`] answers, without its copy of the timing.
+    pub(super) fn averaged_at(
+        &self,
+        width: f64,
+        scale: f64,
+        integral: &[f64],
+        t: f64,
+        [late_hint, early_hint]: [Option<&mut usize>; 2],
+    ) -> PathState {
+        let n = self.s.len();
+        if t >= scale * (self.t[n - 1] + width) {
             return PathState {
                 s: self.s[n - 1],
                 speed: 0.0,
@@ -543,17 +639,17 @@ impl Timing {
                 jerk: 0.0,
             };
         }
-        let tau = t.max(0.0) / f.scale;
+        let tau = t.max(0.0) / scale;
         let (late, early) = (
-            self.extended(tau, &f.integral, late_hint),
-            self.extended(tau - f.width, &f.integral, early_hint),
+            self.extended(tau, integral, late_hint),
+            self.extended(tau - width, integral, early_hint),
         );
-        let w = f.width;
+        let w = width;
         PathState {
             s: ((late.3 - early.3) / w).clamp(self.s[0], self.s[n - 1]),
-            speed: ((late.0 - early.0) / (w * f.scale)).max(0.0),
-            acceleration: (late.1 - early.1) / (w * f.scale * f.scale),
-            jerk: (late.2 - early.2) / (w * f.scale * f.scale * f.scale),
+            speed: ((late.0 - early.0) / (w * scale)).max(0.0),
+            acceleration: (late.1 - early.1) / (w * scale * scale),
+            jerk: (late.2 - early.2) / (w * scale * scale * scale),
         }
     }
 
@@ -590,8 +686,8 @@ impl Timing {
         (s, speed, u, area)
     }
 
-    /// This timing's time-optimal one, averaged over `width` and slowed down by `scale`.
-    pub(super) fn filtered(&self, width: f64, scale: f64) -> Timing {
+    /// The integral of its time-optimal s over time, from 0 to each grid point's time.
+    pub(super) fn integral(&self) -> Vec<f64> {
         let mut integral = vec![0.0; self.s.len()];
         for i in 0..self.s.len() - 1 {
             let dt = self.t[i + 1] - self.t[i];
@@ -599,11 +695,16 @@ impl Timing {
             integral[i + 1] =
                 integral[i] + self.s[i] * dt + v0 * dt * dt / 2.0 + self.u[i] * dt * dt * dt / 6.0;
         }
+        integral
+    }
+
+    /// This timing's time-optimal one, averaged over `width` and slowed down by `scale`.
+    pub(super) fn filtered(&self, width: f64, scale: f64) -> Timing {
         Timing {
             filter: Some(Filter {
                 width,
                 scale,
-                integral,
+                integral: self.integral(),
             }),
             ..self.clone()
         }
@@ -638,7 +739,9 @@ pub fn topp_jerk_limited(
     jerk: &Joints,
     tcp: Option<&TcpPath>,
 ) -> Result<Timing, PlanError> {
-    let free = topp_limited(grid, limits, tcp)?;
+    // The caps change only the largest speeds: the bounds are made once for every timing.
+    let constraints = Constraints::new(grid, limits, tcp)?;
+    let free = constraints.timing(grid, None)?;
     let mut best = smooth(&free, grid, limits, jerk, tcp);
     if grid.len() < 2 {
         return Ok(best);
@@ -682,9 +785,8 @@ pub fn topp_jerk_limited(
         {
             continue;
         }
-        let capped = topp_capped(grid, limits, tcp, Some(&caps))?;
-        let smoothed = smooth(&capped, grid, limits, jerk, tcp);
-        if smoothed.duration() < best.duration() {
+        let capped = constraints.timing(grid, Some(&caps))?;
+        if let Some(smoothed) = smooth_below(&capped, grid, limits, jerk, tcp, best.duration()) {
             best = smoothed;
         }
     }
