@@ -25,10 +25,12 @@ const WINDOW_RANGE: f64 = 1000.0;
 /// peak on the paths swivel plans; the sampler's own check catches the rest.
 const SMOOTH_SLACK: f64 = 5e-3;
 
-/// Every `FIRST_STRIDE`-th instant of a window is judged first, for every window of a round,
-/// and the windows are then judged whole in the order of what those instants ask: the best
-/// ones first, so that a window that cannot be among the best stops early (see [`Peaks`]).
-const FIRST_STRIDE: usize = 8;
+/// A window's instants are judged in `LEVELS` rounds, each between the last one's (every
+/// 8th, then the 4th, 2nd and 1st of every 8, 4 and 2): the window whose instants so far ask
+/// the least is judged further first, so that a window that cannot be among the best is
+/// stopped after few of its instants (see [`Peaks`]).
+const LEVELS: usize = 4;
+const FIRST_STRIDE: usize = 1 << (LEVELS - 1);
 
 /// How far above a threshold (relatively) a window's slow-down must be for [`smooth`] to stop
 /// judging it: the duration it is compared with is its slow-down's product with two factors,
@@ -106,14 +108,46 @@ impl Ceiling {
     }
 }
 
-/// One window tried: its width, on how many instants it is judged, and the peaks of those
-/// judged so far (all of them once `whole`).
+/// One window tried: its width, on how many instants it is judged, the peaks of those judged
+/// so far (of its first `level` rounds, all of them once `whole`) and the duration they ask
+/// for; `stopped` once it cannot be kept.
 #[derive(Debug, Clone, Copy)]
 struct Window {
     width: f64,
     samples: usize,
     peaks: Peaks,
-    whole: bool,
+    level: usize,
+    duration: f64,
+    stopped: bool,
+}
+
+impl Window {
+    /// A window of `width` on `samples` instants, none judged yet.
+    fn new(width: f64, samples: usize) -> Self {
+        Window {
+            width,
+            samples,
+            peaks: Peaks::default(),
+            level: 0,
+            duration: 0.0,
+            stopped: false,
+        }
+    }
+
+    fn whole(&self) -> bool {
+        self.level == LEVELS
+    }
+}
+
+/// The instants k of round `level` (from 0) of a window judged on `samples` instants (k
+/// samples' span apart, k from 1, see [`LEVELS`]).
+fn round(level: usize, samples: usize) -> std::iter::StepBy<std::ops::Range<usize>> {
+    if level == 0 {
+        (FIRST_STRIDE..samples).step_by(FIRST_STRIDE)
+    } else {
+        let stride = FIRST_STRIDE >> (level - 1);
+        (stride / 2..samples).step_by(stride)
+    }
 }
 
 /// What [`smooth`] judges its windows with: the time-optimal timing, its integral (the moving
@@ -159,7 +193,7 @@ impl Judge<'_> {
         let span = self.span(width);
         // The instants come in increasing time, and their s in increasing s: each search
         // walks on from the last instant's interval.
-        let (mut late, mut early, mut in_grid, mut in_tcp) = (0, 0, 0, 0);
+        let (mut late, mut early, mut in_grid) = (0, 0, 0);
         for k in instants {
             let state = self.timing.averaged_at(
                 width,
@@ -177,6 +211,9 @@ impl Judge<'_> {
                 .max(peak_ratio(&a, &self.limits.acceleration));
             peaks.jerk = peaks.jerk.max(peak_ratio(&jk, self.jerk));
             if let Some(path) = self.tcp {
+                // The TCP's rates are on the grid's points (see `TcpPath`): the grid's interval
+                // is theirs, and the search walks no key from there.
+                let mut in_tcp = in_grid;
                 let rates = TcpRates::at_seeking(path.rates, state.s, Some(&mut in_tcp));
                 peaks.tcp = peaks.tcp.max(path.limits.excess(&rates, &state));
             }
@@ -187,55 +224,38 @@ impl Judge<'_> {
         true
     }
 
-    /// Judges whole the windows of `windows` from index `from` on (each judged on its first
-    /// instants already, see [`Judge::start`]), those whose first instants ask the least
-    /// first, each stopped once it is above the duration `most` says it must beat, given the
-    /// windows judged so far.
-    fn finish(
+    /// Judges the windows of `windows` from index `from` on (each new, see [`Window::new`])
+    /// round by round, the one whose instants so far ask the least first, until each is whole
+    /// or stopped once it is above the duration `most` says it must beat, given the windows
+    /// judged so far. What `most` says may only fall as windows are judged whole.
+    fn settle(
         &self,
         windows: &mut [Window],
         from: usize,
         most: impl Fn(&[Window], &Window) -> f64,
     ) {
-        let first: Vec<f64> = windows
-            .iter()
-            .map(|w| self.duration(w.width, &w.peaks).0)
-            .collect();
-        let mut order: Vec<usize> = (from..windows.len()).collect();
-        order.sort_by(|&a, &b| first[a].total_cmp(&first[b]));
-        for i in order {
-            let Window {
-                width,
-                samples,
-                mut peaks,
-                ..
-            } = windows[i];
-            let ceiling = self.ceiling(width, most(windows, &windows[i]));
-            if peaks.above(&ceiling) {
-                continue;
-            }
-            let rest = (1..samples).filter(|k| k % FIRST_STRIDE != 0);
-            windows[i].whole = self.judge(width, samples, rest, &mut peaks, &ceiling);
-            windows[i].peaks = peaks;
-        }
-    }
-
-    /// A window of `width` on `samples` instants, judged on every [`FIRST_STRIDE`]-th.
-    fn start(&self, width: f64, samples: usize) -> Window {
-        let mut peaks = Peaks::default();
-        let first = (FIRST_STRIDE..samples).step_by(FIRST_STRIDE);
-        self.judge(
-            width,
-            samples,
-            first,
-            &mut peaks,
-            &Ceiling::new(f64::INFINITY),
-        );
-        Window {
-            width,
-            samples,
-            peaks,
-            whole: false,
+        while let Some(i) = (from..windows.len())
+            .filter(|&i| !windows[i].whole() && !windows[i].stopped)
+            .min_by(|&a, &b| windows[a].duration.total_cmp(&windows[b].duration))
+        {
+            let w = windows[i];
+            let ceiling = self.ceiling(w.width, most(windows, &w));
+            let mut peaks = w.peaks;
+            let on = !peaks.above(&ceiling)
+                && self.judge(
+                    w.width,
+                    w.samples,
+                    round(w.level, w.samples),
+                    &mut peaks,
+                    &ceiling,
+                );
+            windows[i] = Window {
+                peaks,
+                level: w.level + usize::from(on),
+                duration: self.duration(w.width, &peaks).0,
+                stopped: !on,
+                ..w
+            };
         }
     }
 }
@@ -257,10 +277,12 @@ pub fn smooth(
         .expect("every result is shorter than forever")
 }
 
-/// [`smooth`]'s result if it is shorter than `bound` (s), else None; its search stops judging
-/// a window as soon as the window can no longer be kept, nor shorter than `bound`.
+/// [`smooth`]'s search, stopped where it cannot give a result shorter than `bound` (s): its
+/// windows are left as soon as they can no longer be kept, nor shorter than `bound`. None if
+/// no result is shorter than `bound`; else a result at most as long as [`smooth`]'s (the same
+/// with no bound), so None only where [`smooth`]'s is not shorter than `bound` either.
 ///
-/// Why the result is [`smooth`]'s whenever that is shorter than `bound`: the windows are
+/// Why: the windows are
 /// ranked on their coarse instants, the best of the geometric ones sets where the refinement
 /// goes and the two best of all are judged on the fine instants. A window stops being judged
 /// only when its duration on part of its instants (at most its duration on all of them, see
@@ -314,8 +336,7 @@ pub(super) fn smooth_below(
     // The shortest and second shortest durations of the windows judged whole.
     let best_two = |windows: &[Window]| {
         let mut two = [f64::INFINITY; 2];
-        for w in windows.iter().filter(|w| w.whole) {
-            let d = judge.duration(w.width, &w.peaks).0;
+        for d in windows.iter().filter(|w| w.whole()).map(|w| w.duration) {
             if d < two[0] {
                 two = [d, two[0]];
             } else if d < two[1] {
@@ -327,19 +348,16 @@ pub(super) fn smooth_below(
     let mut tried: Vec<Window> = (0..WINDOWS)
         .map(|k| {
             let width = fraction(k) * optimal;
-            judge.start(width, search(width))
+            Window::new(width, search(width))
         })
         .collect();
-    judge.finish(&mut tried, 0, |windows, w| {
+    judge.settle(&mut tried, 0, |windows, w| {
         let [first, second] = best_two(windows);
         first.max(second.min(bound_for(w)))
     });
     let best = (0..WINDOWS)
-        .filter(|&k| tried[k].whole)
-        .min_by(|&a, &b| {
-            let duration = |k: usize| judge.duration(tried[k].width, &tried[k].peaks).0;
-            duration(a).total_cmp(&duration(b))
-        })
+        .filter(|&k| tried[k].whole())
+        .min_by(|&a, &b| tried[a].duration.total_cmp(&tried[b].duration))
         .expect("the first window judged whole has no bound");
     // Between the best one's neighbours, evenly.
     let (wide, narrow) = (
@@ -348,21 +366,17 @@ pub(super) fn smooth_below(
     );
     for k in 1..REFINE {
         let width = narrow + (wide - narrow) * k as f64 / REFINE as f64;
-        tried.push(judge.start(width, search(width)));
+        tried.push(Window::new(width, search(width)));
     }
-    judge.finish(&mut tried, WINDOWS, |windows, w| {
+    judge.settle(&mut tried, WINDOWS, |windows, w| {
         best_two(windows)[1].min(bound_for(w))
     });
     // The coarse instants can miss a narrow window's peaks: the best few are judged again on
     // the fine ones (those already judged at some of them kept).
-    let mut ranked: Vec<(f64, Window)> = tried
-        .iter()
-        .filter(|w| w.whole)
-        .map(|w| (judge.duration(w.width, &w.peaks).0, *w))
-        .collect();
-    ranked.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut ranked: Vec<Window> = tried.into_iter().filter(|w| w.whole()).collect();
+    ranked.sort_by(|a, b| a.duration.total_cmp(&b.duration));
     let mut kept: Option<(f64, f64, f64)> = None;
-    for &(_, w) in ranked.iter().take(FINALISTS) {
+    for w in ranked.into_iter().take(FINALISTS) {
         let most = kept.map_or(bound, |(d, ..)| d.min(bound));
         let ceiling = judge.ceiling(w.width, most);
         let shared = SMOOTH_SAMPLES % w.samples == 0;

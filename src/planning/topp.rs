@@ -248,6 +248,14 @@ impl Lines {
     fn iter(&self) -> impl Iterator<Item = &Line> {
         self.lines[..self.len].iter()
     }
+
+    /// Sorted by decreasing slope: an upper line crosses only the lower ones steeper than
+    /// itself, a run at the start of the lower lines sorted so (see
+    /// [`Bounds::controllable`]).
+    fn steepest_first(mut self) -> Self {
+        self.lines[..self.len].sort_unstable_by(|a, b| b.d.total_cmp(&a.d));
+        self
+    }
 }
 
 /// The bounds the limits put on (x, u) at one grid point: x <= `x_max`, and u between the
@@ -341,14 +349,10 @@ impl Bounds {
                 });
             }
         }
-        // Steepest first: an upper line crosses only the lower ones steeper than itself (see
-        // `controllable`).
-        lower.lines[..lower.len].sort_unstable_by(|a, b| b.d.total_cmp(&a.d));
-        upper.lines[..upper.len].sort_unstable_by(|a, b| b.d.total_cmp(&a.d));
         Bounds {
             x_max,
-            lower,
-            upper,
+            lower: lower.steepest_first(),
+            upper: upper.steepest_first(),
         }
     }
 
@@ -1230,5 +1234,94 @@ mod tests {
         assert!(worst < 1.001, "{worst}");
         assert!(jerk_worst < 1.01 && jerk_worst > 0.95, "{jerk_worst}");
         assert!(difference_worst < 1.01, "{difference_worst}");
+    }
+
+    #[test]
+    fn the_controllable_end_is_the_least_crossing_of_every_pair_of_lines() {
+        // Random bounds, with lines of equal slopes (as a joint's upper and lower lines are)
+        // and of no slope (NaN), against every pair of lines crossed in turn (what the sets
+        // were computed by before the lines were sorted): the same number, bit for bit.
+        let mut uniform = crate::kinematics::test_draws::uniform(0x24_0004);
+        for case in 0..2000 {
+            let (mut lower, mut upper) = (Lines::new(), Lines::new());
+            let (mut all_lower, mut all_upper) = (Vec::new(), Vec::new());
+            for k in 0..(case % MOST_LINES + 1) {
+                let d = if k % 5 == 4 {
+                    f64::NAN
+                } else {
+                    uniform(-3.0, 3.0)
+                };
+                let (lo, hi) = (
+                    Line {
+                        c: uniform(-5.0, 0.5),
+                        d,
+                    },
+                    Line {
+                        c: uniform(-0.5, 5.0),
+                        d: if k % 3 == 0 { d } else { uniform(-3.0, 3.0) },
+                    },
+                );
+                lower.push(lo);
+                upper.push(hi);
+                all_lower.push(lo);
+                all_upper.push(hi);
+            }
+            let bounds = Bounds {
+                x_max: uniform(0.0, 10.0),
+                lower: lower.steepest_first(),
+                upper: upper.steepest_first(),
+            };
+            let (next, delta) = (uniform(0.0, 10.0), uniform(1e-3, 0.1));
+            let cap = if case % 2 == 0 {
+                bounds.x_max
+            } else {
+                uniform(0.0, 1.0)
+            };
+            let h = 2.0 * delta;
+            all_upper.push(Line {
+                c: next / h,
+                d: -1.0 / h,
+            });
+            all_lower.push(Line {
+                c: 0.0,
+                d: -1.0 / h,
+            });
+            let mut want = cap;
+            for up in &all_upper {
+                for low in &all_lower {
+                    let slope = up.d - low.d;
+                    if slope < 0.0 {
+                        want = want.min((up.c - low.c) / -slope);
+                    }
+                }
+            }
+            let got = bounds.controllable(cap, next, delta);
+            assert_eq!(got.to_bits(), want.max(0.0).to_bits(), "case {case}");
+        }
+    }
+
+    #[test]
+    fn a_bound_on_the_smoothing_changes_no_result_it_lets_through() {
+        // The wave's smoothing under a bound just above its own result is that result, bit
+        // for bit; under its own result (which it does not beat) none.
+        let n = 401;
+        let grid: Vec<PathPoint> = (0..n)
+            .map(|i| WAVE.point(i as f64 / (n - 1) as f64))
+            .collect();
+        let jerk = [20.0, 15.0, 25.0, 30.0, 40.0, 50.0, 60.0];
+        let free = topp(&grid, &WAVE_LIMITS).unwrap();
+        let unbounded = smooth(&free, &grid, &WAVE_LIMITS, &jerk, None);
+        let d = unbounded.duration();
+        assert!(d > free.duration());
+        let above = smooth_below(&free, &grid, &WAVE_LIMITS, &jerk, None, d * (1.0 + 1e-12));
+        assert_eq!(above, Some(unbounded));
+        assert_eq!(
+            smooth_below(&free, &grid, &WAVE_LIMITS, &jerk, None, d),
+            None
+        );
+        assert_eq!(
+            smooth_below(&free, &grid, &WAVE_LIMITS, &jerk, None, 0.5 * d),
+            None
+        );
     }
 }
