@@ -215,3 +215,40 @@ async fn a_blend_of_exactly_half_a_leg_fits_and_a_micrometre_more_does_not() {
         assert_eq!(problem["segment"], segment, "{problem}");
     }
 }
+
+#[tokio::test]
+async fn a_blend_just_short_of_half_its_leg_takes_the_time_of_half() {
+    // A PTP above a corner of two 0.2 m LINs, blended with radius 0.1 m less a little: its
+    // junctions a little off the timing grid's points. The duration is continuous in the
+    // radius (it was 2.760 s at 1e-8 short and 3.040 s at 1e-9, against 2.420 s at half, and
+    // 2.600 s stopping at the corner).
+    let base = start_server().await;
+    let at = |x: f64, y: f64| json!({"position": [x, y, 0.4], "quaternion": {"w": 0, "x": 0, "y": 1, "z": 0}});
+    let duration = |r: f64| {
+        let body = json!({
+            "start": {"joints": HOME},
+            "segments": [
+                {"type": "ptp", "goal": at(0.5, 0.2)},
+                {"type": "lin", "goal": at(0.5, 0.0), "blend_radius": r},
+                {"type": "lin", "goal": at(0.3, 0.0)},
+            ],
+            "limits": {"joint_velocity": VELOCITY, "joint_acceleration": ACCELERATION},
+        });
+        let base = base.clone();
+        async move {
+            let (status, plan) = post(&base, "/v1/trajectories/sequence", &body).await;
+            assert_eq!(status, 200, "{r}: {plan}");
+            plan["segments"][2]["end_time"].as_f64().unwrap()
+        }
+    };
+    let half = duration(0.1).await;
+    let stop = duration(0.0).await;
+    assert!(half < stop, "{half} {stop}");
+    for short in [1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-12] {
+        let d = duration(0.1 - short).await;
+        assert!(
+            (d - half).abs() <= 0.01 * half,
+            "{short} short of half: {d} s, at half {half} s"
+        );
+    }
+}

@@ -136,26 +136,51 @@ pub(super) fn evenly(n: usize) -> Vec<f64> {
 /// blend's ends), in order: the joint path is as smooth as the TCP path, which is C2 at a
 /// blend's ends and not beyond, so the grid's interpolation, which matches q, dq/ds and d2q/ds2
 /// at its points, keeps its sixth order only between points that no junction separates.
-pub(super) fn with_junctions(mut base: Vec<f64>, curve: Option<&Curve>) -> Vec<f64> {
-    if let Some(curve) = curve {
-        // A grid point a rounding off a junction would make an interval of 1e-16 in s, whose
-        // quotients are noise: the junction stands for both (the ends stay the grid's own).
-        let junctions: Vec<f64> = curve
-            .blends()
-            .iter()
-            .flat_map(|b| [b.start, b.end])
-            .filter(|&s| s > SAME_S && s < 1.0 - SAME_S)
-            .collect();
-        base.retain(|s| junctions.iter().all(|j| (s - j).abs() > SAME_S));
-        base.extend(junctions);
-        base.sort_by(f64::total_cmp);
-        base.dedup();
-    }
-    base
+pub(super) fn with_junctions(base: Vec<f64>, curve: Option<&Curve>) -> Vec<f64> {
+    let Some(curve) = curve else {
+        return base;
+    };
+    // A grid point near a junction would make an interval much shorter than its neighbours,
+    // whose quotients are noise (a blend a micrometre short of half its leg made the timing's
+    // d2q/ds2 of an interval of 2.5e-8 in s 0.16 off, and the plan 25 % slower): the junction
+    // stands for every point within NEAR_JUNCTION of the spacing (the ends stay the grid's
+    // own), and junctions within SAME_S of each other (blends that meet) are one.
+    let mut junctions: Vec<f64> = curve
+        .blends()
+        .iter()
+        .flat_map(|b| [b.start, b.end])
+        .filter(|&s| s > SAME_S && s < 1.0 - SAME_S)
+        .collect();
+    junctions.sort_by(f64::total_cmp);
+    junctions.dedup_by(|b, a| *b - *a <= SAME_S);
+    let n = base.len();
+    let mut out: Vec<f64> = (0..n)
+        .filter(|&k| {
+            let spacing = |i: usize, m: usize| (base[i] - base[m]).abs();
+            let h = match k {
+                0 => return true,
+                k if k == n - 1 => return true,
+                k => spacing(k, k - 1).min(spacing(k, k + 1)),
+            };
+            junctions
+                .iter()
+                .all(|j| (base[k] - j).abs() > (NEAR_JUNCTION * h).max(SAME_S))
+        })
+        .map(|k| base[k])
+        .collect();
+    out.extend(junctions);
+    out.sort_by(f64::total_cmp);
+    out.dedup();
+    out
 }
 
-/// How near (in s) a grid point is to a blend's junction for the junction to stand for it.
+/// How near (in s) two junctions are for one to stand for both, and a grid point to a
+/// junction at the least.
 const SAME_S: f64 = 1e-9;
+/// How near a grid point is to a junction, as a share of its spacing from its neighbours, for
+/// the junction to stand for it: the intervals next to a junction are then at least this
+/// share of the grid's and at most 1 + this share.
+const NEAR_JUNCTION: f64 = 0.25;
 
 /// The line request of a LIN segment (or a run of LIN and CIRC segments along `curve`) from
 /// `from` (the robot's joints, or a pose for a sequence that starts at one) to `goal`, its
