@@ -5,10 +5,11 @@
 use std::f64::consts::PI;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use super::band::{GuardedLimits, WRAP_GUARD};
+use super::band::{Admissible, GuardedLimits, WRAP_GUARD};
 use super::continuity::{Rule, Sweeps, find_jump};
 use super::ends::{self, End};
 use super::error::PlanError;
+use super::escape::{self, Escape};
 use super::explain::explain;
 use super::plan::{Finished, LazyPlan, Part};
 use super::rates::{CHECKED_TIMES, rates, rates_at_times};
@@ -16,7 +17,9 @@ use super::request::{ArmAngleStrategy, LineRequest};
 use super::sample::{Sample, Samples};
 use super::search::{Ends, Found, SearchFailure};
 use super::stop_margin::{STOP_MARGIN_WARNING, StopBand, StopMargin};
-use super::strategies::{Context, Failure, Grid, continuous, fixed, fraction, max_margin};
+use super::strategies::{
+    Context, Escapes, Failure, Grid, Window, continuous, fixed, fraction, max_margin,
+};
 use super::time_law::LineTiming;
 use super::trajectory::JointPath;
 use nalgebra::Vector3;
@@ -259,6 +262,7 @@ fn plan_part(
             &sample_between,
             &guard,
             &req.elbow_constraints,
+            Window::WHOLE,
             &|| check(cancel),
         )?),
         _ => None,
@@ -280,6 +284,9 @@ fn plan_part(
     let mut order: Vec<usize> = (0..configs.len()).collect();
     order.sort_by(|&a, &b| rank(&coarse[a]).total_cmp(&rank(&coarse[b])));
     let first_wins = grid.is_some();
+    // The grid of a line whose given ends are tracked out of a singularity (below): it
+    // outlives the candidates that borrow it.
+    let mut escape_grid: Option<Grid> = None;
     let mut best: Option<Candidate> = None;
     let mut failures: Vec<(Configuration, Failure)> = Vec::new();
     for i in order {
@@ -289,9 +296,15 @@ fn plan_part(
             break;
         }
         let attempt = match (req.strategy, &grid, coarse[i].take()) {
-            (ArmAngleStrategy::Continuous { .. }, Some(grid), Some(found)) => {
-                continuous(&cx, grid, &sample_between, c, ends, found)?
-            }
+            (ArmAngleStrategy::Continuous { .. }, Some(grid), Some(found)) => continuous(
+                &cx,
+                grid,
+                &sample_between,
+                c,
+                ends,
+                found,
+                &Escapes::default(),
+            )?,
             (ArmAngleStrategy::Continuous { .. }, ..) => {
                 unreachable!("the continuous strategy has its grid and coarse paths")
             }
@@ -338,6 +351,101 @@ fn plan_part(
             }
         }
     }
+    // Given joints by a shoulder or wrist singularity, where the line does not plan from them
+    // as it is: their branch tracked out of it, and the rest planned from there (escape.rs).
+    let mut escapes = Escapes::default();
+    if let (None, Some(_), [c]) = (&best, &grid, configs.as_slice()) {
+        let c = *c;
+        let admissible = Admissible {
+            limits: guard.get(),
+            constraints: &req.elbow_constraints,
+        };
+        let near =
+            |end: &Option<JointEnd>| end.as_ref().is_some_and(|e| escape::near_singular(&e.q));
+        let reach = if near(&start_end) && near(&goal_end) {
+            0.5
+        } else {
+            1.0
+        };
+        let track = |end: &Option<JointEnd>, s0: f64| match end {
+            Some(e) if escape::near_singular(&e.q) => Escape::track(
+                robot,
+                c,
+                &admissible,
+                &sample_between,
+                s0,
+                e.psi,
+                e.q,
+                reach,
+            ),
+            _ => Ok(None),
+        };
+        let tracked = (track(&start_end, 0.0)?, track(&goal_end, 1.0)?);
+        let grid_of = |tried: &Escapes| {
+            Grid::new(
+                &sample_between,
+                &guard,
+                &req.elbow_constraints,
+                tried.window(),
+                &|| check(cancel),
+            )
+        };
+        // The planner takes over where the trackings reach each of escape::CLEAR in turn; the
+        // first that passes the continuity check is planned again (its grid outlives it).
+        let mut winner: Option<Escapes> = None;
+        for clear in escape::HAND_OVERS {
+            if tracked.0.is_none() && tracked.1.is_none() {
+                break;
+            }
+            let cut = |e: &Option<Escape>| e.as_ref().map(|e| e.until(clear));
+            let (start, goal) = (cut(&tracked.0), cut(&tracked.1));
+            if matches!(start, Some(None)) || matches!(goal, Some(None)) {
+                continue;
+            }
+            let tried = Escapes {
+                start: start.flatten(),
+                goal: goal.flatten(),
+            };
+            check(cancel)?;
+            let g = grid_of(&tried)?;
+            let coarse = g.coarse(c.index(), tried.ends(ends));
+            if let Ok((path, rule)) = continuous(&cx, &g, &sample_between, c, ends, coarse, &tried)?
+            {
+                let jump = find_jump(
+                    &sample_between,
+                    &samples,
+                    middles,
+                    &path,
+                    rule.as_ref(),
+                    Sweeps::NearGiven {
+                        start: ends.start.is_some(),
+                        goal: ends.goal.is_some(),
+                    },
+                    &|| check(cancel),
+                )?;
+                if jump.is_none() {
+                    winner = Some(tried);
+                    break;
+                }
+            }
+        }
+        if let Some(tried) = winner {
+            escape_grid = Some(grid_of(&tried)?);
+            let g = escape_grid.as_ref().expect("just made");
+            let coarse = g.coarse(c.index(), tried.ends(ends));
+            if let Ok((path, rule)) = continuous(&cx, g, &sample_between, c, ends, coarse, &tried)?
+            {
+                let margin = path.margin(limits);
+                best = Some(Candidate {
+                    configuration: c,
+                    path,
+                    rule,
+                    margin,
+                });
+                escapes = tried;
+            }
+        }
+    }
     // The band the strategy used: the joint limits alone for the thesis' fractions.
     let band_limits = match req.strategy {
         ArmAngleStrategy::Fraction(_) => limits,
@@ -354,7 +462,7 @@ fn plan_part(
     };
     check(cancel)?;
     let mut stop_warnings = Vec::new();
-    if let Some(grid) = &grid {
+    if let Some(grid) = escape_grid.as_ref().or(grid.as_ref()) {
         (best, stop_warnings) = keep_off_boundaries(
             &cx,
             grid,
@@ -362,6 +470,7 @@ fn plan_part(
             middles,
             best,
             ends,
+            &escapes,
             &req.stop_margin,
             cancel,
         )?;
@@ -441,6 +550,7 @@ fn keep_off_boundaries<'a>(
     middles: &[f64],
     best: Candidate<'a>,
     ends: Ends,
+    escapes: &Escapes,
     margin: &StopMargin,
     cancel: &AtomicBool,
 ) -> Result<(Candidate<'a>, Vec<String>), PlanError> {
@@ -480,8 +590,8 @@ fn keep_off_boundaries<'a>(
     let mut best = best;
     if moved != ends {
         check(cancel)?;
-        let coarse = grid.coarse(c.index(), moved);
-        let replanned = match continuous(cx, grid, sample_between, c, moved, coarse)? {
+        let coarse = grid.coarse(c.index(), escapes.ends(moved));
+        let replanned = match continuous(cx, grid, sample_between, c, moved, coarse, escapes)? {
             Ok((path, rule)) => find_jump(
                 sample_between,
                 cx.samples,

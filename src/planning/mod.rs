@@ -39,6 +39,7 @@ mod continuity;
 mod curve;
 mod ends;
 mod error;
+mod escape;
 mod explain;
 mod joint_path;
 mod limits;

@@ -8,6 +8,7 @@ use std::f64::consts::PI;
 use super::band::{Admissible, Band, Closure, GuardedLimits, continuation, track};
 use super::continuity::Rule;
 use super::error::PlanError;
+use super::escape::Escape;
 use super::sample::{Sample, SampleRef, Samples, offsets};
 use super::spline::{Partition, SMOOTHING_LENGTH, Spline, partition};
 use super::trajectory::JointPath;
@@ -365,6 +366,74 @@ pub(crate) struct Grid {
     coarse_offsets: Vec<f64>,
     /// The elbow constraints every grid cell is judged by (the model's base frame).
     constraints: ElbowConstraints,
+    /// The stretch of the path the knots span.
+    window: Window,
+}
+
+/// The stretch of the path (in s) the continuous strategy's knots span: the whole line, or
+/// what is left of it where a given end is left by tracking ([`Escape`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Window {
+    /// Its first s.
+    pub lo: f64,
+    /// Its last s.
+    pub hi: f64,
+}
+
+impl Window {
+    /// The whole path.
+    pub const WHOLE: Window = Window { lo: 0.0, hi: 1.0 };
+
+    /// The path parameter `s` in the knots' own, 0 at `lo` and 1 at `hi` (0 for a window of
+    /// no length: a line tracked to its end, whose knots all sit there).
+    fn x(&self, s: f64) -> f64 {
+        if self.hi > self.lo {
+            (s - self.lo) / (self.hi - self.lo)
+        } else {
+            0.0
+        }
+    }
+
+    /// The knots' own parameter `x` in the path's.
+    fn s(&self, x: f64) -> f64 {
+        self.lo + (self.hi - self.lo) * x
+    }
+}
+
+/// The trackings of a line's given ends that sit by a singularity (see [`Escape`]): the
+/// continuous strategy follows them there and its knots span what is left between them.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Escapes {
+    /// From the start.
+    pub start: Option<Escape>,
+    /// From the goal.
+    pub goal: Option<Escape>,
+}
+
+impl Escapes {
+    /// The stretch between the two trackings.
+    pub fn window(&self) -> Window {
+        Window {
+            lo: self.start.as_ref().map_or(0.0, |e| e.end().0),
+            hi: self.goal.as_ref().map_or(1.0, |e| e.end().0),
+        }
+    }
+
+    /// The ends of the window's search: where the trackings end, else the line's `ends`.
+    pub fn ends(&self, ends: Ends) -> Ends {
+        Ends {
+            start: self.start.as_ref().map(|e| e.end().1).or(ends.start),
+            goal: self.goal.as_ref().map(|e| e.end().1).or(ends.goal),
+        }
+    }
+
+    /// The tracking that covers `s`, if any.
+    fn covering(&self, s: f64) -> Option<&Escape> {
+        [&self.start, &self.goal]
+            .into_iter()
+            .flatten()
+            .find(|e| e.covers(s))
+    }
 }
 
 impl Grid {
@@ -373,9 +442,10 @@ impl Grid {
         sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
         guard: &GuardedLimits,
         constraints: &ElbowConstraints,
+        window: Window,
         cancelled: &dyn Fn() -> Result<(), PlanError>,
     ) -> Result<Self, PlanError> {
-        let samples = knot_samples(sample_at, KNOTS)?;
+        let samples = knot_samples(sample_at, KNOTS, window)?;
         let offsets = offsets(&samples);
         let admissible = Admissible {
             limits: guard.get(),
@@ -392,6 +462,7 @@ impl Grid {
             samples,
             coarse,
             constraints: constraints.clone(),
+            window,
         })
     }
 
@@ -430,13 +501,14 @@ impl Grid {
     }
 }
 
-/// `count` samples evenly spaced in s.
+/// `count` samples evenly spaced in s over `window`.
 fn knot_samples(
     sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
     count: usize,
+    window: Window,
 ) -> Result<Vec<Sample>, PlanError> {
     (0..count)
-        .map(|i| sample_at(i as f64 / (count - 1) as f64))
+        .map(|i| sample_at(window.s(i as f64 / (count - 1) as f64)))
         .collect()
 }
 
@@ -450,6 +522,7 @@ struct Corridor<'g> {
     guard: JointLimits,
     constraints: &'g ElbowConstraints,
     configuration: Configuration,
+    window: Window,
 }
 
 /// The offset at `sample` (phi = psi + offset) of the continuous coordinate that `offsets`
@@ -500,6 +573,7 @@ impl<'g> Corridor<'g> {
         guard: JointLimits,
         constraints: &'g ElbowConstraints,
         configuration: Configuration,
+        window: Window,
     ) -> Self {
         let admissible = Admissible {
             limits: &guard,
@@ -508,7 +582,7 @@ impl<'g> Corridor<'g> {
         let keeps = |k: usize, value: f64| {
             let sample = &knots[k];
             let ik = &sample.ik;
-            let weights = partition(knots.len(), sample.s);
+            let weights = partition(knots.len(), window.x(sample.s));
             let p = wrap_to_circle(value - offset_at(&knots, &offsets, sample, &weights));
             admissible.admits(ik, p, &ik.solve(p, configuration))
         };
@@ -520,6 +594,7 @@ impl<'g> Corridor<'g> {
             guard,
             constraints,
             configuration,
+            window,
         }
     }
 
@@ -528,7 +603,7 @@ impl<'g> Corridor<'g> {
     /// than the interpolated path (None where it is farther than MAX_NUDGE).
     fn psi_at(&self, sample: &Sample) -> Option<(f64, Joints)> {
         // The spline's knots are the corridor's: one partition for both.
-        let weights = partition(self.knots.len(), sample.s);
+        let weights = partition(self.knots.len(), self.window.x(sample.s));
         let offset = offset_at(&self.knots, &self.offsets, sample, &weights);
         let p = wrap_to_circle(self.phi.at_partition(&weights) - offset);
         let c = self.configuration;
@@ -576,7 +651,9 @@ const STILL: f64 = 1e-12;
 /// to the waypoints in the continuous coordinate, each checked exactly (and moved inside the
 /// band where the band between two knots is narrower than the interpolated path). Where the
 /// grid cannot pass (a band narrower than a cell, or moving faster than the window), the band
-/// is followed exactly instead, at its middle, on FALLBACK_KNOTS knots.
+/// is followed exactly instead, at its middle, on FALLBACK_KNOTS knots. Where `escapes` track a
+/// given end, the path is theirs there, and the grid's window (and its search's ends) start
+/// where they end.
 pub(crate) fn continuous<'a>(
     cx: &Context<'_>,
     grid: &'a Grid,
@@ -584,10 +661,13 @@ pub(crate) fn continuous<'a>(
     c: Configuration,
     ends: Ends,
     coarse: Result<Found, SearchFailure>,
+    escapes: &Escapes,
 ) -> Result<Attempt<'a>, PlanError> {
     let guard = cx.guard.get();
     let last = cx.samples.len() - 1;
-    for (k, v) in [(0, ends.start), (last, ends.goal)] {
+    let given = ends;
+    let ends = escapes.ends(ends);
+    for (k, v) in [(0, given.start), (last, given.goal)] {
         if let Some(v) = v {
             let sample = cx.samples.get(k);
             if let Some((joints, constraints)) = cx.violations(&sample, v, &sample.ik.solve(v, c)) {
@@ -631,9 +711,10 @@ pub(crate) fn continuous<'a>(
             *guard,
             &grid.constraints,
             c,
+            grid.window,
         ),
         Err(failure) => {
-            let dense = knot_samples(sample_at, FALLBACK_KNOTS)?;
+            let dense = knot_samples(sample_at, FALLBACK_KNOTS, grid.window)?;
             let offsets = offsets(&dense);
             let steer = Steer {
                 offsets: &offsets,
@@ -678,6 +759,7 @@ pub(crate) fn continuous<'a>(
                         *guard,
                         &grid.constraints,
                         c,
+                        grid.window,
                     )
                 }
                 Err(f) => return Ok(Err(f)),
@@ -687,25 +769,33 @@ pub(crate) fn continuous<'a>(
     let mut path = JointPath::with_capacity(cx.samples.len());
     for (k, sample) in cx.samples.iter().enumerate() {
         let fixed = match k {
-            0 => ends.start,
-            k if k == last => ends.goal,
+            0 => given.start,
+            k if k == last => given.goal,
             _ => None,
         };
-        let (p, q) = match fixed {
-            Some(v) => (v, sample.ik.solve(v, c)),
-            None => match corridor.psi_at(&sample) {
+        let (p, q) = match (escapes.covering(sample.s), fixed) {
+            (Some(escape), _) => escape.at(&sample),
+            (None, Some(v)) => (v, sample.ik.solve(v, c)),
+            (None, None) => match corridor.psi_at(&sample) {
                 Some(found) => found,
                 None => return Ok(Err(Failure::Closed(None, sample.s))),
             },
         };
         path.push(p, q);
     }
+    let escapes = escapes.clone();
     Ok(Ok((
         path,
-        Box::new(move |_, psi, to| {
-            corridor
-                .psi_at(to)
-                .unwrap_or_else(|| (psi, to.ik.solve(psi, c)))
+        Box::new(move |from, psi, to| {
+            // Within a tracked stretch the branch goes on from the joints at `from`.
+            let tracked = escapes
+                .covering(to.s)
+                .and_then(|e| e.step(&from.ik.solve(psi, c), to));
+            tracked.unwrap_or_else(|| {
+                corridor
+                    .psi_at(to)
+                    .unwrap_or_else(|| (psi, to.ik.solve(psi, c)))
+            })
         }),
     )))
 }

@@ -8,7 +8,7 @@
 use std::f64::consts::PI;
 use std::sync::atomic::AtomicBool;
 
-use nalgebra::{Matrix3, Rotation3, Vector3};
+use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use swivel::kinematics::{
@@ -109,14 +109,111 @@ fn a_line_near_the_shoulder_singularity_has_one_verdict_at_every_waypoint_count(
     );
 }
 
+/// |sin q2| and |sin q6| at which the independent tracking below takes a joint as clear of its
+/// singularity (the planner's own threshold: beyond it the planner's grid follows the arm).
+const CLEAR: f64 = 0.05;
+/// The independent tracking's step in s, and the largest joint step it takes for motion (a
+/// joint rate of 80 rad per unit of s: a line of 0.2 m turns a joint by 0.08 rad per mm).
+const DENSE_STEP: f64 = 2.5e-4;
+/// See DENSE_STEP.
+const DENSE_TRAVEL: f64 = 0.02;
+
+/// The largest joint travel from `a` to `b`.
+fn travel(a: &Joints, b: &Joints) -> f64 {
+    (0..7).map(|j| (a[j] - b[j]).abs()).fold(0.0, f64::max)
+}
+
+/// The pose at `s` of the straight line from `a` to `b`: the position linear, the rotation by
+/// slerp (the planner's path; whether a continuous path exists does not depend on how s runs
+/// along it).
+fn on_line(a: &Pose, b: &Pose, s: f64) -> Pose {
+    let (ra, rb) = (
+        UnitQuaternion::from_matrix(&a.rotation),
+        UnitQuaternion::from_matrix(&b.rotation),
+    );
+    let r = ra.slerp(&rb, s);
+    Pose::new(
+        *r.to_rotation_matrix().matrix(),
+        a.position + s * (b.position - a.position),
+    )
+}
+
+/// Whether the joints `q` are continued along the line to `goal` until every joint of q2 and
+/// q6 near 0 at `q` is CLEAR of it or to the line's end, found independently of the planner: in
+/// fixed steps of `step`, at each the joints within the limits nearest the last (largest
+/// joint travel) over a window of arm angles about the last one, by a grid of 400 cells
+/// refined by golden section about the best, checked by forward kinematics; a step over
+/// DENSE_TRAVEL (per DENSE_STEP) is no continuation. Returns the smallest |q2|, |q6| met on the way too.
+fn dense_continuation(robot: &SrsRobot, q: Joints, goal: Pose, step: f64) -> (bool, f64) {
+    let start = flange_pose(robot, &q);
+    let c = Configuration::of(&q);
+    let near: Vec<usize> = [1, 5]
+        .into_iter()
+        .filter(|&j| q[j].sin().abs() < CLEAR)
+        .collect();
+    let mut psi = forward(robot, &q).unwrap().arm_angle.unwrap();
+    let (mut last, mut smallest) = (q, f64::INFINITY);
+    let steps = (1.0 / step).round() as usize;
+    for i in 1..=steps {
+        if near.iter().all(|&j| last[j].sin().abs() >= CLEAR) {
+            return (true, smallest);
+        }
+        let pose = on_line(&start, &goal, i as f64 / steps as f64);
+        let Ok(ik) = ArmAngleIk::new(robot, &pose) else {
+            return (false, smallest);
+        };
+        // Joints off the limits, or whose FK is not the pose, are no solution.
+        let cost = |p: f64| {
+            let j = ik.solve(p, c);
+            let (dp, dr) = flange_pose(robot, &j).distance(&pose);
+            if robot.limits().violations(&j).is_empty() && dp < 1e-9 && dr < 1e-9 {
+                travel(&j, &last)
+            } else {
+                f64::INFINITY
+            }
+        };
+        let (window, cells) = (0.2, 400);
+        let width = 2.0 * window / cells as f64;
+        let best = (0..=cells)
+            .map(|k| psi - window + k as f64 * width)
+            .min_by(|a, b| cost(*a).total_cmp(&cost(*b)))
+            .unwrap();
+        let (mut lo, mut hi) = (best - width, best + width);
+        let golden = 0.5 * (5f64.sqrt() - 1.0);
+        for _ in 0..100 {
+            let (x1, x2) = (hi - golden * (hi - lo), lo + golden * (hi - lo));
+            if cost(x1) <= cost(x2) {
+                hi = x2;
+            } else {
+                lo = x1;
+            }
+        }
+        let p = [lo, hi, best]
+            .into_iter()
+            .min_by(|a, b| cost(*a).total_cmp(&cost(*b)))
+            .unwrap();
+        let next = ik.solve(p, c);
+        if cost(p) > DENSE_TRAVEL * step / DENSE_STEP {
+            return (false, smallest);
+        }
+        smallest = near.iter().map(|&j| next[j].abs()).fold(smallest, f64::min);
+        (psi, last) = (p, next);
+    }
+    (true, smallest)
+}
+
 /// Starts drawn within `robot`'s limits with q2 and q6 set to each of +-1e-3, +-1e-4, +-1e-5
 /// in turn, each to a goal 0.05 to 0.2 m away at a turn of up to 0.3 rad: at 100 and 1000
-/// waypoints the same verdict, and a plan whose steps halve.
-fn near_singular_starts(name: &str, seed: u64) {
+/// waypoints the same verdict, a plan whose steps halve from 1000 waypoints (a joint leaving
+/// its singularity moves fast over the first hundredth of the line, which 100 waypoints do not
+/// resolve yet), and a plan where and only where the
+/// independent dense tracking continues the start out of its singularity. Returns how many
+/// planned and how many were refused.
+fn near_singular_starts(name: &str, seed: u64) -> (usize, usize) {
     let robot = *model(name).unwrap().robot().model();
     let limits = robot.limits();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (mut planned, mut refused) = (0, 0);
+    let (mut planned, mut refused, mut disagree) = (0, 0, 0);
     for joint in [1, 5] {
         for size in [1e-3, 1e-4, 1e-5] {
             for sign in [1.0, -1.0] {
@@ -159,7 +256,17 @@ fn near_singular_starts(name: &str, seed: u64) {
                 let at_1000 = plan(&robot, &line(&robot, q, goal, 1000));
                 let (a, b) = (verdict(&case, &at_100), verdict(&case, &at_1000));
                 assert_eq!(a, b, "{case}: planned at 100 waypoints {a}, at 1000 {b}");
-                if let Ok(p) = &at_100 {
+                let (continues, _) = dense_continuation(&robot, q, goal, DENSE_STEP);
+                if a != continues {
+                    eprintln!(
+                        "{case}: planned {a}, the dense tracking continues the start {continues} ({:?})",
+                        at_100.as_ref().err().map(|e| e.to_string())
+                    );
+                    disagree += 1;
+                }
+                if at_100.is_ok() {
+                    let req = line(&robot, q, goal, 1000);
+                    let p = at_1000.as_ref().expect("the same verdict");
                     assert_halves(&case, &robot, &req, p);
                     planned += 1;
                 } else {
@@ -173,16 +280,46 @@ fn near_singular_starts(name: &str, seed: u64) {
         planned + refused >= 6,
         "{name}: {planned} planned, {refused} refused"
     );
+    eprintln!("{name}: {planned} planned, {refused} refused, {disagree} not as the dense tracking");
+    // The planner's tracking (any joint rate, the exact seeded IK) and the dense one (at most
+    // 80 rad per unit of s, a grid) part ways only next to q6 = 1e-5, where a wrist joint's
+    // rate is near that bound (see the report of the branch `escape`).
+    assert!(
+        disagree <= 1,
+        "{name}: {disagree} verdicts not the dense tracking's"
+    );
+    (planned, refused)
 }
 
 #[test]
 fn near_singular_lwa_starts_plan_continuously_or_not_at_all() {
-    near_singular_starts("lwa", 17);
+    let (planned, _) = near_singular_starts("lwa", 17);
+    // Before the planner tracked such starts out of their singularity, none planned.
+    assert!(planned >= 2, "{planned} planned");
 }
 
 #[test]
 fn near_singular_iiwa14_starts_plan_continuously_or_not_at_all() {
-    near_singular_starts("iiwa14", 18);
+    let (planned, _) = near_singular_starts("iiwa14", 18);
+    // Before, 2 of 10 planned.
+    assert!(planned >= 5, "{planned} planned");
+}
+
+/// The user's line from q2 = 1e-4: in its configuration the branch of its joints runs into the
+/// shoulder singularity (the line moves the elbow toward the base axis, and the arm angle that
+/// keeps q1 and q3 still takes q2 to 0 within 6e-4 of s), where q1 and q3 must turn by about pi
+/// at once. The dense tracking finds no continuation, and the planner refuses it.
+#[test]
+fn the_users_line_runs_into_the_shoulder_singularity() {
+    let robot = SrsRobot::LWA;
+    let q = [0.3, 1e-4, -0.2, 1.2, 0.4, 0.9, 0.1];
+    let (continues, smallest) = dense_continuation(&robot, q, tool_down(), 1e-5);
+    assert!(!continues);
+    assert!(smallest < 1e-5, "q2 came down to {smallest:e} only");
+    for n in [10, 100, 1000] {
+        let result = plan(&robot, &line(&robot, q, tool_down(), n));
+        assert!(!verdict(&format!("{n} waypoints"), &result));
+    }
 }
 
 /// The arm angle of `q` computed from the joints alone: the angle about the shoulder-wrist
