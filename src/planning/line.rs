@@ -9,7 +9,7 @@ use super::band::{Admissible, GuardedLimits, WRAP_GUARD};
 use super::continuity::{Rule, Sweeps, find_jump};
 use super::ends::{self, End};
 use super::error::PlanError;
-use super::escape::{self, Escape};
+use super::escape::{self, Escape, Escapes, Window};
 use super::explain::explain;
 use super::plan::{Finished, LazyPlan, Part};
 use super::rates::{CHECKED_TIMES, rates, rates_at_times};
@@ -17,9 +17,7 @@ use super::request::{ArmAngleStrategy, LineRequest};
 use super::sample::{Sample, Samples};
 use super::search::{Ends, Found, SearchFailure};
 use super::stop_margin::{STOP_MARGIN_WARNING, StopBand, StopMargin};
-use super::strategies::{
-    Context, Escapes, Failure, Grid, Window, continuous, fixed, fraction, max_margin,
-};
+use super::strategies::{Context, Failure, Grid, continuous, fixed, fraction, max_margin};
 use super::time_law::LineTiming;
 use super::trajectory::JointPath;
 use nalgebra::Vector3;

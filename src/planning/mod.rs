@@ -18,6 +18,8 @@
 //! - `search`: the continuous strategy's grid search over all 8 configurations.
 //! - `strategies`: continuous, fraction, max-margin and fixed arm angles.
 //! - `continuity`: the one check every plan passes: no joint jumps.
+//! - `escape`: given joints by a shoulder or wrist singularity, tracked out of it by the seeded
+//!   IK before the continuous strategy plans the rest.
 //! - `ends`: whether a motion's start and goal are feasible (`start_infeasible`,
 //!   `goal_infeasible`).
 //! - `explain`: why no plan exists.

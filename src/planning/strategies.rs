@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 use super::band::{Admissible, Band, Closure, GuardedLimits, continuation, track};
 use super::continuity::Rule;
 use super::error::PlanError;
-use super::escape::Escape;
+use super::escape::{Escapes, Window};
 use super::sample::{Sample, SampleRef, Samples, offsets};
 use super::spline::{Partition, SMOOTHING_LENGTH, Spline, partition};
 use super::trajectory::JointPath;
@@ -368,72 +368,6 @@ pub(crate) struct Grid {
     constraints: ElbowConstraints,
     /// The stretch of the path the knots span.
     window: Window,
-}
-
-/// The stretch of the path (in s) the continuous strategy's knots span: the whole line, or
-/// what is left of it where a given end is left by tracking ([`Escape`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct Window {
-    /// Its first s.
-    pub lo: f64,
-    /// Its last s.
-    pub hi: f64,
-}
-
-impl Window {
-    /// The whole path.
-    pub const WHOLE: Window = Window { lo: 0.0, hi: 1.0 };
-
-    /// The path parameter `s` in the knots' own, 0 at `lo` and 1 at `hi` (0 for a window of
-    /// no length: a line tracked to its end, whose knots all sit there).
-    fn x(&self, s: f64) -> f64 {
-        if self.hi > self.lo {
-            (s - self.lo) / (self.hi - self.lo)
-        } else {
-            0.0
-        }
-    }
-
-    /// The knots' own parameter `x` in the path's.
-    fn s(&self, x: f64) -> f64 {
-        self.lo + (self.hi - self.lo) * x
-    }
-}
-
-/// The trackings of a line's given ends that sit by a singularity (see [`Escape`]): the
-/// continuous strategy follows them there and its knots span what is left between them.
-#[derive(Debug, Clone, Default)]
-pub(crate) struct Escapes {
-    /// From the start.
-    pub start: Option<Escape>,
-    /// From the goal.
-    pub goal: Option<Escape>,
-}
-
-impl Escapes {
-    /// The stretch between the two trackings.
-    pub fn window(&self) -> Window {
-        Window {
-            lo: self.start.as_ref().map_or(0.0, |e| e.end().0),
-            hi: self.goal.as_ref().map_or(1.0, |e| e.end().0),
-        }
-    }
-
-    /// The ends of the window's search: where the trackings end, else the line's `ends`.
-    pub fn ends(&self, ends: Ends) -> Ends {
-        Ends {
-            start: self.start.as_ref().map(|e| e.end().1).or(ends.start),
-            goal: self.goal.as_ref().map(|e| e.end().1).or(ends.goal),
-        }
-    }
-
-    /// The tracking that covers `s`, if any.
-    fn covering(&self, s: f64) -> Option<&Escape> {
-        [&self.start, &self.goal]
-            .into_iter()
-            .flatten()
-            .find(|e| e.covers(s))
-    }
 }
 
 impl Grid {
