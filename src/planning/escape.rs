@@ -57,12 +57,12 @@ pub(crate) fn near_singular(q: &Joints) -> bool {
     q[J2].sin().abs() < NEAR || q[J6].sin().abs() < NEAR
 }
 
-/// One point of a tracked branch.
+/// One point of a tracked branch: its s, arm angle and joints.
 #[derive(Debug, Clone, Copy)]
-struct Tracked {
-    s: f64,
-    psi: f64,
-    q: Joints,
+pub(crate) struct Tracked {
+    pub s: f64,
+    pub psi: f64,
+    pub q: Joints,
 }
 
 /// The branch tracked from joints given for an end until their singular joints are clear.
@@ -77,11 +77,11 @@ pub(crate) struct Escape {
 }
 
 impl Escape {
-    /// The branch of configuration `c` from the joints `q` given at the end `s0` (0 or 1),
-    /// tracked toward the other end until every joint of q2 and q6 that is within NEAR of 0
-    /// at `q` is FAR from it, each point admitted by `admissible`; it stops early where the
+    /// The branch of configuration `c` from the joints `given` at an end (s 0 or 1, at their
+    /// arm angle), tracked toward the other end until every joint of q2 and q6 that is within
+    /// NEAR of 0 there is FAR from it, each point admitted by `admissible`; it stops early where the
     /// branch has no continuation (a step that does not shrink), leaves the band, or `reach`
-    /// (in s from `s0`: the whole line, or half of it where both ends are tracked, so that the
+    /// (in s from the given end: the whole line, or half of it where both ends are tracked, so that the
     /// two never cross) is reached: `None` if not one step is taken. `sample_at` gives the
     /// path's samples (one out of reach is an error).
     pub fn track(
@@ -89,22 +89,17 @@ impl Escape {
         c: Configuration,
         admissible: &Admissible<'_>,
         sample_at: &dyn Fn(f64) -> Result<Sample, PlanError>,
-        s0: f64,
-        psi0: f64,
-        q: Joints,
+        given: Tracked,
         reach: f64,
     ) -> Result<Option<Self>, PlanError> {
         let robot = Robot::from(*robot);
+        let (s0, q) = (given.s, given.q);
         let singular: Vec<usize> = [J2, J6]
             .into_iter()
             .filter(|&j| q[j].sin().abs() < NEAR)
             .collect();
         let direction = if s0 == 0.0 { 1.0 } else { -1.0 };
-        let mut points = vec![Tracked {
-            s: s0,
-            psi: psi0,
-            q,
-        }];
+        let mut points = vec![given];
         let mut h = FIRST_STEP;
         loop {
             let last = points[points.len() - 1];

@@ -9,7 +9,7 @@ use super::band::{Admissible, GuardedLimits, WRAP_GUARD};
 use super::continuity::{Rule, Sweeps, find_jump};
 use super::ends::{self, End};
 use super::error::PlanError;
-use super::escape::{self, Escape, Escapes, Window};
+use super::escape::{self, Escape, Escapes, Tracked, Window};
 use super::explain::explain;
 use super::plan::{Finished, LazyPlan, Part};
 use super::rates::{CHECKED_TIMES, rates, rates_at_times};
@@ -371,9 +371,11 @@ fn plan_part(
                 c,
                 &admissible,
                 &sample_between,
-                s0,
-                e.psi,
-                e.q,
+                Tracked {
+                    s: s0,
+                    psi: e.psi,
+                    q: e.q,
+                },
                 reach,
             ),
             _ => Ok(None),
