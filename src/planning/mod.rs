@@ -85,9 +85,8 @@ pub use sequence::{
     SegmentKind, SegmentSummary, SequenceError, SequencePlan, SequenceRequest, SequenceWaypoint,
     Target, TimedSequence, TriedGoal, lazy_sequence, plan_sequence, sample_sequence, time_sequence,
 };
+pub use smooth::{smooth, topp_jerk_limited};
 pub use stop_margin::{MAX_STOP_MARGIN_CONSTRAINTS, MAX_STOP_MARGIN_JOINTS, StopMargin};
 pub use time_law::{LineTiming, TimeLaw};
-pub use topp::{
-    PathPoint, PathState, TcpPath, TcpRates, Timing, smooth, topp, topp_jerk_limited, topp_limited,
-};
+pub use topp::{PathPoint, PathState, TcpPath, TcpRates, Timing, topp, topp_limited};
 pub use trajectory::{Summary, Waypoint};

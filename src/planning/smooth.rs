@@ -1,9 +1,11 @@
-//! The smoothing of a time-optimal timing under jerk limits: its s(t) averaged over a sliding
-//! window and slowed down uniformly until every limit holds, of the windows tried the one
-//! whose result is shortest (see [`super::topp`]).
+//! The jerk-limited timing of a path: a time-optimal timing (see [`super::topp`]) with its
+//! s(t) averaged over a sliding window and slowed down uniformly until every limit holds, of
+//! the windows tried the one whose result is shortest, and the path speed capped first where
+//! the path's own third derivative is large ([`topp_jerk_limited`]).
 
+use super::error::PlanError;
 use super::limits::{RateLimits, peak_ratio};
-use super::topp::{PathPoint, TcpPath, TcpRates, Timing, seek};
+use super::topp::{Constraints, PathPoint, SPEED_CAP, TcpPath, TcpRates, Timing, seek};
 use crate::kinematics::Joints;
 
 /// Instants (evenly spread) at which [`smooth`] evaluates the limits of each window it tries
@@ -395,4 +397,86 @@ pub(super) fn smooth_below(
         }
     }
     kept.map(|(_, width, scale)| timing.filtered(width, scale))
+}
+
+/// Shares of the jerk limit [`topp_jerk_limited`] tries to give the path's own third
+/// derivative (the q''' (ds/dt)^3 term), the rest left to the timing's.
+const JERK_SHARES: [f64; 2] = [0.4, 0.7];
+
+/// The fastest timing of the path on `grid` that [`smooth`] finds under `limits`, the joints'
+/// `jerk` limits (rad/s^3) and the TCP's (if `tcp`). A joint path's third derivative makes jerk
+/// at any speed (q''' (ds/dt)^3), which no smoothing of s(t) takes away: where it is large the
+/// path speed is capped first, squared at most (share J / |q'''|)^(2/3) for a share of the
+/// limit, so that only those stretches of the path slow down, then the capped time-optimal
+/// timing is smoothed; of the shares tried (and no cap) the shortest result.
+///
+/// ```
+/// use swivel::planning::{PathPoint, RateLimits, topp, topp_jerk_limited};
+/// let grid: Vec<PathPoint> = (0..=100)
+///     .map(|i| PathPoint { s: i as f64 / 100.0, first: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], second: [0.0; 7] })
+///     .collect();
+/// let limits = RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] };
+/// let timing = topp_jerk_limited(&grid, &limits, &[4.0; 7], None).unwrap();
+/// // The double S of the same limits takes 2 s; a moving average is a few % slower.
+/// assert!(timing.duration() > 2.0 && timing.duration() < 2.0 * 1.1);
+/// assert!(timing.duration() > topp(&grid, &limits).unwrap().duration());
+/// ```
+pub fn topp_jerk_limited(
+    grid: &[PathPoint],
+    limits: &RateLimits,
+    jerk: &Joints,
+    tcp: Option<&TcpPath>,
+) -> Result<Timing, PlanError> {
+    // The caps change only the largest speeds: the bounds are made once for every timing.
+    let constraints = Constraints::new(grid, limits, tcp)?;
+    let free = constraints.timing(grid, None)?;
+    let mut best = smooth(&free, grid, limits, jerk, tcp);
+    if grid.len() < 2 {
+        return Ok(best);
+    }
+    // The largest |q'''_j| / J_j about each grid point (over its intervals).
+    let n = grid.len();
+    let slope: Vec<f64> = grid
+        .windows(2)
+        .map(|w| {
+            (0..7)
+                .map(|j| (w[1].second[j] - w[0].second[j]).abs() / (w[1].s - w[0].s) / jerk[j])
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    let third: Vec<f64> = (0..n)
+        .map(|i| {
+            let before = if i > 0 { slope[i - 1] } else { 0.0 };
+            before.max(slope.get(i).copied().unwrap_or(0.0))
+        })
+        .collect();
+    for share in JERK_SHARES {
+        let caps: Vec<f64> = third
+            .iter()
+            .map(|&r| {
+                if r > 0.0 {
+                    (share / r).powf(2.0 / 3.0)
+                } else {
+                    SPEED_CAP
+                }
+            })
+            .collect();
+        // Where the free timing is within the caps already, the capped one is the free one
+        // (the largest admissible speeds under fewer bounds lie within more): smoothed, it
+        // would be `best` again. On a smooth path the caps bind only where its own jerk is a
+        // large share of the limit.
+        if free
+            .squared_speeds()
+            .iter()
+            .zip(&caps)
+            .all(|(x, cap)| x <= cap)
+        {
+            continue;
+        }
+        let capped = constraints.timing(grid, Some(&caps))?;
+        if let Some(smoothed) = smooth_below(&capped, grid, limits, jerk, tcp, best.duration()) {
+            best = smoothed;
+        }
+    }
+    Ok(best)
 }

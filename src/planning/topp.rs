@@ -15,8 +15,6 @@
 
 use super::error::PlanError;
 use super::limits::{CartesianLimits, RateLimits};
-pub use super::smooth::smooth;
-use super::smooth::smooth_below;
 use crate::kinematics::Joints;
 
 /// A joint's dq/ds below this (rad per unit of s) is taken not to move: its velocity limit
@@ -27,7 +25,7 @@ const STILL: f64 = 1e-12;
 /// The largest squared path speed (per s^2) the timing allows where no joint moves: it keeps
 /// the sets finite (a path that moves nowhere is timed to 0 by [`topp`] itself), and is
 /// reached only at isolated points where every joint's rates vanish together.
-const SPEED_CAP: f64 = 1e18;
+pub(super) const SPEED_CAP: f64 = 1e18;
 
 /// The interval of `n` (at least 2) sorted keys that holds `x`: the last k < n - 1 with
 /// `key(k) <= x`, else 0 (what a binary search of the keys finds). With a `hint`, the search
@@ -463,11 +461,11 @@ pub fn topp_limited(
 
 /// What the limits put on a path's timing: the bounds of each interval of its grid, or None
 /// where nothing moves.
-struct Constraints(Option<Vec<Bounds>>);
+pub(super) struct Constraints(Option<Vec<Bounds>>);
 
 impl Constraints {
     /// Those of the path on `grid` under `limits` and the TCP's (if given), the grid checked.
-    fn new(
+    pub(super) fn new(
         grid: &[PathPoint],
         limits: &RateLimits,
         tcp: Option<&TcpPath>,
@@ -510,7 +508,11 @@ impl Constraints {
 
     /// The time-optimal timing of the path on `grid` (the one these are of) under them, with
     /// the squared path speed at most `caps` at each grid point too, if given.
-    fn timing(&self, grid: &[PathPoint], caps: Option<&[f64]>) -> Result<Timing, PlanError> {
+    pub(super) fn timing(
+        &self,
+        grid: &[PathPoint],
+        caps: Option<&[f64]>,
+    ) -> Result<Timing, PlanError> {
         let n = grid.len();
         let s: Vec<f64> = grid.iter().map(|p| p.s).collect();
         let Some(bounds) = &self.0 else {
@@ -715,90 +717,9 @@ impl Timing {
     }
 }
 
-/// Shares of the jerk limit [`topp_jerk_limited`] tries to give the path's own third
-/// derivative (the q''' (ds/dt)^3 term), the rest left to the timing's.
-const JERK_SHARES: [f64; 2] = [0.4, 0.7];
-
-/// The fastest timing of the path on `grid` that [`smooth`] finds under `limits`, the joints'
-/// `jerk` limits (rad/s^3) and the TCP's (if `tcp`). A joint path's third derivative makes jerk
-/// at any speed (q''' (ds/dt)^3), which no smoothing of s(t) takes away: where it is large the
-/// path speed is capped first, squared at most (share J / |q'''|)^(2/3) for a share of the
-/// limit, so that only those stretches of the path slow down, then the capped time-optimal
-/// timing is smoothed; of the shares tried (and no cap) the shortest result.
-///
-/// ```
-/// use swivel::planning::{PathPoint, RateLimits, topp, topp_jerk_limited};
-/// let grid: Vec<PathPoint> = (0..=100)
-///     .map(|i| PathPoint { s: i as f64 / 100.0, first: [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0], second: [0.0; 7] })
-///     .collect();
-/// let limits = RateLimits { velocity: [1.0; 7], acceleration: [2.0; 7] };
-/// let timing = topp_jerk_limited(&grid, &limits, &[4.0; 7], None).unwrap();
-/// // The double S of the same limits takes 2 s; a moving average is a few % slower.
-/// assert!(timing.duration() > 2.0 && timing.duration() < 2.0 * 1.1);
-/// assert!(timing.duration() > topp(&grid, &limits).unwrap().duration());
-/// ```
-pub fn topp_jerk_limited(
-    grid: &[PathPoint],
-    limits: &RateLimits,
-    jerk: &Joints,
-    tcp: Option<&TcpPath>,
-) -> Result<Timing, PlanError> {
-    // The caps change only the largest speeds: the bounds are made once for every timing.
-    let constraints = Constraints::new(grid, limits, tcp)?;
-    let free = constraints.timing(grid, None)?;
-    let mut best = smooth(&free, grid, limits, jerk, tcp);
-    if grid.len() < 2 {
-        return Ok(best);
-    }
-    // The largest |q'''_j| / J_j about each grid point (over its intervals).
-    let n = grid.len();
-    let slope: Vec<f64> = grid
-        .windows(2)
-        .map(|w| {
-            (0..7)
-                .map(|j| (w[1].second[j] - w[0].second[j]).abs() / (w[1].s - w[0].s) / jerk[j])
-                .fold(0.0, f64::max)
-        })
-        .collect();
-    let third: Vec<f64> = (0..n)
-        .map(|i| {
-            let before = if i > 0 { slope[i - 1] } else { 0.0 };
-            before.max(slope.get(i).copied().unwrap_or(0.0))
-        })
-        .collect();
-    for share in JERK_SHARES {
-        let caps: Vec<f64> = third
-            .iter()
-            .map(|&r| {
-                if r > 0.0 {
-                    (share / r).powf(2.0 / 3.0)
-                } else {
-                    SPEED_CAP
-                }
-            })
-            .collect();
-        // Where the free timing is within the caps already, the capped one is the free one
-        // (the largest admissible speeds under fewer bounds lie within more): smoothed, it
-        // would be `best` again. On a smooth path the caps bind only where its own jerk is a
-        // large share of the limit.
-        if free
-            .squared_speeds()
-            .iter()
-            .zip(&caps)
-            .all(|(x, cap)| x <= cap)
-        {
-            continue;
-        }
-        let capped = constraints.timing(grid, Some(&caps))?;
-        if let Some(smoothed) = smooth_below(&capped, grid, limits, jerk, tcp, best.duration()) {
-            best = smoothed;
-        }
-    }
-    Ok(best)
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::smooth::{smooth, smooth_below, topp_jerk_limited};
     use super::*;
 
     #[test]

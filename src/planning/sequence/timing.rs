@@ -11,8 +11,9 @@ use super::super::joint_path::first_block;
 use super::super::limits::{CartesianLimits, RateLimits};
 use super::super::ptp::JointMove;
 use super::super::request::{ArmAngleStrategy, LineRequest, MAX_WAYPOINTS};
+use super::super::smooth::topp_jerk_limited;
 use super::super::stop_margin::STOP_MARGIN_WARNING;
-use super::super::topp::{TcpPath, TcpRates, Timing, topp_jerk_limited, topp_limited};
+use super::super::topp::{TcpPath, TcpRates, Timing, topp_limited};
 use super::goals::{
     configuration_of, feasible_joints, nearest_turn, pose_of, ptp_goal, start_joints,
 };
