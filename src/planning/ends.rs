@@ -11,7 +11,7 @@
 //! "closed" would send the user along the path for a cause that is at its end.
 
 use super::band::{Admissible, Band, blocking};
-use super::error::{Infeasible, PlanError, closers};
+use super::error::{Infeasible, PlanError, closers_then};
 use crate::kinematics::{
     ArmAngleIk, Configuration, ElbowConstraints, J2, J4, J6, JointLimits, Joints, LimitViolation,
     Readable, wrap_to_circle,
@@ -271,7 +271,10 @@ pub(crate) fn check_pose(
     let by = if joints.is_empty() && blocking_constraints.is_empty() {
         String::new()
     } else {
-        format!(" ({} leave none)", closers(&joints, &blocking_constraints))
+        format!(
+            " ({})",
+            closers_then(&joints, &blocking_constraints, "leave none", "leaves none")
+        )
     };
     Err(end.infeasible(Infeasible {
         joints,

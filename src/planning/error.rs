@@ -51,8 +51,8 @@ pub enum PlanError {
     },
     /// The feasible arm-angle band of every admissible configuration ends before the goal.
     #[error(
-        "the feasible arm-angle band of configuration {configuration} closes at s = {s:.6} (before waypoint {waypoint}); {} close it",
-        closers(.joints, .constraints)
+        "the feasible arm-angle band of configuration {configuration} closes at s = {s:.6} (before waypoint {waypoint}); {}",
+        closers_then(.joints, .constraints, "close it", "closes it")
     )]
     BandClosed {
         /// The first waypoint at or after the closure.
@@ -306,9 +306,25 @@ pub(crate) fn closers(joints: &[usize], constraints: &[usize]) -> String {
     }
 }
 
+/// [`closers`] followed by `verb` in its agreement: `plural` after limits or several
+/// constraints, `singular` after one constraint alone ("elbow constraint 0 closes it").
+pub(crate) fn closers_then(
+    joints: &[usize],
+    constraints: &[usize],
+    plural: &str,
+    singular: &str,
+) -> String {
+    let one = joints.is_empty() && constraints.len() == 1;
+    format!(
+        "{} {}",
+        closers(joints, constraints),
+        if one { singular } else { plural }
+    )
+}
+
 #[cfg(test)]
 mod tests {
-    use super::{broken, closers};
+    use super::{broken, closers, closers_then};
 
     #[test]
     fn broken_names_only_what_is_broken() {
@@ -322,6 +338,18 @@ mod tests {
 
     #[test]
     fn closers_name_only_what_closes() {
+        assert_eq!(
+            closers_then(&[], &[0], "close it", "closes it"),
+            "elbow constraint 0 closes it"
+        );
+        assert_eq!(
+            closers_then(&[2], &[], "close it", "closes it"),
+            "the limits of joint 2 close it"
+        );
+        assert_eq!(
+            closers_then(&[], &[0, 1], "close it", "closes it"),
+            "elbow constraints 0 and 1 close it"
+        );
         assert_eq!(closers(&[1], &[]), "the limits of joint 1");
         assert_eq!(closers(&[1, 5], &[]), "the limits of joints 1 and 5");
         assert_eq!(closers(&[], &[0, 2, 3]), "elbow constraints 0, 2 and 3");
