@@ -323,10 +323,7 @@ fn plan_part(
         }
         check(cancel)?;
         let sweeps = match req.strategy {
-            ArmAngleStrategy::Continuous { .. } => Sweeps::NearGiven {
-                start: ends.start.is_some(),
-                goal: ends.goal.is_some(),
-            },
+            ArmAngleStrategy::Continuous { .. } => near_given(ends),
             _ => Sweeps::Refused,
         };
         match find_jump(
@@ -417,10 +414,7 @@ fn plan_part(
                     middles,
                     &path,
                     rule.as_ref(),
-                    Sweeps::NearGiven {
-                        start: ends.start.is_some(),
-                        goal: ends.goal.is_some(),
-                    },
+                    near_given(ends),
                     &|| check(cancel),
                 )?;
                 if jump.is_none() {
@@ -600,10 +594,7 @@ fn keep_off_boundaries<'a>(
                 rule.as_ref(),
                 // The ends given, not those fixed here: a sweep by an end the planner chose is
                 // judged as at a free end.
-                Sweeps::NearGiven {
-                    start: ends.start.is_some(),
-                    goal: ends.goal.is_some(),
-                },
+                near_given(ends),
                 &|| check(cancel),
             )?
             .is_none()
@@ -765,5 +756,14 @@ impl JointEnd {
             },
             None => self,
         }
+    }
+}
+
+/// The continuous strategy's sweep check for a line whose ends given are those of `ends` (not
+/// any the planner fixed on the way): refused next to them only ([`Sweeps::NearGiven`]).
+fn near_given(ends: Ends) -> Sweeps {
+    Sweeps::NearGiven {
+        start: ends.start.is_some(),
+        goal: ends.goal.is_some(),
     }
 }
